@@ -1,0 +1,113 @@
+"""The one input-checking helper used at every public boundary.
+
+Messages follow one pattern: ``<field>: expected <what>, found <what>``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InputError
+
+__all__ = ["as_array", "as_float", "as_int", "describe", "fail"]
+
+
+def describe(value: Any) -> str:
+    """A short description of a value for an error message."""
+    if isinstance(value, np.ndarray):
+        if value.size <= 8:
+            return f"array of shape {value.shape} {np.array2string(value, precision=4)}"
+        return f"array of shape {value.shape}"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def fail(field: str, expected: str, found: Any, error: type[InputError] = InputError) -> None:
+    """Raise ``error`` with the standard one-line message."""
+    found_text = found if isinstance(found, str) else describe(found)
+    raise error(f"{field}: expected {expected}, found {found_text}")
+
+
+def as_array(
+    value: Any,
+    field: str,
+    shape: Sequence[int | None] | None = None,
+    *,
+    finite: bool = True,
+    error: type[InputError] = InputError,
+) -> NDArray[np.float64]:
+    """Convert ``value`` to a float array and check its shape and finiteness.
+
+    ``shape`` entries of ``None`` match any length; ``shape=None`` accepts any shape.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        fail(field, "numbers" if shape is None else f"an array of shape {_shape_text(shape)}",
+             value, error)
+        raise AssertionError from None  # unreachable, for type checkers
+    if shape is not None:
+        ok = arr.ndim == len(shape) and all(
+            want is None or have == want for have, want in zip(arr.shape, shape, strict=False)
+        )
+        if not ok:
+            fail(field, f"an array of shape {_shape_text(shape)}", f"shape {arr.shape}", error)
+    if finite and not np.all(np.isfinite(arr)):
+        fail(field, "finite numbers", value if arr.size <= 8 else "NaN or infinite entries",
+             error)
+    return arr
+
+
+def as_float(
+    value: Any,
+    field: str,
+    *,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    strict_minimum: bool = False,
+    error: type[InputError] = InputError,
+) -> float:
+    """Convert to a finite float and check its range."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        fail(field, "a number", value, error)
+    x = float(value)
+    if not np.isfinite(x):
+        fail(field, "a finite number", value, error)
+    if minimum is not None:
+        if strict_minimum and not x > minimum:
+            fail(field, f"a number > {minimum:g}", value, error)
+        if not strict_minimum and not x >= minimum:
+            fail(field, f"a number >= {minimum:g}", value, error)
+    if maximum is not None and not x <= maximum:
+        fail(field, f"a number <= {maximum:g}", value, error)
+    return x
+
+
+def as_int(
+    value: Any,
+    field: str,
+    *,
+    minimum: int | None = None,
+    maximum: int | None = None,
+    error: type[InputError] = InputError,
+) -> int:
+    """Convert to an int (no silent truncation of floats) and check its range."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            fail(field, "an integer", value, error)
+    n = int(value)
+    if minimum is not None and n < minimum:
+        fail(field, f"an integer >= {minimum}", value, error)
+    if maximum is not None and n > maximum:
+        fail(field, f"an integer <= {maximum}", value, error)
+    return n
+
+
+def _shape_text(shape: Sequence[int | None]) -> str:
+    return "(" + ", ".join("n" if s is None else str(s) for s in shape) + (",)" if len(shape) == 1 else ")")

@@ -1,0 +1,60 @@
+"""Exceptions raised by geoauv.
+
+Every exception subclasses a built-in so that callers can catch it generically
+(``except ValueError``) or precisely (``except VehicleError``).  Messages name the
+field, what was expected and what was found, in one line; the CLI prints them as
+they are and exits with code 2 (bad input) or 1 (infeasible).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "GeoauvError",
+    "InputError",
+    "VehicleError",
+    "MissionError",
+    "ScheduleError",
+    "SimulationError",
+    "InfeasibleError",
+    "MissingDependencyError",
+]
+
+
+class GeoauvError(Exception):
+    """Base class of every geoauv exception."""
+
+
+class InputError(GeoauvError, ValueError):
+    """A value passed to a public function is malformed (shape, finiteness, range)."""
+
+
+class VehicleError(InputError):
+    """A vehicle description is invalid; the message names the field."""
+
+
+class MissionError(InputError):
+    """A mission description is invalid; the message names the field."""
+
+
+class ScheduleError(InputError):
+    """A control or command schedule is malformed."""
+
+
+class SimulationError(GeoauvError, RuntimeError):
+    """A simulation could not be carried out (never raised for divergence: that is a status)."""
+
+
+class InfeasibleError(GeoauvError, RuntimeError):
+    """A request is well-formed but cannot be met (unreachable goal, unattainable wrench)."""
+
+
+class MissingDependencyError(GeoauvError, ImportError):
+    """An optional dependency needed for this feature is not installed."""
+
+    def __init__(self, package: str, feature: str, extra: str) -> None:
+        super().__init__(
+            f"{feature} needs the optional package '{package}': "
+            f"install it with pip install 'geoauv[{extra}]'"
+        )
+        self.package = package
+        self.extra = extra
