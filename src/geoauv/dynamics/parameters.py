@@ -1,0 +1,140 @@
+"""Numerical model parameters as arrays, for one vehicle or a batch of N.
+
+:class:`ModelParameters` is what the dynamics functions actually consume.  It is built
+from a :class:`~geoauv.vehicle.Vehicle` (the single source of the numbers) and can be
+stacked or perturbed for Monte-Carlo studies without touching the vehicle
+description.  Every array may carry a leading batch axis N; a single vehicle has none.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..vehicle.model import Vehicle
+
+__all__ = ["ModelParameters"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ModelParameters:
+    """Arrays of one model (no batch axis) or of N models (leading axis N).
+
+    Shapes (single / batch):
+      rigid_metric (6, 6) / (N, 6, 6)   M_RB about O_B (seed Eq. 2.43)
+      added_mass   (6, 6) / (N, 6, 6)   M_A (seed Eq. 2.44)
+      metric_inv   (6, 6) / (N, 6, 6)   (M_RB + M_A)⁻¹
+      linear_damping (6, 6) / (N, 6, 6) D_L, N·s/m and N·m·s/rad
+      quadratic    (6,) / (N, 6)        D_Q coefficients where no table applies
+      drag_scale   (6,) / (N, 6)        factor applied to the table values
+      weight, buoyancy () / (N,)        N
+      cg, cb       (3,) / (N, 3)        m, relative to O_B
+      current      (3,) / (N, 3)        steady water current, earth frame, m/s
+      thruster_matrix (6, n) / (N, 6, n)
+
+    ``drag_tables`` maps an axis 0..5 to (speeds, values) shared by the batch; for an
+    axis with a table D_i = drag_scale_i · interp(|v_i|), otherwise D_i = quadratic_i.
+    """
+
+    rigid_metric: Array
+    added_mass: Array
+    metric_inv: Array
+    linear_damping: Array
+    quadratic: Array
+    drag_scale: Array
+    weight: Array
+    buoyancy: Array
+    cg: Array
+    cb: Array
+    current: Array
+    thruster_matrix: Array
+    drag_tables: dict[int, tuple[Array, Array]] = field(default_factory=dict)
+
+    @property
+    def metric(self) -> Array:
+        """G = M_RB + M_A."""
+        return self.rigid_metric + self.added_mass
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        return self.weight.shape
+
+    @property
+    def has_current(self) -> bool:
+        return bool(np.any(self.current != 0.0))
+
+    @classmethod
+    def from_vehicle(cls, vehicle: Vehicle, current: Sequence[float] | Array | None = None
+                     ) -> ModelParameters:
+        """Parameters of ``vehicle``; ``current`` (3,) earth frame m/s (default none)."""
+        g = vehicle.metric
+        cur = np.zeros(3) if current is None else np.asarray(current, dtype=float)
+        return cls(
+            rigid_metric=np.array(vehicle.rigid_body_metric, dtype=float),
+            added_mass=np.array(vehicle.added_mass, dtype=float),
+            metric_inv=np.linalg.inv(g),
+            linear_damping=np.array(vehicle.linear_damping, dtype=float),
+            quadratic=np.array(vehicle.quadratic_damping.coefficients, dtype=float),
+            drag_scale=np.ones(6),
+            weight=np.asarray(float(vehicle.weight)),
+            buoyancy=np.asarray(float(vehicle.buoyancy)),
+            cg=np.array(vehicle.cg, dtype=float),
+            cb=np.array(vehicle.cb, dtype=float),
+            current=cur,
+            thruster_matrix=np.array(vehicle.thruster_matrix, dtype=float),
+            drag_tables={k: (np.asarray(s, float), np.asarray(d, float))
+                         for k, (s, d) in vehicle.quadratic_damping.tables.items()},
+        )
+
+    def drag_coefficients(self, speed: Array) -> Array:
+        """Quadratic drag coefficients (…, 6) at absolute per-axis speeds (…, 6)."""
+        speed = np.abs(speed)
+        coeff = np.broadcast_to(self.quadratic, speed.shape).copy()
+        for axis, (s, d) in self.drag_tables.items():
+            scale = self.drag_scale[..., axis]
+            coeff[..., axis] = scale * np.interp(speed[..., axis], s, d)
+        return coeff
+
+    def with_constant_drag(self, coefficients: Array) -> ModelParameters:
+        """A copy whose quadratic drag is the given (6,)/(N, 6) constants (tables dropped).
+
+        This is how a planner evaluates drag "at the segment's mean speed" (seed §5.5.1).
+        """
+        return replace(self, quadratic=np.asarray(coefficients, dtype=float), drag_tables={})
+
+    def batched(self, n: int) -> ModelParameters:
+        """The same model repeated n times along a new leading axis."""
+        if self.batch_shape:
+            raise ValueError("parameters are already batched")
+
+        def rep(a: Array) -> Array:
+            return np.broadcast_to(a, (n,) + a.shape).copy()
+
+        return replace(self, **{name: rep(getattr(self, name)) for name in _ARRAY_FIELDS})
+
+    @staticmethod
+    def stack(items: Sequence[ModelParameters]) -> ModelParameters:
+        """Stack single models (sharing drag tables and thruster count) into a batch."""
+        if not items:
+            raise ValueError("stack needs at least one ModelParameters")
+        first = items[0]
+        kwargs: dict[str, Any] = {
+            name: np.stack([getattr(p, name) for p in items]) for name in _ARRAY_FIELDS
+        }
+        return ModelParameters(**kwargs, drag_tables=first.drag_tables)
+
+    def take(self, index: Any) -> ModelParameters:
+        """Select batch members (an index or slice on the leading axis)."""
+        return replace(self, **{name: getattr(self, name)[index] for name in _ARRAY_FIELDS})
+
+
+_ARRAY_FIELDS = (
+    "rigid_metric", "added_mass", "metric_inv", "linear_damping", "quadratic", "drag_scale",
+    "weight", "buoyancy", "cg", "cb", "current", "thruster_matrix",
+)

@@ -1,0 +1,143 @@
+"""Control inputs for the simulator: a body wrench as a function of time.
+
+Every input is turned into a :class:`ControlInput`: ``wrench(t)`` gives the body
+wrench (…, 6) at time t, ``breakpoints`` lists the times where it jumps (the
+fixed-step integrator puts a step boundary there so that its order is not lost), and
+``thrust(t)`` gives the thruster forces when the input is a thruster command.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._validate import as_array
+from ..errors import ScheduleError
+
+__all__ = ["ControlInput", "constant_wrench", "wrench_function", "piecewise_constant",
+           "thruster_input", "as_control_input"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ControlInput:
+    """A control wrench source.
+
+    wrench : callable t → (…, 6) body wrench (N, N·m).
+    breakpoints : (k,) times (s) of discontinuities.
+    thrust : optional callable t → (…, n) thruster forces (N) that produced the wrench.
+    description : short text for summaries.
+    """
+
+    wrench: Callable[[float], Array]
+    breakpoints: Array
+    thrust: Callable[[float], Array] | None = None
+    description: str = ""
+
+
+def constant_wrench(wrench: Any) -> ControlInput:
+    """A constant body wrench (6,) or (N, 6)."""
+    w = as_array(wrench, "wrench", (*([None] * (np.ndim(wrench) - 1)), 6), error=ScheduleError)
+    return ControlInput(lambda t: w, np.zeros(0), description="constant wrench")
+
+
+def wrench_function(fn: Callable[[float], Any]) -> ControlInput:
+    """A user function t → wrench (6,) or (N, 6); assumed smooth."""
+
+    def call(t: float) -> Array:
+        return np.asarray(fn(t), dtype=float)
+
+    return ControlInput(call, np.zeros(0), description="wrench function")
+
+
+def _hold(times: Array, values: Array) -> Callable[[float], Array]:
+    """Sample-and-hold lookup: value k applies on [times[k], times[k+1])."""
+
+    def at(t: float) -> Array:
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        return values[min(max(k, 0), len(times) - 1)]
+
+    return at
+
+
+def _check_schedule(times: Any, values: Any, width: int | None, name: str
+                    ) -> tuple[Array, Array]:
+    t = as_array(times, f"{name}.times", (None,), error=ScheduleError)
+    v = np.asarray(values, dtype=float)
+    if v.ndim < 2 or v.shape[0] != t.shape[0]:
+        raise ScheduleError(
+            f"{name}.values: expected shape ({t.shape[0]}, …) matching times, found {v.shape}")
+    if width is not None and v.shape[-1] != width:
+        raise ScheduleError(
+            f"{name}.values: expected {width} columns, found {v.shape[-1]}")
+    if not np.all(np.isfinite(v)):
+        raise ScheduleError(f"{name}.values: expected finite numbers, found NaN or inf")
+    if t.size == 0:
+        raise ScheduleError(f"{name}.times: expected at least one time, found none")
+    if np.any(np.diff(t) <= 0):
+        raise ScheduleError(f"{name}.times: expected strictly increasing times, found {t}")
+    return t, v
+
+
+def piecewise_constant(times: Any, values: Any) -> ControlInput:
+    """Piecewise-constant wrench: ``values[k]`` (…, 6) holds on [times[k], times[k+1]).
+
+    The last value holds after the last time (the seed's Tables 9 and 12 end with a
+    zero row).  Before ``times[0]`` the first value applies.
+    """
+    t, v = _check_schedule(times, values, 6, "schedule")
+    return ControlInput(_hold(t, v), t[1:].copy(), description=f"schedule of {len(t)} steps")
+
+
+def thruster_input(
+    thruster_matrix: Array,
+    thrust: Any,
+    times: Any | None = None,
+    *,
+    limits: tuple[Array, Array] | None = None,
+) -> ControlInput:
+    """Thruster forces mapped to a wrench through the thruster matrix B (6, n).
+
+    ``thrust`` is a constant (n,) / (N, n), a callable t → forces, or — with ``times`` —
+    a piecewise-constant schedule (k, n) / (k, N, n).  With ``limits`` (min, max) the
+    forces are clipped to what the thrusters can give (the simulator reports that).
+    """
+    b = np.asarray(thruster_matrix, dtype=float)
+    n = b.shape[-1]
+    if callable(thrust):
+        fn: Callable[[float], Array] = lambda t: np.asarray(thrust(t), dtype=float)  # noqa: E731
+        breaks = np.zeros(0)
+    elif times is not None:
+        tt, vv = _check_schedule(times, thrust, n, "thrust schedule")
+        fn = _hold(tt, vv)
+        breaks = tt[1:].copy()
+    else:
+        u = as_array(thrust, "thrust", (*([None] * (np.ndim(thrust) - 1)), n),
+                     error=ScheduleError)
+        fn = lambda t: u  # noqa: E731
+        breaks = np.zeros(0)
+    if limits is not None:
+        lo, hi = (np.asarray(x, dtype=float) for x in limits)
+        raw = fn
+        fn = lambda t: np.clip(raw(t), lo, hi)  # noqa: E731
+
+    def wrench(t: float) -> Array:
+        return np.einsum("...ij,...j->...i", b, fn(t))
+
+    return ControlInput(wrench, breaks, thrust=fn, description=f"{n} thrusters")
+
+
+def as_control_input(value: Any) -> ControlInput:
+    """Accept a ControlInput, a callable, a (6,)/(N, 6) constant or None (zero wrench)."""
+    if value is None:
+        return constant_wrench(np.zeros(6))
+    if isinstance(value, ControlInput):
+        return value
+    if callable(value):
+        return wrench_function(value)
+    return constant_wrench(value)
