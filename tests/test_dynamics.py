@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import make_vehicle, random_spd
 
 from geoauv.dynamics import (
     ModelParameters,
@@ -16,6 +15,8 @@ from geoauv.dynamics import (
 )
 from geoauv.errors import InputError
 from geoauv.geometry.rotations import rotation_from_euler
+
+from conftest import make_vehicle, random_spd
 
 
 def seed_eq_2_35(W, B, rg, rb, phi, theta):

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import make_vehicle, random_spd
 
 from geoauv.dynamics import ModelParameters, kinetic_energy, spatial_momentum
 from geoauv.geometry.rotations import rotation_from_euler
 from geoauv.simulation import piecewise_constant, simulate, simulate_batch, wrench_function
+
+from conftest import make_vehicle, random_spd
 
 
 def _free_body(rng):
@@ -65,11 +66,15 @@ def _reference_case():
 
 
 def test_fixed_step_convergence_order_is_four():
-    v, ctl = _reference_case()
+    # v|v| drag is only C¹ at v = 0, which caps any Runge-Kutta method's order where a
+    # component changes sign: measure the order on a smooth model (linear damping).
+    _, ctl = _reference_case()
+    v = make_vehicle(added_mass=(5, 8, 12, 0.2, 0.4, 0.3), linear=(10, 12, 15, 1, 1, 1),
+                     cb=(0, 0, -0.02), buoyancy=20 * 9.81 + 2.0)
     kw = {"initial_twist": [0.2, 0.1, -0.1, 0.3, -0.2, 0.5], "record_dt": 2.0}
     ref = simulate(v, 4.0, ctl, method="DOP853", rtol=1e-13, atol=1e-14, **kw)
     errs = []
-    for dt in (0.2, 0.1, 0.05):
+    for dt in (0.4, 0.2, 0.1):
         r = simulate(v, 4.0, ctl, dt=dt, **kw)
         errs.append(np.abs(r.positions[-1] - ref.positions[-1]).max()
                     + np.abs(r.twists[-1] - ref.twists[-1]).max())
@@ -154,3 +159,36 @@ def test_divergence_is_reported_not_returned_silently():
 
     b = simulate_batch(batch, 5.0, wrench_function(w), dt=0.01)
     assert list(b.status) == ["success", "diverged", "success"]
+
+
+def _zero_crossing_period(t, x):
+    s = np.sign(x)
+    idx = np.flatnonzero(s[:-1] * s[1:] < 0)
+    # linear interpolation of the crossing times
+    tc = t[idx] - x[idx] * (t[idx + 1] - t[idx]) / (x[idx + 1] - x[idx])
+    return 2.0 * np.mean(np.diff(tc))
+
+
+def test_odin_pitch_oscillation_period_matches_small_angle_formula():
+    """CG below CB: a stable pitch oscillation with period 2π√(j2 / (B |z_B|))."""
+    from geoauv import load_vehicle
+
+    v = load_vehicle("odin")
+    j2 = v.metric[4, 4]
+    period = 2 * np.pi * np.sqrt(j2 / (v.buoyancy * abs(v.cb[2])))
+    theta0 = np.radians(1.0)
+    res = simulate(v, 4 * period, None, initial_pose=(rotation_from_euler(0, theta0, 0),
+                                                      np.zeros(3)), dt=0.005, record_dt=0.005)
+    pitch = res.euler[:, 1]
+    assert np.abs(pitch).max() <= theta0 * (1 + 1e-6)  # drag only removes energy
+    assert _zero_crossing_period(res.t, pitch) == pytest.approx(period, rel=0.01)
+    # without drag and with W = B, the small-angle period is matched closely
+    from dataclasses import replace
+
+    from geoauv.vehicle.model import QuadraticDamping
+
+    ideal = replace(v, weight=v.buoyancy, quadratic_damping=QuadraticDamping(np.zeros(6)))
+    res = simulate(ideal, 4 * period, None, initial_pose=(rotation_from_euler(0, theta0, 0),
+                                                          np.zeros(3)), dt=0.005,
+                   record_dt=0.005)
+    assert _zero_crossing_period(res.t, res.euler[:, 1]) == pytest.approx(period, rel=1e-3)

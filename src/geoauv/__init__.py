@@ -1,35 +1,44 @@
 """geoauv — geometric control of underwater vehicles.
 
 Pipeline: vehicle → geometry → analysis → planning → actuation → simulation → report.
-The public entry points are re-exported here; see docs/ for the conventions.
+The public entry points are re-exported here lazily (importing ``geoauv`` is cheap and
+never pulls in optional dependencies); see docs/ for the conventions.
 """
 
 from __future__ import annotations
 
+import importlib
+from typing import Any
+
 __version__ = "0.1.0"
 
-from .dynamics import ModelParameters, body_acceleration, inverse_dynamics  # noqa: E402
-from .errors import (  # noqa: E402
-    GeoauvError,
-    InfeasibleError,
-    InputError,
-    MissionError,
-    VehicleError,
-)
-from .simulation import simulate, simulate_batch  # noqa: E402
-from .vehicle import load_vehicle  # noqa: E402
+#: public name → module that defines it
+_EXPORTS = {
+    "load_vehicle": "geoauv.vehicle",
+    "Vehicle": "geoauv.vehicle",
+    "body_acceleration": "geoauv.dynamics",
+    "inverse_dynamics": "geoauv.dynamics",
+    "ModelParameters": "geoauv.dynamics",
+    "simulate": "geoauv.simulation",
+    "simulate_batch": "geoauv.simulation",
+    "GeoauvError": "geoauv.errors",
+    "InputError": "geoauv.errors",
+    "VehicleError": "geoauv.errors",
+    "MissionError": "geoauv.errors",
+    "InfeasibleError": "geoauv.errors",
+}
 
-__all__ = [
-    "GeoauvError",
-    "InfeasibleError",
-    "InputError",
-    "MissionError",
-    "ModelParameters",
-    "VehicleError",
-    "__version__",
-    "body_acceleration",
-    "inverse_dynamics",
-    "load_vehicle",
-    "simulate",
-    "simulate_batch",
-]
+__all__ = ["__version__", *sorted(_EXPORTS)]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'geoauv' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

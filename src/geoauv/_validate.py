@@ -110,4 +110,5 @@ def as_int(
 
 
 def _shape_text(shape: Sequence[int | None]) -> str:
-    return "(" + ", ".join("n" if s is None else str(s) for s in shape) + (",)" if len(shape) == 1 else ")")
+    inner = ", ".join("n" if s is None else str(s) for s in shape)
+    return "(" + inner + (",)" if len(shape) == 1 else ")")

@@ -78,7 +78,7 @@ class ModelParameters:
         return cls(
             rigid_metric=np.array(vehicle.rigid_body_metric, dtype=float),
             added_mass=np.array(vehicle.added_mass, dtype=float),
-            metric_inv=np.linalg.inv(g),
+            metric_inv=np.asarray(np.linalg.inv(g), dtype=np.float64),
             linear_damping=np.array(vehicle.linear_damping, dtype=float),
             quadratic=np.array(vehicle.quadratic_damping.coefficients, dtype=float),
             drag_scale=np.ones(6),
@@ -116,7 +116,8 @@ class ModelParameters:
         def rep(a: Array) -> Array:
             return np.broadcast_to(a, (n,) + a.shape).copy()
 
-        return replace(self, **{name: rep(getattr(self, name)) for name in _ARRAY_FIELDS})
+        changes: dict[str, Any] = {name: rep(getattr(self, name)) for name in _ARRAY_FIELDS}
+        return replace(self, **changes)
 
     @staticmethod
     def stack(items: Sequence[ModelParameters]) -> ModelParameters:
@@ -131,7 +132,8 @@ class ModelParameters:
 
     def take(self, index: Any) -> ModelParameters:
         """Select batch members (an index or slice on the leading axis)."""
-        return replace(self, **{name: getattr(self, name)[index] for name in _ARRAY_FIELDS})
+        changes: dict[str, Any] = {name: getattr(self, name)[index] for name in _ARRAY_FIELDS}
+        return replace(self, **changes)
 
 
 _ARRAY_FIELDS = (

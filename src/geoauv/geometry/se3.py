@@ -11,7 +11,7 @@ conventions of ``docs/conventions.md``:
 
 Poses are passed as separate ``(R, b)`` arrays rather than 4×4 matrices;
 :func:`pose_matrix` and :func:`exp_matrix` build the 4×4 form when it is wanted.
-Coefficients that are 0/0 at zero angle come from the Taylor series below θ = 1 (see
+Coefficients that are 0/0 at zero angle come from their Taylor series at small angles (see
 :mod:`geoauv.geometry.so3`).
 """
 

@@ -135,6 +135,14 @@ def time_grid(t0: float, t1: float, dt: float, *extra: Array) -> Array:
     return grid
 
 
+def _nearest_index(grid: Array, times: Array) -> NDArray[np.intp]:
+    """Index of the grid point nearest to each time (the grid contains every time up to
+    the de-duplication tolerance of :func:`time_grid`)."""
+    idx = np.clip(np.searchsorted(grid, times), 1, grid.size - 1)
+    left_closer = np.abs(grid[idx - 1] - times) <= np.abs(grid[idx] - times)
+    return np.where(left_closer, idx - 1, idx)
+
+
 def _initial_state(initial_pose: Any, initial_twist: Any, batch: tuple[int, ...]
                    ) -> tuple[Array, Array, Array]:
     if initial_pose is None:
@@ -228,7 +236,7 @@ def simulate(
 
     if method == "rkmk4":
         grid = time_grid(t0, t1, dt, inner_breaks, records)
-        rec_index = np.searchsorted(grid, records)
+        rec_index = _nearest_index(grid, records)
         k = 1
         for i in range(grid.size - 1):
             h = grid[i + 1] - grid[i]
@@ -340,7 +348,7 @@ def simulate_batch(
     out_x = np.empty((nb, n, 6))
     out_r[:, 0], out_b[:, 0], out_x[:, 0] = rot, pos, xi
     grid = time_grid(t0, t1, dt, inner_breaks, records)
-    rec_index = np.searchsorted(grid, records)
+    rec_index = _nearest_index(grid, records)
     k = 1
     with np.errstate(invalid="ignore", over="ignore"):
         for i in range(grid.size - 1):

@@ -181,7 +181,7 @@ class Vehicle:
 
     @cached_property
     def metric_inverse(self) -> NDArray[np.float64]:
-        return np.linalg.inv(self.metric)
+        return np.asarray(np.linalg.inv(self.metric), dtype=np.float64)
 
     @cached_property
     def thruster_matrix(self) -> NDArray[np.float64]:
