@@ -29,6 +29,7 @@ def close(actual: Any, desired: Any, atol: float = 1e-12, err_msg: str = "") -> 
     err = float(np.max(np.abs(a - d), initial=0.0))
     assert err <= atol, f"{err_msg} max abs error {err:.3g} > {atol:.3g}\n{a}\n{d}"
 
+
 # ----------------------------------------------------------------------------------------
 # Strategies
 # ----------------------------------------------------------------------------------------
@@ -169,16 +170,25 @@ def test_exp_at_zero_and_tiny() -> None:
 # ----------------------------------------------------------------------------------------
 
 
+def _logm(M: np.ndarray) -> np.ndarray:
+    # scipy's logm is needlessly slow (~15 ms) on the exact identity, and its norm
+    # estimator emits harmless overflow warnings on some near-identity matrices.
+    if np.array_equal(M, np.eye(len(M))):
+        return np.zeros_like(M)
+    with np.errstate(all="ignore"):
+        out: np.ndarray = np.real(logm(M))
+    return out
+
+
 def _vee3_logm(R: np.ndarray) -> np.ndarray:
-    # scipy's logm is needlessly slow (~15 ms) on the exact identity
-    return np.zeros(3) if np.array_equal(R, np.eye(3)) else G.vee3(np.real(logm(R)))
+    return G.vee3(_logm(R))
 
 
 def _vee_logm(M: np.ndarray) -> np.ndarray:
-    return np.zeros(6) if np.array_equal(M, np.eye(4)) else G.vee(np.real(logm(M)))
+    return G.vee(_logm(M))
 
 
-@SETTINGS
+@MEDIUM
 @given(st.one_of(rotvec(st.floats(0.0, np.pi - 0.1)), w_tiny))
 def test_log_so3_matches_logm(w: np.ndarray) -> None:
     R = G.exp_so3(w)
@@ -186,7 +196,7 @@ def test_log_so3_matches_logm(w: np.ndarray) -> None:
     close(G.log_so3(R), w, atol=1e-12)
 
 
-@SETTINGS
+@MEDIUM
 @given(twist(st.one_of(rotvec(st.floats(0.0, np.pi - 0.1)), w_tiny)))
 def test_log_se3_matches_logm(xi: np.ndarray) -> None:
     R, b = G.exp(xi)
@@ -279,8 +289,7 @@ def test_seed_bracket_table(i: int, j: int) -> None:
 @MEDIUM
 @given(rotation, vec3, vec6)
 def test_Ad_conjugation(R: np.ndarray, b: np.ndarray, xi: np.ndarray) -> None:
-    g = G.pose_matrix(R, b)
-    lhs = g @ G.hat(xi) @ np.linalg.inv(g)
+    lhs = G.pose_matrix(R, b) @ G.hat(xi) @ G.pose_matrix(*G.inverse(R, b))
     close(G.hat(G.Ad(R, b) @ xi), lhs, atol=1e-12)
 
 
@@ -352,7 +361,7 @@ def _integral_of_expm(A: np.ndarray) -> np.ndarray:
     return out
 
 
-@SETTINGS
+@MEDIUM
 @given(w_any)
 def test_so3_jacobians_series(w: np.ndarray) -> None:
     W = G.hat3(w)

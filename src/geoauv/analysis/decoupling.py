@@ -1,0 +1,665 @@
+"""Decoupling vector fields of any vehicle and any input set (seed §4.3.1, Ch. 5).
+
+A left-invariant field V (a constant body twist) is decoupling for the input
+distribution Y = G⁻¹W (W the span of the available wrenches) when every
+reparametrised integral curve of V is a trajectory (Definition 4.3).  Along
+γ(t) = g0·exp(s(t)V) the wrench needed is (seed Eqs. 4.10, 5.44)
+
+    σ = G V s̈ + (G ∇_V V + D_Q(V)) ṡ² + D_L V ṡ     (ṡ ≥ 0),
+
+so V is decoupling iff (Corollary 4.1 with the modified connection ∇̃, Eq. 2.85)
+
+    G V ∈ W,    G ∇_V V + D∘V∘|V| ∈ W,    D_L V ∈ W,
+
+where G ∇_V V = −ad_Vᵀ G V.  With V = Y h, the middle condition is a system of
+homogeneous quadratic equations hᵀ A_k h = 0, one per direction n_k of W⊥ — the
+"system of homogeneous quadratic polynomials" of seed §4.3.2 — and drag adds, in each
+orthant of the twist's signs s, the quadratic Σ_j n_kj D_j s_j v_j².  The complete
+real solution set is computed by :func:`geoauv.analysis.quadrics.real_cone_components`
+(exact with sympy when the data are exact decimals, numeric otherwise) and returned
+as a union of components: linear subspaces, quadric cones and, rarely, intersections
+of quadrics.  Nothing here transcribes Theorem 5.2; the theorem is compared against
+the computation in :mod:`geoauv.analysis.seed_report`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..geometry.connection import coadjoint
+from ..vehicle.model import AXIS_NAMES, Vehicle
+from .inputs import InputSet, input_set
+from .quadrics import ConeComponent, real_cone_components
+
+__all__ = ["DecouplingComponent", "DecouplingResult", "decoupling_fields", "TWIST_NAMES"]
+
+Array = NDArray[np.float64]
+
+#: Names of the twist coordinates in the basis X_1..X_6: V = Σ v_i X_i.
+TWIST_NAMES = ("v1", "v2", "v3", "v4", "v5", "v6")
+_SEED_NAMES = ("X1", "X2", "X3", "X4", "X5", "X6")
+
+
+@dataclass(frozen=True)
+class DecouplingComponent:
+    """One component of the set of decoupling fields.
+
+    kind : "linear" (a subspace: every V in it is decoupling), "quadric" (a quadric cone
+        inside a subspace) or "variety" (an intersection of quadrics).
+    dimension : real dimension of the cone (of twists; a single field direction is 1).
+    name : readable description (pure / axial / coordinate fields, Defs. 5.2–5.4).
+    span : (6, d) orthonormal basis of the linear span of the component.
+    equations : defining equations in the twist coordinates v1..v6 (V = Σ v_i X_i).
+    parametrization : readable parametrisation.
+    signs : None, or the allowed sign patterns of the drag-relevant twist coordinates
+        (a dict axis index → ±1/0 for each allowed pattern): with drag outside the input
+        span, a field may be decoupling while its reverse is not.
+    """
+
+    kind: str
+    dimension: int
+    name: str
+    span: Array
+    equations: tuple[str, ...]
+    parametrization: str
+    signs: tuple[dict[int, int], ...] | None = None
+    _cone: ConeComponent | None = field(default=None, repr=False, compare=False)
+    _to_twist: Array | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def one_sided(self) -> bool:
+        """True when some V is decoupling but −V is not (drag outside the inputs)."""
+        if self.signs is None:
+            return False
+        pats = {tuple(sorted(p.items())) for p in self.signs}
+        return any(tuple(sorted((k, -v) for k, v in p)) not in pats for p in pats)
+
+    def sample(self, rng: np.random.Generator) -> Array:
+        """A random unit twist (6,) of the component."""
+        assert self._cone is not None and self._to_twist is not None
+        for _ in range(2000):
+            v = self._to_twist @ self._cone.sample(rng)
+            if rng.random() < 0.5:
+                v = -v
+            if self.signs is None or _pattern_allowed(v, self.signs):
+                return v / np.linalg.norm(v)
+        raise RuntimeError(f"could not sample the component {self.name!r}")
+
+    def contains(self, twist: Array, tol: float = 1e-8) -> bool:
+        """Whether a twist lies on the component (relative tolerance)."""
+        assert self._cone is not None and self._to_twist is not None
+        v = np.asarray(twist, dtype=float)
+        nv = np.linalg.norm(v)
+        if nv == 0:
+            return True
+        h, *_ = np.linalg.lstsq(self._to_twist, v, rcond=None)
+        if np.linalg.norm(self._to_twist @ h - v) > tol * nv:
+            return False
+        if self.signs is not None and not _pattern_allowed(v, self.signs):
+            return False
+        return bool(self._cone.contains(h, tol=tol))
+
+    def to_json(self, rng: np.random.Generator | None = None, n_samples: int = 3
+                ) -> dict[str, Any]:
+        rng = rng or np.random.default_rng(0)
+        out: dict[str, Any] = {
+            "kind": self.kind,
+            "dimension": self.dimension,
+            "name": self.name,
+            "equations": list(self.equations),
+            "parametrization": self.parametrization,
+            "samples": [[float(x) for x in self.sample(rng)] for _ in range(n_samples)],
+        }
+        if self.signs is not None:
+            out["sign_patterns"] = [{AXIS_NAMES[k]: s for k, s in p.items()}
+                                    for p in self.signs]
+        return out
+
+
+def _pattern_allowed(v: Array, patterns: Sequence[dict[int, int]], tol: float = 1e-12) -> bool:
+    scale = max(1e-300, float(np.abs(v).max()))
+    for p in patterns:
+        if all((int(np.sign(v[k])) if abs(v[k]) > tol * scale else 0) == s
+               for k, s in p.items()):
+            return True
+    return False
+
+
+@dataclass(frozen=True)
+class DecouplingResult:
+    """The complete set of decoupling fields of one input set.
+
+    components : the components (see :class:`DecouplingComponent`).
+    exact : whether the classification was computed in exact arithmetic.
+    tolerance : the numeric tolerance used for rank and zero decisions.
+    drag_relevant : twist axes (0-based) whose drag is outside the input span; empty
+        for the seed's coordinate inputs (Theorem 5.3).
+    """
+
+    inputs: InputSet
+    metric: Array
+    drag: Array
+    linear_damping: Array
+    components: tuple[DecouplingComponent, ...]
+    exact: bool
+    tolerance: float
+    drag_relevant: tuple[int, ...]
+    notes: tuple[str, ...] = ()
+
+    @property
+    def every_field_decoupling(self) -> bool:
+        """True when every field of the input distribution is decoupling."""
+        m = self.inputs.rank
+        return any(c.kind == "linear" and c.dimension == m and c.signs is None
+                   for c in self.components)
+
+    def residual(self, twist: Any) -> dict[str, float]:
+        """Relative sizes of the three parts of the decoupling condition at V = twist:
+        ``input`` (G V ∉ W), ``quadratic`` (G∇_V V + D∘V∘|V| ∉ W) and ``linear``
+        (D_L V ∉ W)."""
+        v = np.asarray(twist, dtype=float)
+        if v.shape != (6,) or not np.all(np.isfinite(v)):
+            raise InputError(f"twist: expected 6 finite numbers, found {v!r}")
+        g = self.metric
+        gv = g @ v
+        scale = max(1e-300, float(np.linalg.norm(gv)))
+        quad = -coadjoint(v, gv) + self.drag * v * np.abs(v)
+        n = self.inputs.annihilator
+        return {
+            "input": float(np.linalg.norm(n.T @ gv) / scale),
+            "quadratic": float(np.linalg.norm(n.T @ quad)
+                               / max(1e-300, scale * float(np.linalg.norm(v)))),
+            "linear": float(np.linalg.norm(n.T @ (self.linear_damping @ v)) / scale),
+        }
+
+    def is_decoupling(self, twist: Any, tol: float = 1e-8) -> bool:
+        """Check the decoupling condition at a twist directly (independent of the
+        enumeration of components)."""
+        return all(x <= tol for x in self.residual(twist).values())
+
+    def spans(self) -> list[Array]:
+        """(6, d) spans of the components (for Proposition 4.1)."""
+        return [c.span for c in self.components]
+
+    def to_json(self, n_samples: int = 3) -> dict[str, Any]:
+        rng = np.random.default_rng(0)
+        return {
+            "inputs": self.inputs.label,
+            "rank": self.inputs.rank,
+            "exact": self.exact,
+            "tolerance": self.tolerance,
+            "every_field_decoupling": self.every_field_decoupling,
+            "drag_relevant_axes": [AXIS_NAMES[k] for k in self.drag_relevant],
+            "components": [c.to_json(rng, n_samples) for c in self.components],
+            "notes": list(self.notes),
+        }
+
+
+# ---------------------------------------------------------------------------
+# arithmetic backends: floats or exact sympy rationals, one algorithm
+# ---------------------------------------------------------------------------
+def _short_decimal(x: float, digits: int = 10) -> bool:
+    text = repr(float(x)).lower()
+    if "e" in text:
+        mant, exp = text.split("e")
+        if int(exp) < -digits:
+            return x == 0.0
+        text = mant
+    significant = text.replace("-", "").replace(".", "").lstrip("0")
+    return len(significant) <= digits
+
+
+def _exact_possible(*arrays: Array) -> bool:
+    try:
+        import sympy  # noqa: F401
+    except ImportError:
+        return False
+    return all(_short_decimal(x) for a in arrays for x in np.ravel(a))
+
+
+def _rational(a: Array) -> Any:
+    import sympy
+
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    return sympy.Matrix(a.shape[0], a.shape[1], [sympy.Rational(repr(float(x)))
+                                                 for x in a.ravel()])
+
+
+def _normalise_columns(d: Array) -> Array:
+    d = np.asarray(d, dtype=float)
+    scale = np.abs(d).max(axis=0)
+    scale[scale == 0] = 1.0
+    return d / scale
+
+
+class _Num:
+    """Floating-point linear algebra for the setup of the equations."""
+
+    exact = False
+
+    def __init__(self, tol: float) -> None:
+        self.tol = tol
+
+    def span_and_annihilator(self, d: Array) -> tuple[Array, Array]:
+        u, s, _ = np.linalg.svd(d, full_matrices=True)
+        r = int(np.sum(s > 1e-9 * max(1.0, s[0]))) if s.size else 0
+        return u[:, :r], u[:, r:]
+
+    def echelon(self, t: Array) -> tuple[Array, list[int]]:
+        """Basis y_i of span(t) with y_i[p_j] = δ_ij for pivot rows p."""
+        from scipy.linalg import qr
+
+        if t.shape[1] == 0:
+            return t, []
+        _, _, piv = qr(t.T, pivoting=True)
+        p = sorted(int(i) for i in piv[: t.shape[1]])
+        return t @ np.linalg.inv(t[p, :]), p
+
+    def null(self, c: Array) -> Array:
+        if c.size == 0 or np.abs(c).max() <= self.tol:
+            return np.eye(c.shape[1])
+        _, s, vt = np.linalg.svd(c)
+        r = int(np.sum(s > self.tol * max(1.0, s[0])))
+        return vt[r:].T
+
+    def to_float(self, a: Any) -> Array:
+        return np.asarray(a, dtype=float)
+
+
+class _Exact:
+    """Exact rational linear algebra (sympy) for the setup of the equations."""
+
+    exact = True
+
+    def span_and_annihilator(self, d: Any) -> tuple[Any, Any]:
+        import sympy
+
+        cols = d.columnspace()
+        span = sympy.Matrix.hstack(*cols) if cols else sympy.zeros(6, 0)
+        null = d.T.nullspace()
+        ann = sympy.Matrix.hstack(*null) if null else sympy.zeros(6, 0)
+        return span, ann
+
+    def echelon(self, t: Any) -> tuple[Any, list[int]]:
+        if t.shape[1] == 0:
+            return t, []
+        rref, pivots = t.T.rref()
+        basis = rref[: len(pivots), :].T
+        return basis, list(pivots)
+
+    def null(self, c: Any) -> Any:
+        import sympy
+
+        if c.shape[0] == 0 or c.is_zero_matrix:
+            return sympy.eye(c.shape[1])
+        ns = c.nullspace()
+        return sympy.Matrix.hstack(*ns) if ns else sympy.zeros(c.shape[1], 0)
+
+    def to_float(self, a: Any) -> Array:
+        return np.array(a.tolist(), dtype=float) if a.shape[1] else np.zeros((a.shape[0], 0))
+
+
+# ---------------------------------------------------------------------------
+def decoupling_fields(
+    vehicle: Vehicle | Array,
+    inputs: InputSet | Sequence[int] | Array,
+    *,
+    drag: Any = None,
+    linear_damping: Any = None,
+    exact: bool | str = "auto",
+    tol: float = 1e-9,
+) -> DecouplingResult:
+    """The complete set of decoupling vector fields of an input set.
+
+    Parameters
+    ----------
+    vehicle : a Vehicle (its metric, zero-speed quadratic drag and linear damping are
+        used) or a (6, 6) metric G (then no damping unless given).
+    inputs : an InputSet, a list of 1-based body axes (the seed's coordinate inputs,
+        e.g. [3, 4, 5]) or a (6, m) array of wrench directions.
+    drag : (6,) quadratic drag coefficients D_i, overriding the vehicle's.
+    linear_damping : (6, 6) D_L, overriding the vehicle's.
+    exact : True (sympy, rational arithmetic: the data's decimal values are taken as
+        exact), False (floating point with tolerance ``tol``) or "auto" (exact when sympy
+        is installed and every number is a short decimal, as in the presets'
+        coordinate cases).
+    tol : numeric tolerance (relative) for rank and zero decisions.
+
+    Returns
+    -------
+    DecouplingResult
+    """
+    if isinstance(vehicle, Vehicle):
+        metric = np.array(vehicle.metric, dtype=float)
+        d_q = (np.array(vehicle.quadratic_damping.at_zero_speed(), dtype=float)
+               if drag is None else np.asarray(drag, dtype=float))
+        d_l = (np.array(vehicle.linear_damping, dtype=float) if linear_damping is None
+               else np.asarray(linear_damping, dtype=float))
+    else:
+        metric = np.asarray(vehicle, dtype=float)
+        if metric.shape != (6, 6) or not np.all(np.isfinite(metric)):
+            raise InputError(f"metric: expected a finite (6, 6) matrix, found {metric.shape}")
+        if not np.allclose(metric, metric.T) or np.linalg.eigvalsh(metric)[0] <= 0:
+            raise InputError("metric: expected a symmetric positive-definite matrix, "
+                             "found one that is not")
+        d_q = np.zeros(6) if drag is None else np.asarray(drag, dtype=float)
+        d_l = np.zeros((6, 6)) if linear_damping is None else np.asarray(linear_damping,
+                                                                          dtype=float)
+    if isinstance(inputs, InputSet):
+        iset = inputs
+    elif isinstance(inputs, np.ndarray) and inputs.ndim == 2:
+        iset = input_set(directions=inputs)
+    else:
+        iset = input_set(axes=list(inputs))  # type: ignore[arg-type]
+    if d_q.shape != (6,) or np.any(d_q < 0):
+        raise InputError(f"drag: expected 6 non-negative numbers, found {d_q}")
+    directions = _normalise_columns(iset.directions)
+    use_exact = (_exact_possible(metric, d_q, d_l, directions) if exact == "auto"
+                 else bool(exact))
+    notes: list[str] = []
+    if use_exact:
+        comps, relevant = _classify(_Exact(), metric, d_q, d_l, directions, tol,
+                                    rational=True)
+    else:
+        comps, relevant = _classify(_Num(tol), metric, d_q, d_l, directions, tol,
+                                    rational=False)
+    if relevant:
+        notes.append("drag acts outside the input span on "
+                      + ", ".join(AXIS_NAMES[k] for k in relevant)
+                      + ": components carry sign restrictions (a field may be decoupling "
+                        "while its reverse is not)")
+    return DecouplingResult(iset, metric, d_q, d_l, tuple(comps), use_exact, tol,
+                            tuple(relevant), tuple(notes))
+
+
+def _classify(la: Any, metric: Array, d_q: Array, d_l: Array, directions: Array, tol: float,
+              *, rational: bool) -> tuple[list[DecouplingComponent], list[int]]:
+    if rational:
+        g, dq, dl, dirs = (_rational(metric), _rational(d_q[None, :]), _rational(d_l),
+                           _rational(directions))
+        dq_list = list(dq)
+        g_inv = g.inv()
+    else:
+        g, dl, dirs = metric, d_l, directions
+        dq_list = list(d_q)
+        g_inv = np.linalg.inv(metric)
+    w_span, ann = la.span_and_annihilator(dirs)
+    t = g_inv @ w_span if not rational else g_inv * w_span
+    y, _pivots = la.echelon(t)
+    ann_f = la.to_float(ann)
+    # linear damping must map the fields into W: restrict to that subspace
+    c = ann.T * dl * y if rational else ann.T @ dl @ y
+    k = la.null(c)
+    yk = y * k if rational else y @ k
+    yk_f = la.to_float(yk)
+    m = yk_f.shape[1]
+    if m == 0:
+        return [], []
+    n_dirs = ann.shape[1]
+    # bilinear forms of the ideal-fluid part: B_k(u, v) = n_k · ½ G⟨u : v⟩
+    cols = [yk[:, a] for a in range(m)]
+    base_forms = []
+    for kk in range(n_dirs):
+        nk = ann[:, kk]
+        a_k = _form_matrix(g, nk, cols, rational)
+        base_forms.append(a_k)
+    relevant = [j for j in range(6)
+                if float(d_q[j]) != 0.0 and np.abs(ann_f[j, :]).max() > tol
+                and np.abs(yk_f[j, :]).max() > tol]
+    if not relevant:
+        cones = real_cone_components(base_forms, exact=rational, tol=tol, m=m)
+        return [_component(cone, yk_f, yk if rational else None, None, m) for cone in cones], []
+    # drag outside the input span: one system per sign pattern of the relevant axes
+    pieces: dict[Any, tuple[ConeComponent, Any, list[dict[int, int]]]] = {}
+    for pattern in itertools.product((-1, 0, 1), repeat=len(relevant)):
+        zero_rows = [j for j, s in zip(relevant, pattern, strict=True) if s == 0]
+        if zero_rows:
+            z = (yk[zero_rows, :] if rational else yk[zero_rows, :])
+            kz = la.null(z)
+        else:
+            kz = None
+        sub = yk if kz is None else (yk * kz if rational else yk @ kz)
+        sub_f = la.to_float(sub)
+        if sub_f.shape[1] == 0:
+            continue
+        forms = []
+        for kk in range(n_dirs):
+            nk = ann[:, kk]
+            a_k = base_forms[kk] if kz is None else (kz.T * base_forms[kk] * kz if rational
+                                                     else kz.T @ base_forms[kk] @ kz)
+            dd = [nk[j] * dq_list[j] * s for j, s in zip(relevant, pattern, strict=True)
+                  if s != 0]
+            rows = [j for j, s in zip(relevant, pattern, strict=True) if s != 0]
+            if rows:
+                extra = _diag_form(sub, rows, dd, rational)
+                a_k = a_k + extra
+            forms.append(a_k)
+        cones = real_cone_components(forms, exact=rational, tol=tol, m=sub_f.shape[1])
+        pat = dict(zip(relevant, pattern, strict=True))
+        for cone in cones:
+            comp_tw = sub_f @ cone.basis
+            if not _orthant_reachable(cone, sub_f, pat):
+                continue
+            key = _span_key(comp_tw, cone, sub_f)
+            if key in pieces:
+                pieces[key][2].append(pat)
+            else:
+                pieces[key] = (cone, sub, [pat])
+    out = []
+    for cone, sub, pats in pieces.values():
+        sub_f = la.to_float(sub)
+        out.append(_component(cone, sub_f, sub if rational else None, pats, m))
+    return out, relevant
+
+
+def _form_matrix(g: Any, nk: Any, cols: list[Any], rational: bool) -> Any:
+    """Symmetric matrix of the quadratic form h ↦ n_k · G∇_V V, V = Σ h_a y_a."""
+    m = len(cols)
+    if rational:
+        import sympy
+
+        a = sympy.zeros(m, m)
+        for i in range(m):
+            for j in range(i, m):
+                val = -(nk.T * (coadjoint(cols[i], g * cols[j])
+                                + coadjoint(cols[j], g * cols[i])))[0] / 2
+                a[i, j] = a[j, i] = val
+        return a
+    a = np.empty((m, m))
+    for i in range(m):
+        for j in range(i, m):
+            a[i, j] = a[j, i] = -0.5 * nk @ (coadjoint(cols[i], g @ cols[j])
+                                             + coadjoint(cols[j], g @ cols[i]))
+    return a
+
+
+def _diag_form(sub: Any, rows: list[int], coeffs: list[Any], rational: bool) -> Any:
+    """Σ_j c_j v_j² on V = sub · z as a symmetric matrix in z."""
+    if rational:
+        import sympy
+
+        out = sympy.zeros(sub.shape[1], sub.shape[1])
+        for j, cj in zip(rows, coeffs, strict=True):
+            r = sub[j, :]
+            out += cj * (r.T * r)
+        return out
+    out = np.zeros((sub.shape[1], sub.shape[1]))
+    for j, cj in zip(rows, coeffs, strict=True):
+        r = sub[j, :]
+        out += float(cj) * np.outer(r, r)
+    return out
+
+
+def _orthant_reachable(cone: ConeComponent, sub_f: Array, pattern: dict[int, int]) -> bool:
+    """Whether the cone has points with the required strict signs (LP for subspaces,
+    sampling for curved components)."""
+    strict = {j: s for j, s in pattern.items() if s != 0}
+    if not strict:
+        return True
+    tw = sub_f @ cone.basis
+    if cone.kind == "linear":
+        from scipy.optimize import linprog
+
+        rows = list(strict)
+        a_ub = -np.array([strict[j] * tw[j, :] for j in rows])
+        res = linprog(np.zeros(tw.shape[1]), A_ub=a_ub, b_ub=-np.ones(len(rows)),
+                      bounds=[(None, None)] * tw.shape[1], method="highs")
+        return bool(res.status == 0)
+    rng = np.random.default_rng(7)
+    for _ in range(400):
+        v = sub_f @ cone.sample(rng)
+        for sign in (1.0, -1.0):
+            if all(np.sign(sign * v[j]) == s for j, s in strict.items()):
+                return True
+    return False
+
+
+def _span_key(comp_tw: Array, cone: ConeComponent, sub_f: Array) -> Any:
+    q, _ = np.linalg.qr(comp_tw) if comp_tw.shape[1] else (comp_tw, None)
+    proj = np.round(q @ q.T, 8) if comp_tw.shape[1] else np.zeros((6, 6))
+    forms = tuple(np.round(f / max(1e-300, np.abs(f).max()), 8).tobytes() for f in cone.forms)
+    return (cone.kind, proj.tobytes(), forms)
+
+
+def _component(cone: ConeComponent, sub_f: Array, sub_exact: Any,
+               patterns: list[dict[int, int]] | None, m_total: int) -> DecouplingComponent:
+    tw = sub_f @ cone.basis
+    q, _ = np.linalg.qr(tw)
+    span = q[:, : tw.shape[1]]
+    eqs, param = _readable(cone, sub_f, sub_exact)
+    name = _name(cone, tw, m_total)
+    return DecouplingComponent(
+        kind=cone.kind, dimension=cone.dimension, name=name, span=span,
+        equations=tuple(eqs), parametrization=param,
+        signs=None if patterns is None else tuple(patterns), _cone=cone, _to_twist=sub_f)
+
+
+def _support(tw: Array) -> list[int]:
+    return [i for i in range(6) if np.abs(tw[i, :]).max() > 1e-10]
+
+
+def _name(cone: ConeComponent, tw: Array, m_total: int) -> str:
+    supp = _support(tw)
+    coordinate_aligned = np.linalg.matrix_rank(tw[supp, :]) == len(supp) == tw.shape[1]
+    fields = "{" + ", ".join(_SEED_NAMES[i] for i in supp) + "}"
+    if cone.kind == "linear":
+        if tw.shape[1] == m_total and m_total > 1:
+            prefix = "every field of the input distribution"
+            return prefix + (f" {fields}" if coordinate_aligned else "")
+        if coordinate_aligned:
+            if len(supp) == 1:
+                return f"pure {AXIS_NAMES[supp[0]]} ({_SEED_NAMES[supp[0]]})"
+            if len(supp) == 2 and supp[1] == supp[0] + 3:
+                return f"axial {AXIS_NAMES[supp[0]]} + {AXIS_NAMES[supp[1]]} {fields}"
+            if len(supp) == 3 and sorted(i % 3 for i in supp) == [0, 1, 2]:
+                return f"coordinate {fields}"
+            return f"span {fields}"
+        return f"linear subspace of dimension {tw.shape[1]} in {fields}"
+    if cone.kind == "quadric":
+        return f"quadric cone of dimension {cone.dimension} in {fields}"
+    return f"intersection of quadrics, dimension {cone.dimension}, in {fields}"
+
+
+def _readable(cone: ConeComponent, sub_f: Array, sub_exact: Any) -> tuple[list[str], str]:
+    """Equations and parametrisation in the twist coordinates v1..v6."""
+    if sub_exact is not None and cone.basis_exact is not None:
+        return _readable_exact(cone, sub_exact)
+    tw = sub_f @ cone.basis
+    eqs = []
+    # linear part: the annihilator of the span in twist space, in echelon form
+    u, s, vt = np.linalg.svd(tw.T)
+    r = int(np.sum(s > 1e-10 * max(1.0, s[0]))) if s.size else 0
+    ann = vt[r:]
+    if ann.size:
+        from scipy.linalg import qr
+
+        _, _, piv = qr(ann, pivoting=True)
+        p = sorted(int(i) for i in piv[: ann.shape[0]])
+        ech = np.linalg.solve(ann[:, p], ann)
+        for row in ech:
+            eqs.append(_linear_text(row) + " = 0")
+    # quadratic part, in pivot twist coordinates of the span
+    if cone.forms:
+        from scipy.linalg import qr
+
+        _, _, piv = qr(tw.T, pivoting=True)
+        q = sorted(int(i) for i in piv[: tw.shape[1]])
+        minv = np.linalg.inv(tw[q, :])
+        for f in cone.forms:
+            fq = minv.T @ f @ minv
+            fq = fq / np.abs(fq).max()
+            eqs.append(_quadratic_text(fq, [TWIST_NAMES[i] for i in q]) + " = 0")
+    params = "V = " + " + ".join(
+        f"{chr(97 + k)}·({', '.join(f'{x:.4g}' for x in tw[:, k] / np.abs(tw[:, k]).max())})"
+        for k in range(tw.shape[1]))
+    if cone.forms:
+        params += " with the quadratic equation(s) above"
+    return eqs, params
+
+
+def _readable_exact(cone: ConeComponent, sub_exact: Any) -> tuple[list[str], str]:
+    import sympy
+
+    v = sympy.symbols(" ".join(TWIST_NAMES))
+    tw = sub_exact * cone.basis_exact
+    eqs = []
+    ann = tw.T.nullspace()
+    if ann:
+        a = sympy.Matrix.hstack(*ann).T.rref()[0]
+        for row in range(a.rows):
+            if any(x != 0 for x in a[row, :]):
+                expr = sum(a[row, i] * v[i] for i in range(6))
+                eqs.append(f"{sympy.sstr(sympy.expand(expr))} = 0")
+    if cone.forms_exact:
+        _, pivots = tw.T.rref()
+        q = list(pivots)
+        minv = tw[q, :].inv()
+        y = sympy.Matrix([v[i] for i in q])
+        for f in cone.forms_exact:
+            expr = sympy.expand((y.T * minv.T * f * minv * y)[0])
+            expr = sympy.factor_terms(expr)
+            eqs.append(f"{sympy.sstr(_primitive(expr))} = 0")
+    params = "V = " + " + ".join(
+        f"{chr(97 + k)}·({', '.join(sympy.sstr(x) for x in tw[:, k])})" for k in range(tw.cols))
+    if cone.forms_exact:
+        params += " with the quadratic equation(s) above"
+    return eqs, params
+
+
+def _primitive(expr: Any) -> Any:
+    import sympy
+
+    try:
+        poly = sympy.Poly(expr)
+        _, prim = poly.primitive()
+        return prim.as_expr()
+    except sympy.PolynomialError:
+        return expr
+
+
+def _linear_text(row: Array) -> str:
+    terms = []
+    for i, c in enumerate(row):
+        if abs(c) > 1e-10:
+            terms.append(f"{c:+.6g}*{TWIST_NAMES[i]}")
+    text = " ".join(terms).lstrip("+")
+    return text.replace("1*", "") if text.startswith("1*") else text
+
+
+def _quadratic_text(f: Array, names: list[str]) -> str:
+    terms = []
+    d = f.shape[0]
+    for i in range(d):
+        for j in range(i, d):
+            c = f[i, i] if i == j else 2 * f[i, j]
+            if abs(c) > 1e-9:
+                mon = f"{names[i]}^2" if i == j else f"{names[i]}*{names[j]}"
+                terms.append(f"{c:+.6g}*{mon}")
+    return " ".join(terms).lstrip("+") or "0"
