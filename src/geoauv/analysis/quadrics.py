@@ -401,6 +401,131 @@ def _num_zero_subspaces(M: Any, tol: float) -> list[FloatArray]:
     return subs
 
 
+def _distinct_rows(B: FloatArray) -> list[FloatArray]:
+    """Unit rows of B, without zero rows and repeats up to sign."""
+    out: list[FloatArray] = []
+    for row in B:
+        nrm = float(np.linalg.norm(row))
+        if nrm < 1e-9:
+            continue
+        n = row / nrm
+        if not any(abs(float(n @ u)) > 1 - 1e-9 for u in out):
+            out.append(n)
+    return out
+
+
+def _monomials(d: int, deg: int) -> list[tuple[int, ...]]:
+    out = []
+    for combo in itertools.combinations_with_replacement(range(d), deg):
+        e = [0] * d
+        for v in combo:
+            e[v] += 1
+        out.append(tuple(e))
+    return out
+
+
+def _macaulay_saturation(
+    forms: Sequence[FloatArray], tol: float
+) -> tuple[list[FloatArray], list[FloatArray]]:
+    """Linear forms and quadrics q with z_last^k q ∈ I = (forms) for some small k.
+
+    Numerical: I_D is the row space of the Macaulay matrix (forms × monomials of
+    degree D − 2), its rank decided relative to the largest singular value; the q
+    are the null space of (1 − P_{I_D}) · (multiplication by z_last^k).  Only clear
+    rank gaps are accepted (see lo, hi below), so noise never creates equations.
+    """
+    d = forms[0].shape[0]
+    v = d - 1
+    dmax = 6 if d <= 4 else (5 if d <= 6 else 4)
+    # singular values ≤ lo are zero, > hi nonzero; anything between aborts the step
+    lo, hi = 1e-2 * tol, 1e4 * tol
+    polys = []
+    for F in forms:
+        terms = {}
+        for i, j in _vec_index(d):
+            c = F[i, j] if i == j else 2.0 * F[i, j]
+            if abs(c) > 0:
+                e = [0] * d
+                e[i] += 1
+                e[j] += 1
+                terms[tuple(e)] = float(c)
+        polys.append(terms)
+    found: dict[int, list[FloatArray]] = {1: [], 2: []}
+    for D in range(3, dmax + 1):
+        cols = _monomials(d, D)
+        col = {e: i for i, e in enumerate(cols)}
+        rows = []
+        for u in _monomials(d, D - 2):
+            for terms in polys:
+                r = np.zeros(len(cols))
+                for e, c in terms.items():
+                    r[col[tuple(a + b for a, b in zip(u, e, strict=True))]] = c
+                rows.append(r)
+        M = np.array(rows)
+        _, s, vh = np.linalg.svd(M, full_matrices=False)
+        if np.any((s > lo * s[0]) & (s <= hi * s[0])):
+            break  # no clear numerical rank: stop (coarser, never wrong)
+        VI = vh[s > hi * s[0]]
+        for e_deg in (1, 2):
+            k = D - e_deg
+            if k < 1:
+                continue
+            small = _monomials(d, e_deg)
+            Phi = np.zeros((len(cols), len(small)))
+            for i, w in enumerate(small):
+                ww = list(w)
+                ww[v] += k
+                Phi[col[tuple(ww)], i] = 1.0
+            N = Phi - VI.T @ (VI @ Phi)
+            _, sn, vhn = np.linalg.svd(N)
+            if np.any((sn > lo) & (sn <= hi)):
+                continue  # ambiguous: do not guess
+            null = vhn[int(np.sum(sn > hi)):]
+            found[e_deg] += list(null)
+    lin = [np.asarray(a, dtype=float) for a in _orth_span(found[1])]
+    quad = []
+    small2 = _monomials(d, 2)
+    for c in _orth_span(found[2]):
+        Q = np.zeros((d, d))
+        for coef, e in zip(c, small2, strict=True):
+            i, j = [t for t in range(d) for _ in range(e[t])]
+            if i == j:
+                Q[i, i] = coef
+            else:
+                Q[i, j] = Q[j, i] = coef / 2
+        quad.append(Q / np.linalg.norm(Q))
+    return lin, quad
+
+
+def _orth_span(vecs: Sequence[FloatArray]) -> list[FloatArray]:
+    if not vecs:
+        return []
+    _, s, vh = np.linalg.svd(np.array(vecs), full_matrices=False)
+    return list(vh[s > 1e-6])
+
+
+def _saturation_branches(be: Any, K: Any, d: int, hyper: Any, forms: Sequence[Any],
+                         lin: list[Any], quad: list[Any]) -> Any:
+    """Branches {l = 0} and V(I : l^∞) restricted to degree ≤ 2, if that is progress."""
+    if lin:
+        if be.exact:
+            S = _x_nullspace(K, lin, d)
+        else:
+            S = _orth_null(np.array(lin), 1e-9)
+    elif quad and len(be.independent(K, list(forms) + quad)) > len(forms):
+        S = be.identity(K, d)
+    else:
+        return None
+    if be.exact:
+        SH = _x_nullspace(K, hyper, d)
+    else:
+        SH = _orth_null(np.asarray(hyper, dtype=float), 1e-12)
+    branches = [] if SH is None else [(SH, list(forms))]
+    if S is not None:
+        branches.append((S, list(forms) + quad))
+    return branches
+
+
 # ----------------------------------------------------------------------------------
 # backends
 # ----------------------------------------------------------------------------------
@@ -520,58 +645,27 @@ class _Numeric:
         return None
 
     def groebner_split(self, K: Any, B: Any, forms: Sequence[Any]) -> Any:
-        """Numerical analogue of saturation by a coordinate h_j (restricted to L).
+        """Saturation by an original coordinate h_j (restricted to L), numerically.
 
-        Real points of the variety are sampled; when some of them lie on the
-        hyperplane H = {h_j = 0}, the quadrics through the samples off H are found
-        by interpolation (null space of the Veronese matrix).  If they enlarge the
-        ideal and fresh samples off H satisfy them, the branch splits into
-        V ∩ H and V(forms + new quadrics) ⊇ closure(V \\ H).
+        With z coordinates in which z_last = h_j, the quadrics and linear forms q with
+        z_last^k q ∈ I (degree-(k + deg q) part of I from a Macaulay matrix, ranks by
+        SVD) belong to I : h_j^∞.  If they enlarge the ideal, the branch splits into
+        {h_j = 0} and V(I + new) ⊇ closure(V \\ {h_j = 0}).  Any q found is a correct
+        member of the saturation, so a low cap on k only makes the split coarser.
         """
         d = B.shape[1]
-        if d < 3:
+        if d < 2:
             return None
-        nq = d * (d + 1) // 2
-        rng = np.random.default_rng(_SEED + 11 * d + len(forms))
-        unit = [F / np.linalg.norm(F) for F in forms]
-        pts = _variety_points(unit, rng, want=2 * nq + 10, starts=6 * nq + 30)
-        if len(pts) < nq + 5:
-            return None
-        P = np.array(pts)
-        iu = np.triu_indices(d)
-        normals: list[FloatArray] = []
-        for j in range(B.shape[0]):
-            nrm = float(np.linalg.norm(B[j]))
-            if nrm < 1e-9:
-                continue
-            n = B[j] / nrm
-            if any(abs(float(n @ u)) > 1 - 1e-9 for u in normals):
-                continue
-            normals.append(n)
-        for n in normals:
-            off = P[np.abs(P @ n) > 1e-6]
-            if len(off) == len(P) or len(off) < nq + 5:
-                continue
-            E = off[:, iu[0]] * off[:, iu[1]]
-            _, s, vh = np.linalg.svd(E)
-            rank = int(np.sum(s > 1e-8 * s[0]))
-            new = []
-            for c in vh[rank:]:
-                Q = np.zeros((d, d))
-                Q[iu] = c
-                Q = (Q + Q.T) / 2  # the matrix of sum_{i<=j} c_ij y_i y_j
-                new.append(Q / np.linalg.norm(Q))
-            if len(self.independent(K, list(unit) + new)) <= len(unit):
-                continue
-            fresh = _variety_points(unit, rng, want=nq + 10, starts=4 * nq + 20)
-            good = all(
-                abs(float(y @ Q @ y)) <= 1e-8
-                for y in fresh if abs(float(y @ n)) > 1e-6 for Q in new
-            )
-            if not good:
-                continue
-            S = _orth_null(n[None, :], 1e-12)
-            return [(S, list(forms)), (np.eye(d), list(forms) + new)]
+        for n in _distinct_rows(B):
+            C = _orth_null(n[None, :], 1e-12)
+            R = n[:, None] if C is None else np.hstack([C, n[:, None]])
+            Fz = [R.T @ F @ R for F in forms]
+            lin, quad = _macaulay_saturation(Fz, self.tol)
+            lin = [R @ a for a in lin]
+            quad = [R @ Q @ R.T for Q in quad]
+            split = _saturation_branches(self, K, d, n[None, :], forms, lin, quad)
+            if split is not None:
+                return split
         return None
 
     # --- output --------------------------------------------------------------
@@ -911,52 +1005,52 @@ class _Exact:
         if len(pure) == d:
             return "empty"  # the ideal contains a power of every variable
         half = K.one / K.convert(2)
-        for i in reversed(range(d)):
-            G = G0 if i == d - 1 else self._groebner(K, forms, i)
+        seen: set[Any] = set()
+        for row in B:  # saturate by each original coordinate h_j restricted to L
+            p = next((i for i, a in enumerate(row) if a), None)
+            if p is None:
+                continue
+            inv = K.one / row[p]
+            key = tuple(self.ekey(K, a * inv) for a in row)
+            if key in seen:
+                continue
+            seen.add(key)
+            # z = T y with z_last = h_j; y = T^{-1} z
+            T = [e for i, e in enumerate(_x_eye(K, d)) if i != p] + [list(row)]
+            Ti = _x_inv(K, T)
+            Fz = [_x_restrict(K, F, Ti) for F in forms]
+            G = G0 if T == _x_eye(K, d) else self._groebner(K, Fz, d - 1)
             lin: list[list[Any]] = []
             quad: list[list[list[Any]]] = []
-            divided = False
+            last = d - 1
             for g in G:
                 terms = g["terms"]
-                k = min(mon[i] for mon in terms)
+                k = min(mon[last] for mon in terms)
                 if k == 0:
                     continue
-                divided = True
                 deg = sum(next(iter(terms))) - k
-                if deg > 2:
-                    continue
                 if deg == 1:
-                    row = [K.zero] * d
+                    a = [K.zero] * d
                     for mon, c in terms.items():
                         e = list(mon)
-                        e[i] -= k
-                        row[e.index(1)] = c
-                    lin.append(row)
-                else:
-                    F = [[K.zero] * d for _ in range(d)]
+                        e[last] -= k
+                        a[e.index(1)] = c
+                    lin.append(_x_mul(K, [a], T)[0])
+                elif deg == 2:
+                    Q = [[K.zero] * d for _ in range(d)]
                     for mon, c in terms.items():
                         e = list(mon)
-                        e[i] -= k
-                        idx = [j for j in range(d) for _ in range(e[j])]
-                        a, b = idx
-                        if a == b:
-                            F[a][a] = c
+                        e[last] -= k
+                        i, j = [v for v in range(d) for _ in range(e[v])]
+                        if i == j:
+                            Q[i][i] = c
                         else:
-                            F[a][b] = c * half
-                            F[b][a] = c * half
-                    quad.append(F)
-            if not divided:
-                continue
-            if lin:
-                S = _x_nullspace(K, lin, d)
-            elif quad and len(self.independent(K, list(forms) + quad)) > len(forms):
-                S = _x_eye(K, d)
-            else:
-                continue
-            branches = [(self.coord_subspace(K, d, i), list(forms))]
-            if S is not None:
-                branches.append((S, list(forms) + quad))
-            return branches
+                            Q[i][j] = c * half
+                            Q[j][i] = c * half
+                    quad.append(_x_restrict(K, Q, T))
+            split = _saturation_branches(self, K, d, [list(row)], forms, lin, quad)
+            if split is not None:
+                return split
         return None
 
     # --- output --------------------------------------------------------------
@@ -1618,6 +1712,45 @@ def real_cone_components(
 # ----------------------------------------------------------------------------------
 
 
+def _system_residual(mats: Sequence[FloatArray], h: FloatArray) -> float:
+    h = h / np.linalg.norm(h)
+    return max((abs(float(h @ A @ h)) for A in mats), default=0.0)
+
+
+def _covered(h: FloatArray, components: Sequence[ConeComponent], mats: Sequence[FloatArray],
+             cover_tol: float, flat_tol: float) -> bool:
+    """h lies on a component, or a path of numerical solutions joins it to one.
+
+    Near a non-reduced component (e.g. a multiple line) the residual grows like a
+    high power of the distance, so converged solutions can sit 1e-4 away from the
+    set.  The path test repeatedly moves halfway towards the nearest point p of a
+    component and re-solves; it reaches p only when the solutions near h are
+    connected to the component, never when h lies on a separate piece of Z.
+    """
+    res = [c.residual(h) for c in components]
+    if any(r <= cover_tol for r in res):
+        return True
+    for c, r in sorted(zip(components, res, strict=True), key=lambda cr: cr[1]):
+        if r > 1e-2:
+            break
+        x = h
+        for _ in range(60):
+            z = c._q.T @ x
+            if c.kind != "linear":
+                z, zres = _solve_on_sphere(c._qforms, z / np.linalg.norm(z))
+                if zres > 1e-11:
+                    break
+            p = c._q @ z
+            p = p / np.linalg.norm(p)
+            target = (x + p) / 2
+            x, xres = _solve_on_sphere(mats, target / np.linalg.norm(target))
+            if xres > flat_tol:
+                break
+            if c.residual(x) <= cover_tol:
+                return True
+    return False
+
+
 @dataclass(frozen=True)
 class VerificationReport:
     """Outcome of :func:`verify_components`.
@@ -1651,7 +1784,7 @@ def verify_components(
     m: int | None = None,
     n_samples: int = 10,
     solution_tol: float = 1e-12,
-    cover_tol: float = 1e-4,
+    cover_tol: float = 1e-6,
     sample_tol: float = 1e-8,
 ) -> VerificationReport:
     """Check a decomposition by a route that does not use it.
@@ -1659,7 +1792,10 @@ def verify_components(
     Real solutions are found by minimising Σ_k (hᵀ A_k h)² + (|h|² − 1)² with
     Levenberg–Marquardt from ``n_starts`` random unit starts; points whose relative
     residual is ≤ ``solution_tol`` count as solutions and must lie on some component
-    (``component.residual(h) ≤ cover_tol``).  Then ``n_samples`` samples of every
+    (``component.residual(h) ≤ cover_tol``, or joined to a nearby point of a
+    component by a segment on which every relative residual stays ≤ 100 ×
+    ``solution_tol``: near a non-reduced component, e.g. a multiple line, a residual
+    of 1e-14 still allows solutions at distance 1e-4).  Then ``n_samples`` samples of every
     component must satisfy every equation (relative residual ≤ ``sample_tol``).
 
     forms : the r symmetric (m, m) matrices (sympy or numpy), as for
@@ -1686,7 +1822,7 @@ def verify_components(
         if res > solution_tol:
             continue
         n_sol += 1
-        if not any(c.residual(h) <= cover_tol for c in components):
+        if not _covered(h, components, mats, cover_tol, 100.0 * solution_tol):
             uncovered.append(h)
     worst = 0.0
     bad = 0

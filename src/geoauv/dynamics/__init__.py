@@ -1,8 +1,8 @@
 """The one dynamics model (seed chapter 2) used by planner, allocator and simulator."""
 
+from ..geometry.se3 import coadjoint
 from .equations import (
     body_acceleration,
-    coadjoint,
     damping_wrench,
     inverse_dynamics,
     kinetic_energy,

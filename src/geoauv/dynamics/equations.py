@@ -31,6 +31,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import as_array
+from ..geometry.se3 import coadjoint
+from ..geometry.so3 import cross3
 from ..vehicle.model import Vehicle
 from .parameters import ModelParameters
 
@@ -62,18 +64,12 @@ def parameters_of(model: Vehicle | ModelParameters) -> ModelParameters:
 
 
 def _mv(matrix: Array, vector: Array) -> Array:
-    """Batched matrix–vector product (…, a, b) @ (…, b) → (…, a)."""
+    """Batched matrix–vector product (…, a, b) @ (…, b) → (…, a).
+
+    A shared (unbatched) matrix takes the fast ``vector @ matrixᵀ`` route."""
+    if matrix.ndim == 2:
+        return vector @ matrix.T
     return np.einsum("...ij,...j->...i", matrix, vector)
-
-
-def coadjoint(twist: Array, momentum: Array) -> Array:
-    """ad_ξᵀ μ = (P × Ω, P × ν + Π × Ω) for μ = (P, Π) (seed Eqs. 2.41–2.42).
-
-    twist : (…, 6) body (ν, Ω).  momentum : (…, 6) body (P, Π).  Returns (…, 6).
-    """
-    nu, om = twist[..., :3], twist[..., 3:]
-    p, pi = momentum[..., :3], momentum[..., 3:]
-    return np.concatenate([np.cross(p, om), np.cross(p, nu) + np.cross(pi, om)], axis=-1)
 
 
 def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
@@ -87,7 +83,7 @@ def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
     w = np.asarray(params.weight)[..., None]
     b = np.asarray(params.buoyancy)[..., None]
     force = (w - b) * down
-    moment = np.cross(params.cg, w * down) - np.cross(params.cb, b * down)
+    moment = cross3(params.cg, w * down) - cross3(params.cb, b * down)
     return np.concatenate([force, moment], axis=-1)
 
 
@@ -125,7 +121,7 @@ def _rhs_without_inertia(
     if params.has_current:
         nu_c = twist[..., :3] - rel[..., :3]
         transport = np.concatenate(
-            [np.cross(twist[..., 3:], nu_c), np.zeros(twist.shape[:-1] + (3,))], axis=-1)
+            [cross3(twist[..., 3:], nu_c), np.zeros(twist.shape[:-1] + (3,))], axis=-1)
         out = out - _mv(params.added_mass, transport)
     out = out - damping_wrench(params, rel, drag_coefficients)
     return out + restoring_wrench(params, rotation)
@@ -204,5 +200,5 @@ def spatial_momentum(vehicle: Vehicle | ModelParameters, rotation: Any, position
     position = np.asarray(position, dtype=float)
     mu = _mv(params.metric, np.asarray(twist, dtype=float))
     p = _mv(rotation, mu[..., :3])
-    pi = _mv(rotation, mu[..., 3:]) + np.cross(position, p)
+    pi = _mv(rotation, mu[..., 3:]) + cross3(position, p)
     return np.concatenate([p, pi], axis=-1)

@@ -67,7 +67,10 @@ class ModelParameters:
 
     @property
     def has_current(self) -> bool:
-        return bool(np.any(self.current != 0.0))
+        return self._has_current
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_has_current", bool(np.any(self.current != 0.0)))
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle, current: Sequence[float] | Array | None = None
@@ -109,34 +112,57 @@ class ModelParameters:
         return replace(self, quadratic=np.asarray(coefficients, dtype=float), drag_tables={})
 
     def batched(self, n: int) -> ModelParameters:
-        """The same model repeated n times along a new leading axis."""
+        """The same model repeated n times along a new leading axis.
+
+        Only the scalar fields get the batch axis; vectors and matrices stay shared
+        (broadcast), which keeps the batch dynamics on fast unbatched matrix products.
+        Use :meth:`with_batched` to give a field per-member values.
+        """
         if self.batch_shape:
             raise ValueError("parameters are already batched")
+        return replace(self, weight=np.full(n, float(self.weight)),
+                       buoyancy=np.full(n, float(self.buoyancy)))
 
-        def rep(a: Array) -> Array:
-            return np.broadcast_to(a, (n,) + a.shape).copy()
+    def with_batched(self, **fields: Any) -> ModelParameters:
+        """A copy with some fields replaced by per-member arrays (leading axis N).
 
-        changes: dict[str, Any] = {name: rep(getattr(self, name)) for name in _ARRAY_FIELDS}
-        return replace(self, **changes)
+        Replacing ``rigid_metric`` or ``added_mass`` recomputes ``metric_inv``.
+        """
+        out = replace(self, **{k: np.asarray(v, dtype=float) for k, v in fields.items()})
+        if "rigid_metric" in fields or "added_mass" in fields:
+            out = replace(out, metric_inv=np.linalg.inv(out.rigid_metric + out.added_mass))
+        return out
+
+    def is_shared(self, name: str) -> bool:
+        """Whether a field has no batch axis (one value for every member)."""
+        return np.ndim(getattr(self, name)) == _FIELD_NDIM[name]
 
     @staticmethod
     def stack(items: Sequence[ModelParameters]) -> ModelParameters:
-        """Stack single models (sharing drag tables and thruster count) into a batch."""
+        """Stack single models (sharing drag tables and thruster count) into a batch.
+
+        Fields equal in every member stay shared (unbatched)."""
         if not items:
             raise ValueError("stack needs at least one ModelParameters")
         first = items[0]
-        kwargs: dict[str, Any] = {
-            name: np.stack([getattr(p, name) for p in items]) for name in _ARRAY_FIELDS
-        }
+        kwargs: dict[str, Any] = {}
+        for name in _ARRAY_FIELDS:
+            values = [getattr(p, name) for p in items]
+            same = all(np.array_equal(values[0], v) for v in values[1:])
+            kwargs[name] = (values[0] if same and _FIELD_NDIM[name] > 0
+                            else np.stack(values))
         return ModelParameters(**kwargs, drag_tables=first.drag_tables)
 
     def take(self, index: Any) -> ModelParameters:
         """Select batch members (an index or slice on the leading axis)."""
-        changes: dict[str, Any] = {name: getattr(self, name)[index] for name in _ARRAY_FIELDS}
+        changes: dict[str, Any] = {name: getattr(self, name)[index] for name in _ARRAY_FIELDS
+                                   if not self.is_shared(name)}
         return replace(self, **changes)
 
 
-_ARRAY_FIELDS = (
-    "rigid_metric", "added_mass", "metric_inv", "linear_damping", "quadratic", "drag_scale",
-    "weight", "buoyancy", "cg", "cb", "current", "thruster_matrix",
-)
+_FIELD_NDIM = {
+    "rigid_metric": 2, "added_mass": 2, "metric_inv": 2, "linear_damping": 2, "quadratic": 1,
+    "drag_scale": 1, "weight": 0, "buoyancy": 0, "cg": 1, "cb": 1, "current": 1,
+    "thruster_matrix": 2,
+}
+_ARRAY_FIELDS = tuple(_FIELD_NDIM)

@@ -23,6 +23,7 @@ from .se3 import (
     Ad,
     ad,
     bracket,
+    coadjoint,
     compose,
     exp,
     exp_matrix,
@@ -36,6 +37,7 @@ from .se3 import (
     vee,
 )
 from .so3 import (
+    cross3,
     exp_so3,
     hat3,
     left_jacobian_inv_so3,
@@ -49,6 +51,7 @@ from .so3 import (
 
 __all__ = [
     # so3
+    "cross3",
     "hat3",
     "vee3",
     "exp_so3",
@@ -66,6 +69,7 @@ __all__ = [
     "log",
     "ad",
     "bracket",
+    "coadjoint",
     "Ad",
     "pose_matrix",
     "compose",

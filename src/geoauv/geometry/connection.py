@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from . import se3
+
 __all__ = [
     "Metric",
     "bracket",
@@ -110,6 +112,8 @@ def _as_metric(metric: Any) -> Metric:
 
 def bracket(x: Any, y: Any) -> Any:
     """[x, y] = ad_x y = (Ω_x × ν_y − Ω_y × ν_x, Ω_x × Ω_y) (seed Eq. 5.10)."""
+    if not _symbolic_any(x, y):
+        return se3.bracket(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     a, b = _comps(x), _comps(y)
     nx, ox, ny, oy = a[:3], a[3:], b[:3], b[3:]
     lin = [c1 - c2 for c1, c2 in zip(_cross(ox, ny), _cross(oy, nx), strict=True)]
@@ -118,6 +122,8 @@ def bracket(x: Any, y: Any) -> Any:
 
 def coadjoint(x: Any, mu: Any) -> Any:
     """ad_xᵀ μ = (P × Ω, P × ν + Π × Ω) for x = (ν, Ω), μ = (P, Π) (seed Eqs. 2.41–2.42)."""
+    if not _symbolic_any(x, mu):
+        return se3.coadjoint(np.asarray(x, dtype=float), np.asarray(mu, dtype=float))
     a, m = _comps(x), _comps(mu)
     nu, om, p, pi = a[:3], a[3:], m[:3], m[3:]
     ang = [c1 + c2 for c1, c2 in zip(_cross(p, nu), _cross(pi, om), strict=True)]

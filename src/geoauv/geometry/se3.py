@@ -29,6 +29,7 @@ from .so3 import (
     coeff_d,
     coeff_e,
     coeff_g,
+    cross3,
     exp_so3,
     hat3,
     log_so3,
@@ -38,6 +39,7 @@ from .so3 import (
 )
 
 __all__ = [
+    "coadjoint",
     "hat",
     "vee",
     "exp",
@@ -142,8 +144,8 @@ def exp(xi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     theta = _norm(om)
     c1 = coeff_b(theta)[..., None]
     c2 = coeff_c(theta)[..., None]
-    on = np.cross(om, nu)
-    b = nu + c1 * on + c2 * np.cross(om, on)
+    on = cross3(om, nu)
+    b = nu + c1 * on + c2 * cross3(om, on)
     return exp_so3(om), b
 
 
@@ -182,9 +184,9 @@ def log(R: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     R, b = _pose(R, b)
     om = log_so3(R)
     om, b = np.broadcast_arrays(om, b)
-    ob = np.cross(om, b)
+    ob = cross3(om, b)
     g = coeff_g(_norm(om))[..., None]
-    nu = b - 0.5 * ob + g * np.cross(om, ob)
+    nu = b - 0.5 * ob + g * cross3(om, ob)
     return np.concatenate([nu, om], axis=-1)
 
 
@@ -224,9 +226,31 @@ def bracket(x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
     x = _vec(x, 6, "x")
     y = _vec(y, 6, "y")
     x, y = np.broadcast_arrays(x, y)
-    lin = np.cross(x[..., 3:], y[..., :3]) - np.cross(y[..., 3:], x[..., :3])
-    ang = np.cross(x[..., 3:], y[..., 3:])
+    lin = cross3(x[..., 3:], y[..., :3]) - cross3(y[..., 3:], x[..., :3])
+    ang = cross3(x[..., 3:], y[..., 3:])
     return np.concatenate([lin, ang], axis=-1)
+
+
+def coadjoint(xi: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
+    """ad_ξᵀ μ = (P × Ω, P × ν + Π × Ω) for ξ = (ν, Ω), μ = (P, Π) (seed Eqs. 2.41–2.42).
+
+    Parameters
+    ----------
+    xi : array_like, shape (..., 6)
+        Body twist (ν, Ω).
+    mu : array_like, shape (..., 6)
+        Body momentum (P, Π) (or any covector paired with twists).
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        ad(xi)ᵀ @ mu, written out with cross products (the Kirchhoff terms).
+    """
+    xi = np.asarray(xi, dtype=float)
+    mu = np.asarray(mu, dtype=float)
+    nu, om = xi[..., :3], xi[..., 3:]
+    p, pi = mu[..., :3], mu[..., 3:]
+    return np.concatenate([cross3(p, om), cross3(p, nu) + cross3(pi, om)], axis=-1)
 
 
 def Ad(R: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:

@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._validate import fail
 
 __all__ = [
+    "cross3",
     "hat3",
     "vee3",
     "exp_so3",
@@ -243,6 +244,23 @@ def _jacobian(w: NDArray[np.float64], c1: NDArray[np.float64],
 # --------------------------------------------------------------------------------------
 # Public API
 # --------------------------------------------------------------------------------------
+
+
+def cross3(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+    """a × b over the last axis, (…, 3) × (…, 3) → (…, 3) with broadcasting.
+
+    Written out component-wise: ``numpy.cross`` moves axes and converts types on
+    every call, which dominates the cost of the batch dynamics.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
 
 
 def hat3(w: NDArray[np.float64]) -> NDArray[np.float64]:

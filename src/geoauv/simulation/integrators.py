@@ -22,19 +22,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry.rotations import rotation_from_quaternion
+from ..geometry.se3 import bracket
 from ..geometry.se3 import exp as se3_exp
+from ..geometry.so3 import cross3
 
-__all__ = ["Dynamics", "rkmk4_step", "quaternion_rhs", "bracket"]
+__all__ = ["Dynamics", "rkmk4_step", "quaternion_rhs"]
 
 Array = NDArray[np.float64]
 Dynamics = Callable[[float, Array, Array, Array], Array]
-
-
-def bracket(x: Array, y: Array) -> Array:
-    """[x, y] = ad_x y = (Ω_x × ν_y − Ω_y × ν_x, Ω_x × Ω_y), (…, 6) (seed Eq. 5.10)."""
-    nx, ox = x[..., :3], x[..., 3:]
-    ny, oy = y[..., :3], y[..., 3:]
-    return np.concatenate([np.cross(ox, ny) - np.cross(oy, nx), np.cross(ox, oy)], axis=-1)
 
 
 def _dexpinv(theta: Array, xi: Array) -> Array:
@@ -85,7 +80,7 @@ def quaternion_rhs(f: Dynamics) -> Callable[[float, Array], Array]:
         r = rotation_from_quaternion(q)
         nu, om = xi[:3], xi[3:]
         w, v = q[0], q[1:]
-        qdot = 0.5 * np.concatenate([[-v @ om], w * om + np.cross(v, om)])
+        qdot = 0.5 * np.concatenate([[-v @ om], w * om + cross3(v, om)])
         return np.concatenate([r @ nu, qdot, f(t, r, b, xi)])
 
     return rhs

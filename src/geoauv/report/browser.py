@@ -1,0 +1,244 @@
+"""Open a report in headless Chromium and check that its 3D view works.
+
+Used by the tests and by a ``--check`` mode. Needs the ``selenium`` package and
+Debian's ``chromium`` and ``chromium-driver`` (``/usr/bin/chromium``,
+``/usr/bin/chromedriver``); both paths are passed explicitly, so selenium-manager
+never runs and nothing is downloaded. When something is missing the result says so
+(``available=False``) instead of raising.
+
+    python -m geoauv.report.browser report.html [--screenshot shot.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["BrowserCheck", "browser_unavailable_reason", "check_page_in_chromium", "main"]
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMEDRIVER = "/usr/bin/chromedriver"
+
+CHROMIUM_FLAGS = (
+    "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+    "--no-first-run", "--disable-background-networking", "--disable-component-update",
+    "--disable-sync", "--disable-quic", "--no-default-browser-check",
+    "--force-device-scale-factor=1", "--hide-scrollbars",
+)
+
+# Fraction of sampled canvas pixels that differ from the most common colour.
+_CANVAS_JS = """
+const c = document.querySelector('#geoauv-viewer canvas') || document.querySelector('canvas');
+if (!c || !c.width || !c.height) { return {found: false, fraction: 0, colours: 0}; }
+const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+const counts = new Map(); let n = 0;
+const step = Math.max(1, Math.floor(Math.sqrt(c.width * c.height / 40000)));
+for (let y = 0; y < c.height; y += step) {
+  for (let x = 0; x < c.width; x += step) {
+    const i = 4 * (y * c.width + x);
+    const k = (d[i] >> 3) + ',' + (d[i + 1] >> 3) + ',' + (d[i + 2] >> 3) + ',' + (d[i + 3] >> 3);
+    counts.set(k, (counts.get(k) || 0) + 1); n++;
+  }
+}
+let top = 0; for (const v of counts.values()) { top = Math.max(top, v); }
+return {found: true, fraction: n ? 1 - top / n : 0, colours: counts.size,
+        width: c.width, height: c.height};
+"""
+
+
+@dataclass
+class BrowserCheck:
+    """Outcome of :func:`check_page_in_chromium`.
+
+    ``ok`` is true when the viewer reported ready, re-rendered after a mouse drag, drew
+    a non-blank canvas and the console had no SEVERE entries. ``available`` is false
+    when selenium, chromium or chromedriver is missing (``message`` says which): the
+    page was not checked, which callers (tests) treat as a skip, not a failure.
+    """
+
+    ok: bool
+    console_errors: list[str]
+    viewer_ready: bool
+    frames: int
+    screenshot_png: bytes | None
+    message: str
+    available: bool = True
+    frames_before_drag: int = 0
+    canvas_ink: float = 0.0          # fraction of canvas pixels not in the background colour
+    time_advanced: bool | None = None
+    console: list[str] = field(default_factory=list)
+
+    @property
+    def redrawn_on_drag(self) -> bool:
+        return self.frames > self.frames_before_drag
+
+
+def browser_unavailable_reason(chromium: str = CHROMIUM,
+                               chromedriver: str = CHROMEDRIVER) -> str | None:
+    """Why the headless check cannot run here, or ``None`` when it can."""
+    missing = []
+    if importlib.util.find_spec("selenium") is None:
+        missing.append("the selenium package (pip install selenium)")
+    for exe, pkg in ((chromium, "chromium"), (chromedriver, "chromium-driver")):
+        if not (os.path.isfile(exe) and os.access(exe, os.X_OK)):
+            missing.append(f"{exe} (apt-get install {pkg})")
+    return "missing " + ", ".join(missing) if missing else None
+
+
+def _unavailable(message: str) -> BrowserCheck:
+    return BrowserCheck(ok=False, console_errors=[], viewer_ready=False, frames=0,
+                        screenshot_png=None, message=message, available=False)
+
+
+def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
+                           chromium: str = CHROMIUM, chromedriver: str = CHROMEDRIVER,
+                           window: tuple[int, int] = (1280, 1000),
+                           playback: bool = True) -> BrowserCheck:
+    """Load ``path`` (file://) in headless Chromium and check the 3D view.
+
+    Waits for ``document.body.dataset.viewerReady``, drags the mouse across the canvas
+    and checks that ``window.geoauvViewer.frames`` grows, samples the canvas pixels for
+    ink, optionally presses play and checks that the time advances, collects SEVERE
+    console entries. The screenshot shows the viewer in its default view, before any
+    interaction (the page when there is no viewer). Never raises for a broken page: problems are in ``message``.
+    """
+    reason = browser_unavailable_reason(chromium, chromedriver)
+    if reason:
+        return _unavailable(reason)
+    page = Path(path).resolve()
+    if not page.is_file():
+        return BrowserCheck(ok=False, console_errors=[], viewer_ready=False, frames=0,
+                            screenshot_png=None, message=f"no such file: {page}")
+
+    from selenium import webdriver
+    from selenium.common.exceptions import TimeoutException, WebDriverException
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    profile = tempfile.mkdtemp(prefix="geoauv-chromium-")
+    options = Options()
+    options.binary_location = chromium
+    for flag in CHROMIUM_FLAGS:
+        options.add_argument(flag)
+    options.add_argument(f"--window-size={window[0]},{window[1]}")
+    options.add_argument(f"--user-data-dir={profile}")
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = None
+    problems: list[str] = []
+    result = BrowserCheck(ok=False, console_errors=[], viewer_ready=False, frames=0,
+                          screenshot_png=None, message="")
+    try:
+        driver = webdriver.Chrome(service=Service(executable_path=chromedriver),
+                                  options=options)
+        driver.set_page_load_timeout(timeout)
+        driver.set_script_timeout(timeout)
+        deadline = time.monotonic() + timeout
+        driver.get(page.as_uri())
+
+        def remaining() -> float:
+            return max(0.5, deadline - time.monotonic())
+
+        try:
+            WebDriverWait(driver, remaining(), poll_frequency=0.05).until(
+                lambda d: d.execute_script(
+                    "return !!document.body && document.body.dataset.viewerReady === '1'"))
+            result.viewer_ready = True
+        except TimeoutException:
+            problems.append("the viewer never reported ready")
+
+        frames_js = "return window.geoauvViewer ? window.geoauvViewer.frames : 0"
+        time_js = "return window.geoauvViewer ? window.geoauvViewer.time : null"
+        canvases = driver.find_elements(By.CSS_SELECTOR, "#geoauv-viewer canvas")
+        viewer = driver.find_elements(By.ID, "geoauv-viewer")
+        result.frames = result.frames_before_drag = int(driver.execute_script(frames_js) or 0)
+        if canvases:
+            canvas = canvases[0]
+            driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", viewer[0])
+            result.screenshot_png = viewer[0].screenshot_as_png   # the default view
+            (ActionChains(driver).move_to_element(canvas).click_and_hold()
+             .move_by_offset(40, 15).move_by_offset(40, 15).move_by_offset(30, -10)
+             .release().perform())
+            try:
+                WebDriverWait(driver, min(3.0, remaining()), poll_frequency=0.05).until(
+                    lambda d: int(d.execute_script(frames_js) or 0) > result.frames_before_drag)
+            except TimeoutException:
+                problems.append("the view did not re-render after a mouse drag")
+            result.frames = int(driver.execute_script(frames_js) or 0)
+
+            ink = driver.execute_script(_CANVAS_JS)
+            result.canvas_ink = float(ink.get("fraction", 0.0))
+            if not ink.get("found") or result.canvas_ink < 0.005 or ink.get("colours", 0) < 3:
+                problems.append(f"the canvas looks blank (ink {result.canvas_ink:.4f})")
+
+            play = driver.find_elements(By.CSS_SELECTOR, '[data-geoauv="play"]')
+            if playback and play and play[0].is_enabled():
+                t0 = driver.execute_script(time_js)
+                play[0].click()
+                try:
+                    WebDriverWait(driver, min(3.0, remaining()), poll_frequency=0.05).until(
+                        lambda d: (d.execute_script(time_js) or 0) > (t0 or 0))
+                    result.time_advanced = True
+                except TimeoutException:
+                    result.time_advanced = False
+                    problems.append("pressing play did not advance the time")
+                play[0].click()                       # pause again for a stable screenshot
+                result.frames = int(driver.execute_script(frames_js) or 0)
+        else:
+            problems.append("no viewer canvas on the page")
+            result.screenshot_png = driver.get_screenshot_as_png()
+
+        for entry in driver.get_log("browser"):
+            text = f"{entry.get('level')}: {entry.get('message')}"
+            result.console.append(text)
+            if entry.get("level") == "SEVERE":
+                result.console_errors.append(str(entry.get("message")))
+        if result.console_errors:
+            problems.append(f"{len(result.console_errors)} console error(s): "
+                            + result.console_errors[0])
+    except WebDriverException as err:
+        problems.append(f"browser error: {str(err.msg or err).strip().splitlines()[0]}")
+    except Exception as err:  # noqa: BLE001 - report, never raise
+        problems.append(f"{type(err).__name__}: {err}")
+    finally:
+        if driver is not None:
+            try:
+                driver.quit()
+            except Exception:  # noqa: BLE001
+                pass
+        shutil.rmtree(profile, ignore_errors=True)
+
+    result.ok = not problems
+    result.message = "; ".join(problems) if problems else (
+        f"ok: {result.frames} frames, canvas ink {result.canvas_ink:.1%}")
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m geoauv.report.browser FILE``: exit 0 when the page passes."""
+    parser = argparse.ArgumentParser(prog="python -m geoauv.report.browser",
+                                     description="check a geoauv report in headless Chromium")
+    parser.add_argument("file")
+    parser.add_argument("--screenshot", help="write the viewer screenshot (PNG) here")
+    parser.add_argument("--timeout", type=float, default=20)
+    args = parser.parse_args(argv)
+    res = check_page_in_chromium(args.file, timeout=args.timeout)
+    if args.screenshot and res.screenshot_png:
+        Path(args.screenshot).write_bytes(res.screenshot_png)
+    print(res.message)
+    if not res.available:
+        return 2
+    return 0 if res.ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

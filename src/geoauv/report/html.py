@@ -1,0 +1,490 @@
+"""Self-contained HTML reports: one file, everything inline, opens offline.
+
+A report is a list of :class:`Section` objects, each holding blocks —
+:class:`Paragraph`, :class:`KeyValue`, :class:`Table`, :class:`Preformatted`,
+:class:`Image` (PNG embedded as a base64 data URI) and :class:`Viewer` (the place of
+the interactive 3D view). :func:`render_report` turns them into one HTML page with
+inline CSS, the inline viewer script (``viewer.js``, package data) and the viewer's
+data as JSON in ``<script type="application/json" id="geoauv-data">``.
+
+The page carries a Content-Security-Policy that forbids every network load, so a
+report that looks right in a browser is guaranteed not to depend on the network.
+
+All text is escaped with :func:`html.escape`; numbers go through :func:`fmt`.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote, urlsplit
+
+import numpy as np
+
+__all__ = [
+    "Image",
+    "KeyValue",
+    "Paragraph",
+    "Preformatted",
+    "Section",
+    "Table",
+    "Viewer",
+    "embed_json",
+    "fmt",
+    "render_index",
+    "render_report",
+    "viewer_data",
+    "viewer_script",
+    "write_html",
+]
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+#: no network at all: only inline scripts/styles and data: images
+CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
+       "img-src data:; base-uri 'none'; form-action 'none'")
+
+
+# ---------------------------------------------------------------------------- blocks
+@dataclass(frozen=True)
+class Paragraph:
+    """A paragraph of plain text (escaped; blank lines are not interpreted)."""
+
+    text: str
+
+
+@dataclass(frozen=True)
+class KeyValue:
+    """A two-column table. ``rows`` is a mapping or a sequence of ``(key, value)`` or
+    ``(key, value, unit)``; values are formatted with :func:`fmt`."""
+
+    rows: Mapping[str, Any] | Sequence[Sequence[Any]]
+    caption: str | None = None
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table with a header row; cells are formatted with :func:`fmt` (numbers are
+    right-aligned)."""
+
+    header: Sequence[str]
+    rows: Sequence[Sequence[Any]]
+    caption: str | None = None
+
+
+@dataclass(frozen=True)
+class Preformatted:
+    """Preformatted text (monospace, whitespace kept)."""
+
+    text: str
+    caption: str | None = None
+
+
+@dataclass(frozen=True)
+class Image:
+    """A PNG figure: raw PNG bytes, alt text and an optional caption."""
+
+    png: bytes
+    alt: str
+    caption: str | None = None
+
+
+@dataclass(frozen=True)
+class Viewer:
+    """Where the interactive 3D view goes (at most one per report). Without one,
+    :func:`render_report` appends a section holding the viewer when it has data."""
+
+    caption: str | None = None
+
+
+Block = Paragraph | KeyValue | Table | Preformatted | Image | Viewer
+
+
+@dataclass
+class Section:
+    """A titled part of the report. A plain ``str`` in ``blocks`` is a paragraph."""
+
+    title: str
+    blocks: list[Any] = field(default_factory=list)
+
+
+# ---------------------------------------------------------------------------- numbers
+def _trim(s: str) -> str:
+    if "." in s:
+        s = s.rstrip("0").rstrip(".")
+    return "0" if s in ("-0", "") else s
+
+
+def fmt(x: Any, unit: str | None = None, digits: int = 4) -> str:
+    """Format a value for display (plain text, not escaped).
+
+    Floats keep ``digits`` significant digits but never lose integer digits
+    (``123456.7 → "123457"``), drop trailing zeros (``2.50 → "2.5"``) and switch to
+    scientific notation outside 1e-3 ≤ |x| < 1e7 (``1.234e-05``). Integers are
+    printed exactly; ``None`` is "—", NaN "NaN", infinities "∞"/"−∞", booleans
+    "yes"/"no". Sequences and arrays are formatted element-wise in brackets. ``unit``
+    is appended after a space (directly after "°").
+    """
+    s = _fmt_value(x, digits)
+    if unit and s != "—":
+        s = f"{s}{unit}" if unit in ("°", "′", "″") else f"{s} {unit}"
+    return s
+
+
+def _fmt_value(x: Any, digits: int) -> str:
+    digits = max(1, int(digits))
+    if x is None:
+        return "—"
+    if isinstance(x, (bool, np.bool_)):
+        return "yes" if x else "no"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        if math.isnan(v):
+            return "NaN"
+        if math.isinf(v):
+            return "∞" if v > 0 else "−∞"
+        if v == 0.0:
+            return "0"
+        a = abs(v)
+        if 1e-3 <= a < 1e7:
+            decimals = max(0, digits - 1 - math.floor(math.log10(a)))
+            s = _trim(f"{v:.{decimals}f}")
+            if s != "0":
+                return s
+        mant, _, exp = f"{v:.{digits - 1}e}".partition("e")
+        return f"{_trim(mant)}e{exp}"
+    if isinstance(x, complex):
+        return f"{_fmt_value(x.real, digits)}{'+' if x.imag >= 0 else '−'}" \
+               f"{_fmt_value(abs(x.imag), digits)}j"
+    if isinstance(x, np.ndarray):
+        return _fmt_value(x.tolist(), digits) if x.ndim else _fmt_value(x.item(), digits)
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_fmt_value(v, digits) for v in x) + "]"
+    return str(x)
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(
+        x, (bool, np.bool_))
+
+
+# ---------------------------------------------------------------------------- JSON
+def _plain(x: Any) -> Any:
+    """JSON-ready copy: arrays → lists, numpy scalars → Python, non-finite → null."""
+    if isinstance(x, np.ndarray):
+        return _plain(x.tolist())
+    if isinstance(x, Mapping):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if x is None or isinstance(x, str):
+        return x
+    raise TypeError(f"cannot embed {type(x).__name__} in the report data")
+
+
+def embed_json(data: Any) -> str:
+    """JSON text safe inside ``<script type="application/json">``: ``<``, ``>`` and
+    ``&`` (and U+2028/U+2029) are written as ``\\uXXXX`` escapes, so no string can
+    close the script element or open a comment; ``JSON.parse`` restores them."""
+    text = json.dumps(_plain(data), ensure_ascii=False, separators=(",", ":"),
+                      allow_nan=False)
+    for ch, esc in (("<", "\\u003c"), (">", "\\u003e"), ("&", "\\u0026"),
+                    ("\u2028", "\\u2028"), ("\u2029", "\\u2029")):
+        text = text.replace(ch, esc)
+    return text
+
+
+def viewer_script() -> str:
+    """The viewer's JavaScript source (package data ``geoauv/report/viewer.js``)."""
+    text = resources.files("geoauv.report").joinpath("viewer.js").read_text(encoding="utf-8")
+    if "</script" in text.lower() or "<!--" in text:
+        raise RuntimeError("viewer.js must not contain '</script' or '<!--'")
+    return text
+
+
+def _trajectory(traj: Any) -> dict[str, Any] | None:
+    if traj is None:
+        return None
+    if isinstance(traj, Mapping):
+        t, pos = traj["t"], traj["positions"]
+        rot, quat = traj.get("rotations"), traj.get("quaternions")
+    elif hasattr(traj, "positions"):          # a result object with t/positions/rotations
+        t, pos = traj.t, traj.positions
+        rot, quat = getattr(traj, "rotations", None), None
+    else:
+        t, pos, rot = traj
+        quat = None
+    out: dict[str, Any] = {"t": np.asarray(t, float), "positions": np.asarray(pos, float)}
+    if quat is None and rot is not None:
+        from geoauv.geometry.rotations import quaternion_from_rotation
+
+        quat = quaternion_from_rotation(np.asarray(rot, float))
+    if quat is not None:
+        out["quaternions"] = np.asarray(quat, float)
+    return out
+
+
+def _pose(p: Any) -> dict[str, Any] | None:
+    if p is None:
+        return None
+    if isinstance(p, Mapping):
+        pos, rot, quat = p["position"], p.get("rotation"), p.get("quaternion")
+    else:
+        pos, rot = p
+        quat = None
+    out: dict[str, Any] = {"position": np.asarray(pos, float)}
+    if quat is None and rot is not None:
+        from geoauv.geometry.rotations import quaternion_from_rotation
+
+        quat = quaternion_from_rotation(np.asarray(rot, float))
+    if quat is not None:
+        out["quaternion"] = np.asarray(quat, float)
+    return out
+
+
+def viewer_data(*, planned: Any = None, simulated: Any = None, start: Any = None,
+                goal: Any = None, vehicle_name: str = "vehicle",
+                vehicle_size: Sequence[float] | None = None) -> dict[str, Any]:
+    """Build the viewer's data object from trajectories and poses.
+
+    A trajectory is ``(t, positions, rotations)`` (shapes (n,), (n, 3), (n, 3, 3)), a
+    mapping with ``t``, ``positions`` and ``rotations`` or ``quaternions``, or an
+    object with attributes ``t``, ``positions``, ``rotations``. A pose is
+    ``(position, rotation)`` or a mapping with ``position`` and ``rotation`` or
+    ``quaternion``. Rotations are body → earth (docs/conventions.md).
+    """
+    data: dict[str, Any] = {}
+    ts = []
+    for key, traj in (("planned", planned), ("simulated", simulated)):
+        tr = _trajectory(traj)
+        if tr is not None:
+            data[key] = tr
+            ts.append(tr["t"])
+    if ts:
+        data["t"] = np.unique(np.concatenate(ts))
+    for key, p in (("start", start), ("goal", goal)):
+        pp = _pose(p)
+        if pp is not None:
+            data[key] = pp
+    data["vehicle"] = {"name": vehicle_name,
+                       "size": None if vehicle_size is None else list(map(float, vehicle_size))}
+    return data
+
+
+# ---------------------------------------------------------------------------- HTML
+_CSS = """
+:root { color-scheme: light; --fg: #1f2933; --muted: #5b6773; --line: #d5dbe1;
+  --accent: #1f6fd1; --bg: #ffffff; --soft: #f4f6f8; }
+* { box-sizing: border-box; }
+body { margin: 0; font: 15px/1.5 system-ui, -apple-system, "Segoe UI", Roboto, sans-serif;
+  color: var(--fg); background: var(--bg); }
+main { max-width: 1120px; margin: 0 auto; padding: 1.5rem 1.25rem 4rem; }
+header h1 { font-size: 1.7rem; margin: 0 0 .25rem; }
+header p { margin: 0; color: var(--muted); }
+nav.toc { margin: 1rem 0 1.5rem; padding: .5rem .9rem; background: var(--soft);
+  border-radius: 6px; }
+nav.toc ol { margin: .2rem 0; padding-left: 1.4rem; columns: 2; }
+section { margin-top: 2rem; }
+h2 { font-size: 1.25rem; border-bottom: 1px solid var(--line); padding-bottom: .2rem; }
+a { color: var(--accent); }
+table { border-collapse: collapse; margin: .6rem 0 1rem; font-size: .92rem; }
+caption { caption-side: top; text-align: left; color: var(--muted); padding-bottom: .2rem; }
+th, td { border-bottom: 1px solid var(--line); padding: .25rem .7rem; text-align: left;
+  vertical-align: top; }
+th { background: var(--soft); font-weight: 600; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+table.kv th { background: none; font-weight: 500; color: var(--muted); }
+pre { background: var(--soft); padding: .7rem .9rem; border-radius: 6px; overflow-x: auto;
+  font-size: .85rem; line-height: 1.35; }
+figure { margin: 1rem 0; text-align: center; }
+figure img { max-width: 100%; height: auto; border: 1px solid var(--line); }
+figcaption { color: var(--muted); font-size: .9rem; margin-top: .3rem; }
+.geoauv-canvas { display: block; width: 100%; height: 540px; border: 1px solid var(--line);
+  border-radius: 6px; cursor: grab; touch-action: none; background: #f8fafc; }
+.geoauv-canvas:active { cursor: grabbing; }
+.geoauv-controls { display: flex; flex-wrap: wrap; align-items: center; gap: .6rem;
+  margin-top: .5rem; font-size: .9rem; }
+.geoauv-controls input[type=range] { flex: 1 1 260px; }
+.geoauv-controls button { font: inherit; padding: .2rem .8rem; }
+.geoauv-time { font-variant-numeric: tabular-nums; min-width: 11em; }
+.geoauv-hint { color: var(--muted); font-size: .82rem; }
+.geoauv-error { color: #b00020; }
+ul.index { list-style: none; padding: 0; }
+ul.index li { padding: .55rem 0; border-bottom: 1px solid var(--line); }
+.status { color: var(--muted); }
+.status.ok::before { content: "\\2714  "; color: #1a9850; }
+.status.fail::before { content: "\\2718  "; color: #b00020; }
+@media print { .geoauv-controls, nav.toc { display: none; } }
+"""
+
+
+def _e(s: Any) -> str:
+    return html.escape(str(s), quote=True)
+
+
+def _caption(c: str | None) -> str:
+    return f"<caption>{_e(c)}</caption>" if c else ""
+
+
+def _cell(v: Any, tag: str = "td") -> str:
+    cls = ' class="num"' if _is_number(v) or isinstance(v, np.ndarray) else ""
+    return f"<{tag}{cls}>{_e(fmt(v))}</{tag}>"
+
+
+def _block(b: Any, viewer_html: str) -> str:
+    if isinstance(b, str):
+        b = Paragraph(b)
+    if isinstance(b, Paragraph):
+        return f"<p>{_e(b.text)}</p>"
+    if isinstance(b, KeyValue):
+        items = b.rows.items() if isinstance(b.rows, Mapping) else b.rows
+        rows = []
+        for row in items:
+            key, value, *rest = row
+            unit = rest[0] if rest else None
+            cls = ' class="num"' if _is_number(value) else ""
+            rows.append(f"<tr><th scope=\"row\">{_e(key)}</th>"
+                        f"<td{cls}>{_e(fmt(value, unit))}</td></tr>")
+        return f'<table class="kv">{_caption(b.caption)}<tbody>{"".join(rows)}</tbody></table>'
+    if isinstance(b, Table):
+        head = "".join(f'<th scope="col">{_e(h)}</th>' for h in b.header)
+        body = "".join("<tr>" + "".join(_cell(v) for v in row) + "</tr>" for row in b.rows)
+        return (f"<table>{_caption(b.caption)}<thead><tr>{head}</tr></thead>"
+                f"<tbody>{body}</tbody></table>")
+    if isinstance(b, Preformatted):
+        cap = f"<figcaption>{_e(b.caption)}</figcaption>" if b.caption else ""
+        return f"<figure><pre>{_e(b.text)}</pre>{cap}</figure>" if cap else f"<pre>{_e(b.text)}</pre>"
+    if isinstance(b, Image):
+        png = bytes(b.png)
+        if not png.startswith(PNG_MAGIC):
+            raise ValueError(f"image {b.alt!r} is not PNG data")
+        uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        cap = f"<figcaption>{_e(b.caption)}</figcaption>" if b.caption else ""
+        return f'<figure><img src="{uri}" alt="{_e(b.alt)}">{cap}</figure>'
+    if isinstance(b, Viewer):
+        cap = f"<p class=\"geoauv-hint\">{_e(b.caption)}</p>" if b.caption else ""
+        return viewer_html + cap
+    raise TypeError(f"unknown report block {type(b).__name__}")
+
+
+def _page(title: str, body: str, *, head_extra: str = "") -> str:
+    return (
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+        f'<meta http-equiv="Content-Security-Policy" content="{_e(CSP)}">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        '<meta name="generator" content="geoauv">\n'
+        '<link rel="icon" href="data:,">\n'
+        f"<title>{_e(title)}</title>\n<style>{_CSS}</style>\n{head_extra}</head>\n"
+        f"<body>\n<main>\n{body}\n</main>\n</body>\n</html>\n"
+    )
+
+
+def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | None, *,
+                  title: str, subtitle: str | None = None) -> str:
+    """The whole report page as one self-contained HTML string.
+
+    ``viewer_data`` is the viewer's data object (see :func:`viewer_data` and
+    ``viewer.js``) or ``None`` for a report without the 3D view. The view goes where a
+    :class:`Viewer` block is, or into a final section "Motion in 3D".
+    """
+    sections = list(sections)
+    has_slot = any(isinstance(b, Viewer) for s in sections for b in s.blocks)
+    if viewer_data is not None and not has_slot:
+        sections.append(Section("Motion in 3D", [Viewer(
+            "Planned (dashed blue) and simulated (solid orange) motion in the NED frame, "
+            "z down; the box is the vehicle at the current time.")]))
+    if viewer_data is not None:
+        viewer_html = ('<div id="geoauv-viewer" class="geoauv-viewer">'
+                       "<p class=\"geoauv-hint\">The 3D view needs JavaScript.</p></div>")
+    else:
+        viewer_html = '<p class="geoauv-hint">No motion data for the 3D view.</p>'
+
+    ids: list[str] = []
+    parts = []
+    for i, s in enumerate(sections, 1):
+        sid = f"s{i}"
+        ids.append(sid)
+        blocks = "\n".join(_block(b, viewer_html) for b in s.blocks)
+        parts.append(f'<section id="{sid}">\n<h2>{_e(s.title)}</h2>\n{blocks}\n</section>')
+    toc = ""
+    if len(sections) > 1:
+        items = "".join(f'<li><a href="#{sid}">{_e(s.title)}</a></li>'
+                        for sid, s in zip(ids, sections, strict=True))
+        toc = f'<nav class="toc" aria-label="contents"><ol>{items}</ol></nav>'
+    sub = f"<p>{_e(subtitle)}</p>" if subtitle else ""
+    body = f"<header><h1>{_e(title)}</h1>{sub}</header>\n{toc}\n" + "\n".join(parts)
+    if viewer_data is not None:
+        body += ('\n<script type="application/json" id="geoauv-data">'
+                 f"{embed_json(viewer_data)}</script>\n<script>\n{viewer_script()}\n</script>")
+    return _page(title, body)
+
+
+def _relative_href(href: str) -> str:
+    parts = urlsplit(href)
+    if parts.scheme or parts.netloc or href.startswith(("/", "\\")) or ":" in href.split("/")[0]:
+        raise ValueError(f"index links must be relative paths, got {href!r}")
+    return quote(href, safe="/#?=&.-_~%")
+
+
+def render_index(entries: Sequence[Mapping[str, Any]], *, title: str,
+                 subtitle: str | None = None) -> str:
+    """A page linking to several reports with a one-line status each.
+
+    Each entry has ``href`` (a relative path, e.g. ``"odin-dive/report.html"``), and
+    optionally ``title`` (default: the href), ``status`` (one line of text) and ``ok``
+    (``True``/``False`` marks the status with a tick or a cross), ``description``.
+    """
+    items = []
+    for entry in entries:
+        href = _relative_href(str(entry["href"]))
+        name = entry.get("title") or entry["href"]
+        ok = entry.get("ok")
+        cls = "status" + ("" if ok is None else " ok" if ok else " fail")
+        status = entry.get("status")
+        line = f'<div class="{cls}">{_e(status)}</div>' if status or ok is not None else ""
+        desc = f"<div>{_e(entry['description'])}</div>" if entry.get("description") else ""
+        items.append(f'<li><a href="{_e(href)}"><strong>{_e(name)}</strong></a>{desc}{line}</li>')
+    sub = f"<p>{_e(subtitle)}</p>" if subtitle else ""
+    body = (f"<header><h1>{_e(title)}</h1>{sub}</header>\n"
+            f'<ul class="index">{"".join(items)}</ul>')
+    return _page(title, body)
+
+
+def write_html(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically: a temporary file in the same
+    folder, flushed to disk, then :func:`os.replace`. Returns the path."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
