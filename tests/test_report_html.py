@@ -52,7 +52,7 @@ def synthetic_motion(n: int = 200) -> dict:
         planned=(t, planned, R), simulated=(t, sim, R_sim),
         start=(planned[0], R[0]), goal=(planned[-1], R[-1]),
         vehicle_name="ODIN </script><b>", vehicle_size=(0.9, 0.6, 0.5))
-    assert np.allclose(data["planned"]["quaternions"], quaternion_from_rotation(R))
+    assert np.allclose(data["planned"]["quaternions"], quaternion_from_rotation(R), atol=1e-6)
     return data
 
 
@@ -114,6 +114,18 @@ def test_json_survives_script_close():
     assert len(data["simulated"]["quaternions"][0]) == 4
     assert embed_json({"s": "a</script>&\u2028"}) == '{"s":"a\\u003c/script\\u003e\\u0026\\u2028"}'
     assert json.loads(embed_json({"x": [np.float64(np.nan), np.int64(3)]})) == {"x": [None, 3]}
+
+
+def test_viewer_data_is_thinned_and_rounded():
+    t = np.linspace(0.0, 100.0, 10001)
+    pos = np.stack([t / 3, np.sin(t), np.full_like(t, 2.0)], axis=1)
+    R = np.broadcast_to(np.eye(3), (t.size, 3, 3))
+    data = viewer_data(simulated=(t, pos, R), max_samples=500)
+    sim = data["simulated"]
+    assert len(sim["t"]) <= 500 and sim["t"][0] == 0.0 and sim["t"][-1] == 100.0
+    assert sim["positions"].shape == (len(sim["t"]), 3) and sim["quaternions"].shape[1] == 4
+    assert "planned" not in data and data["vehicle"]["size"] is None
+    assert len(embed_json(data)) < 60_000
 
 
 def test_fmt():

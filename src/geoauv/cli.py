@@ -199,6 +199,172 @@ def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
     write_atomically(path, write)
 
 
+
+# ---------------------------------------------------------------------------
+# connection / analyze
+# ---------------------------------------------------------------------------
+def _cmd_connection(args: argparse.Namespace) -> int:
+    from .geometry.connection import connection_table
+    from .vehicle import load_vehicle
+
+    names = ["X1", "X2", "X3", "X4", "X5", "X6"]
+    if args.vehicle == "symbolic" or args.symbolic:
+        from ._optional import require
+
+        sympy = require("sympy", "geoauv connection --symbolic", "exact")
+        if args.vehicle == "symbolic":
+            m1, m2, m3, j1, j2, j3 = sympy.symbols("m1 m2 m3 j1 j2 j3", positive=True)
+            metric = sympy.diag(m1, m2, m3, j1, j2, j3)
+            drag = list(sympy.symbols("D1:7", positive=True))
+            label = "symbolic diagonal metric diag(m1, m2, m3, j1, j2, j3)"
+        else:
+            vehicle = load_vehicle(args.vehicle)
+            metric = sympy.Matrix(6, 6, [sympy.nsimplify(repr(float(x)), rational=True)
+                                         for x in vehicle.metric.ravel()])
+            drag = [sympy.nsimplify(repr(float(x)), rational=True)
+                    for x in vehicle.quadratic_damping.at_zero_speed()]
+            label = f"{vehicle.name} (exact decimals of its data)"
+        table = connection_table(metric, drag=None if args.no_drag else drag)
+        rows = []
+        for i in range(6):
+            for j in range(6):
+                entry = sympy.simplify(table[i][j])
+                expr = sum((entry[k] * sympy.Symbol(names[k]) for k in range(6)), sympy.S(0))
+                rows.append({"i": i + 1, "j": j + 1, "entry": sympy.sstr(sympy.simplify(expr))})
+    else:
+        vehicle = load_vehicle(args.vehicle)
+        drag_v = None if args.no_drag else vehicle.quadratic_damping.at_zero_speed()
+        table = connection_table(vehicle.metric, drag=drag_v)
+        label = vehicle.name
+        rows = []
+        for i in range(6):
+            for j in range(6):
+                e = np.asarray(table[i][j])
+                terms = [f"{e[k]:+.6g} {names[k]}" for k in range(6) if abs(e[k]) > 1e-12]
+                rows.append({"i": i + 1, "j": j + 1, "entry": " ".join(terms) or "0",
+                             "vector": [float(x) for x in e]})
+    if args.json:
+        _print_json({"metric": label, "drag": not args.no_drag, "table": rows})
+        return EXIT_OK
+    kind = "Levi-Civita" if args.no_drag else "modified (drag) connection"
+    print(f"{kind}: (i, j) = nabla_(X_i) X_j for {label} (seed Table 4)")
+    for r in rows:
+        print(f"({r['i']}, {r['j']})  {r['entry']}")
+    return EXIT_OK
+
+
+def _input_args(vehicle: Any, args: argparse.Namespace) -> Any:
+    from .analysis import input_set
+
+    given = [x is not None for x in (args.axes, args.thrusters, args.failed)]
+    if sum(given) > 1:
+        raise InputError("inputs: expected one of --axes, --thrusters, --failed")
+    if args.axes is not None:
+        return input_set(vehicle, axes=_ints(args.axes, "--axes"))
+    if args.thrusters is not None:
+        return input_set(vehicle, thrusters=_ints(args.thrusters, "--thrusters"))
+    if args.failed is not None:
+        return input_set(vehicle, failed=_ints(args.failed, "--failed"))
+    return input_set(vehicle, thrusters=list(range(1, vehicle.n_thrusters + 1)))
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis import controllability, decoupling_fields
+    from .vehicle import load_vehicle
+
+    vehicle = load_vehicle(args.vehicle)
+    inputs = _input_args(vehicle, args)
+    exact: bool | str = "auto" if args.exact is None else args.exact == "yes"
+    result = decoupling_fields(vehicle, inputs, exact=exact)
+    report = controllability(vehicle.metric, inputs, result.spans())
+    out: dict[str, Any] = {"vehicle": vehicle.name, "controllability": report.to_json(),
+                           "decoupling": result.to_json()}
+    if args.check is not None:
+        twist = np.array(_floats(args.check, 6, "--check"))
+        res = result.residual(twist)
+        out["check"] = {"twist": list(twist), "decoupling": result.is_decoupling(twist),
+                        "residual": res}
+    if args.json:
+        _print_json(out)
+        return EXIT_OK
+    print(f"{vehicle.name}, inputs {inputs.label} (rank {inputs.rank}; "
+          f"missing wrench directions: {inputs.missing_axes_text()})")
+    print(f"  configuration accessible: {report.accessible} (rank {report.accessibility_rank}"
+          + (f", misses {report.accessibility_missing})" if not report.accessible else ")"))
+    print(f"  small-time locally configuration controllable: {report.stlcc_verdict}")
+    for b in report.bad_products:
+        print(f"    bad symmetric product {b.name} (degree {b.degree}): "
+              f"{'neutralised' if b.neutralised else 'NOT neutralised'}")
+    kin = report.kinematically_controllable
+    print(f"  kinematically controllable (Prop. 4.1): {kin} (rank {report.kinematic_rank}"
+          + (f", misses {report.kinematic_missing})" if not kin else ")"))
+    mode = "exact" if result.exact else f"numeric, tol {result.tolerance:g}"
+    print(f"  decoupling vector fields ({mode}), V = sum v_i X_i:")
+    if not result.components:
+        print("    none")
+    for c in result.components:
+        print(f"    - {c.name}: dimension {c.dimension}")
+        for e in c.equations:
+            print(f"        {e}")
+        if c.signs is not None:
+            print(f"        one-sided: {c.one_sided}; allowed sign patterns {list(c.signs)}")
+    for note in result.notes:
+        print(f"  note: {note}")
+    if args.check is not None:
+        chk = out["check"]
+        print(f"  check {args.check}: {'decoupling' if chk['decoupling'] else 'NOT decoupling'}"
+              f" (residuals: " + ", ".join(f"{k} {v:.3g}" for k, v in chk["residual"].items())
+              + ")")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------
+# plan
+# ---------------------------------------------------------------------------
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from .planning import PlanOptions, load_mission, plan, plan_mission
+    from .vehicle import load_vehicle
+
+    if args.mission:
+        if args.vehicle or args.goal:
+            raise InputError("plan: give a MISSION file or --vehicle/--goal flags, not both")
+        mission = load_mission(args.mission)
+        result = plan_mission(mission)
+        potential, drag = mission.controls["potential"], mission.controls["drag"]
+    else:
+        if not args.vehicle or not args.goal:
+            raise InputError("plan: expected a MISSION file, or --vehicle and --goal")
+        vehicle = load_vehicle(args.vehicle)
+        inputs = _input_args(vehicle, args)
+        start = _floats(args.start, 6, "--start")
+        goal = _floats(args.goal, 6, "--goal")
+        options = PlanOptions(scaling=args.scaling, time_budget=args.time_budget,
+                              max_segments=args.max_segments)
+        result = plan(vehicle, start, goal, inputs, options=options)
+        potential, drag = args.potential, "mean"
+    data = result.to_json(sample_dt=args.sample_dt, potential=potential, drag=drag)
+    if args.json:
+        _print_json(data)
+    else:
+        print(f"{result.vehicle.name}, inputs {result.inputs.label}: "
+              + ("feasible" if result.feasible else "NOT feasible"))
+        if not result.feasible:
+            print(f"  reason: {result.reason}")
+        for k, seg in enumerate(result.segments):
+            f = ", ".join(f"{x:.4g}" for x in seg.field)
+            print(f"  {k + 1}. t = {seg.start_time:7.2f} s  {seg.component}: field ({f}), "
+                  f"displacement {seg.displacement:.4g}, duration {seg.duration:.3g} s "
+                  f"({seg.scaling.kind})")
+        if result.feasible:
+            print(f"  total time {result.total_time:.3f} s, final pose error "
+                  f"{result.final_pose_error:.3g}")
+            un = data.get("unattainable", {})
+            if un.get("max_norm", 0.0) > 1e-9:
+                peaks = ", ".join(f"{k} {v:.3g}" for k, v in un["peak_per_axis"].items()
+                                  if v > 1e-9)
+                print(f"  wrench outside the inputs (potential '{potential}'): {peaks}")
+    return EXIT_OK if result.feasible else EXIT_INFEASIBLE
+
 # ---------------------------------------------------------------------------
 # parser
 # ---------------------------------------------------------------------------
@@ -262,6 +428,64 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write the trajectory to FILE.csv or FILE.json")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser(
+        "connection", help="print the connection table nabla_(X_i) X_j (seed Table 4)",
+        description="Print the table of covariant derivatives of the basis fields X1..X6 "
+                    "for the modified (drag) connection, or the Levi-Civita one.",
+        epilog="Examples:\n  geoauv connection odin\n  geoauv connection symbolic\n"
+               "  geoauv connection odin --symbolic --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("vehicle", help="preset, vehicle file, or 'symbolic' (diag(m1..j3))")
+    p.add_argument("--symbolic", action="store_true", help="exact arithmetic (sympy)")
+    p.add_argument("--no-drag", action="store_true", help="the Levi-Civita connection")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_connection)
+
+    def input_flags(q: argparse.ArgumentParser) -> None:
+        q.add_argument("--axes", help="available body axes, 1-based, e.g. 3,4,5")
+        q.add_argument("--thrusters", help="working thrusters, 1-based numbers")
+        q.add_argument("--failed", help="failed thrusters, 1-based numbers")
+
+    p = sub.add_parser(
+        "analyze", help="controllability and decoupling vector fields of an input set",
+        description="Controllability verdicts (accessibility, STLCC sufficient condition "
+                    "with its bad symmetric products, kinematic controllability) and the "
+                    "complete set of decoupling vector fields of an input set.",
+        epilog="Examples:\n  geoauv analyze odin --axes 3,4,5\n"
+               "  geoauv analyze bluerov2-heavy --failed 1,2 --json\n"
+               "  geoauv analyze odin --axes 3,4,5 --check 0,0,1,0,0,0",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("vehicle", help="preset name or vehicle TOML file")
+    input_flags(p)
+    p.add_argument("--exact", choices=["yes", "no"], help="force exact or numeric arithmetic")
+    p.add_argument("--check", help="is this twist v1,...,v6 decoupling? prints the residual")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_analyze)
+
+    p = sub.add_parser(
+        "plan", help="plan a chain of kinematic motions to a goal",
+        description="Plan a chain of kinematic motions (integral curves of decoupling "
+                    "fields) from a mission file, or from flags.",
+        epilog="Examples:\n  geoauv plan examples/missions/odin-pitch-heave.toml\n"
+               "  geoauv plan --vehicle odin --axes 3,4,5 --start 0,0,0,0,0,0 "
+               "--goal 1.25,0,2.2,0,0,90 --json\n"
+               "  geoauv plan --vehicle bluerov2-heavy --failed 5,6,7,8 --goal 1,0,0,0,0,0",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("mission", nargs="?", help="mission TOML file")
+    p.add_argument("--vehicle", help="preset name or vehicle TOML file")
+    input_flags(p)
+    p.add_argument("--start", default="0,0,0,0,0,0", help="x,y,z,roll,pitch,yaw (m, degrees)")
+    p.add_argument("--goal", help="x,y,z,roll,pitch,yaw (m, degrees)")
+    p.add_argument("--scaling", default="cubic", choices=["cubic", "quintic"],
+                   help="rest-to-rest time scaling of each motion")
+    p.add_argument("--potential", default="full", choices=["full", "in-span", "off"],
+                   help="compensation of gravity and buoyancy in the controls")
+    p.add_argument("--sample-dt", type=float, default=0.1, help="control sampling step, s")
+    p.add_argument("--time-budget", type=float, default=5.0, help="search budget, s")
+    p.add_argument("--max-segments", type=int, default=8, help="longest chain searched")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_plan)
     return parser
 
 
@@ -284,7 +508,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MissingDependencyError as exc:
         _one_line(exc)
         return EXIT_BAD_INPUT
-    except (GeoauvError, ValueError, OSError) as exc:
+    except (GeoauvError, OSError) as exc:
         _one_line(exc)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

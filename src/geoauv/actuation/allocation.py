@@ -572,9 +572,18 @@ def is_attainable(
     limits: tuple[Any, Any] | None = None,
     tol: float = ATTAINABLE_TOL,
 ) -> bool:
-    """Whether the body wrench (6,) lies in the attainable set B_w·[lo, hi].
+    """Whether a body wrench lies in the attainable set B_w·[lo, hi] (a zonotope).
 
-    Parameters are those of :func:`allocate`; ``tol`` is relative to max(1, ‖wrench‖).
+    Parameters
+    ----------
+    vehicle_or_matrix, working, limits : as in :func:`allocate`.
+    wrench : (6,) body wrench, N and N·m.
+    tol : relative tolerance: attainable when the best bounded allocation leaves a
+        residual ‖w − B u‖ ≤ tol · max(1, ‖w‖).
+
+    Returns
+    -------
+    bool
     """
     w = as_array(wrench, "wrench", (6,))
     return bool(allocate(vehicle_or_matrix, w, working=working, limits=limits,

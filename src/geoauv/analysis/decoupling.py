@@ -411,7 +411,7 @@ def _classify(la: Any, metric: Array, d_q: Array, d_l: Array, directions: Array,
         a_k = _form_matrix(g, nk, cols, rational)
         base_forms.append(a_k)
     relevant = [j for j in range(6)
-                if float(d_q[j]) != 0.0 and np.abs(ann_f[j, :]).max() > tol
+                if n_dirs and float(d_q[j]) != 0.0 and np.abs(ann_f[j, :]).max() > tol
                 and np.abs(yk_f[j, :]).max() > tol]
     if not relevant:
         cones = real_cone_components(base_forms, exact=rational, tol=tol, m=m)

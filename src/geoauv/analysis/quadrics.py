@@ -31,11 +31,14 @@ replaces the real set ``Z ∩ L`` by a union of real sets of smaller branches th
    numeric mode also uses complex members, whose linear factors cut out real
    subspaces of codimension 2).  Changing generators inside the pencil does not
    change the ideal, so these splits are exact;
-7. exact mode only, when nothing cheaper applies: Gröbner bases (sympy, cached).
-   The ideal ``(0)``-dimensional test proves that only 0 solves; saturation by a
-   coordinate, ``I : y_i^∞`` (Bayer's trick: grevlex with ``y_i`` last, divide the
-   basis elements by powers of ``y_i``), splits the branch into ``{y_i = 0}`` and the
-   closure of ``{y_i ≠ 0}`` whenever that adds linear or quadratic equations;
+7. when nothing cheaper applies: saturation by an original coordinate ``h_j``
+   (restricted to L).  The branch splits into ``{h_j = 0}`` and ``V(I : h_j^∞)``
+   (which contains the closure of ``{h_j ≠ 0}``) whenever the saturation adds linear
+   or quadratic equations.  Exact mode uses Gröbner bases (sympy, cached; Bayer's
+   trick: grevlex with ``h_j`` last, divide the basis elements by powers of ``h_j``),
+   which also prove that only 0 solves when the ideal contains a power of every
+   variable.  Numeric mode finds the forms q with ``h_j^k q ∈ I`` (k ≤ 4) from
+   Macaulay matrices and accepts only clear numerical rank gaps;
 8. what is left is a ``"variety"`` component (several quadrics that could not be
    split).  Its real points are searched numerically on random slices and it is
    dropped when none is found; its dimension is ``d − rank J`` at sample points.
@@ -62,13 +65,17 @@ Completeness and limitations
 ----------------------------
 Steps 1–7 are exact set identities, so the returned union equals ``Z`` up to the
 numerical decisions of numeric mode and two heuristic decisions made in both modes:
-a ``"variety"`` is dropped when no real point is found on it by a multi-start
-numerical search, and a variety is declared redundant when many random samples of
-it lie on other components.  Irreducibility is guaranteed for ``"linear"`` and
-``"quadric"`` components; a ``"variety"`` is only "not split further" (it may still
-be reducible, e.g. a finite set of lines conjugate over a cubic field in exact mode,
-where only square roots are adjoined).  Exact mode never uses complex pencil
-members, so a split that needs them is left to the Gröbner step.
+a ``"variety"`` cut out by three or more forms is dropped when no real point is found
+on it by a multi-start numerical search (with two forms a real point exists by
+Calabi's theorem once no definite member was found, so it is never dropped), and a
+variety is declared redundant when many random samples of it lie on other
+components.  Irreducibility is guaranteed for ``"linear"`` and ``"quadric"``
+components; a ``"variety"`` is only "not split further": it may still be reducible,
+e.g. a finite set of lines conjugate over a cubic field in exact mode, where only
+square roots are adjoined (numeric mode returns the separate lines), or pieces that
+lie in no coordinate hyperplane and are not cut out by a rank-2 pencil member.
+Exact mode never uses complex pencil members, so a split that needs them is left to
+the Gröbner step.
 """
 
 from __future__ import annotations
@@ -458,8 +465,8 @@ def _macaulay_saturation(
         for u in _monomials(d, D - 2):
             for terms in polys:
                 r = np.zeros(len(cols))
-                for e, c in terms.items():
-                    r[col[tuple(a + b for a, b in zip(u, e, strict=True))]] = c
+                for ex, c in terms.items():
+                    r[col[tuple(a + b for a, b in zip(u, ex, strict=True))]] = c
                 rows.append(r)
         M = np.array(rows)
         _, s, vh = np.linalg.svd(M, full_matrices=False)
@@ -487,8 +494,8 @@ def _macaulay_saturation(
     small2 = _monomials(d, 2)
     for c in _orth_span(found[2]):
         Q = np.zeros((d, d))
-        for coef, e in zip(c, small2, strict=True):
-            i, j = [t for t in range(d) for _ in range(e[t])]
+        for coef, ex in zip(c, small2, strict=True):
+            i, j = [t for t in range(d) for _ in range(ex[t])]
             if i == j:
                 Q[i, i] = coef
             else:
@@ -507,6 +514,7 @@ def _orth_span(vecs: Sequence[FloatArray]) -> list[FloatArray]:
 def _saturation_branches(be: Any, K: Any, d: int, hyper: Any, forms: Sequence[Any],
                          lin: list[Any], quad: list[Any]) -> Any:
     """Branches {l = 0} and V(I : l^∞) restricted to degree ≤ 2, if that is progress."""
+    S: Any
     if lin:
         if be.exact:
             S = _x_nullspace(K, lin, d)
@@ -516,10 +524,8 @@ def _saturation_branches(be: Any, K: Any, d: int, hyper: Any, forms: Sequence[An
         S = be.identity(K, d)
     else:
         return None
-    if be.exact:
-        SH = _x_nullspace(K, hyper, d)
-    else:
-        SH = _orth_null(np.asarray(hyper, dtype=float), 1e-12)
+    SH: Any = (_x_nullspace(K, hyper, d) if be.exact
+               else _orth_null(np.asarray(hyper, dtype=float), 1e-12))
     branches = [] if SH is None else [(SH, list(forms))]
     if S is not None:
         branches.append((S, list(forms) + quad))
@@ -806,10 +812,10 @@ class _Exact:
                 if v[p]:
                     f = v[p]
                     v = [a - f * b for a, b in zip(v, row, strict=True)]
-            p = next((i for i, a in enumerate(v) if a), None)
-            if p is not None:
-                inv = K.one / v[p]
-                echelon.append((p, [a * inv for a in v]))
+            lead = next((i for i, a in enumerate(v) if a), None)
+            if lead is not None:
+                inv = K.one / v[lead]
+                echelon.append((lead, [a * inv for a in v]))
                 kept.append(F)
         return kept
 
@@ -1083,7 +1089,7 @@ class _Solver:
         key = be.key(K, B, forms)
         if key is not None and key in self.memo:
             return self.memo[key]
-        out = self._solve(K, B, forms)
+        out = self._solve(K, B, list(forms))
         if key is not None:
             self.memo[key] = out
         return out
@@ -1193,7 +1199,7 @@ def _reduce_basis(B: FloatArray) -> tuple[FloatArray, FloatArray, tuple[int, ...
     Bc = B @ G
     Bc[np.abs(Bc) < 1e-13] = 0.0
     Bc[chosen] = np.eye(d)
-    return Bc, G, tuple(chosen)
+    return np.asarray(Bc, dtype=float), np.asarray(G, dtype=float), tuple(chosen)
 
 
 def _fmt(c: float) -> str:
@@ -1278,8 +1284,9 @@ class ConeComponent:
         """A random nonzero real point h (m,) of the component, of unit norm."""
         Q = self._q
         d = Q.shape[1]
+        z: FloatArray
         if self.kind == "linear":
-            z = rng.standard_normal(d)
+            z = np.asarray(rng.standard_normal(d), dtype=float)
         elif self.kind == "quadric":
             z = _sample_quadric(self._qforms[0], rng)
         else:
@@ -1406,8 +1413,8 @@ def _sym_eq(expr: Any) -> str:
 def _sample_quadric(F: FloatArray, rng: np.random.Generator) -> FloatArray:
     d = F.shape[0]
     for _ in range(10000):
-        p = rng.standard_normal(d)
-        v = rng.standard_normal(d)
+        p = np.asarray(rng.standard_normal(d), dtype=float)
+        v = np.asarray(rng.standard_normal(d), dtype=float)
         a = float(v @ F @ v)
         b = 2.0 * float(p @ F @ v)
         c = float(p @ F @ p)
@@ -1416,7 +1423,7 @@ def _sample_quadric(F: FloatArray, rng: np.random.Generator) -> FloatArray:
             continue
         sq = math.sqrt(disc)
         s = (-b + sq) / (2 * a) if rng.random() < 0.5 else (-b - sq) / (2 * a)
-        z = p + s * v
+        z: FloatArray = p + s * v
         n = float(np.linalg.norm(z))
         if n < 1e-8:
             continue
@@ -1466,7 +1473,7 @@ def _sample_variety(forms: Sequence[FloatArray], dim: int, rng: np.random.Genera
             W = np.eye(d)
         sub = [W.T @ F @ W for F in forms]
         z0 = rng.standard_normal(W.shape[1])
-        z, res = _solve_on_sphere(sub, z0 / np.linalg.norm(z0))
+        z, res = _solve_on_sphere(sub, np.asarray(z0 / np.linalg.norm(z0), dtype=float))
         if res <= 1e-11:
             y = W @ z
             return np.asarray(y / np.linalg.norm(y), dtype=float)
@@ -1479,7 +1486,7 @@ def _variety_points(forms: Sequence[FloatArray], rng: np.random.Generator,
     pts: list[FloatArray] = []
     for _ in range(starts):
         z0 = rng.standard_normal(d)
-        z, res = _solve_on_sphere(forms, z0 / np.linalg.norm(z0))
+        z, res = _solve_on_sphere(forms, np.asarray(z0 / np.linalg.norm(z0), dtype=float))
         if res <= 1e-11:
             pts.append(z)
             if len(pts) >= want:
@@ -1523,10 +1530,14 @@ def _build(be: Any, raw: _Raw, rng: np.random.Generator) -> ConeComponent | None
         dim = d - 1
     else:
         probe = ConeComponent("variety", basis, forms, d, be.exact, bx, fx)
-        pts = _variety_points(probe._qforms, rng)
-        if not pts:
+        pts = _variety_points(probe._qforms, rng) or _variety_points(
+            probe._qforms, rng, want=4, starts=200)
+        if pts:
+            dim = _jacobian_dimension(probe._qforms, pts)
+        elif len(forms) == 2 and d >= 3:
+            dim = d - 2  # real points exist (Calabi), the search just missed them
+        else:
             return None
-        dim = _jacobian_dimension(probe._qforms, pts)
     return ConeComponent(raw.kind, basis, forms, dim, be.exact, bx, fx)
 
 

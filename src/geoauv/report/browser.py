@@ -84,7 +84,11 @@ def browser_unavailable_reason(chromium: str = CHROMIUM,
                                chromedriver: str = CHROMEDRIVER) -> str | None:
     """Why the headless check cannot run here, or ``None`` when it can."""
     missing = []
-    if importlib.util.find_spec("selenium") is None:
+    try:
+        have_selenium = importlib.util.find_spec("selenium") is not None
+    except (ImportError, ValueError):
+        have_selenium = False
+    if not have_selenium:
         missing.append("the selenium package (pip install selenium)")
     for exe, pkg in ((chromium, "chromium"), (chromedriver, "chromium-driver")):
         if not (os.path.isfile(exe) and os.access(exe, os.X_OK)):
@@ -107,7 +111,8 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
     and checks that ``window.geoauvViewer.frames`` grows, samples the canvas pixels for
     ink, optionally presses play and checks that the time advances, collects SEVERE
     console entries. The screenshot shows the viewer in its default view, before any
-    interaction (the page when there is no viewer). Never raises for a broken page: problems are in ``message``.
+    interaction (the page when there is no viewer). Never raises for a broken page:
+    problems are in ``message``.
     """
     reason = browser_unavailable_reason(chromium, chromedriver)
     if reason:

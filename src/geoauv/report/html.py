@@ -29,6 +29,7 @@ from typing import Any
 from urllib.parse import quote, urlsplit
 
 import numpy as np
+from numpy.typing import NDArray
 
 __all__ = [
     "Image",
@@ -48,6 +49,7 @@ __all__ = [
 ]
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+_DECIMALS = 6      # rounding of times (s) and positions (m) in the viewer data
 
 #: no network at all: only inline scripts/styles and data: images
 CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
@@ -220,7 +222,14 @@ def viewer_script() -> str:
     return text
 
 
-def _trajectory(traj: Any) -> dict[str, Any] | None:
+def _decimate(n: int, max_samples: int | None) -> NDArray[np.intp]:
+    """Indices of at most ``max_samples`` evenly spread samples, first and last kept."""
+    if max_samples is None or n <= max_samples:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0, n - 1, max(2, max_samples))).astype(np.intp))
+
+
+def _trajectory(traj: Any, max_samples: int | None = None) -> dict[str, Any] | None:
     if traj is None:
         return None
     if isinstance(traj, Mapping):
@@ -232,13 +241,18 @@ def _trajectory(traj: Any) -> dict[str, Any] | None:
     else:
         t, pos, rot = traj
         quat = None
-    out: dict[str, Any] = {"t": np.asarray(t, float), "positions": np.asarray(pos, float)}
+    t = np.asarray(t, float)
+    keep = _decimate(t.shape[0], max_samples)
+    out: dict[str, Any] = {"t": np.round(t[keep], _DECIMALS),
+                           "positions": np.round(np.asarray(pos, float)[keep], _DECIMALS)}
     if quat is None and rot is not None:
         from geoauv.geometry.rotations import quaternion_from_rotation
 
-        quat = quaternion_from_rotation(np.asarray(rot, float))
+        quat = quaternion_from_rotation(np.asarray(rot, float)[keep])
+    elif quat is not None:
+        quat = np.asarray(quat, float)[keep]
     if quat is not None:
-        out["quaternions"] = np.asarray(quat, float)
+        out["quaternions"] = np.round(quat, _DECIMALS + 1)
     return out
 
 
@@ -256,14 +270,19 @@ def _pose(p: Any) -> dict[str, Any] | None:
 
         quat = quaternion_from_rotation(np.asarray(rot, float))
     if quat is not None:
-        out["quaternion"] = np.asarray(quat, float)
+        out["quaternion"] = np.round(np.asarray(quat, float), _DECIMALS + 1)
     return out
 
 
 def viewer_data(*, planned: Any = None, simulated: Any = None, start: Any = None,
                 goal: Any = None, vehicle_name: str = "vehicle",
-                vehicle_size: Sequence[float] | None = None) -> dict[str, Any]:
+                vehicle_size: Sequence[float] | None = None,
+                max_samples: int | None = 4000) -> dict[str, Any]:
     """Build the viewer's data object from trajectories and poses.
+
+    Times and positions are rounded to 1e-6 (s, m), quaternions to 1e-7, and each
+    trajectory is thinned to at most ``max_samples`` evenly spread samples (``None``
+    keeps all), which bounds the page size for long runs.
 
     A trajectory is ``(t, positions, rotations)`` (shapes (n,), (n, 3), (n, 3, 3)), a
     mapping with ``t``, ``positions`` and ``rotations`` or ``quaternions``, or an
@@ -274,7 +293,7 @@ def viewer_data(*, planned: Any = None, simulated: Any = None, start: Any = None
     data: dict[str, Any] = {}
     ts = []
     for key, traj in (("planned", planned), ("simulated", simulated)):
-        tr = _trajectory(traj)
+        tr = _trajectory(traj, max_samples)
         if tr is not None:
             data[key] = tr
             ts.append(tr["t"])
@@ -370,8 +389,10 @@ def _block(b: Any, viewer_html: str) -> str:
         return (f"<table>{_caption(b.caption)}<thead><tr>{head}</tr></thead>"
                 f"<tbody>{body}</tbody></table>")
     if isinstance(b, Preformatted):
-        cap = f"<figcaption>{_e(b.caption)}</figcaption>" if b.caption else ""
-        return f"<figure><pre>{_e(b.text)}</pre>{cap}</figure>" if cap else f"<pre>{_e(b.text)}</pre>"
+        pre = f"<pre>{_e(b.text)}</pre>"
+        if not b.caption:
+            return pre
+        return f"<figure>{pre}<figcaption>{_e(b.caption)}</figcaption></figure>"
     if isinstance(b, Image):
         png = bytes(b.png)
         if not png.startswith(PNG_MAGIC):

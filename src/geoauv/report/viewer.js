@@ -56,10 +56,12 @@
     var e = Math.pow(10, Math.floor(Math.log(v) / Math.LN10)), m = v / e;
     return (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10) * e;
   }
-  function num(x, step) {
-    var d = Math.max(0, Math.min(6, -Math.floor(Math.log(step) / Math.LN10 + 1e-9)));
+  function fixed(x, d) {          // toFixed without a "-0.00"
     var s = x.toFixed(d);
-    return s === "-0" || /^-0\.0*$/.test(s) ? s.slice(1) : s;
+    return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
+  }
+  function num(x, step) {
+    return fixed(x, Math.max(0, Math.min(6, -Math.floor(Math.log(step) / Math.LN10 + 1e-9))));
   }
 
   // ---- data ------------------------------------------------------------------------
@@ -356,7 +358,9 @@
     this.line([lo[0], yEdge, zb], [hi[0], yEdge, zb], COL.frame, 1);
     this.line([xEdge, lo[1], zb], [xEdge, hi[1], zb], COL.frame, 1);
     for (x = lo[0]; x <= hi[0] + eps; x += st) { this.label3(num(x, st), [x, yEdge + sy * off, zb]); }
-    for (y = lo[1]; y <= hi[1] + eps; y += st) { this.label3(num(y, st), [xEdge + sx * off, y, zb]); }
+    for (y = lo[1]; y <= hi[1] + eps; y += st) {
+      if (Math.abs(y - yEdge) > eps) { this.label3(num(y, st), [xEdge + sx * off, y, zb]); }
+    }
     this.label3("N  x [m]", [0.5 * (lo[0] + hi[0]), yEdge + sy * 2.4 * off, zb], COL.text, "bold " + FONT);
     this.label3("E  y [m]", [xEdge + sx * 2.4 * off, 0.5 * (lo[1] + hi[1]), zb], COL.text, "bold " + FONT);
   };
@@ -429,7 +433,8 @@
     if (sc.start) { rows.push(["dot", COL.start, null, "start"]); }
     if (sc.goal) { rows.push(["ring", COL.goal, null, "goal"]); }
     if (sc.lo[2] <= 0 && sc.hi[2] >= 0) { rows.push(["sea", COL.surface, null, "sea surface z = 0"]); }
-    rows.push(["box", "#c9d3dd", null, sc.name + " (bow yellow; body axes x y z)"]);
+    if (sc.planned || sc.simulated) { rows.push(["box", "#c9d3dd", null, sc.name + " (bow yellow; body axes x y z)"]); }
+    if (!rows.length) { return; }
     ctx.font = FONT;
     var w = 0;
     rows.forEach(function (r) { w = Math.max(w, ctx.measureText(r[3]).width); });
@@ -456,18 +461,19 @@
   };
 
   Viewer.prototype.hud = function (cur, other) {
-    var sc = this.scene, lines = ["t = " + this.time.toFixed(2) + " s  (" + sc.tmin.toFixed(2) +
-                                  " \u2026 " + sc.tmax.toFixed(2) + " s)"];
+    var sc = this.scene, lines = ["t = " + fixed(this.time, 2) + " s  (" + fixed(sc.tmin, 2) +
+                                  " \u2026 " + fixed(sc.tmax, 2) + " s)"];
     if (cur) {
       var R = quatMat(cur.q), e = euler(R);
-      lines.push((cur.which) + ": x " + cur.p[0].toFixed(2) + "  y " + cur.p[1].toFixed(2) +
-                 "  z " + cur.p[2].toFixed(2) + " m");
-      lines.push("roll " + e[0].toFixed(1) + "\u00B0  pitch " + e[1].toFixed(1) + "\u00B0  yaw " + e[2].toFixed(1) + "\u00B0");
-      if (other) { lines.push("|simulated \u2212 planned| = " + norm(sub(cur.p, other.p)).toFixed(3) + " m"); }
+      lines.push((cur.which) + ": x " + fixed(cur.p[0], 2) + "  y " + fixed(cur.p[1], 2) +
+                 "  z " + fixed(cur.p[2], 2) + " m");
+      lines.push("roll " + fixed(e[0], 1) + "\u00B0  pitch " + fixed(e[1], 1) + "\u00B0  yaw " + fixed(e[2], 1) + "\u00B0");
+      if (other) { lines.push("|simulated \u2212 planned| = " + fixed(norm(sub(cur.p, other.p)), 3) + " m"); }
     }
     var ctx = this.ctx, w = 0;
-    ctx.font = FONT;
-    lines.forEach(function (s) { w = Math.max(w, ctx.measureText(s).width); });
+    lines.forEach(function (s, i) {
+      ctx.font = i === 0 ? "bold " + FONT : FONT; w = Math.max(w, ctx.measureText(s).width);
+    });
     var x0 = this.W - w - 20;
     ctx.globalAlpha = 0.88; ctx.fillStyle = "#ffffff"; ctx.fillRect(x0 - 6, 8, w + 18, lines.length * 17 + 10);
     ctx.globalAlpha = 1; ctx.strokeStyle = "#c8d0d8"; ctx.lineWidth = 1; ctx.strokeRect(x0 - 6, 8, w + 18, lines.length * 17 + 10);
@@ -509,7 +515,7 @@
       this.text("no trajectory in the data", this.W / 2, this.H / 2, COL.muted, "center");
     }
     this.legend(); this.hud(cur, ss && sp ? sp : null); this.compass();
-    this.readout.textContent = "t = " + this.time.toFixed(2) + " s / " + sc.tmax.toFixed(2) + " s";
+    this.readout.textContent = "t = " + fixed(this.time, 2) + " s / " + fixed(sc.tmax, 2) + " s";
     this.frames += 1;
     this.api.frames = this.frames; this.api.time = this.time;
     if (document.body && document.body.dataset.viewerReady !== "1") { document.body.dataset.viewerReady = "1"; }
@@ -536,7 +542,6 @@
     }
     try {
       var v = new Viewer(root, data && typeof data === "object" ? data : {});
-      v.draw();
       var origDraw = v.draw;
       v.draw = function () {        // never let a drawing error escape an event handler
         try { origDraw.call(v); } catch (err) {
@@ -545,6 +550,7 @@
           showError(root, String(err && err.message || err));
         }
       };
+      v.draw();
     } catch (err) {
       console.error("geoauv viewer: could not start:", err);
       showError(root, String(err && err.message || err));

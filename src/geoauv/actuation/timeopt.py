@@ -1,0 +1,984 @@
+"""Time-optimal scaling of a kinematic motion under thrust limits (phase-plane method).
+
+Problem
+-------
+Along a path s ∈ [0, S] (a kinematic motion g(s) = g0 · exp(s V̂), see
+:mod:`geoauv.actuation.path_dynamics`) the thrusters must give the wrench
+
+.. math::
+
+    w(s, \\dot s, \\ddot s) = A(s)\\,\\ddot s + r(s, \\dot s) \\in Z
+    = \\{B_w u : lo \\le u \\le hi\\},
+
+Z the zonotope of the working thrusters (:mod:`geoauv.actuation.zonotope`).  We want
+the rest-to-rest s(t) of least duration T = ∫₀ˢ ds / ṡ.  For each (s, ṡ) the
+admissible accelerations form an interval (closed form from the facets of Z),
+
+.. math::
+
+    \\alpha(s, \\dot s) \\le \\ddot s \\le \\beta(s, \\dot s),
+
+empty above the maximum-velocity curve (MVC) ṡ_max(s).  r holds Coriolis and drag
+(∝ ṡ², ṡ|ṡ|), linear damping (∝ ṡ) and the potential forces, so it is *not* of the
+form b ṡ² + c that toppra assumes; nothing below needs that form.
+
+Phase plane
+-----------
+With z = ṡ² the path acceleration is s̈ = ½ dz/ds, so every admissible profile obeys
+
+.. math::
+
+    2\\alpha(s, \\sqrt z) \\le \\frac{dz}{ds} \\le 2\\beta(s, \\sqrt z), \\qquad
+    0 \\le z \\le z_{\\max}(s) = \\dot s_{\\max}(s)^2 ,
+
+and T = ∫ ds/√z.  Since T decreases when z grows pointwise, the optimum is the
+largest admissible profile (Bobrow–Dubowsky–Gibson 1985, Shin–McKay 1985,
+Pfeiffer–Johanni 1987):
+
+1. the *maximum-acceleration curve* F: dz/ds = 2β, integrated forward from (0, 0);
+2. the *maximum-deceleration curve* L: dz/ds = 2α, integrated backward from (S, 0),
+   kept under the MVC, L(s) = min(z_max(s), …).  Where L runs into the MVC it
+   follows it backward as long as a trajectory leaving that MVC point forward stays
+   below it, and leaves it along an α-curve at the first MVC point where the
+   backward α-curve dips below — i.e. exactly at the classical tangency
+   (dz_max/ds = 2α = 2β) or discontinuity switching points, so that L is the upper
+   boundary of the set of states from which (S, 0) can still be reached;
+3. the optimal profile follows F and, wherever F would cross L, follows L:
+   z*(s_{i+1}) = min(F-step from z*(s_i), L(s_{i+1})).  Leaving L again (after a
+   tangency point) is a return to maximum acceleration.
+
+The curves are integrated in z on a uniform grid with Heun's (trapezoidal
+predictor–corrector) rule, second order,
+
+.. math::
+
+    \\tilde z = z_i + 2h\\beta_i(z_i), \\qquad
+    z_{i+1} = z_i + h\\,[\\beta_i(z_i) + \\beta_{i+1}(\\tilde z)],
+
+and similarly backward with α.  The switch inside the grid interval where F meets L
+is located by intersecting the two chords and inserted as a node.  Between nodes the
+profile has constant s̈ = (z_{k+1} − z_k)/(2Δs_k), which gives the exact time
+Δt_k = 2Δs_k / (ṡ_k + ṡ_{k+1}) (no singularity at the rest ends, where
+s ≈ ½ s̈ t²) and the scaling s(t) = s_k + ṡ_k τ + ½ s̈_k τ².
+
+The MVC is needed only below the two free curves (the optimum lies under both): it is
+found per grid node by sampling feasibility up to min(F, L) and bisecting the first
+infeasible sample.  α and β are evaluated exactly: when r is a quadratic polynomial
+in ṡ ≥ 0 (fixed drag coefficients, no current — checked numerically before and
+after), r = r₀(s) + r₁(s)ṡ + r₂(s)ṡ² is obtained from three calls of the model and
+each facet bound is a quadratic in ṡ (a handful of vector operations per
+evaluation); otherwise every evaluation calls the model itself (slower, same
+results).
+
+Reference and few switchings
+----------------------------
+:func:`brute_force_time_optimal` is an independent check: dynamic programming over
+a fine (s, ṡ²) lattice (backward recursion of the controllable sets with the
+admissibility tested at every lattice point, then the forward greedy sweep), first
+order with constraints at the start of every step.  :func:`few_switch` builds a
+piecewise-constant thrust schedule with at most k switchings (Chyba et al., Ocean
+Engineering 35 (2008) 63–76) and tunes its switching times on the full simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares, minimize
+
+from ..errors import InputError
+from ..geometry.so3 import log_so3
+from ..simulation import simulate, thruster_input
+from ..simulation.simulate import SimulationResult
+from ..vehicle.model import Vehicle
+from .path_dynamics import KinematicPath, PathDynamics
+from .zonotope import DEFAULT_TOL, Zonotope
+
+__all__ = [
+    "TimeScaling",
+    "TimeOptimalResult",
+    "FewSwitchResult",
+    "time_optimal",
+    "brute_force_time_optimal",
+    "few_switch",
+]
+
+Array = NDArray[np.float64]
+
+ACCELERATE = "accelerate"
+BRAKE = "brake"
+LIMIT = "limit"
+
+#: default number of grid intervals of :func:`time_optimal`
+DEFAULT_GRID = 300
+
+
+# =====================================================================================
+# Results
+# =====================================================================================
+@dataclass(frozen=True)
+class TimeScaling:
+    """s(t) with piecewise-constant s̈ between profile nodes, t ∈ [0, duration].
+
+    t_nodes, s_nodes, v_nodes : (m,) node times (s), positions and speeds ṡ.
+    accelerations : (m − 1,) the constant s̈ on each node interval.
+    Outside [0, duration] the motion is at rest at s = 0 or s = S.
+    """
+
+    t_nodes: Array
+    s_nodes: Array
+    v_nodes: Array
+    accelerations: Array
+
+    @property
+    def duration(self) -> float:
+        return float(self.t_nodes[-1])
+
+    def _locate(self, t: Any) -> tuple[Array, NDArray[np.intp], Array, Array, Array]:
+        t = np.asarray(t, dtype=float)
+        tc = np.clip(t, 0.0, self.duration)
+        k = np.clip(np.searchsorted(self.t_nodes, tc, side="right") - 1, 0,
+                    self.accelerations.size - 1)
+        tau = tc - self.t_nodes[k]
+        return t, k, tau, self.v_nodes[k], self.accelerations[k]
+
+    def s(self, t: Any) -> Array:
+        """Path position s(t), vectorised."""
+        t, k, tau, v, a = self._locate(t)
+        out = self.s_nodes[k] + v * tau + 0.5 * a * tau * tau
+        out = np.where(t >= self.duration, self.s_nodes[-1], out)
+        return np.asarray(np.where(t <= 0.0, self.s_nodes[0], out), dtype=np.float64)
+
+    def ds(self, t: Any) -> Array:
+        """ṡ(t), vectorised (≥ 0)."""
+        t, k, tau, v, a = self._locate(t)
+        out = np.maximum(v + a * tau, 0.0)
+        return np.asarray(np.where((t <= 0.0) | (t >= self.duration), 0.0, out),
+                          dtype=np.float64)
+
+    def dds(self, t: Any) -> Array:
+        """s̈(t), vectorised (piecewise constant)."""
+        t, k, tau, v, a = self._locate(t)
+        return np.asarray(np.where((t < 0.0) | (t > self.duration), 0.0, a),
+                          dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class TimeOptimalResult:
+    """Outcome of :func:`time_optimal` or :func:`brute_force_time_optimal`.
+
+    duration : T (s), inf when infeasible.
+    status : "optimal" or "infeasible"; message says why.
+    s_grid, sdot : (m,) the optimal velocity profile ṡ(s) at its nodes (switch points
+        inserted).
+    mvc : (m,) the maximum-velocity curve ṡ_max(s) where it matters (inf elsewhere).
+    switches : [(s, "accelerate→brake"), …] where the kind of arc changes.
+    arcs : [(s_start, s_end, kind)], kind "accelerate", "brake" or "limit" (riding
+        the maximum-velocity curve).
+    switch_times : times (s) of the switches.
+    scaling : :class:`TimeScaling` (None when infeasible).
+    method : which algorithm and evaluation mode produced it.
+    unattainable_potential : largest norm (N, N·m) of the static wrench r(s, 0)
+        outside span(B_w) (potential forces the working thrusters cannot balance).
+    max_wrench_excess : largest excess (N, N·m) of the profile's wrench over Z at the
+        nodes (a discretisation effect, 0 inside Z).
+    error_estimate : Richardson estimate of the duration error (s), when requested.
+    """
+
+    duration: float
+    status: str
+    message: str
+    s_grid: Array
+    sdot: Array
+    mvc: Array
+    switches: list[tuple[float, str]]
+    arcs: list[tuple[float, float, str]]
+    switch_times: list[float]
+    scaling: TimeScaling | None
+    method: str
+    unattainable_potential: float = 0.0
+    max_wrench_excess: float = 0.0
+    error_estimate: float | None = None
+    path: PathDynamics | None = field(default=None, repr=False, compare=False)
+    zonotope: Zonotope | None = field(default=None, repr=False, compare=False)
+    drop_potential: bool = field(default=False, repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "optimal"
+
+    def _need(self) -> tuple[TimeScaling, PathDynamics, Zonotope]:
+        if self.scaling is None or self.path is None or self.zonotope is None:
+            raise InputError(f"result: expected a feasible result, found status "
+                             f"{self.status!r} ({self.message})")
+        return self.scaling, self.path, self.zonotope
+
+    def wrench_at(self, t: Any) -> Array:
+        """The wrench (…, 6) A s̈ + r along the optimal scaling at times t."""
+        sc, path, zon = self._need()
+        s, v, a = sc.s(t), sc.ds(t), sc.dds(t)
+        aa, r = path.affine(s, v)
+        if self.drop_potential:
+            aa0, r0 = path.affine(s, np.zeros_like(v))
+            r = r - zon.out_of_span(r0)
+        return np.asarray(aa * a[..., None] + r, dtype=np.float64)
+
+    def thrusts_at(self, t: Any) -> Array:
+        """Forces (…, n) of all thrusters (failed ones 0) realising :meth:`wrench_at`,
+        by bounded least squares within the limits."""
+        _, _, zon = self._need()
+        u, _ = zon.allocate(self.wrench_at(t))
+        return zon.full_forces(u)
+
+
+@dataclass(frozen=True)
+class FewSwitchResult:
+    """A piecewise-constant thrust schedule with at most k switchings.
+
+    duration : total time (s).  switch_times : (k,) arc boundaries (s) after 0.
+    arc_durations : (k + 1,) s.  forces : (k + 1, n) constant thruster forces per arc.
+    switchings : how many times the force vector actually changes (≤ k).
+    final_position_error (m), final_attitude_error_deg, final_speed (m/s, linear),
+    final_angular_speed (rad/s) : the simulated end state against the goal at rest.
+    t_optimal : the time-optimal duration; gap_to_optimal = duration / t_optimal − 1.
+    status : "converged" (final errors within the tolerances) or "approximate".
+    simulation : the simulated run of the schedule.
+    """
+
+    duration: float
+    switch_times: Array
+    arc_durations: Array
+    forces: Array
+    switchings: int
+    final_position_error: float
+    final_attitude_error_deg: float
+    final_speed: float
+    final_angular_speed: float
+    t_optimal: float
+    gap_to_optimal: float
+    status: str
+    message: str
+    simulation: SimulationResult | None = field(default=None, repr=False, compare=False)
+
+
+# =====================================================================================
+# Admissible-acceleration evaluators
+# =====================================================================================
+class _Bounds:
+    """α_i(ṡ), β_i(ṡ) at the grid nodes, and vectorised feasibility."""
+
+    mode = ""
+
+    def beta(self, i: int, x: float) -> float:
+        raise NotImplementedError
+
+    def alpha(self, i: int, x: float) -> float:
+        raise NotImplementedError
+
+    def feasible(self, idx: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:
+        raise NotImplementedError
+
+
+class _PolyBounds(_Bounds):
+    """r = r0 + r1 ṡ + r2 ṡ² per node: each facet bound is a quadratic in ṡ."""
+
+    mode = "polynomial"
+
+    def __init__(self, a: Array, r0: Array, r1: Array, r2: Array, normals: Array,
+                 offsets: Array) -> None:
+        p = a @ normals.T
+        q0 = offsets - r0 @ normals.T
+        q1 = -(r1 @ normals.T)
+        q2 = -(r2 @ normals.T)
+        pscale = np.max(np.abs(p), axis=1, keepdims=True)
+        zero = np.abs(p) <= 1e-12 * pscale
+        upper = (p > 0) & ~zero
+        lower = (p < 0) & ~zero
+        if not (np.all(upper.any(axis=1)) and np.all(lower.any(axis=1))):
+            raise InputError("path: expected a path whose acceleration needs a wrench "
+                             "(A(s) ≠ 0 in reach of the thrusters), found none at some s")
+        safe = np.where(zero, 1.0, p)
+
+        def pick(mask: Array, fill: float) -> tuple[Array, Array, Array]:
+            cols = mask.any(axis=0)
+            m = mask[:, cols]
+            c0 = np.where(m, (q0 / safe)[:, cols], fill)
+            c1 = np.where(m, (q1 / safe)[:, cols], 0.0)
+            c2 = np.where(m, (q2 / safe)[:, cols], 0.0)
+            return np.ascontiguousarray(c0), np.ascontiguousarray(c1), np.ascontiguousarray(c2)
+
+        self.u0, self.u1, self.u2 = pick(upper, np.inf)
+        self.l0, self.l1, self.l2 = pick(lower, -np.inf)
+        vcols = zero.any(axis=0)
+        self.has_velocity = bool(vcols.any())
+        vm = zero[:, vcols]
+        self.v0 = np.where(vm, q0[:, vcols], np.inf)
+        self.v1 = np.where(vm, q1[:, vcols], 0.0)
+        self.v2 = np.where(vm, q2[:, vcols], 0.0)
+
+    def beta(self, i: int, x: float) -> float:
+        return float((self.u0[i] + x * (self.u1[i] + x * self.u2[i])).min())
+
+    def alpha(self, i: int, x: float) -> float:
+        return float((self.l0[i] + x * (self.l1[i] + x * self.l2[i])).max())
+
+    def feasible(self, idx: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:
+        xe = x[..., None]
+        b = np.min(self.u0[idx] + xe * (self.u1[idx] + xe * self.u2[idx]), axis=-1)
+        a = np.max(self.l0[idx] + xe * (self.l1[idx] + xe * self.l2[idx]), axis=-1)
+        ok = a <= b
+        if self.has_velocity:
+            v = np.min(self.v0[idx] + xe * (self.v1[idx] + xe * self.v2[idx]), axis=-1)
+            ok &= v >= 0.0
+        return np.asarray(ok)
+
+
+class _DirectBounds(_Bounds):
+    """Every evaluation calls the path model (any dependence of r on ṡ)."""
+
+    mode = "direct"
+
+    def __init__(self, path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: Array,
+                 tol: float) -> None:
+        self.path, self.zon, self.s, self.shift, self.tol = path, zon, s_nodes, shift, tol
+
+    def _interval(self, idx: Any, x: Any) -> tuple[Array, Array]:
+        a, r = self.path.affine(self.s[idx], x)
+        return self.zon.interval(a, r - self.shift[idx], self.tol)
+
+    def beta(self, i: int, x: float) -> float:
+        return float(self._interval(i, x)[1])
+
+    def alpha(self, i: int, x: float) -> float:
+        return float(self._interval(i, x)[0])
+
+    def feasible(self, idx: NDArray[np.intp], x: Array) -> NDArray[np.bool_]:
+        lo, hi = self._interval(np.broadcast_to(idx, x.shape), x)
+        return np.asarray(lo <= hi)
+
+
+def _probe_polynomial(path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: Array,
+                      tol: float) -> _PolyBounds | None:
+    """Fit r = r0 + r1 ṡ + r2 ṡ² from ṡ = 0, 1, 2 and check it at ṡ = 0.5, 3.
+
+    Returns None when r is not such a polynomial (speed tables, current) or A depends
+    on ṡ.
+    """
+    probe = np.array([0.0, 1.0, 2.0, 0.5, 3.0])
+    ss = np.broadcast_to(s_nodes, (probe.size, s_nodes.size))
+    xx = np.broadcast_to(probe[:, None], ss.shape)
+    a, r = path.affine(ss, xx)
+    a = np.asarray(a, dtype=float)
+    r = np.asarray(r, dtype=float) - shift
+    r0 = r[0]
+    r2 = 0.5 * (r[2] - 2.0 * r[1] + r[0])
+    r1 = r[1] - r[0] - r2
+    model = r0 + probe[3:, None, None] * r1 + probe[3:, None, None] ** 2 * r2
+    eps = 1e-8 * zon.scale
+    if (np.max(np.abs(model - r[3:])) > eps or
+            np.max(np.abs(a - a[0])) > 1e-10 * max(1.0, float(np.abs(a).max()))):
+        return None
+    normals, offsets = zon.halfspaces(tol)
+    return _PolyBounds(a[0], r0, r1, r2, normals, offsets)
+
+
+# =====================================================================================
+# Phase-plane integration
+# =====================================================================================
+class _Infeasible(Exception):
+    pass
+
+
+def _forward(b: _Bounds, h: float, n: int, cap: Array | None = None
+             ) -> tuple[Array, Array, NDArray[np.bool_]]:
+    """Maximum-acceleration curve from (0, 0) by Heun steps, optionally capped.
+
+    Returns z (n+1,), the uncapped candidate of each step (n,), capped flags (n,).
+    """
+    z = np.zeros(n + 1)
+    cand = np.zeros(n)
+    capped = np.zeros(n, dtype=bool)
+    beta = b.beta
+    sqrt = math.sqrt
+    zi = 0.0
+    for i in range(n):
+        b0 = beta(i, sqrt(zi))
+        zt = zi + 2.0 * h * b0
+        b1 = beta(i + 1, sqrt(zt) if zt > 0.0 else 0.0)
+        c = zi + h * (b0 + b1)
+        cand[i] = c
+        if cap is not None and c > cap[i + 1]:
+            c = cap[i + 1]
+            capped[i] = True
+        if c <= 0.0 and i + 1 < n:
+            raise _Infeasible(
+                f"the thrusters cannot keep the motion going: the speed drops to zero "
+                f"near s = {(i + 1) * h:.6g} even at maximum acceleration")
+        zi = max(c, 0.0)
+        z[i + 1] = zi
+    return z, cand, capped
+
+
+def _backward(b: _Bounds, h: float, n: int, zmax: Array | None = None
+              ) -> tuple[Array, NDArray[np.bool_]]:
+    """Maximum-deceleration curve from (S, 0) backward by Heun steps, capped by the
+    MVC (z_max) when given.  Returns L (n+1,) and flags "on the MVC" (n+1,)."""
+    z = np.zeros(n + 1)
+    on_mvc = np.zeros(n + 1, dtype=bool)
+    alpha = b.alpha
+    sqrt = math.sqrt
+    zi = 0.0
+    for i in range(n - 1, -1, -1):
+        a0 = alpha(i + 1, sqrt(zi))
+        zt = zi - 2.0 * h * a0
+        a1 = alpha(i, sqrt(zt) if zt > 0.0 else 0.0)
+        c = zi - h * (a0 + a1)
+        if zmax is not None and c > zmax[i]:
+            c = zmax[i]
+            on_mvc[i] = True
+        if c < 0.0 or (c == 0.0 and i > 0):
+            raise _Infeasible(
+                f"the motion cannot be brought to rest at s = S: even the maximum "
+                f"deceleration fails near s = {i * h:.6g}")
+        zi = c
+        z[i] = zi
+    return z, on_mvc
+
+
+def _mvc(b: _Bounds, zcap: Array, n_samples: int = 16) -> Array:
+    """z_max at each node where the MVC lies below zcap (inf elsewhere, −1 where even
+    rest is infeasible): feasibility sampled on [0, √zcap], first failure bisected."""
+    m = zcap.size
+    idx = np.arange(m)
+    xcap = np.sqrt(np.maximum(zcap, 0.0)) * (1.0 + 1e-9) + 1e-12
+    frac = np.linspace(0.0, 1.0, n_samples + 1)
+    xs = xcap[:, None] * frac
+    ok = b.feasible(idx[:, None], xs)
+    out = np.full(m, np.inf)
+    out[~ok[:, 0]] = -1.0
+    bad = ok[:, 0] & ~ok.all(axis=1)
+    if np.any(bad):
+        rows = idx[bad]
+        first = np.argmin(ok[bad], axis=1)
+        lo = xs[rows, first - 1]
+        hi = xs[rows, first]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            fm = b.feasible(rows, mid)
+            lo = np.where(fm, mid, lo)
+            hi = np.where(fm, hi, mid)
+            if np.all(hi - lo <= 1e-12 * np.maximum(hi, 1e-300)):
+                break
+        out[rows] = lo * lo
+    return out
+
+
+def _profile(b: _Bounds, s_nodes: Array) -> tuple[Array, Array, list[str], Array]:
+    """The optimal profile: nodes (s, z) with switch points inserted, the interval
+    labels and the MVC (z) at the grid nodes."""
+    n = s_nodes.size - 1
+    h = float(s_nodes[1] - s_nodes[0])
+    zf, candf, _ = _forward(b, h, n)
+    zb, on_mvc = _backward(b, h, n)
+    zmax = _mvc(b, np.minimum(zf, zb))
+    if np.any(zmax < 0.0):
+        where = s_nodes[zmax < 0.0]
+        raise _Infeasible(
+            f"no admissible wrench even at rest (no s̈ with A s̈ + r ∈ Z at ṡ = 0) for s in "
+            f"[{where.min():.6g}, {where.max():.6g}]")
+    if np.all(np.isinf(zmax)):
+        lim = zb
+        z = np.minimum(zf, zb)
+        capped = zf[1:] > zb[1:]
+        cand = candf
+    else:
+        lim, on_mvc = _backward(b, h, n, zmax)
+        z, cand, capped = _forward(b, h, n, lim)
+    # labels and switch insertion
+    s_out = [float(s_nodes[0])]
+    z_out = [float(z[0])]
+    labels: list[str] = []
+    for i in range(n):
+        kind = (LIMIT if on_mvc[i] and on_mvc[i + 1] else BRAKE) if capped[i] else ACCELERATE
+        if capped[i] and z[i] < lim[i] * (1.0 - 1e-12) and not (i > 0 and capped[i - 1]):
+            # F meets L inside this interval: intersect the two chords
+            gap0 = lim[i] - z[i]
+            gap1 = cand[i] - lim[i + 1]
+            theta = gap0 / (gap0 + gap1) if gap0 + gap1 > 0 else 0.0
+            if 1e-9 < theta < 1.0 - 1e-9:
+                s_out.append(float(s_nodes[i] + theta * h))
+                z_out.append(float(z[i] + theta * (cand[i] - z[i])))
+                labels.append(ACCELERATE)
+        s_out.append(float(s_nodes[i + 1]))
+        z_out.append(float(z[i + 1]))
+        labels.append(kind)
+    zmax_out = np.interp(np.asarray(s_out), s_nodes, np.where(np.isinf(zmax), 1e300, zmax))
+    zmax_out = np.where(zmax_out >= 1e299, np.inf, zmax_out)
+    return np.asarray(s_out), np.asarray(z_out), labels, zmax_out
+
+
+def _assemble(s: Array, z: Array, labels: list[str]) -> tuple[
+        TimeScaling, list[tuple[float, str]], list[tuple[float, float, str]], list[float]]:
+    x = np.sqrt(np.maximum(z, 0.0))
+    ds = np.diff(s)
+    denom = x[:-1] + x[1:]
+    if np.any(denom <= 0.0):
+        raise _Infeasible("the profile stops inside the path (ṡ = 0 on a whole interval)")
+    dt = 2.0 * ds / denom
+    acc = (z[1:] - z[:-1]) / (2.0 * ds)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    scaling = TimeScaling(t, s.copy(), x, acc)
+    arcs: list[tuple[float, float, str]] = []
+    switches: list[tuple[float, str]] = []
+    times: list[float] = []
+    start = 0
+    for k in range(1, len(labels) + 1):
+        if k == len(labels) or labels[k] != labels[start]:
+            arcs.append((float(s[start]), float(s[k]), labels[start]))
+            if k < len(labels):
+                switches.append((float(s[k]), f"{labels[start]}→{labels[k]}"))
+                times.append(float(t[k]))
+            start = k
+    return scaling, switches, arcs, times
+
+
+def _static_part(path: PathDynamics, zon: Zonotope, s_nodes: Array) -> tuple[Array, float]:
+    """Out-of-span part (m, 6) of the static wrench r(s, 0) and its largest norm."""
+    _, r0 = path.affine(s_nodes, np.zeros_like(s_nodes))
+    perp = zon.out_of_span(r0)
+    return perp, float(np.max(np.linalg.norm(perp, axis=-1)))
+
+
+def _check_inputs(path: PathDynamics, zon: Zonotope) -> float:
+    if not isinstance(zon, Zonotope):
+        raise InputError(f"zonotope: expected a Zonotope, found {type(zon).__name__}")
+    length = float(getattr(path, "length", float("nan")))
+    if not (math.isfinite(length) and length > 0.0):
+        raise InputError(f"path.length: expected a positive number, found {length}")
+    return length
+
+
+def _infeasible(message: str, method: str, unattainable: float, path: PathDynamics,
+                zon: Zonotope) -> TimeOptimalResult:
+    empty = np.zeros(0)
+    return TimeOptimalResult(math.inf, "infeasible", message, empty, empty, empty, [], [],
+                             [], None, method, unattainable, 0.0, None, path, zon)
+
+
+def _wrench_excess(path: PathDynamics, zon: Zonotope, s: Array, z: Array, shift_of: Callable[
+        [Array], Array]) -> float:
+    """Largest excess of the profile's wrench over Z at both ends of every interval."""
+    x = np.sqrt(np.maximum(z, 0.0))
+    acc = (z[1:] - z[:-1]) / (2.0 * np.diff(s))
+    ss = np.concatenate([s[:-1], s[1:]])
+    xx = np.concatenate([x[:-1], x[1:]])
+    aa = np.concatenate([acc, acc])
+    a, r = path.affine(ss, xx)
+    w = a * aa[:, None] + r - shift_of(ss)
+    return float(max(0.0, np.max(zon.violation(w))))
+
+
+def _shift_function(path: PathDynamics, zon: Zonotope, drop: bool) -> Callable[[Array], Array]:
+    def shift(s: Array) -> Array:
+        if not drop:
+            return np.zeros(np.shape(s) + (6,))
+        _, r0 = path.affine(s, np.zeros_like(s))
+        return zon.out_of_span(r0)
+    return shift
+
+
+def time_optimal(
+    path: PathDynamics,
+    zonotope: Zonotope,
+    *,
+    n_grid: int = DEFAULT_GRID,
+    tol: float = DEFAULT_TOL,
+    drop_unattainable_potential: bool = False,
+    estimate_error: bool = False,
+    mode: str = "auto",
+) -> TimeOptimalResult:
+    """Fastest rest-to-rest scaling s(t) of ``path`` with the wrench in ``zonotope``.
+
+    Parameters
+    ----------
+    path : a :class:`PathDynamics` (e.g. :class:`KinematicPath`).
+    zonotope : the attainable wrenches of the working thrusters.
+    n_grid : number of grid intervals in s (Heun steps; second order).
+    tol : feasibility tolerance relative to the size of Z (also the tolerance on the
+        out-of-span part of the wrench).
+    drop_unattainable_potential : the part of the static wrench r(s, 0) outside
+        span(B_w) (potential forces the thrusters cannot balance) makes the motion
+        infeasible unless this is True, in which case it is ignored (removed from r).
+    estimate_error : also solve on n_grid/2 and report a Richardson error estimate.
+    mode : "auto" (polynomial evaluation when r is quadratic in ṡ, checked),
+        "direct" (call the model at every evaluation) or "polynomial".
+    """
+    length = _check_inputs(path, zonotope)
+    if int(n_grid) < 4:
+        raise InputError(f"n_grid: expected an integer >= 4, found {n_grid}")
+    if mode not in ("auto", "direct", "polynomial"):
+        raise InputError(f"mode: expected 'auto', 'direct' or 'polynomial', found {mode!r}")
+    n = int(n_grid)
+    s_nodes = np.linspace(0.0, length, n + 1)
+    tol_abs = float(tol) * zonotope.scale
+    perp, unattainable = _static_part(path, zonotope, s_nodes)
+    method = "phase-plane"
+    if unattainable > tol_abs and not drop_unattainable_potential:
+        bad = s_nodes[np.linalg.norm(perp, axis=-1) > tol_abs]
+        return _infeasible(
+            f"the potential (static) wrench has a part of up to {unattainable:.4g} N "
+            f"(N·m) outside the span of the working thrusters for s in "
+            f"[{bad.min():.6g}, {bad.max():.6g}]; pass drop_unattainable_potential=True "
+            f"to ignore it", method, unattainable, path, zonotope)
+    shift = perp if drop_unattainable_potential else np.zeros_like(perp)
+    shift_of = _shift_function(path, zonotope, drop_unattainable_potential)
+
+    bounds: _Bounds | None = None
+    if mode != "direct":
+        bounds = _probe_polynomial(path, zonotope, s_nodes, shift, tol_abs)
+        if bounds is None and mode == "polynomial":
+            raise InputError("mode: 'polynomial' requested but r is not a quadratic "
+                             "polynomial in ṡ (speed-dependent drag tables or a current)")
+    if bounds is None:
+        bounds = _DirectBounds(path, zonotope, s_nodes, shift, tol_abs)
+    try:
+        s, z, labels, zmax = _profile(bounds, s_nodes)
+        if bounds.mode == "polynomial" and mode == "auto":
+            # a-posteriori check of the polynomial model at the speeds actually used
+            x = np.sqrt(np.maximum(z, 0.0))
+            if not _poly_matches(path, zonotope, s_nodes, shift, s, x):
+                bounds = _DirectBounds(path, zonotope, s_nodes, shift, tol_abs)
+                s, z, labels, zmax = _profile(bounds, s_nodes)
+        scaling, switches, arcs, times = _assemble(s, z, labels)
+    except _Infeasible as exc:
+        return _infeasible(str(exc), f"{method} ({bounds.mode})", unattainable, path,
+                           zonotope)
+    excess = _wrench_excess(path, zonotope, s, z, shift_of)
+    err = None
+    if estimate_error:
+        half = time_optimal(path, zonotope, n_grid=max(4, n // 2), tol=tol,
+                            drop_unattainable_potential=drop_unattainable_potential,
+                            mode=mode)
+        if half.success:
+            err = abs(scaling.duration - half.duration) / 3.0
+    return TimeOptimalResult(
+        scaling.duration, "optimal",
+        f"time-optimal scaling on {n} intervals: {len(arcs)} arcs, T = "
+        f"{scaling.duration:.6g} s", s, np.sqrt(np.maximum(z, 0.0)), np.sqrt(zmax),
+        switches, arcs, times, scaling, f"{method} ({bounds.mode})", unattainable, excess,
+        err, path, zonotope, drop_unattainable_potential)
+
+
+def _poly_matches(path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: Array,
+                  s: Array, x: Array) -> bool:
+    """Whether r(s, ṡ) at the profile equals the quadratic fitted at the grid nodes."""
+    xs = np.stack([np.zeros_like(s), np.ones_like(s), 2.0 * np.ones_like(s), x])
+    ss = np.broadcast_to(s, xs.shape)
+    _, r = path.affine(ss, xs)
+    r2 = 0.5 * (r[2] - 2.0 * r[1] + r[0])
+    r1 = r[1] - r[0] - r2
+    model = r[0] + x[:, None] * r1 + (x * x)[:, None] * r2
+    return bool(np.max(np.abs(model - r[3])) <= 1e-8 * zon.scale)
+
+
+# =====================================================================================
+# Brute-force reference: dynamic programming on an (s, ṡ²) lattice
+# =====================================================================================
+def brute_force_time_optimal(
+    path: PathDynamics,
+    zonotope: Zonotope,
+    n_s: int = 1500,
+    n_v: int = 200,
+    *,
+    tol: float = DEFAULT_TOL,
+    drop_unattainable_potential: bool = False,
+    v_max: float | None = None,
+    chunk: int = 4000,
+) -> TimeOptimalResult:
+    """Independent reference: dynamic programming over an (s, z = ṡ²) lattice.
+
+    With n_s steps of length h and constant s̈ = u_i on each, z_{i+1} = z_i + 2h u_i
+    and the admissibility α(s_i, ṡ_i) ≤ u_i ≤ β(s_i, ṡ_i) is checked at the start of
+    each step (first order).  The Bellman recursion of the minimum-time problem with
+    a 0/∞ terminal cost reduces to the controllable sets K_i = [0, L_i]:
+
+    .. math::
+
+        L_N = 0, \\qquad
+        L_i = \\max\\{z \\in \\mathcal F_i : z + 2h\\,\\alpha_i(z) \\le L_{i+1}\\},
+
+    with 𝓕_i the admissible z at s_i — evaluated on n_v + 1 lattice values of z at
+    every node (the MVC refined by bisection), the root between lattice values by
+    linear interpolation.  The forward sweep then takes the largest admissible step,
+    z_{i+1} = min(z_i + 2h β_i(z_i), L_{i+1}), β evaluated exactly.  No polynomial
+    model, no Heun steps, no switching-point logic: it uses only ``path.affine`` and
+    ``Zonotope.interval``.  The lattice top is a speed the motion provably cannot
+    reach (X² ≥ 2 S max β over ṡ ≤ X) unless ``v_max`` is given.
+    """
+    length = _check_inputs(path, zonotope)
+    if n_s < 4 or n_v < 4:
+        raise InputError(f"n_s, n_v: expected integers >= 4, found {n_s}, {n_v}")
+    s_nodes = np.linspace(0.0, length, n_s + 1)
+    h = length / n_s
+    tol_abs = float(tol) * zonotope.scale
+    method = "dynamic programming"
+    perp, unattainable = _static_part(path, zonotope, s_nodes)
+    if unattainable > tol_abs and not drop_unattainable_potential:
+        return _infeasible(
+            f"the potential (static) wrench has a part of up to {unattainable:.4g} N "
+            f"(N·m) outside the span of the working thrusters", method, unattainable,
+            path, zonotope)
+    shift = perp if drop_unattainable_potential else np.zeros_like(perp)
+
+    def interval(idx: Array, x: Array) -> tuple[Array, Array]:
+        flat_i = np.asarray(idx).ravel()
+        flat_x = np.asarray(x, dtype=float).ravel()
+        lo = np.empty(flat_x.size)
+        hi = np.empty(flat_x.size)
+        for k in range(0, flat_x.size, chunk):
+            sl = slice(k, k + chunk)
+            a, r = path.affine(s_nodes[flat_i[sl]], flat_x[sl])
+            lo[sl], hi[sl] = zonotope.interval(a, r - shift[flat_i[sl]], tol_abs)
+        return lo.reshape(np.shape(x)), hi.reshape(np.shape(x))
+
+    nodes = np.arange(n_s + 1)
+    if v_max is None:
+        geo = np.concatenate([[0.0], 1e-4 * 2.0 ** np.arange(44)])
+        lo_g, hi_g = interval(np.broadcast_to(nodes[:, None], (nodes.size, geo.size)),
+                              np.broadcast_to(geo, (nodes.size, geo.size)))
+        beta_ok = np.where(lo_g <= hi_g, hi_g, -np.inf)
+        running = np.maximum.accumulate(np.max(beta_ok, axis=0))
+        good = geo * geo >= 2.0 * length * np.maximum(running, 0.0)
+        good[0] = False
+        if not np.any(good):
+            return _infeasible("brute force: no speed bound found for the lattice "
+                               "(pass v_max)", method, unattainable, path, zonotope)
+        top = 1.1 * float(geo[np.argmax(good)])
+    else:
+        top = float(v_max)
+    zlat = np.linspace(0.0, top * top, n_v + 1)
+    xlat = np.sqrt(zlat)
+    grid_i = np.broadcast_to(nodes[:, None], (nodes.size, zlat.size))
+    lo_l, hi_l = interval(grid_i, np.broadcast_to(xlat, grid_i.shape))
+    feas = lo_l <= hi_l
+    if not np.all(feas[:, 0]):
+        where = s_nodes[~feas[:, 0]]
+        return _infeasible(f"no admissible wrench even at rest for s in [{where.min():.6g}, "
+                           f"{where.max():.6g}]", method, unattainable, path, zonotope)
+    first_bad = np.where(feas.all(axis=1), zlat.size, np.argmin(feas, axis=1))
+    # refine the MVC between the last feasible and first infeasible lattice values
+    ztop = np.full(nodes.size, zlat[-1])
+    rows = nodes[first_bad < zlat.size]
+    if rows.size:
+        xl = xlat[first_bad[rows] - 1]
+        xh = xlat[first_bad[rows]]
+        for _ in range(50):
+            mid = 0.5 * (xl + xh)
+            lo_m, hi_m = interval(rows, mid)
+            okm = lo_m <= hi_m
+            xl = np.where(okm, mid, xl)
+            xh = np.where(okm, xh, mid)
+        ztop[rows] = xl * xl
+    alpha_top, _ = interval(nodes, np.sqrt(ztop))
+
+    lim = np.zeros(n_s + 1)
+    on_mvc = np.zeros(n_s + 1, dtype=bool)
+    for i in range(n_s - 1, -1, -1):
+        m = int(first_bad[i])
+        zz = np.concatenate([zlat[:m], [ztop[i]]]) if m < zlat.size else zlat
+        aa = np.concatenate([lo_l[i, :m], [alpha_top[i]]]) if m < zlat.size else lo_l[i]
+        g = zz + 2.0 * h * aa
+        target = lim[i + 1]
+        over = g > target
+        if over[0]:
+            return _infeasible(f"brute force: the motion cannot be stopped at s = S "
+                               f"(from s = {s_nodes[i]:.6g})", method, unattainable, path,
+                               zonotope)
+        if not np.any(over):
+            lim[i] = zz[-1]
+            on_mvc[i] = m < zlat.size
+            continue
+        j = int(np.argmax(over))
+        frac = (target - g[j - 1]) / (g[j] - g[j - 1])
+        lim[i] = zz[j - 1] + frac * (zz[j] - zz[j - 1])
+    z = np.zeros(n_s + 1)
+    labels: list[str] = []
+    for i in range(n_s):
+        beta = float(interval(np.array([i]), np.array([math.sqrt(z[i])]))[1][0])
+        cand = z[i] + 2.0 * h * beta
+        if cand > lim[i + 1]:
+            z[i + 1] = lim[i + 1]
+            labels.append(LIMIT if on_mvc[i] and on_mvc[i + 1] else BRAKE)
+        else:
+            z[i + 1] = cand
+            labels.append(ACCELERATE)
+        if z[i + 1] <= 0.0 and i + 1 < n_s:
+            return _infeasible(f"brute force: the speed drops to zero near s = "
+                               f"{s_nodes[i + 1]:.6g}", method, unattainable, path, zonotope)
+    try:
+        scaling, switches, arcs, times = _assemble(s_nodes, z, labels)
+    except _Infeasible as exc:
+        return _infeasible(str(exc), method, unattainable, path, zonotope)
+    shift_of = _shift_function(path, zonotope, drop_unattainable_potential)
+    excess = _wrench_excess(path, zonotope, s_nodes, z, shift_of)
+    zmax = np.where(first_bad < zlat.size, ztop, np.inf)
+    return TimeOptimalResult(
+        scaling.duration, "optimal",
+        f"dynamic programming on {n_s} x {n_v} lattice: T = {scaling.duration:.6g} s",
+        s_nodes, np.sqrt(z), np.sqrt(zmax), switches, arcs, times, scaling, method,
+        unattainable, excess, None, path, zonotope, drop_unattainable_potential)
+
+
+# =====================================================================================
+# Few switchings: a piecewise-constant thrust schedule tuned on the simulator
+# =====================================================================================
+def _split_arcs(result: TimeOptimalResult, count: int) -> list[tuple[float, float]]:
+    """Time intervals of ``count`` constant-thrust arcs following the optimal arcs:
+    each optimal arc gets at least one (short arcs merged when count is smaller), the
+    rest in proportion to duration."""
+    sc = result.scaling
+    assert sc is not None
+    bounds = [0.0, *result.switch_times, sc.duration]
+    phases = [(bounds[i], bounds[i + 1]) for i in range(len(bounds) - 1)]
+    while len(phases) > count and len(phases) > 1:
+        lengths = [b - a for a, b in phases]
+        j = int(np.argmin(lengths))
+        if j == 0:
+            phases[0:2] = [(phases[0][0], phases[1][1])]
+        else:
+            phases[j - 1:j + 1] = [(phases[j - 1][0], phases[j][1])]
+    per = [1] * len(phases)
+    extra = count - len(phases)
+    lengths = np.array([b - a for a, b in phases])
+    for _ in range(max(0, extra)):
+        per[int(np.argmax(lengths / np.array(per)))] += 1
+    out = []
+    for (a, b), m in zip(phases, per, strict=True):
+        edges = np.linspace(a, b, m + 1)
+        out += [(float(edges[k]), float(edges[k + 1])) for k in range(m)]
+    return out
+
+
+def _final_errors(path: KinematicPath, run: SimulationResult) -> tuple[float, float, float,
+                                                                       float, Array]:
+    rg, bg = path.goal
+    pos = run.positions[-1] - bg
+    att = log_so3(rg.T @ run.rotations[-1])
+    nu = run.twists[-1, :3]
+    om = run.twists[-1, 3:]
+    return (float(np.linalg.norm(pos)), float(np.degrees(np.linalg.norm(att))),
+            float(np.linalg.norm(nu)), float(np.linalg.norm(om)),
+            np.concatenate([pos, att, nu, om]))
+
+
+def few_switch(
+    path: KinematicPath,
+    zonotope: Zonotope,
+    vehicle: Vehicle,
+    k: int,
+    *,
+    t_optimal: float | TimeOptimalResult | None = None,
+    dt: float = 0.02,
+    position_tol: float = 1e-3,
+    attitude_tol_deg: float = 0.1,
+    speed_tol: float = 1e-3,
+    max_nfev: int = 60,
+) -> FewSwitchResult:
+    """Piecewise-constant thruster forces with at most k switchings (k + 1 arcs).
+
+    Method: the time-optimal solution is cut into k + 1 arcs in time (every optimal
+    arc — accelerate, brake, limit — gets at least one; the others in proportion to
+    their durations).  Each arc holds the thruster forces that realise the optimal
+    wrench at the arc's start (bounded least squares, within [lo, hi]).  The arc
+    durations τ_j ≥ 0 are then tuned on the full simulator (geoauv.simulation.simulate
+    from rest at g0 with ``thruster_input(..., times=...)``): first a least-squares fit
+    of the weighted final-state error e(τ) = (Δb, ℓ·log(R_gᵀR), t̄·ν, ℓ t̄·Ω) (ℓ = 1 m,
+    t̄ = T*/4), then, with more arcs than the two conditions of a 1-D motion,
+
+    .. math::
+
+        \\min_{\\tau \\ge 0} \\sum_j \\tau_j \\quad \\text{s.t.} \\quad
+        |e(\\tau)|^2 \\le \\max(|e^*|^2 (1 + 10^{-3}), \\epsilon^2)
+
+    by SLSQP.  With potential forces that change along the path or Coriolis terms,
+    constant forces cannot follow the path: the final errors are reported as they
+    are and ``status`` is "approximate" when they exceed the tolerances.
+    """
+    if not isinstance(path, KinematicPath):
+        raise InputError(f"path: expected a KinematicPath (few_switch simulates the "
+                         f"vehicle), found {type(path).__name__}")
+    if int(k) != k or k < 0:
+        raise InputError(f"k: expected a non-negative integer, found {k}")
+    k = int(k)
+    opt = t_optimal if isinstance(t_optimal, TimeOptimalResult) else time_optimal(
+        path, zonotope)
+    if not opt.success or opt.scaling is None:
+        raise InputError(f"path: the time-optimal problem is infeasible ({opt.message})")
+    t_star = float(t_optimal) if isinstance(t_optimal, int | float) else opt.duration
+    arcs = _split_arcs(opt, k + 1)
+    starts = np.array([a for a, _ in arcs])
+    forces = opt.thrusts_at(starts)
+    lo = zonotope.full_forces(zonotope.lo)
+    hi = zonotope.full_forces(zonotope.hi)
+    forces = np.clip(forces, lo, hi)
+    bmat = vehicle.thruster_matrix
+    r0 = path.start_rotation
+    b0 = path.start_position
+    tbar = max(opt.duration / 4.0, 1e-3)
+    weights = np.concatenate([np.ones(3), np.ones(3), np.full(3, tbar), np.full(3, tbar)])
+
+    def run(tau: Array) -> SimulationResult:
+        tau = np.maximum(tau, 0.0)
+        total = float(np.sum(tau))
+        times = np.concatenate([[0.0], np.cumsum(tau)[:-1]])
+        keep = np.concatenate([[True], np.diff(times) > 1e-9])
+        ctl = thruster_input(bmat, forces[keep], times=times[keep])
+        return simulate(vehicle, max(total, 1e-6), ctl, initial_pose=(r0, b0),
+                        dt=min(dt, max(total, 1e-6) / 20.0), record_dt=max(total, 1e-6))
+
+    def residual(tau: Array) -> Array:
+        res = run(tau)
+        return _final_errors(path, res)[4] * weights
+
+    tau0 = np.array([b - a for a, b in arcs])
+    fit = least_squares(residual, tau0, bounds=(0.0, np.inf), x_scale=np.maximum(tau0, 0.1),
+                        diff_step=1e-4, max_nfev=max_nfev, xtol=1e-10, ftol=1e-12)
+    tau = np.maximum(fit.x, 0.0)
+    best = float(np.sum(fit.fun ** 2))
+    if k + 1 > 2:
+        eps2 = max(best * (1.0 + 1e-3), (0.1 * position_tol) ** 2)
+
+        def cons(t: Array) -> float:
+            return eps2 - float(np.sum(residual(t) ** 2))
+
+        sl = minimize(lambda t: float(np.sum(t)), tau, method="SLSQP",
+                      bounds=[(0.0, None)] * tau.size,
+                      constraints=[{"type": "ineq", "fun": cons}],
+                      options={"maxiter": 40, "ftol": 1e-8, "eps": 1e-5})
+        cand = np.maximum(sl.x, 0.0)
+        if cons(cand) >= -1e-12 and np.sum(cand) < np.sum(tau):
+            tau = cand
+    final = run(tau)
+    pos_err, att_err, speed, ang, _ = _final_errors(path, final)
+    duration = float(np.sum(tau))
+    edges = np.cumsum(tau)[:-1]
+    scale = max(1.0, float(np.abs(forces).max()))
+    changes = int(np.sum([np.linalg.norm(forces[j + 1] - forces[j]) > 1e-9 * scale
+                          and tau[j + 1] > 1e-9 for j in range(k)]))
+    ok = (pos_err <= position_tol and att_err <= attitude_tol_deg and speed <= speed_tol
+          and ang <= speed_tol)
+    gap = duration / t_star - 1.0
+    msg = (f"{k + 1} arcs, {changes} switchings, T = {duration:.6g} s "
+           f"({100 * gap:+.2f} % of the optimum); final error {pos_err:.3g} m, "
+           f"{att_err:.3g} deg, {speed:.3g} m/s")
+    if not ok:
+        msg += " — constant thrusts cannot follow this path exactly (potential forces " \
+               "that vary along s, or Coriolis terms): the final errors are real"
+    return FewSwitchResult(duration, edges, tau, forces, changes, pos_err, att_err, speed,
+                           ang, t_star, gap, "converged" if ok else "approximate", msg,
+                           final)

@@ -1,0 +1,245 @@
+"""Mission files (TOML): vehicle, inputs, start and goal, segments or a planner goal,
+and the options of controls and simulation.  Schema: docs/mission-format.md."""
+
+from __future__ import annotations
+
+import difflib
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..analysis.inputs import InputSet, input_set
+from ..errors import MissionError, VehicleError
+from ..geometry.rotations import rotation_from_euler, rotation_from_quaternion
+from ..vehicle import load_vehicle
+from ..vehicle.model import Vehicle
+from .controls import DRAG_MODES, POTENTIAL_POLICIES
+from .planner import PlanOptions
+
+__all__ = ["Mission", "load_mission", "mission_from_dict", "plan_mission"]
+
+Array = NDArray[np.float64]
+
+_TOP = ("mission", "inputs", "start", "goal", "segments", "planner", "controls", "simulation",
+        "actuation", "montecarlo")
+_MISSION = ("name", "description", "vehicle")
+_INPUTS = ("axes", "thrusters", "failed")
+_POSE = ("position", "euler_deg", "quaternion")
+_SEGMENT = ("field", "displacement", "displacement_deg", "duration", "scaling", "name")
+_PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_segments", "time_budget",
+            "n_seeds", "n_solutions", "rank_by", "seed", "switches")
+_CONTROLS = ("potential", "drag", "on_unattainable", "sample_dt")
+_SIMULATION = ("dt", "method", "extra_time")
+_LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+_ANGLE_UNITS = {"deg": 1.0, "rad": 180.0 / np.pi}
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A parsed mission.  Poses are (R (3, 3), b (3,)); ``goal`` may be None when explicit
+    segments define the motion.  Option tables are kept as validated dicts."""
+
+    name: str
+    description: str
+    vehicle: Vehicle
+    inputs: InputSet
+    start: tuple[Array, Array]
+    goal: tuple[Array, Array] | None
+    goal_values: list[float] | None
+    segments: tuple[dict[str, Any], ...]
+    planner: PlanOptions
+    controls: dict[str, Any]
+    simulation: dict[str, Any]
+    raw: dict[str, Any] = field(default_factory=dict, repr=False)
+    path: str = ""
+
+
+def _fail(where: str, field_: str, expected: str, found: Any) -> None:
+    text = found if isinstance(found, str) else repr(found)
+    raise MissionError(f"{where}: {field_}: expected {expected}, found {text}")
+
+
+def _keys(where: str, table: Any, allowed: tuple[str, ...], path: str) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        _fail(where, path, "a table", type(table).__name__)
+    for k in table:
+        if k not in allowed:
+            close = difflib.get_close_matches(k, allowed, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            _fail(where, f"{path}.{k}" if path else k, "one of " + ", ".join(allowed) + hint,
+                  f"unknown key '{k}'")
+    return table
+
+
+def _number_list(where: str, value: Any, n: int, path: str, units: dict[str, float],
+                 default_unit: str) -> list[float]:
+    unit = default_unit
+    if isinstance(value, dict):
+        _keys(where, value, ("value", "unit"), path)
+        unit = value.get("unit", default_unit)
+        if unit not in units:
+            _fail(where, f"{path}.unit", "one of " + ", ".join(units), repr(unit))
+        value = value.get("value")
+    if (not isinstance(value, list) or len(value) != n
+            or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):
+        _fail(where, path, f"a list of {n} numbers", value)
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        _fail(where, path, "finite numbers", value)
+    return list(arr * units[unit])
+
+
+def _pose(where: str, table: Any, path: str) -> tuple[tuple[Array, Array], list[float]]:
+    _keys(where, table, _POSE, path)
+    if "position" not in table:
+        _fail(where, f"{path}.position", "3 numbers (m)", "nothing")
+    pos = _number_list(where, table["position"], 3, f"{path}.position", _LENGTH_UNITS, "m")
+    if "quaternion" in table and "euler_deg" in table:
+        _fail(where, path, "euler_deg or quaternion", "both")
+    if "quaternion" in table:
+        q = _number_list(where, table["quaternion"], 4, f"{path}.quaternion", {"1": 1.0}, "1")
+        if np.linalg.norm(q) < 1e-12:
+            _fail(where, f"{path}.quaternion", "a nonzero quaternion", q)
+        r = rotation_from_quaternion(np.asarray(q))
+        from ..geometry.rotations import euler_from_rotation
+
+        values = pos + list(np.degrees(euler_from_rotation(r)))
+    else:
+        e = _number_list(where, table.get("euler_deg", [0.0, 0.0, 0.0]), 3,
+                         f"{path}.euler_deg", _ANGLE_UNITS, "deg")
+        r = rotation_from_euler(*np.radians(e))
+        values = pos + e
+    return (r, np.asarray(pos)), values
+
+
+def load_mission(path: str | os.PathLike[str]) -> Mission:
+    """Read and validate a mission TOML file (vehicle paths relative to the file)."""
+    p = Path(path)
+    if not p.is_file():
+        raise MissionError(f"mission: expected a TOML file, found no file at {p}")
+    try:
+        data = tomllib.loads(p.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise MissionError(f"{p.name}: expected valid TOML, found {exc}") from None
+    return mission_from_dict(data, where=p.name, base_dir=p.parent)
+
+
+def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
+                      base_dir: Path | None = None) -> Mission:
+    """Validate a mission given as a dict (the parsed TOML)."""
+    _keys(where, data, _TOP, "")
+    m = _keys(where, data.get("mission", {}), _MISSION, "mission")
+    name = str(m.get("name", where))
+    vref = m.get("vehicle")
+    if not isinstance(vref, str) or not vref:
+        _fail(where, "mission.vehicle", "a preset name or a vehicle file", vref)
+    assert isinstance(vref, str)
+    candidate = (base_dir / vref) if base_dir is not None else Path(vref)
+    try:
+        vehicle = load_vehicle(str(candidate) if candidate.suffix == ".toml" else vref)
+    except VehicleError as exc:
+        raise MissionError(f"{where}: mission.vehicle: {exc}") from None
+    inp = _keys(where, data.get("inputs", {}), _INPUTS, "inputs")
+    given = [k for k in _INPUTS if k in inp]
+    if len(given) > 1:
+        _fail(where, "inputs", "one of axes, thrusters or failed", ", ".join(given))
+    try:
+        if not given:
+            inputs = input_set(vehicle, thrusters=list(range(1, vehicle.n_thrusters + 1)))
+        else:
+            key = given[0]
+            vals = inp[key]
+            if not isinstance(vals, list):
+                _fail(where, f"inputs.{key}", "a list", vals)
+            inputs = input_set(vehicle, **{key: vals})
+    except MissionError:
+        raise
+    except ValueError as exc:
+        raise MissionError(f"{where}: inputs: {exc}") from None
+    start, _ = _pose(where, data.get("start", {"position": [0.0, 0.0, 0.0]}), "start")
+    goal = goal_values = None
+    if "goal" in data:
+        goal, goal_values = _pose(where, data["goal"], "goal")
+    segs = data.get("segments", [])
+    if not isinstance(segs, list):
+        _fail(where, "segments", "an array of tables [[segments]]", segs)
+    segments = []
+    for k, s in enumerate(segs):
+        path = f"segments[{k}]"
+        _keys(where, s, _SEGMENT, path)
+        fld = _number_list(where, s.get("field"), 6, f"{path}.field", {"1": 1.0}, "1")
+        if "displacement" in s and "displacement_deg" in s:
+            _fail(where, path, "displacement or displacement_deg", "both")
+        if "displacement_deg" in s:
+            disp = float(np.radians(_scalar(where, s["displacement_deg"], f"{path}.displacement_deg")))
+        else:
+            disp = _scalar(where, s.get("displacement"), f"{path}.displacement")
+        dur = _scalar(where, s.get("duration"), f"{path}.duration")
+        if dur <= 0:
+            _fail(where, f"{path}.duration", "a positive number (s)", dur)
+        scaling = s.get("scaling", "cubic")
+        if scaling not in ("cubic", "quintic"):
+            _fail(where, f"{path}.scaling", "'cubic' or 'quintic'", scaling)
+        segments.append({"field": fld, "displacement": disp, "duration": dur,
+                         "scaling": scaling, "name": s.get("name", f"segment {k + 1}")})
+    if goal is None and not segments:
+        _fail(where, "goal", "a [goal] table or [[segments]]", "neither")
+    pl = _keys(where, data.get("planner", {}), _PLANNER, "planner")
+    try:
+        options = PlanOptions(**{k: v for k, v in pl.items() if k != "switches"})
+    except (TypeError, ValueError) as exc:
+        raise MissionError(f"{where}: planner: {exc}") from None
+    ct = dict(_keys(where, data.get("controls", {}), _CONTROLS, "controls"))
+    ct.setdefault("potential", "full")
+    ct.setdefault("drag", "mean")
+    ct.setdefault("on_unattainable", "report")
+    ct.setdefault("sample_dt", 0.05)
+    if ct["potential"] not in POTENTIAL_POLICIES:
+        _fail(where, "controls.potential", " or ".join(POTENTIAL_POLICIES), ct["potential"])
+    if ct["drag"] not in DRAG_MODES:
+        _fail(where, "controls.drag", " or ".join(DRAG_MODES), ct["drag"])
+    if ct["on_unattainable"] not in ("report", "fail"):
+        _fail(where, "controls.on_unattainable", "'report' or 'fail'", ct["on_unattainable"])
+    ct["sample_dt"] = _scalar(where, ct["sample_dt"], "controls.sample_dt")
+    if ct["sample_dt"] <= 0:
+        _fail(where, "controls.sample_dt", "a positive number (s)", ct["sample_dt"])
+    sim = dict(_keys(where, data.get("simulation", {}), _SIMULATION, "simulation"))
+    sim.setdefault("dt", 0.01)
+    sim.setdefault("method", "rkmk4")
+    sim.setdefault("extra_time", 0.0)
+    sim["dt"] = _scalar(where, sim["dt"], "simulation.dt")
+    if sim["dt"] <= 0:
+        _fail(where, "simulation.dt", "a positive number (s)", sim["dt"])
+    return Mission(name, str(m.get("description", "")), vehicle, inputs, start, goal,
+                   goal_values, tuple(segments), options, ct, sim, raw=data, path=where)
+
+
+def _scalar(where: str, value: Any, path: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        _fail(where, path, "a number", value)
+    x = float(value)
+    if not np.isfinite(x):
+        _fail(where, path, "a finite number", value)
+    return x
+
+
+def plan_mission(mission: Mission) -> Any:
+    """The mission's plan: its explicit segments, or the automatic planner's chain."""
+    from .api import plan, plan_segments
+
+    if mission.segments:
+        return plan_segments(mission.vehicle, mission.start, list(mission.segments),
+                             mission.inputs, goal=mission.goal)
+    assert mission.goal is not None
+    p = plan(mission.vehicle, mission.start, mission.goal, mission.inputs,
+             options=mission.planner)
+    if mission.goal_values is not None:
+        from dataclasses import replace
+
+        p = replace(p, goal_values=list(mission.goal_values))
+    return p
