@@ -394,12 +394,13 @@ class _Infeasible(Exception):
     pass
 
 
-def _forward(b: _Bounds, h: float, n: int, cap: Array | None = None
+def _forward(b: _Bounds, hs: Array, cap: Array | None = None
              ) -> tuple[Array, Array, NDArray[np.bool_]]:
-    """Maximum-acceleration curve from (0, 0) by Heun steps, optionally capped.
+    """Maximum-acceleration curve from (0, 0) by Heun steps hs (n,), optionally capped.
 
     Returns z (n+1,), the uncapped candidate of each step (n,), capped flags (n,).
     """
+    n = hs.size
     z = np.zeros(n + 1)
     cand = np.zeros(n)
     capped = np.zeros(n, dtype=bool)
@@ -407,6 +408,7 @@ def _forward(b: _Bounds, h: float, n: int, cap: Array | None = None
     sqrt = math.sqrt
     zi = 0.0
     for i in range(n):
+        h = float(hs[i])
         b0 = beta(i, sqrt(zi))
         zt = zi + 2.0 * h * b0
         b1 = beta(i + 1, sqrt(zt) if zt > 0.0 else 0.0)
@@ -418,22 +420,24 @@ def _forward(b: _Bounds, h: float, n: int, cap: Array | None = None
         if c <= 0.0 and i + 1 < n:
             raise _Infeasible(
                 f"the thrusters cannot keep the motion going: the speed drops to zero "
-                f"near s = {(i + 1) * h:.6g} even at maximum acceleration")
+                f"near s = {float(np.sum(hs[:i + 1])):.6g} even at maximum acceleration")
         zi = max(c, 0.0)
         z[i + 1] = zi
     return z, cand, capped
 
 
-def _backward(b: _Bounds, h: float, n: int, zmax: Array | None = None
+def _backward(b: _Bounds, hs: Array, zmax: Array | None = None
               ) -> tuple[Array, NDArray[np.bool_]]:
     """Maximum-deceleration curve from (S, 0) backward by Heun steps, capped by the
     MVC (z_max) when given.  Returns L (n+1,) and flags "on the MVC" (n+1,)."""
+    n = hs.size
     z = np.zeros(n + 1)
     on_mvc = np.zeros(n + 1, dtype=bool)
     alpha = b.alpha
     sqrt = math.sqrt
     zi = 0.0
     for i in range(n - 1, -1, -1):
+        h = float(hs[i])
         a0 = alpha(i + 1, sqrt(zi))
         zt = zi - 2.0 * h * a0
         a1 = alpha(i, sqrt(zt) if zt > 0.0 else 0.0)
@@ -444,7 +448,7 @@ def _backward(b: _Bounds, h: float, n: int, zmax: Array | None = None
         if c < 0.0 or (c == 0.0 and i > 0):
             raise _Infeasible(
                 f"the motion cannot be brought to rest at s = S: even the maximum "
-                f"deceleration fails near s = {i * h:.6g}")
+                f"deceleration fails near s = {float(np.sum(hs[:i])):.6g}")
         zi = c
         z[i] = zi
     return z, on_mvc
@@ -482,9 +486,9 @@ def _profile(b: _Bounds, s_nodes: Array) -> tuple[Array, Array, list[str], Array
     """The optimal profile: nodes (s, z) with switch points inserted, the interval
     labels and the MVC (z) at the grid nodes."""
     n = s_nodes.size - 1
-    h = float(s_nodes[1] - s_nodes[0])
-    zf, candf, _ = _forward(b, h, n)
-    zb, on_mvc = _backward(b, h, n)
+    hs = np.diff(s_nodes)
+    zf, candf, _ = _forward(b, hs)
+    zb, on_mvc = _backward(b, hs)
     zmax = _mvc(b, np.minimum(zf, zb))
     if np.any(zmax < 0.0):
         where = s_nodes[zmax < 0.0]
@@ -497,8 +501,8 @@ def _profile(b: _Bounds, s_nodes: Array) -> tuple[Array, Array, list[str], Array
         capped = zf[1:] > zb[1:]
         cand = candf
     else:
-        lim, on_mvc = _backward(b, h, n, zmax)
-        z, cand, capped = _forward(b, h, n, lim)
+        lim, on_mvc = _backward(b, hs, zmax)
+        z, cand, capped = _forward(b, hs, lim)
     # labels and switch insertion
     s_out = [float(s_nodes[0])]
     z_out = [float(z[0])]
@@ -506,13 +510,12 @@ def _profile(b: _Bounds, s_nodes: Array) -> tuple[Array, Array, list[str], Array
     for i in range(n):
         kind = (LIMIT if on_mvc[i] and on_mvc[i + 1] else BRAKE) if capped[i] else ACCELERATE
         if capped[i] and z[i] < lim[i] * (1.0 - 1e-12) and not (i > 0 and capped[i - 1]):
-            # F meets L inside this interval: intersect the two chords
-            gap0 = lim[i] - z[i]
-            gap1 = cand[i] - lim[i + 1]
-            theta = gap0 / (gap0 + gap1) if gap0 + gap1 > 0 else 0.0
-            if 1e-9 < theta < 1.0 - 1e-9:
-                s_out.append(float(s_nodes[i] + theta * h))
-                z_out.append(float(z[i] + theta * (cand[i] - z[i])))
+            # F meets L inside this interval: locate and insert the switch point
+            sw = _meet(b, i, float(hs[i]), float(z[i]), float(lim[i]), float(cand[i]),
+                       float(lim[i + 1]), kind == BRAKE)
+            if sw is not None:
+                s_out.append(float(s_nodes[i] + sw[0] * hs[i]))
+                z_out.append(sw[1])
                 labels.append(ACCELERATE)
         s_out.append(float(s_nodes[i + 1]))
         z_out.append(float(z[i + 1]))
@@ -520,6 +523,60 @@ def _profile(b: _Bounds, s_nodes: Array) -> tuple[Array, Array, list[str], Array
     zmax_out = np.interp(np.asarray(s_out), s_nodes, np.where(np.isinf(zmax), 1e300, zmax))
     zmax_out = np.where(zmax_out >= 1e299, np.inf, zmax_out)
     return np.asarray(s_out), np.asarray(z_out), labels, zmax_out
+
+
+def _meet(b: _Bounds, i: int, h: float, z0: float, l0: float, c1: float, l1: float,
+          braking: bool) -> tuple[float, float] | None:
+    """Where the forward F-step from (s_i, z0) meets L inside [s_i, s_i + h].
+
+    Starts from the intersection of the chords (F: z0 → c1, L: l0 → l1); on a braking
+    arc it then solves F(θ) = L(θ) by regula falsi with partial Heun steps — F forward
+    from z0 over θh, L backward from l1 over (1 − θ)h, the bounds at the interior point
+    interpolated linearly between the nodes — so that both sub-intervals keep an
+    accurate constant s̈.  Returns (θ, z) or None when the meeting is at a node.
+    """
+    gap0, gap1 = l0 - z0, c1 - l1
+    if gap0 + gap1 <= 0.0:
+        return None
+    theta = gap0 / (gap0 + gap1)
+    zc = z0 + theta * (c1 - z0)
+    if not braking:
+        return (theta, zc) if 1e-9 < theta < 1.0 - 1e-9 else None
+    sqrt = math.sqrt
+    b0 = b.beta(i, sqrt(z0))
+    a1 = b.alpha(i + 1, sqrt(l1))
+
+    def f(th: float) -> tuple[float, float, float]:
+        h1, h2 = th * h, (1.0 - th) * h
+        zt = z0 + 2.0 * h1 * b0
+        xt = sqrt(zt) if zt > 0.0 else 0.0
+        bt = (1.0 - th) * b.beta(i, xt) + th * b.beta(i + 1, xt)
+        zf = z0 + h1 * (b0 + bt)
+        zt = l1 - 2.0 * h2 * a1
+        xt = sqrt(zt) if zt > 0.0 else 0.0
+        at = (1.0 - th) * b.alpha(i, xt) + th * b.alpha(i + 1, xt)
+        zl = l1 - h2 * (a1 + at)
+        return zf - zl, zf, zl
+
+    lo, hi = 0.0, 1.0
+    flo, fhi = f(lo)[0], f(hi)[0]
+    if not flo < 0.0 < fhi:
+        return (theta, zc) if 1e-9 < theta < 1.0 - 1e-9 else None
+    th, zf, zl = theta, zc, zc
+    for _ in range(30):
+        val, zf, zl = f(th)
+        if abs(val) <= 1e-13 * max(1.0, abs(zf)):
+            break
+        if val < 0.0:
+            lo, flo = th, val
+        else:
+            hi, fhi = th, val
+        th = lo - flo * (hi - lo) / (fhi - flo)
+        if hi - lo < 1e-12:
+            break
+    if not 1e-9 < th < 1.0 - 1e-9:
+        return None
+    return th, 0.5 * (zf + zl)
 
 
 def _assemble(s: Array, z: Array, labels: list[str]) -> tuple[
@@ -601,6 +658,7 @@ def time_optimal(
     drop_unattainable_potential: bool = False,
     estimate_error: bool = False,
     mode: str = "auto",
+    refine: bool = True,
 ) -> TimeOptimalResult:
     """Fastest rest-to-rest scaling s(t) of ``path`` with the wrench in ``zonotope``.
 
@@ -609,6 +667,10 @@ def time_optimal(
     path : a :class:`PathDynamics` (e.g. :class:`KinematicPath`).
     zonotope : the attainable wrenches of the working thrusters.
     n_grid : number of grid intervals in s (Heun steps; second order).
+    refine : first solve on n_grid/2 uniform intervals, then on n_grid intervals
+        placed by equidistributing Δs/S + Δs̈/TV(s̈) along that first profile (fine
+        steps where the optimal s̈ changes fast, e.g. short braking arcs), so that the
+        piecewise-constant s̈ of the scaling stays close to the bounds.
     tol : feasibility tolerance relative to the size of Z (also the tolerance on the
         out-of-span part of the wrench).
     drop_unattainable_potential : the part of the static wrench r(s, 0) outside
@@ -635,47 +697,76 @@ def time_optimal(
             f"(N·m) outside the span of the working thrusters for s in "
             f"[{bad.min():.6g}, {bad.max():.6g}]; pass drop_unattainable_potential=True "
             f"to ignore it", method, unattainable, path, zonotope)
-    shift = perp if drop_unattainable_potential else np.zeros_like(perp)
     shift_of = _shift_function(path, zonotope, drop_unattainable_potential)
+    mode_used = [""]
 
-    bounds: _Bounds | None = None
-    if mode != "direct":
-        bounds = _probe_polynomial(path, zonotope, s_nodes, shift, tol_abs)
-        if bounds is None and mode == "polynomial":
-            raise InputError("mode: 'polynomial' requested but r is not a quadratic "
-                             "polynomial in ṡ (speed-dependent drag tables or a current)")
-    if bounds is None:
-        bounds = _DirectBounds(path, zonotope, s_nodes, shift, tol_abs)
+    def solve(nodes: Array) -> tuple[Array, Array, list[str], Array]:
+        shift = shift_of(nodes)
+        bounds: _Bounds | None = None
+        if mode != "direct":
+            bounds = _probe_polynomial(path, zonotope, nodes, shift, tol_abs)
+            if bounds is None and mode == "polynomial":
+                raise InputError("mode: 'polynomial' requested but r is not a quadratic "
+                                 "polynomial in ṡ (speed-dependent drag tables or a current)")
+        if bounds is None:
+            bounds = _DirectBounds(path, zonotope, nodes, shift, tol_abs)
+        mode_used[0] = bounds.mode
+        out = _profile(bounds, nodes)
+        if bounds.mode == "polynomial" and mode == "auto" and not _poly_matches(
+                path, zonotope, out[0], np.sqrt(np.maximum(out[1], 0.0))):
+            # the quadratic model does not hold at the speeds actually used
+            bounds = _DirectBounds(path, zonotope, nodes, shift, tol_abs)
+            mode_used[0] = bounds.mode
+            out = _profile(bounds, nodes)
+        return out
+
     try:
-        s, z, labels, zmax = _profile(bounds, s_nodes)
-        if bounds.mode == "polynomial" and mode == "auto":
-            # a-posteriori check of the polynomial model at the speeds actually used
-            x = np.sqrt(np.maximum(z, 0.0))
-            if not _poly_matches(path, zonotope, s_nodes, shift, s, x):
-                bounds = _DirectBounds(path, zonotope, s_nodes, shift, tol_abs)
-                s, z, labels, zmax = _profile(bounds, s_nodes)
+        if refine:
+            s, z, labels, _ = solve(np.linspace(0.0, length, max(4, n // 2) + 1))
+            s_nodes = _adapted_grid(s, z, labels, n)
+        s, z, labels, zmax = solve(s_nodes)
         scaling, switches, arcs, times = _assemble(s, z, labels)
     except _Infeasible as exc:
-        return _infeasible(str(exc), f"{method} ({bounds.mode})", unattainable, path,
+        return _infeasible(str(exc), f"{method} ({mode_used[0]})", unattainable, path,
                            zonotope)
     excess = _wrench_excess(path, zonotope, s, z, shift_of)
     err = None
     if estimate_error:
         half = time_optimal(path, zonotope, n_grid=max(4, n // 2), tol=tol,
                             drop_unattainable_potential=drop_unattainable_potential,
-                            mode=mode)
+                            mode=mode, refine=refine)
         if half.success:
             err = abs(scaling.duration - half.duration) / 3.0
     return TimeOptimalResult(
         scaling.duration, "optimal",
         f"time-optimal scaling on {n} intervals: {len(arcs)} arcs, T = "
         f"{scaling.duration:.6g} s", s, np.sqrt(np.maximum(z, 0.0)), np.sqrt(zmax),
-        switches, arcs, times, scaling, f"{method} ({bounds.mode})", unattainable, excess,
+        switches, arcs, times, scaling, f"{method} ({mode_used[0]})", unattainable, excess,
         err, path, zonotope, drop_unattainable_potential)
 
 
-def _poly_matches(path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: Array,
-                  s: Array, x: Array) -> bool:
+def _adapted_grid(s: Array, z: Array, labels: list[str], n: int) -> Array:
+    """n intervals equidistributing Δs/S + Δs̈/TV (TV: total variation of s̈ within
+    the arcs of a first profile, jumps at switches excluded), so that steep parts of
+    the optimal acceleration (short braking arcs, starts against linear damping) get
+    fine steps."""
+    ds = np.diff(s)
+    acc = (z[1:] - z[:-1]) / (2.0 * ds)
+    same = np.array([labels[k] == labels[k + 1] for k in range(len(labels) - 1)], dtype=bool)
+    jump = np.where(same, np.abs(np.diff(acc)), 0.0)  # variation at the inner nodes
+    var = np.zeros(acc.size)
+    var[:-1] += 0.5 * jump
+    var[1:] += 0.5 * jump
+    tv = float(np.sum(var))
+    length = float(s[-1] - s[0])
+    seg = ds / length + (var / tv if tv > 0.0 else 0.0)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    nodes = np.interp(np.linspace(0.0, cum[-1], n + 1), cum, s)
+    nodes[0], nodes[-1] = s[0], s[-1]
+    return np.asarray(nodes, dtype=np.float64)
+
+
+def _poly_matches(path: PathDynamics, zon: Zonotope, s: Array, x: Array) -> bool:
     """Whether r(s, ṡ) at the profile equals the quadratic fitted at the grid nodes."""
     xs = np.stack([np.zeros_like(s), np.ones_like(s), 2.0 * np.ones_like(s), x])
     ss = np.broadcast_to(s, xs.shape)

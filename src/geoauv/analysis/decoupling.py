@@ -413,8 +413,19 @@ def _classify(la: Any, metric: Array, d_q: Array, d_l: Array, directions: Array,
     relevant = [j for j in range(6)
                 if n_dirs and float(d_q[j]) != 0.0 and np.abs(ann_f[j, :]).max() > tol
                 and np.abs(yk_f[j, :]).max() > tol]
+    # absolute scale of the forms: the quadratic solver only sees relative sizes, so
+    # forms that vanish up to rounding must be removed here (a field like pure yaw
+    # would otherwise be lost to a 1e-17 "definite" form)
+    scale = (float(np.abs(metric).max()) + float(np.abs(d_q).max())) * max(
+        1e-300, float(np.abs(yk_f).max()) ** 2)
+
+    def clean(forms: list[Any]) -> list[Any]:
+        if rational:
+            return [f for f in forms if not f.is_zero_matrix]
+        return [f for f in forms if float(np.abs(f).max()) > tol * scale]
+
     if not relevant:
-        cones = real_cone_components(base_forms, exact=rational, tol=tol, m=m)
+        cones = real_cone_components(clean(base_forms), exact=rational, tol=tol, m=m)
         return [_component(cone, yk_f, yk if rational else None, None, m) for cone in cones], []
     # drag outside the input span: one system per sign pattern of the relevant axes
     pieces: dict[Any, tuple[ConeComponent, Any, list[dict[int, int]]]] = {}
@@ -441,7 +452,7 @@ def _classify(la: Any, metric: Array, d_q: Array, d_l: Array, directions: Array,
                 extra = _diag_form(sub, rows, dd, rational)
                 a_k = a_k + extra
             forms.append(a_k)
-        cones = real_cone_components(forms, exact=rational, tol=tol, m=sub_f.shape[1])
+        cones = real_cone_components(clean(forms), exact=rational, tol=tol, m=sub_f.shape[1])
         pat = dict(zip(relevant, pattern, strict=True))
         for cone in cones:
             comp_tw = sub_f @ cone.basis
@@ -533,6 +544,8 @@ def _component(cone: ConeComponent, sub_f: Array, sub_exact: Any,
     tw = sub_f @ cone.basis
     q, _ = np.linalg.qr(tw)
     span = q[:, : tw.shape[1]]
+    if patterns is not None and all(all(v == 0 for v in p.values()) for p in patterns):
+        patterns = None  # the component lies where the drag-relevant speeds vanish
     eqs, param = _readable(cone, sub_f, sub_exact)
     name = _name(cone, tw, m_total)
     return DecouplingComponent(

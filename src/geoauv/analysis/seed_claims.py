@@ -21,6 +21,9 @@ Data
     Theorem 5.2).  Where the seed says nothing specific the entry is derived and marked
     ``explicit=False``.
 
+Also transcribed, for the two notational errata of docs/thesis-errata.md: the drag sign of
+Eq. 2.85 / Proposition 5.1 and of Table 4, a few entries of Table 4, and Eq. 5.45.
+
 Each :class:`SeedClaim` lists ``families``: the supports (1-based axes) of the
 coordinate subspaces claimed decoupling; ``families == (S,)`` means "every field of the
 input distribution is decoupling".  Pure fields contained in a listed axial or

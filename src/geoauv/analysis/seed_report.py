@@ -572,10 +572,13 @@ def render_markdown(
         slowest = max(comps, key=lambda c: c.seconds)
         exact = all(c.exact for c in comps)
         n_dis = sum(not c.agrees for c in comps)
+        n_th = sum(c.theorem_agrees is False for c in comps)
+        n_second = sum(c.theorem_agrees is not None for c in comps)
         lines.append(f"- **{label}**: {_md_metric(g)}. {len(comps)} classifications "
                      f"({'all exact' if exact else 'not all exact'}) in {total:.2f} s "
                      f"(slowest {_set(slowest.inputs)}: {slowest.seconds:.3f} s); "
-                     f"{n_dis} disagreement(s) with the seed.")
+                     f"{n_dis} case(s) disagree with the seed's main claim; the second "
+                     f"version recorded in {n_second} case(s) fails in {n_th}.")
     lines += ["", "## Kinetically unique metrics (Theorem 5.2, Appendix C)", "",
               "Seed claim: Appendix C's per-case conclusion (union of coordinate subspaces, "
               "by support; 'every field' = the whole input distribution).  Thm 5.2 column: "

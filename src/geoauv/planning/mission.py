@@ -176,7 +176,8 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
         if "displacement" in s and "displacement_deg" in s:
             _fail(where, path, "displacement or displacement_deg", "both")
         if "displacement_deg" in s:
-            disp = float(np.radians(_scalar(where, s["displacement_deg"], f"{path}.displacement_deg")))
+            deg = _scalar(where, s["displacement_deg"], f"{path}.displacement_deg")
+            disp = float(np.radians(deg))
         else:
             disp = _scalar(where, s.get("displacement"), f"{path}.displacement")
         dur = _scalar(where, s.get("duration"), f"{path}.duration")

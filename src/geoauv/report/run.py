@@ -1,0 +1,525 @@
+"""Run a mission end to end and write its folder of results.
+
+:func:`run_mission` chains the pipeline: load the mission file → plan → dynamic
+controls (the mission's potential and drag options) → thrust allocation on the working
+thrusters, within their limits → sample-and-hold steps of the forces → simulation of
+the full nonlinear model driven by those forces (clipped to the limits, so saturation
+and the out-of-span parts the thrusters cannot give show up in the motion) → comparison
+of the planned and simulated motion.
+
+The output folder holds ``summary.json``, ``planned.csv``, ``simulated.csv``,
+``thrusters.csv`` / ``thrusters.json`` (thrust, command and PWM per thruster, the
+export format of :mod:`geoauv.actuation.export`), ``allocation.json``, the figures
+(``wrench.png``, ``pose.png``, ``thrusters.png``, ``path3d.png``) and a self-contained
+``report.html``.  Everything is built in a temporary sibling folder that replaces the
+output folder only at the end: a failure leaves the output folder as it was.
+
+After the plan ends (``total_time``) the thrusters hold the forces that give the
+plan's rest wrench (the potential compensation at the goal, zero when the potential
+policy is "off") for the mission's ``simulation.extra_time``.
+
+Conventions: docs/conventions.md (NED, body twists/wrenches, ZYX Euler for display).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InfeasibleError
+from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
+
+__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "replace_directory"]
+
+Array = NDArray[np.float64]
+Progress = Callable[[str], None] | None
+
+#: m: a simulated final position farther than this from the goal fails the run (exit 1).
+POSITION_TOLERANCE = 0.1
+
+#: The files a feasible run writes (an infeasible one without a trajectory writes the
+#: first two only).
+RUN_FILES = ("summary.json", "report.html", "planned.csv", "simulated.csv", "thrusters.csv",
+             "thrusters.json", "allocation.json", "wrench.png", "pose.png", "thrusters.png",
+             "path3d.png")
+
+_POSE_HEADER = ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy",
+                "qz", "nu1", "nu2", "nu3", "omega1", "omega2", "omega3"]
+
+
+# ---------------------------------------------------------------------------- helpers
+def _say(progress: Progress, text: str) -> None:
+    if progress is not None:
+        progress(text)
+
+
+def _finite(x: Any) -> Any:
+    """JSON-ready copy with numpy types converted and non-finite floats as None."""
+    if isinstance(x, dict):
+        return {str(k): _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    if isinstance(x, bool | np.bool_):
+        return bool(x)
+    if isinstance(x, int | np.integer):
+        return int(x)
+    if isinstance(x, float | np.floating):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    return x
+
+
+def _angle_deg(r_a: Array, r_b: Array) -> float:
+    """Rotation angle (degrees) of r_aᵀ r_b."""
+    c = (float(np.trace(r_a.T @ r_b)) - 1.0) / 2.0
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def _pose6(positions: Array, rotations: Array) -> Array:
+    """(n, 6): x, y, z (m), roll, pitch, yaw (degrees)."""
+    return np.column_stack([positions, np.degrees(euler_from_rotation(rotations))])
+
+
+def _write_pose_csv(path: Path, t: Array, positions: Array, rotations: Array,
+                    twists: Array) -> None:
+    euler = np.degrees(euler_from_rotation(rotations))
+    quat = quaternion_from_rotation(rotations)
+    data = np.column_stack([t, positions, euler, quat, twists])
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(_POSE_HEADER)
+        for row in data:
+            w.writerow([repr(float(x)) for x in row])
+
+
+def _write_json(path: Path, doc: Any) -> None:
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(_finite(doc), fh, indent=1, allow_nan=False)
+        fh.write("\n")
+
+
+def planned_motion(plan: Any, t: Any) -> dict[str, Array]:
+    """The plan sampled at times t (n,) s; after its end it rests at the final pose."""
+    tt = np.asarray(t, dtype=float)
+    total = float(plan.total_time)
+    s = plan.trajectory.sample(np.minimum(tt, total))
+    tw = np.array(s["twists"], dtype=float)
+    tw[tt > total] = 0.0
+    return {"t": tt, "positions": np.asarray(s["positions"], dtype=float),
+            "rotations": np.asarray(s["rotations"], dtype=float), "twists": tw}
+
+
+def replace_directory(build: Path, out_dir: Path) -> None:
+    """Move the finished folder ``build`` to ``out_dir``, replacing what was there.
+
+    An existing ``out_dir`` is first renamed aside and deleted only once the new folder
+    is in place; if the final rename fails the old folder is put back.
+    """
+    out_dir = Path(out_dir)
+    backup = None
+    if out_dir.exists() or out_dir.is_symlink():
+        backup = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=out_dir.parent))
+        backup.rmdir()
+        os.replace(out_dir, backup)
+    try:
+        os.replace(build, out_dir)
+    except BaseException:
+        if backup is not None:
+            os.replace(backup, out_dir)
+        raise
+    if backup is not None:
+        if backup.is_dir() and not backup.is_symlink():
+            shutil.rmtree(backup, ignore_errors=True)
+        else:
+            backup.unlink(missing_ok=True)
+
+
+def build_then_replace(out_dir: Any, build: Callable[[Path], Any]) -> Any:
+    """Call ``build(tmp)`` on a fresh temporary sibling folder of ``out_dir`` and move
+    it into place when it returns; on any exception remove it, leaving out_dir as it was."""
+    out = Path(out_dir).absolute()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+    try:
+        result = build(tmp)
+        os.chmod(tmp, 0o755)
+        replace_directory(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return result
+
+
+# ---------------------------------------------------------------------------- the run
+def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
+                progress: Progress = None) -> dict[str, Any]:
+    """Plan, allocate, simulate and report one mission; returns the summary dict.
+
+    Parameters
+    ----------
+    mission_path : a mission TOML file (docs/mission-format.md).
+    out_dir : the output folder (created, or replaced as a whole at the end).
+    progress : optional callable receiving one short line per stage.
+
+    Returns
+    -------
+    dict
+        The content of ``summary.json``: ``mission``, ``vehicle``, ``feasible``,
+        ``reason``, ``ok`` (feasible, simulation succeeded, no saturation and the final
+        position within :data:`POSITION_TOLERANCE`), ``problems``, ``segments``,
+        ``total_time`` (s), ``final_position_error`` (m), ``final_attitude_error``
+        (degrees), ``max_tracking_deviation`` (m), ``saturations``, ``unattainable``,
+        ``energy`` (N²·s), ``planner_final_pose_error``, ``files`` …
+
+    Raises
+    ------
+    MissionError / InputError
+        for a malformed mission (nothing is written).
+    """
+    from ..planning import load_mission, plan_mission
+
+    started = time.perf_counter()
+    path = Path(mission_path)
+    _say(progress, f"loading mission {path}")
+    mission = load_mission(path)
+    _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
+    plan = plan_mission(mission)
+    result = _compute(mission, plan, progress)
+    result["summary"]["mission_file"] = str(path)
+
+    def build(tmp: Path) -> dict[str, Any]:
+        _say(progress, "writing results")
+        return _write_outputs(tmp, mission, plan, result, progress, started)
+
+    summary = build_then_replace(out_dir, build)
+    _say(progress, f"done: {Path(out_dir)} ({'ok' if summary['ok'] else 'not ok'})")
+    return summary
+
+
+def _compute(mission: Any, plan: Any, progress: Progress) -> dict[str, Any]:
+    """Everything but the files: controls, allocation, schedule, simulation, metrics."""
+    from ..actuation import allocate, command_schedule, discretise, thrust_squared_integral
+    from ..simulation import simulate, thruster_input
+
+    v = mission.vehicle
+    ct, sim_opts = mission.controls, mission.simulation
+    goal_r, goal_b = plan.goal
+    summary: dict[str, Any] = {
+        "mission": mission.name,
+        "description": mission.description,
+        "vehicle": v.name,
+        "inputs": mission.inputs.label,
+        "feasible": bool(plan.feasible),
+        "reason": plan.reason,
+        "ok": False,
+        "problems": [],
+        "segments": [s.to_json() for s in plan.segments],
+        "total_time": float(plan.total_time),
+        "extra_time": float(sim_opts.get("extra_time", 0.0)),
+        "start": [float(x) for x in _pose_values(plan.start)],
+        "goal": [float(x) for x in plan.goal_values],
+        "planner_final_pose_error": float(plan.final_pose_error),
+        "final_position_error": None,
+        "final_attitude_error": None,
+        "max_tracking_deviation": None,
+        "saturations": [],
+        "allocation_status": None,
+        "unattainable": None,
+        "energy": None,
+        "simulation": None,
+        "controls": {k: ct[k] for k in ("potential", "drag", "on_unattainable", "sample_dt")},
+    }
+    out: dict[str, Any] = {"summary": summary, "ran": False}
+    if plan.trajectory is None or not plan.segments:
+        summary["problems"].append(f"infeasible: {plan.reason or 'no trajectory'}")
+        return out
+
+    _say(progress, f"controls (potential {ct['potential']}, drag {ct['drag']})")
+    try:
+        controls = plan.controls(sample_dt=ct["sample_dt"], potential=ct["potential"],
+                                 drag=ct["drag"], on_unattainable=ct["on_unattainable"])
+    except InfeasibleError as exc:
+        summary["feasible"] = False
+        summary["reason"] = str(exc)
+        summary["problems"].append(f"infeasible: {exc}")
+        return out
+    summary["unattainable"] = controls.unattainable_summary()
+
+    working = mission.inputs.thrusters            # None for axis-based sets: all thrusters
+    _say(progress, f"allocation on {v.n_thrusters if working is None else len(working)} "
+                   "thrusters")
+    alloc = allocate(v, controls.wrench, working=working, times=controls.t)
+    rest = allocate(v, controls.compensation[-1], working=working).forces[0]
+    step = float(ct["sample_dt"])
+    tg, fg = discretise(controls.t, alloc.forces, step, "hold")
+    total = float(plan.total_time)
+    if tg[-1] < total:
+        tg = np.append(tg, total)
+        fg = np.vstack([fg, rest])
+    lo, hi = v.thrust_limits
+    produced = np.clip(fg, lo, hi)
+    schedule = command_schedule(v, tg, fg)
+
+    duration = total + float(sim_opts.get("extra_time", 0.0))
+    _say(progress, f"simulating {duration:g} s (dt {sim_opts['dt']:g} s, {sim_opts['method']})")
+    control = thruster_input(v.thruster_matrix, fg, tg, limits=v.thrust_limits)
+    sim = simulate(v, duration, control, initial_pose=plan.start, dt=sim_opts["dt"],
+                   method=sim_opts["method"])
+    _say(progress, f"simulation {sim.status}: {sim.message}")
+
+    planned = planned_motion(plan, sim.t)
+    dev = np.linalg.norm(planned["positions"] - sim.positions, axis=1)
+    pos_err = float(np.linalg.norm(sim.positions[-1] - goal_b))
+    att_err = _angle_deg(goal_r, sim.rotations[-1])
+    per, tot = thrust_squared_integral(tg, produced, hold=True, end=duration)
+    summary.update({
+        "final_position": [float(x) for x in sim.positions[-1]],
+        "final_euler_deg": [float(x) for x in np.degrees(euler_from_rotation(sim.rotations[-1]))],
+        "final_position_error": pos_err,
+        "final_attitude_error": att_err,
+        "max_tracking_deviation": float(dev.max()),
+        "max_tracking_deviation_time": float(sim.t[int(np.argmax(dev))]),
+        "saturations": [s.to_json() for s in alloc.saturations],
+        "allocation_status": alloc.status,
+        "allocation_max_residual": alloc.max_residual,
+        "energy": {"unit": "N^2 s", "total": tot,
+                   "per_thruster": {name: float(x) for name, x in zip(
+                       schedule.names, per, strict=True)}},
+        "schedule": {"step": step, "mode": "hold", "steps": int(tg.size)},
+        "simulation": {"status": sim.status, "message": sim.message, "method": sim.method,
+                       "dt": float(sim_opts["dt"]), "duration": duration,
+                       "samples": int(sim.t.size)},
+        "position_tolerance": POSITION_TOLERANCE,
+    })
+    problems = summary["problems"]
+    if not plan.feasible:
+        problems.append(f"infeasible: {plan.reason}")
+    if sim.status != "success":
+        problems.append(f"simulation {sim.status}: {sim.message}")
+    if alloc.saturations:
+        problems.append(f"{len(alloc.saturations)} thruster saturation interval(s)")
+    if alloc.status == "unattainable":
+        problems.append(f"allocation cannot produce the requested wrench (max residual "
+                        f"{alloc.max_residual:.3g})")
+    if not pos_err <= POSITION_TOLERANCE:
+        problems.append(f"final position {pos_err:.3g} m from the goal "
+                        f"(tolerance {POSITION_TOLERANCE:g} m)")
+    summary["ok"] = bool(plan.feasible and sim.status == "success" and not alloc.saturations
+                         and pos_err <= POSITION_TOLERANCE)
+    out.update({"ran": True, "controls": controls, "allocation": alloc, "tg": tg, "fg": fg,
+                "produced": produced, "schedule": schedule, "sim": sim, "planned": planned,
+                "deviation": dev})
+    return out
+
+
+def _pose_values(pose: tuple[Array, Array]) -> list[float]:
+    r, b = pose
+    return list(np.asarray(b, dtype=float)) + list(np.degrees(euler_from_rotation(r)))
+
+
+# ---------------------------------------------------------------------------- files
+def _write_outputs(tmp: Path, mission: Any, plan: Any, result: dict[str, Any],
+                   progress: Progress, started: float) -> dict[str, Any]:
+    from ..actuation import write_command_csv, write_command_json
+    from .html import write_html
+
+    summary = result["summary"]
+    images: dict[str, bytes] = {}
+    files = ["summary.json", "report.html"]
+    if result["ran"]:
+        sim, planned = result["sim"], result["planned"]
+        _write_pose_csv(tmp / "planned.csv", planned["t"], planned["positions"],
+                        planned["rotations"], planned["twists"])
+        _write_pose_csv(tmp / "simulated.csv", sim.t, sim.positions, sim.rotations,
+                        sim.twists)
+        write_command_csv(tmp / "thrusters.csv", result["schedule"])
+        write_command_json(tmp / "thrusters.json", result["schedule"])
+        _write_json(tmp / "allocation.json", result["allocation"].to_json(arrays=True))
+        _say(progress, "figures")
+        images = _figures(mission, plan, result)
+        for name, png in images.items():
+            (tmp / name).write_bytes(png)
+        files = list(RUN_FILES)
+    summary["files"] = files
+    _say(progress, "report")
+    text = _report_html(mission, plan, result, images)
+    write_html(tmp / "report.html", text)
+    summary["run_time"] = time.perf_counter() - started
+    _write_json(tmp / "summary.json", summary)
+    return summary
+
+
+def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes]:
+    from . import figures
+
+    v = mission.vehicle
+    sim, planned, controls = result["sim"], result["planned"], result["controls"]
+    tg, produced, schedule = result["tg"], result["produced"], result["schedule"]
+    duration = float(sim.t[-1])
+    t_app = np.append(tg, duration) if tg[-1] < duration else tg
+    w_app = produced @ v.thruster_matrix.T
+    if t_app.size > tg.size:
+        w_app = np.vstack([w_app, w_app[-1]])
+    f_plot = np.vstack([result["fg"], result["fg"][-1]]) if t_app.size > tg.size \
+        else result["fg"]
+    c_plot = np.vstack([schedule.command, schedule.command[-1]]) if t_app.size > tg.size \
+        else schedule.command
+    units = {u for u in schedule.units if u}
+    every = max(1, sim.t.size // 12)
+    return {
+        "wrench.png": figures.wrench_figure(controls.t, controls.wrench, w_app, t_applied=t_app),
+        "pose.png": figures.pose_figure(planned["t"],
+                                        _pose6(planned["positions"], planned["rotations"]),
+                                        sim.t, _pose6(sim.positions, sim.rotations)),
+        "thrusters.png": figures.thruster_figure(
+            t_app, f_plot, v.thrust_limits, schedule.names, commands=c_plot,
+            command_unit=units.pop() if len(units) == 1 else "command"),
+        "path3d.png": figures.path3d_figure(planned["positions"], sim.positions,
+                                            sim.rotations, every),
+    }
+
+
+def _report_html(mission: Any, plan: Any, result: dict[str, Any],
+                 images: dict[str, bytes]) -> str:
+    from ..vehicle import vehicle_to_json
+    from .html import Image, KeyValue, Paragraph, Section, Table, Viewer, render_report, viewer_data
+
+    s = result["summary"]
+    v = mission.vehicle
+    sections: list[Section] = []
+    verdict = ("OK: the simulated vehicle reaches the goal within "
+               f"{POSITION_TOLERANCE:g} m without saturating a thruster." if s["ok"]
+               else "NOT OK: " + "; ".join(s["problems"]) + ".")
+    outcome: list[Any] = [Paragraph(verdict)]
+    if not s["feasible"]:
+        outcome.append(Paragraph(f"The mission is infeasible: {s['reason']}"))
+    outcome.append(KeyValue([
+        ("feasible", s["feasible"]),
+        ("planned duration", s["total_time"], "s"),
+        ("simulated duration", (s["simulation"] or {}).get("duration"), "s"),
+        ("final position error (simulated vs goal)", s["final_position_error"], "m"),
+        ("final attitude error (simulated vs goal)", s["final_attitude_error"], "°"),
+        ("max tracking deviation |planned − simulated|", s["max_tracking_deviation"], "m"),
+        ("planner's final pose error (SE(3) log norm)", s["planner_final_pose_error"]),
+        ("allocation status", s["allocation_status"]),
+        ("saturation intervals", len(s["saturations"])),
+        ("thrust² integral (total)", (s["energy"] or {}).get("total"), "N²·s"),
+        ("simulation", None if s["simulation"] is None
+         else f"{s['simulation']['status']}: {s['simulation']['message']}"),
+    ], caption="Outcome"))
+    sections.append(Section("Outcome", outcome))
+
+    sections.append(Section("Mission", [KeyValue([
+        ("name", mission.name),
+        ("description", mission.description or "—"),
+        ("file", s.get("mission_file", mission.path)),
+        ("vehicle", v.name),
+        ("inputs", mission.inputs.label),
+        ("start (x, y, z m; roll, pitch, yaw °)", s["start"]),
+        ("goal (x, y, z m; roll, pitch, yaw °)", s["goal"]),
+        ("mode", "explicit segments" if mission.segments else "automatic planner"),
+        ("potential compensation", mission.controls["potential"]),
+        ("drag", mission.controls["drag"]),
+        ("control sample step", mission.controls["sample_dt"], "s"),
+        ("integrator", f"{mission.simulation['method']}, dt {mission.simulation['dt']:g} s"),
+        ("extra simulated time", s["extra_time"], "s"),
+    ])]))
+
+    vj = vehicle_to_json(v)
+    prov = sorted(vj.get("provenance", {}).items())
+    sections.append(Section("Vehicle", [
+        KeyValue([("name", v.name), ("description", vj.get("description") or "—"),
+                  ("file", vj.get("source_file") or "—"), ("mass", vj["mass"], "kg"),
+                  ("thrusters", ", ".join(th.name for th in v.thrusters))]),
+        Table(["parameter", "source"], [[k, t] for k, t in prov],
+              caption="Provenance of every parameter") if prov
+        else Paragraph("No provenance recorded."),
+    ]))
+
+    cj = plan.controllability.to_json()
+    dj = plan.decoupling.to_json()
+    sections.append(Section("Controllability", [KeyValue(
+        [(k.replace("_", " "), val if not isinstance(val, list) else
+          (", ".join(map(str, val)) or "none")) for k, val in cj.items()])]))
+    comps = [[c["name"], c["kind"], c["dimension"], "; ".join(c["equations"]),
+              c["parametrization"]] for c in dj["components"]]
+    dec_blocks: list[Any] = [KeyValue([
+        ("inputs", dj["inputs"]), ("rank of the input span", dj["rank"]),
+        ("exact arithmetic", dj["exact"]),
+        ("every field decoupling", dj["every_field_decoupling"]),
+        ("drag-relevant axes", ", ".join(dj["drag_relevant_axes"]) or "none")])]
+    dec_blocks.append(Table(["component", "kind", "dimension", "equations", "fields"], comps,
+                            caption="Decoupling vector fields") if comps
+                      else Paragraph("No decoupling vector fields."))
+    dec_blocks += [Paragraph(n) for n in dj.get("notes", [])]
+    sections.append(Section("Decoupling vector fields", dec_blocks))
+
+    seg_rows = [[k + 1, sj.get("component") or "", sj["field"], sj["displacement"],
+                 sj["start_time"], sj["duration"], sj["scaling"]]
+                for k, sj in enumerate(s["segments"])]
+    sections.append(Section("Plan", [
+        Table(["#", "name", "field (body twist)", "displacement (m or rad)", "start (s)",
+               "duration (s)", "scaling"], seg_rows, caption="Kinematic motions")
+        if seg_rows else Paragraph("No segments: " + (plan.reason or "no plan")),
+    ]))
+
+    if result["ran"]:
+        un = s["unattainable"] or {}
+        act: list[Any] = [KeyValue([
+            ("allocation status", s["allocation_status"]),
+            ("max wrench residual", s.get("allocation_max_residual"), "N, N·m"),
+            ("unattainable / dropped part, peak norm", un.get("max_norm")),
+            ("… peak per axis", ", ".join(f"{k} {val:.3g}" for k, val in
+                                          (un.get("peak_per_axis") or {}).items())),
+            ("schedule", f"{s['schedule']['steps']} sample-and-hold steps of "
+                         f"{s['schedule']['step']:g} s"),
+        ])]
+        if s["saturations"]:
+            act.append(Table(["thruster", "side", "start (s)", "end (s)", "requested (N)",
+                              "limit (N)", "excess (N)"],
+                             [[f"{x['number']}: {x['name']}", x["side"], x["start"], x["end"],
+                               x["requested"], x["limit"], x["excess"]]
+                              for x in s["saturations"]], caption="Saturations"))
+        else:
+            act.append(Paragraph("No thruster saturates."))
+        energy = s["energy"]["per_thruster"]
+        act.append(Table(["thruster", "∫u² dt (N²·s)"], [[k, val] for k, val in energy.items()],
+                         caption="Thrust-squared integral"))
+        sections.append(Section("Actuation", act))
+        captions = {
+            "wrench.png": "Control wrench σ1..σ6: planned (blue) and produced by the "
+                          "thrusters (orange steps).",
+            "pose.png": "Pose: planned (dashed) and simulated (solid).",
+            "thrusters.png": "Thruster forces (steps) with their limits (dashed red); "
+                             "commands in grey.",
+            "path3d.png": "Path in the NED frame with the simulated body axes.",
+        }
+        sections.append(Section("Figures", [Image(png, alt=name, caption=captions.get(name))
+                                            for name, png in images.items()]))
+        sim, planned = result["sim"], result["planned"]
+        vdata = viewer_data(planned=(planned["t"], planned["positions"], planned["rotations"]),
+                            simulated=sim, start=(plan.start[1], plan.start[0]),
+                            goal=(plan.goal[1], plan.goal[0]),
+                            vehicle_name=v.name)
+        sections.append(Section("Motion in 3D", [Viewer(
+            "Planned (dashed blue) and simulated (solid orange) motion in the NED frame, "
+            "z down; drag to rotate.")]))
+    else:
+        vdata = None
+    sections.append(Section("Files", [Paragraph(
+        "Written next to this report: " + ", ".join(s["files"]) + ".")]))
+    return render_report(sections, vdata, title=f"Mission {mission.name}",
+                         subtitle=f"{v.name}, {mission.inputs.label}")

@@ -1,0 +1,141 @@
+"""Decoupling vector fields: completeness checks by independent routes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from geoauv import load_vehicle
+from geoauv.analysis import decoupling_fields, input_set
+from geoauv.dynamics import inverse_dynamics
+from geoauv.planning import cubic
+
+from conftest import make_vehicle
+
+UNIQUE = np.diag([190.0, 196.0, 202.0, 4.5, 4.75, 5.0])
+
+
+def _random_in_span(result, rng):
+    y = np.linalg.solve(result.metric, result.inputs.basis)
+    return y @ rng.normal(size=y.shape[1])
+
+
+@pytest.mark.parametrize("axes", [(3, 4, 5), (1, 2, 3, 4, 5), (1, 2, 4, 5), (1, 5, 6), (2, 6)])
+def test_samples_are_decoupling_and_off_component_points_are_not(axes, rng):
+    res = decoupling_fields(UNIQUE, list(axes))
+    for comp in res.components:
+        for _ in range(20):
+            v = comp.sample(rng)
+            assert res.is_decoupling(v), (comp.name, v)
+    hits = 0
+    for _ in range(200):
+        v = _random_in_span(res, rng)
+        on = any(c.contains(v, tol=1e-7) for c in res.components)
+        assert res.is_decoupling(v, tol=1e-7) == on
+        hits += on
+    if not res.every_field_decoupling:
+        assert hits < 200
+
+
+def test_exact_and_numeric_agree_on_the_63_coordinate_sets():
+    from geoauv.analysis import coordinate_input_sets
+
+    for axes in coordinate_input_sets():
+        ex = decoupling_fields(UNIQUE, list(axes), exact=True)
+        nu = decoupling_fields(UNIQUE, list(axes), exact=False)
+        key = sorted((c.kind, c.dimension) for c in ex.components)
+        assert key == sorted((c.kind, c.dimension) for c in nu.components), axes
+
+
+def test_kinetically_non_unique_metric_changes_the_answer():
+    """Corollary 5.2: equal translational masses make every translational field
+    decoupling; a kinetically unique metric has only the pure ones."""
+    sphere = np.diag([196.0, 196, 196, 4.7, 4.7, 4.7])
+    assert decoupling_fields(sphere, [1, 2, 3]).every_field_decoupling
+    unique = decoupling_fields(UNIQUE, [1, 2, 3])
+    assert sorted(c.name for c in unique.components) == [
+        "pure heave (X3)", "pure surge (X1)", "pure sway (X2)"]
+
+
+def test_five_inputs_give_a_quadric_cone_not_seed_subspaces():
+    res = decoupling_fields(UNIQUE, [1, 2, 3, 4, 5])
+    assert [c.kind for c in res.components] == ["quadric"]
+    assert res.components[0].dimension == 4
+    # a point with all of h1, h2, h4, h5 nonzero: (m2 − m1) v1 v2 + (j2 − j1) v4 v5 = 0
+    v = np.array([1.0, 1.0, 0.3, 1.0, -6.0 / 0.25, 0.0])
+    assert res.is_decoupling(v)
+
+
+def test_non_diagonal_metric_and_angled_thrusters(rng):
+    """CG offset (m r̂_G cross terms) and BlueROV2 thrusters: numeric classification,
+    every sample verified directly and by the dynamics."""
+    v = make_vehicle(mass=13.5, inertia=(0.26, 0.23, 0.37), cg=(0.0, 0.0, 0.02),
+                     added_mass=(6.36, 7.12, 18.68, 0.189, 0.135, 0.222))
+    rov = load_vehicle("bluerov2-heavy")
+    inputs = input_set(directions=rov.thruster_matrix[:, [0, 1, 4, 5, 6]])
+    res = decoupling_fields(v, inputs, exact=False)
+    assert res.components
+    for comp in res.components:
+        twist = comp.sample(rng)
+        # constant-speed motion along V needs −ad_Vᵀ G V: it must lie in the input span
+        w = inverse_dynamics(v, np.eye(3), twist, np.zeros(6))
+        assert inputs.contains(w, tol=1e-7)
+
+
+def test_rest_to_rest_motion_needs_only_input_wrenches(rng):
+    """Simulate a motion along a sampled decoupling field with a cubic scaling."""
+    from geoauv.planning import Segment, Trajectory, dynamic_controls
+    from geoauv.simulation import simulate, wrench_function
+
+    v = make_vehicle(mass=100.0, inertia=(4.0, 5.0, 6.0), added_mass=(80, 90, 100, 0, 0, 0),
+                     quadratic=(50, 60, 70, 5, 6, 7))
+    inputs = input_set(axes=[1, 2, 3, 4, 5])
+    res = decoupling_fields(v, inputs)
+    field = res.components[0].sample(rng)
+    seg = Segment(field, 1.0, cubic(1.0, 6.0))
+    traj = Trajectory(np.eye(3), np.zeros(3), (seg,))
+    c = dynamic_controls(v, traj, inputs, sample_dt=0.05)
+    assert c.max_unattainable < 1e-9 * max(1.0, np.abs(c.wrench).max())
+
+    def w(t):
+        return dynamic_controls(v, traj, inputs, t=np.array([t])).wrench[0]
+
+    sim = simulate(v, 6.0, wrench_function(w), dt=0.02, record_dt=6.0)
+    end = traj.end_pose()
+    np.testing.assert_allclose(sim.positions[-1], end[1], atol=1e-6)
+    np.testing.assert_allclose(sim.rotations[-1], end[0], atol=1e-6)
+
+
+def test_bluerov2_without_vertical_thrusters_only_yaws(rng):
+    """Independent route: minimise the decoupling residual over unit twists of Y.
+
+    The classification says only pure yaw is decoupling (this test first caught the
+    classifier dropping it).  Minimisers must converge to ±X6, and twists kept away
+    from the yaw axis must have a clearly nonzero residual."""
+    from scipy.optimize import minimize
+
+    rov = load_vehicle("bluerov2-heavy")
+    res = decoupling_fields(rov, input_set(rov, failed=[5, 6, 7, 8]))
+    assert [c.name for c in res.components] == ["pure yaw (X6)"]
+    y = np.linalg.solve(rov.metric, res.inputs.basis)
+
+    def unit(h):
+        v = y @ h
+        return v / np.linalg.norm(v)
+
+    def f(h):
+        return sum(res.residual(unit(h)).values())
+
+    for _ in range(8):
+        r = minimize(f, rng.normal(size=y.shape[1]), method="Nelder-Mead",
+                     options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 3000})
+        if r.fun < 1e-8:
+            assert abs(abs(unit(r.x)[5]) - 1) < 1e-4
+    # off the yaw axis (|v6| ≤ 0.9) the residual stays away from zero
+    def g(h):
+        v = unit(h)
+        return f(h) + 10 * max(0.0, abs(v[5]) - 0.9)
+
+    best = min(minimize(g, rng.normal(size=y.shape[1]), method="Nelder-Mead").fun
+               for _ in range(8))
+    assert best > 1e-4

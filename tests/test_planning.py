@@ -1,0 +1,194 @@
+"""Planning: time scalings, the seed's missions (Eqs. 5.45, 5.46), the planner."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geoauv import load_vehicle
+from geoauv.analysis import input_set
+from geoauv.dynamics import ModelParameters, restoring_wrench
+from geoauv.geometry.rotations import rotation_from_euler
+from geoauv.geometry.se3 import log_error
+from geoauv.planning import (
+    PlanOptions,
+    cubic,
+    custom,
+    duration_for_limits,
+    load_mission,
+    plan,
+    plan_mission,
+    quintic,
+)
+from geoauv.simulation import simulate, wrench_function
+
+MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
+
+
+def test_cubic_is_the_seed_mission_1_scaling():
+    sc = cubic(2.5, 8.0)
+    t = np.linspace(0, 8, 81)
+    np.testing.assert_allclose(sc.ds(t), 15 * t * (8 - t) / 512, atol=1e-14)
+    np.testing.assert_allclose(sc.dds(t), 15 * (4 - t) / 256, atol=1e-14)
+    assert sc.s(0) == 0 and sc.s(8.0) == pytest.approx(2.5)
+    assert sc.ds(0) == 0 and sc.ds(8.0) == pytest.approx(0, abs=1e-15)
+
+
+def test_quintic_is_the_seed_pitch_scaling():
+    sc = quintic(np.pi / 6, 5.0)
+    t = np.linspace(0, 5, 51)
+    np.testing.assert_allclose(sc.s(t), np.pi * t**3 * (6 * t**2 - 75 * t + 250) / 18750,
+                               atol=1e-14)
+    for f in (sc.ds, sc.dds):
+        assert f(0.0) == pytest.approx(0, abs=1e-15)
+        assert f(5.0) == pytest.approx(0, abs=1e-13)
+    # derivatives are consistent (central differences)
+    h = 1e-6
+    mid = t[1:-1]
+    np.testing.assert_allclose((sc.s(mid + h) - sc.s(mid - h)) / (2 * h), sc.ds(mid), atol=1e-8)
+
+
+def test_durations_from_limits_and_custom_scaling_checks():
+    T = duration_for_limits("cubic", 2.5, max_speed=0.3)
+    assert cubic(2.5, T).peak_speed == pytest.approx(0.3, rel=1e-4)
+    T = duration_for_limits("quintic", 1.0, max_acceleration=0.1)
+    assert quintic(1.0, T).peak_acceleration == pytest.approx(0.1, rel=1e-3)
+    ok = custom(lambda t: 1 - np.cos(np.pi * t / 4), lambda t: np.pi / 4 * np.sin(np.pi * t / 4),
+                lambda t: (np.pi / 4) ** 2 * np.cos(np.pi * t / 4), 4.0)
+    assert ok.displacement == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="zero speed"):
+        custom(lambda t: t, lambda t: np.ones_like(t), lambda t: np.zeros_like(t), 1.0)
+
+
+def test_mission_1_controls_equal_eq_5_45_sample_by_sample():
+    m = load_mission(MISSIONS / "odin-heave.toml")
+    p = plan_mission(m)
+    t = np.linspace(0, 8, 161)
+    c = p.controls(t=t, potential="off", drag="mean")
+    eq_5_45 = 115 * (15 * t * (8 - t) / 512) ** 2 + 196 * (15 * (4 - t) / 256)
+    np.testing.assert_allclose(c.wrench[:, 2], eq_5_45, atol=1e-9)
+    np.testing.assert_allclose(c.wrench[:, [0, 1, 3, 4, 5]], 0.0, atol=1e-12)
+    assert c.max_unattainable < 1e-12
+
+
+def test_eq_5_46_potential_vector_at_30_degrees():
+    odin = load_vehicle("odin")
+    r = rotation_from_euler(0.0, np.radians(30.0), 0.0)
+    p = restoring_wrench(ModelParameters.from_vehicle(odin), r)
+    np.testing.assert_allclose(p, [0.65, 0, -1.126, 0, -4.2553, 0], atol=6e-4)
+
+
+def test_pitch_heave_mission_reports_the_surge_it_cannot_apply():
+    m = load_mission(MISSIONS / "odin-pitch-heave.toml")
+    p = plan_mission(m)
+    assert p.feasible and p.final_pose_error < 1e-9
+    t = np.array([9.0])  # mid-heave, pitched 30 degrees, at rest in pitch
+    full = p.controls(t=t, potential="full")
+    # compensation = −P of Eq. 5.46; its surge part (−0.65 N) is outside {I3, I4, I5}
+    np.testing.assert_allclose(full.compensation[0], [-0.65, 0, 1.126, 0, 4.2553, 0], atol=6e-4)
+    np.testing.assert_allclose(full.unattainable[0], [-0.65, 0, 0, 0, 0, 0], atol=6e-4)
+    spanned = p.controls(t=t, potential="in-span")
+    assert spanned.max_unattainable < 1e-9
+    np.testing.assert_allclose(spanned.dropped[0], [-0.65, 0, 0, 0, 0, 0], atol=6e-4)
+
+
+@pytest.mark.parametrize("potential, bound", [("full", 1e-5), ("in-span", 0.5)])
+def test_simulated_pitch_heave_ends_near_the_goal(potential, bound):
+    """Continuous planned wrench, nominal model: with the full compensation the run ends
+    within 1e-5 (SE(3) log norm) of η_f; dropping the 0.65 N surge costs a drift."""
+    m = load_mission(MISSIONS / "odin-pitch-heave.toml")
+    p = plan_mission(m)
+    c = p.controls(sample_dt=0.01, potential=potential)
+
+    def w(t):
+        return np.array([np.interp(t, c.t, c.wrench[:, i]) for i in range(6)])
+
+    # evaluate the plan's wrench exactly at the integrator's stages
+    exact = p.controls(t=np.array([0.0]), potential=potential)  # warm the cache
+    assert exact.t.size == 1
+
+    def w_exact(t):
+        return p.controls(t=np.array([t]), potential=potential).wrench[0]
+
+    res = simulate(m.vehicle, p.total_time, wrench_function(w_exact if potential == "full" else w),
+                   initial_pose=p.start, dt=0.02, record_dt=p.total_time)
+    err = np.linalg.norm(log_error(p.goal[0], p.goal[1], res.rotations[-1], res.positions[-1]))
+    assert err < bound
+    if potential == "in-span":
+        assert err > 1e-3  # the dropped surge has a visible effect
+
+
+@pytest.mark.parametrize("goal", [
+    [1.25, 0, 2.2, 0, 0, 90],
+    [-1.0, 0.5, 0.3, 0, 0, 0],
+    [0.0, 0.0, -1.0, 20, 0, 0],
+])
+def test_planner_reaches_goals_with_vertical_thrusters_only(goal):
+    odin = load_vehicle("odin")
+    p = plan(odin, [0, 0, 0, 0, 0, 0], goal, axes=[3, 4, 5],
+             options=PlanOptions(time_budget=10.0))
+    assert p.feasible, p.reason
+    assert p.final_pose_error < 1e-9
+    end = p.trajectory.end_pose()
+    r_goal = rotation_from_euler(*np.radians(goal[3:]))
+    np.testing.assert_allclose(end[1], goal[:3], atol=1e-8)
+    np.testing.assert_allclose(end[0], r_goal, atol=1e-8)
+    for seg in p.segments:
+        assert p.decoupling.is_decoupling(seg.field)
+
+
+def test_goal_equal_to_start_and_fully_actuated_failure():
+    rov = load_vehicle("bluerov2-heavy")
+    same = plan(rov, [1, 2, 3, 0, 0, 10], [1, 2, 3, 0, 0, 10], failed=[3])
+    assert same.feasible and same.segments == () and same.total_time == 0
+    home = plan(rov, [3, -2, 1.5, 0, 0, 60], [0, 0, 0, 0, 0, 0], failed=[3])
+    assert home.feasible and len(home.segments) == 1 and home.final_pose_error < 1e-9
+
+
+def test_infeasible_inputs_name_the_missing_directions():
+    odin = load_vehicle("odin")
+    # ODIN's metric is spherical (estimate): forces alone never rotate it
+    p = plan(odin, [0] * 6, [0, 0, 0, 0, 0, 45], axes=[1, 2, 3])
+    assert not p.feasible
+    assert "roll" in p.reason and "pitch" in p.reason and "yaw" in p.reason
+    rov = load_vehicle("bluerov2-heavy")
+    q = plan(rov, [0] * 6, [0, 0, 1, 0, 0, 0], failed=[5, 6, 7, 8])
+    # only pure yaw is decoupling without the vertical thrusters: heave is out of reach
+    assert not q.feasible and "not reachable" in q.reason and "heave" in q.reason
+
+
+def test_explicit_segment_that_is_not_decoupling_is_rejected(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text((MISSIONS / "odin-heave.toml").read_text().replace(
+        "field = [0, 0, 1, 0, 0, 0]", "field = [1, 0, 0, 0, 0, 0]"))
+    m = load_mission(bad)
+    with pytest.raises(ValueError, match="decoupling"):
+        plan_mission(m)
+
+
+def test_mission_errors_name_the_field(tmp_path):
+    from geoauv.errors import MissionError
+
+    text = (MISSIONS / "odin-heave.toml").read_text()
+    cases = {
+        "vehicle": text.replace('vehicle = "odin"', 'vehicle = "nope"'),
+        "goal.position": text.replace("position = [0.0, 0.0, 2.5]", "position = [nan, 0.0, 2.5]"),
+        "unit": text.replace("position = [0.0, 0.0, 2.5]",
+                             'position = {value = [0.0, 0.0, 2.5], unit = "ft"}'),
+        "inputs": text.replace("axes = [3, 4, 5]", "axes = [3, 4, 9]"),
+        "duratoin": text.replace("duration = 8.0", "duratoin = 8.0"),
+    }
+    for fragment, body in cases.items():
+        f = tmp_path / f"{fragment}.toml"
+        f.write_text(body)
+        with pytest.raises(MissionError, match=fragment.split(".")[0]):
+            load_mission(f)
+
+
+def test_input_set_labels():
+    rov = load_vehicle("bluerov2-heavy")
+    s = input_set(rov, failed=[5, 6, 7, 8])
+    # horizontal thrusters at one height: roll and pitch moments follow sway and surge
+    assert s.rank == 3 and "T5" in s.label
