@@ -524,10 +524,10 @@ def _orthant_reachable(cone: ConeComponent, sub_f: Array, pattern: dict[int, int
                       bounds=[(None, None)] * tw.shape[1], method="highs")
         return bool(res.status == 0)
     rng = np.random.default_rng(7)
-    for _ in range(400):
+    for _ in range(2000):
         v = sub_f @ cone.sample(rng)
         for sign in (1.0, -1.0):
-            if all(np.sign(sign * v[j]) == s for j, s in strict.items()):
+            if _pattern_allowed(sign * v, [pattern]):
                 return True
     return False
 

@@ -55,6 +55,7 @@ class ModelParameters:
     current: Array
     thruster_matrix: Array
     drag_tables: dict[int, tuple[Array, Array]] = field(default_factory=dict)
+    _has_current: bool = field(init=False, repr=False, compare=False, default=False)
 
     @property
     def metric(self) -> Array:
@@ -128,9 +129,11 @@ class ModelParameters:
 
         Replacing ``rigid_metric`` or ``added_mass`` recomputes ``metric_inv``.
         """
-        out = replace(self, **{k: np.asarray(v, dtype=float) for k, v in fields.items()})
+        changes: dict[str, Any] = {k: np.asarray(v, dtype=float) for k, v in fields.items()}
+        out = replace(self, **changes)
         if "rigid_metric" in fields or "added_mass" in fields:
-            out = replace(out, metric_inv=np.linalg.inv(out.rigid_metric + out.added_mass))
+            inv = np.asarray(np.linalg.inv(out.rigid_metric + out.added_mass), dtype=np.float64)
+            out = replace(out, metric_inv=inv)
         return out
 
     def is_shared(self, name: str) -> bool:

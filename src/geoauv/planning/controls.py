@@ -80,7 +80,7 @@ class Controls:
         return {
             "max_norm": float(np.max(np.linalg.norm(part, axis=1))) if self.t.size else 0.0,
             "peak_per_axis": {AXIS_NAMES[i]: float(peaks[i]) for i in range(6)},
-            "impulse": [float(x) for x in np.trapezoid(part, self.t, axis=0)]
+            "impulse": [float(x) for x in np.atleast_1d(np.trapezoid(part, self.t, axis=0))]
             if self.t.size > 1 else [0.0] * 6,
         }
 

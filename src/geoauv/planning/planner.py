@@ -26,6 +26,7 @@ import itertools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -152,7 +153,11 @@ def component_parametrisations(result: DecouplingResult, rng: np.random.Generato
     """Turn each decoupling component into a parametrised family of displacements."""
     out: list[Parametrised] = []
     for comp in result.components:
-        out.extend(_parametrise(comp, rng))
+        try:
+            out.extend(_parametrise(comp, rng))
+        except RuntimeError:
+            # a sign-restricted piece too thin to sample: it cannot seed a motion
+            continue
     return out
 
 
@@ -177,7 +182,7 @@ def _parametrise(comp: DecouplingComponent, rng: np.random.Generator) -> list[Pa
 # ---------------------------------------------------------------------------
 # the least-squares chain solver
 # ---------------------------------------------------------------------------
-def _residual_and_jacobian(families: Sequence[Parametrised], splits: Sequence[int],
+def _residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
                            p: Array, goal_inv: tuple[Array, Array],
                            start: tuple[Array, Array]) -> tuple[Array, Array]:
     xis = [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
