@@ -113,3 +113,19 @@ def test_failed_write_leaves_previous_file(tmp_path):
         write_atomically(target, boom)
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.csv"]
+
+
+def test_core_never_imports_plotting():
+    code = ("import sys, geoauv, geoauv.cli, geoauv.planning, geoauv.actuation, "
+            "geoauv.analysis, geoauv.simulation; geoauv.cli.build_parser(); "
+            "print('matplotlib' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert proc.stdout.strip() == "False"
+
+
+def test_every_command_has_help_with_examples(capsys):
+    for cmd in ("vehicles", "show", "simulate", "connection", "analyze", "plan", "run", "demo"):
+        code = main([cmd, "--help"])
+        out = capsys.readouterr().out
+        assert code == 0 and "Examples" in out, cmd

@@ -373,7 +373,10 @@ def build_parser() -> argparse.ArgumentParser:
         prog="geoauv",
         description="Geometric control of underwater vehicles: model, analyse, plan, "
                     "actuate and simulate on SE(3).",
-        epilog="Examples:\n  geoauv vehicles\n  geoauv show odin\n"
+        epilog="Examples:\n  geoauv demo\n  geoauv vehicles\n  geoauv show odin\n"
+               "  geoauv analyze odin --axes 3,4,5\n"
+               "  geoauv plan --vehicle odin --axes 3,4,5 --goal 1.25,0,2.2,0,0,90\n"
+               "  geoauv run examples/missions/odin-pitch-heave.toml --out out\n"
                "  geoauv simulate odin --start 0,0,0,0,10,0 --duration 20\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -486,6 +489,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-segments", type=int, default=8, help="longest chain searched")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_plan)
+
+    from .report.commands import add_run_parsers
+
+    add_run_parsers(sub, _Parser)
     return parser
 
 

@@ -77,6 +77,9 @@ def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None
         if wa is not None and ta is not None:
             ax.plot(ta, wa[:, i], color="tab:orange", linewidth=1.0, drawstyle="steps-post",
                     label="applied")
+        vals = wp[:, i] if wa is None else np.concatenate([wp[:, i], wa[:, i]])
+        if vals.size and float(np.ptp(vals)) < 1e-9 and float(np.max(np.abs(vals))) < 1e-9:
+            ax.set_ylim(-1.0, 1.0)          # numerically zero: do not magnify round-off
         ax.set_ylabel(_WRENCH_LABELS[i], fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=8)
@@ -115,12 +118,15 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
 
 def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
                     commands: Any = None, *, command_unit: str = "",
+                    command_ranges: Sequence[tuple[float, float] | None] | None = None,
                     title: str | None = None) -> bytes:
     """Per-thruster thrust (N, steps) with its limits (dashed red lines).
 
     t : (n_t,) s; forces : (n_t, n) N; limits : (min (n,), max (n,)) N, infinite
     bounds are not drawn; names : n thruster names; commands : optional (n_t, n)
-    commands (V or normalised, NaN for a thruster without a map) on a second axis.
+    commands (V or normalised, NaN for a thruster without a map) on a second axis,
+    whose limits are the thruster's ``command_ranges[k]`` when given (so that the ends
+    of the command range line up with the thrust limits).
     """
     tt = np.asarray(t, dtype=float)
     u = _rows(forces, None, "forces")
@@ -140,6 +146,10 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
         for bound in (lo[k], hi[k]):
             if np.isfinite(bound):
                 ax.axhline(bound, color="tab:red", linestyle="--", linewidth=0.9)
+        if np.isfinite(lo[k]) and np.isfinite(hi[k]) and hi[k] > lo[k]:
+            pad = 0.06 * (hi[k] - lo[k])
+            ax.set_ylim(min(lo[k], np.nanmin(u[:, k])) - pad,
+                        max(hi[k], np.nanmax(u[:, k])) + pad)
         ax.set_title(f"{k + 1}: {names[k]}", fontsize=9)
         ax.set_ylabel("N", fontsize=8)
         ax.grid(True, alpha=0.3)
@@ -150,6 +160,13 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
                      linewidth=0.8, alpha=0.7)
             ax2.set_ylabel(command_unit or "command", fontsize=8, color="tab:gray")
             ax2.tick_params(labelsize=7, colors="tab:gray")
+            rng = None if command_ranges is None else command_ranges[k]
+            if rng is not None and rng[1] > rng[0]:
+                y0, y1 = ax.get_ylim()
+                # the same affine map as limits → command range
+                if np.isfinite(lo[k]) and np.isfinite(hi[k]) and hi[k] > lo[k]:
+                    a = (rng[1] - rng[0]) / (hi[k] - lo[k])
+                    ax2.set_ylim(rng[0] + a * (y0 - lo[k]), rng[0] + a * (y1 - lo[k]))
     for ax in axes[n:]:
         ax.set_visible(False)
     for ax in axes[max(0, n - cols):n]:

@@ -347,6 +347,8 @@ def _write_outputs(tmp: Path, mission: Any, plan: Any, result: dict[str, Any],
                         sim.twists)
         write_command_csv(tmp / "thrusters.csv", result["schedule"])
         write_command_json(tmp / "thrusters.json", result["schedule"])
+        for name in ("thrusters.csv", "thrusters.json"):
+            os.chmod(tmp / name, 0o644)
         _write_json(tmp / "allocation.json", result["allocation"].to_json(arrays=True))
         _say(progress, "figures")
         images = _figures(mission, plan, result)
@@ -386,7 +388,8 @@ def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes
                                         sim.t, _pose6(sim.positions, sim.rotations)),
         "thrusters.png": figures.thruster_figure(
             t_app, f_plot, v.thrust_limits, schedule.names, commands=c_plot,
-            command_unit=units.pop() if len(units) == 1 else "command"),
+            command_unit=units.pop() if len(units) == 1 else "command",
+            command_ranges=schedule.command_ranges),
         "path3d.png": figures.path3d_figure(planned["positions"], sim.positions,
                                             sim.rotations, every),
     }

@@ -1,0 +1,77 @@
+"""The demo: run every example mission shipped with the package and link the reports.
+
+The missions are package data (``geoauv/report/missions/*.toml``, copies of the
+repository's ``examples/missions``), so ``geoauv demo`` works from an installed
+package.  Each mission gets its own folder (``<out>/<mission file stem>/``, see
+:func:`geoauv.report.run.run_mission`) and ``<out>/index.html`` links the reports
+with a one-line status each.  The whole folder is built aside and moved into place
+at the end, like a single run.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .run import build_then_replace, run_mission
+
+__all__ = ["example_missions", "run_demo"]
+
+
+def example_missions() -> list[Path]:
+    """The mission files shipped with the package, sorted by name."""
+    folder = resources.files("geoauv.report") / "missions"
+    with resources.as_file(folder) as path:
+        return sorted(Path(path).glob("*.toml"))
+
+
+def _status(summary: dict[str, Any]) -> str:
+    if not summary["feasible"]:
+        return f"infeasible: {summary['reason']}"
+    parts = [f"{summary['total_time']:.3g} s planned"]
+    if summary["final_position_error"] is not None:
+        parts.append(f"final error {summary['final_position_error']:.3g} m, "
+                     f"{summary['final_attitude_error']:.3g}°")
+    if summary["saturations"]:
+        parts.append(f"{len(summary['saturations'])} saturation(s)")
+    if not summary["ok"]:
+        parts.append("NOT OK: " + "; ".join(summary["problems"]))
+    return ", ".join(parts)
+
+
+def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
+             missions: Sequence[str | os.PathLike[str]] | None = None,
+             progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run the example missions (or ``missions``) into ``out_dir`` with an index page.
+
+    Returns ``{"out_dir", "index", "ok" (every mission ok), "missions": [summary, …]}``;
+    each summary also has ``"folder"`` (relative to out_dir).
+    """
+    from .html import render_index, write_html
+
+    paths = [Path(p) for p in (missions if missions is not None else example_missions())]
+    out = Path(out_dir)
+
+    def build(tmp: Path) -> list[dict[str, Any]]:
+        summaries = []
+        for k, path in enumerate(paths, 1):
+            if progress is not None:
+                progress(f"[{k}/{len(paths)}] {path.stem}")
+            summary = run_mission(path, tmp / path.stem, progress=progress)
+            summary["folder"] = path.stem
+            summaries.append(summary)
+        entries = [{"href": f"{s['folder']}/report.html", "title": s["mission"],
+                    "description": s.get("description") or None, "status": _status(s),
+                    "ok": bool(s["ok"])} for s in summaries]
+        write_html(tmp / "index.html", render_index(
+            entries, title="geoauv demo",
+            subtitle="Example missions: plan, thrust allocation and simulation of the full "
+                     "model"))
+        return summaries
+
+    summaries = build_then_replace(out, build)
+    return {"out_dir": str(out), "index": str(out / "index.html"),
+            "ok": all(s["ok"] for s in summaries), "missions": summaries}
