@@ -928,31 +928,49 @@ def brute_force_time_optimal(
 # =====================================================================================
 # Few switchings: a piecewise-constant thrust schedule tuned on the simulator
 # =====================================================================================
-def _split_arcs(result: TimeOptimalResult, count: int) -> list[tuple[float, float]]:
-    """Time intervals of ``count`` constant-thrust arcs following the optimal arcs:
-    each optimal arc gets at least one (short arcs merged when count is smaller), the
-    rest in proportion to duration."""
+def _split_arcs(result: TimeOptimalResult, count: int) -> list[tuple[float, float, str]]:
+    """``count`` constant-thrust arcs (t_start, t_end, kind) following the optimal
+    arcs: each optimal arc gets at least one (the shortest merged into a neighbour
+    when count is smaller), the rest in proportion to duration."""
     sc = result.scaling
     assert sc is not None
     bounds = [0.0, *result.switch_times, sc.duration]
-    phases = [(bounds[i], bounds[i + 1]) for i in range(len(bounds) - 1)]
+    phases = [(bounds[i], bounds[i + 1], result.arcs[i][2]) for i in range(len(bounds) - 1)]
     while len(phases) > count and len(phases) > 1:
-        lengths = [b - a for a, b in phases]
-        j = int(np.argmin(lengths))
+        j = int(np.argmin([b - a for a, b, _ in phases]))
         if j == 0:
-            phases[0:2] = [(phases[0][0], phases[1][1])]
+            phases[0:2] = [(phases[0][0], phases[1][1], phases[1][2])]
         else:
-            phases[j - 1:j + 1] = [(phases[j - 1][0], phases[j][1])]
+            phases[j - 1:j + 1] = [(phases[j - 1][0], phases[j][1], phases[j - 1][2])]
     per = [1] * len(phases)
-    extra = count - len(phases)
-    lengths = np.array([b - a for a, b in phases])
-    for _ in range(max(0, extra)):
+    lengths = np.array([b - a for a, b, _ in phases])
+    for _ in range(max(0, count - len(phases))):
         per[int(np.argmax(lengths / np.array(per)))] += 1
     out = []
-    for (a, b), m in zip(phases, per, strict=True):
+    for (a, b, kind), m in zip(phases, per, strict=True):
         edges = np.linspace(a, b, m + 1)
-        out += [(float(edges[k]), float(edges[k + 1])) for k in range(m)]
+        out += [(float(edges[j]), float(edges[j + 1]), kind) for j in range(m)]
     return out
+
+
+def _arc_forces(result: TimeOptimalResult, arcs: list[tuple[float, float, str]]) -> Array:
+    """Thruster forces (len(arcs), n) for each arc: the extreme attainable wrench of
+    the arc's kind at its starting state — A β + r (accelerate), A α + r (brake), the
+    optimal A s̈ + r (limit) — allocated within the limits."""
+    sc, path, zon = result._need()
+    t0 = np.array([a for a, _, _ in arcs])
+    s0, x0 = sc.s(t0), sc.ds(t0)
+    a, r = path.affine(s0, x0)
+    if result.drop_potential:
+        _, rs = path.affine(s0, np.zeros_like(s0))
+        r = r - zon.out_of_span(rs)
+    lo, hi = zon.interval(a, r)
+    mid = np.array([sc.dds(min(ta + 1e-9 * max(tb - ta, 0.0), tb)) for ta, tb, _ in arcs])
+    acc = np.where([k == ACCELERATE for _, _, k in arcs], hi,
+                   np.where([k == BRAKE for _, _, k in arcs], lo, mid))
+    acc = np.clip(acc, np.minimum(lo, hi), np.maximum(lo, hi))
+    u, _ = zon.allocate(a * acc[:, None] + r)
+    return np.clip(zon.full_forces(u), zon.full_forces(zon.lo), zon.full_forces(zon.hi))
 
 
 def _final_errors(path: KinematicPath, run: SimulationResult) -> tuple[float, float, float,
@@ -974,102 +992,127 @@ def few_switch(
     k: int,
     *,
     t_optimal: float | TimeOptimalResult | None = None,
-    dt: float = 0.02,
+    dt: float | None = None,
     position_tol: float = 1e-3,
     attitude_tol_deg: float = 0.1,
     speed_tol: float = 1e-3,
-    max_nfev: int = 60,
+    max_nfev: int = 40,
 ) -> FewSwitchResult:
     """Piecewise-constant thruster forces with at most k switchings (k + 1 arcs).
 
     Method: the time-optimal solution is cut into k + 1 arcs in time (every optimal
-    arc — accelerate, brake, limit — gets at least one; the others in proportion to
-    their durations).  Each arc holds the thruster forces that realise the optimal
-    wrench at the arc's start (bounded least squares, within [lo, hi]).  The arc
-    durations τ_j ≥ 0 are then tuned on the full simulator (geoauv.simulation.simulate
-    from rest at g0 with ``thruster_input(..., times=...)``): first a least-squares fit
-    of the weighted final-state error e(τ) = (Δb, ℓ·log(R_gᵀR), t̄·ν, ℓ t̄·Ω) (ℓ = 1 m,
-    t̄ = T*/4), then, with more arcs than the two conditions of a 1-D motion,
+    arc — accelerate, brake, limit — gets at least one, the others in proportion to
+    their durations).  Each arc holds the thruster forces of the extreme wrench of
+    its kind at the arc's starting state (A β + r accelerating, A α + r braking;
+    bounded least-squares allocation, within [lo, hi]).  The arc durations τ_j ≥ 0
+    are then tuned on the full simulator (geoauv.simulation.simulate from rest at g0
+    with ``thruster_input(..., times=...)``), first by least squares on the weighted
+    final-state error
 
     .. math::
 
-        \\min_{\\tau \\ge 0} \\sum_j \\tau_j \\quad \\text{s.t.} \\quad
-        |e(\\tau)|^2 \\le \\max(|e^*|^2 (1 + 10^{-3}), \\epsilon^2)
+        e(\tau) = \big(\Delta b,\; \ell \log(R_g^T R(T)),\; \bar t\,\nu(T),\;
+                   \ell \bar t\,\Omega(T)\big), \qquad \ell = 1\,\mathrm m,\;
+                   \bar t = T^*/4,
 
-    by SLSQP.  With potential forces that change along the path or Coriolis terms,
-    constant forces cannot follow the path: the final errors are reported as they
-    are and ``status`` is "approximate" when they exceed the tolerances.
+    then, when the k + 1 durations are more than the m directions of e they control
+    (singular values of ∂e/∂τ), by SLSQP on
+
+    .. math::
+
+        \min_{\tau \ge 0} \sum_j \tau_j \quad \text{s.t.} \quad
+        U_m^T e(\tau) = U_m^T e(\tau^{(1)}),
+
+    i.e. the shortest schedule that keeps the first-stage final error.  With
+    potential forces that change along the path, or Coriolis terms, constant forces
+    cannot follow the path: the final errors are reported as they are and ``status``
+    is "approximate" when they exceed the tolerances.
+
+    t_optimal : the time-optimal result (or its duration) to compare with; computed
+        when None.  dt : simulator step (default min(0.05, T*/100)).
     """
     if not isinstance(path, KinematicPath):
         raise InputError(f"path: expected a KinematicPath (few_switch simulates the "
                          f"vehicle), found {type(path).__name__}")
-    if int(k) != k or k < 0:
+    if isinstance(k, bool) or int(k) != k or k < 0:
         raise InputError(f"k: expected a non-negative integer, found {k}")
     k = int(k)
     opt = t_optimal if isinstance(t_optimal, TimeOptimalResult) else time_optimal(
         path, zonotope)
     if not opt.success or opt.scaling is None:
         raise InputError(f"path: the time-optimal problem is infeasible ({opt.message})")
-    t_star = float(t_optimal) if isinstance(t_optimal, int | float) else opt.duration
+    t_star = opt.duration if t_optimal is None or isinstance(
+        t_optimal, TimeOptimalResult) else float(t_optimal)
     arcs = _split_arcs(opt, k + 1)
-    starts = np.array([a for a, _ in arcs])
-    forces = opt.thrusts_at(starts)
-    lo = zonotope.full_forces(zonotope.lo)
-    hi = zonotope.full_forces(zonotope.hi)
-    forces = np.clip(forces, lo, hi)
+    forces = _arc_forces(opt, arcs)
     bmat = vehicle.thruster_matrix
-    r0 = path.start_rotation
-    b0 = path.start_position
+    if bmat.shape[1] != forces.shape[1]:
+        raise InputError(f"vehicle: expected {forces.shape[1]} thrusters (as the "
+                         f"zonotope), found {bmat.shape[1]}")
+    step = min(0.05, opt.duration / 100.0) if dt is None else float(dt)
     tbar = max(opt.duration / 4.0, 1e-3)
-    weights = np.concatenate([np.ones(3), np.ones(3), np.full(3, tbar), np.full(3, tbar)])
+    weights = np.concatenate([np.ones(6), np.full(6, tbar)])
+    cache: dict[tuple[float, ...], SimulationResult] = {}
 
     def run(tau: Array) -> SimulationResult:
-        tau = np.maximum(tau, 0.0)
-        total = float(np.sum(tau))
+        tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
+        key = tuple(np.round(tau, 13))
+        hit = cache.get(key)
+        if hit is not None:
+            return hit
+        total = max(float(np.sum(tau)), 1e-6)
         times = np.concatenate([[0.0], np.cumsum(tau)[:-1]])
-        keep = np.concatenate([[True], np.diff(times) > 1e-9])
+        keep = np.concatenate([[True], np.diff(times) > 1e-12])
         ctl = thruster_input(bmat, forces[keep], times=times[keep])
-        return simulate(vehicle, max(total, 1e-6), ctl, initial_pose=(r0, b0),
-                        dt=min(dt, max(total, 1e-6) / 20.0), record_dt=max(total, 1e-6))
+        res = simulate(vehicle, total, ctl, initial_pose=(path.start_rotation,
+                                                          path.start_position),
+                       dt=min(step, total / 10.0), record_dt=total)
+        cache[key] = res
+        return res
 
     def residual(tau: Array) -> Array:
-        res = run(tau)
-        return _final_errors(path, res)[4] * weights
+        return _final_errors(path, run(tau))[4] * weights
 
-    tau0 = np.array([b - a for a, b in arcs])
-    fit = least_squares(residual, tau0, bounds=(0.0, np.inf), x_scale=np.maximum(tau0, 0.1),
-                        diff_step=1e-4, max_nfev=max_nfev, xtol=1e-10, ftol=1e-12)
+    tau0 = np.array([b - a for a, b, _ in arcs])
+    scale = np.maximum(tau0, 0.05 * opt.duration)
+    fit = least_squares(residual, tau0, bounds=(0.0, np.inf), x_scale=scale,
+                        diff_step=1e-6, max_nfev=max_nfev, xtol=1e-12, ftol=1e-14,
+                        gtol=1e-14)
     tau = np.maximum(fit.x, 0.0)
-    best = float(np.sum(fit.fun ** 2))
-    if k + 1 > 2:
-        eps2 = max(best * (1.0 + 1e-3), (0.1 * position_tol) ** 2)
+    jac = np.asarray(fit.jac)
+    u_svd, sv, _ = np.linalg.svd(jac, full_matrices=False)
+    rank = int(np.sum(sv > 1e-6 * sv[0])) if sv.size and sv[0] > 0 else 0
+    if k + 1 > rank > 0:
+        um = u_svd[:, :rank]
+        target = um.T @ residual(tau)
 
-        def cons(t: Array) -> float:
-            return eps2 - float(np.sum(residual(t) ** 2))
+        def cons(t: Array) -> Array:
+            return np.asarray(um.T @ residual(t) - target, dtype=np.float64)
 
-        sl = minimize(lambda t: float(np.sum(t)), tau, method="SLSQP",
-                      bounds=[(0.0, None)] * tau.size,
-                      constraints=[{"type": "ineq", "fun": cons}],
-                      options={"maxiter": 40, "ftol": 1e-8, "eps": 1e-5})
+        sl = minimize(lambda t: float(np.sum(t)), tau, jac=lambda t: np.ones_like(t),
+                      method="SLSQP", bounds=[(0.0, None)] * tau.size,
+                      constraints=[{"type": "eq", "fun": cons}],
+                      options={"maxiter": 30, "ftol": 1e-10, "eps": 1e-6})
         cand = np.maximum(sl.x, 0.0)
-        if cons(cand) >= -1e-12 and np.sum(cand) < np.sum(tau):
+        if (np.sum(cand) < np.sum(tau) and float(np.sum(residual(cand) ** 2))
+                <= float(np.sum(residual(tau) ** 2)) * (1.0 + 1e-3) + 1e-14):
             tau = cand
     final = run(tau)
     pos_err, att_err, speed, ang, _ = _final_errors(path, final)
     duration = float(np.sum(tau))
     edges = np.cumsum(tau)[:-1]
-    scale = max(1.0, float(np.abs(forces).max()))
-    changes = int(np.sum([np.linalg.norm(forces[j + 1] - forces[j]) > 1e-9 * scale
-                          and tau[j + 1] > 1e-9 for j in range(k)]))
+    fscale = max(1.0, float(np.abs(forces).max()))
+    changes = sum(1 for j in range(k) if tau[j + 1] > 1e-12 and
+                  np.linalg.norm(forces[j + 1] - forces[j]) > 1e-9 * fscale)
     ok = (pos_err <= position_tol and att_err <= attitude_tol_deg and speed <= speed_tol
           and ang <= speed_tol)
     gap = duration / t_star - 1.0
     msg = (f"{k + 1} arcs, {changes} switchings, T = {duration:.6g} s "
            f"({100 * gap:+.2f} % of the optimum); final error {pos_err:.3g} m, "
-           f"{att_err:.3g} deg, {speed:.3g} m/s")
+           f"{att_err:.3g} deg, {speed:.3g} m/s, {ang:.3g} rad/s")
     if not ok:
-        msg += " — constant thrusts cannot follow this path exactly (potential forces " \
-               "that vary along s, or Coriolis terms): the final errors are real"
+        msg += (" — constant thrusts cannot follow this path exactly (potential forces "
+                "that vary along s, or Coriolis terms): the final errors are real")
     return FewSwitchResult(duration, edges, tau, forces, changes, pos_err, att_err, speed,
                            ang, t_star, gap, "converged" if ok else "approximate", msg,
                            final)
