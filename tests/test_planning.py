@@ -192,3 +192,22 @@ def test_input_set_labels():
     s = input_set(rov, failed=[5, 6, 7, 8])
     # horizontal thrusters at one height: roll and pitch moments follow sway and surge
     assert s.rank == 3 and "T5" in s.label
+
+
+def test_plans_are_stretched_until_the_thrusters_can_give_the_wrench():
+    """Every wrench a plan asks for is attainable within the thrusters' limits."""
+    from geoauv.actuation import allocate
+
+    odin = load_vehicle("odin")
+    fast = PlanOptions(max_speed=3.0, max_angular_speed=3.0)
+    unfit = plan(odin, [0] * 6, [0.8, 0, 1.5, 0, 0, 0], axes=[3, 4, 5],
+                 options=PlanOptions(max_speed=3.0, max_angular_speed=3.0,
+                                     fit_to_limits=False))
+    fitted = plan(odin, [0] * 6, [0.8, 0, 1.5, 0, 0, 0], axes=[3, 4, 5], options=fast)
+    assert fitted.feasible and fitted.notes
+    c0 = unfit.controls(sample_dt=0.02, potential="in-span")
+    assert allocate(odin, c0.wrench, times=c0.t).saturations  # too fast as planned
+    c = fitted.controls(sample_dt=0.02, potential="in-span")
+    alloc = allocate(odin, c.wrench, times=c.t)
+    assert not alloc.saturations and alloc.status == "ok"
+    assert fitted.final_pose_error < 1e-9

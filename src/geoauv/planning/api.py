@@ -79,6 +79,7 @@ class Plan:
     decoupling: DecouplingResult
     controllability: ControllabilityReport
     search: PlanResult | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def segments(self) -> tuple[Segment, ...]:
@@ -112,6 +113,8 @@ class Plan:
         }
         if not self.feasible:
             out["reason"] = self.reason
+        if self.notes:
+            out["notes"] = list(self.notes)
         if self.search is not None:
             out["search"] = {"sequences_tried": self.search.sequences_tried,
                              "search_time": self.search.search_time}
@@ -168,13 +171,28 @@ def plan(
     ctrl = controllability(vehicle.metric, iset, dec.spans())
     res = search_chains(dec, start_pose, goal_pose, options)
     traj = res.trajectory
+    alternatives = res.alternatives
     err = res.final_pose_error
+    notes: list[str] = []
+    if traj is not None and options.fit_to_limits and vehicle.n_thrusters:
+        from .limits import fit_durations
+
+        fits = [fit_durations(vehicle, t, iset, potential=options.potential_check)
+                for t in (traj, *alternatives)]
+        fits.sort(key=lambda f: f.trajectory.duration)
+        traj, alternatives = fits[0].trajectory, tuple(f.trajectory for f in fits[1:])
+        if fits[0].stretched:
+            notes.append("segment durations lengthened so that every thruster stays within "
+                         "its limits")
+        if fits[0].unattainable:
+            notes.append("segments " + ", ".join(str(k + 1) for k in fits[0].unattainable)
+                         + " ask for more than the thrusters can give at any speed")
     if traj is not None:
         end = traj.end_pose()
         err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
     return Plan(res.feasible, res.reason, vehicle, iset, start_pose, goal_pose, goal_values,
-                traj, res.alternatives, traj.duration if traj is not None else 0.0, err, dec,
-                ctrl, res)
+                traj, alternatives, traj.duration if traj is not None else 0.0, err, dec,
+                ctrl, res, tuple(notes))
 
 
 def plan_segments(

@@ -32,7 +32,7 @@ _INPUTS = ("axes", "thrusters", "failed")
 _POSE = ("position", "euler_deg", "quaternion")
 _SEGMENT = ("field", "displacement", "displacement_deg", "duration", "scaling", "name")
 _PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_segments", "time_budget",
-            "n_seeds", "n_solutions", "rank_by", "seed", "switches")
+            "n_seeds", "n_solutions", "rank_by", "seed", "switches", "fit_to_limits")
 _CONTROLS = ("potential", "drag", "on_unattainable", "sample_dt")
 _SIMULATION = ("dt", "method", "extra_time")
 _LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}

@@ -67,6 +67,12 @@ class PlanOptions:
     time_budget : s of search before giving up.  tol : accepted ‖log(g_f⁻¹ g)‖.
     rank_by : "time" or "effort" (∫‖σ‖² dt of the dynamic controls; needs a cost
         callback, see :func:`search_chains`).
+    fit_to_limits : lengthen segments until the working thrusters can give the wrench
+        (see :mod:`geoauv.planning.limits`); potential_check is the compensation policy
+        used for that check.
+    max_families : at most this many decoupling families enter the search (the
+        richest); an input set with drag outside its span can have dozens of one-sided
+        pieces.
     """
 
     scaling: str | Callable[[Array, float], TimeScaling] = "cubic"
@@ -79,6 +85,9 @@ class PlanOptions:
     tol: float = 1e-9
     rank_by: str = "time"
     seed: int = 0
+    max_families: int = 12
+    fit_to_limits: bool = True
+    potential_check: str = "in-span"
 
     def __post_init__(self) -> None:
         if not isinstance(self.scaling, str | type(None)) and not callable(self.scaling):
@@ -164,12 +173,11 @@ def component_parametrisations(result: DecouplingResult, rng: np.random.Generato
 def _parametrise(comp: DecouplingComponent, rng: np.random.Generator) -> list[Parametrised]:
     cone, to_tw = comp._cone, comp._to_twist
     assert cone is not None and to_tw is not None
-    if comp.signs is not None:
-        # one-sided (drag outside the inputs): a few sampled rays, travelled forward only
-        rays = []
-        for k in range(3 if comp.dimension > 1 else 1):
-            rays.append(_ray(f"{comp.name} ray {k + 1}", comp.sample(rng), 0.0))
-        return rays
+    if comp.signs is not None and comp.kind not in ("linear", "quadric"):
+        # one-sided curved piece: a few sampled rays, travelled forward only
+        return [_ray(f"{comp.name} ray {k + 1}", comp.sample(rng), 0.0) for k in range(3)]
+    # one-sided linear and quadric pieces use their full family; the search keeps only
+    # solutions whose every segment passes the decoupling check (right orthant)
     if comp.kind == "linear":
         return [_linear(comp.name, comp.span)]
     if comp.kind == "quadric" and len(cone.forms) == 1:
@@ -359,6 +367,11 @@ def search_chains(
     t_start = time.perf_counter()
     rng = np.random.default_rng(options.seed)
     families = component_parametrisations(decoupling, rng)
+    if len(families) > options.max_families:
+        # many one-sided pieces (drag outside the inputs): search the richest ones —
+        # most free coefficients first, two-sided before one-sided
+        families = sorted(families, key=lambda f: (-f.dim, f.lower != -np.inf))[
+            : options.max_families]
     delta = log_error(start[0], start[1], goal[0], goal[1])  # log(g0⁻¹ g_f)
     scale = max(1.0, float(np.linalg.norm(delta)))
     all_spans = [f.span for f in families]
@@ -423,6 +436,11 @@ def search_chains(
                     splits = np.concatenate([[0], np.cumsum([f.dim for f in fams])]).astype(int)
                     for f, a, b in zip(fams, splits[:-1], splits[1:], strict=True):
                         steps.append((f.xi(p[a:b]), f.name))
+                    # every segment must be decoupling as travelled (sign-restricted
+                    # pieces: the right orthant) — checked directly, not by construction
+                    if not all(np.linalg.norm(x) < 1e-12 or decoupling.is_decoupling(
+                            x / np.linalg.norm(x), tol=1e-7) for x, _ in steps):
+                        continue
                     traj = build_trajectory(start, steps, options)
                     key = tuple(np.round(np.concatenate([s[0] for s in steps]), 6))
                     if key in seen:
