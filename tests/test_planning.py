@@ -211,3 +211,29 @@ def test_plans_are_stretched_until_the_thrusters_can_give_the_wrench():
     alloc = allocate(odin, c.wrench, times=c.t)
     assert not alloc.saturations and alloc.status == "ok"
     assert fitted.final_pose_error < 1e-9
+
+
+def test_time_optimal_scaling_is_faster_and_within_limits():
+    from geoauv.actuation import allocate
+
+    odin = load_vehicle("odin")
+    goal = [0.8, 0, 1.5, 0, 0, 0]
+    fitted = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
+                  options=PlanOptions(max_speed=5, max_angular_speed=5))
+    fast = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
+                options=PlanOptions(scaling="time-optimal", max_speed=5, max_angular_speed=5))
+    assert fast.feasible and fast.final_pose_error < 1e-9
+    assert all(s.scaling.kind == "time-optimal" for s in fast.segments)
+    assert fast.total_time < fitted.total_time
+    c = fast.controls(sample_dt=0.01, potential="in-span")
+    working = fast.inputs.working_thrusters(odin.thruster_matrix)
+    alloc = allocate(odin, c.wrench, working=working, times=c.t)
+    # the bounded allocation reproduces the wrench up to a small excess (between profile
+    # nodes s̈ is constant, so the profile grazes the limits by a fraction of a newton)
+    assert alloc.max_residual < 1.0
+
+
+def test_axis_input_sets_map_to_the_thrusters_that_make_them():
+    odin = load_vehicle("odin")
+    assert input_set(odin, axes=[3, 4, 5]).working_thrusters(odin.thruster_matrix) == (
+        4, 5, 6, 7)

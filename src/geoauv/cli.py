@@ -338,11 +338,20 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         inputs = _input_args(vehicle, args)
         start = _floats(args.start, 6, "--start")
         goal = _floats(args.goal, 6, "--goal")
-        options = PlanOptions(scaling=args.scaling, time_budget=args.time_budget,
+        scaling = "time-optimal" if args.scaling == "few-switch" else args.scaling
+        options = PlanOptions(scaling=scaling, time_budget=args.time_budget,
                               max_segments=args.max_segments)
         result = plan(vehicle, start, goal, inputs, options=options)
         potential, drag = args.potential, "mean"
     data = result.to_json(sample_dt=args.sample_dt, potential=potential, drag=drag)
+    if args.scaling == "few-switch" and result.trajectory is not None:
+        from .planning.limits import few_switch_schedules
+
+        if args.switches < 0:
+            raise InputError(f"--switches: expected a non-negative integer, found {args.switches}")
+        data["few_switch"] = few_switch_schedules(result.vehicle, result.trajectory,
+                                                  result.inputs, args.switches,
+                                                  potential=potential)
     if args.json:
         _print_json(data)
     else:
@@ -358,6 +367,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if result.feasible:
             print(f"  total time {result.total_time:.3f} s, final pose error "
                   f"{result.final_pose_error:.3g}")
+            for note in result.notes:
+                print(f"  note: {note}")
+            for k, fs in enumerate(data.get("few_switch", [])):
+                print(f"  few-switch {k + 1}: {fs['switchings']} switchings, "
+                      f"{fs['duration']:.3f} s vs time-optimal {fs['t_optimal']:.3f} s "
+                      f"(gap {100 * fs['gap_to_optimal']:.1f} %), final error "
+                      f"{fs['final_position_error']:.2g} m, {fs['status']}")
             un = data.get("unattainable", {})
             if un.get("max_norm", 0.0) > 1e-9:
                 peaks = ", ".join(f"{k} {v:.3g}" for k, v in un["peak_per_axis"].items()
@@ -480,8 +496,12 @@ def build_parser() -> argparse.ArgumentParser:
     input_flags(p)
     p.add_argument("--start", default="0,0,0,0,0,0", help="x,y,z,roll,pitch,yaw (m, degrees)")
     p.add_argument("--goal", help="x,y,z,roll,pitch,yaw (m, degrees)")
-    p.add_argument("--scaling", default="cubic", choices=["cubic", "quintic"],
-                   help="rest-to-rest time scaling of each motion")
+    p.add_argument("--scaling", default="cubic",
+                   choices=["cubic", "quintic", "time-optimal", "few-switch"],
+                   help="rest-to-rest time scaling of each motion; few-switch also reports "
+                        "a piecewise-constant thrust schedule per motion with at most "
+                        "--switches switchings against the time-optimal one")
+    p.add_argument("--switches", type=int, default=3, help="switchings for few-switch")
     p.add_argument("--potential", default="full", choices=["full", "in-span", "off"],
                    help="compensation of gravity and buoyancy in the controls")
     p.add_argument("--sample-dt", type=float, default=0.1, help="control sampling step, s")

@@ -47,19 +47,31 @@ Pfeiffer–Johanni 1987):
    z*(s_{i+1}) = min(F-step from z*(s_i), L(s_{i+1})).  Leaving L again (after a
    tangency point) is a return to maximum acceleration.
 
-The curves are integrated in z on a uniform grid with Heun's (trapezoidal
-predictor–corrector) rule, second order,
+The curves are integrated in z on a grid s_0 < … < s_n with Heun's (trapezoidal
+predictor–corrector) rule, second order, h_i = s_{i+1} − s_i,
 
 .. math::
 
-    \\tilde z = z_i + 2h\\beta_i(z_i), \\qquad
-    z_{i+1} = z_i + h\\,[\\beta_i(z_i) + \\beta_{i+1}(\\tilde z)],
+    \\tilde z = z_i + 2h_i\\beta_i(z_i), \\qquad
+    z_{i+1} = z_i + h_i\\,[\\beta_i(z_i) + \\beta_{i+1}(\\tilde z)],
 
-and similarly backward with α.  The switch inside the grid interval where F meets L
-is located by intersecting the two chords and inserted as a node.  Between nodes the
-profile has constant s̈ = (z_{k+1} − z_k)/(2Δs_k), which gives the exact time
-Δt_k = 2Δs_k / (ṡ_k + ṡ_{k+1}) (no singularity at the rest ends, where
-s ≈ ½ s̈ t²) and the scaling s(t) = s_k + ṡ_k τ + ½ s̈_k τ².
+and similarly backward with α.  Inside the grid interval where F meets L the switch
+point is found by solving F(θ) = L(θ) with partial Heun steps (F forward over θh_i,
+L backward over (1 − θ)h_i) and inserted as a node.  Between nodes the profile has
+constant s̈_k = (z_{k+1} − z_k)/(2Δs_k); then ṡ_{k+1} − ṡ_k = s̈_k Δt_k with
+
+.. math::
+
+    \\Delta t_k = \\frac{2\\,\\Delta s_k}{\\dot s_k + \\dot s_{k+1}}, \\qquad
+    s(t) = s_k + \\dot s_k \\tau + \\tfrac12 \\ddot s_k \\tau^2
+    \\quad (\\tau = t - t_k),
+
+exact for constant s̈, so there is no singularity at the rest ends (s ≈ ½ s̈ t²).  The
+grid is solved twice: on n/2 uniform intervals, then on n intervals placed by
+equidistributing Δs/S + Δt/T + Δs̈/TV(s̈) of the first profile (fine steps at the
+slow ends and where the bound changes fast, e.g. short braking arcs), because a
+piecewise-constant s̈ exceeds the pointwise bound by about half its change over an
+interval (reported as ``max_wrench_excess``; it is O(1/n)).
 
 The MVC is needed only below the two free curves (the optimum lies under both): it is
 found per grid node by sampling feasibility up to min(F, L) and bisecting the first
@@ -100,7 +112,7 @@ from .path_dynamics import KinematicPath, PathDynamics
 from .zonotope import DEFAULT_TOL, Zonotope
 
 __all__ = [
-    "TimeScaling",
+    "NodeScaling",
     "TimeOptimalResult",
     "FewSwitchResult",
     "time_optimal",
@@ -122,7 +134,7 @@ DEFAULT_GRID = 300
 # Results
 # =====================================================================================
 @dataclass(frozen=True)
-class TimeScaling:
+class NodeScaling:
     """s(t) with piecewise-constant s̈ between profile nodes, t ∈ [0, duration].
 
     t_nodes, s_nodes, v_nodes : (m,) node times (s), positions and speeds ṡ.
@@ -181,7 +193,7 @@ class TimeOptimalResult:
     arcs : [(s_start, s_end, kind)], kind "accelerate", "brake" or "limit" (riding
         the maximum-velocity curve).
     switch_times : times (s) of the switches.
-    scaling : :class:`TimeScaling` (None when infeasible).
+    scaling : :class:`NodeScaling` (None when infeasible).
     method : which algorithm and evaluation mode produced it.
     unattainable_potential : largest norm (N, N·m) of the static wrench r(s, 0)
         outside span(B_w) (potential forces the working thrusters cannot balance).
@@ -199,7 +211,7 @@ class TimeOptimalResult:
     switches: list[tuple[float, str]]
     arcs: list[tuple[float, float, str]]
     switch_times: list[float]
-    scaling: TimeScaling | None
+    scaling: NodeScaling | None
     method: str
     unattainable_potential: float = 0.0
     max_wrench_excess: float = 0.0
@@ -212,7 +224,7 @@ class TimeOptimalResult:
     def success(self) -> bool:
         return self.status == "optimal"
 
-    def _need(self) -> tuple[TimeScaling, PathDynamics, Zonotope]:
+    def _need(self) -> tuple[NodeScaling, PathDynamics, Zonotope]:
         if self.scaling is None or self.path is None or self.zonotope is None:
             raise InputError(f"result: expected a feasible result, found status "
                              f"{self.status!r} ({self.message})")
@@ -224,7 +236,7 @@ class TimeOptimalResult:
         s, v, a = sc.s(t), sc.ds(t), sc.dds(t)
         aa, r = path.affine(s, v)
         if self.drop_potential:
-            aa0, r0 = path.affine(s, np.zeros_like(v))
+            _, r0 = path.affine(s, np.zeros_like(v))
             r = r - zon.out_of_span(r0)
         return np.asarray(aa * a[..., None] + r, dtype=np.float64)
 
@@ -580,7 +592,7 @@ def _meet(b: _Bounds, i: int, h: float, z0: float, l0: float, c1: float, l1: flo
 
 
 def _assemble(s: Array, z: Array, labels: list[str]) -> tuple[
-        TimeScaling, list[tuple[float, str]], list[tuple[float, float, str]], list[float]]:
+        NodeScaling, list[tuple[float, str]], list[tuple[float, float, str]], list[float]]:
     x = np.sqrt(np.maximum(z, 0.0))
     ds = np.diff(s)
     denom = x[:-1] + x[1:]
@@ -589,7 +601,7 @@ def _assemble(s: Array, z: Array, labels: list[str]) -> tuple[
     dt = 2.0 * ds / denom
     acc = (z[1:] - z[:-1]) / (2.0 * ds)
     t = np.concatenate([[0.0], np.cumsum(dt)])
-    scaling = TimeScaling(t, s.copy(), x, acc)
+    scaling = NodeScaling(t, s.copy(), x, acc)
     arcs: list[tuple[float, float, str]] = []
     switches: list[tuple[float, str]] = []
     times: list[float] = []
@@ -604,11 +616,34 @@ def _assemble(s: Array, z: Array, labels: list[str]) -> tuple[
     return scaling, switches, arcs, times
 
 
-def _static_part(path: PathDynamics, zon: Zonotope, s_nodes: Array) -> tuple[Array, float]:
-    """Out-of-span part (m, 6) of the static wrench r(s, 0) and its largest norm."""
-    _, r0 = path.affine(s_nodes, np.zeros_like(s_nodes))
+def _static_part(path: PathDynamics, zon: Zonotope, s_nodes: Array) -> tuple[Array, float,
+                                                                              float]:
+    """Out-of-span part (m, 6) of the static wrench r(s, 0), its largest norm, and the
+    largest relative out-of-span part |P⊥A| / |A| of the inertial term."""
+    a, r0 = path.affine(s_nodes, np.zeros_like(s_nodes))
     perp = zon.out_of_span(r0)
-    return perp, float(np.max(np.linalg.norm(perp, axis=-1)))
+    na = np.linalg.norm(a, axis=-1)
+    if np.any(na <= 0.0) or not np.all(np.isfinite(na)):
+        raise InputError("path: expected A(s) ≠ 0 (accelerating along the path needs a "
+                         "wrench), found A = 0 at some s")
+    rel = float(np.max(np.linalg.norm(zon.out_of_span(a), axis=-1) / na))
+    return perp, float(np.max(np.linalg.norm(perp, axis=-1))), rel
+
+
+def _span_failure(zon: Zonotope, perp: Array, unattainable: float, rel_a: float,
+                  tol_abs: float, drop: bool, s_nodes: Array) -> str:
+    """Why the working thrusters cannot follow the path at all ('' if they may)."""
+    if rel_a > 1e-6:
+        return (f"the working thrusters cannot produce the wrench A = G V needed to "
+                f"accelerate along the path ({100 * rel_a:.3g} % of it lies outside their "
+                f"span): the path is not a decoupling direction for this input set")
+    if unattainable > tol_abs and not drop:
+        bad = s_nodes[np.linalg.norm(perp, axis=-1) > tol_abs]
+        return (f"the potential (static) wrench has a part of up to {unattainable:.4g} N "
+                f"(N·m) outside the span of the working thrusters for s in "
+                f"[{bad.min():.6g}, {bad.max():.6g}]; pass drop_unattainable_potential=True "
+                f"to ignore it")
+    return ""
 
 
 def _check_inputs(path: PathDynamics, zon: Zonotope) -> float:
@@ -668,9 +703,10 @@ def time_optimal(
     zonotope : the attainable wrenches of the working thrusters.
     n_grid : number of grid intervals in s (Heun steps; second order).
     refine : first solve on n_grid/2 uniform intervals, then on n_grid intervals
-        placed by equidistributing Δs/S + Δs̈/TV(s̈) along that first profile (fine
-        steps where the optimal s̈ changes fast, e.g. short braking arcs), so that the
-        piecewise-constant s̈ of the scaling stays close to the bounds.
+        placed by equidistributing Δs/S + Δt/T + Δs̈/TV(s̈) along that first profile
+        (fine steps at the slow ends and where the optimal s̈ changes fast, e.g. short
+        braking arcs), so that the piecewise-constant s̈ of the scaling stays close to
+        the bounds.
     tol : feasibility tolerance relative to the size of Z (also the tolerance on the
         out-of-span part of the wrench).
     drop_unattainable_potential : the part of the static wrench r(s, 0) outside
@@ -688,15 +724,12 @@ def time_optimal(
     n = int(n_grid)
     s_nodes = np.linspace(0.0, length, n + 1)
     tol_abs = float(tol) * zonotope.scale
-    perp, unattainable = _static_part(path, zonotope, s_nodes)
+    perp, unattainable, rel_a = _static_part(path, zonotope, s_nodes)
     method = "phase-plane"
-    if unattainable > tol_abs and not drop_unattainable_potential:
-        bad = s_nodes[np.linalg.norm(perp, axis=-1) > tol_abs]
-        return _infeasible(
-            f"the potential (static) wrench has a part of up to {unattainable:.4g} N "
-            f"(N·m) outside the span of the working thrusters for s in "
-            f"[{bad.min():.6g}, {bad.max():.6g}]; pass drop_unattainable_potential=True "
-            f"to ignore it", method, unattainable, path, zonotope)
+    why = _span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
+                        drop_unattainable_potential, s_nodes)
+    if why:
+        return _infeasible(why, method, unattainable, path, zonotope)
     shift_of = _shift_function(path, zonotope, drop_unattainable_potential)
     mode_used = [""]
 
@@ -723,7 +756,9 @@ def time_optimal(
     try:
         if refine:
             s, z, labels, _ = solve(np.linspace(0.0, length, max(4, n // 2) + 1))
-            s_nodes = _adapted_grid(s, z, labels, n)
+            a1, r1 = path.affine(s, np.sqrt(np.maximum(z, 0.0)))
+            lo1, hi1 = zonotope.interval(a1, r1 - shift_of(s), tol_abs)
+            s_nodes = _adapted_grid(s, z, labels, n, lo1, hi1)
         s, z, labels, zmax = solve(s_nodes)
         scaling, switches, arcs, times = _assemble(s, z, labels)
     except _Infeasible as exc:
@@ -745,23 +780,41 @@ def time_optimal(
         err, path, zonotope, drop_unattainable_potential)
 
 
-def _adapted_grid(s: Array, z: Array, labels: list[str], n: int) -> Array:
-    """n intervals equidistributing Δs/S + Δs̈/TV (TV: total variation of s̈ within
-    the arcs of a first profile, jumps at switches excluded), so that steep parts of
-    the optimal acceleration (short braking arcs, starts against linear damping) get
-    fine steps."""
+def _adapted_grid(s: Array, z: Array, labels: list[str], n: int, lo: Array,
+                  hi: Array) -> Array:
+    """n intervals equidistributing Δs/S + Δt/T + Δs̈/TV along a first profile.
+
+    Δs̈ is the change of the active bound across each interval (β on accelerating,
+    α on braking arcs, the profile's own s̈ on the velocity limit; lo, hi are α, β at
+    the profile nodes) and TV its total: fine steps where the motion spends its time
+    (the slow ends) and where the optimal s̈ changes fast (short braking arcs, starts
+    against linear damping)."""
     ds = np.diff(s)
     acc = (z[1:] - z[:-1]) / (2.0 * ds)
-    same = np.array([labels[k] == labels[k + 1] for k in range(len(labels) - 1)], dtype=bool)
-    jump = np.where(same, np.abs(np.diff(acc)), 0.0)  # variation at the inner nodes
     var = np.zeros(acc.size)
-    var[:-1] += 0.5 * jump
-    var[1:] += 0.5 * jump
+    for kk, kind in enumerate(labels):
+        if kind == ACCELERATE:
+            var[kk] = abs(hi[kk + 1] - hi[kk])
+        elif kind == BRAKE:
+            var[kk] = abs(lo[kk + 1] - lo[kk])
+        else:
+            var[kk] = 0.5 * (abs(acc[kk] - acc[kk - 1]) if kk > 0 else 0.0) + 0.5 * (
+                abs(acc[kk + 1] - acc[kk]) if kk + 1 < acc.size else 0.0)
+    var = np.where(np.isfinite(var), var, 0.0)
     tv = float(np.sum(var))
     length = float(s[-1] - s[0])
-    seg = ds / length + (var / tv if tv > 0.0 else 0.0)
+    x = np.sqrt(np.maximum(z, 0.0))
+    dt = 2.0 * ds / np.maximum(x[:-1] + x[1:], 1e-300)
+    seg = ds / length + 1.0 * dt / float(np.sum(dt)) + (var / tv if tv > 0.0 else 0.0)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
-    nodes = np.interp(np.linspace(0.0, cum[-1], n + 1), cum, s)
+    target = np.linspace(0.0, cum[-1], n + 1)
+    k = np.clip(np.searchsorted(cum, target, side="right") - 1, 0, ds.size - 1)
+    frac = np.clip((target - cum[k]) / np.maximum(seg[k], 1e-300), 0.0, 1.0)
+    # inside an old interval, place the new nodes uniformly in time (s quadratic in t):
+    # near the rest ends this gives nodes uniform in ṡ rather than in s
+    tau = frac * dt[k]
+    nodes = np.minimum(s[k] + x[k] * tau + 0.5 * acc[k] * tau * tau, s[k + 1])
+    nodes = np.maximum.accumulate(nodes)
     nodes[0], nodes[-1] = s[0], s[-1]
     return np.asarray(nodes, dtype=np.float64)
 
@@ -783,8 +836,8 @@ def _poly_matches(path: PathDynamics, zon: Zonotope, s: Array, x: Array) -> bool
 def brute_force_time_optimal(
     path: PathDynamics,
     zonotope: Zonotope,
-    n_s: int = 1500,
-    n_v: int = 200,
+    n_s: int = 2000,
+    n_v: int = 100,
     *,
     tol: float = DEFAULT_TOL,
     drop_unattainable_potential: bool = False,
@@ -818,15 +871,14 @@ def brute_force_time_optimal(
     h = length / n_s
     tol_abs = float(tol) * zonotope.scale
     method = "dynamic programming"
-    perp, unattainable = _static_part(path, zonotope, s_nodes)
-    if unattainable > tol_abs and not drop_unattainable_potential:
-        return _infeasible(
-            f"the potential (static) wrench has a part of up to {unattainable:.4g} N "
-            f"(N·m) outside the span of the working thrusters", method, unattainable,
-            path, zonotope)
+    perp, unattainable, rel_a = _static_part(path, zonotope, s_nodes)
+    why = _span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
+                        drop_unattainable_potential, s_nodes)
+    if why:
+        return _infeasible(why, method, unattainable, path, zonotope)
     shift = perp if drop_unattainable_potential else np.zeros_like(perp)
 
-    def interval(idx: Array, x: Array) -> tuple[Array, Array]:
+    def interval(idx: Any, x: Any) -> tuple[Array, Array]:
         flat_i = np.asarray(idx).ravel()
         flat_x = np.asarray(x, dtype=float).ravel()
         lo = np.empty(flat_x.size)
@@ -996,7 +1048,7 @@ def few_switch(
     position_tol: float = 1e-3,
     attitude_tol_deg: float = 0.1,
     speed_tol: float = 1e-3,
-    max_nfev: int = 40,
+    max_nfev: int = 20,
 ) -> FewSwitchResult:
     """Piecewise-constant thruster forces with at most k switchings (k + 1 arcs).
 
@@ -1011,23 +1063,25 @@ def few_switch(
 
     .. math::
 
-        e(\tau) = \big(\Delta b,\; \ell \log(R_g^T R(T)),\; \bar t\,\nu(T),\;
-                   \ell \bar t\,\Omega(T)\big), \qquad \ell = 1\,\mathrm m,\;
-                   \bar t = T^*/4,
+        e(\\tau) = \\big(\\Delta b,\\; \\ell \\log(R_g^T R(T)),\\; \\bar t\\,\\nu(T),\\;
+                   \\ell \\bar t\\,\\Omega(T)\\big), \\qquad \\ell = 1\\,\\mathrm m,\\;
+                   \\bar t = T^*/4,
 
     then, when the k + 1 durations are more than the m directions of e they control
     (singular values of ∂e/∂τ), by SLSQP on
 
     .. math::
 
-        \min_{\tau \ge 0} \sum_j \tau_j \quad \text{s.t.} \quad
-        U_m^T e(\tau) = U_m^T e(\tau^{(1)}),
+        \\min_{\\tau \\ge 0} \\sum_j \\tau_j \\quad \\text{s.t.} \\quad
+        U_m^T e(\\tau) = U_m^T e(\\tau^{(1)}),
 
     i.e. the shortest schedule that keeps the first-stage final error.  With
     potential forces that change along the path, or Coriolis terms, constant forces
     cannot follow the path: the final errors are reported as they are and ``status``
     is "approximate" when they exceed the tolerances.
 
+    vehicle : the vehicle that is simulated (normally the path's own; another one,
+        e.g. with perturbed parameters, shows how the schedule degrades).
     t_optimal : the time-optimal result (or its duration) to compare with; computed
         when None.  dt : simulator step (default min(0.05, T*/100)).
     """
@@ -1076,8 +1130,8 @@ def few_switch(
     tau0 = np.array([b - a for a, b, _ in arcs])
     scale = np.maximum(tau0, 0.05 * opt.duration)
     fit = least_squares(residual, tau0, bounds=(0.0, np.inf), x_scale=scale,
-                        diff_step=1e-6, max_nfev=max_nfev, xtol=1e-12, ftol=1e-14,
-                        gtol=1e-14)
+                        diff_step=1e-6, max_nfev=max_nfev, xtol=1e-9, ftol=1e-9,
+                        gtol=1e-12)
     tau = np.maximum(fit.x, 0.0)
     jac = np.asarray(fit.jac)
     u_svd, sv, _ = np.linalg.svd(jac, full_matrices=False)

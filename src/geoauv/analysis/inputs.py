@@ -82,6 +82,17 @@ class InputSet:
         support = np.abs(self.basis).max(axis=1) > RANK_TOL
         return tuple(int(i) + 1 for i in np.flatnonzero(support))
 
+    def working_thrusters(self, thruster_matrix: Array) -> tuple[int, ...]:
+        """0-based thrusters that may be used: the given ones, or — for an axis-based
+        set — those whose wrench lies in W (ODIN's vertical thrusters for axes 3, 4, 5)."""
+        if self.thrusters is not None:
+            return self.thrusters
+        n = self.annihilator
+        cols = np.asarray(thruster_matrix, dtype=float)
+        return tuple(k for k in range(cols.shape[1])
+                     if np.linalg.norm(n.T @ cols[:, k]) <= 1e-9 * max(
+                         1.0, float(np.linalg.norm(cols[:, k]))))
+
     def input_fields(self, metric: Array) -> Array:
         """(6, k) input vector fields G⁻¹ w for the given directions (twists)."""
         return np.asarray(np.linalg.solve(metric, self.directions), dtype=np.float64)

@@ -163,6 +163,12 @@ def plan(
     """
     options = options or PlanOptions()
     iset = _inputs(vehicle, inputs, axes, thrusters, failed)
+    timeopt = options.scaling == "time-optimal"
+    if timeopt:
+        from dataclasses import replace as _replace
+
+        # search and rank with cubic durations, then re-time the chains
+        options = _replace(options, scaling="cubic")
     start_pose = _as_pose(start, "start")
     goal_pose = _as_pose(goal, "goal")
     goal_values = (list(np.asarray(goal, dtype=float)) if not isinstance(goal, tuple)
@@ -187,6 +193,15 @@ def plan(
         if fits[0].unattainable:
             notes.append("segments " + ", ".join(str(k + 1) for k in fits[0].unattainable)
                          + " ask for more than the thrusters can give at any speed")
+    if traj is not None and timeopt and vehicle.n_thrusters:
+        from .limits import time_optimal_trajectory
+
+        timed = [time_optimal_trajectory(vehicle, t, iset, potential=options.potential_check)
+                 for t in (traj, *alternatives)]
+        timed.sort(key=lambda x: x[0].duration)
+        traj, alternatives = timed[0][0], tuple(x[0] for x in timed[1:])
+        notes += timed[0][1]
+        notes.append("segments re-timed with time-optimal scalings")
     if traj is not None:
         end = traj.end_pose()
         err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))

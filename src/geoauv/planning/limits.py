@@ -24,7 +24,8 @@ from .controls import dynamic_controls
 from .motion import Segment, Trajectory, motion_pose
 from .scaling import scaling_for
 
-__all__ = ["DurationFit", "fit_durations", "segment_attainable"]
+__all__ = ["DurationFit", "fit_durations", "segment_attainable", "time_optimal_trajectory",
+           "few_switch_schedules"]
 
 Array = NDArray[np.float64]
 
@@ -54,7 +55,8 @@ def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, A
     t = np.linspace(0.0, segment.duration, samples)
     c = dynamic_controls(vehicle, traj, inputs, t=t, potential=potential, drag=drag)
     wrench = c.wrench - c.unattainable
-    alloc = allocate(vehicle, wrench, working=inputs.thrusters, times=t)
+    alloc = allocate(vehicle, wrench, working=inputs.working_thrusters(vehicle.thruster_matrix),
+                     times=t)
     return not alloc.saturations and alloc.status != "unattainable"
 
 
@@ -99,3 +101,78 @@ def fit_durations(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, *,
         r, b = motion_pose(r, b, seg.field, seg.displacement)
     traj = Trajectory(trajectory.start_rotation, trajectory.start_position, tuple(segs))
     return DurationFit(traj, tuple(before), tuple(after), tuple(bad))
+
+
+def time_optimal_trajectory(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, *,
+                            potential: str = "in-span") -> tuple[Trajectory, list[str]]:
+    """Re-time every segment with its time-optimal rest-to-rest scaling.
+
+    Each kinematic motion becomes the fastest s(t) that keeps the working thrusters within
+    their limits with the full dynamics along it (:func:`geoauv.actuation.timeopt.
+    time_optimal`, phase-plane method); potential forces are compensated, and with
+    ``potential = "in-span"`` their part outside the inputs is dropped.  A segment whose
+    time-optimal problem is infeasible keeps its polynomial scaling (noted).
+    """
+    from ..actuation.path_dynamics import KinematicPath
+    from ..actuation.timeopt import time_optimal
+    from ..actuation.zonotope import Zonotope
+    from .scaling import TimeScaling
+
+    working = inputs.working_thrusters(vehicle.thruster_matrix)
+    failed = [k for k in range(vehicle.n_thrusters) if k not in working]
+    zon = Zonotope.from_vehicle(vehicle, failed=failed)
+    segs: list[Segment] = []
+    notes: list[str] = []
+    t0 = 0.0
+    r, b = trajectory.start_rotation, trajectory.start_position
+    for k, seg in enumerate(trajectory.segments):
+        path = KinematicPath(vehicle, seg.field, seg.displacement, start_rotation=r,
+                             start_position=b, compensate_potential=potential != "off")
+        res = time_optimal(path, zon, drop_unattainable_potential=potential != "full")
+        if res.status == "optimal" and res.scaling is not None:
+            node = res.scaling
+            sc = TimeScaling("time-optimal", seg.displacement, float(node.duration),
+                             node.s, node.ds, node.dds)
+            seg = replace(seg, scaling=sc)
+        else:
+            notes.append(f"segment {k + 1}: no time-optimal scaling ({res.message}); "
+                         f"kept {seg.scaling.kind}")
+        segs.append(replace(seg, start_time=t0))
+        t0 += seg.duration
+        r, b = motion_pose(r, b, seg.field, seg.displacement)
+    return Trajectory(trajectory.start_rotation, trajectory.start_position, tuple(segs)), notes
+
+
+def few_switch_schedules(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, k: int,
+                         *, potential: str = "in-span") -> list[dict[str, object]]:
+    """Per segment, a piecewise-constant thrust schedule with at most k switchings and
+    its duration against the time-optimal one (in the spirit of Chyba et al. 2008).
+
+    Returns one JSON-friendly dict per segment: duration, t_optimal, gap_to_optimal,
+    switchings, switch_times, forces (k+1, n), final errors, status and message.
+    """
+    from ..actuation.path_dynamics import KinematicPath
+    from ..actuation.timeopt import few_switch, time_optimal
+    from ..actuation.zonotope import Zonotope
+
+    working = inputs.working_thrusters(vehicle.thruster_matrix)
+    zon = Zonotope.from_vehicle(vehicle, failed=[j for j in range(vehicle.n_thrusters)
+                                                 if j not in working])
+    out: list[dict[str, object]] = []
+    r, b = trajectory.start_rotation, trajectory.start_position
+    for seg in trajectory.segments:
+        path = KinematicPath(vehicle, seg.field, seg.displacement, start_rotation=r,
+                             start_position=b, compensate_potential=potential != "off")
+        opt = time_optimal(path, zon, drop_unattainable_potential=potential != "full")
+        res = few_switch(path, zon, vehicle, k, t_optimal=opt)
+        out.append({
+            "duration": float(res.duration), "t_optimal": float(res.t_optimal),
+            "gap_to_optimal": float(res.gap_to_optimal), "switchings": int(res.switchings),
+            "switch_times": [float(x) for x in res.switch_times],
+            "forces": [[float(x) for x in row] for row in res.forces],
+            "final_position_error": float(res.final_position_error),
+            "final_attitude_error_deg": float(res.final_attitude_error_deg),
+            "status": res.status, "message": res.message,
+        })
+        r, b = motion_pose(r, b, seg.field, seg.displacement)
+    return out

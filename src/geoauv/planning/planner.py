@@ -92,6 +92,10 @@ class PlanOptions:
     def __post_init__(self) -> None:
         if not isinstance(self.scaling, str | type(None)) and not callable(self.scaling):
             raise InputError(f"scaling: expected a name or a callable, found {self.scaling!r}")
+        if isinstance(self.scaling, str) and self.scaling not in ("cubic", "quintic",
+                                                                   "time-optimal"):
+            raise InputError("scaling: expected 'cubic', 'quintic' or 'time-optimal', "
+                             f"found {self.scaling!r}")
         for name in ("max_speed", "max_angular_speed", "time_budget"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and v > 0 and np.isfinite(v)):

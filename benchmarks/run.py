@@ -1,0 +1,104 @@
+"""Run every geoauv benchmark, print a table and JSON, and update docs/benchmarks.md.
+
+Each benchmark module in this folder exposes ``run(**kwargs) -> dict`` and measures its
+figures beside a baseline measured in the same run.  Usage:
+
+    python benchmarks/run.py [--quick] [--json] [--no-write] [--only NAME ...]
+
+``--quick`` uses smaller problem sizes (for a smoke test); the figures recorded in
+docs/benchmarks.md come from a full run.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+DOC = HERE.parent / "docs" / "benchmarks.md"
+
+#: name → (module file, kwargs for a full run, kwargs for --quick)
+BENCHMARKS = {
+    "dynamics": ("bench_dynamics.py", {}, {"n_batch": (1_000,)}),
+    "analysis": ("bench_analysis.py", {}, {}),
+    "planner": ("bench_planner.py", {"n_goals": 100}, {"n_goals": 5}),
+    "timeopt": ("bench_timeopt.py", {}, {}),
+    "montecarlo": ("bench_montecarlo.py", {}, {"quick": True}),
+}
+
+
+def _load(path: Path):
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _flatten(prefix: str, value, out: dict) -> None:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(f"{prefix}.{k}" if prefix else k, v, out)
+    elif isinstance(value, int | float):
+        out[prefix] = float(value)
+
+
+def main(argv: list[str]) -> int:
+    quick = "--quick" in argv
+    only = argv[argv.index("--only") + 1:] if "--only" in argv else list(BENCHMARKS)
+    results: dict[str, dict] = {}
+    for name, (file, full, small) in BENCHMARKS.items():
+        if name not in only or not (HERE / file).exists():
+            continue
+        mod = _load(HERE / file)
+        if not hasattr(mod, "run"):
+            continue
+        t0 = time.perf_counter()
+        try:
+            res = mod.run(**(small if quick else full))
+        except TypeError:
+            res = mod.run()
+        results[name] = {"figures": res, "wall_s": time.perf_counter() - t0}
+        flat: dict[str, float] = {}
+        _flatten("", res, flat)
+        print(f"\n## {name} ({results[name]['wall_s']:.1f} s)")
+        for k, v in flat.items():
+            print(f"  {k:<52} {v:14.6g}")
+    meta = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "python": platform.python_version(), "machine": platform.machine(),
+            "cores": os.cpu_count(), "quick": quick}
+    if "--json" in argv:
+        print(json.dumps({"meta": meta, "results": results}, indent=2))
+    if "--no-write" not in argv and not quick:
+        _write_doc(meta, results)
+    return 0
+
+
+def _write_doc(meta: dict, results: dict) -> None:
+    lines = [
+        "# Benchmarks",
+        "",
+        "Written by `python benchmarks/run.py` (each figure beside the baseline measured in",
+        "the same run). Timing figures depend on the machine and its load; the ratios are",
+        "what to compare.",
+        "",
+        f"Last full run: {meta['date']}, Python {meta['python']}, {meta['machine']}, "
+        f"{meta['cores']} cores.",
+        "",
+    ]
+    for name, res in results.items():
+        flat: dict[str, float] = {}
+        _flatten("", res["figures"], flat)
+        lines += [f"## {name}", "", "| figure | value |", "|---|---|"]
+        lines += [f"| {k} | {v:.6g} |" for k, v in flat.items()]
+        lines.append("")
+    DOC.write_text("\n".join(lines))
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
