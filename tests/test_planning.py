@@ -237,3 +237,12 @@ def test_axis_input_sets_map_to_the_thrusters_that_make_them():
     odin = load_vehicle("odin")
     assert input_set(odin, axes=[3, 4, 5]).working_thrusters(odin.thruster_matrix) == (
         4, 5, 6, 7)
+
+
+def test_rank_by_effort_orders_solutions_by_control_effort():
+    odin = load_vehicle("odin")
+    p = plan(odin, [0] * 6, [1.25, 0, 2.2, 0, 0, 0], axes=[3, 4, 5],
+             options=PlanOptions(rank_by="effort"))
+    assert p.feasible
+    costs = p.search.costs
+    assert list(costs) == sorted(costs)

@@ -175,7 +175,17 @@ def plan(
                    else pose_to_values(goal_pose))
     dec = decoupling or decoupling_fields(vehicle, iset)
     ctrl = controllability(vehicle.metric, iset, dec.spans())
-    res = search_chains(dec, start_pose, goal_pose, options)
+    cost = None
+    if options.rank_by == "effort":
+        def cost(traj: Trajectory) -> float:
+            """Control effort ∫‖σ‖² dt (N²·s, moments in N·m counted alike) of the
+            in-span wrench the chain asks for."""
+            c = dynamic_controls(vehicle, traj, iset, sample_dt=0.1,
+                                 potential=options.potential_check)
+            w = c.wrench - c.unattainable
+            return float(np.trapezoid(np.sum(w * w, axis=1), c.t))
+
+    res = search_chains(dec, start_pose, goal_pose, options, cost=cost)
     traj = res.trajectory
     alternatives = res.alternatives
     err = res.final_pose_error
@@ -185,7 +195,7 @@ def plan(
 
         fits = [fit_durations(vehicle, t, iset, potential=options.potential_check)
                 for t in (traj, *alternatives)]
-        fits.sort(key=lambda f: f.trajectory.duration)
+        fits.sort(key=lambda f: f.trajectory.duration if cost is None else cost(f.trajectory))
         traj, alternatives = fits[0].trajectory, tuple(f.trajectory for f in fits[1:])
         if fits[0].stretched:
             notes.append("segment durations lengthened so that every thruster stays within "
@@ -198,7 +208,7 @@ def plan(
 
         timed = [time_optimal_trajectory(vehicle, t, iset, potential=options.potential_check)
                  for t in (traj, *alternatives)]
-        timed.sort(key=lambda x: x[0].duration)
+        timed.sort(key=lambda x: x[0].duration if cost is None else cost(x[0]))
         traj, alternatives = timed[0][0], tuple(x[0] for x in timed[1:])
         notes += timed[0][1]
         notes.append("segments re-timed with time-optimal scalings")
