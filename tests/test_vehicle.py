@@ -619,3 +619,18 @@ def test_documented_full_example_loads(tmp_path: Path) -> None:
     assert np.allclose(v.thrusters[0].direction, [2 ** -0.5, 2 ** -0.5, 0])
     assert "normalised" in v.provenance["thrusters.FL.direction"].how
     assert math.isclose(v.quadratic_damping.tables[5][0][1], np.pi / 6)
+
+
+def test_thruster_power_model_is_read_and_checked(tmp_path):
+    from geoauv.errors import VehicleError
+    from geoauv.vehicle import load_vehicle
+
+    good = tmp_path / "p.toml"
+    good.write_text('[vehicle]\nname = "p"\nbase = "bluerov2-heavy"\n'
+                    '[[thrusters]]\nname = "T1"\npower = [0.0, 2.0, 0.3]\n')
+    v = load_vehicle(good)
+    assert v.thrusters[0].power == (0.0, 2.0, 0.3) and v.thrusters[1].power == ()
+    bad = tmp_path / "q.toml"
+    bad.write_text(good.read_text().replace("[0.0, 2.0, 0.3]", "[0.0, -2.0]"))
+    with pytest.raises(VehicleError, match="power"):
+        load_vehicle(bad)

@@ -236,9 +236,27 @@ def _norm(w: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _jacobian(w: NDArray[np.float64], c1: NDArray[np.float64],
               c2: NDArray[np.float64]) -> NDArray[np.float64]:
-    """I + c1 ŵ + c2 ŵ² with per-element coefficients."""
-    W = hat3(w)
-    return np.eye(3) + c1[..., None, None] * W + c2[..., None, None] * (W @ W)
+    """I + c1 ŵ + c2 ŵ² with per-element coefficients.
+
+    Written out entry by entry with ŵ² = w wᵀ − |w|² I: no (…, 3, 3) matrix products,
+    which keeps the batch integrator's exponential cheap.
+    """
+    w = np.asarray(w, dtype=float)
+    x, y, z = w[..., 0], w[..., 1], w[..., 2]
+    sq = x * x + y * y + z * z
+    out = np.empty(w.shape[:-1] + (3, 3))
+    cx, cy, cz = c1 * x, c1 * y, c1 * z
+    bxy, bxz, byz = c2 * x * y, c2 * x * z, c2 * y * z
+    out[..., 0, 0] = 1.0 + c2 * (x * x - sq)
+    out[..., 1, 1] = 1.0 + c2 * (y * y - sq)
+    out[..., 2, 2] = 1.0 + c2 * (z * z - sq)
+    out[..., 0, 1] = bxy - cz
+    out[..., 1, 0] = bxy + cz
+    out[..., 0, 2] = bxz + cy
+    out[..., 2, 0] = bxz - cy
+    out[..., 1, 2] = byz - cx
+    out[..., 2, 1] = byz + cx
+    return out
 
 
 # --------------------------------------------------------------------------------------

@@ -78,6 +78,8 @@ class Thruster:
     position : (3,) body frame, m, relative to the body origin O_B.
     direction : (3,) body frame, unit vector; positive thrust pushes the vehicle along it.
     min_thrust, max_thrust : N, min_thrust <= max_thrust (asymmetric allowed).
+    power : optional coefficients c0, c1, … of the electrical power P(|F|) = Σ c_k |F|^k
+        in W (F in N), used to report mission energy in Wh.
     """
 
     name: str
@@ -86,6 +88,7 @@ class Thruster:
     min_thrust: float
     max_thrust: float
     command_map: CommandMap | None = None
+    power: tuple[float, ...] = ()
 
     @property
     def wrench_direction(self) -> NDArray[np.float64]:

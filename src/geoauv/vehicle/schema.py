@@ -44,7 +44,7 @@ _RIGID_KEYS = ("mass", "inertia", "cg", "cb", "weight", "buoyancy", "displaced_v
 _ADDED_KEYS = ("diagonal", "matrix")
 _DAMPING_KEYS = ("linear", "quadratic", "quadratic_table")
 _QTABLE_KEYS = ("speed", "coefficient", *_PROV_KEYS)
-_THRUSTER_KEYS = ("name", "position", "direction", "min", "max", "command", "remove")
+_THRUSTER_KEYS = ("name", "position", "direction", "min", "max", "command", "power", "remove")
 _COMMAND_KEYS = (
     "kind", "unit", "range", "command", "thrust", "coefficients", "deadband", *_PROV_KEYS
 )
@@ -731,8 +731,19 @@ def _thrusters(ctx: _Ctx, raw: Any) -> tuple[Thruster, ...]:
         command = None
         if "command" in tab:
             command = _command(ctx, tab["command"], f"{path}.command", lo, hi)
+        power: tuple[float, ...] = ()
+        if "power" in tab:
+            coeffs = ctx.array(tab["power"], f"{path}.power", "dimensionless",
+                               [(k,) for k in range(1, 9)])
+            if coeffs.size == 0:
+                ctx.fail(f"{path}.power", "coefficients c0, c1, ... of P(|F|) in W", coeffs)
+            grid = np.linspace(0.0, max(abs(lo), abs(hi)), 64)
+            if np.any(np.polynomial.polynomial.polyval(grid, coeffs) < -1e-9):
+                ctx.fail(f"{path}.power", "a power model P(|F|) >= 0 W over the thrust range",
+                         "negative power")
+            power = tuple(float(c) for c in coeffs)
         out.append(Thruster(name=name, position=position, direction=direction,
-                            min_thrust=lo, max_thrust=hi, command_map=command))
+                            min_thrust=lo, max_thrust=hi, command_map=command, power=power))
     return tuple(out)
 
 
