@@ -40,6 +40,7 @@ def _latencies(vehicle, inputs, goals, options):
 
 
 def run(n_goals: int = 100) -> dict:
+    """Planner latencies (s) and feasibility counts."""
     rng = np.random.default_rng(0)
     odin = load_vehicle("odin")
     rov = load_vehicle("bluerov2-heavy")

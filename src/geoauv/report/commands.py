@@ -77,6 +77,9 @@ def _add_both(sub: Any, kw: dict[str, Any]) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--check-browser", action="store_true",
                    help="load report.html in headless Chromium and check the 3D view")
+    p.add_argument("--feedback", action="store_true",
+                   help="also simulate with SE(3) PD feedback around the plan (bandwidth "
+                        "0.5 rad/s); summary.json reports both errors under 'feedback'")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("demo", **kw,
@@ -105,6 +108,11 @@ def _text_summary(s: dict[str, Any]) -> list[str]:
                      f"max tracking deviation {s['max_tracking_deviation']:.3g} m")
         lines.append(f"  thrust^2 integral {s['energy']['total']:.4g} N^2 s; "
                      f"{len(s['saturations'])} saturation interval(s)")
+    fb = s.get("feedback")
+    if fb:
+        lines.append(f"  with feedback: final error {fb['final_position_error']:.3g} m, "
+                     f"{fb['final_attitude_error']:.3g} deg "
+                     f"({'ok' if fb['ok'] else 'not ok'})")
     lines.append("  " + ("ok" if s["ok"] else "NOT OK: " + "; ".join(s["problems"])))
     return lines
 
@@ -116,7 +124,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .run import run_mission
 
     say = _progress(args)
-    summary = run_mission(args.mission, args.out, progress=say)
+    summary = run_mission(args.mission, args.out, progress=say,
+                          feedback=bool(getattr(args, "feedback", False)))
     code = EXIT_OK if summary["ok"] else EXIT_NOT_OK
     out: dict[str, Any] = dict(summary)
     out["out_dir"] = str(args.out)

@@ -31,6 +31,7 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +41,8 @@ from numpy.typing import NDArray
 from ..errors import InfeasibleError
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
 
-__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "replace_directory"]
+__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "MissionSchedule", "mission_schedule",
+           "run_mission", "replace_directory"]
 
 Array = NDArray[np.float64]
 Progress = Callable[[str], None] | None
@@ -165,7 +167,7 @@ def build_then_replace(out_dir: Any, build: Callable[[Path], Any]) -> Any:
 
 # ---------------------------------------------------------------------------- the run
 def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
-                progress: Progress = None) -> dict[str, Any]:
+                progress: Progress = None, feedback: bool = False) -> dict[str, Any]:
     """Plan, allocate, simulate and report one mission; returns the summary dict.
 
     Parameters
@@ -173,6 +175,10 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     mission_path : a mission TOML file (docs/mission-format.md).
     out_dir : the output folder (created, or replaced as a whole at the end).
     progress : optional callable receiving one short line per stage.
+    feedback : also simulate the schedule with SE(3) PD feedback around the plan
+        (:mod:`geoauv.study.feedback`, bandwidth 0.5 rad/s) and report its errors beside
+        the open-loop ones under ``summary["feedback"]`` (``ok`` stays the open-loop
+        verdict; the files show the open-loop run).
 
     Returns
     -------
@@ -197,7 +203,7 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     mission = load_mission(path)
     _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
     plan = plan_mission(mission)
-    result = _compute(mission, plan, progress)
+    result = _compute(mission, plan, progress, feedback=feedback)
     result["summary"]["mission_file"] = str(path)
 
     def build(tmp: Path) -> dict[str, Any]:
@@ -209,9 +215,10 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     return summary
 
 
-def _compute(mission: Any, plan: Any, progress: Progress) -> dict[str, Any]:
+def _compute(mission: Any, plan: Any, progress: Progress, feedback: bool = False
+             ) -> dict[str, Any]:
     """Everything but the files: controls, allocation, schedule, simulation, metrics."""
-    from ..actuation import allocate, command_schedule, discretise, thrust_squared_integral
+    from ..actuation import command_schedule, thrust_squared_integral
     from ..simulation import simulate, thruster_input
 
     v = mission.vehicle
@@ -249,31 +256,20 @@ def _compute(mission: Any, plan: Any, progress: Progress) -> dict[str, Any]:
 
     _say(progress, f"controls (potential {ct['potential']}, drag {ct['drag']})")
     try:
-        controls = plan.controls(sample_dt=ct["sample_dt"], potential=ct["potential"],
-                                 drag=ct["drag"], on_unattainable=ct["on_unattainable"])
+        sched = mission_schedule(mission, plan, progress=progress)
     except InfeasibleError as exc:
         summary["feasible"] = False
         summary["reason"] = str(exc)
         summary["problems"].append(f"infeasible: {exc}")
         return out
+    controls, alloc = sched.controls, sched.allocation
     summary["unattainable"] = controls.unattainable_summary()
-
-    working = mission.inputs.thrusters            # None for axis-based sets: all thrusters
-    _say(progress, f"allocation on {v.n_thrusters if working is None else len(working)} "
-                   "thrusters")
-    alloc = allocate(v, controls.wrench, working=working, times=controls.t)
-    rest = allocate(v, controls.compensation[-1], working=working).forces[0]
     step = float(ct["sample_dt"])
-    tg, fg = discretise(controls.t, alloc.forces, step, "hold")
-    total = float(plan.total_time)
-    if tg[-1] < total:
-        tg = np.append(tg, total)
-        fg = np.vstack([fg, rest])
+    tg, fg, duration = sched.t, sched.forces, sched.duration
     lo, hi = v.thrust_limits
     produced = np.clip(fg, lo, hi)
     schedule = command_schedule(v, tg, fg)
 
-    duration = total + float(sim_opts.get("extra_time", 0.0))
     _say(progress, f"simulating {duration:g} s (dt {sim_opts['dt']:g} s, {sim_opts['method']})")
     control = thruster_input(v.thruster_matrix, fg, tg, limits=v.thrust_limits)
     sim = simulate(v, duration, control, initial_pose=plan.start, dt=sim_opts["dt"],
@@ -319,10 +315,104 @@ def _compute(mission: Any, plan: Any, progress: Progress) -> dict[str, Any]:
                         f"(tolerance {POSITION_TOLERANCE:g} m)")
     summary["ok"] = bool(plan.feasible and sim.status == "success" and not alloc.saturations
                          and pos_err <= POSITION_TOLERANCE)
+    if feedback:
+        summary["feedback"] = _feedback_run(mission, plan, sched, progress, pos_err, att_err,
+                                            float(dev.max()), sim.status)
     out.update({"ran": True, "controls": controls, "allocation": alloc, "tg": tg, "fg": fg,
                 "produced": produced, "schedule": schedule, "sim": sim, "planned": planned,
                 "deviation": dev})
     return out
+
+
+@dataclass(frozen=True)
+class MissionSchedule:
+    """The exported piecewise-constant thruster schedule of a planned mission.
+
+    t : (k,) s, step start times (forces[i] holds on [t[i], t[i+1]); the last row — the
+        plan's rest forces — holds to the end).  forces : (k, n) N, commanded thruster
+        forces (not clipped to the limits; the simulator clips them).  duration : s, the
+        simulated time (plan total time + ``simulation.extra_time``).  plan : the plan.
+    controls : the plan's dynamic controls.  allocation : the Allocation of those
+        controls.  rest : (n,) the forces held after the plan ends.
+    """
+
+    t: Array
+    forces: Array
+    duration: float
+    plan: Any
+    controls: Any
+    allocation: Any = None
+    rest: Array | None = None
+
+
+def mission_schedule(mission: Any, plan: Any, *, progress: Progress = None) -> MissionSchedule:
+    """Controls → allocation → sample-and-hold thruster schedule of ``plan``.
+
+    This is exactly the schedule :func:`run_mission` simulates and exports.
+
+    Raises
+    ------
+    InfeasibleError
+        when the plan has no trajectory or its controls cannot be computed.
+    """
+    from ..actuation import allocate, discretise
+
+    if plan.trajectory is None or not plan.segments:
+        raise InfeasibleError(f"infeasible: {plan.reason or 'no trajectory'}")
+    v = mission.vehicle
+    ct, sim_opts = mission.controls, mission.simulation
+    controls = plan.controls(sample_dt=ct["sample_dt"], potential=ct["potential"],
+                             drag=ct["drag"], on_unattainable=ct["on_unattainable"])
+    working = mission.inputs.thrusters            # None for axis-based sets: all thrusters
+    _say(progress, f"allocation on {v.n_thrusters if working is None else len(working)} "
+                   "thrusters")
+    alloc = allocate(v, controls.wrench, working=working, times=controls.t)
+    rest = allocate(v, controls.compensation[-1], working=working).forces[0]
+    step = float(ct["sample_dt"])
+    tg, fg = discretise(controls.t, alloc.forces, step, "hold")
+    total = float(plan.total_time)
+    if tg[-1] < total:
+        tg = np.append(tg, total)
+        fg = np.vstack([fg, rest])
+    duration = total + float(sim_opts.get("extra_time", 0.0))
+    return MissionSchedule(np.asarray(tg, dtype=float), np.asarray(fg, dtype=float), duration,
+                           plan, controls, alloc, np.asarray(rest, dtype=float))
+
+
+def _feedback_run(mission: Any, plan: Any, sched: MissionSchedule, progress: Progress,
+                  pos_err: float, att_err: float, dev_max: float, status: str
+                  ) -> dict[str, Any]:
+    """Simulate ``sched`` with feed-forward + SE(3) PD feedback; errors beside open loop."""
+    from ..simulation import simulate
+    from ..study.feedback import (
+        DEFAULT_BANDWIDTH,
+        TrackingController,
+        feedback_input,
+        plan_reference,
+    )
+
+    v, sim_opts = mission.vehicle, mission.simulation
+    goal_r, goal_b = plan.goal
+    _say(progress, f"simulating with feedback (bandwidth {DEFAULT_BANDWIDTH:g} rad/s)")
+    ctl = TrackingController.for_mission(mission, sched, plan_reference(plan))
+    sim = simulate(v, sched.duration, feedback_input(ctl, v.thruster_matrix),
+                   initial_pose=plan.start, dt=sim_opts["dt"], method=sim_opts["method"])
+    planned = planned_motion(plan, sim.t)
+    dev = np.linalg.norm(planned["positions"] - sim.positions, axis=1)
+    fb_pos = float(np.linalg.norm(sim.positions[-1] - goal_b))
+    return {
+        "controller": "feed-forward + SE(3) PD, Kp = G w^2, Kd = 2 G w",
+        "bandwidth": DEFAULT_BANDWIDTH,
+        "open_loop": {"final_position_error": pos_err, "final_attitude_error": att_err,
+                      "max_tracking_deviation": dev_max, "status": status},
+        "closed_loop": {"final_position_error": fb_pos,
+                        "final_attitude_error": _angle_deg(goal_r, sim.rotations[-1]),
+                        "max_tracking_deviation": float(dev.max()), "status": sim.status,
+                        "message": sim.message},
+        "final_position_error": fb_pos,
+        "final_attitude_error": _angle_deg(goal_r, sim.rotations[-1]),
+        "ok": bool(sim.status == "success" and fb_pos <= POSITION_TOLERANCE),
+    }
 
 
 def _pose_values(pose: tuple[Array, Array]) -> list[float]:

@@ -32,12 +32,18 @@ class ControlInput:
     breakpoints : (k,) times (s) of discontinuities.
     thrust : optional callable t → (…, n) thruster forces (N) that produced the wrench.
     description : short text for summaries.
+    feedback : optional state feedback (t, R, b, ξ) → (…, 6) body wrench, added to
+        ``wrench(t)`` by the simulators at every evaluation of the dynamics (R (…, 3, 3),
+        b (…, 3), ξ (…, 6) the current state; a batch passes (N, …) arrays).  It must be
+        continuous in the state; jumps in time belong in ``breakpoints``.  The recorded
+        ``wrenches`` of a simulation include it.
     """
 
     wrench: Callable[[float], Array]
     breakpoints: Array
     thrust: Callable[[float], Array] | None = None
     description: str = ""
+    feedback: Callable[[float, Array, Array, Array], Array] | None = None
 
 
 def constant_wrench(wrench: Any) -> ControlInput:

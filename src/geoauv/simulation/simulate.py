@@ -194,7 +194,9 @@ def simulate(
     vehicle : Vehicle or single (unbatched) ModelParameters.
     duration : s, > 0.
     control : a ControlInput (see :mod:`geoauv.simulation.inputs`), a callable
-        t → wrench (6,), a constant wrench (6,), or None (no control).
+        t → wrench (6,), a constant wrench (6,), or None (no control).  A ControlInput's
+        optional ``feedback`` (t, R, b, ξ) → (6,) is added to its wrench at every
+        evaluation of the dynamics (state feedback, e.g. :mod:`geoauv.study.feedback`).
     initial_pose : (R (3, 3) body → earth, b (3,) m), default identity at the origin.
     initial_twist : (6,) body twist, default rest.
     method : "rkmk4" (fixed step dt, order 4 on SE(3)) or a ``solve_ivp`` method name
@@ -216,6 +218,7 @@ def simulate(
     inner_breaks = ctl.breakpoints[(ctl.breakpoints > t0) & (ctl.breakpoints < t1)]
     records = time_grid(t0, t1, record_dt, inner_breaks)
     rot, pos, xi = _initial_state(initial_pose, initial_twist, ())
+    fb = ctl.feedback
 
     def f_on(a: float, b: float) -> Dynamics:
         # Inputs jump only at step boundaries; inside [a, b] use the left limit at b
@@ -223,7 +226,11 @@ def simulate(
         right = float(np.nextafter(b, a))
 
         def f(t: float, r: Array, p: Array, x: Array) -> Array:
-            return acceleration_unchecked(params, r, x, ctl.wrench(min(t, right)))
+            tc = min(t, right)
+            w = ctl.wrench(tc)
+            if fb is not None:
+                w = w + fb(tc, r, p, x)
+            return acceleration_unchecked(params, r, x, w)
 
         return f
 
@@ -278,6 +285,9 @@ def simulate(
     keep = slice(0, last + 1)
     t = records[keep]
     wrenches = np.array([ctl.wrench(ti) for ti in t]).reshape(t.size, 6)
+    if fb is not None:
+        wrenches = wrenches + np.array(
+            [fb(ti, out_r[i], out_b[i], out_x[i]) for i, ti in enumerate(t)]).reshape(t.size, 6)
     thrusts = None if ctl.thrust is None else np.array([ctl.thrust(ti) for ti in t])
     return SimulationResult(t, out_b[keep], out_r[keep], out_x[keep], wrenches, thrusts,
                             status, message, method)
@@ -308,7 +318,9 @@ def simulate_batch(
 
     params : batched ModelParameters (leading axis N), e.g. from
         ``ModelParameters.stack`` or ``ModelParameters.batched``.
-    control : ControlInput or callable t → (N, 6) or (6,) wrench (shared).
+    control : ControlInput or callable t → (N, 6) or (6,) wrench (shared).  A
+        ControlInput's ``feedback`` (t, R (N, 3, 3), b (N, 3), ξ (N, 6)) → (N, 6) is added
+        at every stage (closed-loop batches).
     initial_pose, initial_twist : as in :func:`simulate`, broadcast to (N, …).
     record : "all" (every record_dt) or "final" (only the initial and final states —
         what a Monte-Carlo study needs, with memory independent of the duration).
@@ -330,6 +342,7 @@ def simulate_batch(
     records = (np.array([t0, t1]) if record == "final"
                else time_grid(t0, t1, record_dt, inner_breaks))
     rot, pos, xi = _initial_state(initial_pose, initial_twist, (nb,))
+    fb = ctl.feedback
     alive = np.ones(nb, dtype=bool)
     when = np.full(nb, np.nan)
 
@@ -337,7 +350,10 @@ def simulate_batch(
         right = float(np.nextafter(b, a))
 
         def f(t: float, r: Array, p: Array, x: Array) -> Array:
-            w = np.broadcast_to(ctl.wrench(min(t, right)), (nb, 6))
+            tc = min(t, right)
+            w = np.broadcast_to(ctl.wrench(tc), (nb, 6))
+            if fb is not None:
+                w = w + fb(tc, r, p, x)
             return acceleration_unchecked(params, r, x, w)
 
         return f
@@ -370,5 +386,9 @@ def simulate_batch(
     message = (f"integrated {duration:g} s for {nb} vehicles" if bad == 0 else
                f"{bad} of {nb} vehicles diverged (first at t = {np.nanmin(when):.6g} s)")
     wrenches = np.stack([np.broadcast_to(ctl.wrench(ti), (nb, 6)) for ti in records], axis=1)
+    if fb is not None:
+        wrenches = wrenches + np.stack(
+            [np.broadcast_to(fb(ti, out_r[:, j], out_b[:, j], out_x[:, j]), (nb, 6))
+             for j, ti in enumerate(records)], axis=1)
     return BatchSimulationResult(records, out_b, out_r, out_x, wrenches, status, message,
                                  "rkmk4")
