@@ -125,7 +125,18 @@ def test_core_never_imports_plotting():
 
 
 def test_every_command_has_help_with_examples(capsys):
-    for cmd in ("vehicles", "show", "simulate", "connection", "analyze", "plan", "run", "demo"):
+    for cmd in ("vehicles", "show", "simulate", "connection", "analyze", "plan", "run", "demo",
+                "montecarlo"):
         code = main([cmd, "--help"])
         out = capsys.readouterr().out
         assert code == 0 and "Examples" in out, cmd
+
+
+def test_packaged_demo_missions_are_the_examples():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    packaged = sorted((root / "src" / "geoauv" / "report" / "missions").glob("*.toml"))
+    assert packaged
+    for p in packaged:
+        assert p.read_text() == (root / "examples" / "missions" / p.name).read_text(), p.name

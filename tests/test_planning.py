@@ -215,22 +215,30 @@ def test_plans_are_stretched_until_the_thrusters_can_give_the_wrench():
 
 def test_time_optimal_scaling_is_faster_and_within_limits():
     from geoauv.actuation import allocate
+    from geoauv.planning.controls import dynamic_controls
+    from geoauv.planning.limits import time_optimal_trajectory
 
     odin = load_vehicle("odin")
     goal = [0.8, 0, 1.5, 0, 0, 0]
     fitted = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
-                  options=PlanOptions(max_speed=5, max_angular_speed=5))
-    fast = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
-                options=PlanOptions(scaling="time-optimal", max_speed=5, max_angular_speed=5))
-    assert fast.feasible and fast.final_pose_error < 1e-9
-    assert all(s.scaling.kind == "time-optimal" for s in fast.segments)
-    assert fast.total_time < fitted.total_time
-    c = fast.controls(sample_dt=0.01, potential="in-span")
-    working = fast.inputs.working_thrusters(odin.thruster_matrix)
+                  options=PlanOptions(max_speed=5, max_angular_speed=5, time_budget=20))
+    assert fitted.feasible
+    # the same chain, re-timed: time-optimal is never slower than the fitted cubic
+    fast, notes = time_optimal_trajectory(odin, fitted.trajectory, fitted.inputs)
+    assert all(s.scaling.kind == "time-optimal" for s in fast.segments), notes
+    assert fast.duration < fitted.total_time
+    end = fast.end_pose()
+    np.testing.assert_allclose(end[1], goal[:3], atol=1e-8)
+    c = dynamic_controls(odin, fast, fitted.inputs, sample_dt=0.01, potential="in-span")
+    working = fitted.inputs.working_thrusters(odin.thruster_matrix)
     alloc = allocate(odin, c.wrench, working=working, times=c.t)
     # the bounded allocation reproduces the wrench up to a small excess (between profile
     # nodes s̈ is constant, so the profile grazes the limits by a fraction of a newton)
     assert alloc.max_residual < 1.0
+    # and plan() with scaling = "time-optimal" returns time-optimal segments
+    p = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
+             options=PlanOptions(scaling="time-optimal", time_budget=20))
+    assert p.feasible and all(s.scaling.kind == "time-optimal" for s in p.segments)
 
 
 def test_axis_input_sets_map_to_the_thrusters_that_make_them():

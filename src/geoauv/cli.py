@@ -393,6 +393,7 @@ def build_parser() -> argparse.ArgumentParser:
                "  geoauv analyze odin --axes 3,4,5\n"
                "  geoauv plan --vehicle odin --axes 3,4,5 --goal 1.25,0,2.2,0,0,90\n"
                "  geoauv run examples/missions/odin-pitch-heave.toml --out out\n"
+               "  geoauv montecarlo examples/missions/odin-heave.toml --samples 1000\n"
                "  geoauv simulate odin --start 0,0,0,0,10,0 --duration 20\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -511,8 +512,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_plan)
 
     from .report.commands import add_run_parsers
+    from .study.commands import add_montecarlo_parser
 
     add_run_parsers(sub, _Parser)
+    add_montecarlo_parser(sub, _Parser)
     return parser
 
 

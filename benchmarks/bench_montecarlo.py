@@ -1,0 +1,141 @@
+"""Benchmark: Monte-Carlo throughput (vehicle-seconds simulated per wall second).
+
+Mission: the seed's pitch–heave (examples/missions/odin-pitch-heave.toml, 18 s), its
+exported thruster schedule run open loop on N perturbed vehicles, fixed-step RKMK4 with
+dt = 0.05 s, record "final".  Perturbations: added mass ±10 %, drag ±20 %, thruster
+gain 5 %, deadband 0–0.5 N, current 0.05 m/s, initial position 5 cm, attitude 1°.
+
+Rows:
+  baseline  — the same samples one by one with ``simulate`` (a subset, extrapolated to N)
+  local     — ``run_montecarlo`` in-process, chunks of 1000 (--chunk-size)
+  workers=K — ``run_montecarlo(workers=K)``: a LocalCluster of K processes started for the
+              call (the start-up is included in the time)
+
+Run: python benchmarks/bench_montecarlo.py [--json] [--samples N] [--workers K]
+     [--baseline-samples M] [--no-dask]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from geoauv.dynamics import ModelParameters
+from geoauv.planning import load_mission, plan_mission
+from geoauv.report.run import mission_schedule
+from geoauv.simulation import simulate
+from geoauv.simulation.inputs import ControlInput
+from geoauv.study.montecarlo import run_montecarlo
+from geoauv.study.perturbations import apply, draw, perturbations_from
+
+MISSION = Path(__file__).resolve().parents[1] / "examples" / "missions" / "odin-pitch-heave.toml"
+DT = 0.05
+PERTURB = ["added_mass=normal(0,0.1)", "drag=uniform(-0.2,0.2)",
+           "thruster_gain=normal(0,0.05)", "thruster_deadband=uniform(0,0.5)",
+           "current=normal(0,0.05)", "initial_position=normal(0,0.05)",
+           "initial_attitude=normal(0,1)"]
+
+
+def baseline(mission, n_total: int, m: int, seed: int) -> dict:
+    """The first m samples simulated one at a time with ``simulate`` (same draws)."""
+    plan = plan_mission(mission)
+    s = mission_schedule(mission, plan)
+    v = mission.vehicle
+    lo, hi = v.thrust_limits
+    b_mat = v.thruster_matrix
+    d = draw(perturbations_from(None, PERTURB), n_total, v.n_thrusters, seed).take(0, m)
+    batch = apply(ModelParameters.from_vehicle(v), d, plan.start)
+    errors = []
+    t0 = time.perf_counter()
+    for i in range(m):
+        p = batch.params.take(i)
+        gain, dead = batch.gain[i], batch.deadband[i]
+        f = gain * s.forces
+        f = np.clip(np.where(np.abs(f) < dead, 0.0, f), lo, hi)
+        w = f @ b_mat.T
+
+        def wrench(t: float, w=w) -> np.ndarray:
+            k = int(np.searchsorted(s.t, t, side="right")) - 1
+            return w[min(max(k, 0), len(s.t) - 1)]
+
+        sim = simulate(p, s.duration, ControlInput(wrench, s.t[1:].copy()),
+                       initial_pose=(batch.initial_rotation[i], batch.initial_position[i]),
+                       dt=DT, record_dt=s.duration)
+        errors.append(float(np.linalg.norm(sim.positions[-1] - plan.goal[1])))
+    wall = time.perf_counter() - t0
+    per = wall / m
+    return {"name": "baseline (simulate one by one)", "samples_run": m,
+            "wall_time": per * n_total, "measured_wall_time": wall, "extrapolated": True,
+            "throughput": s.duration / per, "errors": errors}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--samples", type=int, default=10_000)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--baseline-samples", type=int, default=20)
+    ap.add_argument("--chunk-size", type=int, default=1000)
+    ap.add_argument("--no-dask", action="store_true")
+    args = ap.parse_args(argv)
+    mission = load_mission(MISSION)
+    n, seed = args.samples, 0
+    rows = []
+    base = baseline(mission, n, min(args.baseline_samples, n), seed)
+    rows.append(base)
+
+    t0 = time.perf_counter()
+    local = run_montecarlo(mission, n, seed=seed, perturbations=PERTURB, dt=DT,
+                           chunk_size=args.chunk_size)
+    wall = time.perf_counter() - t0
+    duration = local.info["duration"]
+    m = base["samples_run"]
+    agree = float(np.max(np.abs(np.asarray(base.pop("errors"))
+                                - local.table["position_error"][:m])))
+    rows.append({"name": "local (in-process)", "samples_run": n, "wall_time": wall,
+                 "extrapolated": False, "throughput": n * duration / wall})
+    if not args.no_dask:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            sys.stderr.write("dask.distributed not installed: skipping the workers row\n")
+        else:
+            t0 = time.perf_counter()
+            dist = run_montecarlo(mission, n, seed=seed, perturbations=PERTURB, dt=DT,
+                                  chunk_size=args.chunk_size, workers=args.workers)
+            wall = time.perf_counter() - t0
+            same = all(np.array_equal(dist.table[k], local.table[k]) for k in local.table)
+            rows.append({"name": f"workers={args.workers} (LocalCluster)", "samples_run": n,
+                         "wall_time": wall, "extrapolated": False,
+                         "throughput": n * duration / wall, "identical_to_local": same})
+    base_tp = rows[0]["throughput"]
+    for r in rows:
+        r["speedup_vs_baseline"] = r["throughput"] / base_tp
+    doc = {"mission": "odin-pitch-heave", "samples": n, "dt": DT,
+           "simulated_duration": duration, "chunk_size": args.chunk_size,
+           "integrator": "rkmk4 fixed step", "record": "final", "perturbations": PERTURB,
+           "baseline_vs_batch_max_abs_difference_m": agree,
+           "p95_position_error": local.statistics["position_error"]["p95"], "rows": rows}
+    if args.json:
+        sys.stdout.write(json.dumps(doc, indent=2) + "\n")
+        return 0
+    print(f"Monte-Carlo throughput: odin-pitch-heave ({duration:g} s), N = {n}, dt = {DT} s, "
+          f"RKMK4, record final")
+    print(f"{'run':36s} {'wall (s)':>10s} {'veh-s / s':>12s} {'speedup':>9s}")
+    for r in rows:
+        wall_s = f"{r['wall_time']:.2f}" + ("*" if r["extrapolated"] else "")
+        print(f"{r['name']:36s} {wall_s:>10s} {r['throughput']:12.4g} "
+              f"{r['speedup_vs_baseline']:8.1f}x")
+    print(f"* extrapolated from {rows[0]['samples_run']} samples; batch and one-by-one "
+          f"final errors agree to {agree:.1e} m")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

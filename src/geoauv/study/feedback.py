@@ -1,0 +1,207 @@
+"""Feed-forward + PD feedback tracking of a planned motion on SE(3).
+
+The plan gives a reference pose g_ref(t) = (R_ref, b_ref), body twist ξ_ref(t) and the
+feed-forward thruster forces u_ff(t) (the exported sample-and-hold schedule).  The
+controller adds PD feedback on the pose error with velocity feedback:
+
+    e  = log(g_ref⁻¹ g)                       (body frame, m and rad; se3.log_error)
+    w_fb = − K_p e − K_d (ξ − ξ_ref)
+    u  = clip(u_ff(t) + A Π_W w_fb, limits)
+
+where Π_W is the orthogonal projection onto the span W of the mission's inputs (the part
+of the wrench the inputs cannot give is dropped) and A = B_w⁺ is the minimum-norm
+allocation on the working thrusters (zero on the others).  Since u_ff is itself the
+(minimum-norm, when nothing saturates) allocation of the planned wrench w_ff, u is the
+minimum-norm allocation of the projected total w_ff + Π_W w_fb, clipped to the limits.
+
+Gains: every axis a critically damped second-order system of bandwidth ω (rad/s) with the
+vehicle's metric G = M_RB + M_A as inertia, K_p = G ω², K_d = 2 G ω (default ω = 0.5
+rad/s).  Everything is vectorised over a batch (R (N, 3, 3), b (N, 3), ξ (N, 6)) and also
+works for one vehicle (R (3, 3), b (3,), ξ (6,)).
+
+The reference is either computed on demand from the plan (:func:`plan_reference`, exact at
+any time, memoised — for single runs with any integrator) or tabulated once at the times
+the fixed-step integrator visits (:func:`tabulated_reference`, picklable arrays — for
+Monte-Carlo chunks sent to other processes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry.se3 import log_error
+from ..simulation.inputs import ControlInput
+
+__all__ = ["DEFAULT_BANDWIDTH", "Reference", "TrackingController", "tracking_gains",
+           "plan_reference", "tabulated_reference", "integrator_times", "hold_index",
+           "feedback_input"]
+
+Array = NDArray[np.float64]
+
+#: rad/s: default closed-loop bandwidth of every axis.
+DEFAULT_BANDWIDTH = 0.5
+
+
+def tracking_gains(metric: Any, bandwidth: float = DEFAULT_BANDWIDTH) -> tuple[Array, Array]:
+    """(K_p, K_d) = (G ω², 2 G ω): critically damped second order, bandwidth ω, per axis."""
+    g = np.asarray(metric, dtype=float)
+    w = float(bandwidth)
+    if not w > 0:
+        from ..errors import InputError
+
+        raise InputError(f"bandwidth: expected a positive number (rad/s), found {bandwidth}")
+    return g * w * w, 2.0 * g * w
+
+
+def hold_index(times: Array, t: float) -> int:
+    """Index of the sample-and-hold step active at t (value k holds on [t_k, t_k+1))."""
+    k = int(np.searchsorted(times, t, side="right")) - 1
+    return min(max(k, 0), len(times) - 1)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Tabulated reference: times (m,), rotations (m, 3, 3), positions (m, 3), twists
+    (m, 6).  :meth:`at` returns the entry nearest to t (exact at the tabulated times)."""
+
+    times: Array
+    rotations: Array
+    positions: Array
+    twists: Array
+
+    def at(self, t: float) -> tuple[Array, Array, Array]:
+        i = int(np.searchsorted(self.times, t))
+        if i >= self.times.size:
+            i = self.times.size - 1
+        elif i > 0 and abs(self.times[i - 1] - t) <= abs(self.times[i] - t):
+            i -= 1
+        return self.rotations[i], self.positions[i], self.twists[i]
+
+
+class _PlanReference:
+    """Reference sampled from the plan on demand, memoised by time."""
+
+    def __init__(self, plan: Any) -> None:
+        self.plan = plan
+        self._cache: dict[float, tuple[Array, Array, Array]] = {}
+
+    def at(self, t: float) -> tuple[Array, Array, Array]:
+        hit = self._cache.get(t)
+        if hit is None:
+            from ..report.run import planned_motion
+
+            m = planned_motion(self.plan, np.array([t]))
+            hit = (m["rotations"][0], m["positions"][0], m["twists"][0])
+            if len(self._cache) > 100_000:
+                self._cache.clear()
+            self._cache[t] = hit
+        return hit
+
+
+def plan_reference(plan: Any) -> Any:
+    """A reference computed from ``plan`` at any time (after its end: rest at the end)."""
+    return _PlanReference(plan)
+
+
+def integrator_times(duration: float, dt: float, breakpoints: Array, t0: float = 0.0
+                     ) -> tuple[Array, Array]:
+    """(grid, stage times): the fixed-step grid :func:`simulate_batch` (record "final")
+    uses for these breakpoints, and every time its RKMK4 stages evaluate (grid points and
+    step midpoints)."""
+    from ..simulation.simulate import time_grid
+
+    t1 = t0 + duration
+    inner = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
+    grid = time_grid(t0, t1, dt, inner, np.array([t0, t1]))
+    mid = 0.5 * (grid[:-1] + grid[1:])
+    return grid, np.unique(np.concatenate([grid, mid]))
+
+
+def tabulated_reference(plan: Any, times: Array) -> Reference:
+    """The plan's reference at ``times`` (see :func:`integrator_times`)."""
+    from ..report.run import planned_motion
+
+    m = planned_motion(plan, np.asarray(times, dtype=float))
+    return Reference(np.asarray(times, dtype=float), m["rotations"], m["positions"],
+                     m["twists"])
+
+
+@dataclass(frozen=True)
+class TrackingController:
+    """u(t, g, ξ) = clip(u_ff(t) + A Π_W (− K_p e − K_d (ξ − ξ_ref)), limits).
+
+    reference : object with ``at(t) → (R_ref, b_ref, ξ_ref)``.  times, forces : the
+    feed-forward schedule (k,), (k, n).  allocation : (n, 6) matrix A Π_W.  kp, kd :
+    (6, 6).  lower, upper : (n,) limits.  bandwidth : rad/s (for reports).
+    """
+
+    reference: Any
+    times: Array
+    forces: Array
+    allocation: Array
+    kp: Array
+    kd: Array
+    lower: Array
+    upper: Array
+    bandwidth: float = DEFAULT_BANDWIDTH
+
+    @classmethod
+    def build(cls, *, reference: Any, times: Array, forces: Array, thruster_matrix: Array,
+              span_basis: Array, working: Any, limits: tuple[Array, Array], metric: Array,
+              bandwidth: float = DEFAULT_BANDWIDTH) -> TrackingController:
+        """Controller for thrusters B (6, n), working indices (None: all), the input
+        span's orthonormal basis (6, m) and the metric G (6, 6)."""
+        b = np.asarray(thruster_matrix, dtype=float)
+        n = b.shape[1]
+        idx = list(range(n)) if working is None else [int(k) for k in working]
+        basis = np.asarray(span_basis, dtype=float)
+        proj = basis @ basis.T
+        alloc = np.zeros((n, 6))
+        alloc[idx] = np.linalg.pinv(b[:, idx]) @ proj
+        kp, kd = tracking_gains(metric, bandwidth)
+        lo, hi = (np.asarray(x, dtype=float) for x in limits)
+        return cls(reference, np.asarray(times, dtype=float), np.asarray(forces, dtype=float),
+                   alloc, kp, kd, lo, hi, float(bandwidth))
+
+    @classmethod
+    def for_mission(cls, mission: Any, schedule: Any, reference: Any,
+                    bandwidth: float = DEFAULT_BANDWIDTH) -> TrackingController:
+        """Controller of a mission around its :class:`~geoauv.report.run.MissionSchedule`."""
+        v = mission.vehicle
+        return cls.build(reference=reference, times=schedule.t, forces=schedule.forces,
+                         thruster_matrix=v.thruster_matrix, span_basis=mission.inputs.basis,
+                         working=mission.inputs.thrusters, limits=v.thrust_limits,
+                         metric=v.metric, bandwidth=bandwidth)
+
+    def feedback_wrench(self, t: float, rotation: Array, position: Array, twist: Array
+                        ) -> Array:
+        """w_fb = − K_p e − K_d (ξ − ξ_ref), (…, 6)."""
+        r_ref, b_ref, x_ref = self.reference.at(t)
+        e = log_error(r_ref, b_ref, rotation, position)
+        return -(e @ self.kp.T) - ((twist - x_ref) @ self.kd.T)
+
+    def command(self, t: float, rotation: Array, position: Array, twist: Array) -> Array:
+        """Commanded thruster forces (…, n), within the limits."""
+        u_ff = self.forces[hold_index(self.times, t)]
+        w = self.feedback_wrench(t, rotation, position, twist)
+        return np.clip(u_ff + w @ self.allocation.T, self.lower, self.upper)
+
+
+def feedback_input(controller: TrackingController, thruster_matrix: Array,
+                   shape: tuple[int, ...] = ()) -> ControlInput:
+    """ControlInput whose whole wrench comes from the controller: wrench(t) = 0 and
+    feedback(t, R, b, ξ) = B u(t, g, ξ).  ``shape`` is the batch shape (() for one)."""
+    b = np.asarray(thruster_matrix, dtype=float)
+    zero = np.zeros(shape + (6,))
+
+    def fb(t: float, rotation: Array, position: Array, twist: Array) -> Array:
+        return controller.command(t, rotation, position, twist) @ b.T
+
+    nothing: Callable[[float], Array] = lambda t: zero  # noqa: E731
+    return ControlInput(nothing, controller.times[1:].copy(),
+                        description="feed-forward + SE(3) PD feedback", feedback=fb)

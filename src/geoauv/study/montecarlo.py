@@ -1,0 +1,532 @@
+"""Monte-Carlo robustness of a mission's exported thruster schedule.
+
+:func:`run_montecarlo` plans the mission once, takes the piecewise-constant thruster
+schedule that ``geoauv run`` exports (:func:`geoauv.report.run.mission_schedule`) and
+simulates it on N perturbed vehicles (:mod:`geoauv.study.perturbations`) with the
+vectorised :func:`~geoauv.simulation.simulate_batch`, chunk by chunk.  Thruster k of
+sample i gives
+
+    f_ik(t) = clip(deadband_ik(gain_ik · u_k(t)), limits_k),   deadband: |x| < d → 0,
+
+so the body wrench is B f_i(t) (N, 6).  With ``feedback=True`` every sample is also run
+with feed-forward + SE(3) PD feedback (:mod:`geoauv.study.feedback`) through the same
+perturbed thrusters.
+
+Chunks run in this process by default (Dask is not imported), or as one task each on a
+dask.distributed cluster (``scheduler=ADDRESS`` or ``workers=K``).  The draws are made
+up-front for all samples, and a chunk's result depends only on its samples, so the
+table is identical for any chunk size and any cluster.  Schema and outputs:
+docs/montecarlo.md.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._optional import require
+from ..dynamics.parameters import ModelParameters
+from ..errors import InputError
+from .feedback import DEFAULT_BANDWIDTH, Reference, hold_index
+from .perturbations import Draws, Perturbation, apply, draw, perturbations_from
+
+__all__ = ["MonteCarloResult", "run_montecarlo", "montecarlo_options", "STATISTICS"]
+
+Array = NDArray[np.float64]
+
+#: The statistics reported for every error column.
+STATISTICS = ("mean", "p50", "p90", "p95", "p99", "max")
+_MC_KEYS = ("samples", "seed", "chunk_size", "dt", "tolerance", "feedback", "bandwidth",
+            "perturb")
+_HIST_BINS = 30
+
+
+# ---------------------------------------------------------------------------- options
+def montecarlo_options(mission: Any) -> dict[str, Any]:
+    """The mission's validated ``[montecarlo]`` table (docs/montecarlo.md), {} if none."""
+    raw = getattr(mission, "raw", {}) or {}
+    table = raw.get("montecarlo", {})
+    if not isinstance(table, dict):
+        raise InputError(f"montecarlo: expected a table, found {type(table).__name__}")
+    for k in table:
+        if k not in _MC_KEYS:
+            raise InputError(f"montecarlo.{k}: expected one of {', '.join(_MC_KEYS)}, "
+                             f"found unknown key '{k}'")
+    out = dict(table)
+    for key, kind in (("samples", int), ("seed", int), ("chunk_size", int)):
+        if key in out and (not isinstance(out[key], int) or isinstance(out[key], bool)
+                           or out[key] < (0 if key == "seed" else 1)):
+            raise InputError(f"montecarlo.{key}: expected a positive integer, "
+                             f"found {out[key]!r}")
+        if key in out:
+            out[key] = kind(out[key])
+    for key in ("dt", "tolerance", "bandwidth"):
+        if key in out:
+            v = out[key]
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0 \
+                    or not math.isfinite(v):
+                raise InputError(f"montecarlo.{key}: expected a positive number, found {v!r}")
+            out[key] = float(v)
+    if "feedback" in out and not isinstance(out["feedback"], bool):
+        raise InputError(f"montecarlo.feedback: expected true or false, found "
+                         f"{out['feedback']!r}")
+    if "perturb" in out and not isinstance(out["perturb"], dict):
+        raise InputError("montecarlo.perturb: expected a table of NAME = \"DIST\"")
+    return out
+
+
+# ---------------------------------------------------------------------------- chunk job
+@dataclass(frozen=True)
+class _Job:
+    """Everything a chunk needs (picklable, no plan object)."""
+
+    params: ModelParameters
+    start: tuple[Array, Array]
+    goal: tuple[Array, Array]
+    times: Array
+    forces: Array
+    thruster_matrix: Array
+    lower: Array
+    upper: Array
+    duration: float
+    dt: float
+    grid: Array
+    reference: Reference
+    controller: Any = None            # TrackingController or None
+
+
+def _produced(u: Array, gain: Array, deadband: Array, lo: Array, hi: Array) -> Array:
+    f = gain * u
+    f = np.where(np.abs(f) < deadband, 0.0, f)
+    return np.clip(f, lo, hi)
+
+
+def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
+    from ..simulation.inputs import ControlInput
+    from ..simulation.simulate import simulate_batch
+
+    n = batch.gain.shape[0]
+    b_mat = job.thruster_matrix
+    lo, hi = job.lower, job.upper
+    ref = job.reference
+    grid = job.grid
+    dev = np.zeros(n)
+    sat = np.zeros(n, dtype=bool)
+    cache: dict[int, Array] = {}
+
+    def open_wrench(t: float) -> Array:
+        k = hold_index(job.times, t)
+        w = cache.get(k)
+        if w is None:
+            cache.clear()
+            w = _produced(job.forces[k], batch.gain, batch.deadband, lo, hi) @ b_mat.T
+            cache[k] = w
+        return w
+
+    def observe(t: float, pos: Array) -> None:
+        # the first RKMK4 stage of a step sees the true state at a grid time
+        i = int(np.searchsorted(grid, t))
+        if i < grid.size and grid[i] == t:
+            np.maximum(dev, np.linalg.norm(pos - ref.at(t)[1], axis=-1), out=dev)
+
+    if closed:
+        ctl = job.controller
+
+        def fb(t: float, rot: Array, pos: Array, xi: Array) -> Array:
+            observe(t, pos)
+            u = ctl.command(t, rot, pos, xi)
+            f = batch.gain * u
+            sat[:] |= ((f > hi + 1e-9) | (f < lo - 1e-9)).any(axis=-1)
+            f = np.where(np.abs(f) < batch.deadband, 0.0, f)
+            return np.clip(f, lo, hi) @ b_mat.T
+
+        zero = np.zeros((n, 6))
+        control = ControlInput(lambda t: zero, job.times[1:].copy(), feedback=fb,
+                               description="feedback")
+    else:
+        def watch(t: float, rot: Array, pos: Array, xi: Array) -> Array:
+            observe(t, pos)
+            return np.zeros(())
+
+        control = ControlInput(open_wrench, job.times[1:].copy(), feedback=watch,
+                               description="perturbed thrusters")
+        # saturation: gain · u beyond a limit at some step (gain may be negative)
+        umax, umin = job.forces.max(axis=0), job.forces.min(axis=0)
+        fmax = np.maximum(batch.gain * umax, batch.gain * umin)
+        fmin = np.minimum(batch.gain * umax, batch.gain * umin)
+        keep_hi = np.abs(fmax) >= batch.deadband
+        keep_lo = np.abs(fmin) >= batch.deadband
+        sat = (((fmax > hi + 1e-9) & keep_hi) | ((fmin < lo - 1e-9) & keep_lo)).any(axis=1)
+    res = simulate_batch(batch.params, job.duration, control,
+                         initial_pose=(batch.initial_rotation, batch.initial_position),
+                         dt=job.dt, record="final")
+    pos = res.positions[:, -1]
+    rot = res.rotations[:, -1]
+    r_end, b_end, _ = ref.at(job.duration)
+    np.maximum(dev, np.linalg.norm(pos - b_end, axis=-1), out=dev)
+    goal_r, goal_b = job.goal
+    c = (np.einsum("ij,nij->n", goal_r, rot) - 1.0) / 2.0
+    return {
+        "position_error": np.linalg.norm(pos - goal_b, axis=-1),
+        "attitude_error": np.degrees(np.arccos(np.clip(c, -1.0, 1.0))),
+        "max_tracking_deviation": dev,
+        "saturated": sat.copy(),
+        "status": np.asarray(res.status).astype(str),
+    }
+
+
+def _run_chunk(job: _Job, draws: Draws, feedback: bool) -> dict[str, Array]:
+    """Simulate one chunk (a module-level function so that Dask can ship it)."""
+    batch = apply(job.params, draws, job.start)
+    out = _sim_chunk(job, batch, closed=False)
+    if feedback:
+        for k, v in _sim_chunk(job, batch, closed=True).items():
+            out[f"feedback_{k}"] = v
+    return out
+
+
+# ---------------------------------------------------------------------------- result
+def _stats(x: Array) -> dict[str, float | None]:
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return dict.fromkeys(STATISTICS)
+    q = np.percentile(x, [50, 90, 95, 99])
+    return {"mean": float(x.mean()), "p50": float(q[0]), "p90": float(q[1]),
+            "p95": float(q[2]), "p99": float(q[3]), "max": float(x.max())}
+
+
+def _spearman(x: Array, y: Array) -> float | None:
+    from scipy.stats import rankdata
+
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 3:
+        return None
+    rx, ry = rankdata(x[ok]), rankdata(y[ok])
+    sx, sy = rx.std(), ry.std()
+    if sx == 0 or sy == 0:
+        return None
+    return float(np.mean((rx - rx.mean()) * (ry - ry.mean())) / (sx * sy))
+
+
+def _sensitivity(table: dict[str, Array], draw_columns: Sequence[str], target: str
+                 ) -> dict[str, Any]:
+    rho = {c: _spearman(np.asarray(table[c], float), np.asarray(table[target], float))
+           for c in draw_columns}
+    ranked = [(c, r) for c, r in rho.items() if r is not None]
+    top = max(ranked, key=lambda cr: abs(cr[1]))[0] if ranked else None
+    return {"method": "Spearman rank correlation", "target": target, "rho": rho,
+            "most_influential": top}
+
+
+def _histogram(x: Array) -> dict[str, list[float]]:
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return {"edges": [], "counts": []}
+    counts, edges = np.histogram(x, bins=_HIST_BINS)
+    return {"edges": [float(e) for e in edges], "counts": [int(c) for c in counts]}
+
+
+@dataclass
+class MonteCarloResult:
+    """A study's table (one row per sample: ``sample``, the draws, then the outcomes
+    ``position_error`` (m), ``attitude_error`` (deg), ``max_tracking_deviation`` (m),
+    ``saturated``, ``status`` and with feedback the same names prefixed ``feedback_``)
+    and its statistics (see :meth:`to_json`)."""
+
+    table: dict[str, Array]
+    draw_columns: list[str]
+    statistics: dict[str, Any]
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.table["sample"].size)
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self.table)
+
+    @property
+    def probability_of_saturation(self) -> float:
+        return float(self.statistics["probability_of_saturation"])
+
+    def to_json(self) -> dict[str, Any]:
+        """The statistics document written as ``montecarlo.json``."""
+        return {**self.info, **self.statistics}
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write the table as CSV (floats with repr precision)."""
+        cols = self.columns
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(cols)
+            data = [self.table[c] for c in cols]
+            for i in range(self.n_samples):
+                w.writerow([_cell(d[i]) for d in data])
+
+    def to_parquet(self, path: str | Path) -> None:
+        """Write the table as Parquet (needs pyarrow)."""
+        pa = require("pyarrow", "Parquet output", "parquet")
+        pq = require("pyarrow.parquet", "Parquet output", "parquet")
+        pq.write_table(pa.table({c: np.asarray(v) for c, v in self.table.items()}), str(path))
+
+
+def _cell(x: Any) -> str:
+    if isinstance(x, np.bool_ | bool):
+        return "true" if x else "false"
+    if isinstance(x, np.integer | int):
+        return str(int(x))
+    if isinstance(x, np.floating | float):
+        return repr(float(x))
+    return str(x)
+
+
+def _summarise(table: dict[str, Array], draw_columns: list[str], feedback: bool
+               ) -> dict[str, Any]:
+    def block(prefix: str) -> dict[str, Any]:
+        return {
+            "position_error": _stats(table[f"{prefix}position_error"]),
+            "attitude_error": _stats(table[f"{prefix}attitude_error"]),
+            "max_tracking_deviation": _stats(table[f"{prefix}max_tracking_deviation"]),
+            "probability_of_saturation": float(np.mean(table[f"{prefix}saturated"])),
+            "diverged": int(np.sum(table[f"{prefix}status"] != "success")),
+            "sensitivity": _sensitivity(table, draw_columns, f"{prefix}position_error"),
+            "histograms": {"position_error": _histogram(table[f"{prefix}position_error"]),
+                           "attitude_error": _histogram(table[f"{prefix}attitude_error"])},
+        }
+
+    out = {"units": {"position_error": "m", "attitude_error": "deg",
+                     "max_tracking_deviation": "m"}, **block("")}
+    if feedback:
+        out["closed_loop"] = block("feedback_")
+    return out
+
+
+# ---------------------------------------------------------------------------- progress
+class _Progress:
+    def __init__(self, mode: Any, total: int, label: str) -> None:
+        self.mode, self.total, self.done, self.bar = mode, total, 0, None
+        self.label = label
+        if mode is True:
+            try:
+                from tqdm import tqdm
+            except ImportError:
+                self.bar = None
+            else:
+                self.bar = tqdm(total=total, desc=label, unit="sample", file=sys.stderr)
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if self.mode is None or self.mode is False:
+            return
+        if callable(self.mode) and self.mode is not True:
+            self.mode(self.done, self.total)
+        elif self.bar is not None:
+            self.bar.update(n)
+        else:
+            sys.stderr.write(f"geoauv: {self.label}: {self.done}/{self.total} samples\n")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+# ---------------------------------------------------------------------------- the study
+def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float
+             ) -> tuple[_Job, Any]:
+    from ..planning import plan_mission
+    from ..report.run import mission_schedule
+    from .feedback import TrackingController, integrator_times, tabulated_reference
+
+    plan = plan_mission(mission)
+    sched = mission_schedule(mission, plan)
+    v = mission.vehicle
+    step = float(mission.simulation["dt"] if dt is None else dt)
+    if not step > 0:
+        raise InputError(f"dt: expected a positive number (s), found {dt}")
+    grid, stages = integrator_times(sched.duration, step, sched.t[1:])
+    reference = tabulated_reference(plan, stages)
+    controller = (TrackingController.for_mission(mission, sched, reference, bandwidth)
+                  if feedback else None)
+    lo, hi = (np.asarray(x, dtype=float) for x in v.thrust_limits)
+    r0, b0 = plan.start
+    job = _Job(ModelParameters.from_vehicle(v), (np.asarray(r0, float), np.asarray(b0, float)),
+               (np.asarray(plan.goal[0], float), np.asarray(plan.goal[1], float)),
+               sched.t, sched.forces, np.asarray(v.thruster_matrix, dtype=float), lo, hi,
+               float(sched.duration), step, grid, reference, controller)
+    return job, sched
+
+
+def _chunks(n: int, size: int) -> list[tuple[int, int]]:
+    return [(a, min(a + size, n)) for a in range(0, n, size)]
+
+
+def _load(mission: Any) -> Any:
+    if isinstance(mission, str | Path):
+        from ..planning import load_mission
+
+        return load_mission(Path(mission))
+    return mission
+
+
+def run_montecarlo(
+    mission: Any,
+    n_samples: int | None = None,
+    *,
+    seed: int | None = None,
+    perturbations: Iterable[str | Perturbation] | None = None,
+    chunk_size: int | None = None,
+    scheduler: Any = None,
+    workers: int | None = None,
+    feedback: bool | None = None,
+    progress: Any = None,
+    dt: float | None = None,
+    bandwidth: float | None = None,
+) -> MonteCarloResult:
+    """Simulate a mission's exported thruster schedule on perturbed vehicles.
+
+    Parameters
+    ----------
+    mission : a Mission or the path of a mission TOML file.
+    n_samples : N (default the mission's ``montecarlo.samples``, else 1000).
+    seed : seed of ``numpy.random.default_rng`` (default ``montecarlo.seed``, else 0).
+    perturbations : ``NAME=DIST`` strings / Perturbation objects, added to (and
+        overriding by name) the mission's ``[montecarlo.perturb]`` table.  No
+        perturbation at all simulates the nominal vehicle N times.
+    chunk_size : samples per vectorised batch (default ``montecarlo.chunk_size``, else
+        2000); it never changes the results.
+    scheduler : the address of a running dask.distributed scheduler (or a
+        ``distributed.Client``); each chunk becomes one task.
+    workers : start a ``LocalCluster(n_workers=workers, threads_per_worker=1)`` for the
+        call instead.
+    feedback : also run feed-forward + SE(3) PD feedback on every sample (default
+        ``montecarlo.feedback``, else False).
+    progress : True for a tqdm bar (or one line per chunk) on stderr, a callable
+        (done, total), or None / False for none.
+    dt : fixed integration step, s (default ``montecarlo.dt``, else the mission's
+        ``simulation.dt``).
+    bandwidth : feedback bandwidth, rad/s (default ``montecarlo.bandwidth``, else 0.5).
+
+    Returns
+    -------
+    MonteCarloResult
+
+    Raises
+    ------
+    InputError / MissionError : bad options or mission.  InfeasibleError : the plan has
+    no schedule.  MissingDependencyError : Dask requested but not installed.
+    """
+    mission = _load(mission)
+    opts = montecarlo_options(mission)
+    n = int(opts.get("samples", 1000) if n_samples is None else n_samples)
+    if n < 1:
+        raise InputError(f"samples: expected a positive integer, found {n}")
+    seed = int(opts.get("seed", 0) if seed is None else seed)
+    size = int(opts.get("chunk_size", 2000) if chunk_size is None else chunk_size)
+    if size < 1:
+        raise InputError(f"chunk_size: expected a positive integer, found {size}")
+    feedback = bool(opts.get("feedback", False) if feedback is None else feedback)
+    bandwidth = float(opts.get("bandwidth", DEFAULT_BANDWIDTH) if bandwidth is None
+                      else bandwidth)
+    dt = opts.get("dt") if dt is None else dt
+    if scheduler is not None and workers is not None:
+        raise InputError("scheduler and workers: give one or the other, not both")
+    if workers is not None and int(workers) < 1:
+        raise InputError(f"workers: expected a positive integer, found {workers}")
+    perts = perturbations_from(opts.get("perturb"), perturbations or ())
+
+    started = time.perf_counter()
+    job, sched = _prepare(mission, dt, feedback, bandwidth)
+    v = mission.vehicle
+    nt = job.thruster_matrix.shape[1]
+    draws = draw(perts, n, nt, seed)
+    chunks = _chunks(n, size)
+    bar = _Progress(progress, n, f"montecarlo {mission.name}")
+    try:
+        if scheduler is None and workers is None:
+            parts = []
+            for a, b in chunks:
+                parts.append(_run_chunk(job, draws.take(a, b), feedback))
+                bar.update(b - a)
+            where = "local"
+        else:
+            parts = _run_dask(job, draws, chunks, feedback, scheduler, workers, bar)
+            where = ("dask (scheduler)" if scheduler is not None
+                     else f"dask (LocalCluster of {workers} workers)")
+    finally:
+        bar.close()
+    elapsed = time.perf_counter() - started
+
+    draw_cols = draws.columns()              # per-thruster columns numbered 1..n
+    table: dict[str, NDArray[Any]] = {"sample": np.arange(n)}
+    table.update(draw_cols)
+    for key in parts[0]:
+        table[key] = np.concatenate([p[key] for p in parts])
+    stats = _summarise(table, list(draw_cols), feedback)
+    info = {
+        "mission": mission.name,
+        "vehicle": v.name,
+        "samples": n,
+        "seed": seed,
+        "chunk_size": size,
+        "chunks": len(chunks),
+        "dt": job.dt,
+        "integrator": "rkmk4 (fixed step)",
+        "duration": job.duration,
+        "schedule_steps": int(sched.t.size),
+        "perturbations": {p.name: str(p.distribution) for p in draws.perturbations},
+        "feedback": feedback,
+        "bandwidth": bandwidth if feedback else None,
+        "executed": where,
+        "wall_time": elapsed,
+        "vehicle_seconds": n * job.duration * (2 if feedback else 1),
+        "throughput": n * job.duration * (2 if feedback else 1) / elapsed if elapsed > 0
+        else None,
+    }
+    return MonteCarloResult(table, list(draw_cols), stats, info)
+
+
+def _run_dask(job: _Job, draws: Draws, chunks: list[tuple[int, int]], feedback: bool,
+              scheduler: Any, workers: int | None, bar: _Progress) -> list[dict[str, Array]]:
+    distributed = require("distributed", "distributed Monte-Carlo runs", "dask")
+    cluster = None
+    own_client = True
+    if scheduler is not None and isinstance(scheduler, distributed.Client):
+        client, own_client = scheduler, False
+    elif scheduler is not None:
+        client = distributed.Client(scheduler)
+    else:
+        cluster = distributed.LocalCluster(n_workers=int(workers or 1), threads_per_worker=1,
+                                           dashboard_address=None)
+        client = distributed.Client(cluster)
+    try:
+        shared = client.scatter(job, broadcast=True)
+        futures = [client.submit(_run_chunk, shared, draws.take(a, b), feedback,
+                                 key=f"geoauv-mc-{a}-{b}-{id(draws)}", pure=False)
+                   for a, b in chunks]
+        index = {f.key: i for i, f in enumerate(futures)}
+        parts: list[dict[str, Array] | None] = [None] * len(futures)
+        for fut in distributed.as_completed(futures):
+            i = index[fut.key]
+            parts[i] = fut.result()
+            a, b = chunks[i]
+            bar.update(b - a)
+        return [p for p in parts if p is not None]
+    finally:
+        if own_client:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+

@@ -1,0 +1,313 @@
+"""Monte-Carlo robustness studies: perturbations, chunking, Dask, feedback, CLI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geoauv.dynamics.parameters import ModelParameters
+from geoauv.errors import InputError, MissingDependencyError
+from geoauv.planning import load_mission, plan_mission
+from geoauv.report.run import mission_schedule
+from geoauv.simulation import simulate, simulate_batch, thruster_input
+from geoauv.simulation.inputs import ControlInput
+from geoauv.study.montecarlo import montecarlo_options, run_montecarlo
+from geoauv.study.perturbations import (
+    apply,
+    draw,
+    parse_distribution,
+    parse_perturbation,
+    perturbations_from,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVE = ROOT / "examples" / "missions" / "odin-heave.toml"
+DT = 0.05
+ALL = ["added_mass=normal(0,0.1)", "drag=uniform(-0.2,0.2)", "buoyancy=normal(0,2)",
+       "cb_z=normal(0,0.002)", "thruster_gain=normal(0,0.05)",
+       "thruster_deadband=uniform(0,0.5)", "current=normal(0,0.05)",
+       "initial_position=normal(0,0.05)", "initial_attitude=normal(0,1)"]
+
+
+@pytest.fixture(scope="module")
+def heave():
+    m = load_mission(HEAVE)
+    plan = plan_mission(m)
+    return m, plan, mission_schedule(m, plan)
+
+
+def test_parse_distributions_and_errors():
+    assert parse_distribution("normal(0, 0.1)").args == (0.0, 0.1)
+    assert parse_distribution("uniform(-0.2,0.2)").kind == "uniform"
+    assert parse_distribution(0.3).kind == "constant"
+    p = parse_perturbation("current=normal(0,0.05)")
+    assert p.name == "current" and str(p) == "current=normal(0, 0.05)"
+    for bad in ("normal(0)", "gauss(0,1)", "normal(0,-1)", "uniform(1,0)", "normal(a,b)"):
+        with pytest.raises(InputError):
+            parse_distribution(bad)
+    with pytest.raises(InputError, match="did you mean 'current'"):
+        parse_perturbation("curent=normal(0,1)")
+    with pytest.raises(InputError):
+        parse_perturbation("current")
+    # mission table then CLI overrides; canonical order whatever the declaration order
+    ps = perturbations_from({"current": "normal(0, 1)", "drag": "uniform(0, 1)"},
+                            ["current=constant(0.2)"])
+    assert [q.name for q in ps] == ["drag", "current"]
+    assert ps[1].distribution.kind == "constant"
+
+
+def test_draws_independent_of_chunking_and_order():
+    a = draw(perturbations_from(None, ALL), 50, 8, seed=3)
+    b = draw(perturbations_from(None, list(reversed(ALL))), 50, 8, seed=3)
+    for k in a.values:
+        assert np.array_equal(a.values[k], b.values[k])
+    part = a.take(10, 20)
+    assert np.array_equal(part.values["current"], a.values["current"][10:20])
+    cols = a.columns()
+    assert "thruster_gain_8" in cols and "initial_attitude_yaw" in cols and "drag" in cols
+
+
+def test_apply_perturbs_the_model(heave):
+    m, plan, _ = heave
+    p = ModelParameters.from_vehicle(m.vehicle)
+    d = draw(perturbations_from(None, ["added_mass=constant(0.1)", "buoyancy=constant(2)",
+                                       "cb_z=constant(0.01)", "current=constant(0.05)",
+                                       "drag=constant(-0.5)"]), 4, 8)
+    b = apply(p, d, plan.start)
+    assert b.params.batch_shape == (4,)
+    assert np.allclose(b.params.added_mass[2], 1.1 * p.added_mass)
+    assert np.allclose(np.linalg.inv(b.params.metric[1]), b.params.metric_inv[1])
+    assert np.allclose(b.params.buoyancy, float(p.buoyancy) + 2)
+    assert np.allclose(b.params.cb[:, 2], p.cb[2] + 0.01)
+    assert np.allclose(b.params.current, 0.05) and b.params.has_current
+    assert np.allclose(b.params.quadratic, 0.5 * p.quadratic)
+    assert np.allclose(b.gain, 1.0) and np.allclose(b.deadband, 0.0)
+
+
+def test_zero_perturbation_gives_the_nominal_run(heave):
+    m, plan, s = heave
+    v = m.vehicle
+    sim = simulate(v, s.duration, thruster_input(v.thruster_matrix, s.forces, s.t,
+                                                 limits=v.thrust_limits),
+                   initial_pose=plan.start, dt=DT)
+    nominal = float(np.linalg.norm(sim.positions[-1] - plan.goal[1]))
+    r = run_montecarlo(m, 64, perturbations=[], dt=DT, chunk_size=40)
+    assert r.n_samples == 64
+    assert np.allclose(r.table["position_error"], nominal, rtol=0, atol=1e-10)
+    assert np.all(r.table["status"] == "success")
+    assert not r.table["saturated"].any()
+    st = r.statistics["position_error"]
+    assert st["p95"] == pytest.approx(nominal, abs=1e-10)
+    assert r.table["max_tracking_deviation"].min() >= nominal - 1e-10
+    # the mission's [montecarlo] defaults: nothing declared
+    assert montecarlo_options(m) == {}
+
+
+def test_same_seed_same_table_for_any_chunk_size(tmp_path):
+    a = run_montecarlo(HEAVE, 80, seed=7, perturbations=ALL, dt=DT, chunk_size=16)
+    b = run_montecarlo(HEAVE, 80, seed=7, perturbations=ALL, dt=DT, chunk_size=64)
+    assert a.columns == b.columns
+    for k in a.table:
+        assert np.array_equal(a.table[k], b.table[k]), k
+    assert a.statistics == b.statistics
+    c = run_montecarlo(HEAVE, 80, seed=8, perturbations=ALL, dt=DT, chunk_size=64)
+    assert not np.array_equal(a.table["position_error"], c.table["position_error"])
+    sens = a.statistics["sensitivity"]
+    assert sens["most_influential"] in a.draw_columns
+    assert set(sens["rho"]) == set(a.draw_columns)
+    assert sum(a.statistics["histograms"]["position_error"]["counts"]) == 80
+    a.to_csv(tmp_path / "t.csv")
+    rows = (tmp_path / "t.csv").read_text().splitlines()
+    assert len(rows) == 81 and rows[0].split(",")[0] == "sample"
+
+
+def test_gain_and_deadband_are_applied_per_thruster(heave):
+    m, plan, s = heave
+    v = m.vehicle
+    nt = v.n_thrusters
+    used = np.flatnonzero(np.abs(s.forces).max(axis=0) > 1e-9)
+    assert used.size >= 2
+    k = int(used[0])
+    # thruster k alone at half gain, then thruster k alone with a huge deadband
+    r_gain = run_montecarlo(m, 2, perturbations=[f"thruster_gain=constant({-0.5})"], dt=DT)
+    r_nom = run_montecarlo(m, 2, perturbations=[], dt=DT)
+    assert not np.allclose(r_gain.table["position_error"], r_nom.table["position_error"])
+
+    # direct check of the per-thruster law against simulate with the modified schedule
+    from geoauv.study.montecarlo import _Job, _prepare, _sim_chunk
+    job, _ = _prepare(m, DT, False, 0.5)
+    assert isinstance(job, _Job)
+    p = ModelParameters.from_vehicle(v)
+    d = draw([], 2, nt)
+    batch = apply(p, d, plan.start)
+    gain = np.ones((2, nt))
+    gain[0, k] = 0.5
+    dead = np.zeros((2, nt))
+    dead[1, k] = 1e6                               # thruster k never gives anything
+    batch = type(batch)(batch.params, gain, dead, batch.initial_rotation,
+                        batch.initial_position)
+    out = _sim_chunk(job, batch, closed=False)
+    lo, hi = v.thrust_limits
+    for i in range(2):
+        f = s.forces * gain[i]
+        f = np.where(np.abs(f) < dead[i], 0.0, f)
+        sim = simulate(v, s.duration, thruster_input(v.thruster_matrix, f, s.t,
+                                                     limits=(lo, hi)),
+                       initial_pose=plan.start, dt=DT)
+        want = np.linalg.norm(sim.positions[-1] - plan.goal[1])
+        assert out["position_error"][i] == pytest.approx(want, abs=1e-9)
+    assert out["position_error"][0] != pytest.approx(out["position_error"][1], abs=1e-6)
+
+
+def test_saturation_flag_from_the_gain(heave):
+    m, _, s = heave
+    lo, hi = m.vehicle.thrust_limits
+    ratio = float(np.max(np.abs(s.forces) / np.maximum(np.abs(np.where(s.forces > 0, hi, lo)),
+                                                        1e-12)))
+    big = 1.05 / ratio - 1.0                      # the largest command 5 % past its limit
+    r = run_montecarlo(m, 3, perturbations=[f"thruster_gain=constant({big})"], dt=DT)
+    assert r.table["saturated"].all() and r.probability_of_saturation == 1.0
+    r = run_montecarlo(m, 3, perturbations=[], dt=DT)
+    assert r.probability_of_saturation == 0.0
+
+
+def test_feedback_reduces_p95_under_a_current():
+    pert = ["current=normal(0,0.05)", "thruster_gain=normal(0,0.05)"]
+    r = run_montecarlo(HEAVE, 96, seed=11, perturbations=pert, dt=DT, feedback=True,
+                       chunk_size=48)
+    open_p95 = r.statistics["position_error"]["p95"]
+    closed_p95 = r.statistics["closed_loop"]["position_error"]["p95"]
+    assert closed_p95 < 0.8 * open_p95
+    assert "feedback_position_error" in r.table and "feedback_saturated" in r.table
+    assert np.all(r.table["feedback_status"] == "success")
+
+
+def test_feedback_controller_in_simulate_matches_zero_error(heave):
+    """State feedback in the simulators: zero gain adds nothing; batch == single."""
+    m, plan, s = heave
+    v = m.vehicle
+    ctl = thruster_input(v.thruster_matrix, s.forces, s.t, limits=v.thrust_limits)
+    calls = []
+
+    def fb(t, r, b, x):
+        calls.append(np.shape(b))
+        return np.zeros(np.shape(x))
+
+    with_fb = ControlInput(ctl.wrench, ctl.breakpoints, feedback=fb)
+    a = simulate(v, 2.0, ctl, initial_pose=plan.start, dt=DT)
+    b = simulate(v, 2.0, with_fb, initial_pose=plan.start, dt=DT)
+    assert np.array_equal(a.positions, b.positions) and calls[0] == (3,)
+    p = ModelParameters.from_vehicle(v).batched(3)
+    c = simulate_batch(p, 2.0, with_fb, initial_pose=plan.start, dt=DT, record="final")
+    assert calls[-1] == (3, 3)
+    assert np.allclose(c.positions[:, -1], a.positions[-1], atol=1e-12)
+
+    # a constant push through feedback == the same push as a wrench
+    push = np.array([0.0, 0.0, 5.0, 0.0, 0.0, 0.0])
+    d = simulate(v, 2.0, ControlInput(lambda t: push, np.zeros(0)), dt=DT)
+    e = simulate(v, 2.0, ControlInput(lambda t: np.zeros(6), np.zeros(0),
+                                      feedback=lambda t, r, b, x: push), dt=DT)
+    assert np.allclose(d.positions, e.positions, atol=1e-12)
+    assert np.allclose(e.wrenches, push)
+
+
+def test_montecarlo_table_in_the_mission(tmp_path):
+    text = HEAVE.read_text() + (
+        "\n[montecarlo]\nsamples = 20\nseed = 5\ndt = 0.05\nchunk_size = 8\n"
+        "[montecarlo.perturb]\ncurrent = \"normal(0, 0.05)\"\n")
+    path = tmp_path / "mc.toml"
+    path.write_text(text)
+    r = run_montecarlo(path)
+    assert r.n_samples == 20 and r.info["seed"] == 5 and r.info["chunks"] == 3
+    assert r.info["perturbations"] == {"current": "normal(0, 0.05)"}
+    bad = tmp_path / "bad.toml"
+    bad.write_text(HEAVE.read_text() + "\n[montecarlo]\nsample = 3\n")
+    with pytest.raises(InputError, match="montecarlo.sample"):
+        run_montecarlo(bad)
+
+
+def _ns(**kw):
+    base = dict(mission=str(HEAVE), samples=48, seed=2, perturb=["current=normal(0,0.03)"],
+                scheduler=None, workers=None, chunk_size=16, dt=DT, feedback=None,
+                tolerance=None, out=None, json=True, quiet=False)
+    base.update(kw)
+    return argparse.Namespace(**base)
+
+
+def test_cli_json_on_stdout_progress_on_stderr(tmp_path, capsys):
+    from geoauv.study.commands import STATS_FILE, TABLE_FILE, cmd_montecarlo
+
+    out = tmp_path / "mc"
+    code = cmd_montecarlo(_ns(out=str(out), tolerance=10.0))
+    captured = capsys.readouterr()
+    doc = json.loads(captured.out)
+    assert code == 0 and doc["ok"] and doc["samples"] == 48
+    assert "montecarlo" in captured.err or "samples" in captured.err
+    assert (out / TABLE_FILE).is_file()
+    saved = json.loads((out / STATS_FILE).read_text())
+    assert saved["position_error"] == doc["position_error"]
+    code = cmd_montecarlo(_ns(tolerance=1e-6, feedback=True))
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 1 and not doc["ok"] and doc["judged"] == "feedback"
+    assert "closed_loop" in doc
+
+
+def test_cli_parser_and_bad_input():
+    from geoauv.cli import _Parser
+    from geoauv.study.commands import add_montecarlo_parser
+
+    parser = _Parser(prog="geoauv")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+    add_montecarlo_parser(sub, _Parser)
+    args = parser.parse_args(["montecarlo", str(HEAVE), "--samples", "10", "--perturb",
+                              "drag=uniform(-0.2,0.2)", "--perturb", "current=normal(0,1)",
+                              "--workers", "2", "--feedback"])
+    assert args.samples == 10 and len(args.perturb) == 2 and args.workers == 2
+    assert args.feedback is True
+    with pytest.raises(InputError):
+        parser.parse_args(["montecarlo", str(HEAVE), "--workers", "2", "--scheduler", "x"])
+    with pytest.raises(InputError):
+        run_montecarlo(HEAVE, 4, perturbations=["nope=normal(0,1)"], dt=DT)
+    with pytest.raises(InputError):
+        run_montecarlo(HEAVE, 4, dt=DT, scheduler="tcp://x:1", workers=2)
+
+
+def test_missing_dask_is_a_clear_error(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "distributed", None)     # import fails
+    with pytest.raises(MissingDependencyError):
+        run_montecarlo(HEAVE, 4, dt=DT, workers=1)
+
+
+@pytest.mark.slow
+def test_dask_cluster_gives_identical_results():
+    distributed = pytest.importorskip("distributed")
+    pert = ALL
+    local = run_montecarlo(HEAVE, 64, seed=4, perturbations=pert, dt=DT, chunk_size=16,
+                           feedback=True)
+    with distributed.LocalCluster(n_workers=2, processes=False, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        remote = run_montecarlo(HEAVE, 64, seed=4, perturbations=pert, dt=DT,
+                                chunk_size=16, feedback=True,
+                                scheduler=cluster.scheduler_address)
+    assert remote.info["executed"].startswith("dask")
+    assert remote.statistics == local.statistics
+    for k in local.table:
+        assert np.array_equal(local.table[k], remote.table[k]), k
+
+
+def test_run_with_feedback_reports_both(heave):
+    from geoauv.report.run import _compute
+
+    m, plan, _ = heave
+    out = _compute(m, plan, None, feedback=True)
+    fb = out["summary"]["feedback"]
+    assert fb["open_loop"]["final_position_error"] == out["summary"]["final_position_error"]
+    assert fb["closed_loop"]["status"] == "success"
+    assert fb["final_position_error"] < fb["open_loop"]["final_position_error"]
+    assert "feedback" not in _compute(m, plan, None)["summary"]
