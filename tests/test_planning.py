@@ -254,3 +254,25 @@ def test_rank_by_effort_orders_solutions_by_control_effort():
     assert p.feasible
     costs = p.search.costs
     assert list(costs) == sorted(costs)
+
+
+def test_few_switch_mission_reports_schedules_against_time_optimal(tmp_path, capsys):
+    import json
+
+    from geoauv.cli import main
+
+    f = tmp_path / "fs.toml"
+    f.write_text('[mission]\nname = "fs"\nvehicle = "odin"\n[inputs]\naxes = [3, 4, 5]\n'
+                 '[goal]\nposition = [0.0, 0.0, 2.0]\n[planner]\nscaling = "few-switch"\n'
+                 'switches = 1\n')
+    assert main(["plan", str(f), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    (fs,) = data["few_switch"]
+    assert fs["switchings"] <= 1
+    assert fs["duration"] >= fs["t_optimal"] * (1 - 1e-6)
+    assert fs["gap_to_optimal"] == pytest.approx(fs["duration"] / fs["t_optimal"] - 1, abs=1e-9)
+    assert data["segments"][0]["scaling"] == "time-optimal"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f.read_text().replace('scaling = "few-switch"\n', ""))
+    assert main(["plan", str(bad)]) == 2
+    assert "switches" in capsys.readouterr().err

@@ -331,6 +331,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         mission = load_mission(args.mission)
         result = plan_mission(mission)
         potential, drag = mission.controls["potential"], mission.controls["drag"]
+        if mission.switches is not None:
+            args.scaling, args.switches = "few-switch", mission.switches
     else:
         if not args.vehicle or not args.goal:
             raise InputError("plan: expected a MISSION file, or --vehicle and --goal")

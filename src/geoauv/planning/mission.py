@@ -57,6 +57,7 @@ class Mission:
     simulation: dict[str, Any]
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
     path: str = ""
+    switches: int | None = None
 
 
 def _fail(where: str, field_: str, expected: str, found: Any) -> None:
@@ -190,7 +191,17 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
                          "scaling": scaling, "name": s.get("name", f"segment {k + 1}")})
     if goal is None and not segments:
         _fail(where, "goal", "a [goal] table or [[segments]]", "neither")
-    pl = _keys(where, data.get("planner", {}), _PLANNER, "planner")
+    pl = dict(_keys(where, data.get("planner", {}), _PLANNER, "planner"))
+    switches = None
+    if pl.get("scaling") == "few-switch":
+        # time-optimal motions, each also flown as a piecewise-constant thrust schedule
+        # with at most `switches` switchings (reported against the time-optimal one)
+        pl["scaling"] = "time-optimal"
+        switches = pl.get("switches", 3)
+        if isinstance(switches, bool) or not isinstance(switches, int) or switches < 0:
+            _fail(where, "planner.switches", "a non-negative integer", switches)
+    elif "switches" in pl:
+        _fail(where, "planner.switches", "only with scaling = 'few-switch'", pl["switches"])
     try:
         options = PlanOptions(**{k: v for k, v in pl.items() if k != "switches"})
     except (TypeError, ValueError) as exc:
@@ -217,7 +228,8 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     if sim["dt"] <= 0:
         _fail(where, "simulation.dt", "a positive number (s)", sim["dt"])
     return Mission(name, str(m.get("description", "")), vehicle, inputs, start, goal,
-                   goal_values, tuple(segments), options, ct, sim, raw=data, path=where)
+                   goal_values, tuple(segments), options, ct, sim, raw=data, path=where,
+                   switches=switches)
 
 
 def _scalar(where: str, value: Any, path: str) -> float:
