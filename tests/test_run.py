@@ -265,3 +265,25 @@ def test_report_passes_the_browser_check(runs):
     if not check.available:
         pytest.skip(check.message)
     assert check.ok, check.message
+
+
+def test_auto_step_and_energy_in_wh(tmp_path):
+    """[actuation] step = "auto" picks the largest step within the error bound; thrusters
+    with a power model give the energy in Wh."""
+    import json
+
+    from geoauv.report.run import run_mission
+
+    veh = tmp_path / "odin-p.toml"
+    veh.write_text('[vehicle]\nname = "odin-p"\nbase = "odin"\n' + "".join(
+        f'[[thrusters]]\nname = "T{k}"\npower = [1.0, 0.0, 0.5]\n' for k in range(1, 9)))
+    mission = tmp_path / "m.toml"
+    mission.write_text(
+        '[mission]\nname = "auto"\nvehicle = "odin-p.toml"\n[inputs]\naxes = [3, 4, 5]\n'
+        '[goal]\nposition = [0.0, 0.0, 2.5]\n[[segments]]\nfield = [0, 0, 1, 0, 0, 0]\n'
+        'displacement = 2.5\nduration = 8.0\n[simulation]\ndt = 0.05\n'
+        '[actuation]\nstep = "auto"\nstep_mode = "mean"\nstep_bound_position = 0.05\n')
+    run_mission(mission, tmp_path / "out")
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["schedule"]["mode"] == "mean" and s["schedule"]["step"] > 0.05
+    assert s["energy"]["energy_wh"] > 0

@@ -35,6 +35,7 @@ _PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_segments", "time_b
             "n_seeds", "n_solutions", "rank_by", "seed", "switches", "fit_to_limits")
 _CONTROLS = ("potential", "drag", "on_unattainable", "sample_dt")
 _SIMULATION = ("dt", "method", "extra_time")
+_ACTUATION = ("step", "step_mode", "step_bound_position", "step_bound_attitude_deg")
 _LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 _ANGLE_UNITS = {"deg": 1.0, "rad": 180.0 / np.pi}
 
@@ -55,6 +56,7 @@ class Mission:
     planner: PlanOptions
     controls: dict[str, Any]
     simulation: dict[str, Any]
+    actuation: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
     path: str = ""
     switches: int | None = None
@@ -227,8 +229,23 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     sim["dt"] = _scalar(where, sim["dt"], "simulation.dt")
     if sim["dt"] <= 0:
         _fail(where, "simulation.dt", "a positive number (s)", sim["dt"])
+    act = dict(_keys(where, data.get("actuation", {}), _ACTUATION, "actuation"))
+    act.setdefault("step", ct["sample_dt"])
+    act.setdefault("step_mode", "hold")
+    act.setdefault("step_bound_position", 0.01)
+    act.setdefault("step_bound_attitude_deg", 0.5)
+    if act["step"] != "auto":
+        act["step"] = _scalar(where, act["step"], "actuation.step")
+        if act["step"] <= 0:
+            _fail(where, "actuation.step", "a positive number (s) or 'auto'", act["step"])
+    if act["step_mode"] not in ("hold", "mean"):
+        _fail(where, "actuation.step_mode", "'hold' or 'mean'", act["step_mode"])
+    for key in ("step_bound_position", "step_bound_attitude_deg"):
+        act[key] = _scalar(where, act[key], f"actuation.{key}")
+        if act[key] <= 0:
+            _fail(where, f"actuation.{key}", "a positive number", act[key])
     return Mission(name, str(m.get("description", "")), vehicle, inputs, start, goal,
-                   goal_values, tuple(segments), options, ct, sim, raw=data, path=where,
+                   goal_values, tuple(segments), options, ct, sim, act, raw=data, path=where,
                    switches=switches)
 
 

@@ -264,7 +264,7 @@ def _compute(mission: Any, plan: Any, progress: Progress, feedback: bool = False
         return out
     controls, alloc = sched.controls, sched.allocation
     summary["unattainable"] = controls.unattainable_summary()
-    step = float(ct["sample_dt"])
+    step = sched.step
     tg, fg, duration = sched.t, sched.forces, sched.duration
     lo, hi = v.thrust_limits
     produced = np.clip(fg, lo, hi)
@@ -291,10 +291,8 @@ def _compute(mission: Any, plan: Any, progress: Progress, feedback: bool = False
         "saturations": [s.to_json() for s in alloc.saturations],
         "allocation_status": alloc.status,
         "allocation_max_residual": alloc.max_residual,
-        "energy": {"unit": "N^2 s", "total": tot,
-                   "per_thruster": {name: float(x) for name, x in zip(
-                       schedule.names, per, strict=True)}},
-        "schedule": {"step": step, "mode": "hold", "steps": int(tg.size)},
+        "energy": _energy(v, tg, produced, duration, tot, per, schedule.names),
+        "schedule": {"step": step, "mode": sched.mode, "steps": int(tg.size)},
         "simulation": {"status": sim.status, "message": sim.message, "method": sim.method,
                        "dt": float(sim_opts["dt"]), "duration": duration,
                        "samples": int(sim.t.size)},
@@ -343,6 +341,25 @@ class MissionSchedule:
     controls: Any
     allocation: Any = None
     rest: Array | None = None
+    step: float = 0.0
+    mode: str = "hold"
+
+
+def _energy(v: Any, tg: Array, produced: Array, duration: float, tot: float, per: Array,
+            names: Any) -> dict[str, Any]:
+    """Thrust-squared integral, and energy in Wh when every thruster has a power model."""
+    out: dict[str, Any] = {"unit": "N^2 s", "total": tot,
+                           "per_thruster": {name: float(x) for name, x in zip(
+                               names, per, strict=True)}}
+    if v.thrusters and all(t.power for t in v.thrusters):
+        from ..actuation import actuation_energy
+
+        rep = actuation_energy(tg, produced, power=[list(t.power) for t in v.thrusters],
+                               hold=True, end=duration)
+        out["energy_wh"] = rep.total_energy_wh
+        out["energy_wh_per_thruster"] = {name: float(x) for name, x in zip(
+            names, rep.energy_wh if rep.energy_wh is not None else [], strict=False)}
+    return out
 
 
 def mission_schedule(mission: Any, plan: Any, *, progress: Progress = None) -> MissionSchedule:
@@ -363,20 +380,36 @@ def mission_schedule(mission: Any, plan: Any, *, progress: Progress = None) -> M
     ct, sim_opts = mission.controls, mission.simulation
     controls = plan.controls(sample_dt=ct["sample_dt"], potential=ct["potential"],
                              drag=ct["drag"], on_unattainable=ct["on_unattainable"])
-    working = mission.inputs.thrusters            # None for axis-based sets: all thrusters
-    _say(progress, f"allocation on {v.n_thrusters if working is None else len(working)} "
-                   "thrusters")
+    # axis-based input sets use the thrusters whose wrench lies in their span
+    working = mission.inputs.working_thrusters(v.thruster_matrix)
+    _say(progress, f"allocation on {len(working)} thrusters")
     alloc = allocate(v, controls.wrench, working=working, times=controls.t)
     rest = allocate(v, controls.compensation[-1], working=working).forces[0]
-    step = float(ct["sample_dt"])
-    tg, fg = discretise(controls.t, alloc.forces, step, "hold")
+    act = getattr(mission, "actuation", {}) or {}
+    mode = act.get("step_mode", "hold")
+    step = act.get("step", float(ct["sample_dt"]))
+    if step == "auto":
+        from ..actuation.schedules import choose_step
+
+        # the largest step whose simulated discretisation error stays under the bounds
+        # (the wrench is B·u: stepping the wrench and stepping the forces are the same)
+        choice = choose_step(v, controls.t, alloc.achieved,
+                             bound_position=act.get("step_bound_position", 0.01),
+                             bound_attitude_deg=act.get("step_bound_attitude_deg", 0.5),
+                             mode=mode, initial_pose=plan.start,
+                             dt=float(sim_opts.get("dt", 0.01)))
+        step = choice.step if choice.step is not None else float(ct["sample_dt"])
+        _say(progress, f"schedule step chosen: {step:g} s")
+    tg, fg = discretise(controls.t, alloc.forces, float(step), mode)
+    step_used, mode_used = float(step), str(mode)
     total = float(plan.total_time)
     if tg[-1] < total:
         tg = np.append(tg, total)
         fg = np.vstack([fg, rest])
     duration = total + float(sim_opts.get("extra_time", 0.0))
     return MissionSchedule(np.asarray(tg, dtype=float), np.asarray(fg, dtype=float), duration,
-                           plan, controls, alloc, np.asarray(rest, dtype=float))
+                           plan, controls, alloc, np.asarray(rest, dtype=float),
+                           step=step_used, mode=mode_used)
 
 
 def _feedback_run(mission: Any, plan: Any, sched: MissionSchedule, progress: Progress,
