@@ -74,16 +74,14 @@ def baseline(mission, n_total: int, m: int, seed: int) -> dict:
             "throughput": s.duration / per, "errors": errors}
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--samples", type=int, default=10_000)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--baseline-samples", type=int, default=20)
-    ap.add_argument("--chunk-size", type=int, default=1000)
-    ap.add_argument("--no-dask", action="store_true")
-    args = ap.parse_args(argv)
+def run(samples: int = 10_000, workers: int = 2, baseline_samples: int = 20,
+        chunk_size: int = 1000, no_dask: bool = False, quick: bool = False) -> dict:
+    """Throughput rows (baseline, local, workers) as a dict (see module doc)."""
+    if quick:
+        samples, baseline_samples = 500, 5
+    args = argparse.Namespace(samples=samples, workers=workers,
+                              baseline_samples=baseline_samples, chunk_size=chunk_size,
+                              no_dask=no_dask)
     mission = load_mission(MISSION)
     n, seed = args.samples, 0
     rows = []
@@ -122,6 +120,24 @@ def main(argv: list[str] | None = None) -> int:
            "integrator": "rkmk4 fixed step", "record": "final", "perturbations": PERTURB,
            "baseline_vs_batch_max_abs_difference_m": agree,
            "p95_position_error": local.statistics["position_error"]["p95"], "rows": rows}
+    return doc
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--samples", type=int, default=10_000)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--baseline-samples", type=int, default=20)
+    ap.add_argument("--chunk-size", type=int, default=1000)
+    ap.add_argument("--no-dask", action="store_true")
+    args = ap.parse_args(argv)
+    doc = run(samples=args.samples, workers=args.workers,
+              baseline_samples=args.baseline_samples, chunk_size=args.chunk_size,
+              no_dask=args.no_dask)
+    rows, duration, n, agree = doc["rows"], doc["simulated_duration"], doc["samples"], \
+        doc["baseline_vs_batch_max_abs_difference_m"]
     if args.json:
         sys.stdout.write(json.dumps(doc, indent=2) + "\n")
         return 0

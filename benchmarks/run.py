@@ -26,7 +26,7 @@ DOC = HERE.parent / "docs" / "benchmarks.md"
 BENCHMARKS = {
     "dynamics": ("bench_dynamics.py", {}, {"n_batch": (1_000,)}),
     "analysis": ("bench_analysis.py", {}, {}),
-    "planner": ("bench_planner.py", {"n_goals": 100}, {"n_goals": 5}),
+    "planner": ("bench_planner.py", {"n_goals": 30}, {"n_goals": 5}),
     "timeopt": ("bench_timeopt.py", {}, {}),
     "montecarlo": ("bench_montecarlo.py", {}, {"quick": True}),
 }
@@ -44,6 +44,12 @@ def _flatten(prefix: str, value, out: dict) -> None:
     if isinstance(value, dict):
         for k, v in value.items():
             _flatten(f"{prefix}.{k}" if prefix else k, v, out)
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            label = v.get("name", v.get("case", i)) if isinstance(v, dict) else i
+            _flatten(f"{prefix}[{label}]", v, out)
+    elif isinstance(value, bool):
+        out[prefix] = float(value)
     elif isinstance(value, int | float):
         out[prefix] = float(value)
 

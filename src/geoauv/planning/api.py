@@ -254,7 +254,12 @@ def plan_segments(
             raise InputError(
                 f"segments[{k}].field: expected a decoupling field of {inputs.label}, found "
                 f"one with residual {max(res.values()):.3g}")
-        sc = scaling_for(spec.get("scaling", "cubic"), disp, float(spec["duration"]))
+        kind = spec.get("scaling", "cubic")
+        if kind == "min-effort":
+            sc = _min_effort(vehicle, v, disp, float(spec["duration"]), inputs,
+                             Trajectory(start_pose[0], start_pose[1], tuple(segs)).end_pose())
+        else:
+            sc = scaling_for(kind, disp, float(spec["duration"]))
         segs.append(Segment(v, disp, sc, t0, spec.get("name", f"segment {k + 1}")))
         t0 += sc.duration
     traj = Trajectory(start_pose[0], start_pose[1], tuple(segs))
@@ -268,3 +273,21 @@ def plan_segments(
     reason = "" if feasible else f"the segments end {err:.3g} (SE(3) log norm) from the goal"
     return Plan(feasible, reason, vehicle, inputs, start_pose, goal_pose, goal_values, traj,
                 (), traj.duration, err, dec, ctrl, None)
+
+
+def _min_effort(vehicle: Vehicle, field: Array, displacement: float, duration: float,
+                inputs: InputSet, start: tuple[Array, Array]) -> Any:
+    """The minimum thrust-squared scaling of one motion for a given duration
+    (:func:`geoauv.actuation.min_effort.min_effort_scaling`) as a TimeScaling."""
+    from ..actuation.min_effort import min_effort_scaling
+    from ..actuation.path_dynamics import KinematicPath
+    from ..actuation.zonotope import Zonotope
+    from .scaling import TimeScaling
+
+    working = inputs.working_thrusters(vehicle.thruster_matrix)
+    zon = Zonotope.from_vehicle(vehicle, failed=[k for k in range(vehicle.n_thrusters)
+                                                 if k not in working])
+    path = KinematicPath(vehicle, field, displacement, start_rotation=start[0],
+                         start_position=start[1])
+    res = min_effort_scaling(path, zon, duration)
+    return TimeScaling("min-effort", displacement, duration, res.s, res.ds, res.dds)

@@ -187,8 +187,8 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
         if dur <= 0:
             _fail(where, f"{path}.duration", "a positive number (s)", dur)
         scaling = s.get("scaling", "cubic")
-        if scaling not in ("cubic", "quintic"):
-            _fail(where, f"{path}.scaling", "'cubic' or 'quintic'", scaling)
+        if scaling not in ("cubic", "quintic", "min-effort"):
+            _fail(where, f"{path}.scaling", "'cubic', 'quintic' or 'min-effort'", scaling)
         segments.append({"field": fld, "displacement": disp, "duration": dur,
                          "scaling": scaling, "name": s.get("name", f"segment {k + 1}")})
     if goal is None and not segments:
