@@ -33,6 +33,8 @@ from .command_maps import (
 )
 from .energy import EnergyReport, actuation_energy, thrust_squared_integral
 from .export import CommandSchedule, command_schedule, write_command_csv, write_command_json
+from .min_effort import MinEffortResult, min_effort_scaling
+from .path_dynamics import KinematicPath, PathDynamics
 from .schedules import (
     DEFAULT_STEP_CANDIDATES,
     DiscretisationError,
@@ -41,8 +43,26 @@ from .schedules import (
     discretisation_error,
     discretise,
 )
+from .timeopt import (
+    FewSwitchResult,
+    TimeOptimalResult,
+    brute_force_time_optimal,
+    few_switch,
+    time_optimal,
+)
+from .zonotope import Zonotope
 
 __all__ = [
+    "FewSwitchResult",
+    "KinematicPath",
+    "MinEffortResult",
+    "PathDynamics",
+    "TimeOptimalResult",
+    "Zonotope",
+    "brute_force_time_optimal",
+    "few_switch",
+    "min_effort_scaling",
+    "time_optimal",
     "ARDUSUB_NEUTRAL_US",
     "ARDUSUB_PWM_RANGE_US",
     "ARDUSUB_US_PER_UNIT",
