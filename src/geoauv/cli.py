@@ -537,6 +537,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InfeasibleError as exc:
         _one_line(exc)
         return EXIT_INFEASIBLE
+    except BrokenPipeError:
+        # the reader went away (e.g. `geoauv show odin | head`): stop quietly
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return EXIT_OK
     except MissingDependencyError as exc:
         _one_line(exc)
         return EXIT_BAD_INPUT
