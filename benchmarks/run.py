@@ -32,6 +32,23 @@ BENCHMARKS = {
 }
 
 
+#: (label, flattened key prefix, "<" or ">=", target)
+AIMS = [
+    ("batch RKMK4 at N = 10,000: per vehicle-step speedup over the per-step Euler loop ≥ 20",
+     "dynamics.speedup_vs_baseline.rkmk4_batch_10000", ">=", 20.0),
+    ("exact classification of all 63 coordinate input sets < 5 s",
+     "analysis.exact_63_unique_s", "<", 5.0),
+    ("planner median latency, ODIN {3,4,5}, random goals < 0.5 s",
+     "planner.odin_345_median_s", "<", 0.5),
+    ("planner latency, no goal over 5 s (ODIN {3,4,5})", "planner.odin_345_max_s", "<", 5.0),
+    ("planner latency, no goal over 5 s (BlueROV2 double failures)",
+     "planner.rov_double_max_s", "<", 5.0),
+    ("time-optimal scaling < 50 ms per motion (median)", "timeopt[", "<", 0.0),
+    ("10,000-sample Monte-Carlo of the pitch–heave mission < 60 s (in-process)",
+     "montecarlo.rows[local (in-process)].wall_time", "<", 60.0),
+]
+
+
 def _load(path: Path):
     spec = importlib.util.spec_from_file_location(path.stem, path)
     assert spec and spec.loader
@@ -97,6 +114,22 @@ def _write_doc(meta: dict, results: dict) -> None:
         f"{meta['cores']} cores.",
         "",
     ]
+    allflat: dict[str, float] = {}
+    for name, res in results.items():
+        _flatten(name, res["figures"], allflat)
+    lines += ["## Aims", "", "| aim (from the issues) | measured | met |", "|---|---|---|"]
+    for label, key, op, target in AIMS:
+        vals = [v for k, v in allflat.items() if k.startswith(key)]
+        if key == "timeopt[":
+            vals = [v for k, v in allflat.items() if k.startswith(key) and
+                    k.endswith("ms_median")]
+            target = 50.0
+        if not vals:
+            continue
+        v = max(vals) if op == "<" else min(vals)
+        ok = v < target if op == "<" else v >= target
+        lines.append(f"| {label} | {v:.4g} | {'yes' if ok else 'no'} |")
+    lines.append("")
     for name, res in results.items():
         flat: dict[str, float] = {}
         _flatten("", res["figures"], flat)
