@@ -127,6 +127,17 @@ class Plan:
         return out
 
 
+def _controllability_of(vehicle: Vehicle, inputs: InputSet, dec: DecouplingResult
+                        ) -> ControllabilityReport:
+    """Controllability verdicts of an input set, computed once per decoupling analysis
+    (planning many goals with one analysis re-uses them)."""
+    cached = dec.__dict__.get("_controllability")
+    if cached is None:
+        cached = controllability(vehicle.metric, inputs, dec.spans())
+        dec.__dict__["_controllability"] = cached
+    return cached
+
+
 def _inputs(vehicle: Vehicle, inputs: Any, axes: Any, thrusters: Any, failed: Any) -> InputSet:
     if isinstance(inputs, InputSet):
         return inputs
@@ -174,7 +185,7 @@ def plan(
     goal_values = (list(np.asarray(goal, dtype=float)) if not isinstance(goal, tuple)
                    else pose_to_values(goal_pose))
     dec = decoupling or decoupling_fields(vehicle, iset)
-    ctrl = controllability(vehicle.metric, iset, dec.spans())
+    ctrl = _controllability_of(vehicle, iset, dec)
     cost = None
     if options.rank_by == "effort":
         def cost(traj: Trajectory) -> float:
@@ -266,7 +277,7 @@ def plan_segments(
     end = traj.end_pose()
     goal_pose = _as_pose(goal, "goal") if goal is not None else end
     err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
-    ctrl = controllability(vehicle.metric, inputs, dec.spans())
+    ctrl = _controllability_of(vehicle, inputs, dec)
     goal_values = (list(np.asarray(goal, dtype=float)) if goal is not None and not
                    isinstance(goal, tuple) else pose_to_values(goal_pose))
     feasible = err < 1e-6 or goal is None

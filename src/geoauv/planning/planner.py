@@ -80,7 +80,7 @@ class PlanOptions:
     max_angular_speed: float = 0.2
     max_segments: int = 8
     n_seeds: int = 6
-    n_solutions: int = 4
+    n_solutions: int = 3
     time_budget: float = 5.0
     tol: float = 1e-9
     rank_by: str = "time"
@@ -413,7 +413,7 @@ def search_chains(
     best_err = float("inf")
     found_at: int | None = None
     for length in range(1, options.max_segments + 1):
-        if found_at is not None and length > found_at + 1:
+        if found_at is not None and (length > found_at + 1 or len(solutions) >= 2):
             break
         for seq in itertools.product(range(len(families)), repeat=length):
             if time.perf_counter() - t_start > options.time_budget:
