@@ -83,7 +83,9 @@ def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
     w = np.asarray(params.weight)[..., None]
     b = np.asarray(params.buoyancy)[..., None]
     force = (w - b) * down
-    moment = cross3(params.cg, w * down) - cross3(params.cb, b * down)
+    moment = -cross3(params.cb, b * down)
+    if params.has_cg_offset:
+        moment = moment + cross3(params.cg, w * down)
     return np.concatenate([force, moment], axis=-1)
 
 
@@ -116,8 +118,12 @@ def _rhs_without_inertia(
 ) -> Array:
     """All body-frame terms except G ξ̇ and the control wrench, (…, 6)."""
     rel = fluid_twist(params, rotation, twist)
-    out = coadjoint(twist, _mv(params.rigid_metric, twist))
-    out = out + coadjoint(rel, _mv(params.added_mass, rel))
+    if params.has_current:
+        out = coadjoint(twist, _mv(params.rigid_metric, twist))
+        out = out + coadjoint(rel, _mv(params.added_mass, rel))
+    else:
+        # ξ_r = ξ: the two Kirchhoff terms combine into ad_ξᵀ G ξ
+        out = coadjoint(twist, _mv(params.metric, twist))
     if params.has_current:
         nu_c = twist[..., :3] - rel[..., :3]
         transport = np.concatenate(

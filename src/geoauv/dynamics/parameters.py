@@ -56,11 +56,13 @@ class ModelParameters:
     thruster_matrix: Array
     drag_tables: dict[int, tuple[Array, Array]] = field(default_factory=dict)
     _has_current: bool = field(init=False, repr=False, compare=False, default=False)
+    _has_cg: bool = field(init=False, repr=False, compare=False, default=False)
+    _metric: Any = field(init=False, repr=False, compare=False, default=None)
 
     @property
     def metric(self) -> Array:
         """G = M_RB + M_A."""
-        return self.rigid_metric + self.added_mass
+        return self._metric
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -70,8 +72,15 @@ class ModelParameters:
     def has_current(self) -> bool:
         return self._has_current
 
+    @property
+    def has_cg_offset(self) -> bool:
+        """Whether the CG is away from the body origin (for any batch member)."""
+        return self._has_cg
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "_has_current", bool(np.any(self.current != 0.0)))
+        object.__setattr__(self, "_has_cg", bool(np.any(self.cg != 0.0)))
+        object.__setattr__(self, "_metric", self.rigid_metric + self.added_mass)
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle, current: Sequence[float] | Array | None = None
