@@ -689,3 +689,18 @@ def test_modules_export_public_names() -> None:
     for mod in (so3, se3, rotations):
         for name in mod.__all__:
             assert getattr(G, name) is getattr(mod, name)
+
+
+def test_rotation_angle_is_the_log_norm_and_robust_at_pi():
+    from geoauv.geometry.so3 import exp_so3, rotation_angle
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        w = rng.normal(size=3)
+        w *= rng.uniform(0, np.pi) / np.linalg.norm(w)
+        r0 = exp_so3(rng.normal(size=3))
+        assert rotation_angle(r0, r0 @ exp_so3(w)) == pytest.approx(np.linalg.norm(w), abs=1e-9)
+    flip = exp_so3(np.array([0.0, np.pi, 0.0]))
+    assert rotation_angle(np.eye(3), flip) == pytest.approx(np.pi, abs=1e-12)
+    batch = rotation_angle(np.eye(3), np.stack([np.eye(3), flip]))
+    np.testing.assert_allclose(batch, [0.0, np.pi], atol=1e-12)

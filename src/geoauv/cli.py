@@ -102,10 +102,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 # simulate
 # ---------------------------------------------------------------------------
 def _pose_from_text(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
-    from .geometry.rotations import rotation_from_euler
+    from .planning.api import pose_from_values
 
-    x = _floats(text, 6, field)
-    return rotation_from_euler(*np.radians(x[3:])), np.array(x[:3])
+    return pose_from_values(_floats(text, 6, field), field)
 
 
 def _read_schedule_csv(path: str, width: int) -> tuple[np.ndarray, np.ndarray]:

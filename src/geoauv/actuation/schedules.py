@@ -25,7 +25,6 @@ from numpy.typing import NDArray
 
 from .._validate import as_array, as_float, fail
 from ..errors import ScheduleError
-from ..geometry.rotations import quaternion_from_rotation
 from ..vehicle.model import Vehicle
 
 __all__ = [
@@ -180,9 +179,10 @@ class DiscretisationError:
 
 
 def _angle_deg(ra: Array, rb: Array) -> float:
-    """Rotation angle (deg) of raᵀ rb, from its unit quaternion (robust near 0 and 180°)."""
-    q = quaternion_from_rotation(ra.T @ rb)
-    return float(np.degrees(2.0 * np.arctan2(np.linalg.norm(q[1:]), abs(q[0]))))
+    """Rotation angle (deg) of raᵀ rb."""
+    from ..geometry.so3 import rotation_angle
+
+    return float(np.degrees(rotation_angle(ra, rb)))
 
 
 def _goal(goal: Any) -> tuple[Array, Array] | None:

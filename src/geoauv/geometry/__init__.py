@@ -46,6 +46,7 @@ from .so3 import (
     project_to_so3,
     right_jacobian_inv_so3,
     right_jacobian_so3,
+    rotation_angle,
     vee3,
 )
 
@@ -61,6 +62,7 @@ __all__ = [
     "right_jacobian_so3",
     "right_jacobian_inv_so3",
     "project_to_so3",
+    "rotation_angle",
     # se3
     "hat",
     "vee",

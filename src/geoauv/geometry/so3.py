@@ -34,6 +34,7 @@ from .._validate import fail
 
 __all__ = [
     "cross3",
+    "rotation_angle",
     "hat3",
     "vee3",
     "exp_so3",
@@ -465,6 +466,17 @@ def right_jacobian_inv_so3(w: ArrayLike) -> NDArray[np.float64]:
     w = _vec(w, 3, "w")
     theta = _norm(w)
     return _jacobian(w, np.full_like(theta, 0.5), coeff_g(theta))
+
+
+def rotation_angle(Ra: ArrayLike, Rb: ArrayLike) -> NDArray[np.float64]:
+    """Angle (rad, in [0, π]) of the rotation Raᵀ Rb taking Ra to Rb, vectorised.
+
+    The attitude error used by every report: ‖log(Raᵀ Rb)‖, robust near 0 and π.
+    """
+    Ra = np.asarray(Ra, dtype=float)
+    Rb = np.asarray(Rb, dtype=float)
+    rel = np.einsum("...ji,...jk->...ik", Ra, Rb)
+    return np.sqrt(np.sum(log_so3(rel) ** 2, axis=-1))
 
 
 def project_to_so3(R: ArrayLike) -> NDArray[np.float64]:

@@ -86,8 +86,9 @@ def _finite(x: Any) -> Any:
 
 def _angle_deg(r_a: Array, r_b: Array) -> float:
     """Rotation angle (degrees) of r_aᵀ r_b."""
-    c = (float(np.trace(r_a.T @ r_b)) - 1.0) / 2.0
-    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+    from ..geometry.so3 import rotation_angle
+
+    return float(np.degrees(rotation_angle(r_a, r_b)))
 
 
 def _pose6(positions: Array, rotations: Array) -> Array:

@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from .._optional import require
 from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
+from ..geometry.so3 import rotation_angle
 from .feedback import DEFAULT_BANDWIDTH, Reference, hold_index
 from .perturbations import Draws, Perturbation, apply, draw, perturbations_from
 
@@ -174,10 +175,9 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
     r_end, b_end, _ = ref.at(job.duration)
     np.maximum(dev, np.linalg.norm(pos - b_end, axis=-1), out=dev)
     goal_r, goal_b = job.goal
-    c = (np.einsum("ij,nij->n", goal_r, rot) - 1.0) / 2.0
     return {
         "position_error": np.linalg.norm(pos - goal_b, axis=-1),
-        "attitude_error": np.degrees(np.arccos(np.clip(c, -1.0, 1.0))),
+        "attitude_error": np.degrees(rotation_angle(goal_r, rot)),
         "max_tracking_deviation": dev,
         "saturated": sat.copy(),
         "status": np.asarray(res.status).astype(str),
