@@ -277,3 +277,16 @@ def test_few_switch_mission_reports_schedules_against_time_optimal(tmp_path, cap
     bad.write_text(f.read_text().replace('scaling = "few-switch"\n', ""))
     assert main(["plan", str(bad)]) == 2
     assert "switches" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("failed", [(1, 2), (5, 6)])
+def test_bluerov2_double_failure_with_drag_outside_the_inputs(failed):
+    """Drag acts outside the inputs: every segment must still be a trajectory of the
+    under-actuated vehicle — its controls (no potential forces) stay in the input span."""
+    rov = load_vehicle("bluerov2-heavy")
+    p = plan(rov, [0] * 6, [1, 0.5, 0.3, 0, 0, 20], failed=list(failed),
+             options=PlanOptions(time_budget=10))
+    assert p.feasible, p.reason
+    assert p.final_pose_error < 1e-9
+    c = p.controls(sample_dt=0.05, potential="off")
+    assert c.max_unattainable < 1e-6 * max(1.0, float(np.abs(c.wrench).max()))

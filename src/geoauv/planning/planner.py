@@ -113,6 +113,9 @@ class Parametrised:
 
     ``dim`` free parameters; ``xi(p)`` (6,) displacement twist; ``jac(p)`` (6, dim);
     ``lower`` bound on the parameters (0 for one-sided rays, −inf otherwise).
+    ``constraint(p)`` optional residuals that must vanish (the decoupling condition of a
+    free field of the input distribution); ``repeatable`` families may follow
+    themselves in a chain (their members differ from segment to segment).
     """
 
     name: str
@@ -121,6 +124,8 @@ class Parametrised:
     jac: Callable[[Array], Array]
     span: Array
     lower: float = -np.inf
+    constraint: Callable[[Array], Array] | None = None
+    repeatable: bool = False
 
 
 def _linear(name: str, basis: Array) -> Parametrised:
@@ -159,6 +164,41 @@ def _quadric(name: str, to_twist: Array, form: Array) -> Parametrised:
 
     span = orthonormal_span(to_twist.T)
     return Parametrised(name, lam.size, xi, jac, span)
+
+
+def free_field_family(result: DecouplingResult) -> Parametrised | None:
+    """Any field V of the input distribution, with the decoupling condition itself as
+    constraint residuals: N^T(G∇_V V + D∘V∘|V|) = 0 (and D_L V ∈ W built into the basis).
+
+    Used when drag acts outside the inputs: the decoupling set is then a union of many
+    one-sided pieces, and solving with the condition directly lets each segment find its
+    own orthant.
+    """
+    from ..geometry.se3 import coadjoint
+
+    g = result.metric
+    n = result.inputs.annihilator
+    if n.shape[1] == 0:
+        return None
+    y = np.linalg.solve(g, result.inputs.basis)
+    c = n.T @ result.linear_damping @ y
+    if np.abs(c).max() > 1e-12:
+        _, sv, vt = np.linalg.svd(c)
+        rank = int(np.sum(sv > 1e-9 * max(1.0, sv[0])))
+        y = y @ vt[rank:].T
+    if y.shape[1] == 0:
+        return None
+    y = y / np.linalg.norm(y, axis=0)
+    drag = result.drag
+    scale = float(np.abs(g).max())
+
+    def constraint(p: Array) -> Array:
+        v = y @ p
+        return (n.T @ (-coadjoint(v, g @ v) + drag * v * np.abs(v))) / scale
+
+    return Parametrised("decoupling field (free, drag-aware)", y.shape[1], lambda p: y @ p,
+                        lambda p: y, orthonormal_span(y.T), constraint=constraint,
+                        repeatable=True)
 
 
 def component_parametrisations(result: DecouplingResult, rng: np.random.Generator
@@ -214,7 +254,23 @@ def _residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
     for i, (f, a, b) in enumerate(zip(families, splits[:-1], splits[1:], strict=True)):
         s_inv = inverse(*suffix[i])
         cols.append(Ad(*s_inv) @ right_jacobian_se3(xis[i]) @ f.jac(p[a:b]))
-    return r, jr_inv @ np.hstack(cols)
+    jac = jr_inv @ np.hstack(cols)
+    extra_r, extra_j = [], []
+    for f, a, b in zip(families, splits[:-1], splits[1:], strict=True):
+        if f.constraint is None:
+            continue
+        c0 = f.constraint(p[a:b])
+        rows = np.zeros((c0.size, p.size))
+        h = 1e-7 * max(1.0, float(np.linalg.norm(p[a:b])))
+        for j in range(a, b):
+            e = np.zeros(b - a)
+            e[j - a] = h
+            rows[:, j] = (f.constraint(p[a:b] + e) - f.constraint(p[a:b] - e)) / (2 * h)
+        extra_r.append(c0)
+        extra_j.append(rows)
+    if extra_r:
+        return np.concatenate([r, *extra_r]), np.vstack([jac, *extra_j])
+    return r, jac
 
 
 def solve_chain(
@@ -371,14 +427,19 @@ def search_chains(
     t_start = time.perf_counter()
     rng = np.random.default_rng(options.seed)
     families = component_parametrisations(decoupling, rng)
+    free = free_field_family(decoupling) if decoupling.drag_relevant else None
     if len(families) > options.max_families:
         # many one-sided pieces (drag outside the inputs): search the richest ones —
         # most free coefficients first, two-sided before one-sided
         families = sorted(families, key=lambda f: (-f.dim, f.lower != -np.inf))[
             : options.max_families]
+    if free is not None:
+        families = [free, *families[: max(0, options.max_families - 1)]]
     delta = log_error(start[0], start[1], goal[0], goal[1])  # log(g0⁻¹ g_f)
     scale = max(1.0, float(np.linalg.norm(delta)))
-    all_spans = [f.span for f in families]
+    # reachability from the decoupling components themselves (the free family spans the
+    # whole input distribution, a superset of the decoupling fields)
+    all_spans = [c.span for c in decoupling.components]
     closure = lie_closure(np.hstack(all_spans)) if all_spans else np.zeros((6, 0))
     missing = complement_text(closure, AXIS_NAMES)
     if float(np.linalg.norm(delta)) < options.tol:
@@ -418,7 +479,8 @@ def search_chains(
         for seq in itertools.product(range(len(families)), repeat=length):
             if time.perf_counter() - t_start > options.time_budget:
                 break
-            if any(a == b for a, b in zip(seq[:-1], seq[1:], strict=False)):
+            if any(a == b and not families[a].repeatable
+                   for a, b in zip(seq[:-1], seq[1:], strict=False)):
                 continue
             if not _in_closure(subset_closure(frozenset(seq)), delta):
                 continue
