@@ -250,6 +250,9 @@ def test_cli_json_on_stdout_progress_on_stderr(tmp_path, capsys):
     assert (out / TABLE_FILE).is_file()
     saved = json.loads((out / STATS_FILE).read_text())
     assert saved["position_error"] == doc["position_error"]
+    page = (out / "report.html").read_text()
+    assert "Monte-Carlo study" in page and "data:image/png;base64," in page
+    assert "Spearman" in page and "https://" not in page
     code = cmd_montecarlo(_ns(tolerance=1e-6, feedback=True))
     doc = json.loads(capsys.readouterr().out)
     assert code == 1 and not doc["ok"] and doc["judged"] == "feedback"

@@ -215,3 +215,41 @@ def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None
     ax.legend(fontsize=8, loc="upper left")
     ax.set_title(title or "Path (NED); body axes x red, y green, z blue", fontsize=10)
     return _png(fig)
+
+
+def montecarlo_figure(table: Any, statistics: dict[str, Any], *,
+                      feedback: bool = False) -> bytes:
+    """Histograms of the final position and attitude errors (open loop, and feed-forward +
+    feedback when present) and a scatter of the position error against the parameter
+    that drives it most (Spearman rank correlation).  Returns PNG bytes."""
+    fig = _figure(11.0, 3.6)
+    axes = fig.subplots(1, 3)
+    for ax, key, unit in ((axes[0], "position_error", "m"), (axes[1], "attitude_error", "deg")):
+        x = np.asarray(table[key], dtype=float)
+        x = x[np.isfinite(x)]
+        bins = np.histogram_bin_edges(x, bins=30) if x.size else 10
+        ax.hist(x, bins=bins, color="tab:orange", alpha=0.7, label="open loop")
+        fb = f"feedback_{key}"
+        if feedback and fb in table:
+            y = np.asarray(table[fb], dtype=float)
+            ax.hist(y[np.isfinite(y)], bins=bins, color="tab:blue", alpha=0.6,
+                    label="feed-forward + feedback")
+        p95 = statistics.get(key, {}).get("p95")
+        if p95 is not None:
+            ax.axvline(p95, color="tab:red", linestyle=":", label=f"p95 {p95:.3g} {unit}")
+        ax.set_xlabel(f"final {key.replace('_', ' ')} ({unit})")
+        ax.set_ylabel("samples")
+        ax.legend(fontsize=7)
+    top = statistics.get("sensitivity", {}).get("most_influential")
+    ax = axes[2]
+    if top is not None and top in table:
+        rho = statistics["sensitivity"]["rho"][top]
+        ax.scatter(np.asarray(table[top], float), np.asarray(table["position_error"], float),
+                   s=6, alpha=0.5, color="tab:orange")
+        ax.set_xlabel(f"{top} (drawn perturbation)")
+        ax.set_ylabel("final position error (m)")
+        ax.set_title(f"most influential: {top} (Spearman ρ = {rho:+.2f})", fontsize=9)
+    else:
+        ax.text(0.5, 0.5, "no perturbation drawn", ha="center", va="center")
+        ax.set_axis_off()
+    return _png(fig)

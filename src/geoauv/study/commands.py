@@ -140,6 +140,50 @@ def _text(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
+REPORT_FILE = "report.html"
+
+
+def _write_report(path: Path, result: Any, doc: dict[str, Any]) -> None:
+    """A self-contained page: the statistics, the histograms and the sensitivity scatter."""
+    from ..report.figures import montecarlo_figure
+    from ..report.html import Image, KeyValue, Section, Table, render_report, write_html
+
+    def row(label: str, stats: dict[str, Any], key: str, unit: str) -> list[str]:
+        s = stats[key]
+        return [label, key.replace("_", " ")] + [
+            "—" if s.get(q) is None else f"{s[q]:.4g} {unit}"
+            for q in ("mean", "p50", "p95", "p99", "max")]
+
+    rows = [row("open loop", doc, "position_error", "m"),
+            row("open loop", doc, "attitude_error", "deg")]
+    if doc.get("feedback") and doc.get("closed_loop"):
+        rows += [row("feedback", doc["closed_loop"], "position_error", "m"),
+                 row("feedback", doc["closed_loop"], "attitude_error", "deg")]
+    sens = doc.get("sensitivity", {})
+    png = montecarlo_figure(result.table, doc, feedback=bool(doc.get("feedback")))
+    sections = [
+        Section("Study", [KeyValue([
+            ("mission", doc["mission"]), ("vehicle", doc["vehicle"]),
+            ("samples", str(doc["samples"])), ("seed", str(doc["seed"])),
+            ("integrator", f"{doc['integrator']}, dt {doc['dt']} s"),
+            ("executed", str(doc["executed"])),
+            ("verdict", "ok" if doc.get("ok") else "; ".join(doc.get("problems", []))),
+            ("probability of saturation", f"{doc['probability_of_saturation']:.3g}"),
+        ]), KeyValue([(k, str(v)) for k, v in doc.get("perturbations", {}).items()],
+                     caption="perturbations")]),
+        Section("Final errors", [Table(["run", "error", "mean", "p50", "p95", "p99", "max"],
+                                       rows),
+                                 Image(png, "histograms and sensitivity scatter",
+                                       caption="final errors over the samples; scatter "
+                                               "against the most influential parameter")]),
+        Section("Sensitivity", [Table(["parameter", "Spearman ρ with the position error"],
+                                      [[k, "—" if v is None else f"{v:+.3f}"]
+                                       for k, v in sens.get("rho", {}).items()])]),
+    ]
+    write_html(path, render_report(sections, None,
+                                   title=f"Monte-Carlo study: {doc['mission']}"))
+
+
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     """``geoauv montecarlo MISSION …``; returns the exit code (0 or 1)."""
     from ..errors import InputError
@@ -180,10 +224,11 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
             with open(tmp / STATS_FILE, "w", encoding="utf-8") as fh:
                 json.dump(_finite(doc), fh, indent=1, allow_nan=False)
                 fh.write("\n")
+            _write_report(tmp / REPORT_FILE, result, doc)
 
         build_then_replace(out, build)
         doc["out_dir"] = str(out)
-        doc["files"] = [TABLE_FILE, STATS_FILE]
+        doc["files"] = [TABLE_FILE, STATS_FILE, REPORT_FILE]
         if not quiet:
             sys.stderr.write(f"geoauv: wrote {Path(out) / TABLE_FILE} and "
                              f"{Path(out) / STATS_FILE}\n")
