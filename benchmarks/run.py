@@ -21,6 +21,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 DOC = HERE.parent / "docs" / "benchmarks.md"
+RESULTS = HERE / "results.json"
 
 #: name → (module file, kwargs for a full run, kwargs for --quick)
 BENCHMARKS = {
@@ -98,7 +99,12 @@ def main(argv: list[str]) -> int:
     if "--json" in argv:
         print(json.dumps({"meta": meta, "results": results}, indent=2))
     if "--no-write" not in argv and not quick:
-        _write_doc(meta, results)
+        # a partial run (--only) updates its benchmarks and keeps the others' last figures
+        previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+        merged = {**previous.get("results", {}), **results}
+        RESULTS.write_text(json.dumps({"meta": meta, "results": merged}, indent=1,
+                                      default=float))
+        _write_doc(meta, {k: merged[k] for k in BENCHMARKS if k in merged})
     return 0
 
 
