@@ -41,3 +41,10 @@ def test_tutorial_command(command, tmp_path, capsys):
     out = capsys.readouterr().out
     assert code == 0, (command, out[-2000:])
     assert out.strip()
+
+
+def test_readme_library_example_runs():
+    """The README's Python snippet runs as printed."""
+    text = (ROOT / "README.md").read_text()
+    code = re.search(r"## Library\n\n```python\n(.*?)```", text, re.S).group(1)
+    exec(compile(code, "README.md", "exec"), {})
