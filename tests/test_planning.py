@@ -290,3 +290,18 @@ def test_bluerov2_double_failure_with_drag_outside_the_inputs(failed):
     assert p.final_pose_error < 1e-9
     c = p.controls(sample_dt=0.05, potential="off")
     assert c.max_unattainable < 1e-6 * max(1.0, float(np.abs(c.wrench).max()))
+
+
+def test_json_controls_are_sampled_every_sample_dt(capsys):
+    import json
+
+    from geoauv.cli import main
+
+    assert main(["plan", "--vehicle", "odin", "--axes", "3,4,5", "--goal", "0,0,2.5,0,0,0",
+                 "--sample-dt", "0.25", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    t = np.array(d["controls"]["t"])
+    np.testing.assert_allclose(np.diff(t[:-1]), 0.25, atol=1e-12)
+    assert t[0] == 0 and t[-1] == pytest.approx(d["total_time"])
+    assert len(d["controls"]["wrench"]) == t.size and len(d["controls"]["wrench"][0]) == 6
+    assert d["goal"] == [0, 0, 2.5, 0, 0, 0]

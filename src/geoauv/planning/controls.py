@@ -90,12 +90,14 @@ class Controls:
 
 
 def control_grid(trajectory: Trajectory, dt: float) -> Array:
-    """Sample times every ``dt`` with every segment boundary included."""
+    """Sample times 0, dt, 2 dt, … and the end time (s)."""
     if not dt > 0:
         raise InputError(f"sample_dt: expected a positive number, found {dt}")
     total = trajectory.duration
-    n = max(1, int(np.ceil(total / dt - 1e-9)))
-    grid = np.unique(np.concatenate([np.linspace(0.0, total, n + 1), trajectory.boundaries]))
+    n = int(np.floor(total / dt + 1e-9))
+    grid = dt * np.arange(n + 1)
+    if total - grid[-1] > 1e-9 * max(1.0, total):
+        grid = np.append(grid, total)
     return grid
 
 
