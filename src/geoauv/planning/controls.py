@@ -95,7 +95,7 @@ def control_grid(trajectory: Trajectory, dt: float) -> Array:
         raise InputError(f"sample_dt: expected a positive number, found {dt}")
     total = trajectory.duration
     n = int(np.floor(total / dt + 1e-9))
-    grid = dt * np.arange(n + 1)
+    grid = np.asarray(dt * np.arange(n + 1), dtype=np.float64)
     if total - grid[-1] > 1e-9 * max(1.0, total):
         grid = np.append(grid, total)
     return grid
