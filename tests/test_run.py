@@ -287,3 +287,21 @@ def test_auto_step_and_energy_in_wh(tmp_path):
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["schedule"]["mode"] == "mean" and s["schedule"]["step"] > 0.05
     assert s["energy"]["energy_wh"] > 0
+
+
+def test_few_switch_mission_is_flown_as_its_thrust_schedule(tmp_path):
+    """scaling = "few-switch": the run simulates the piecewise-constant thrust schedule
+    (at most k switchings per motion) and ends at the goal."""
+    import json
+
+    from geoauv.report.run import run_mission
+
+    m = tmp_path / "fs.toml"
+    m.write_text('[mission]\nname = "fs"\nvehicle = "odin"\n[inputs]\naxes = [3, 4, 5]\n'
+                 '[goal]\nposition = [0.0, 0.0, 2.0]\n[planner]\nscaling = "few-switch"\n'
+                 'switches = 1\n[simulation]\ndt = 0.02\n')
+    run_mission(m, tmp_path / "out")
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["schedule"]["mode"] == "few-switch (k = 1)" and s["schedule"]["step"] is None
+    assert s["schedule"]["steps"] <= 3  # 2 arcs + the rest row
+    assert s["final_position_error"] < 1e-3 and s["ok"]

@@ -14,6 +14,7 @@ any speed (the static compensation alone exceeds the limits) is reported.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -144,7 +145,7 @@ def time_optimal_trajectory(vehicle: Vehicle, trajectory: Trajectory, inputs: In
 
 
 def few_switch_schedules(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, k: int,
-                         *, potential: str = "in-span") -> list[dict[str, object]]:
+                         *, potential: str = "in-span") -> list[dict[str, Any]]:
     """Per segment, a piecewise-constant thrust schedule with at most k switchings and
     its duration against the time-optimal one (in the spirit of Chyba et al. 2008).
 
@@ -158,7 +159,7 @@ def few_switch_schedules(vehicle: Vehicle, trajectory: Trajectory, inputs: Input
     working = inputs.working_thrusters(vehicle.thruster_matrix)
     zon = Zonotope.from_vehicle(vehicle, failed=[j for j in range(vehicle.n_thrusters)
                                                  if j not in working])
-    out: list[dict[str, object]] = []
+    out: list[dict[str, Any]] = []
     r, b = trajectory.start_rotation, trajectory.start_position
     for seg in trajectory.segments:
         path = KinematicPath(vehicle, seg.field, seg.displacement, start_rotation=r,

@@ -49,6 +49,8 @@ Progress = Callable[[str], None] | None
 
 #: m: a simulated final position farther than this from the goal fails the run (exit 1).
 POSITION_TOLERANCE = 0.1
+#: share of a thrust limit by which a time-optimal profile may graze it (grid effect)
+SATURATION_TOLERANCE = 0.02
 
 #: The files a feasible run writes (an infeasible one without a trajectory writes the
 #: first two only).
@@ -304,15 +306,24 @@ def _compute(mission: Any, plan: Any, progress: Progress, feedback: bool = False
         problems.append(f"infeasible: {plan.reason}")
     if sim.status != "success":
         problems.append(f"simulation {sim.status}: {sim.message}")
-    if alloc.saturations:
-        problems.append(f"{len(alloc.saturations)} thruster saturation interval(s)")
-    if alloc.status == "unattainable":
+    # A time-optimal profile rides the thrust limits and, between its grid nodes, grazes
+    # them by a fraction of a newton; a few-switch run executes its own schedule (within
+    # the limits by construction).  Saturations count when they exceed this share of the
+    # limit, or always for polynomial plans.
+    few = getattr(mission, "switches", None) is not None
+    timed = any(seg.scaling.kind == "time-optimal" for seg in plan.segments)
+    share = 1.0 if few else (SATURATION_TOLERANCE if timed else 0.0)
+    serious = [x for x in alloc.saturations if x.excess > share * max(1e-12, abs(x.limit))]
+    summary["saturation_tolerance"] = share
+    if serious:
+        problems.append(f"{len(serious)} thruster saturation interval(s)")
+    if alloc.status == "unattainable" and serious:
         problems.append(f"allocation cannot produce the requested wrench (max residual "
                         f"{alloc.max_residual:.3g})")
     if not pos_err <= POSITION_TOLERANCE:
         problems.append(f"final position {pos_err:.3g} m from the goal "
                         f"(tolerance {POSITION_TOLERANCE:g} m)")
-    summary["ok"] = bool(plan.feasible and sim.status == "success" and not alloc.saturations
+    summary["ok"] = bool(plan.feasible and sim.status == "success" and not serious
                          and pos_err <= POSITION_TOLERANCE)
     if feedback:
         summary["feedback"] = _feedback_run(mission, plan, sched, progress, pos_err, att_err,
@@ -342,7 +353,7 @@ class MissionSchedule:
     controls: Any
     allocation: Any = None
     rest: Array | None = None
-    step: float = 0.0
+    step: float | None = None
     mode: str = "hold"
 
 
@@ -402,8 +413,32 @@ def mission_schedule(mission: Any, plan: Any, *, progress: Progress = None) -> M
         step = choice.step if choice.step is not None else float(ct["sample_dt"])
         _say(progress, f"schedule step chosen: {step:g} s")
     tg, fg = discretise(controls.t, alloc.forces, float(step), mode)
-    step_used, mode_used = float(step), str(mode)
-    total = float(plan.total_time)
+    step_used: float | None = float(step)
+    mode_used = str(mode)
+    switches = getattr(mission, "switches", None)
+    if switches is not None:
+        # few-switch: every motion flown as its piecewise-constant thrust schedule with at
+        # most `switches` switchings (durations near the time-optimal ones)
+        from ..planning.limits import few_switch_schedules
+
+        _say(progress, f"few-switch schedules (at most {switches} switchings per motion)")
+        arcs_t: list[float] = []
+        arcs_f: list[Array] = []
+        t0 = 0.0
+        for seg in few_switch_schedules(v, plan.trajectory, mission.inputs, int(switches),
+                                        potential=ct["potential"]):
+            starts = [0.0, *[float(x) for x in seg["switch_times"]]]
+            arcs_t += [t0 + x for x in starts]
+            arcs_f += [np.asarray(row, dtype=float) for row in seg["forces"]]
+            t0 += float(seg["duration"])
+        tg, fg = np.asarray(arcs_t), np.vstack(arcs_f)
+        if t0 > tg[-1]:
+            tg, fg = np.append(tg, t0), np.vstack([fg, rest])
+        step_used, mode_used = None, f"few-switch (k = {switches})"
+        total_fs = t0
+    else:
+        total_fs = None
+    total = float(plan.total_time) if total_fs is None else float(total_fs)
     if tg[-1] < total:
         tg = np.append(tg, total)
         fg = np.vstack([fg, rest])
@@ -611,8 +646,9 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
             ("unattainable / dropped part, peak norm", un.get("max_norm")),
             ("… peak per axis", ", ".join(f"{k} {val:.3g}" for k, val in
                                           (un.get("peak_per_axis") or {}).items())),
-            ("schedule", f"{s['schedule']['steps']} sample-and-hold steps of "
-                         f"{s['schedule']['step']:g} s"),
+            ("schedule", f"{s['schedule']['steps']} steps, {s['schedule']['mode']}"
+                         + ("" if s["schedule"]["step"] is None else
+                            f", {s['schedule']['step']:g} s each")),
         ])]
         if s["saturations"]:
             act.append(Table(["thruster", "side", "start (s)", "end (s)", "requested (N)",
