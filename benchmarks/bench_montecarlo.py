@@ -26,8 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from geoauv.dynamics import ModelParameters
-from geoauv.planning import load_mission, plan_mission
-from geoauv.report.run import mission_schedule
+from geoauv.mission import load_mission, mission_schedule, plan_mission
 from geoauv.simulation import simulate
 from geoauv.simulation.inputs import ControlInput
 from geoauv.study.montecarlo import run_montecarlo

@@ -44,7 +44,7 @@ def run(n_goals: int = 100) -> dict:
     rng = np.random.default_rng(0)
     odin = load_vehicle("odin")
     rov = load_vehicle("bluerov2-heavy")
-    options = PlanOptions(time_budget=5.0)
+    options = PlanOptions()
     out: dict[str, float] = {}
     t0 = time.perf_counter()
     plan(odin, [0, 0, 1.5, 0, 0, 0], [1.25, 0, 3.665, 0, 0, 0], axes=[3, 4, 5], options=options)

@@ -59,7 +59,7 @@ def test_rejects_bad_duration():
 
 
 def test_mission_segment_can_ask_for_min_effort(tmp_path):
-    from geoauv.planning import load_mission, plan_mission
+    from geoauv.mission import load_mission, plan_mission
 
     m = tmp_path / "m.toml"
     m.write_text('[mission]\nname = "m"\nvehicle = "odin"\n[inputs]\naxes = [3, 4, 5]\n'

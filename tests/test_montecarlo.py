@@ -11,8 +11,7 @@ import pytest
 
 from geoauv.dynamics.parameters import ModelParameters
 from geoauv.errors import InputError, MissingDependencyError
-from geoauv.planning import load_mission, plan_mission
-from geoauv.report.run import mission_schedule
+from geoauv.mission import load_mission, mission_schedule, plan_mission
 from geoauv.simulation import simulate, simulate_batch, thruster_input
 from geoauv.simulation.inputs import ControlInput
 from geoauv.study.montecarlo import montecarlo_options, run_montecarlo
@@ -305,12 +304,13 @@ def test_dask_cluster_gives_identical_results():
 
 
 def test_run_with_feedback_reports_both(heave):
-    from geoauv.report.run import _compute
+    from geoauv.mission import execute
+    from geoauv.report.run import summarise
 
     m, plan, _ = heave
-    out = _compute(m, plan, None, feedback=True)
-    fb = out["summary"]["feedback"]
-    assert fb["open_loop"]["final_position_error"] == out["summary"]["final_position_error"]
+    out = summarise(execute(m, feedback=True))
+    fb = out["feedback"]
+    assert fb["open_loop"]["final_position_error"] == out["final_position_error"]
     assert fb["closed_loop"]["status"] == "success"
     assert fb["final_position_error"] < fb["open_loop"]["final_position_error"]
-    assert "feedback" not in _compute(m, plan, None)["summary"]
+    assert "feedback" not in summarise(execute(m))

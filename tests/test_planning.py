@@ -12,14 +12,13 @@ from geoauv.analysis import input_set
 from geoauv.dynamics import ModelParameters, restoring_wrench
 from geoauv.geometry.rotations import rotation_from_euler
 from geoauv.geometry.se3 import log_error
+from geoauv.mission import load_mission, plan_mission
 from geoauv.planning import (
     PlanOptions,
     cubic,
     custom,
     duration_for_limits,
-    load_mission,
     plan,
-    plan_mission,
     quintic,
 )
 from geoauv.simulation import simulate, wrench_function
@@ -128,7 +127,7 @@ def test_simulated_pitch_heave_ends_near_the_goal(potential, bound):
 def test_planner_reaches_goals_with_vertical_thrusters_only(goal):
     odin = load_vehicle("odin")
     p = plan(odin, [0, 0, 0, 0, 0, 0], goal, axes=[3, 4, 5],
-             options=PlanOptions(time_budget=10.0))
+             options=PlanOptions())
     assert p.feasible, p.reason
     assert p.final_pose_error < 1e-9
     end = p.trajectory.end_pose()
@@ -221,7 +220,7 @@ def test_time_optimal_scaling_is_faster_and_within_limits():
     odin = load_vehicle("odin")
     goal = [0.8, 0, 1.5, 0, 0, 0]
     fitted = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
-                  options=PlanOptions(max_speed=5, max_angular_speed=5, time_budget=20))
+                  options=PlanOptions(max_speed=5, max_angular_speed=5))
     assert fitted.feasible
     # the same chain, re-timed: time-optimal is never slower than the fitted cubic
     fast, notes = time_optimal_trajectory(odin, fitted.trajectory, fitted.inputs)
@@ -237,7 +236,7 @@ def test_time_optimal_scaling_is_faster_and_within_limits():
     assert alloc.max_residual < 1.0
     # and plan() with scaling = "time-optimal" returns time-optimal segments
     p = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
-             options=PlanOptions(scaling="time-optimal", time_budget=20))
+             options=PlanOptions(scaling="time-optimal"))
     assert p.feasible and all(s.scaling.kind == "time-optimal" for s in p.segments)
 
 
@@ -284,8 +283,8 @@ def test_bluerov2_double_failure_with_drag_outside_the_inputs(failed):
     """Drag acts outside the inputs: every segment must still be a trajectory of the
     under-actuated vehicle — its controls (no potential forces) stay in the input span."""
     rov = load_vehicle("bluerov2-heavy")
-    p = plan(rov, [0] * 6, [1, 0.5, 0.3, 0, 0, 20], failed=list(failed),
-             options=PlanOptions(time_budget=10))
+    p = plan(rov, [0, 0, 2, 0, 0, 0], [1, 0.5, 2.3, 0, 0, 20], failed=list(failed),
+             options=PlanOptions())
     assert p.feasible, p.reason
     assert p.final_pose_error < 1e-9
     c = p.controls(sample_dt=0.05, potential="off")

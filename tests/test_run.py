@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from geoauv.errors import MissionError  # noqa: E402
-from geoauv.planning import load_mission  # noqa: E402
+from geoauv.mission import load_mission  # noqa: E402
 from geoauv.report import figures  # noqa: E402
 from geoauv.report.browser import browser_unavailable_reason, check_page_in_chromium  # noqa: E402
 from geoauv.report.commands import add_run_parsers, cmd_run  # noqa: E402
@@ -119,7 +119,7 @@ def test_final_error_matches_an_independent_simulation_of_the_export(runs):
         duration = summary["total_time"] + summary["extra_time"]
         run = simulate(v, duration, thruster_input(v.thruster_matrix, forces, t,
                                                    limits=v.thrust_limits),
-                       initial_pose=mission.start, dt=mission.simulation["dt"])
+                       initial_pose=mission.start, dt=mission.simulation.dt)
         goal_r, goal_b = load_mission(path).goal
         err = float(np.linalg.norm(run.positions[-1] - goal_b))
         assert abs(err - summary["final_position_error"]) < 1e-6, stem

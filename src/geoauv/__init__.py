@@ -1,6 +1,7 @@
 """geoauv — geometric control of underwater vehicles.
 
-Pipeline: vehicle → geometry → analysis → planning → actuation → simulation → report.
+Pipeline: vehicle → geometry → dynamics → analysis → planning → actuation → simulation →
+mission → study → report, with the CLI on top.
 The public entry points are re-exported here lazily (importing ``geoauv`` is cheap and
 never pulls in optional dependencies); see docs/ for the conventions.
 """
@@ -25,7 +26,9 @@ _EXPORTS = {
     "controllability": "geoauv.analysis",
     "plan": "geoauv.planning",
     "PlanOptions": "geoauv.planning",
-    "load_mission": "geoauv.planning",
+    "load_mission": "geoauv.mission",
+    "execute": "geoauv.mission",
+    "plan_mission": "geoauv.mission",
     "simulate_batch": "geoauv.simulation",
     "GeoauvError": "geoauv.errors",
     "InputError": "geoauv.errors",

@@ -321,15 +321,26 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 # plan
 # ---------------------------------------------------------------------------
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from .planning import PlanOptions, load_mission, plan, plan_mission
+    from .mission import kinematic_plan, load_mission, refine_plan
+    from .planning import PlanOptions, plan, pose_to_values
     from .vehicle import load_vehicle
 
+    flown = None
     if args.mission:
         if args.vehicle or args.goal:
             raise InputError("plan: give a MISSION file or --vehicle/--goal flags, not both")
         mission = load_mission(args.mission)
-        result = plan_mission(mission)
-        potential, drag = mission.controls["potential"], mission.controls["drag"]
+        result = kinematic_plan(mission)
+        if mission.refine.enabled and result.feasible and result.chain is not None:
+            # the plan a mission flies: refined against its simulated execution
+            result, flown, refinement = refine_plan(mission, result)
+        elif result.feasible and result.segments:
+            from .mission import fly
+
+            flown = fly(mission, result)
+        potential, drag = mission.controls.potential, mission.controls.drag
+        if args.sample_dt is None:
+            args.sample_dt = mission.controls.sample_dt
         if mission.switches is not None:
             args.scaling, args.switches = "few-switch", mission.switches
     else:
@@ -340,11 +351,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         start = _floats(args.start, 6, "--start")
         goal = _floats(args.goal, 6, "--goal")
         scaling = "time-optimal" if args.scaling == "few-switch" else args.scaling
-        options = PlanOptions(scaling=scaling, time_budget=args.time_budget,
+        options = PlanOptions(scaling=scaling, time_limit=args.time_limit,
                               max_segments=args.max_segments)
         result = plan(vehicle, start, goal, inputs, options=options)
         potential, drag = args.potential, "mean"
+    if args.sample_dt is None:
+        args.sample_dt = 0.1
     data = result.to_json(sample_dt=args.sample_dt, potential=potential, drag=drag)
+    if flown is not None:
+        data["flown"] = {"final_pose": flown.final_pose,
+                         "final_position_error": flown.final_position_error,
+                         "final_attitude_error_deg": flown.final_attitude_error_deg,
+                         "kinematic_end": pose_to_values(result.trajectory.end_pose())
+                         if result.trajectory is not None else None}
     if args.scaling == "few-switch" and result.trajectory is not None:
         from .planning.limits import few_switch_schedules
 
@@ -370,6 +389,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                   f"{result.final_pose_error:.3g}")
             for note in result.notes:
                 print(f"  note: {note}")
+            if flown is not None:
+                print(f"  flown (simulated, allocated, discretised): ends "
+                      f"{flown.final_position_error:.3g} m and "
+                      f"{flown.final_attitude_error_deg:.3g}° from the goal")
             for k, fs in enumerate(data.get("few_switch", [])):
                 print(f"  few-switch {k + 1}: {fs['switchings']} switchings, "
                       f"{fs['duration']:.3f} s vs time-optimal {fs['t_optimal']:.3f} s "
@@ -506,8 +529,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--switches", type=int, default=3, help="switchings for few-switch")
     p.add_argument("--potential", default="full", choices=["full", "in-span", "off"],
                    help="compensation of gravity and buoyancy in the controls")
-    p.add_argument("--sample-dt", type=float, default=0.1, help="control sampling step, s")
-    p.add_argument("--time-budget", type=float, default=5.0, help="search budget, s")
+    p.add_argument("--sample-dt", type=float, default=None,
+                   help="control sampling step, s (default: the mission's, else 0.1)")
+    p.add_argument("--time-limit", type=float, default=None,
+                   help="optional wall-clock cap of the search, s (default none: the "
+                        "search is bounded by work, so the same input gives the same plan)")
     p.add_argument("--max-segments", type=int, default=8, help="longest chain searched")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_plan)

@@ -2,15 +2,14 @@
 
 from .api import Plan, plan, plan_segments, pose_from_values, pose_to_values
 from .controls import Controls, dynamic_controls
-from .mission import Mission, load_mission, mission_from_dict, plan_mission
 from .motion import Segment, Trajectory, chain_pose, motion_pose
 from .planner import PlanOptions, PlanResult, search_chains
 from .scaling import TimeScaling, cubic, custom, duration_for_limits, quintic, scaling_for
 
 __all__ = [
-    "Controls", "Mission", "Plan", "PlanOptions", "PlanResult", "Segment", "TimeScaling",
+    "Controls", "Plan", "PlanOptions", "PlanResult", "Segment", "TimeScaling",
     "Trajectory", "chain_pose", "cubic", "custom", "duration_for_limits", "dynamic_controls",
-    "load_mission", "mission_from_dict", "motion_pose", "plan", "plan_mission",
+    "motion_pose", "plan",
     "plan_segments", "pose_from_values", "pose_to_values", "quintic", "scaling_for",
     "search_chains",
 ]

@@ -4,7 +4,7 @@ motions with its dynamic controls (seed §4.4, §5.5)."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -14,16 +14,28 @@ from .._validate import as_array
 from ..analysis.controllability import ControllabilityReport, controllability
 from ..analysis.decoupling import DecouplingResult, decoupling_fields
 from ..analysis.inputs import InputSet, input_set
+from ..dynamics.equations import parameters_of
 from ..errors import InputError
 from ..geometry.rotations import euler_from_rotation, rotation_from_euler, rotation_from_quaternion
 from ..geometry.se3 import log_error
 from ..vehicle.model import Vehicle
+from .assessment import PathAssessment, assess_path
 from .controls import Controls, dynamic_controls
 from .motion import Segment, Trajectory
-from .planner import PlanOptions, PlanResult, search_chains
+from .planner import (
+    Chain,
+    DriftModel,
+    Parametrised,
+    PathLimits,
+    PlanOptions,
+    PlanResult,
+    build_trajectory,
+    search_chains,
+)
 from .scaling import scaling_for
 
-__all__ = ["Plan", "plan", "pose_from_values", "pose_to_values", "plan_segments"]
+__all__ = ["Plan", "plan", "pose_from_values", "pose_to_values", "plan_segments", "time_chain",
+           "analysis_of", "segments_chain"]
 
 Array = NDArray[np.float64]
 
@@ -63,6 +75,11 @@ class Plan:
     final_pose_error : ‖log(goal⁻¹ · reached)‖ in the planner's model.
     decoupling : the decoupling analysis used; controllability : its verdicts.
     search : statistics of the search (PlanResult) or None for explicit segments.
+    chain : the best chain in parametrised form (re-solvable from a warm start; for
+        explicit segments, one ray per segment with its displacement as parameter).
+    assessment : what the chain leaves out of the dynamics (stability, the potential
+        wrench outside the inputs, depth), see :mod:`geoauv.planning.assessment`.
+    options : the planner options used (None for explicit segments).
     """
 
     feasible: bool
@@ -80,6 +97,9 @@ class Plan:
     controllability: ControllabilityReport
     search: PlanResult | None = None
     notes: tuple[str, ...] = ()
+    chain: Chain | None = None
+    assessment: PathAssessment | None = None
+    options: PlanOptions | None = None
 
     @property
     def segments(self) -> tuple[Segment, ...]:
@@ -116,8 +136,11 @@ class Plan:
         if self.notes:
             out["notes"] = list(self.notes)
         if self.search is not None:
+            # work done, not wall time: a plan's JSON is the same on any machine
             out["search"] = {"sequences_tried": self.search.sequences_tried,
-                             "search_time": self.search.search_time}
+                             "cut_by_time": self.search.cut_by_time}
+        if self.assessment is not None:
+            out["assessment"] = self.assessment.to_json()
         if self.feasible and self.trajectory is not None and self.trajectory.segments:
             c = self.controls(sample_dt=sample_dt, potential=potential, drag=drag)
             out["controls"] = c.to_json()
@@ -127,15 +150,35 @@ class Plan:
         return out
 
 
-def _controllability_of(vehicle: Vehicle, inputs: InputSet, dec: DecouplingResult
-                        ) -> ControllabilityReport:
-    """Controllability verdicts of an input set, computed once per decoupling analysis
-    (planning many goals with one analysis re-uses them)."""
-    cached = dec.__dict__.get("_controllability")
-    if cached is None:
-        cached = controllability(vehicle.metric, inputs, dec.spans())
-        dec.__dict__["_controllability"] = cached
-    return cached
+#: decoupling analyses and controllability verdicts by content of the model and inputs:
+#: missions on the same vehicle and input set share one analysis (the demo plans five)
+_ANALYSES: dict[bytes, tuple[DecouplingResult, ControllabilityReport]] = {}
+_MAX_ANALYSES = 32
+
+
+def _analysis_key(vehicle: Vehicle, inputs: InputSet) -> bytes:
+    parts = [np.asarray(vehicle.metric, dtype=float),
+             np.asarray(vehicle.quadratic_damping.at_zero_speed(), dtype=float),
+             np.asarray(vehicle.linear_damping, dtype=float),
+             np.asarray(inputs.basis, dtype=float)]
+    return b"|".join(np.ascontiguousarray(a).tobytes() for a in parts) + inputs.label.encode()
+
+
+def analysis_of(vehicle: Vehicle, inputs: InputSet,
+                decoupling: DecouplingResult | None = None
+                ) -> tuple[DecouplingResult, ControllabilityReport]:
+    """The decoupling analysis and controllability verdicts of an input set, computed
+    once per model and input set (keyed by their numbers, not by object identity)."""
+    key = _analysis_key(vehicle, inputs)
+    hit = _ANALYSES.get(key)
+    if hit is not None and (decoupling is None or hit[0] is decoupling):
+        return hit
+    dec = decoupling or decoupling_fields(vehicle, inputs)
+    ctrl = controllability(vehicle.metric, inputs, dec.spans())
+    if len(_ANALYSES) >= _MAX_ANALYSES:
+        _ANALYSES.pop(next(iter(_ANALYSES)))
+    _ANALYSES[key] = (dec, ctrl)
+    return dec, ctrl
 
 
 def _inputs(vehicle: Vehicle, inputs: Any, axes: Any, thrusters: Any, failed: Any) -> InputSet:
@@ -146,6 +189,42 @@ def _inputs(vehicle: Vehicle, inputs: Any, axes: Any, thrusters: Any, failed: An
     if axes is None and thrusters is None and failed is None:
         return input_set(vehicle, thrusters=list(range(1, vehicle.n_thrusters + 1)))
     return input_set(vehicle, axes=axes, thrusters=thrusters, failed=failed)
+
+
+def time_chain(vehicle: Vehicle, inputs: InputSet, start: tuple[Array, Array], chain: Chain,
+               options: PlanOptions) -> tuple[Trajectory, tuple[str, ...]]:
+    """Time a chain the way :func:`plan` does: polynomial durations from the speed
+    limits, lengthened until the working thrusters can give the wrench
+    (``fit_to_limits``), then re-timed time-optimally when asked.  Returns the
+    trajectory and notes on what the timing did."""
+    timeopt = options.scaling == "time-optimal"
+    base = replace(options, scaling="cubic") if timeopt else options
+    traj = build_trajectory(start, chain.steps(), base)
+    notes: list[str] = []
+    if options.fit_to_limits and vehicle.n_thrusters and traj.segments:
+        from .limits import fit_durations
+
+        fit = fit_durations(vehicle, traj, inputs, potential=options.potential_check)
+        traj = fit.trajectory
+        if fit.stretched:
+            notes.append("segment durations lengthened so that every thruster stays within "
+                         "its limits")
+        if fit.unattainable:
+            notes.append("segments " + ", ".join(str(k + 1) for k in fit.unattainable)
+                         + " ask for more than the thrusters can give at any speed")
+    if timeopt and vehicle.n_thrusters and traj.segments:
+        from .limits import time_optimal_trajectory
+
+        traj, extra = time_optimal_trajectory(vehicle, traj, inputs,
+                                              potential=options.potential_check)
+        notes += list(extra)
+        notes.append("segments re-timed with time-optimal scalings")
+    return traj, tuple(notes)
+
+
+#: ranking: a chain whose dropped potential wrench would push a free body 1 m counts
+#: as twice as long (the refinement must then absorb that drift)
+DRIFT_SCALE = 1.0
 
 
 def plan(
@@ -164,28 +243,33 @@ def plan(
 
     Parameters
     ----------
-    vehicle : the vehicle (its metric, drag and thrusters).
+    vehicle : the vehicle (its metric, drag, restoring forces and thrusters).
     start, goal : poses as (R (3, 3), b (3,)), as 6 values x, y, z, roll, pitch, yaw
         (m, degrees), or as 7 values x, y, z, qw, qx, qy, qz.
     inputs / axes / thrusters / failed : the available inputs (1-based axes or thruster
         numbers); default all thrusters.
-    options : :class:`PlanOptions` (scaling, limits, search budget).
+    options : :class:`PlanOptions` (scaling, limits, search bounds, path limits).
     decoupling : a precomputed decoupling analysis of these inputs (saves time).
+
+    Every accepted chain stays statically stable open loop and below the surface
+    (:class:`~geoauv.planning.planner.PathLimits`); the candidates are timed
+    (:func:`time_chain`) and ranked by duration (or effort) times
+    1 + predicted drift / :data:`DRIFT_SCALE` (:mod:`geoauv.planning.assessment`).
+    The plan is exact in the planner's model; :func:`geoauv.mission.fly_plan` says what
+    the vehicle does with it and :func:`geoauv.mission.refine_plan` makes it arrive.
     """
     options = options or PlanOptions()
     iset = _inputs(vehicle, inputs, axes, thrusters, failed)
-    timeopt = options.scaling == "time-optimal"
-    if timeopt:
-        from dataclasses import replace as _replace
-
-        # search and rank with cubic durations, then re-time the chains
-        options = _replace(options, scaling="cubic")
     start_pose = _as_pose(start, "start")
     goal_pose = _as_pose(goal, "goal")
     goal_values = (list(np.asarray(goal, dtype=float)) if not isinstance(goal, tuple)
                    else pose_to_values(goal_pose))
-    dec = decoupling or decoupling_fields(vehicle, iset)
-    ctrl = _controllability_of(vehicle, iset, dec)
+    dec, ctrl = analysis_of(vehicle, iset, decoupling)
+    params = parameters_of(vehicle)
+    notes: list[str] = []
+    if options.time_budget is not None:
+        notes.append("planner.time_budget is deprecated and ignored: the search is bounded "
+                     "by work (max_chains); time_limit sets an optional wall-clock cap")
     cost = None
     if options.rank_by == "effort":
         def cost(traj: Trajectory) -> float:
@@ -196,39 +280,58 @@ def plan(
             w = c.wrench - c.unattainable
             return float(np.trapezoid(np.sum(w * w, axis=1), c.t))
 
-    res = search_chains(dec, start_pose, goal_pose, options, cost=cost)
-    traj = res.trajectory
-    alternatives = res.alternatives
+    limits = PathLimits.for_plan(params, options, start_pose, goal_pose)
+    # search and rank with cubic durations; time_chain re-times time-optimal plans
+    search_options = (replace(options, scaling="cubic") if options.scaling == "time-optimal"
+                      else options)
+    # among the chains that reach the goal, prefer those whose unattainable potential
+    # wrench cancels itself out (none to cancel when the inputs span every axis)
+    drift = (DriftModel(params, iset.annihilator, options.max_speed, options.max_angular_speed)
+             if iset.annihilator.shape[1] else None)
+    res = search_chains(dec, start_pose, goal_pose, search_options, cost=cost, limits=limits,
+                        drift=drift)
+    if res.cut_by_time:
+        notes.append(f"the search was cut by its time limit ({options.time_limit:g} s): "
+                     "the result depends on the machine's speed")
+    traj: Trajectory | None = None
+    alternatives: tuple[Trajectory, ...] = ()
+    chain: Chain | None = None
+    assessment: PathAssessment | None = None
     err = res.final_pose_error
-    notes: list[str] = []
-    if traj is not None and options.fit_to_limits and vehicle.n_thrusters:
-        from .limits import fit_durations
-
-        fits = [fit_durations(vehicle, t, iset, potential=options.potential_check)
-                for t in (traj, *alternatives)]
-        fits.sort(key=lambda f: f.trajectory.duration if cost is None else cost(f.trajectory))
-        traj, alternatives = fits[0].trajectory, tuple(f.trajectory for f in fits[1:])
-        if fits[0].stretched:
-            notes.append("segment durations lengthened so that every thruster stays within "
-                         "its limits")
-        if fits[0].unattainable:
-            notes.append("segments " + ", ".join(str(k + 1) for k in fits[0].unattainable)
-                         + " ask for more than the thrusters can give at any speed")
-    if traj is not None and timeopt and vehicle.n_thrusters:
-        from .limits import time_optimal_trajectory
-
-        timed = [time_optimal_trajectory(vehicle, t, iset, potential=options.potential_check)
-                 for t in (traj, *alternatives)]
-        timed.sort(key=lambda x: x[0].duration if cost is None else cost(x[0]))
-        traj, alternatives = timed[0][0], tuple(x[0] for x in timed[1:])
-        notes += timed[0][1]
-        notes.append("segments re-timed with time-optimal scalings")
-    if traj is not None:
+    if res.trajectory is not None and res.chains:
+        ranked = []
+        for k, ch in enumerate(res.chains):
+            timed, tnotes = time_chain(vehicle, iset, start_pose, ch, options)
+            ass = assess_path(params, timed, iset) if timed.segments else None
+            base = timed.duration if cost is None else cost(timed)
+            drift = ass.predicted_drift if ass is not None else 0.0
+            ranked.append((base * (1.0 + drift / DRIFT_SCALE), k, timed, tnotes, ch, ass))
+        ranked.sort(key=lambda x: (x[0], x[1]))
+        _, _, traj, tnotes, chain, assessment = ranked[0]
+        alternatives = tuple(x[2] for x in ranked[1:])
+        notes += list(tnotes)
         end = traj.end_pose()
         err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
     return Plan(res.feasible, res.reason, vehicle, iset, start_pose, goal_pose, goal_values,
                 traj, alternatives, traj.duration if traj is not None else 0.0, err, dec,
-                ctrl, res, tuple(notes))
+                ctrl, res, tuple(notes), chain, assessment, options)
+
+
+def segments_chain(trajectory: Trajectory) -> Chain:
+    """Explicit segments as a chain of rays: segment i's displacement S_i is parameter i
+    (its field stays fixed), so a refinement can re-solve the displacements."""
+    fams = []
+    for k, seg in enumerate(trajectory.segments):
+        d = np.asarray(seg.field, dtype=float)[:, None]
+
+        def xi(p: Array, d: Array = d) -> Array:
+            return d[:, 0] * p[0]
+
+        def jac(p: Array, d: Array = d) -> Array:
+            return d
+
+        fams.append(Parametrised(seg.component or f"segment {k + 1}", 1, xi, jac, d))
+    return Chain(tuple(fams), np.array([s.displacement for s in trajectory.segments]))
 
 
 def plan_segments(
@@ -248,7 +351,7 @@ def plan_segments(
     one-line InputError names the segment and the residual).
     """
     start_pose = _as_pose(start, "start")
-    dec = decoupling_fields(vehicle, inputs)
+    dec, ctrl = analysis_of(vehicle, inputs)
     segs: list[Segment] = []
     t0 = 0.0
     for k, spec in enumerate(segments):
@@ -277,13 +380,14 @@ def plan_segments(
     end = traj.end_pose()
     goal_pose = _as_pose(goal, "goal") if goal is not None else end
     err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
-    ctrl = _controllability_of(vehicle, inputs, dec)
     goal_values = (list(np.asarray(goal, dtype=float)) if goal is not None and not
                    isinstance(goal, tuple) else pose_to_values(goal_pose))
     feasible = err < 1e-6 or goal is None
     reason = "" if feasible else f"the segments end {err:.3g} (SE(3) log norm) from the goal"
+    assessment = assess_path(vehicle, traj, inputs) if segs else None
     return Plan(feasible, reason, vehicle, inputs, start_pose, goal_pose, goal_values, traj,
-                (), traj.duration, err, dec, ctrl, None)
+                (), traj.duration, err, dec, ctrl, None, (), segments_chain(traj) if segs
+                else None, assessment, None)
 
 
 def _min_effort(vehicle: Vehicle, field: Array, displacement: float, duration: float,

@@ -13,6 +13,20 @@ several seeds, with the exact Jacobian of the product of exponentials
     ∂r/∂p_i = J_r⁻¹(r) · Ad(S_i⁻¹) · J_r(ξ_i) · ∂ξ_i/∂p_i,   S_i = exp(ξ_{i+1})⋯exp(ξ_k),
 
 and accepts a chain when ‖r‖ < tol (1e-9 by default) in the planner's own model.
+
+The chain must also be one the vehicle can fly open loop (:class:`PathLimits`): at
+sampled poses along every segment the attitude-error stiffness of the restoring moment
+(:func:`geoauv.dynamics.stability.attitude_margin`) stays above a share of its level
+value — for ODIN, whose centre of buoyancy is 7 mm above its CG, the default share 0.5
+bounds the tilt to 60°, well away from the inverted pendulum beyond 90° — and the depth
+stays below the surface.  Both enter the least squares as hinge residuals that vanish
+when the limit holds, so a chain is accepted only when they are all zero.
+
+The search is bounded by work done, never by the clock: at most ``max_chains``
+sequences are tried, each from ``n_seeds`` seeds of a fixed random generator, each solve
+at most ``max_iterations`` Levenberg–Marquardt steps.  The same input gives the same
+chains on any machine under any load.  ``time_limit`` (s, off by default) is an opt-in
+wall-clock cap; when it cuts the search the result says so.
 Sequences are pruned when their components generate a subalgebra that cannot contain
 log(g0⁻¹ g_f).  Solutions are ranked by total duration under the chosen scaling and
 limits (or by control effort); the best and a few alternatives are returned.  When the
@@ -25,14 +39,17 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..analysis.closure import complement_text, lie_closure, orthonormal_span
+from ..analysis.closure import complement_text, lie_closure, orthonormal_span, span_contains
 from ..analysis.decoupling import DecouplingComponent, DecouplingResult
+from ..dynamics.equations import restoring_wrench
+from ..dynamics.parameters import ModelParameters
+from ..dynamics.stability import attitude_margin, level_margin
 from ..errors import InputError
 from ..geometry.se3 import (
     Ad,
@@ -48,8 +65,9 @@ from ..vehicle.model import AXIS_NAMES
 from .motion import Segment, Trajectory
 from .scaling import TimeScaling, scaling_for
 
-__all__ = ["PlanOptions", "PlanResult", "solve_chain", "search_chains", "Parametrised",
-           "component_parametrisations", "segment_duration"]
+__all__ = ["PlanOptions", "PlanResult", "PathLimits", "Chain", "DriftModel", "solve_chain",
+           "search_chains", "residual_and_jacobian",
+           "Parametrised", "component_parametrisations", "segment_duration"]
 
 Array = NDArray[np.float64]
 
@@ -58,13 +76,21 @@ Array = NDArray[np.float64]
 class PlanOptions:
     """Options of the automatic planner.
 
-    scaling : "cubic" or "quintic" (rest-to-rest polynomial), or a callable
-        (field, displacement) → TimeScaling (e.g. a time-optimal scaling).
+    scaling : "cubic" or "quintic" (rest-to-rest polynomial), "time-optimal", or a
+        callable (field, displacement) → TimeScaling.
     max_speed, max_angular_speed : peak speed limits (m/s, rad/s) that set each
         segment's duration for the polynomial scalings.
     max_segments : longest chain searched.  n_seeds : starts per sequence.
     n_solutions : solutions collected before stopping (best + alternatives).
-    time_budget : s of search before giving up.  tol : accepted ‖log(g_f⁻¹ g)‖.
+    max_chains : at most this many sequences of components are solved (the work bound
+        of the search; the same input always gives the same result).
+    max_iterations : Levenberg–Marquardt steps per solve.
+    time_limit : optional wall-clock cap in s (None, the default: no cap).  A search cut
+        by it says so in its result (``PlanResult.cut_by_time``) and is then not
+        reproducible.
+    time_budget : deprecated and ignored (it was a wall-clock budget); kept so that
+        older mission files load.
+    tol : accepted ‖log(g_f⁻¹ g)‖ (and every constraint residual).
     rank_by : "time" or "effort" (∫‖σ‖² dt of the dynamic controls; needs a cost
         callback, see :func:`search_chains`).
     fit_to_limits : lengthen segments until the working thrusters can give the wrench
@@ -73,6 +99,12 @@ class PlanOptions:
     max_families : at most this many decoupling families enter the search (the
         richest); an input set with drag outside its span can have dozens of one-sided
         pieces.
+    stability_ratio : along the chain the attitude-error stiffness of the restoring
+        moment must stay above this share of its level value (0.5: ODIN tilts at most
+        60°); None switches the check off.
+    min_depth : m (NED z, down positive): the chain stays at least this deep, or as
+        deep as its start and goal if either is shallower; None switches it off (a
+        mission that may surface).
     """
 
     scaling: str | Callable[[Array, float], TimeScaling] = "cubic"
@@ -81,13 +113,18 @@ class PlanOptions:
     max_segments: int = 8
     n_seeds: int = 6
     n_solutions: int = 3
-    time_budget: float = 5.0
+    max_chains: int = 400
+    max_iterations: int = 60
+    time_limit: float | None = None
+    time_budget: float | None = None
     tol: float = 1e-9
     rank_by: str = "time"
     seed: int = 0
     max_families: int = 12
     fit_to_limits: bool = True
     potential_check: str = "in-span"
+    stability_ratio: float | None = 0.5
+    min_depth: float | None = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.scaling, str | type(None)) and not callable(self.scaling):
@@ -96,15 +133,184 @@ class PlanOptions:
                                                                    "time-optimal"):
             raise InputError("scaling: expected 'cubic', 'quintic' or 'time-optimal', "
                              f"found {self.scaling!r}")
-        for name in ("max_speed", "max_angular_speed", "time_budget"):
+        for name in ("max_speed", "max_angular_speed"):
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and v > 0 and np.isfinite(v)):
+            if not (_is_number(v) and v > 0 and np.isfinite(v)):
                 raise InputError(f"{name}: expected a positive number, found {v!r}")
-        if not (isinstance(self.max_segments, int) and 1 <= self.max_segments <= 20):
+        for name in ("time_limit", "time_budget"):
+            v = getattr(self, name)
+            if v is not None and not (_is_number(v) and v > 0 and np.isfinite(v)):
+                raise InputError(f"{name}: expected a positive number of seconds, found {v!r}")
+        if not (_is_int(self.max_segments) and 1 <= self.max_segments <= 20):
             raise InputError(f"max_segments: expected an integer in 1..20, "
                              f"found {self.max_segments!r}")
+        for name, lo, hi in (("max_chains", 1, 100_000), ("max_iterations", 1, 10_000),
+                             ("n_seeds", 1, 1000), ("n_solutions", 1, 100),
+                             ("max_families", 1, 1000)):
+            v = getattr(self, name)
+            if not (_is_int(v) and lo <= v <= hi):
+                raise InputError(f"{name}: expected an integer in {lo}..{hi}, found {v!r}")
         if self.rank_by not in ("time", "effort"):
             raise InputError(f"rank_by: expected 'time' or 'effort', found {self.rank_by!r}")
+        if self.stability_ratio is not None and not (
+                _is_number(self.stability_ratio) and 0 <= self.stability_ratio < 1):
+            raise InputError("stability_ratio: expected a number in [0, 1) or none, "
+                             f"found {self.stability_ratio!r}")
+        if self.min_depth is not None and not (_is_number(self.min_depth)
+                                               and np.isfinite(self.min_depth)):
+            raise InputError(f"min_depth: expected a number of metres or none, "
+                             f"found {self.min_depth!r}")
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+@dataclass(frozen=True)
+class PathLimits:
+    """What an open-loop chain must respect along its path (see the module doc).
+
+    params : the model (for the restoring moment).  min_margin : 1/s², the smallest
+    attitude-error stiffness allowed (None: no check).  reference_margin : 1/s², the
+    level value the hinge residual is scaled by.  min_depth : m (None: no check).
+    samples : poses per segment in the least squares (evenly in the motion parameter);
+    check_samples, slack : the finer acceptance check (:meth:`accepts`).
+    """
+
+    params: ModelParameters | None
+    min_margin: float | None
+    reference_margin: float
+    min_depth: float | None
+    samples: int = 3
+    check_samples: int = 16
+    slack: float = 0.02
+
+    @classmethod
+    def for_plan(cls, params: ModelParameters, options: PlanOptions,
+                 start: tuple[Array, Array], goal: tuple[Array, Array]) -> PathLimits:
+        mu0 = level_margin(params)
+        min_margin = None
+        if options.stability_ratio is not None and mu0 > 1e-9:
+            min_margin = options.stability_ratio * mu0
+        depth = None
+        if options.min_depth is not None:
+            depth = min(float(options.min_depth), float(start[1][2]), float(goal[1][2]))
+        return cls(params, min_margin, max(mu0, 1e-9), depth)
+
+    @property
+    def active(self) -> bool:
+        return self.min_margin is not None or self.min_depth is not None
+
+    def accepts(self, start: tuple[Array, Array], xis: Sequence[Array]) -> bool:
+        """The acceptance check of a solved chain: ``check_samples`` poses per segment
+        (the search uses ``samples``), each hinge residual at most ``slack`` (a share of
+        the level stiffness; m of depth)."""
+        if not self.active or not len(xis):
+            return True
+        fine = replace(self, samples=self.check_samples)
+        return bool(np.all(fine.residuals(start, np.array(xis)) <= self.slack))
+
+    def residuals(self, start: tuple[Array, Array], xis: Any) -> Array:
+        """Hinge residuals at the sampled poses: max(0, μ_min − μ)/μ_ref (stability) and
+        max(0, z_min − z) in m (depth); all zero when the path respects the limits.
+
+        ``xis`` (k, 6) displacement twists, or (V, k, 6) for V chains at once (then the
+        result is (V, r))."""
+        x = np.asarray(xis, dtype=float)
+        single = x.ndim == 2
+        if single:
+            x = x[None]
+        if not self.active or x.shape[1] == 0:
+            return np.zeros((x.shape[0], 0))[0] if single else np.zeros((x.shape[0], 0))
+        rots, pos = path_samples(start, x, self.samples)
+        out = []
+        if self.min_margin is not None:
+            assert self.params is not None
+            mu = attitude_margin(self.params, rots)
+            out.append(np.maximum(0.0, self.min_margin - mu) / self.reference_margin)
+        if self.min_depth is not None:
+            out.append(np.maximum(0.0, self.min_depth - pos[..., 2]))
+        res = np.concatenate(out, axis=-1)
+        return res[0] if single else res
+
+
+def path_samples(start: tuple[Array, Array], xis: Any, samples: int) -> tuple[Array, Array]:
+    """Poses g0 Π_{j<i} exp(ξ_j) · exp(s ξ_i) at s = 1/m, 2/m, …, 1 of every segment i.
+
+    ``xis`` (…, k, 6); returns rotations (…, k·m, 3, 3) and positions (…, k·m, 3).  All
+    exponentials are taken in one vectorised call; only the k segment-end products are
+    chained."""
+    x = np.asarray(xis, dtype=float)
+    lead, k = x.shape[:-2], x.shape[-2]
+    s = np.arange(1, samples + 1, dtype=float) / samples
+    dr, db = se3_exp(x[..., :, None, :] * s[:, None])           # (…, k, m, 3, 3), (…, k, m, 3)
+    r = np.broadcast_to(np.asarray(start[0], dtype=float), lead + (3, 3))
+    b = np.broadcast_to(np.asarray(start[1], dtype=float), lead + (3,))
+    rots = np.empty(lead + (k, samples, 3, 3))
+    poss = np.empty(lead + (k, samples, 3))
+    for i in range(k):
+        rr = r[..., None, :, :] @ dr[..., i, :, :, :]
+        bb = b[..., None, :] + np.einsum("...ij,...mj->...mi", r, db[..., i, :, :])
+        rots[..., i, :, :, :] = rr
+        poss[..., i, :, :] = bb
+        r, b = rr[..., -1, :, :], bb[..., -1, :]
+    return (rots.reshape(lead + (k * samples, 3, 3)), poss.reshape(lead + (k * samples, 3)))
+
+
+@dataclass(frozen=True)
+class DriftModel:
+    """The drift a chain's dropped potential wrench would cause, as a function of the
+    chain (used to choose, among the chains that reach the goal, one whose unattainable
+    wrench cancels itself out).
+
+    Along segment i (duration T_i from the speed limits, cubic time law) the part of the
+    gravity/buoyancy compensation outside the input span, w_out(R), is missing; on a
+    free body it accelerates the vehicle by a = R (−G⁻¹ w_out)_ν (earth frame).  The
+    displacement this causes by the end of the chain is
+
+        D = ∫₀^T (T − t) a(t) dt,
+
+    evaluated at ``samples`` midpoints per segment.  Drag is left out (it makes D an
+    upper bound of the real drift); the refinement absorbs what remains.
+    """
+
+    params: ModelParameters
+    annihilator: Array
+    max_speed: float
+    max_angular_speed: float
+    samples: int = 4
+
+    def displacement(self, start: tuple[Array, Array], xis: Any) -> Array:
+        """D (…, 3) m for chains ``xis`` (…, k, 6)."""
+        x = np.asarray(xis, dtype=float)
+        lead, k = x.shape[:-2], x.shape[-2]
+        m = self.samples
+        u = (np.arange(m, dtype=float) + 0.5) / m
+        frac = 3 * u * u - 2 * u ** 3                        # cubic s(t)/S
+        disp = np.linalg.norm(x, axis=-1)                    # (…, k)
+        lin = np.linalg.norm(x[..., :3], axis=-1)
+        ang = np.linalg.norm(x[..., 3:], axis=-1)
+        dur = np.maximum(1.5 * np.maximum(lin / self.max_speed, ang / self.max_angular_speed),
+                         1e-6)                               # cubic peak speed 1.5 S/T
+        t_start = np.cumsum(dur, axis=-1) - dur
+        total = dur.sum(axis=-1)
+        dr, _ = se3_exp(x[..., :, None, :] * frac[:, None])  # (…, k, m, 3, 3)
+        r = np.broadcast_to(np.asarray(start[0], dtype=float), lead + (3, 3))
+        rots = np.empty(lead + (k, m, 3, 3))
+        for i in range(k):
+            rots[..., i, :, :, :] = r[..., None, :, :] @ dr[..., i, :, :, :]
+            r = r @ se3_exp(x[..., i, :])[0]
+        out = -restoring_wrench(self.params, rots) @ (self.annihilator @ self.annihilator.T).T
+        acc_body = -(out @ np.asarray(self.params.metric_inv, dtype=float).T)[..., :3]
+        acc = np.einsum("...ij,...j->...i", rots, acc_body)  # earth frame
+        t = t_start[..., :, None] + u[None, :] * dur[..., :, None]
+        weight = (total[..., None, None] - t) * (dur[..., :, None] / m)
+        del disp
+        return np.einsum("...km,...kmi->...i", weight, acc)
 
 
 @dataclass(frozen=True)
@@ -234,26 +440,50 @@ def _parametrise(comp: DecouplingComponent, rng: np.random.Generator) -> list[Pa
 # ---------------------------------------------------------------------------
 # the least-squares chain solver
 # ---------------------------------------------------------------------------
-def _residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
+def _splits(families: Sequence[Parametrised]) -> Array:
+    return np.concatenate([[0], np.cumsum([f.dim for f in families])]).astype(int)
+
+
+def chain_twists(families: Sequence[Parametrised], p: Array) -> list[Array]:
+    """The displacement twists ξ_i(p) (6,) of a chain."""
+    splits = _splits(families)
+    return [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
+
+
+def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
                            p: Array, goal_inv: tuple[Array, Array],
-                           start: tuple[Array, Array]) -> tuple[Array, Array]:
+                           start: tuple[Array, Array],
+                           limits: PathLimits | None = None, *, jacobian: bool = True
+                           ) -> tuple[Array, Array]:
+    """All residuals at p and, unless ``jacobian`` is False (then an empty (0, n)
+    array), their Jacobian."""
     xis = [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
-    exps = [se3_exp(x) for x in xis]
+    x_all = np.array(xis)
+    # one vectorised call for the k exponentials
+    exp_r, exp_b = se3_exp(x_all)
     # suffix products S_i = E_{i+1} ⋯ E_k
     k = len(families)
     suffix: list[tuple[Array, Array]] = [(np.eye(3), np.zeros(3))] * k
     acc = (np.eye(3), np.zeros(3))
     for i in range(k - 1, -1, -1):
         suffix[i] = acc
-        acc = compose(exps[i][0], exps[i][1], acc[0], acc[1])
+        acc = (exp_r[i] @ acc[0], exp_r[i] @ acc[1] + exp_b[i])
     total = compose(start[0], start[1], acc[0], acc[1])
     g = compose(goal_inv[0], goal_inv[1], total[0], total[1])
     r = se3_log(g[0], g[1])
+    if not jacobian:
+        extra = [f.constraint(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:],
+                                                         strict=True) if f.constraint is not None]
+        if limits is not None and limits.active:
+            extra.append(limits.residuals(start, x_all))
+        return (np.concatenate([r, *extra]) if extra else r), np.zeros((0, p.size))
+    jr_all = right_jacobian_se3(x_all)
     jr_inv = right_jacobian_inv_se3(r)
-    cols = []
-    for i, (f, a, b) in enumerate(zip(families, splits[:-1], splits[1:], strict=True)):
-        s_inv = inverse(*suffix[i])
-        cols.append(Ad(*s_inv) @ right_jacobian_se3(xis[i]) @ f.jac(p[a:b]))
+    s_r = np.array([sr.T for sr, _ in suffix])
+    s_b = np.array([-(sr.T @ sb) for sr, sb in suffix])
+    ads = Ad(s_r, s_b)
+    cols = [ads[i] @ jr_all[i] @ f.jac(p[a:b])
+            for i, (f, a, b) in enumerate(zip(families, splits[:-1], splits[1:], strict=True))]
     jac = jr_inv @ np.hstack(cols)
     extra_r, extra_j = [], []
     for f, a, b in zip(families, splits[:-1], splits[1:], strict=True):
@@ -266,6 +496,22 @@ def _residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
             e = np.zeros(b - a)
             e[j - a] = h
             rows[:, j] = (f.constraint(p[a:b] + e) - f.constraint(p[a:b] - e)) / (2 * h)
+        extra_r.append(c0)
+        extra_j.append(rows)
+    if limits is not None and limits.active:
+        # hinge residuals of the path limits; their Jacobian (forward differences, all
+        # perturbed chains in one vectorised evaluation) is needed only where one is active
+        c0 = limits.residuals(start, np.array(xis))
+        rows = np.zeros((c0.size, p.size))
+        if np.any(c0 > 0):
+            h = 1e-7 * max(1.0, float(np.linalg.norm(p)))
+            variants = np.empty((p.size, len(families), 6))
+            for j in range(p.size):
+                q = p.copy()
+                q[j] += h
+                variants[j] = [f.xi(q[a:b]) for f, a, b in zip(families, splits[:-1],
+                                                             splits[1:], strict=True)]
+            rows = ((limits.residuals(start, variants) - c0[None, :]) / h).T
         extra_r.append(c0)
         extra_j.append(rows)
     if extra_r:
@@ -281,16 +527,19 @@ def solve_chain(
     *,
     tol: float = 1e-9,
     max_iter: int = 60,
+    limits: PathLimits | None = None,
 ) -> tuple[Array, float]:
-    """Levenberg–Marquardt on log(g_f⁻¹ · g0 Π exp(ξ_i(p))) = 0 from p0.
+    """Levenberg–Marquardt on log(g_f⁻¹ · g0 Π exp(ξ_i(p))) = 0 from p0, with the
+    families' constraints and the path limits' hinge residuals appended.
 
-    Returns (p, ‖r‖).  Parameters with a lower bound are kept above it by projection.
+    Returns (p, ‖r‖) over all residuals.  Parameters with a lower bound are kept above
+    it by projection.  At most ``max_iter`` steps (a bound on work, not on time).
     """
-    splits = np.concatenate([[0], np.cumsum([f.dim for f in families])]).astype(int)
+    splits = _splits(families)
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
     goal_inv = inverse(*goal)
     p = np.maximum(np.asarray(p0, dtype=float), lower)
-    r, jac = _residual_and_jacobian(families, splits, p, goal_inv, start)
+    r, jac = residual_and_jacobian(families, splits, p, goal_inv, start, limits)
     cost = float(r @ r)
     mu = 1e-3 * max(1.0, float(np.max(np.sum(jac * jac, axis=0))))
     history = [cost]
@@ -300,16 +549,24 @@ def solve_chain(
         # give up on a stalled start: a solvable chain converges quadratically
         if it >= 8 and cost > 1e-6 and cost > 0.5 * history[-6]:
             break
+        if not (np.all(np.isfinite(jac)) and np.all(np.isfinite(r))):
+            break
         jtj = jac.T @ jac
         g = jac.T @ r
         improved = False
         for _ in range(8):
-            step = -np.linalg.solve(jtj + mu * np.eye(p.size), g)
+            try:
+                step = -np.linalg.solve(jtj + mu * np.eye(p.size), g)
+            except np.linalg.LinAlgError:
+                mu *= 8.0
+                continue
             trial = np.maximum(p + step, lower)
-            r_t, jac_t = _residual_and_jacobian(families, splits, trial, goal_inv, start)
+            r_t, _ = residual_and_jacobian(families, splits, trial, goal_inv, start,
+                                            limits, jacobian=False)
             c_t = float(r_t @ r_t)
             if np.isfinite(c_t) and c_t < cost:
-                p, r, jac, cost = trial, r_t, jac_t, c_t
+                p, cost = trial, c_t
+                r, jac = residual_and_jacobian(families, splits, p, goal_inv, start, limits)
                 mu = max(mu / 5.0, 1e-15)
                 improved = True
                 break
@@ -322,41 +579,79 @@ def solve_chain(
 
 def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array],
                     goal: tuple[Array, Array], p: Array, *, tol: float = 1e-9,
-                    iterations: int = 40) -> tuple[Array, float]:
-    """Slide along the solution set toward small displacements.
+                    iterations: int = 40, limits: PathLimits | None = None,
+                    drift: DriftModel | None = None) -> tuple[Array, float]:
+    """Slide along the solution set toward a better chain.
 
-    A chain with more free coefficients than equations has a family of solutions;
-    projected gradient steps on ½‖p‖² (in the null space of the Jacobian) with
-    Gauss–Newton corrections back onto r = 0 pick a short one.  The result is kept only
-    if it still meets ``tol``.
+    A chain with more free coefficients than equations has a family of solutions.
+    Steps along the null space of the Jacobian, each followed by Gauss–Newton
+    corrections back onto r = 0, descend the objective
+
+        f(p) = ‖D(p)‖² + 10⁻³ ‖p‖²   (with a drift model D, :class:`DriftModel`)
+        f(p) = ½ ‖p‖²                  (without: the shortest chain)
+
+    — a chain whose unattainable potential wrench cancels out, and short.  A step is
+    kept only if it still meets ``tol`` on every residual (path limits included) and
+    lowers f.  At most ``iterations`` steps.
     """
-    splits = np.concatenate([[0], np.cumsum([f.dim for f in families])]).astype(int)
+    splits = _splits(families)
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
     goal_inv = inverse(*goal)
+
+    def twists(q: Array) -> Array:
+        return np.array([f.xi(q[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:],
+                                                        strict=True)])
+
+    def objective(qs: Array) -> Array:
+        """f at each row of qs (V, n)."""
+        if drift is None:
+            return 0.5 * np.sum(qs * qs, axis=-1)
+        d = drift.displacement(start, np.array([twists(q) for q in qs]))
+        return np.sum(d * d, axis=-1) + 1e-3 * np.sum(qs * qs, axis=-1)
+
+    def gradient(q: Array) -> Array:
+        if drift is None:
+            return q
+        h = 1e-6 * max(1.0, float(np.linalg.norm(q)))
+        qs = np.vstack([q, q + h * np.eye(q.size)])
+        f = objective(qs)
+        return (f[1:] - f[0]) / h
+
+    def correct(q: Array) -> tuple[Array, float, Array, Array]:
+        r, jac = residual_and_jacobian(families, splits, q, goal_inv, start, limits)
+        for _ in range(4):
+            if float(np.linalg.norm(r)) < tol:
+                break
+            q = np.maximum(q - np.linalg.lstsq(jac, r, rcond=None)[0], lower)
+            r, jac = residual_and_jacobian(families, splits, q, goal_inv, start, limits)
+        return q, float(np.linalg.norm(r)), r, jac
+
     best = np.asarray(p, dtype=float)
-    r, jac = _residual_and_jacobian(families, splits, best, goal_inv, start)
+    r, jac = residual_and_jacobian(families, splits, best, goal_inv, start, limits)
     best_err = float(np.linalg.norm(r))
-    cur = best.copy()
+    best_f = float(objective(best[None])[0])
     for _ in range(iterations):
         jp = np.linalg.pinv(jac)
-        null = np.eye(cur.size) - jp @ jac
-        step = -jp @ r - 0.3 * null @ cur
-        trial = np.maximum(cur + step, lower)
-        r, jac = _residual_and_jacobian(families, splits, trial, goal_inv, start)
-        cur = trial
-        err = float(np.linalg.norm(r))
-        if err < tol and np.linalg.norm(cur) < np.linalg.norm(best) - 1e-12:
-            best, best_err = cur.copy(), err
-        if np.linalg.norm(step) < 1e-12:
+        null = np.eye(best.size) - jp @ jac
+        d = -null @ gradient(best)
+        nd = float(np.linalg.norm(d))
+        if nd < 1e-12:
+            break
+        moved = False
+        for share in (0.3, 0.1, 0.03):
+            alpha = share * max(1.0, float(np.linalg.norm(best))) / nd
+            if drift is None:
+                alpha = min(alpha, 0.3)
+            trial, err, r_t, jac_t = correct(np.maximum(best + alpha * d, lower))
+            if err < tol:
+                f_t = float(objective(trial[None])[0])
+                if f_t < best_f - 1e-12 * max(1.0, abs(best_f)):
+                    best, best_err, best_f, r, jac = trial, err, f_t, r_t, jac_t
+                    moved = True
+                    break
+        if not moved:
             break
     return best, best_err
-
-
-def _in_closure(basis: Array, v: Array, tol: float = 1e-7) -> bool:
-    nv = float(np.linalg.norm(v))
-    if nv < 1e-12:
-        return True
-    return bool(np.linalg.norm(v - basis @ (basis.T @ v)) <= tol * max(1.0, nv))
 
 
 # ---------------------------------------------------------------------------
@@ -393,14 +688,34 @@ def build_trajectory(start: tuple[Array, Array], steps: Sequence[tuple[Array, st
 
 
 @dataclass(frozen=True)
+class Chain:
+    """A solved chain in parametrised form: ``families[i].xi(p[split_i])`` is the
+    displacement twist of segment i.  Kept so that a plan can be re-solved from it
+    (warm start) when its target moves (:mod:`geoauv.mission.refine`)."""
+
+    families: tuple[Parametrised, ...]
+    p: Array
+
+    def twists(self) -> list[Array]:
+        return chain_twists(self.families, self.p)
+
+    def steps(self) -> list[tuple[Array, str]]:
+        return [(x, f.name) for x, f in zip(self.twists(), self.families, strict=True)]
+
+
+@dataclass(frozen=True)
 class PlanResult:
     """Outcome of :func:`search_chains`.
 
     feasible : a chain reaching the goal was found.  reason : why not, otherwise.
     trajectory : the best chain (None when infeasible).  alternatives : other chains,
-    best first.  final_pose_error : ‖log(g_f⁻¹ g_end)‖ of the best chain.
-    sequences_tried, search_time : search statistics.  closure_rank : dimension of the
-    Lie closure of the decoupling fields; missing : the directions it misses.
+    best first.  chains : the parametrised chains of trajectory and alternatives, same
+    order.  final_pose_error : ‖log(g_f⁻¹ g_end)‖ of the best chain.
+    sequences_tried : sequences of components solved (the search's work).
+    cut_by_time : the optional ``time_limit`` stopped the search early.
+    search_time : s of wall time (for information only; never part of a plan's JSON).
+    closure_rank : dimension of the Lie closure of the decoupling fields; missing : the
+    directions it misses.  costs : ranking cost of each solution.
     """
 
     feasible: bool
@@ -413,6 +728,19 @@ class PlanResult:
     closure_rank: int
     missing: str
     costs: tuple[float, ...] = field(default_factory=tuple)
+    chains: tuple[Chain, ...] = field(default_factory=tuple)
+    cut_by_time: bool = False
+
+
+def repeatable_family(family: Parametrised) -> bool:
+    """Whether two consecutive segments of one family can do what one cannot: true for
+    the drag-aware free family and for families whose span does not commute (two
+    rotations in the roll–pitch plane make a yaw; two heaves are one heave)."""
+    if family.repeatable:
+        return True
+    if family.dim < 2:
+        return False
+    return lie_closure(family.span).shape[1] > family.span.shape[1]
 
 
 def search_chains(
@@ -422,9 +750,24 @@ def search_chains(
     options: PlanOptions = PlanOptions(),
     *,
     cost: Callable[[Trajectory], float] | None = None,
+    limits: PathLimits | None = None,
+    drift: DriftModel | None = None,
 ) -> PlanResult:
-    """Search chains of kinematic motions from ``start`` to ``goal`` (see module doc)."""
+    """Search chains of kinematic motions from ``start`` to ``goal`` (see module doc).
+
+    ``limits`` are the open-loop path limits (stability, depth) every accepted chain
+    meets; None accepts any path.  With a ``drift`` model each solution slides along
+    its solution set toward a chain whose dropped potential wrench cancels out
+    (:func:`refine_min_norm`).  The work is bounded by ``options.max_chains``,
+    ``n_seeds`` and ``max_iterations``; ``options.time_limit`` optionally caps the wall
+    time (then ``cut_by_time`` says whether it did).
+    """
     t_start = time.perf_counter()
+    deadline = None if options.time_limit is None else t_start + options.time_limit
+
+    def out_of_time() -> bool:
+        return deadline is not None and time.perf_counter() > deadline
+
     rng = np.random.default_rng(options.seed)
     families = component_parametrisations(decoupling, rng)
     free = free_field_family(decoupling) if decoupling.drag_relevant else None
@@ -435,8 +778,16 @@ def search_chains(
             : options.max_families]
     if free is not None:
         families = [free, *families[: max(0, options.max_families - 1)]]
+    repeat = [repeatable_family(f) for f in families]
     delta = log_error(start[0], start[1], goal[0], goal[1])  # log(g0⁻¹ g_f)
-    scale = max(1.0, float(np.linalg.norm(delta)))
+    # seeds: a family's coefficients are drawn at the size of what it must do — its
+    # rotational part about half a radian (well inside the stability limit), its
+    # translational part the distance to the goal
+    travel = max(1.0, float(np.linalg.norm(goal[1] - start[1])))
+    family_scale = {}
+    for f in families:
+        rot = float(np.linalg.norm(f.span[3:])) / max(1e-12, float(np.linalg.norm(f.span)))
+        family_scale[f.name] = rot * 0.5 + (1.0 - rot) * travel
     # reachability from the decoupling components themselves (the free family spans the
     # whole input distribution, a superset of the decoupling fields)
     all_spans = [c.span for c in decoupling.components]
@@ -445,12 +796,13 @@ def search_chains(
     if float(np.linalg.norm(delta)) < options.tol:
         traj = Trajectory(np.asarray(start[0], float), np.asarray(start[1], float), ())
         return PlanResult(True, "", traj, (), float(np.linalg.norm(delta)), 0,
-                          time.perf_counter() - t_start, closure.shape[1], missing, (0.0,))
+                          time.perf_counter() - t_start, closure.shape[1], missing, (0.0,),
+                          (Chain((), np.zeros(0)),))
     if not families:
         return PlanResult(False, "the input set has no decoupling vector fields (no "
                           "kinematic motion is possible)", None, (), float("inf"), 0,
                           time.perf_counter() - t_start, 0, "all")
-    if not _in_closure(closure, delta):
+    if not span_contains(closure, delta, tol=1e-7):
         out = delta - closure @ (closure.T @ delta)
         worst = ", ".join(f"{AXIS_NAMES[i]} {out[i]:+.3g}" for i in np.argsort(-np.abs(out))[:3]
                           if abs(out[i]) > 1e-9)
@@ -468,67 +820,96 @@ def search_chains(
             closures[idx] = lie_closure(np.hstack([families[i].span for i in sorted(idx)]))
         return closures[idx]
 
-    solutions: list[tuple[float, Trajectory, float]] = []
-    seen: set[tuple[int, ...]] = set()
+    solutions: list[tuple[float, Trajectory, float, Chain]] = []
+    seen: set[tuple[float, ...]] = set()
     tried = 0
     best_err = float("inf")
     found_at: int | None = None
+    cut = False
+    exhausted = False
     for length in range(1, options.max_segments + 1):
         if found_at is not None and (length > found_at + 1 or len(solutions) >= 2):
             break
-        for seq in itertools.product(range(len(families)), repeat=length):
-            if time.perf_counter() - t_start > options.time_budget:
-                break
-            if any(a == b and not families[a].repeatable
-                   for a, b in zip(seq[:-1], seq[1:], strict=False)):
-                continue
-            if not _in_closure(subset_closure(frozenset(seq)), delta):
-                continue
-            fams = [families[i] for i in seq]
-            n_par = sum(f.dim for f in fams)
-            seeds = options.n_seeds if n_par >= subset_closure(frozenset(seq)).shape[1] else 2
-            tried += 1
-            for k_seed in range(seeds):
-                if time.perf_counter() - t_start > options.time_budget:
+        seqs = [seq for seq in itertools.product(range(len(families)), repeat=length)
+                if not any(a == b and not repeat[a] for a, b in zip(seq[:-1], seq[1:],
+                                                                    strict=False))
+                and span_contains(subset_closure(frozenset(seq)), delta, tol=1e-7)]
+        if tried + len(seqs) > options.max_chains:
+            seqs = seqs[: options.max_chains - tried]
+            exhausted = True
+        tried += len(seqs)
+        n_seeds = [options.n_seeds if sum(families[i].dim for i in seq)
+                   >= subset_closure(frozenset(seq)).shape[1] else 2 for seq in seqs]
+        solved: set[int] = set()
+        for idx, seq in enumerate(seqs):
+            for k_seed in range(n_seeds[idx]):
+                if idx in solved:
                     break
+                if out_of_time():
+                    cut = True
+                    break
+                fams = [families[i] for i in seq]
+                n_par = sum(f.dim for f in fams)
                 spread = (0.3, 0.8, 1.5)[k_seed % 3]
-                p0 = rng.normal(scale=spread * scale / np.sqrt(length), size=n_par)
-                p, err = solve_chain(fams, start, goal, p0, tol=options.tol)
+                p0 = rng.normal(size=n_par) * spread * np.concatenate(
+                    [np.full(f.dim, family_scale[f.name]) for f in fams]) / np.sqrt(length)
+                p, err = solve_chain(fams, start, goal, p0, tol=options.tol,
+                                     max_iter=options.max_iterations, limits=limits)
                 best_err = min(best_err, err)
-                if err < options.tol:
-                    if n_par > 1:
-                        p, err = refine_min_norm(fams, start, goal, p, tol=options.tol)
-                    steps = []
-                    splits = np.concatenate([[0], np.cumsum([f.dim for f in fams])]).astype(int)
-                    for f, a, b in zip(fams, splits[:-1], splits[1:], strict=True):
-                        steps.append((f.xi(p[a:b]), f.name))
-                    # every segment must be decoupling as travelled (sign-restricted
-                    # pieces: the right orthant) — checked directly, not by construction
-                    if not all(np.linalg.norm(x) < 1e-12 or decoupling.is_decoupling(
-                            x / np.linalg.norm(x), tol=1e-7) for x, _ in steps):
-                        continue
-                    traj = build_trajectory(start, steps, options)
-                    key = tuple(np.round(np.concatenate([s[0] for s in steps]), 6))
-                    if key in seen:
-                        continue
-                    seen.add(key)
-                    c = traj.duration if cost is None or options.rank_by == "time" else cost(traj)
-                    solutions.append((c, traj, err))
-                    found_at = length if found_at is None else found_at
-                    break
-            if len(solutions) >= options.n_solutions:
+                if not err < options.tol:
+                    continue
+
+                def acceptable(ch: Chain) -> bool:
+                    """Every segment decoupling as travelled (sign-restricted pieces: the
+                    right orthant) — checked directly, not by construction — and the
+                    path within its limits between the search's samples too."""
+                    return (all(np.linalg.norm(x) < 1e-12 or decoupling.is_decoupling(
+                        x / np.linalg.norm(x), tol=1e-7) for x in ch.twists())
+                        and (limits is None or limits.accepts(start, ch.twists())))
+
+                chain = Chain(tuple(fams), p)
+                if not acceptable(chain):
+                    continue
+                if n_par > 1:
+                    q, err_q = refine_min_norm(fams, start, goal, p, tol=options.tol,
+                                               limits=limits, drift=drift, iterations=15)
+                    better = Chain(tuple(fams), q)
+                    if err_q < options.tol and acceptable(better):
+                        chain, err = better, err_q
+                steps = chain.steps()
+                traj = build_trajectory(start, steps, options)
+                key = tuple(np.round(np.concatenate([s[0] for s in steps]), 6))
+                if key in seen:
+                    continue
+                seen.add(key)
+                solved.add(idx)
+                c = traj.duration if cost is None or options.rank_by == "time" else cost(traj)
+                solutions.append((c, traj, err, chain))
+                found_at = length if found_at is None else found_at
+            if cut or len(solutions) >= options.n_solutions:
                 break
-        if len(solutions) >= options.n_solutions or (
-                time.perf_counter() - t_start > options.time_budget):
+        if len(solutions) >= options.n_solutions or cut or exhausted:
             break
     elapsed = time.perf_counter() - t_start
     if not solutions:
+        if cut:
+            why = f"the time limit of {options.time_limit:g} s cut the search"
+        elif exhausted:
+            why = f"the search tried its {options.max_chains} sequences (max_chains)"
+        else:
+            why = "every sequence was tried"
+        limits_text = ""
+        if limits is not None and limits.active:
+            limits_text = (" that stays stable open loop and below the surface"
+                           if limits.min_margin is not None and limits.min_depth is not None
+                           else " within the path limits")
         return PlanResult(False, f"no chain of at most {options.max_segments} kinematic "
-                          f"motions reached the goal within {options.time_budget:g} s of search "
-                          f"(best residual {best_err:.3g}); the goal lies in the reachable "
+                          f"motions{limits_text} reached the goal: {why} (best residual "
+                          f"{best_err:.3g}, SE(3) log norm); the goal lies in the reachable "
                           "directions, so a longer search may succeed", None, (), best_err, tried,
-                          elapsed, closure.shape[1], missing)
+                          elapsed, closure.shape[1], missing, cut_by_time=cut)
     solutions.sort(key=lambda s: s[0])
     best = solutions[0]
     return PlanResult(True, "", best[1], tuple(s[1] for s in solutions[1:]), best[2], tried,
-                      elapsed, closure.shape[1], missing, tuple(s[0] for s in solutions))
+                      elapsed, closure.shape[1], missing, tuple(s[0] for s in solutions),
+                      tuple(s[3] for s in solutions), cut_by_time=cut)

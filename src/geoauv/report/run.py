@@ -31,26 +31,23 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InfeasibleError
+from ..actuation import actuation_energy, command_schedule, thrust_squared_integral
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
+from ..mission import Flight, MissionRun, execute, load_mission
 
-__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "MissionSchedule", "mission_schedule",
-           "run_mission", "replace_directory"]
+__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "replace_directory", "summarise"]
 
 Array = NDArray[np.float64]
 Progress = Callable[[str], None] | None
 
-#: m: a simulated final position farther than this from the goal fails the run (exit 1).
+#: m: the default tolerance of the final position (a mission's [tolerance] may set its own).
 POSITION_TOLERANCE = 0.1
-#: share of a thrust limit by which a time-optimal profile may graze it (grid effect)
-SATURATION_TOLERANCE = 0.02
 
 #: The files a feasible run writes (an infeasible one without a trajectory writes the
 #: first two only).
@@ -86,13 +83,6 @@ def _finite(x: Any) -> Any:
     return x
 
 
-def _angle_deg(r_a: Array, r_b: Array) -> float:
-    """Rotation angle (degrees) of r_aᵀ r_b."""
-    from ..geometry.so3 import rotation_angle
-
-    return float(np.degrees(rotation_angle(r_a, r_b)))
-
-
 def _pose6(positions: Array, rotations: Array) -> Array:
     """(n, 6): x, y, z (m), roll, pitch, yaw (degrees)."""
     return np.column_stack([positions, np.degrees(euler_from_rotation(rotations))])
@@ -114,17 +104,6 @@ def _write_json(path: Path, doc: Any) -> None:
     with open(path, "w", encoding="utf-8") as fh:
         json.dump(_finite(doc), fh, indent=1, allow_nan=False)
         fh.write("\n")
-
-
-def planned_motion(plan: Any, t: Any) -> dict[str, Array]:
-    """The plan sampled at times t (n,) s; after its end it rests at the final pose."""
-    tt = np.asarray(t, dtype=float)
-    total = float(plan.total_time)
-    s = plan.trajectory.sample(np.minimum(tt, total))
-    tw = np.array(s["twists"], dtype=float)
-    tw[tt > total] = 0.0
-    return {"t": tt, "positions": np.asarray(s["positions"], dtype=float),
-            "rotations": np.asarray(s["rotations"], dtype=float), "twists": tw}
 
 
 def replace_directory(build: Path, out_dir: Path) -> None:
@@ -171,77 +150,95 @@ def build_then_replace(out_dir: Any, build: Callable[[Path], Any]) -> Any:
 # ---------------------------------------------------------------------------- the run
 def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
                 progress: Progress = None, feedback: bool = False) -> dict[str, Any]:
-    """Plan, allocate, simulate and report one mission; returns the summary dict.
+    """Run one mission through the pipeline (:func:`geoauv.mission.execute`) and write
+    its folder of results; returns the summary dict.
 
     Parameters
     ----------
     mission_path : a mission TOML file (docs/mission-format.md).
     out_dir : the output folder (created, or replaced as a whole at the end).
     progress : optional callable receiving one short line per stage.
-    feedback : also simulate the schedule with SE(3) PD feedback around the plan
-        (:mod:`geoauv.study.feedback`, bandwidth 0.5 rad/s) and report its errors beside
-        the open-loop ones under ``summary["feedback"]`` (``ok`` stays the open-loop
-        verdict; the files show the open-loop run).
+    feedback : also fly the plan with feed-forward + SE(3) PD tracking
+        (:mod:`geoauv.mission.tracking`) and report it beside the open loop under
+        ``summary["feedback"]`` (``ok`` stays the open-loop verdict; the files show the
+        open-loop run).
 
     Returns
     -------
     dict
         The content of ``summary.json``: ``mission``, ``vehicle``, ``feasible``,
-        ``reason``, ``ok`` (feasible, simulation succeeded, no saturation and the final
-        position within :data:`POSITION_TOLERANCE`), ``problems``, ``segments``,
-        ``total_time`` (s), ``final_position_error`` (m), ``final_attitude_error``
-        (degrees), ``max_tracking_deviation`` (m), ``saturations``, ``unattainable``,
-        ``energy`` (N²·s), ``planner_final_pose_error``, ``files`` …
+        ``reason``, ``ok`` and ``verdict`` (the rules of :mod:`geoauv.mission.verdict`:
+        ``cause`` is its first line, ``causes`` every rule broken and every explanation),
+        ``problems`` (the causes' texts), ``segments``, ``total_time`` (s),
+        ``final_pose``, ``goal``, ``final_error_per_axis``, ``final_position_error`` (m),
+        ``final_attitude_error`` (degrees), ``tolerance``, ``refinement``,
+        ``max_tracking_deviation`` (m), ``min_depth`` (m), ``saturations``,
+        ``unattainable``, ``energy`` (∫u² dt, N²·s), ``planner_final_pose_error``,
+        ``files`` …
 
     Raises
     ------
     MissionError / InputError
         for a malformed mission (nothing is written).
     """
-    from ..planning import load_mission, plan_mission
-
     started = time.perf_counter()
     path = Path(mission_path)
     _say(progress, f"loading mission {path}")
     mission = load_mission(path)
-    _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
-    plan = plan_mission(mission)
-    result = _compute(mission, plan, progress, feedback=feedback)
+    run = execute(mission, feedback=feedback, progress=progress)
+    result = _render_inputs(run)
     result["summary"]["mission_file"] = str(path)
 
     def build(tmp: Path) -> dict[str, Any]:
         _say(progress, "writing results")
-        return _write_outputs(tmp, mission, plan, result, progress, started)
+        return _write_outputs(tmp, mission, run.plan, result, progress, started)
 
     summary = build_then_replace(out_dir, build)
     _say(progress, f"done: {Path(out_dir)} ({'ok' if summary['ok'] else 'not ok'})")
     return summary
 
 
-def _compute(mission: Any, plan: Any, progress: Progress, feedback: bool = False
-             ) -> dict[str, Any]:
-    """Everything but the files: controls, allocation, schedule, simulation, metrics."""
-    from ..actuation import command_schedule, thrust_squared_integral
-    from ..simulation import simulate, thruster_input
+def _flight_errors(flight: Flight) -> dict[str, Any]:
+    return {"final_position_error": flight.final_position_error,
+            "final_attitude_error": flight.final_attitude_error_deg,
+            "max_tracking_deviation": flight.max_tracking_deviation,
+            "min_depth": flight.min_depth,
+            "status": flight.simulation.status, "message": flight.simulation.message}
 
-    v = mission.vehicle
-    ct, sim_opts = mission.controls, mission.simulation
-    goal_r, goal_b = plan.goal
+
+def summarise(run: MissionRun) -> dict[str, Any]:
+    """The summary dict of a run (what ``summary.json`` holds, less ``files`` and
+    ``run_time``)."""
+    mission, plan = run.mission, run.plan
+    ct, sim_opts, tol = mission.controls, mission.simulation, mission.tolerance
     summary: dict[str, Any] = {
         "mission": mission.name,
         "description": mission.description,
-        "vehicle": v.name,
+        "vehicle": mission.vehicle.name,
         "inputs": mission.inputs.label,
-        "feasible": bool(plan.feasible),
-        "reason": plan.reason,
-        "ok": False,
-        "problems": [],
+        "feasible": bool(plan.feasible and run.schedule is not None),
+        "reason": plan.reason if plan.feasible or not plan.reason else plan.reason,
+        "ok": run.verdict.ok,
+        "verdict": run.verdict.to_json(),
+        "problems": [c.text for c in run.verdict.causes
+                     if c.kind not in ("unattainable", "unstable")],
         "segments": [s.to_json() for s in plan.segments],
         "total_time": float(plan.total_time),
-        "extra_time": float(sim_opts.get("extra_time", 0.0)),
+        "extra_time": float(sim_opts.extra_time),
         "start": [float(x) for x in _pose_values(plan.start)],
         "goal": [float(x) for x in plan.goal_values],
+        "tolerance": {"position": tol.position, "attitude_deg": tol.attitude_deg,
+                      "allow_surface": tol.allow_surface},
+        "expect": None if mission.expect is None else {
+            "final_position_error": mission.expect.final_position_error,
+            "final_attitude_error_deg": mission.expect.final_attitude_error_deg,
+            "note": mission.expect.note},
         "planner_final_pose_error": float(plan.final_pose_error),
+        "kinematic_chain": {"segments": [s.to_json() for s in run.kinematic.segments],
+                            "total_time": float(run.kinematic.total_time)},
+        "refinement": None if run.refinement is None else run.refinement.to_json(),
+        "assessment": None if plan.assessment is None else plan.assessment.to_json(),
+        "notes": list(plan.notes),
         "final_position_error": None,
         "final_attitude_error": None,
         "max_tracking_deviation": None,
@@ -250,111 +247,73 @@ def _compute(mission: Any, plan: Any, progress: Progress, feedback: bool = False
         "unattainable": None,
         "energy": None,
         "simulation": None,
-        "controls": {k: ct[k] for k in ("potential", "drag", "on_unattainable", "sample_dt")},
+        "controls": {"potential": ct.potential, "drag": ct.drag,
+                     "on_unattainable": ct.on_unattainable, "sample_dt": ct.sample_dt},
     }
-    out: dict[str, Any] = {"summary": summary, "ran": False}
-    if plan.trajectory is None or not plan.segments:
-        summary["problems"].append(f"infeasible: {plan.reason or 'no trajectory'}")
-        return out
-
-    _say(progress, f"controls (potential {ct['potential']}, drag {ct['drag']})")
-    try:
-        sched = mission_schedule(mission, plan, progress=progress)
-    except InfeasibleError as exc:
+    if not plan.feasible or run.schedule is None:
         summary["feasible"] = False
-        summary["reason"] = str(exc)
-        summary["problems"].append(f"infeasible: {exc}")
-        return out
-    controls, alloc = sched.controls, sched.allocation
-    summary["unattainable"] = controls.unattainable_summary()
-    step = sched.step
-    tg, fg, duration = sched.t, sched.forces, sched.duration
-    lo, hi = v.thrust_limits
-    produced = np.clip(fg, lo, hi)
-    schedule = command_schedule(v, tg, fg)
-
-    _say(progress, f"simulating {duration:g} s (dt {sim_opts['dt']:g} s, {sim_opts['method']})")
-    control = thruster_input(v.thruster_matrix, fg, tg, limits=v.thrust_limits)
-    sim = simulate(v, duration, control, initial_pose=plan.start, dt=sim_opts["dt"],
-                   method=sim_opts["method"])
-    _say(progress, f"simulation {sim.status}: {sim.message}")
-
-    planned = planned_motion(plan, sim.t)
-    dev = np.linalg.norm(planned["positions"] - sim.positions, axis=1)
-    pos_err = float(np.linalg.norm(sim.positions[-1] - goal_b))
-    att_err = _angle_deg(goal_r, sim.rotations[-1])
-    per, tot = thrust_squared_integral(tg, produced, hold=True, end=duration)
+        summary["reason"] = run.verdict.causes[0].text.removeprefix("infeasible: ")
+    flight, sched = run.flight, run.schedule
+    if flight is None or sched is None:
+        return summary
+    v = mission.vehicle
+    sim = flight.simulation
+    names = [t.name for t in v.thrusters]
+    per, tot = thrust_squared_integral(sched.t, flight.produced, hold=True, end=sched.duration)
     summary.update({
-        "final_position": [float(x) for x in sim.positions[-1]],
-        "final_euler_deg": [float(x) for x in np.degrees(euler_from_rotation(sim.rotations[-1]))],
-        "final_position_error": pos_err,
-        "final_attitude_error": att_err,
-        "max_tracking_deviation": float(dev.max()),
-        "max_tracking_deviation_time": float(sim.t[int(np.argmax(dev))]),
-        "saturations": [s.to_json() for s in alloc.saturations],
-        "allocation_status": alloc.status,
-        "allocation_max_residual": alloc.max_residual,
-        "energy": _energy(v, tg, produced, duration, tot, per, schedule.names),
-        "schedule": {"step": step, "mode": sched.mode, "steps": int(tg.size)},
+        "final_pose": flight.final_pose,
+        "final_position": flight.final_pose[:3],
+        "final_euler_deg": flight.final_pose[3:],
+        "final_error_per_axis": flight.error_per_axis,
+        "final_position_error": flight.final_position_error,
+        "final_attitude_error": flight.final_attitude_error_deg,
+        "max_tracking_deviation": flight.max_tracking_deviation,
+        "max_tracking_deviation_time": flight.max_tracking_deviation_time,
+        "min_depth": flight.min_depth,
+        "min_depth_time": flight.min_depth_time,
+        "saturations": [x.to_json() for x in sched.allocation.saturations],
+        "allocation_status": sched.allocation.status,
+        "allocation_max_residual": sched.allocation.max_residual,
+        "unattainable": sched.controls.unattainable_summary(),
+        "energy": _energy(v, sched.t, flight.produced, sched.duration, tot, per, names),
+        "schedule": {"step": sched.step, "mode": sched.mode, "steps": int(sched.t.size)},
         "simulation": {"status": sim.status, "message": sim.message, "method": sim.method,
-                       "dt": float(sim_opts["dt"]), "duration": duration,
+                       "dt": float(sim_opts.dt), "duration": sched.duration,
                        "samples": int(sim.t.size)},
-        "position_tolerance": POSITION_TOLERANCE,
+        "position_tolerance": tol.position,
     })
-    problems = summary["problems"]
-    if not plan.feasible:
-        problems.append(f"infeasible: {plan.reason}")
-    if sim.status != "success":
-        problems.append(f"simulation {sim.status}: {sim.message}")
-    # A time-optimal profile rides the thrust limits and, between its grid nodes, grazes
-    # them by a fraction of a newton; a few-switch run executes its own schedule (within
-    # the limits by construction).  Saturations count when they exceed this share of the
-    # limit, or always for polynomial plans.
-    few = getattr(mission, "switches", None) is not None
-    timed = any(seg.scaling.kind == "time-optimal" for seg in plan.segments)
-    share = 1.0 if few else (SATURATION_TOLERANCE if timed else 0.0)
-    serious = [x for x in alloc.saturations if x.excess > share * max(1e-12, abs(x.limit))]
-    summary["saturation_tolerance"] = share
-    if serious:
-        problems.append(f"{len(serious)} thruster saturation interval(s)")
-    if alloc.status == "unattainable" and serious:
-        problems.append(f"allocation cannot produce the requested wrench (max residual "
-                        f"{alloc.max_residual:.3g})")
-    if not pos_err <= POSITION_TOLERANCE:
-        problems.append(f"final position {pos_err:.3g} m from the goal "
-                        f"(tolerance {POSITION_TOLERANCE:g} m)")
-    summary["ok"] = bool(plan.feasible and sim.status == "success" and not serious
-                         and pos_err <= POSITION_TOLERANCE)
-    if feedback:
-        summary["feedback"] = _feedback_run(mission, plan, sched, progress, pos_err, att_err,
-                                            float(dev.max()), sim.status)
-    out.update({"ran": True, "controls": controls, "allocation": alloc, "tg": tg, "fg": fg,
-                "produced": produced, "schedule": schedule, "sim": sim, "planned": planned,
+    if run.feedback is not None and run.feedback_verdict is not None:
+        fb = run.feedback
+        summary["feedback"] = {
+            "controller": "feed-forward + SE(3) PD, Kp = G w^2, Kd = 2 G w",
+            "bandwidth": float(fb.controller.bandwidth) if fb.controller is not None
+            else None,
+            "open_loop": _flight_errors(flight),
+            "closed_loop": _flight_errors(fb),
+            "final_position_error": fb.final_position_error,
+            "final_attitude_error": fb.final_attitude_error_deg,
+            "ok": run.feedback_verdict.ok,
+            "verdict": run.feedback_verdict.to_json(),
+        }
+    return summary
+
+
+def _render_inputs(run: MissionRun) -> dict[str, Any]:
+    """What the files and the report are drawn from."""
+    out: dict[str, Any] = {"summary": summarise(run), "ran": False, "run": run}
+    flight, sched = run.flight, run.schedule
+    if flight is None or sched is None:
+        return out
+    pm = flight.planned
+    dev = np.linalg.norm(pm.positions - flight.simulation.positions, axis=1)
+    out.update({"ran": True, "controls": sched.controls, "allocation": sched.allocation,
+                "tg": sched.t, "fg": sched.forces, "produced": flight.produced,
+                "schedule": command_schedule(run.mission.vehicle, sched.t, sched.forces),
+                "sim": flight.simulation,
+                "planned": {"t": pm.t, "positions": pm.positions, "rotations": pm.rotations,
+                            "twists": pm.twists},
                 "deviation": dev})
     return out
-
-
-@dataclass(frozen=True)
-class MissionSchedule:
-    """The exported piecewise-constant thruster schedule of a planned mission.
-
-    t : (k,) s, step start times (forces[i] holds on [t[i], t[i+1]); the last row — the
-        plan's rest forces — holds to the end).  forces : (k, n) N, commanded thruster
-        forces (not clipped to the limits; the simulator clips them).  duration : s, the
-        simulated time (plan total time + ``simulation.extra_time``).  plan : the plan.
-    controls : the plan's dynamic controls.  allocation : the Allocation of those
-        controls.  rest : (n,) the forces held after the plan ends.
-    """
-
-    t: Array
-    forces: Array
-    duration: float
-    plan: Any
-    controls: Any
-    allocation: Any = None
-    rest: Array | None = None
-    step: float | None = None
-    mode: str = "hold"
 
 
 def _energy(v: Any, tg: Array, produced: Array, duration: float, tot: float, per: Array,
@@ -364,124 +323,12 @@ def _energy(v: Any, tg: Array, produced: Array, duration: float, tot: float, per
                            "per_thruster": {name: float(x) for name, x in zip(
                                names, per, strict=True)}}
     if v.thrusters and all(t.power for t in v.thrusters):
-        from ..actuation import actuation_energy
-
         rep = actuation_energy(tg, produced, power=[list(t.power) for t in v.thrusters],
                                hold=True, end=duration)
         out["energy_wh"] = rep.total_energy_wh
         out["energy_wh_per_thruster"] = {name: float(x) for name, x in zip(
             names, rep.energy_wh if rep.energy_wh is not None else [], strict=False)}
     return out
-
-
-def mission_schedule(mission: Any, plan: Any, *, progress: Progress = None) -> MissionSchedule:
-    """Controls → allocation → sample-and-hold thruster schedule of ``plan``.
-
-    This is exactly the schedule :func:`run_mission` simulates and exports.
-
-    Raises
-    ------
-    InfeasibleError
-        when the plan has no trajectory or its controls cannot be computed.
-    """
-    from ..actuation import allocate, discretise
-
-    if plan.trajectory is None or not plan.segments:
-        raise InfeasibleError(f"infeasible: {plan.reason or 'no trajectory'}")
-    v = mission.vehicle
-    ct, sim_opts = mission.controls, mission.simulation
-    controls = plan.controls(sample_dt=ct["sample_dt"], potential=ct["potential"],
-                             drag=ct["drag"], on_unattainable=ct["on_unattainable"])
-    # axis-based input sets use the thrusters whose wrench lies in their span
-    working = mission.inputs.working_thrusters(v.thruster_matrix)
-    _say(progress, f"allocation on {len(working)} thrusters")
-    alloc = allocate(v, controls.wrench, working=working, times=controls.t)
-    rest = allocate(v, controls.compensation[-1], working=working).forces[0]
-    act = getattr(mission, "actuation", {}) or {}
-    mode = act.get("step_mode", "hold")
-    step = act.get("step", float(ct["sample_dt"]))
-    if step == "auto":
-        from ..actuation.schedules import choose_step
-
-        # the largest step whose simulated discretisation error stays under the bounds
-        # (the wrench is B·u: stepping the wrench and stepping the forces are the same)
-        choice = choose_step(v, controls.t, alloc.achieved,
-                             bound_position=act.get("step_bound_position", 0.01),
-                             bound_attitude_deg=act.get("step_bound_attitude_deg", 0.5),
-                             mode=mode, initial_pose=plan.start,
-                             dt=float(sim_opts.get("dt", 0.01)))
-        step = choice.step if choice.step is not None else float(ct["sample_dt"])
-        _say(progress, f"schedule step chosen: {step:g} s")
-    tg, fg = discretise(controls.t, alloc.forces, float(step), mode)
-    step_used: float | None = float(step)
-    mode_used = str(mode)
-    switches = getattr(mission, "switches", None)
-    if switches is not None:
-        # few-switch: every motion flown as its piecewise-constant thrust schedule with at
-        # most `switches` switchings (durations near the time-optimal ones)
-        from ..planning.limits import few_switch_schedules
-
-        _say(progress, f"few-switch schedules (at most {switches} switchings per motion)")
-        arcs_t: list[float] = []
-        arcs_f: list[Array] = []
-        t0 = 0.0
-        for seg in few_switch_schedules(v, plan.trajectory, mission.inputs, int(switches),
-                                        potential=ct["potential"]):
-            starts = [0.0, *[float(x) for x in seg["switch_times"]]]
-            arcs_t += [t0 + x for x in starts]
-            arcs_f += [np.asarray(row, dtype=float) for row in seg["forces"]]
-            t0 += float(seg["duration"])
-        tg, fg = np.asarray(arcs_t), np.vstack(arcs_f)
-        if t0 > tg[-1]:
-            tg, fg = np.append(tg, t0), np.vstack([fg, rest])
-        step_used, mode_used = None, f"few-switch (k = {switches})"
-        total_fs = t0
-    else:
-        total_fs = None
-    total = float(plan.total_time) if total_fs is None else float(total_fs)
-    if tg[-1] < total:
-        tg = np.append(tg, total)
-        fg = np.vstack([fg, rest])
-    duration = total + float(sim_opts.get("extra_time", 0.0))
-    return MissionSchedule(np.asarray(tg, dtype=float), np.asarray(fg, dtype=float), duration,
-                           plan, controls, alloc, np.asarray(rest, dtype=float),
-                           step=step_used, mode=mode_used)
-
-
-def _feedback_run(mission: Any, plan: Any, sched: MissionSchedule, progress: Progress,
-                  pos_err: float, att_err: float, dev_max: float, status: str
-                  ) -> dict[str, Any]:
-    """Simulate ``sched`` with feed-forward + SE(3) PD feedback; errors beside open loop."""
-    from ..simulation import simulate
-    from ..study.feedback import (
-        DEFAULT_BANDWIDTH,
-        TrackingController,
-        feedback_input,
-        plan_reference,
-    )
-
-    v, sim_opts = mission.vehicle, mission.simulation
-    goal_r, goal_b = plan.goal
-    _say(progress, f"simulating with feedback (bandwidth {DEFAULT_BANDWIDTH:g} rad/s)")
-    ctl = TrackingController.for_mission(mission, sched, plan_reference(plan))
-    sim = simulate(v, sched.duration, feedback_input(ctl, v.thruster_matrix),
-                   initial_pose=plan.start, dt=sim_opts["dt"], method=sim_opts["method"])
-    planned = planned_motion(plan, sim.t)
-    dev = np.linalg.norm(planned["positions"] - sim.positions, axis=1)
-    fb_pos = float(np.linalg.norm(sim.positions[-1] - goal_b))
-    return {
-        "controller": "feed-forward + SE(3) PD, Kp = G w^2, Kd = 2 G w",
-        "bandwidth": DEFAULT_BANDWIDTH,
-        "open_loop": {"final_position_error": pos_err, "final_attitude_error": att_err,
-                      "max_tracking_deviation": dev_max, "status": status},
-        "closed_loop": {"final_position_error": fb_pos,
-                        "final_attitude_error": _angle_deg(goal_r, sim.rotations[-1]),
-                        "max_tracking_deviation": float(dev.max()), "status": sim.status,
-                        "message": sim.message},
-        "final_position_error": fb_pos,
-        "final_attitude_error": _angle_deg(goal_r, sim.rotations[-1]),
-        "ok": bool(sim.status == "success" and fb_pos <= POSITION_TOLERANCE),
-    }
 
 
 def _pose_values(pose: tuple[Array, Array]) -> list[float]:
@@ -562,12 +409,9 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
     s = result["summary"]
     v = mission.vehicle
     sections: list[Section] = []
-    verdict = ("OK: the simulated vehicle reaches the goal within "
-               f"{POSITION_TOLERANCE:g} m without saturating a thruster." if s["ok"]
-               else "NOT OK: " + "; ".join(s["problems"]) + ".")
+    verdict = s["verdict"]["cause"]
     outcome: list[Any] = [Paragraph(verdict)]
-    if not s["feasible"]:
-        outcome.append(Paragraph(f"The mission is infeasible: {s['reason']}"))
+    outcome += [Paragraph(c["text"]) for c in s["verdict"]["causes"][1:]]
     outcome.append(KeyValue([
         ("feasible", s["feasible"]),
         ("planned duration", s["total_time"], "s"),
@@ -593,10 +437,10 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
         ("start (x, y, z m; roll, pitch, yaw °)", s["start"]),
         ("goal (x, y, z m; roll, pitch, yaw °)", s["goal"]),
         ("mode", "explicit segments" if mission.segments else "automatic planner"),
-        ("potential compensation", mission.controls["potential"]),
-        ("drag", mission.controls["drag"]),
-        ("control sample step", mission.controls["sample_dt"], "s"),
-        ("integrator", f"{mission.simulation['method']}, dt {mission.simulation['dt']:g} s"),
+        ("potential compensation", mission.controls.potential),
+        ("drag", mission.controls.drag),
+        ("control sample step", mission.controls.sample_dt, "s"),
+        ("integrator", f"{mission.simulation.method}, dt {mission.simulation.dt:g} s"),
         ("extra simulated time", s["extra_time"], "s"),
     ])]))
 

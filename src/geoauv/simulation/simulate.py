@@ -196,7 +196,7 @@ def simulate(
     control : a ControlInput (see :mod:`geoauv.simulation.inputs`), a callable
         t → wrench (6,), a constant wrench (6,), or None (no control).  A ControlInput's
         optional ``feedback`` (t, R, b, ξ) → (6,) is added to its wrench at every
-        evaluation of the dynamics (state feedback, e.g. :mod:`geoauv.study.feedback`).
+        evaluation of the dynamics (state feedback, e.g. :mod:`geoauv.mission.tracking`).
     initial_pose : (R (3, 3) body → earth, b (3,) m), default identity at the origin.
     initial_twist : (6,) body twist, default rest.
     method : "rkmk4" (fixed step dt, order 4 on SE(3)) or a ``solve_ivp`` method name

@@ -187,7 +187,7 @@ def _write_report(path: Path, result: Any, doc: dict[str, Any]) -> None:
 def cmd_montecarlo(args: argparse.Namespace) -> int:
     """``geoauv montecarlo MISSION …``; returns the exit code (0 or 1)."""
     from ..errors import InputError
-    from ..planning import load_mission
+    from ..mission import load_mission
     from .montecarlo import montecarlo_options, run_montecarlo
 
     quiet = bool(getattr(args, "quiet", False))

@@ -9,7 +9,7 @@ sample i gives
     f_ik(t) = clip(deadband_ik(gain_ik · u_k(t)), limits_k),   deadband: |x| < d → 0,
 
 so the body wrench is B f_i(t) (N, 6).  With ``feedback=True`` every sample is also run
-with feed-forward + SE(3) PD feedback (:mod:`geoauv.study.feedback`) through the same
+with feed-forward + SE(3) PD feedback (:mod:`geoauv.mission.tracking`) through the same
 perturbed thrusters.
 
 Chunks run in this process by default (Dask is not imported), or as one task each on a
@@ -37,7 +37,7 @@ from .._optional import require
 from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
 from ..geometry.so3 import rotation_angle
-from .feedback import DEFAULT_BANDWIDTH, Reference, hold_index
+from ..mission.tracking import DEFAULT_BANDWIDTH, Reference, hold_index
 from .perturbations import Draws, Perturbation, apply, draw, perturbations_from
 
 __all__ = ["MonteCarloResult", "run_montecarlo", "montecarlo_options", "STATISTICS"]
@@ -346,14 +346,13 @@ class _Progress:
 # ---------------------------------------------------------------------------- the study
 def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float
              ) -> tuple[_Job, Any]:
-    from ..planning import plan_mission
-    from ..report.run import mission_schedule
-    from .feedback import TrackingController, integrator_times, tabulated_reference
+    from ..mission import mission_schedule, plan_mission
+    from ..mission.tracking import TrackingController, integrator_times, tabulated_reference
 
     plan = plan_mission(mission)
     sched = mission_schedule(mission, plan)
     v = mission.vehicle
-    step = float(mission.simulation["dt"] if dt is None else dt)
+    step = float(mission.simulation.dt if dt is None else dt)
     if not step > 0:
         raise InputError(f"dt: expected a positive number (s), found {dt}")
     grid, stages = integrator_times(sched.duration, step, sched.t[1:])
@@ -375,7 +374,7 @@ def _chunks(n: int, size: int) -> list[tuple[int, int]]:
 
 def _load(mission: Any) -> Any:
     if isinstance(mission, str | Path):
-        from ..planning import load_mission
+        from ..mission import load_mission
 
         return load_mission(Path(mission))
     return mission

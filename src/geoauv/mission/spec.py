@@ -1,5 +1,7 @@
 """Mission files (TOML): vehicle, inputs, start and goal, segments or a planner goal,
-and the options of controls and simulation.  Schema: docs/mission-format.md."""
+the options of controls, actuation, simulation and refinement, the tolerances a run is
+judged by, and (for reproductions of the seed's experiments) the miss it is expected to
+show.  Schema: docs/mission-format.md.  Every table becomes a typed, frozen object."""
 
 from __future__ import annotations
 
@@ -16,23 +18,28 @@ from numpy.typing import NDArray
 from ..analysis.inputs import InputSet, input_set
 from ..errors import MissionError, VehicleError
 from ..geometry.rotations import rotation_from_euler, rotation_from_quaternion
+from ..planning.controls import DRAG_MODES, POTENTIAL_POLICIES
+from ..planning.planner import PlanOptions
 from ..vehicle import load_vehicle
 from ..vehicle.model import Vehicle
-from .controls import DRAG_MODES, POTENTIAL_POLICIES
-from .planner import PlanOptions
 
-__all__ = ["Mission", "load_mission", "mission_from_dict", "plan_mission"]
+__all__ = ["Mission", "ControlOptions", "SimulationOptions", "ActuationOptions", "Tolerance",
+           "Expectation", "RefineOptions", "load_mission", "mission_from_dict"]
 
 Array = NDArray[np.float64]
 
 _TOP = ("mission", "inputs", "start", "goal", "segments", "planner", "controls", "simulation",
-        "actuation", "montecarlo")
+        "actuation", "montecarlo", "tolerance", "expect", "refine")
 _MISSION = ("name", "description", "vehicle")
 _INPUTS = ("axes", "thrusters", "failed")
 _POSE = ("position", "euler_deg", "quaternion")
 _SEGMENT = ("field", "displacement", "displacement_deg", "duration", "scaling", "name")
 _PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_segments", "time_budget",
-            "n_seeds", "n_solutions", "rank_by", "seed", "switches", "fit_to_limits")
+            "time_limit", "max_chains", "max_iterations", "n_seeds", "n_solutions", "rank_by",
+            "seed", "switches", "fit_to_limits", "stability_ratio", "min_depth")
+_TOLERANCE = ("position", "attitude_deg", "allow_surface")
+_EXPECT = ("final_position_error", "final_attitude_error_deg", "note")
+_REFINE = ("enabled", "max_iterations", "position", "attitude_deg")
 _CONTROLS = ("potential", "drag", "on_unattainable", "sample_dt")
 _SIMULATION = ("dt", "method", "extra_time")
 _ACTUATION = ("step", "step_mode", "step_bound_position", "step_bound_attitude_deg")
@@ -41,9 +48,81 @@ _ANGLE_UNITS = {"deg": 1.0, "rad": 180.0 / np.pi}
 
 
 @dataclass(frozen=True)
+class ControlOptions:
+    """``[controls]``: potential policy (seed Eq. 5.46: "full", "in-span", "off"), drag
+    mode ("mean", "instantaneous"), on_unattainable ("report", "fail") and the control
+    sample step sample_dt (s)."""
+
+    potential: str = "full"
+    drag: str = "mean"
+    on_unattainable: str = "report"
+    sample_dt: float = 0.05
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """``[simulation]``: integrator step dt (s), method ("rkmk4" or a solve_ivp name) and
+    extra_time (s) simulated after the plan ends, holding the rest forces."""
+
+    dt: float = 0.01
+    method: str = "rkmk4"
+    extra_time: float = 0.0
+
+
+@dataclass(frozen=True)
+class ActuationOptions:
+    """``[actuation]``: schedule step (s, or "auto": the largest step whose simulated
+    discretisation error stays under the bounds), step_mode ("hold", "mean") and the
+    bounds of "auto" (m, degrees).  step None: the control sample step."""
+
+    step: float | str | None = None
+    step_mode: str = "hold"
+    step_bound_position: float = 0.01
+    step_bound_attitude_deg: float = 0.5
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """``[tolerance]``: a run is ok when the simulated final position is within
+    ``position`` m and the attitude within ``attitude_deg`` degrees of the goal, no
+    thruster saturates, and (unless ``allow_surface``) the vehicle stays below the
+    surface."""
+
+    position: float = 0.1
+    attitude_deg: float = 2.0
+    allow_surface: bool = False
+
+
+@dataclass(frozen=True)
+class Expectation:
+    """``[expect]``: what a reproduction of a seed experiment is expected to show —
+    the final position error as [low, high] m and optionally the attitude error as
+    [low, high] degrees.  A run with an expectation is judged against it instead of the
+    tolerance (it reproduces the experiment when the flown miss lies in the range)."""
+
+    final_position_error: tuple[float, float] | None = None
+    final_attitude_error_deg: tuple[float, float] | None = None
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class RefineOptions:
+    """``[refine]``: refine the chain against the full simulated, allocated,
+    discretised execution until it ends within ``position`` m and ``attitude_deg``
+    degrees of the goal, at most ``max_iterations`` flights.  Default: on for planner
+    missions, off for explicit segments (the seed's own controls)."""
+
+    enabled: bool = True
+    max_iterations: int = 8
+    position: float = 0.02
+    attitude_deg: float = 0.5
+
+
+@dataclass(frozen=True)
 class Mission:
     """A parsed mission.  Poses are (R (3, 3), b (3,)); ``goal`` may be None when explicit
-    segments define the motion.  Option tables are kept as validated dicts."""
+    segments define the motion.  Every option table is a typed object; ``raw`` keeps the
+    parsed TOML (for the ``[montecarlo]`` table, read by :mod:`geoauv.study`)."""
 
     name: str
     description: str
@@ -54,12 +133,15 @@ class Mission:
     goal_values: list[float] | None
     segments: tuple[dict[str, Any], ...]
     planner: PlanOptions
-    controls: dict[str, Any]
-    simulation: dict[str, Any]
-    actuation: dict[str, Any] = field(default_factory=dict)
+    controls: ControlOptions = field(default_factory=ControlOptions)
+    simulation: SimulationOptions = field(default_factory=SimulationOptions)
+    actuation: ActuationOptions = field(default_factory=ActuationOptions)
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
     path: str = ""
     switches: int | None = None
+    tolerance: Tolerance = field(default_factory=Tolerance)
+    expect: Expectation | None = None
+    refine: RefineOptions = field(default_factory=RefineOptions)
 
 
 def _fail(where: str, field_: str, expected: str, found: Any) -> None:
@@ -204,6 +286,15 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
             _fail(where, "planner.switches", "a non-negative integer", switches)
     elif "switches" in pl:
         _fail(where, "planner.switches", "only with scaling = 'few-switch'", pl["switches"])
+    tol_table = _keys(where, data.get("tolerance", {}), _TOLERANCE, "tolerance")
+    tolerance = Tolerance(
+        position=_positive(where, tol_table.get("position", 0.1), "tolerance.position"),
+        attitude_deg=_positive(where, tol_table.get("attitude_deg", 2.0),
+                               "tolerance.attitude_deg"),
+        allow_surface=_flag(where, tol_table.get("allow_surface", False),
+                            "tolerance.allow_surface"))
+    if tolerance.allow_surface and "min_depth" not in pl:
+        pl["min_depth"] = None
     try:
         options = PlanOptions(**{k: v for k, v in pl.items() if k != "switches"})
     except (TypeError, ValueError) as exc:
@@ -244,9 +335,60 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
         act[key] = _scalar(where, act[key], f"actuation.{key}")
         if act[key] <= 0:
             _fail(where, f"actuation.{key}", "a positive number", act[key])
+    exp_table = _keys(where, data.get("expect", {}), _EXPECT, "expect")
+    expect = None
+    if exp_table:
+        expect = Expectation(
+            final_position_error=_range(where, exp_table.get("final_position_error"),
+                                        "expect.final_position_error"),
+            final_attitude_error_deg=_range(where, exp_table.get("final_attitude_error_deg"),
+                                            "expect.final_attitude_error_deg"),
+            note=str(exp_table.get("note", "")))
+    ref_table = _keys(where, data.get("refine", {}), _REFINE, "refine")
+    max_it = ref_table.get("max_iterations", 8)
+    if isinstance(max_it, bool) or not isinstance(max_it, int) or not 0 <= max_it <= 100:
+        _fail(where, "refine.max_iterations", "an integer in 0..100", max_it)
+    refine = RefineOptions(
+        enabled=_flag(where, ref_table.get("enabled", not segments), "refine.enabled"),
+        max_iterations=max_it,
+        position=_positive(where, ref_table.get("position", 0.02), "refine.position"),
+        attitude_deg=_positive(where, ref_table.get("attitude_deg", 0.5),
+                               "refine.attitude_deg"))
+    controls = ControlOptions(ct["potential"], ct["drag"], ct["on_unattainable"],
+                              float(ct["sample_dt"]))
+    simulation = SimulationOptions(float(sim["dt"]), str(sim["method"]),
+                                   float(sim["extra_time"]))
+    actuation = ActuationOptions(act["step"], act["step_mode"], act["step_bound_position"],
+                                 act["step_bound_attitude_deg"])
     return Mission(name, str(m.get("description", "")), vehicle, inputs, start, goal,
-                   goal_values, tuple(segments), options, ct, sim, act, raw=data, path=where,
-                   switches=switches)
+                   goal_values, tuple(segments), options, controls, simulation, actuation,
+                   raw=data, path=where, switches=switches, tolerance=tolerance,
+                   expect=expect, refine=refine)
+
+
+def _positive(where: str, value: Any, path: str) -> float:
+    x = _scalar(where, value, path)
+    if not x > 0:
+        _fail(where, path, "a positive number", value)
+    return x
+
+
+def _flag(where: str, value: Any, path: str) -> bool:
+    if not isinstance(value, bool):
+        _fail(where, path, "true or false", value)
+    return bool(value)
+
+
+def _range(where: str, value: Any, path: str) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):
+        _fail(where, path, "[low, high], two numbers", value)
+    lo, hi = float(value[0]), float(value[1])
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi):
+        _fail(where, path, "0 ≤ low ≤ high, finite", value)
+    return lo, hi
 
 
 def _scalar(where: str, value: Any, path: str) -> float:
@@ -256,20 +398,3 @@ def _scalar(where: str, value: Any, path: str) -> float:
     if not np.isfinite(x):
         _fail(where, path, "a finite number", value)
     return x
-
-
-def plan_mission(mission: Mission) -> Any:
-    """The mission's plan: its explicit segments, or the automatic planner's chain."""
-    from .api import plan, plan_segments
-
-    if mission.segments:
-        return plan_segments(mission.vehicle, mission.start, list(mission.segments),
-                             mission.inputs, goal=mission.goal)
-    assert mission.goal is not None
-    p = plan(mission.vehicle, mission.start, mission.goal, mission.inputs,
-             options=mission.planner)
-    if mission.goal_values is not None:
-        from dataclasses import replace
-
-        p = replace(p, goal_values=list(mission.goal_values))
-    return p

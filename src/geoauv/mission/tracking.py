@@ -34,8 +34,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InputError
 from ..geometry.se3 import log_error
 from ..simulation.inputs import ControlInput
+from ..simulation.simulate import time_grid
+from .schedule import planned_motion
 
 __all__ = ["DEFAULT_BANDWIDTH", "Reference", "TrackingController", "tracking_gains",
            "plan_reference", "tabulated_reference", "integrator_times", "hold_index",
@@ -52,8 +55,6 @@ def tracking_gains(metric: Any, bandwidth: float = DEFAULT_BANDWIDTH) -> tuple[A
     g = np.asarray(metric, dtype=float)
     w = float(bandwidth)
     if not w > 0:
-        from ..errors import InputError
-
         raise InputError(f"bandwidth: expected a positive number (rad/s), found {bandwidth}")
     return g * w * w, 2.0 * g * w
 
@@ -93,10 +94,8 @@ class _PlanReference:
     def at(self, t: float) -> tuple[Array, Array, Array]:
         hit = self._cache.get(t)
         if hit is None:
-            from ..report.run import planned_motion
-
             m = planned_motion(self.plan, np.array([t]))
-            hit = (m["rotations"][0], m["positions"][0], m["twists"][0])
+            hit = (m.rotations[0], m.positions[0], m.twists[0])
             if len(self._cache) > 100_000:
                 self._cache.clear()
             self._cache[t] = hit
@@ -113,8 +112,6 @@ def integrator_times(duration: float, dt: float, breakpoints: Array, t0: float =
     """(grid, stage times): the fixed-step grid :func:`simulate_batch` (record "final")
     uses for these breakpoints, and every time its RKMK4 stages evaluate (grid points and
     step midpoints)."""
-    from ..simulation.simulate import time_grid
-
     t1 = t0 + duration
     inner = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
     grid = time_grid(t0, t1, dt, inner, np.array([t0, t1]))
@@ -124,11 +121,8 @@ def integrator_times(duration: float, dt: float, breakpoints: Array, t0: float =
 
 def tabulated_reference(plan: Any, times: Array) -> Reference:
     """The plan's reference at ``times`` (see :func:`integrator_times`)."""
-    from ..report.run import planned_motion
-
     m = planned_motion(plan, np.asarray(times, dtype=float))
-    return Reference(np.asarray(times, dtype=float), m["rotations"], m["positions"],
-                     m["twists"])
+    return Reference(np.asarray(times, dtype=float), m.rotations, m.positions, m.twists)
 
 
 @dataclass(frozen=True)
@@ -171,11 +165,14 @@ class TrackingController:
     @classmethod
     def for_mission(cls, mission: Any, schedule: Any, reference: Any,
                     bandwidth: float = DEFAULT_BANDWIDTH) -> TrackingController:
-        """Controller of a mission around its :class:`~geoauv.report.run.MissionSchedule`."""
+        """Controller of a mission around its
+        :class:`~geoauv.mission.schedule.MissionSchedule`, on the thrusters the schedule
+        uses (for an axis-based input set, those whose wrench lies in its span)."""
         v = mission.vehicle
         return cls.build(reference=reference, times=schedule.t, forces=schedule.forces,
                          thruster_matrix=v.thruster_matrix, span_basis=mission.inputs.basis,
-                         working=mission.inputs.thrusters, limits=v.thrust_limits,
+                         working=mission.inputs.working_thrusters(v.thruster_matrix),
+                         limits=v.thrust_limits,
                          metric=v.metric, bandwidth=bandwidth)
 
     def feedback_wrench(self, t: float, rotation: Array, position: Array, twist: Array

@@ -1,0 +1,91 @@
+"""Open-loop attitude stability of a vehicle held on a planned path.
+
+A plan's dynamic controls compensate the restoring wrench of gravity and buoyancy
+along the *nominal* attitude (seed Eqs. 2.34–2.35, 5.46) and give no feedback.  Whether
+a small attitude error then decays (oscillates about the path) or grows depends on the
+restoring moment's linearisation about the nominal attitude R.
+
+With a = Rᵀe3 (earth "down" in body coordinates) and c = B r_B − W r_G, the restoring
+moment is τ(R) = (W r_G − B r_B) × a = a × c.  A body-frame attitude error δ,
+R → R exp(δ̂), turns a into a + a × δ, so
+
+    τ(δ) − τ(0) = −K δ,      K = a cᵀ − (a·c) I,
+
+and the restoring force (W − B) a changes by (W − B) a × δ.  Held by a feed-forward
+wrench fixed along the path, the error obeys G ẍ = −K₆ x with
+K₆ = [[0, −(W − B) â], [0, K]] (x = (position, attitude) error): the translations are
+neutral and the attitude block M = (G⁻¹)₂₁ K₆,₁₂ + (G⁻¹)₂₂ K decides.  M a = 0 always
+(turning about the vertical changes nothing); its two other eigenvalues μ are the
+squared natural frequencies of the attitude error: μ > 0 stable (a pendulum), μ < 0
+unstable, growing like exp(√−μ · t).  For ODIN (CB 7 mm above the CG, seed Table 2)
+μ = (B·0.007 / j) cos φ at tilt φ: stable below 90°, an inverted pendulum above.
+
+:func:`attitude_margin` returns the smaller μ (1/s²), :func:`divergence_rate` the
+growth rate √max(0, −μ) (1/s).  The planner bounds μ from below along every candidate
+chain (:mod:`geoauv.planning.planner`); verdicts report where a flown path was unstable.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .parameters import ModelParameters
+
+__all__ = ["attitude_margin", "divergence_rate", "level_margin"]
+
+Array = NDArray[np.float64]
+
+
+def _single(params: ModelParameters) -> ModelParameters:
+    if params.batch_shape:
+        raise ValueError("attitude_margin: expected unbatched parameters")
+    return params
+
+
+def attitude_margin(params: ModelParameters, rotation: Array) -> Array:
+    """Smaller nonzero eigenvalue μ (1/s²) of the attitude-error stiffness along R.
+
+    Parameters
+    ----------
+    params : unbatched model parameters.
+    rotation : (…, 3, 3) body → earth rotations (NED).
+
+    Returns
+    -------
+    (…,) μ in 1/s²: positive where the restoring moment rights the vehicle, negative
+    where it tips it over (complex pairs count by their real part minus |imaginary
+    part|, so a flutter is never called stable).
+    """
+    p = _single(params)
+    rot = np.asarray(rotation, dtype=float)
+    a = rot[..., 2, :]                                    # Rᵀ e3, (…, 3)
+    w, b = float(p.weight), float(p.buoyancy)
+    c = b * np.asarray(p.cb, dtype=float) - w * np.asarray(p.cg, dtype=float)
+    ginv = np.asarray(p.metric_inv, dtype=float)
+    g21, g22 = ginv[3:, :3], ginv[3:, 3:]
+    ac = a @ c
+    k = a[..., :, None] * c[None, :] - ac[..., None, None] * np.eye(3)
+    ahat = np.zeros(a.shape[:-1] + (3, 3))
+    ahat[..., 0, 1], ahat[..., 0, 2] = -a[..., 2], a[..., 1]
+    ahat[..., 1, 0], ahat[..., 1, 2] = a[..., 2], -a[..., 0]
+    ahat[..., 2, 0], ahat[..., 2, 1] = -a[..., 1], a[..., 0]
+    m = g21 @ (-(w - b) * ahat) + g22 @ k
+    # M a = 0: the characteristic polynomial is λ (λ² − tr M λ + m₂)
+    tr = np.trace(m, axis1=-2, axis2=-1)
+    m2 = (m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
+          + m[..., 0, 0] * m[..., 2, 2] - m[..., 0, 2] * m[..., 2, 0]
+          + m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 1])
+    disc = tr * tr - 4.0 * m2
+    return np.asarray(0.5 * (tr - np.sqrt(np.abs(disc))), dtype=float)
+
+
+def divergence_rate(params: ModelParameters, rotation: Array) -> Array:
+    """Growth rate √max(0, −μ) (1/s) of an attitude error held open loop at R."""
+    mu = attitude_margin(params, rotation)
+    return np.sqrt(np.maximum(0.0, -mu))
+
+
+def level_margin(params: ModelParameters) -> float:
+    """μ at the level attitude (R = I), 1/s²: the vehicle's righting stiffness at rest."""
+    return float(attitude_margin(params, np.eye(3)))

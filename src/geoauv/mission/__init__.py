@@ -1,0 +1,34 @@
+"""Missions: the typed mission file and the pipeline that flies it.
+
+plan → refine against the flown execution → allocate → discretise → simulate the full
+model → verdict (:mod:`geoauv.mission.pipeline`), with feed-forward + SE(3) PD tracking
+for what the model does not know (:mod:`geoauv.mission.tracking`).  The layer sits on
+top of planning, actuation and simulation; reports and studies sit on top of it.
+"""
+
+from .flight import Flight, fly, fly_schedule, pose_errors
+from .pipeline import MissionRun, execute, kinematic_plan, plan_mission
+from .refine import RefineReport, refine_plan
+from .schedule import MissionSchedule, PlannedMotion, mission_schedule, planned_motion
+from .spec import (
+    ActuationOptions,
+    ControlOptions,
+    Expectation,
+    Mission,
+    RefineOptions,
+    SimulationOptions,
+    Tolerance,
+    load_mission,
+    mission_from_dict,
+)
+from .tracking import DEFAULT_BANDWIDTH, TrackingController, feedback_input, plan_reference
+from .verdict import Cause, Verdict, judge
+
+__all__ = [
+    "ActuationOptions", "Cause", "ControlOptions", "DEFAULT_BANDWIDTH", "Expectation",
+    "Flight", "Mission", "MissionRun", "MissionSchedule", "PlannedMotion", "RefineOptions",
+    "RefineReport", "SimulationOptions", "Tolerance", "TrackingController", "Verdict",
+    "execute", "feedback_input", "fly", "fly_schedule", "judge", "kinematic_plan",
+    "load_mission", "mission_from_dict", "mission_schedule", "plan_mission",
+    "plan_reference", "planned_motion", "pose_errors", "refine_plan",
+]

@@ -1,0 +1,130 @@
+"""Fly a plan: its allocated, discretised thruster schedule driving the full nonlinear
+model (the one simulator, :func:`geoauv.simulation.simulate`), and measure how the
+flown motion ends against the goal.
+
+This is the execution every verdict, refinement and report is judged by: the thrust
+schedule :func:`~geoauv.mission.schedule.mission_schedule` exports, clipped to the
+thrust limits, applied through the thruster matrix, integrated with the mission's
+integrator and step, for the plan's duration plus ``simulation.extra_time``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..geometry.rotations import euler_from_rotation
+from ..geometry.so3 import rotation_angle
+from ..planning.api import Plan
+from ..simulation import simulate, thruster_input
+from ..simulation.simulate import SimulationResult
+from .schedule import MissionSchedule, PlannedMotion, mission_schedule, planned_motion
+from .spec import Mission
+
+__all__ = ["Flight", "fly", "fly_schedule", "pose_errors", "SURFACE_ALLOWANCE"]
+
+Array = NDArray[np.float64]
+
+#: m: how far above the surface (NED z < 0) the vehicle's origin may rise before a run
+#: counts as surfacing (numerical noise of a path that starts at z = 0).
+SURFACE_ALLOWANCE = 0.01
+
+_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def pose_errors(goal: tuple[Array, Array], rotation: Array, position: Array
+                ) -> tuple[float, float, dict[str, float]]:
+    """(position error m, attitude error degrees, per-axis errors) of a final pose.
+
+    The attitude error is the rotation angle of R_goalᵀ R (‖log‖, seed-independent);
+    per axis: x, y, z in m (earth frame, reached − goal) and roll, pitch, yaw in
+    degrees (ZYX Euler differences wrapped to (−180°, 180°], for display)."""
+    goal_r, goal_b = goal
+    pos = float(np.linalg.norm(np.asarray(position) - goal_b))
+    att = float(np.degrees(rotation_angle(goal_r, rotation)))
+    d_e = np.degrees(euler_from_rotation(rotation) - euler_from_rotation(goal_r))
+    d_e = (d_e + 180.0) % 360.0 - 180.0
+    per = {a: float(x) for a, x in zip(_AXES, np.concatenate(
+        [np.asarray(position) - goal_b, d_e]), strict=True)}
+    return pos, att, per
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One flown execution of a plan.
+
+    schedule : the thruster schedule flown.  simulation : the simulated motion.
+    planned : the plan sampled at the simulation's times.  produced : (k, n) N, the
+    forces the thrusters give (the schedule clipped to the limits).
+    final_position_error : m, final_attitude_error_deg : degrees, error_per_axis :
+    x, y, z (m), roll, pitch, yaw (degrees), all of the simulated end against the goal.
+    final_pose : x, y, z (m), roll, pitch, yaw (degrees) of the simulated end.
+    min_depth, min_depth_time : m and s, the shallowest NED z of the flown path.
+    max_tracking_deviation, max_tracking_deviation_time : m and s, the largest
+    |planned − simulated| position distance.
+    """
+
+    schedule: MissionSchedule
+    simulation: SimulationResult
+    planned: PlannedMotion
+    produced: Array
+    final_position_error: float
+    final_attitude_error_deg: float
+    error_per_axis: dict[str, float]
+    final_pose: list[float]
+    min_depth: float
+    min_depth_time: float
+    max_tracking_deviation: float
+    max_tracking_deviation_time: float
+    controller: Any = None
+
+    @property
+    def end(self) -> tuple[Array, Array]:
+        """(R, b) of the simulated end."""
+        return self.simulation.rotations[-1], self.simulation.positions[-1]
+
+    @property
+    def ok_numerically(self) -> bool:
+        return self.simulation.status == "success"
+
+    def surfaced(self, allowance: float = SURFACE_ALLOWANCE) -> bool:
+        return self.min_depth < -allowance
+
+
+def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
+                 dt: float | None = None, controller: Any = None) -> Flight:
+    """Simulate ``schedule`` (or, with a tracking ``controller``, the controller around
+    it) on the full model from the plan's start; see the module doc."""
+    v = mission.vehicle
+    step = float(mission.simulation.dt if dt is None else dt)
+    if controller is None:
+        control = thruster_input(v.thruster_matrix, schedule.forces, schedule.t,
+                                 limits=v.thrust_limits)
+    else:
+        from .tracking import feedback_input
+
+        control = feedback_input(controller, v.thruster_matrix)
+    sim = simulate(v, schedule.duration, control, initial_pose=plan.start, dt=step,
+                   method=mission.simulation.method)
+    planned = planned_motion(plan, sim.t)
+    dev = np.linalg.norm(planned.positions - sim.positions, axis=1)
+    goal = plan.goal
+    pos_err, att_err, per = pose_errors(goal, sim.rotations[-1], sim.positions[-1])
+    lo, hi = v.thrust_limits
+    k_min = int(np.argmin(sim.positions[:, 2]))
+    final = [float(x) for x in sim.positions[-1]] + [
+        float(x) for x in np.degrees(euler_from_rotation(sim.rotations[-1]))]
+    return Flight(schedule, sim, planned, np.clip(schedule.forces, lo, hi), pos_err, att_err,
+                  per, final, float(sim.positions[k_min, 2]), float(sim.t[k_min]),
+                  float(dev.max()), float(sim.t[int(np.argmax(dev))]), controller)
+
+
+def fly(mission: Mission, plan: Plan, *, dt: float | None = None,
+        progress: Callable[[str], None] | None = None) -> Flight:
+    """Schedule and fly ``plan`` open loop (see the module doc)."""
+    schedule = mission_schedule(mission, plan, progress=progress)
+    return fly_schedule(mission, plan, schedule, dt=dt)

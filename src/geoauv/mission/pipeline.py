@@ -1,0 +1,116 @@
+"""The mission pipeline: plan → refine → allocate → discretise → simulate → verdict.
+
+:func:`execute` runs it for a loaded mission and returns a typed
+:class:`MissionRun`; ``geoauv run`` renders that into files (:mod:`geoauv.report`), the
+Monte-Carlo studies (:mod:`geoauv.study`) perturb its schedule.  Nothing here writes a
+file or prints.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+from ..errors import InfeasibleError
+from ..planning.api import Plan, plan, plan_segments
+from .flight import Flight, fly_schedule
+from .refine import RefineReport, refine_plan
+from .schedule import MissionSchedule, mission_schedule
+from .spec import Mission
+from .tracking import DEFAULT_BANDWIDTH, TrackingController, plan_reference
+from .verdict import Verdict, judge, judge_infeasible
+
+__all__ = ["MissionRun", "execute", "kinematic_plan", "plan_mission"]
+
+Progress = Callable[[str], None] | None
+
+
+def _say(progress: Progress, text: str) -> None:
+    if progress is not None:
+        progress(text)
+
+
+def kinematic_plan(mission: Mission) -> Plan:
+    """The mission's kinematic plan: its explicit segments, or the planner's chain."""
+    if mission.segments:
+        return plan_segments(mission.vehicle, mission.start, list(mission.segments),
+                             mission.inputs, goal=mission.goal)
+    assert mission.goal is not None
+    p = plan(mission.vehicle, mission.start, mission.goal, mission.inputs,
+             options=mission.planner)
+    if mission.goal_values is not None:
+        p = replace(p, goal_values=list(mission.goal_values))
+    return p
+
+
+@dataclass(frozen=True)
+class MissionRun:
+    """Everything a run computed.
+
+    mission : the mission.  kinematic : the plan as the planner (or the mission's
+    explicit segments) gave it.  plan : the plan flown (refined when the mission
+    refines).  refinement : what the refinement did (None when off).
+    schedule : the thruster schedule flown (None when infeasible).  flight : the
+    open-loop flight (None when infeasible).  verdict : ok and its causes.
+    feedback : the flight with the tracking controller (None unless asked).
+    """
+
+    mission: Mission
+    kinematic: Plan
+    plan: Plan
+    refinement: RefineReport | None
+    schedule: MissionSchedule | None
+    flight: Flight | None
+    verdict: Verdict
+    feedback: Flight | None = None
+    feedback_verdict: Verdict | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.verdict.ok
+
+
+def plan_mission(mission: Mission, *, progress: Progress = None) -> Plan:
+    """The plan a mission flies: the kinematic plan, refined against its flown execution
+    when the mission refines (``[refine]``, on for planner missions)."""
+    p = kinematic_plan(mission)
+    if mission.refine.enabled and p.feasible and p.chain is not None and p.segments:
+        p, _, _ = refine_plan(mission, p, progress=progress)
+    return p
+
+
+def execute(mission: Mission, *, feedback: bool = False, progress: Progress = None,
+            bandwidth: float = DEFAULT_BANDWIDTH) -> MissionRun:
+    """Run the whole pipeline on a loaded mission (module doc)."""
+    _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
+    kin = kinematic_plan(mission)
+    if not kin.feasible or kin.trajectory is None or not kin.segments:
+        return MissionRun(mission, kin, kin, None, None, None,
+                          judge_infeasible(kin.reason or "no trajectory"))
+    refinement = None
+    flown = kin
+    try:
+        if mission.refine.enabled and kin.chain is not None:
+            _say(progress, "refining the chain against the flown execution")
+            flown, _, refinement = refine_plan(mission, kin, progress=progress)
+        _say(progress, f"controls (potential {mission.controls.potential}, drag "
+                       f"{mission.controls.drag})")
+        schedule = mission_schedule(mission, flown, progress=progress)
+    except InfeasibleError as exc:
+        return MissionRun(mission, kin, flown, refinement, None, None,
+                          judge_infeasible(str(exc)))
+    _say(progress, f"simulating {schedule.duration:g} s (dt {mission.simulation.dt:g} s, "
+                   f"{mission.simulation.method})")
+    flight = fly_schedule(mission, flown, schedule)
+    _say(progress, f"simulation {flight.simulation.status}: {flight.simulation.message}")
+    verdict = judge(mission, flown, flight)
+    fb = fb_verdict = None
+    if feedback:
+        _say(progress, f"simulating with feedback (bandwidth {bandwidth:g} rad/s)")
+        ctl = TrackingController.for_mission(mission, schedule, plan_reference(flown),
+                                             bandwidth)
+        fb = fly_schedule(mission, flown, schedule, controller=ctl)
+        fb_verdict = judge(mission, flown, fb)
+    return MissionRun(mission, kin, flown, refinement, schedule, flight, verdict, fb,
+                      fb_verdict)
+

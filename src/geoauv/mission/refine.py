@@ -1,0 +1,209 @@
+"""Arrival by construction: refine a kinematic chain against its flown execution.
+
+A chain of decoupling motions ends exactly at the goal in the planner's model.  Flown
+— controls allocated to the working thrusters, discretised into steps, driving the full
+nonlinear model — it does not: the part of the potential wrench the inputs cannot give
+(ODIN's 0.65 N of surge at 30° pitch, seed Eq. 5.46) pushes it off, the steps are not
+the continuous control, and after the plan the vehicle drifts on for ``extra_time``.
+
+The refinement is a shooting method on the chain's own coefficients p (the segments'
+displacements; each segment keeps its decoupling family, so every motion stays a
+trajectory of the under-actuated vehicle).  Write the flown end as the kinematic end
+times a drift, g_sim(p) = g_kin(p) · Δ(p).  Solving g_kin(p′) = goal · Δ(p)⁻¹, i.e.
+
+    target′ = goal · g_sim(p)⁻¹ · g_kin(p),
+
+with the planner's Levenberg–Marquardt from p (warm start, the same path limits) and
+flying again is a Newton iteration with the kinematic Jacobian standing in for the
+flown one.  Since the drift itself changes with the chain, the iteration works on the
+target offset τ (target = goal · exp τ) and learns ∂miss/∂τ by Broyden updates from
+the flights it makes (starting from the identity, the fixed-point step above); a step
+that flies worse is halved (at most twice).  The iteration stops when the flown end is within the
+refinement tolerance, or after ``max_iterations`` flights — a bound on work, never on
+time — and keeps the best chain flown.  The durations follow the displacements by the
+plan's own timing rule (:func:`geoauv.planning.api.time_chain`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..dynamics.equations import parameters_of
+from ..geometry.se3 import compose, inverse
+from ..geometry.se3 import exp as se3_exp
+from ..geometry.se3 import log as se3_log
+from ..planning.api import Plan, pose_to_values, time_chain
+from ..planning.assessment import assess_path
+from ..planning.motion import Segment, Trajectory
+from ..planning.planner import Chain, PathLimits, PlanOptions, solve_chain
+from ..planning.scaling import scaling_for
+from .flight import Flight, fly
+from .spec import Mission
+
+__all__ = ["RefineReport", "refine_plan"]
+
+Array = NDArray[np.float64]
+Pose = tuple[Array, Array]
+
+
+@dataclass(frozen=True)
+class RefineReport:
+    """What the refinement did.
+
+    iterations : flights made.  converged : the flown end met the refinement tolerance.
+    history : ((final position error m, final attitude error degrees), …) per flight.
+    kinematic_end : x, y, z (m), roll, pitch, yaw (degrees) where the refined chain
+    ends in the planner's model (off the goal by the drift it absorbs).
+    simulated_end : the same for the best flight.  reason : why it stopped.
+    """
+
+    iterations: int
+    converged: bool
+    history: tuple[tuple[float, float], ...]
+    kinematic_end: list[float]
+    simulated_end: list[float]
+    reason: str
+
+    def to_json(self) -> dict[str, object]:
+        return {"iterations": self.iterations, "converged": self.converged,
+                "history": [{"final_position_error": a, "final_attitude_error_deg": b}
+                            for a, b in self.history],
+                "kinematic_end": self.kinematic_end, "simulated_end": self.simulated_end,
+                "reason": self.reason}
+
+
+def _score(flight: Flight, mission: Mission) -> float:
+    """Flown miss in units of the refinement tolerance (the larger of the two)."""
+    ref = mission.refine
+    return max(flight.final_position_error / ref.position,
+               flight.final_attitude_error_deg / ref.attitude_deg)
+
+
+def _segment_trajectory(plan: Plan, chain: Chain) -> Trajectory:
+    """Explicit segments with new displacements, each keeping its scaling and duration."""
+    assert plan.trajectory is not None
+    segs: list[Segment] = []
+    t0 = 0.0
+    for seg, xi in zip(plan.trajectory.segments, chain.twists(), strict=True):
+        disp = float(np.linalg.norm(xi))
+        field = xi / disp if disp > 1e-12 else seg.field
+        sc = scaling_for(seg.scaling.kind, disp, seg.duration)
+        segs.append(Segment(field, disp, sc, t0, seg.component))
+        t0 += sc.duration
+    return Trajectory(plan.trajectory.start_rotation, plan.trajectory.start_position,
+                      tuple(segs))
+
+
+def _retimed(mission: Mission, plan: Plan, chain: Chain) -> Trajectory:
+    if plan.options is None:
+        return _segment_trajectory(plan, chain)
+    traj, _ = time_chain(mission.vehicle, mission.inputs, plan.start, chain, plan.options)
+    return traj
+
+
+def _with(plan: Plan, chain: Chain, traj: Trajectory) -> Plan:
+    end = traj.end_pose()
+    err = float(np.linalg.norm(se3_log(*compose(*inverse(*plan.goal), *end))))
+    return replace(plan, trajectory=traj, chain=chain, total_time=traj.duration,
+                   final_pose_error=err, alternatives=())
+
+
+def _retarget(plan: Plan, chain: Chain, target: Pose, limits: PathLimits | None,
+              options: PlanOptions) -> Chain:
+    """The chain re-solved to end at ``target``, warm-started from ``chain`` (the
+    planner's Levenberg–Marquardt with the same path limits)."""
+    p, _ = solve_chain(list(chain.families), plan.start, target, chain.p, tol=options.tol,
+                       max_iter=options.max_iterations, limits=limits)
+    return Chain(chain.families, p)
+
+
+def refine_plan(mission: Mission, plan: Plan, *,
+                progress: Callable[[str], None] | None = None) -> tuple[Plan, Flight,
+                                                                      RefineReport]:
+    """Refine ``plan`` until its flown execution ends at the goal (module doc).
+
+    Returns the refined plan (its chain, trajectory and assessment), its open-loop
+    flight at the mission's integrator step and what the refinement did.  A plan
+    without a chain is flown once and returned as it is.
+    """
+    say = progress or (lambda text: None)
+    ref = mission.refine
+    if plan.chain is None or plan.trajectory is None or not plan.segments:
+        flight = fly(mission, plan)
+        end = pose_to_values((flight.end[0], flight.end[1]))
+        return plan, flight, RefineReport(1, False, ((flight.final_position_error,
+                                                      flight.final_attitude_error_deg),),
+                                          end, end, "the plan has no chain to refine")
+    options = plan.options or PlanOptions()
+    params = parameters_of(mission.vehicle)
+    limits = PathLimits.for_plan(params, options, plan.start, plan.goal) \
+        if plan.options is not None else None
+    goal = (np.asarray(plan.goal[0], dtype=float), np.asarray(plan.goal[1], dtype=float))
+    goal_inv = inverse(*goal)
+
+    def miss(f: Flight) -> Array:
+        """log(goal⁻¹ · flown end), body twist (m, rad)."""
+        return np.asarray(se3_log(*compose(*goal_inv, *f.end)), dtype=float)
+
+    chain = plan.chain
+    current = plan
+    flight = fly(mission, current)
+    history = [(flight.final_position_error, flight.final_attitude_error_deg)]
+    best = (_score(flight, mission), current, flight)
+    tau = np.zeros(6)                 # target = goal · exp(τ)
+    e = miss(flight)
+    jac = np.eye(6)                   # Broyden estimate of ∂(miss)/∂τ
+    reason = "the flown end met the refinement tolerance"
+    iterations = 1
+    while best[0] > 1.0:
+        if iterations > ref.max_iterations:
+            reason = f"stopped after {ref.max_iterations} refinement flights"
+            break
+        say(f"refinement {iterations}: flown end {flight.final_position_error:.3g} m, "
+            f"{flight.final_attitude_error_deg:.3g}° from the goal")
+        step = -np.linalg.solve(jac, e)
+        improved = False
+        share = 1.0
+        while iterations <= ref.max_iterations:
+            tau_try = tau + share * step
+            target = compose(*goal, *se3_exp(tau_try))
+            new_chain = _retarget(current, chain, target, limits, options)
+            traj = _retimed(mission, plan, new_chain)
+            candidate = _with(plan, new_chain, traj)
+            cand_flight = fly(mission, candidate)
+            iterations += 1
+            history.append((cand_flight.final_position_error,
+                            cand_flight.final_attitude_error_deg))
+            e_try = miss(cand_flight)
+            d_tau, d_e = tau_try - tau, e_try - e
+            jac = jac + np.outer(d_e - jac @ d_tau, d_tau) / float(d_tau @ d_tau)
+            score = _score(cand_flight, mission)
+            if score < best[0]:
+                best = (score, candidate, cand_flight)
+                current, flight, chain, tau, e = (candidate, cand_flight, new_chain,
+                                                  tau_try, e_try)
+                improved = True
+                break
+            share *= 0.5
+            if share < 0.2:
+                break
+        if not improved:
+            reason = "the flown miss stopped decreasing"
+            break
+    _, refined, flight = best
+    assert refined.trajectory is not None
+    refined = replace(refined, assessment=assess_path(params, refined.trajectory,
+                                                      mission.inputs),
+                      notes=(*plan.notes, f"refined against the flown execution in "
+                             f"{iterations - 1} step(s): the flown end is "
+                             f"{flight.final_position_error:.3g} m and "
+                             f"{flight.final_attitude_error_deg:.3g}° from the goal"))
+    assert refined.trajectory is not None
+    report = RefineReport(iterations, best[0] <= 1.0, tuple(history),
+                          pose_to_values(refined.trajectory.end_pose()),
+                          pose_to_values((flight.end[0], flight.end[1])), reason)
+    return refined, flight, report

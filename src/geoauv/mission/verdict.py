@@ -1,0 +1,213 @@
+"""Verdicts: is a flown mission ok, and if not, why — in words and numbers.
+
+A run is **ok** when (``[tolerance]``, defaults in :class:`~geoauv.mission.spec.Tolerance`)
+
+* the plan is feasible and the simulation ran to its end;
+* the simulated final position is within ``position`` (0.1 m) of the goal and the
+  attitude within ``attitude_deg`` (2°);
+* no thruster saturates: at no sample do the thrusters, at their limits, fall short of
+  the wrench asked of them inside the input span;
+* the vehicle stays below the surface (unless ``allow_surface``).
+
+A mission with an ``[expect]`` table (a reproduction of one of the seed's experiments)
+is judged against the stated miss instead: it is ok when the flown miss lies in the
+expected range — it reproduces the experiment.
+
+Every failed rule becomes a :class:`Cause`; misses are explained by what the plan left
+out of the dynamics: the potential wrench the inputs could not give (which axis, peak
+N or N·m, impulse N·s) and unstable open-loop stretches (when, how fast an error grows).
+The first line of :attr:`Verdict.cause` is what a report, the demo index and the CLI
+print first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..planning.api import Plan
+from ..planning.assessment import PathAssessment, assess_path
+from ..vehicle.model import AXIS_NAMES
+from .flight import SURFACE_ALLOWANCE, Flight
+from .spec import Mission
+
+__all__ = ["Cause", "Verdict", "judge", "judge_infeasible"]
+
+_UNIT = {"surge": "N", "sway": "N", "heave": "N", "roll": "N·m", "pitch": "N·m", "yaw": "N·m"}
+_IMPULSE_UNIT = {"N": "N·s", "N·m": "N·m·s"}
+
+
+@dataclass(frozen=True)
+class Cause:
+    """One reason a run is not ok (or, kind "explanation", why it missed).
+
+    kind : "infeasible", "simulation", "position", "attitude", "saturation",
+    "surfacing", "expectation", "unattainable" or "unstable".  text : one sentence with
+    its numbers and units.  values : the numbers, for JSON.
+    """
+
+    kind: str
+    text: str
+    values: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"kind": self.kind, "text": self.text, **self.values}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """ok, the causes (rules broken first, then explanations) and the one-line cause.
+
+    reproduction : None for ordinary missions; for missions with ``[expect]``, whether
+    the flown miss lies in the expected range.
+    """
+
+    ok: bool
+    causes: tuple[Cause, ...]
+    summary: str
+    reproduction: bool | None = None
+
+    @property
+    def cause(self) -> str:
+        """The first line a user reads: "OK: …" or "NOT OK: …"."""
+        return self.summary
+
+    def to_json(self) -> dict[str, Any]:
+        return {"ok": self.ok, "cause": self.summary, "reproduction": self.reproduction,
+                "causes": [c.to_json() for c in self.causes]}
+
+
+def _explanations(plan: Plan, flight: Flight | None, assessment: PathAssessment | None
+                  ) -> list[Cause]:
+    out: list[Cause] = []
+    if flight is not None:
+        c = flight.schedule.controls
+        # "full" asks for everything and reports what lies outside the inputs; "in-span"
+        # drops that part; "off" leaves the whole potential wrench uncompensated
+        part = c.unattainable if c.potential == "full" else c.dropped
+        verb = ("the plan leaves uncompensated (potential 'off')" if c.potential == "off"
+                else "the inputs could not give")
+        if c.t.size > 1:
+            peaks = np.max(np.abs(part), axis=0)
+            impulse = np.asarray(np.trapezoid(part, c.t, axis=0), dtype=float)
+            for k in np.argsort(-peaks):
+                if peaks[k] <= 1e-3:
+                    break
+                unit = _UNIT[AXIS_NAMES[k]]
+                out.append(Cause(
+                    "unattainable",
+                    f"{verb} {AXIS_NAMES[k]}: peak {peaks[k]:.3g} {unit}, "
+                    f"impulse {abs(impulse[k]):.3g} {_IMPULSE_UNIT[unit]}",
+                    {"axis": AXIS_NAMES[k], "peak": float(peaks[k]),
+                     "impulse": float(impulse[k]), "unit": unit,
+                     "policy": c.potential}))
+    if assessment is not None:
+        for t0, t1, rate, growth in assessment.unstable:
+            out.append(Cause(
+                "unstable",
+                f"open-loop unstable from {t0:.1f} s to {t1:.1f} s: an attitude error grows "
+                f"at up to {rate:.2g} /s (×{growth:.3g} over the stretch)",
+                {"start": t0, "end": t1, "max_rate_per_s": rate, "growth": growth}))
+    return out
+
+
+def _in_span_shortfall(flight: Flight, mission: Mission) -> list[Cause]:
+    """Saturation intervals at which the bounded allocation falls short inside W."""
+    alloc = flight.schedule.allocation
+    basis = mission.inputs.basis
+    resid = alloc.residual @ (basis @ basis.T).T
+    short = np.linalg.norm(resid, axis=1)
+    scale = np.maximum(1.0, np.linalg.norm(alloc.wrench, axis=1))
+    bad = short > 1e-6 * scale
+    out = []
+    for sat in alloc.saturations:
+        window = (alloc.t >= sat.start - 1e-12) & (alloc.t <= sat.end + 1e-12)
+        if np.any(bad & window):
+            out.append(Cause(
+                "saturation",
+                f"thruster {sat.thruster + 1} ({sat.name}) saturates from {sat.start:.2f} s to "
+                f"{sat.end:.2f} s: {sat.requested:.3g} N asked of a {sat.limit:.3g} N limit, "
+                f"{float(short[window].max()):.3g} N/N·m of the wrench not given",
+                {"thruster": sat.thruster + 1, "name": sat.name, "start": sat.start,
+                 "end": sat.end, "requested": sat.requested, "limit": sat.limit,
+                 "shortfall": float(short[window].max())}))
+    return out
+
+
+def judge_infeasible(reason: str) -> Verdict:
+    cause = Cause("infeasible", f"infeasible: {reason}")
+    return Verdict(False, (cause,), f"NOT OK: {cause.text}")
+
+
+def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
+    """The verdict of a flown plan (module doc)."""
+    tol = mission.tolerance
+    broken: list[Cause] = []
+    sim = flight.simulation
+    if not plan.feasible:
+        broken.append(Cause("infeasible", f"infeasible: {plan.reason}"))
+    if sim.status != "success":
+        broken.append(Cause("simulation", f"simulation {sim.status}: {sim.message}",
+                            {"status": sim.status}))
+    pos, att = flight.final_position_error, flight.final_attitude_error_deg
+    expect = mission.expect
+    reproduction: bool | None = None
+    if expect is not None:
+        reproduction = True
+        if expect.final_position_error is not None:
+            lo, hi = expect.final_position_error
+            if not lo <= pos <= hi:
+                reproduction = False
+                broken.append(Cause(
+                    "expectation", f"final position {pos:.3g} m from the goal, expected "
+                    f"{lo:g}–{hi:g} m", {"final_position_error": pos, "expected": [lo, hi]}))
+        if expect.final_attitude_error_deg is not None:
+            lo, hi = expect.final_attitude_error_deg
+            if not lo <= att <= hi:
+                reproduction = False
+                broken.append(Cause(
+                    "expectation", f"final attitude {att:.3g}° from the goal, expected "
+                    f"{lo:g}–{hi:g}°", {"final_attitude_error_deg": att, "expected": [lo, hi]}))
+    else:
+        if not pos <= tol.position:
+            per = flight.error_per_axis
+            worst = max(("x", "y", "z"), key=lambda a: abs(per[a]))
+            broken.append(Cause(
+                "position", f"final position {pos:.3g} m from the goal (tolerance "
+                f"{tol.position:g} m; worst {worst} {per[worst]:+.3g} m)",
+                {"final_position_error": pos, "tolerance": tol.position}))
+        if not att <= tol.attitude_deg:
+            broken.append(Cause(
+                "attitude", f"final attitude {att:.3g}° from the goal (tolerance "
+                f"{tol.attitude_deg:g}°)",
+                {"final_attitude_error_deg": att, "tolerance": tol.attitude_deg}))
+    broken += _in_span_shortfall(flight, mission)
+    if not tol.allow_surface and flight.surfaced():
+        broken.append(Cause(
+            "surfacing", f"the vehicle surfaces: {-flight.min_depth:.3g} m above the surface "
+            f"at {flight.min_depth_time:.1f} s",
+            {"min_depth": flight.min_depth, "time": flight.min_depth_time,
+             "allowance": SURFACE_ALLOWANCE}))
+    assessment = plan.assessment
+    if assessment is None and plan.trajectory is not None and plan.segments:
+        assessment = assess_path(mission.vehicle, plan.trajectory, mission.inputs)
+    why = _explanations(plan, flight, assessment)
+    ok = not broken
+    if ok:
+        if expect is not None:
+            summary = (f"OK: reproduces the expected miss — final position {pos:.3g} m, "
+                       f"attitude {att:.3g}° from the goal")
+            if why:
+                summary += f"; {why[0].text}"
+        else:
+            summary = (f"OK: ends {pos:.3g} m and {att:.3g}° from the goal (tolerance "
+                       f"{tol.position:g} m, {tol.attitude_deg:g}°), no saturation, "
+                       "below the surface")
+        return Verdict(True, tuple(why), summary, reproduction)
+    first = broken[0].text
+    if why and broken[0].kind in ("position", "attitude", "surfacing", "expectation"):
+        first += f": {why[0].text}"
+    more = f" (+{len(broken) - 1} more)" if len(broken) > 1 else ""
+    return Verdict(False, tuple(broken + why), f"NOT OK: {first}{more}", reproduction)
