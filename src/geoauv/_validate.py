@@ -13,7 +13,12 @@ from numpy.typing import NDArray
 
 from .errors import InputError
 
-__all__ = ["as_array", "as_float", "as_int", "describe", "fail"]
+__all__ = ["INTEGRATORS", "as_array", "as_float", "as_int", "check_method", "describe",
+           "fail", "size_text"]
+
+#: Integrator names accepted by the simulator: the fixed-step Lie-group method, then the
+#: adaptive ``scipy.integrate.solve_ivp`` methods (names as scipy spells them).
+INTEGRATORS = ("rkmk4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 def describe(value: Any) -> str:
@@ -46,7 +51,10 @@ def as_array(
     """
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except OverflowError:
+        fail(field, "finite numbers", "an integer too large for a float", error)
+        raise AssertionError from None  # unreachable, for type checkers
+    except (TypeError, ValueError, RecursionError):
         fail(field, "numbers" if shape is None else f"an array of shape {_shape_text(shape)}",
              value, error)
         raise AssertionError from None  # unreachable, for type checkers
@@ -74,7 +82,12 @@ def as_float(
     """Convert to a finite float and check its range."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
         fail(field, "a number", value, error)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        digits = int(int(value).bit_length() * 0.30103) + 1
+        fail(field, "a finite number", f"an integer of about {digits} digits", error)
+        raise AssertionError from None  # unreachable, for type checkers
     if not np.isfinite(x):
         fail(field, "a finite number", value, error)
     if minimum is not None:
@@ -107,6 +120,26 @@ def as_int(
     if maximum is not None and n > maximum:
         fail(field, f"an integer <= {maximum}", value, error)
     return n
+
+
+def check_method(value: Any, field: str = "method",
+                 error: type[InputError] = InputError) -> str:
+    """An integrator name from :data:`INTEGRATORS` (checked when it is read, not when the
+    simulation starts)."""
+    if not isinstance(value, str) or value not in INTEGRATORS:
+        close = [m for m in INTEGRATORS if isinstance(value, str) and m.lower() == value.lower()]
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        fail(field, f"one of {', '.join(INTEGRATORS)}{hint}", value, error)
+    return str(value)
+
+
+def size_text(n_bytes: float) -> str:
+    """A byte count for a message: ``"1.2 GiB"``."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n_bytes < 1024 or unit == "PiB":
+            return f"{n_bytes:.3g} {unit}"
+        n_bytes /= 1024
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def _shape_text(shape: Sequence[int | None]) -> str:

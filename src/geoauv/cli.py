@@ -10,15 +10,17 @@ import argparse
 import json
 import os
 import sys
-import tempfile
-from collections.abc import Callable, Sequence
+import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import __version__
+from ._validate import INTEGRATORS, check_method, size_text
 from .errors import GeoauvError, InfeasibleError, InputError, MissingDependencyError
+from .io import check_output_file, write_atomically
 
 __all__ = ["main"]
 
@@ -53,23 +55,6 @@ def _ints(text: str, field: str) -> list[int]:
 
 def _print_json(data: Any) -> None:
     sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
-
-
-def write_atomically(path: Path, writer: Callable[[Path], None]) -> None:
-    """Write a file through a temporary name in the same folder, then move it in place.
-
-    A failure leaves the previous file (if any) untouched and no partial file behind.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
-        writer(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 # ---------------------------------------------------------------------------
@@ -134,11 +119,46 @@ def _first_line_numeric(p: Path) -> bool:
     return True
 
 
+#: Largest simulation the CLI starts: recorded samples and fixed integration steps.
+MAX_RECORDS = 10_000_000
+MAX_STEPS = 100_000_000
+
+
+def _check_simulation_size(args: argparse.Namespace) -> None:
+    """Refuse, before any work, a simulation too large to record or to finish."""
+    duration, dt, record_dt = args.duration, args.dt, args.record_dt
+    for name, v in (("--duration", duration), ("--dt", dt), ("--record-dt", record_dt)):
+        if not np.isfinite(v) or not v > 0:
+            raise InputError(f"{name}: expected a positive finite number (s), found {v:g}")
+    records = duration / record_dt + 1
+    if records > MAX_RECORDS:
+        size = size_text(records * 8 * 64)
+        raise InputError(f"--record-dt: expected at most {MAX_RECORDS:,} recorded samples, "
+                         f"found --duration {duration:g} s / --record-dt {record_dt:g} s = "
+                         f"{records:.3g} samples (about {size}); raise --record-dt or "
+                         "shorten --duration")
+    steps = duration / dt
+    if args.method == "rkmk4" and steps > MAX_STEPS:
+        raise InputError(f"--dt: expected at most {MAX_STEPS:,} integration steps, found "
+                         f"--duration {duration:g} s / --dt {dt:g} s = {steps:.3g} steps; "
+                         "raise --dt or shorten --duration")
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .simulation import piecewise_constant, simulate, thruster_input
+    from .simulation.export import TRAJECTORY_COLUMNS
     from .simulation.inputs import constant_wrench
     from .vehicle import load_vehicle
 
+    check_method(args.method, "--method")
+    _check_simulation_size(args)
+    if args.out is not None:
+        suffix = Path(args.out).suffix.lower()
+        if suffix not in (".csv", ".json"):
+            raise InputError(f"--out: expected a .csv or .json file name, found {args.out!r}")
+        signature = (",".join(TRAJECTORY_COLUMNS) if suffix == ".csv"
+                     else '{"summary": {"vehicle": ').encode()
+        check_output_file(args.out, signature=signature, force=args.force)
     vehicle = load_vehicle(args.vehicle)
     given = [x is not None for x in (args.wrench, args.thrust, args.schedule)]
     if sum(given) > 1:
@@ -160,7 +180,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     result = simulate(vehicle, args.duration, control, initial_pose=pose, initial_twist=twist,
                       method=args.method, dt=args.dt, record_dt=args.record_dt)
     summary = {"vehicle": vehicle.name, **result.summary()}
-    if args.out:
+    if args.out is not None:
         _write_trajectory(Path(args.out), result, summary)
         summary["output"] = str(args.out)
     if args.json:
@@ -175,7 +195,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
               "rad/s".format(*summary["final_twist"]))
         print(f"max speed {summary['max_speed']:.4f} m/s, "
               f"max angular speed {summary['max_angular_speed']:.4f} rad/s")
-        if args.out:
+        if args.out is not None:
             print(f"trajectory written to {args.out}")
     return EXIT_OK if result.success else EXIT_INFEASIBLE
 
@@ -423,7 +443,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "simulate", help="simulate a vehicle under a constant or scheduled input",
         description="Simulate the full nonlinear model under a constant body wrench, "
-                    "constant thruster forces, or a piecewise-constant CSV schedule.",
+                    "constant thruster forces, or a piecewise-constant CSV schedule.\n\n"
+                    "--out FILE: an existing FILE is overwritten only if geoauv wrote it (a "
+                    "trajectory CSV/JSON);\nanything else is refused (exit 2) unless "
+                    "--force is given, and a folder never is.",
         epilog="Examples:\n  geoauv simulate odin --start 0,0,0,0,10,0 --duration 20\n"
                "  geoauv simulate odin --wrench 0,0,20,0,0,0 --duration 10 --json\n"
                "  geoauv simulate bluerov2-heavy --thrust 10,10,-10,-10,0,0,0,0 "
@@ -443,10 +466,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "10 degrees: ODIN's righting moment then makes it oscillate")
     p.add_argument("--twist", default="0,0,0,0,0,0", help="initial body twist (m/s, rad/s)")
     p.add_argument("--method", default="rkmk4",
-                   help="rkmk4 (fixed step, default) or a solve_ivp method (RK45, DOP853...)")
-    p.add_argument("--dt", type=float, default=0.01, help="integration step, s")
-    p.add_argument("--record-dt", type=float, default=0.1, help="output interval, s")
-    p.add_argument("--out", help="write the trajectory to FILE.csv or FILE.json")
+                   help="rkmk4 (fixed step, default) or a solve_ivp method: "
+                        + ", ".join(INTEGRATORS[1:]))
+    p.add_argument("--dt", type=float, default=0.01,
+                   help=f"integration step, s (at most {MAX_STEPS:,} steps)")
+    p.add_argument("--record-dt", type=float, default=0.1,
+                   help=f"output interval, s (at most {MAX_RECORDS:,} samples)")
+    p.add_argument("--out", metavar="FILE",
+                   help="write the trajectory to FILE.csv or FILE.json; an existing FILE is "
+                        "overwritten only if geoauv wrote it (--force overwrites any regular "
+                        "file, never a folder)")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite an existing --out file that geoauv did not write")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_simulate)
 
@@ -521,14 +552,29 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code."""
+    """Run the CLI; returns the exit code.
+
+    Python warnings (numpy's floating-point RuntimeWarnings and the like) never reach
+    stderr: a problem they point at shows up as a result or an error of its own.  With
+    ``-v`` they are shown.
+    """
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     verbose = 0
     try:
         args = parser.parse_args(argv)
         verbose = args.verbose
+        if verbose >= 1:            # restored when main's warning context ends
+            warnings.simplefilter("default")
+            np.seterr(all="warn")
         if not getattr(args, "func", None):
-            parser.print_help()
+            parser.print_help(sys.stderr)
+            sys.stderr.write("geoauv: error: expected a COMMAND (see the list above)\n")
             return EXIT_BAD_INPUT
         return int(args.func(args))
     except SystemExit as exc:  # --help / --version
@@ -553,6 +599,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("geoauv: interrupted\n")
         return 130
+    except MemoryError:
+        if verbose >= 2:
+            raise
+        sys.stderr.write("geoauv: error: out of memory: the request is too large for this "
+                         "machine (smaller sizes, durations or sample counts)\n")
+        return EXIT_BAD_INPUT
     except Exception as exc:  # noqa: BLE001 - last line of defence: one line, no traceback
         if verbose >= 2:
             raise

@@ -42,6 +42,7 @@ from scipy.optimize import linprog, lsq_linear, minimize, nnls
 
 from .._validate import as_array, as_float, fail
 from ..errors import InfeasibleError
+from ..io import finite_json
 from ..vehicle.model import Vehicle
 
 __all__ = [
@@ -208,18 +209,7 @@ class Allocation:
                 "residual": self.residual.tolist(),
                 "attainable": [bool(a) for a in self.attainable],
             })
-        return _finite_json(out)
-
-
-def _finite_json(value: Any) -> Any:
-    """Replace non-finite floats (infinite bounds) by None so that the dict is valid JSON."""
-    if isinstance(value, float):
-        return value if np.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite_json(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite_json(v) for v in value]
-    return value
+        return finite_json(out)
 
 
 # ---------------------------------------------------------------------------

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from .._validate import as_array, fail
 from ..errors import ScheduleError
+from ..io import write_atomically
 from ..vehicle.model import Vehicle
 from .command_maps import ArduSubMotor, pwm_from_normalised, thrust_to_command_detail
 
@@ -197,8 +198,6 @@ def _csv_table(schedule: CommandSchedule, ardusub: Sequence[ArduSubMotor] | None
 
 
 def _write(path: Any, writer: Any) -> Path:
-    from ..cli import write_atomically
-
     target = Path(path)
     write_atomically(target, writer)
     return target

@@ -17,6 +17,8 @@ import sys
 import textwrap
 from typing import Any
 
+from ..io import OUT_RULE, allow_replacing, check_output_dir
+
 __all__ = ["add_run_parsers", "cmd_demo", "cmd_run"]
 
 EXIT_OK = 0
@@ -64,7 +66,8 @@ def _add_both(sub: Any, kw: dict[str, Any]) -> None:
                          "compare planned and simulated motion. Writes summary.json, "
                          "planned.csv, simulated.csv, thrusters.csv/.json, figures and a "
                          "self-contained report.html into DIR (replaced as a whole; left "
-                         "untouched when the run fails).\n\nExit codes: 0 ok; 1 infeasible, "
+                         "untouched when the run fails). " + OUT_RULE
+                         + "\n\nExit codes: 0 ok; 1 infeasible, "
                          "a thruster saturates or the simulated final position misses the "
                          "goal by more than 0.1 m; 2 bad input."),
              epilog="Examples:\n"
@@ -73,7 +76,10 @@ def _add_both(sub: Any, kw: dict[str, Any]) -> None:
                     "--json\n"
                     "  geoauv run my-mission.toml --out out --check-browser")
     p.add_argument("mission", metavar="MISSION", help="mission TOML file")
-    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="output folder: new, or one geoauv wrote")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing DIR even if geoauv did not write it")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--check-browser", action="store_true",
                    help="load report.html in headless Chromium and check the 3D view")
@@ -87,12 +93,15 @@ def _add_both(sub: Any, kw: dict[str, Any]) -> None:
              description=_wrap("Run every example mission shipped with geoauv (such as ODIN heave, "
                          "pitch-heave, pitch, planned yaw; BlueROV2 Heavy returning home "
                          "with a failed thruster) into DIR/<mission>/ and write "
-                         "DIR/index.html linking the reports.\n\nExit codes: 0 every mission "
+                         "DIR/index.html linking the reports. " + OUT_RULE
+                         + "\n\nExit codes: 0 every mission "
                          "ok; 1 some mission infeasible or outside its limits (the reports "
                          "say why); 2 bad input."),
              epilog="Examples:\n  geoauv demo\n  geoauv demo --out /tmp/geoauv-demo")
     p.add_argument("--out", metavar="DIR", default="geoauv-demo",
-                   help="output folder (default: geoauv-demo)")
+                   help="output folder: new, or one geoauv wrote (default: geoauv-demo)")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing DIR even if geoauv did not write it")
     p.add_argument("--json", action="store_true", help="print the summaries as JSON on stdout")
     p.set_defaults(func=cmd_demo)
 
@@ -124,8 +133,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .run import run_mission
 
     say = _progress(args)
-    summary = run_mission(args.mission, args.out, progress=say,
-                          feedback=bool(getattr(args, "feedback", False)))
+    force = bool(getattr(args, "force", False))
+    out_dir = check_output_dir(args.out, force=force)      # before any work
+    with allow_replacing(*([out_dir] if force else [])):
+        summary = run_mission(args.mission, args.out, progress=say,
+                              feedback=bool(getattr(args, "feedback", False)))
     code = EXIT_OK if summary["ok"] else EXIT_NOT_OK
     out: dict[str, Any] = dict(summary)
     out["out_dir"] = str(args.out)
@@ -156,7 +168,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     """``geoauv demo [--out DIR]``; returns the exit code."""
     from .demo import run_demo
 
-    result = run_demo(getattr(args, "out", None) or "geoauv-demo", progress=_progress(args))
+    out = getattr(args, "out", None)
+    out = "geoauv-demo" if out is None else out
+    force = bool(getattr(args, "force", False))
+    out_dir = check_output_dir(out, force=force)           # before any work
+    with allow_replacing(*([out_dir] if force else [])):
+        result = run_demo(out, progress=_progress(args))
     if getattr(args, "json", False):
         sys.stdout.write(json.dumps(result, indent=2, allow_nan=False) + "\n")
     else:

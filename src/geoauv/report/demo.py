@@ -72,6 +72,6 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
                      "model"))
         return summaries
 
-    summaries = build_then_replace(out, build)
+    summaries = build_then_replace(out, build, command="demo")
     return {"out_dir": str(out), "index": str(out / "index.html"),
             "ok": all(s["ok"] for s in summaries), "missions": summaries}

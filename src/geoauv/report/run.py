@@ -25,10 +25,7 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -40,6 +37,8 @@ from numpy.typing import NDArray
 
 from ..errors import InfeasibleError
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
+from ..io import build_then_replace, replace_directory
+from ..io import finite_json as _finite
 
 __all__ = ["POSITION_TOLERANCE", "RUN_FILES", "MissionSchedule", "mission_schedule",
            "run_mission", "replace_directory"]
@@ -66,24 +65,6 @@ _POSE_HEADER = ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "qw", "q
 def _say(progress: Progress, text: str) -> None:
     if progress is not None:
         progress(text)
-
-
-def _finite(x: Any) -> Any:
-    """JSON-ready copy with numpy types converted and non-finite floats as None."""
-    if isinstance(x, dict):
-        return {str(k): _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _finite(x.tolist())
-    if isinstance(x, bool | np.bool_):
-        return bool(x)
-    if isinstance(x, int | np.integer):
-        return int(x)
-    if isinstance(x, float | np.floating):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    return x
 
 
 def _angle_deg(r_a: Array, r_b: Array) -> float:
@@ -125,47 +106,6 @@ def planned_motion(plan: Any, t: Any) -> dict[str, Array]:
     tw[tt > total] = 0.0
     return {"t": tt, "positions": np.asarray(s["positions"], dtype=float),
             "rotations": np.asarray(s["rotations"], dtype=float), "twists": tw}
-
-
-def replace_directory(build: Path, out_dir: Path) -> None:
-    """Move the finished folder ``build`` to ``out_dir``, replacing what was there.
-
-    An existing ``out_dir`` is first renamed aside and deleted only once the new folder
-    is in place; if the final rename fails the old folder is put back.
-    """
-    out_dir = Path(out_dir)
-    backup = None
-    if out_dir.exists() or out_dir.is_symlink():
-        backup = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=out_dir.parent))
-        backup.rmdir()
-        os.replace(out_dir, backup)
-    try:
-        os.replace(build, out_dir)
-    except BaseException:
-        if backup is not None:
-            os.replace(backup, out_dir)
-        raise
-    if backup is not None:
-        if backup.is_dir() and not backup.is_symlink():
-            shutil.rmtree(backup, ignore_errors=True)
-        else:
-            backup.unlink(missing_ok=True)
-
-
-def build_then_replace(out_dir: Any, build: Callable[[Path], Any]) -> Any:
-    """Call ``build(tmp)`` on a fresh temporary sibling folder of ``out_dir`` and move
-    it into place when it returns; on any exception remove it, leaving out_dir as it was."""
-    out = Path(out_dir).absolute()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
-    try:
-        result = build(tmp)
-        os.chmod(tmp, 0o755)
-        replace_directory(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return result
 
 
 # ---------------------------------------------------------------------------- the run
@@ -213,7 +153,7 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         _say(progress, "writing results")
         return _write_outputs(tmp, mission, plan, result, progress, started)
 
-    summary = build_then_replace(out_dir, build)
+    summary = build_then_replace(out_dir, build, command="run")
     _say(progress, f"done: {Path(out_dir)} ({'ok' if summary['ok'] else 'not ok'})")
     return summary
 

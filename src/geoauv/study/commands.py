@@ -17,6 +17,9 @@ import textwrap
 from pathlib import Path
 from typing import Any
 
+from .._validate import size_text
+from ..io import OUT_RULE, allow_replacing, build_then_replace, check_output_dir, finite_json
+
 __all__ = ["add_montecarlo_parser", "cmd_montecarlo", "TABLE_FILE", "STATS_FILE"]
 
 EXIT_OK = 0
@@ -25,6 +28,7 @@ EXIT_NOT_OK = 1
 #: Files written into ``--out DIR``.
 TABLE_FILE = "samples.csv"
 STATS_FILE = "montecarlo.json"
+REPORT_FILE = "report.html"
 DEFAULT_TOLERANCE = 0.1
 
 _DESCRIPTION = (
@@ -39,6 +43,8 @@ _DESCRIPTION = (
     "uniform(low,high), constant(value).\n\n"
     "Chunks of samples run in this process, or as Dask tasks with --scheduler ADDRESS or "
     "--workers K; the results are identical for the same seed.\n\n"
+    "With --out DIR the samples, statistics and a report go to DIR, built aside and "
+    "swapped in at the end. " + OUT_RULE + "\n\n"
     "Exit codes: 0 the 95th percentile of the final position error is within "
     "--tolerance (with --feedback: the closed-loop one) and no sample diverged; 1 "
     "otherwise; 2 bad input.")
@@ -58,15 +64,37 @@ def _wrap(text: str) -> str:
     return "\n\n".join(textwrap.fill(par, 78) for par in text.split("\n\n"))
 
 
-def _positive_int(text: str) -> int:
-    from ..errors import InputError
+#: Largest study the CLI starts (the perturbations of all samples are drawn up front).
+MAX_SAMPLES = 10_000_000
+#: Rough memory per sample: drawn perturbations, final states and the table row.
+_BYTES_PER_SAMPLE = 8 * 96
 
+
+def _integer(text: str, minimum: int) -> int:
     try:
         v = int(text)
     except ValueError:
-        raise InputError(f"expected a positive integer, found {text!r}") from None
-    if v < 1:
-        raise InputError(f"expected a positive integer, found {text!r}")
+        try:
+            x = float(text)
+        except ValueError:
+            x = float("nan")
+        if not (x == x and abs(x) < 1e300 and x.is_integer()):
+            raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
+        v = int(x)
+    if v < minimum:
+        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise argparse.ArgumentTypeError(f"expected {what}, found {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    return _integer(text, 1)
+
+
+def _seed(text: str) -> int:
+    v = _integer(text, 0)
+    if v >= 2 ** 128:
+        raise argparse.ArgumentTypeError(f"expected an integer below 2**128, found {text!r}")
     return v
 
 
@@ -88,9 +116,10 @@ def add_montecarlo_parser(sub: Any, parser_class: Any = None) -> None:
             sub._parser_class = previous
     p.add_argument("mission", metavar="MISSION", help="mission TOML file")
     p.add_argument("--samples", metavar="N", type=_positive_int, default=None,
-                   help="number of samples (default montecarlo.samples, else 1000)")
-    p.add_argument("--seed", metavar="S", type=int, default=None,
-                   help="random seed (default montecarlo.seed, else 0)")
+                   help=f"number of samples, at most {MAX_SAMPLES:,} (default montecarlo.samples, "
+                        "else 1000)")
+    p.add_argument("--seed", metavar="S", type=_seed, default=None,
+                   help="random seed >= 0 (default montecarlo.seed, else 0)")
     p.add_argument("--perturb", metavar="NAME=DIST", action="append", default=[],
                    help="a perturbation, e.g. added_mass=normal(0,0.1); repeatable; "
                         "overrides the mission's entry of the same name")
@@ -109,7 +138,10 @@ def add_montecarlo_parser(sub: Any, parser_class: Any = None) -> None:
                    help="p95 final position error allowed for exit code 0 "
                         "(default montecarlo.tolerance, else 0.1)")
     p.add_argument("--out", metavar="DIR",
-                   help=f"write {TABLE_FILE} (one row per sample) and {STATS_FILE} here")
+                   help=f"write {TABLE_FILE} (one row per sample), {STATS_FILE} and "
+                        f"{REPORT_FILE} into DIR: new, or one geoauv wrote")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing DIR even if geoauv did not write it")
     p.add_argument("--json", action="store_true", help="print the statistics as JSON")
     p.set_defaults(func=cmd_montecarlo)
 
@@ -138,9 +170,6 @@ def _text(doc: dict[str, Any]) -> list[str]:
         lines += block("feedback", doc["closed_loop"])
     lines.append("  " + ("ok" if doc["ok"] else "NOT OK: " + "; ".join(doc["problems"])))
     return lines
-
-
-REPORT_FILE = "report.html"
 
 
 def _write_report(path: Path, result: Any, doc: dict[str, Any]) -> None:
@@ -191,12 +220,26 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     from .montecarlo import montecarlo_options, run_montecarlo
 
     quiet = bool(getattr(args, "quiet", False))
+    out = getattr(args, "out", None)
+    force = bool(getattr(args, "force", False))
+    if out is not None:
+        out_dir = check_output_dir(out, force=force)       # before any work
     mission = load_mission(Path(args.mission))
     opts = montecarlo_options(mission)
     tol = getattr(args, "tolerance", None)
     tol = float(opts.get("tolerance", DEFAULT_TOLERANCE) if tol is None else tol)
-    if not tol > 0:
-        raise InputError(f"--tolerance: expected a positive number (m), found {tol}")
+    if not (tol > 0 and tol < float("inf")):
+        raise InputError(f"--tolerance: expected a positive finite number (m), found {tol}")
+    dt = getattr(args, "dt", None)
+    if dt is not None and not (dt > 0 and dt < float("inf")):
+        raise InputError(f"--dt: expected a positive finite number (s), found {dt}")
+    samples = getattr(args, "samples", None)
+    n = int(opts.get("samples", 1000) if samples is None else samples)
+    if n > MAX_SAMPLES:
+        field = "--samples" if samples is not None else "montecarlo.samples"
+        raise InputError(f"{field}: expected at most {MAX_SAMPLES:,} samples, found {n:,} "
+                         f"(about {size_text(n * _BYTES_PER_SAMPLE)} of memory); run "
+                         "several smaller studies with different seeds")
     result = run_montecarlo(
         mission, getattr(args, "samples", None), seed=getattr(args, "seed", None),
         perturbations=list(getattr(args, "perturb", None) or []),
@@ -215,31 +258,23 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         problems.append(f"{judged['diverged']} sample(s) diverged")
     doc.update({"tolerance": tol, "judged": "feedback" if doc["feedback"] else "open loop",
                 "ok": not problems, "problems": problems})
-    out = getattr(args, "out", None)
-    if out:
-        from ..report.run import build_then_replace
-
+    if out is not None:
         def build(tmp: Path) -> None:
             result.to_csv(tmp / TABLE_FILE)
             with open(tmp / STATS_FILE, "w", encoding="utf-8") as fh:
-                json.dump(_finite(doc), fh, indent=1, allow_nan=False)
+                json.dump(finite_json(doc), fh, indent=1, allow_nan=False)
                 fh.write("\n")
             _write_report(tmp / REPORT_FILE, result, doc)
 
-        build_then_replace(out, build)
+        with allow_replacing(*([out_dir] if force else [])):
+            build_then_replace(out, build, command="montecarlo")
         doc["out_dir"] = str(out)
         doc["files"] = [TABLE_FILE, STATS_FILE, REPORT_FILE]
         if not quiet:
             sys.stderr.write(f"geoauv: wrote {Path(out) / TABLE_FILE} and "
                              f"{Path(out) / STATS_FILE}\n")
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(_finite(doc), indent=2, allow_nan=False) + "\n")
+        sys.stdout.write(json.dumps(finite_json(doc), indent=2, allow_nan=False) + "\n")
     else:
         print("\n".join(_text(doc)))
     return EXIT_OK if doc["ok"] else EXIT_NOT_OK
-
-
-def _finite(x: Any) -> Any:
-    from ..report.run import _finite as finite
-
-    return finite(x)
