@@ -18,6 +18,7 @@ from geoauv.report import figures  # noqa: E402
 from geoauv.report.browser import browser_unavailable_reason, check_page_in_chromium  # noqa: E402
 from geoauv.report.commands import add_run_parsers, cmd_run  # noqa: E402
 from geoauv.report.demo import example_missions, run_demo  # noqa: E402
+from geoauv.io import MANIFEST, is_geoauv_output  # noqa: E402
 from geoauv.report.run import POSITION_TOLERANCE, RUN_FILES, run_mission  # noqa: E402
 from geoauv.simulation import simulate, thruster_input  # noqa: E402
 
@@ -61,10 +62,19 @@ def runs(tmp_path_factory):
     return out
 
 
+def previous_results(out, text):
+    """A folder like one an earlier run wrote (manifest) holding marker.txt."""
+    out.mkdir()
+    (out / MANIFEST).write_text('{"written_by": "geoauv", "command": "run"}\n')
+    (out / "marker.txt").write_text(text)
+    return out
+
+
 def test_every_example_writes_every_file(runs):
     for stem, (path, out, _summary) in runs.items():
-        names = sorted(p.name for p in out.iterdir())
+        names = sorted(p.name for p in out.iterdir() if p.name != MANIFEST)
         assert names == sorted(RUN_FILES), stem
+        assert is_geoauv_output(out), stem
         disk = json.loads((out / "summary.json").read_text())
         for key in SUMMARY_KEYS:
             assert key in disk, (stem, key)
@@ -148,14 +158,12 @@ def test_bad_mission_raises_and_leaves_the_folder_untouched(tmp_path, case):
     vehicle, rest = BAD[case]
     path = tmp_path / "bad.toml"
     path.write_text(f'[mission]\nname = "bad"\n{vehicle}\n{rest}\n')
-    out = tmp_path / "out"
-    out.mkdir()
-    (out / "marker.txt").write_text("old content")
+    out = previous_results(tmp_path / "out", "old content")
     before = sorted(p.name for p in tmp_path.iterdir())
     with pytest.raises(MissionError):
         run_mission(path, out)
     assert sorted(p.name for p in tmp_path.iterdir()) == before
-    assert [p.name for p in out.iterdir()] == ["marker.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "marker.txt"]
     assert (out / "marker.txt").read_text() == "old content"
     args = argparse.Namespace(mission=str(path), out=str(out), json=True,
                               check_browser=False, quiet=True)
@@ -165,9 +173,7 @@ def test_bad_mission_raises_and_leaves_the_folder_untouched(tmp_path, case):
 
 def test_failure_while_writing_leaves_the_folder_untouched(tmp_path, monkeypatch):
     path = fast_copy(example_missions()[0], tmp_path, dt=0.1)
-    out = tmp_path / "out"
-    out.mkdir()
-    (out / "marker.txt").write_text("old")
+    out = previous_results(tmp_path / "out", "old")
 
     def broken(*args, **kwargs):
         raise RuntimeError("figure failed")
@@ -176,15 +182,15 @@ def test_failure_while_writing_leaves_the_folder_untouched(tmp_path, monkeypatch
     with pytest.raises(RuntimeError, match="figure failed"):
         run_mission(path, out)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, "out"])
-    assert [p.name for p in out.iterdir()] == ["marker.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "marker.txt"]
 
 
 def test_rerun_replaces_old_content(tmp_path):
     src = next(p for p in example_missions() if p.stem == "odin-heave")
     path = fast_copy(src, tmp_path, dt=0.1)
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "stale.txt").write_text("old")
+    run_mission(path, out)
+    (out / "stale.txt").write_text("old")       # a folder geoauv wrote is replaced whole
     run_mission(path, out)
     assert not (out / "stale.txt").exists() and (out / "summary.json").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, "out"])
@@ -212,7 +218,7 @@ def test_infeasible_missions_write_a_summary_and_report_that_say_why(tmp_path, c
     doc = json.loads(captured.out)                      # stdout is only the JSON
     assert doc["feasible"] is False and doc["reason"]
     assert "planning" in captured.err
-    assert sorted(p.name for p in out.iterdir()) == ["report.html", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "report.html", "summary.json"]
     assert doc["reason"] in (out / "report.html").read_text()
 
 

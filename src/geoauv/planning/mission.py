@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import check_method
 from ..analysis.inputs import InputSet, input_set
 from ..errors import MissionError, VehicleError
 from ..geometry.rotations import rotation_from_euler, rotation_from_quaternion
@@ -127,7 +128,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
         raise MissionError(f"mission: expected a TOML file, found no file at {p}")
     try:
         data = tomllib.loads(p.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as exc:
         raise MissionError(f"{p.name}: expected valid TOML, found {exc}") from None
     return mission_from_dict(data, where=p.name, base_dir=p.parent)
 
@@ -144,7 +145,8 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     assert isinstance(vref, str)
     candidate = (base_dir / vref) if base_dir is not None else Path(vref)
     try:
-        vehicle = load_vehicle(str(candidate) if candidate.suffix == ".toml" else vref)
+        is_path = candidate.suffix.lower() == ".toml" or "/" in vref or os.sep in vref
+        vehicle = load_vehicle(candidate if is_path else vref)
     except VehicleError as exc:
         raise MissionError(f"{where}: mission.vehicle: {exc}") from None
     inp = _keys(where, data.get("inputs", {}), _INPUTS, "inputs")
@@ -229,6 +231,10 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     sim["dt"] = _scalar(where, sim["dt"], "simulation.dt")
     if sim["dt"] <= 0:
         _fail(where, "simulation.dt", "a positive number (s)", sim["dt"])
+    sim["extra_time"] = _scalar(where, sim["extra_time"], "simulation.extra_time")
+    if sim["extra_time"] < 0:
+        _fail(where, "simulation.extra_time", "a number >= 0 (s)", sim["extra_time"])
+    sim["method"] = check_method(sim["method"], f"{where}: simulation.method", MissionError)
     act = dict(_keys(where, data.get("actuation", {}), _ACTUATION, "actuation"))
     act.setdefault("step", ct["sample_dt"])
     act.setdefault("step_mode", "hold")

@@ -227,8 +227,15 @@ def montecarlo_figure(table: Any, statistics: dict[str, Any], *,
     for ax, key, unit in ((axes[0], "position_error", "m"), (axes[1], "attitude_error", "deg")):
         x = np.asarray(table[key], dtype=float)
         x = x[np.isfinite(x)]
-        bins = np.histogram_bin_edges(x, bins=30) if x.size else 10
-        ax.hist(x, bins=bins, color="tab:orange", alpha=0.7, label="open loop")
+        label = "open loop"
+        if x.size and np.ptp(x) <= 1e-9 * max(1e-12, float(np.max(np.abs(x)))):
+            # no spread (every sample the same error): one bin, and say so
+            half = max(1e-12, 1e-3 * float(np.max(np.abs(x))))
+            bins = np.array([x.min() - half, x.max() + half])
+            label = f"open loop (no spread: {x.size} at {x[0]:.4g} {unit})"
+        else:
+            bins = np.histogram_bin_edges(x, bins=30) if x.size else 10
+        ax.hist(x, bins=bins, color="tab:orange", alpha=0.7, label=label)
         fb = f"feedback_{key}"
         if feedback and fb in table:
             y = np.asarray(table[fb], dtype=float)

@@ -30,7 +30,23 @@ from .._validate import as_array, as_float, fail
 from ..errors import VehicleError
 from .model import AXIS_NAMES, CommandMap, Provenance, QuadraticDamping, Thruster, Vehicle
 
-__all__ = ["load_vehicle", "vehicle_from_dict", "list_presets", "preset_path", "UNITS"]
+__all__ = ["load_vehicle", "vehicle_from_dict", "list_presets", "preset_path", "UNITS",
+           "MAX_MAGNITUDE", "MAX_THRUSTERS", "MAX_FILE_BYTES", "MAX_CONDITION"]
+
+#: Largest magnitude of any number in a vehicle file, in SI units (after unit
+#: conversion).  Larger values are unit mistakes and overflow the model's products.
+MAX_MAGNITUDE = 1e9
+#: Most thrusters a vehicle may have (allocation, figures and reports stay usable).
+MAX_THRUSTERS = 64
+#: Largest vehicle file read (bytes).
+MAX_FILE_BYTES = 16 * 1024 * 1024
+#: Largest condition number of the metric G (ratio of its largest to smallest eigenvalue).
+MAX_CONDITION = 1e12
+#: Deepest nesting of arrays in a vehicle file (a matrix is 2 deep).
+MAX_NESTING = 16
+#: Physical ranges of the environment (m/s^2, kg/m^3).
+MAX_GRAVITY = 100.0
+MAX_DENSITY = 1e5
 
 # --------------------------------------------------------------------------------------
 # keys
@@ -201,7 +217,16 @@ class _Ctx:
         if isinstance(value, str):
             self.fail(path, "a number", repr(value))
         x = as_float(value, self.field(path), error=VehicleError) * factor
-        return as_float(x, self.field(path), error=VehicleError, **limits)
+        x = as_float(x, self.field(path), error=VehicleError, **limits)
+        self._bounded(np.array([x]), path)
+        return x
+
+    def _bounded(self, arr: NDArray[np.float64], path: str) -> None:
+        """Every entry within :data:`MAX_MAGNITUDE` (SI units)."""
+        if arr.size and float(np.max(np.abs(arr))) > MAX_MAGNITUDE:
+            big = float(arr.flat[int(np.argmax(np.abs(arr)))])
+            self.fail(path, f"numbers of magnitude at most {MAX_MAGNITUDE:g} in SI units "
+                      "(a larger value is a unit mistake and overflows the model)", f"{big:g}")
 
     def array(
         self, raw: Any, path: str, unit_kind: str | None, shapes: Sequence[tuple[int, ...]]
@@ -219,7 +244,9 @@ class _Ctx:
             else:
                 self.fail(path, f"an array of shape {shape_text}", f"shape {arr.shape}")
         arr = as_array(arr, self.field(path), None, error=VehicleError)
-        return arr * factor
+        arr = arr * factor
+        self._bounded(arr, path)
+        return arr
 
     def vector(self, raw: Any, path: str, unit_kind: str | None) -> NDArray[np.float64]:
         """A 1-D array of any length >= 1."""
@@ -228,16 +255,20 @@ class _Ctx:
         if not isinstance(value, list | tuple | np.ndarray) or np.size(value) == 0:
             self.fail(path, "a non-empty list of numbers", value)
         arr = as_array(value, self.field(path), (None,), error=VehicleError)
-        return arr * factor
+        arr = arr * factor
+        self._bounded(arr, path)
+        return arr
 
-    def _check_numeric(self, value: Any, path: str, whole: Any) -> None:
+    def _check_numeric(self, value: Any, path: str, whole: Any, depth: int = 0) -> None:
         """Numbers or (nested) lists of numbers; no strings or booleans."""
+        if depth > MAX_NESTING:
+            self.fail(path, f"arrays nested at most {MAX_NESTING} deep", "deeper nesting")
         if isinstance(value, np.ndarray):
             if value.dtype.kind not in "iuf":
                 self.fail(path, "numbers", whole)
         elif isinstance(value, list | tuple):
             for item in value:
-                self._check_numeric(item, path, whole)
+                self._check_numeric(item, path, whole, depth + 1)
         elif isinstance(value, bool | np.bool_) or not isinstance(
             value, int | float | np.integer | np.floating
         ):
@@ -296,12 +327,28 @@ def list_presets() -> list[dict[str, str]]:
 
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
+        if path.exists() and not path.is_file():
+            kind = "a folder" if path.is_dir() else "a special file (device, pipe or socket)"
+            fail(f"{path}", "a regular .toml file", kind, VehicleError)
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
+            raw = fh.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            size = path.stat().st_size
+            fail(f"{path}", f"a vehicle file of at most {MAX_FILE_BYTES // 2**20} MiB",
+                 f"{size / 2**20:.3g} MiB", VehicleError)
+        text = raw.decode("utf-8")
+        return tomllib.loads(text)
     except FileNotFoundError:
         fail("vehicle", "an existing .toml file", str(path), VehicleError)
     except OSError as exc:
         fail(f"{path}", "a readable file", f"{type(exc).__name__}: {exc}", VehicleError)
+    except UnicodeDecodeError as exc:
+        fail(f"{path}", "a UTF-8 text file (TOML)",
+             f"byte 0x{raw[exc.start]:02x} at offset {exc.start} that is not UTF-8",
+             VehicleError)
+    except RecursionError:
+        fail(f"{path}", f"arrays and tables nested at most {MAX_NESTING} deep",
+             "nesting too deep to parse", VehicleError)
     except tomllib.TOMLDecodeError as exc:
         fail(f"{path}", "valid TOML", str(exc), VehicleError)
     raise AssertionError("unreachable")  # pragma: no cover
@@ -340,9 +387,50 @@ def _build(
 ) -> Vehicle:
     ctx = _Ctx(source)
     top = ctx.table(data, "vehicle file")
-    merged = _resolve_base(ctx, top, directory, seen)
-    vehicle = _parse(ctx, merged)
+    try:
+        merged = _resolve_base(ctx, top, directory, seen)
+        vehicle = _parse(ctx, merged)
+    except RecursionError:
+        ctx.fail("vehicle file", f"arrays and tables nested at most {MAX_NESTING} deep",
+                 "nesting too deep to read")
+    _check_derived(ctx, vehicle)
     return vehicle
+
+
+def _check_derived(ctx: _Ctx, v: Vehicle) -> None:
+    """The quantities the model derives from the file must be finite and well-posed;
+    a failure names the inputs that made them bad."""
+    for name, value, inputs in (
+            ("weight", v.weight, "rigid_body.mass x environment.gravity"),
+            ("buoyancy", v.buoyancy, "rigid_body.buoyancy or displaced_volume"),
+    ):
+        if not np.isfinite(value):
+            ctx.fail(f"rigid_body.{name}", f"a finite {name} (from {inputs})", f"{value}")
+    metric = v.metric
+    sources = "rigid_body.mass, rigid_body.inertia, rigid_body.cg and added_mass"
+    if not np.all(np.isfinite(metric)):
+        ctx.fail("rigid_body", f"a finite metric G (from {sources})", "overflow")
+    eig = np.linalg.eigvalsh(metric)
+    if not eig[0] > 0:
+        ctx.fail("rigid_body", f"a positive definite metric G (from {sources})",
+                 f"smallest eigenvalue {eig[0]:.4g}")
+    cond = float(eig[-1] / eig[0])
+    if not cond <= MAX_CONDITION:
+        diag = np.diag(metric)
+        names = ["mass"] * 3 + ["inertia"] * 3
+        hi, lo = int(np.argmax(diag)), int(np.argmin(diag))
+        ctx.fail(f"rigid_body.{names[hi]}",
+                 f"a metric G with condition number at most {MAX_CONDITION:g} (from {sources})",
+                 f"condition number {cond:.3g}: G[{hi + 1},{hi + 1}] = {diag[hi]:.3g} against "
+                 f"G[{lo + 1},{lo + 1}] = {diag[lo]:.3g} (rigid_body.{names[lo]})")
+    inverse = v.metric_inverse
+    if not np.all(np.isfinite(inverse)):
+        ctx.fail("rigid_body", f"an invertible metric G (from {sources})", "no finite inverse")
+    b = v.thruster_matrix
+    if not np.all(np.isfinite(b)):
+        k = int(np.argwhere(~np.isfinite(b))[0][1])
+        ctx.fail(f"thrusters.{v.thrusters[k].name}.position",
+                 "a position and direction giving a finite thruster matrix column", "overflow")
 
 
 # --------------------------------------------------------------------------------------
@@ -482,7 +570,7 @@ def _parse(ctx: _Ctx, data: dict[str, Any]) -> Vehicle:
     ctx.keys(env, "environment", _ENV_KEYS)
     if "density" in env:
         density = ctx.number(env["density"], "environment.density", "density",
-                             minimum=0.0, strict_minimum=True)
+                             minimum=0.0, strict_minimum=True, maximum=MAX_DENSITY)
     else:
         density = DEFAULT_DENSITY
         ctx.note_default("environment.density",
@@ -490,7 +578,7 @@ def _parse(ctx: _Ctx, data: dict[str, Any]) -> Vehicle:
                          estimated=True)
     if "gravity" in env:
         gravity = ctx.number(env["gravity"], "environment.gravity", "acceleration",
-                             minimum=0.0, strict_minimum=True)
+                             minimum=0.0, strict_minimum=True, maximum=MAX_GRAVITY)
     else:
         gravity = DEFAULT_GRAVITY
         ctx.note_default("environment.gravity", "standard value 9.81 m/s^2")
@@ -686,6 +774,8 @@ def _quadratic_damping(ctx: _Ctx, dp: dict[str, Any]) -> QuadraticDamping:
 def _thrusters(ctx: _Ctx, raw: Any) -> tuple[Thruster, ...]:
     if not isinstance(raw, list):
         ctx.fail("thrusters", "an array of tables [[thrusters]]", raw)
+    if len(raw) > MAX_THRUSTERS:
+        ctx.fail("thrusters", f"at most {MAX_THRUSTERS} thrusters", f"{len(raw)} thrusters")
     out: list[Thruster] = []
     seen: set[str] = set()
     for i, entry in enumerate(raw):
