@@ -13,12 +13,12 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from geoauv.errors import MissionError  # noqa: E402
+from geoauv.io import MANIFEST, is_geoauv_output  # noqa: E402
 from geoauv.planning import load_mission  # noqa: E402
 from geoauv.report import figures  # noqa: E402
 from geoauv.report.browser import browser_unavailable_reason, check_page_in_chromium  # noqa: E402
 from geoauv.report.commands import add_run_parsers, cmd_run  # noqa: E402
 from geoauv.report.demo import example_missions, run_demo  # noqa: E402
-from geoauv.io import MANIFEST, is_geoauv_output  # noqa: E402
 from geoauv.report.run import POSITION_TOLERANCE, RUN_FILES, run_mission  # noqa: E402
 from geoauv.simulation import simulate, thruster_input  # noqa: E402
 

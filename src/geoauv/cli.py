@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
-from ._validate import INTEGRATORS, check_method, size_text
+from ._validate import INTEGRATORS, MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, check_method, size_text
 from .errors import GeoauvError, InfeasibleError, InputError, MissingDependencyError
 from .io import check_output_file, write_atomically
 
@@ -34,7 +34,8 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(f"{self.prog}: {message}")
 
 
-def _floats(text: str, n: int | None, field: str) -> list[float]:
+def _floats(text: str, n: int | None, field: str, *, bounded: bool = False) -> list[float]:
+    """Comma-separated finite numbers; ``bounded``: of magnitude at most MAX_MAGNITUDE."""
     try:
         values = [float(x) for x in text.replace(" ", "").split(",") if x != ""]
     except ValueError:
@@ -43,6 +44,9 @@ def _floats(text: str, n: int | None, field: str) -> list[float]:
         raise InputError(f"{field}: expected {n} comma-separated numbers, found {len(values)}")
     if not all(np.isfinite(values)):
         raise InputError(f"{field}: expected finite numbers, found {text!r}")
+    if bounded and any(abs(v) > MAX_MAGNITUDE for v in values):
+        raise InputError(f"{field}: expected numbers of magnitude at most {MAX_MAGNITUDE:g}, "
+                         f"found {text!r}")
     return values
 
 
@@ -89,7 +93,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
 def _pose_from_text(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
     from .planning.api import pose_from_values
 
-    return pose_from_values(_floats(text, 6, field), field)
+    return pose_from_values(_floats(text, 6, field, bounded=True), field)
 
 
 def _read_schedule_csv(path: str, width: int) -> tuple[np.ndarray, np.ndarray]:
@@ -117,11 +121,6 @@ def _first_line_numeric(p: Path) -> bool:
                 except ValueError:
                     return False
     return True
-
-
-#: Largest simulation the CLI starts: recorded samples and fixed integration steps.
-MAX_RECORDS = 10_000_000
-MAX_STEPS = 100_000_000
 
 
 def _check_simulation_size(args: argparse.Namespace) -> None:
@@ -357,8 +356,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             raise InputError("plan: expected a MISSION file, or --vehicle and --goal")
         vehicle = load_vehicle(args.vehicle)
         inputs = _input_args(vehicle, args)
-        start = _floats(args.start, 6, "--start")
-        goal = _floats(args.goal, 6, "--goal")
+        start = _floats(args.start, 6, "--start", bounded=True)
+        goal = _floats(args.goal, 6, "--goal", bounded=True)
         scaling = "time-optimal" if args.scaling == "few-switch" else args.scaling
         options = PlanOptions(scaling=scaling, time_budget=args.time_budget,
                               max_segments=args.max_segments)

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import check_method
+from .._validate import MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, check_method
 from ..analysis.inputs import InputSet, input_set
 from ..errors import MissionError, VehicleError
 from ..geometry.rotations import rotation_from_euler, rotation_from_quaternion
@@ -95,6 +95,8 @@ def _number_list(where: str, value: Any, n: int, path: str, units: dict[str, flo
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
         _fail(where, path, "finite numbers", value)
+    if np.any(np.abs(arr) > MAX_MAGNITUDE):
+        _fail(where, path, f"numbers of magnitude at most {MAX_MAGNITUDE:g}", value)
     return list(arr * units[unit])
 
 
@@ -235,6 +237,12 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     if sim["extra_time"] < 0:
         _fail(where, "simulation.extra_time", "a number >= 0 (s)", sim["extra_time"])
     sim["method"] = check_method(sim["method"], f"{where}: simulation.method", MissionError)
+    total = sum(seg["duration"] for seg in segments) + sim["extra_time"]
+    for key, step, most in (("controls.sample_dt", ct["sample_dt"], MAX_RECORDS),
+                            ("simulation.dt", sim["dt"], MAX_STEPS)):
+        if total / step > most:
+            _fail(where, key, f"at most {most:,} steps over the {total:g} s of the segments",
+                  f"{total / step:.3g} steps of {step:g} s")
     act = dict(_keys(where, data.get("actuation", {}), _ACTUATION, "actuation"))
     act.setdefault("step", ct["sample_dt"])
     act.setdefault("step_mode", "hold")
@@ -261,6 +269,8 @@ def _scalar(where: str, value: Any, path: str) -> float:
     x = float(value)
     if not np.isfinite(x):
         _fail(where, path, "a finite number", value)
+    if abs(x) > MAX_MAGNITUDE:
+        _fail(where, path, f"a number of magnitude at most {MAX_MAGNITUDE:g}", value)
     return x
 
 

@@ -228,6 +228,7 @@ def montecarlo_figure(table: Any, statistics: dict[str, Any], *,
         x = np.asarray(table[key], dtype=float)
         x = x[np.isfinite(x)]
         label = "open loop"
+        bins: Any
         if x.size and np.ptp(x) <= 1e-9 * max(1e-12, float(np.max(np.abs(x)))):
             # no spread (every sample the same error): one bin, and say so
             half = max(1e-12, 1e-3 * float(np.max(np.abs(x))))

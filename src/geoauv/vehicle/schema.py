@@ -26,16 +26,13 @@ from typing import Any, NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import as_array, as_float, fail
+from .._validate import MAX_MAGNITUDE, as_array, as_float, fail
 from ..errors import VehicleError
 from .model import AXIS_NAMES, CommandMap, Provenance, QuadraticDamping, Thruster, Vehicle
 
 __all__ = ["load_vehicle", "vehicle_from_dict", "list_presets", "preset_path", "UNITS",
            "MAX_MAGNITUDE", "MAX_THRUSTERS", "MAX_FILE_BYTES", "MAX_CONDITION"]
 
-#: Largest magnitude of any number in a vehicle file, in SI units (after unit
-#: conversion).  Larger values are unit mistakes and overflow the model's products.
-MAX_MAGNITUDE = 1e9
 #: Most thrusters a vehicle may have (allocation, figures and reports stay usable).
 MAX_THRUSTERS = 64
 #: Largest vehicle file read (bytes).
