@@ -11,10 +11,10 @@ manifest, :data:`MANIFEST` (``.geoauv-output.json``: the command and the geoauv
 version).  An existing output folder is replaced only when it has that manifest; an
 existing folder without it (user files, ``.``, ``~``), an empty path, or a regular file
 in the way is refused with :class:`OutputError` (exit code 2 in the CLI).  ``force=True``
-(``--force``) allows replacing a folder without the manifest, never a regular file or
-the current, home or root folder.  A single output file (``simulate --out FILE.csv``) is
-overwritten only when it starts like a file geoauv writes (``signature``), or with
-``force``.
+(``--force``) allows replacing a folder without the manifest, never a regular file, the
+current, home, a root, top-level or mount-point folder, or a folder holding the current
+one.  A single output file (``simulate --out FILE.csv``) is overwritten only when it
+starts like a file geoauv writes (``signature``), or with ``force``.
 
 Folders are built in a hidden sibling ``.NAME.new-XXXX`` and swapped in at the end (the
 previous folder goes to ``.NAME.old-XXXX`` and is deleted once the new one is in place),
@@ -198,6 +198,10 @@ def check_output_dir(out_dir: str | os.PathLike[str], *, field: str = "--out",
                           "of a new folder, such as out)")
     if is_geoauv_output(p):
         return out
+    resolved = p.resolve()
+    if resolved.parent == Path(resolved.anchor) or resolved.is_mount():
+        raise OutputError(f"{field}: {p} is a top-level folder or a mount point not written "
+                          "by geoauv; geoauv never replaces it, even with --force")
     if not (force or out in _FORCED.get()):
         what = "folder with files not written by geoauv" if any(p.iterdir()) else \
             "folder not written by geoauv"
