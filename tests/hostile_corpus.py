@@ -100,9 +100,12 @@ def mission_files() -> dict[str, bytes]:
         "method-bogus": '[simulation]\nmethod = "bogus"\n',
         "method-lowercase": '[simulation]\nmethod = "rk45"\n',
         "dt-zero": "[simulation]\ndt = 0.0\n",
+        "dt-tiny": "[simulation]\ndt = 1e-9\n",
+        "sample-dt-tiny": "[controls]\nsample_dt = 1e-9\n",
         "goal-1e308": "[start]\nposition = [0.0, 0.0, 1e308]\n",
         "samples-1e12": "[montecarlo]\nsamples = 1000000000000\n",
         "seed-negative": "[montecarlo]\nseed = -1\n",
+        "mc-dt-tiny": "[montecarlo]\ndt = 1e-9\n",
     }
     out: dict[str, bytes] = {}
     for name, extra in cases.items():
@@ -180,6 +183,10 @@ def argument_cases(d: Path) -> list[tuple[str, list[str]]]:
         ("montecarlo-seed-word", ["montecarlo", mission, "--seed", "x"]),
         ("montecarlo-tolerance-nan", ["montecarlo", mission, "--tolerance", "nan"]),
         ("montecarlo-dt-negative", ["montecarlo", mission, "--dt=-0.1"]),
+        ("montecarlo-dt-tiny", ["montecarlo", mission, "--dt", "1e-9"]),
+        ("plan-sample-dt-tiny", ["plan", mission, "--sample-dt", "1e-12"]),
+        ("plan-sample-dt-nan", ["plan", "--vehicle", good, "--goal", "0,0,1,0,0,0",
+                                "--sample-dt", "nan"]),
         ("montecarlo-perturb-bad", ["montecarlo", mission, "--perturb", "mass=normal(0"]),
         ("montecarlo-out-user-folder", ["montecarlo", mission, "--out", user,
                                         "--samples", "2"]),

@@ -59,6 +59,9 @@ VEHICLE_COMMANDS = {
     "show-json": lambda v, m: ["show", v, "--json"],
     "simulate": lambda v, m: ["simulate", v, "--duration", "0.1"],
     "connection": lambda v, m: ["connection", v],
+    "connection-symbolic": lambda v, m: ["connection", v, "--symbolic", "--json"],
+    "simulate-json": lambda v, m: ["simulate", v, "--duration", "0.1", "--json", "--method",
+                                   "RK45"],
     "analyze": lambda v, m: ["analyze", v, "--axes", "3,4,5"],
     "plan": lambda v, m: ["plan", "--vehicle", v, "--axes", "3,4,5", "--goal", "0,0,1,0,0,0"],
     "plan-mission": lambda v, m: ["plan", m],
@@ -88,7 +91,7 @@ def test_every_mission_command_refuses_every_bad_mission(corpus, capsys, monkeyp
     for name, path in cases["missions"]:
         commands = [["plan", path], ["run", path, "--out", "results"],
                     ["montecarlo", path, "--samples", "2"]]
-        if name.startswith("samples") or name.startswith("seed"):
+        if name.startswith(("samples", "seed", "mc-")):
             commands = [["montecarlo", path]]    # the [montecarlo] table: montecarlo reads it
         for argv in commands:
             code, _, err = run_cli(argv, capsys)

@@ -13,8 +13,8 @@ from numpy.typing import NDArray
 
 from .errors import InputError
 
-__all__ = ["MAX_MAGNITUDE", "MAX_RECORDS", "MAX_STEPS", "INTEGRATORS", "as_array", "as_float",
-           "as_int", "check_method", "describe", "fail", "size_text"]
+__all__ = ["MAX_MAGNITUDE", "MAX_RECORDS", "MAX_STEPS", "MIN_STEP", "INTEGRATORS", "as_array",
+           "as_float", "as_int", "check_method", "describe", "fail", "size_text"]
 
 #: Largest magnitude of a number in an input file (SI units: m, s, kg, N, rad ...); larger
 #: values are unit mistakes and overflow the model's products.
@@ -23,6 +23,9 @@ MAX_MAGNITUDE = 1e9
 MAX_RECORDS = 10_000_000
 #: Largest number of fixed integration steps of one run.
 MAX_STEPS = 100_000_000
+#: Smallest time step (s) of a mission's simulation and controls (its duration is only
+#: known once planned, so the step itself is bounded).
+MIN_STEP = 1e-4
 
 #: Integrator names accepted by the simulator: the fixed-step Lie-group method, then the
 #: adaptive ``scipy.integrate.solve_ivp`` methods (names as scipy spells them).

@@ -343,6 +343,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .planning import PlanOptions, load_mission, plan, plan_mission
     from .vehicle import load_vehicle
 
+    if not (np.isfinite(args.sample_dt) and args.sample_dt > 0):
+        raise InputError(f"--sample-dt: expected a positive finite number (s), "
+                         f"found {args.sample_dt:g}")
     if args.mission:
         if args.vehicle or args.goal:
             raise InputError("plan: give a MISSION file or --vehicle/--goal flags, not both")
@@ -363,6 +366,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                               max_segments=args.max_segments)
         result = plan(vehicle, start, goal, inputs, options=options)
         potential, drag = args.potential, "mean"
+    samples = float(result.total_time or 0.0) / args.sample_dt
+    if samples > MAX_RECORDS:
+        raise InputError(f"--sample-dt: expected at most {MAX_RECORDS:,} control samples, "
+                         f"found {result.total_time:g} s / {args.sample_dt:g} s = "
+                         f"{samples:.3g} samples (about {size_text(samples * 8 * 64)}); "
+                         "raise --sample-dt")
     data = result.to_json(sample_dt=args.sample_dt, potential=potential, drag=drag)
     if args.scaling == "few-switch" and result.trajectory is not None:
         from .planning.limits import few_switch_schedules

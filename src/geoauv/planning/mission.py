@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, check_method
+from .._validate import MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, MIN_STEP, check_method
 from ..analysis.inputs import InputSet, input_set
 from ..errors import MissionError, VehicleError
 from ..geometry.rotations import rotation_from_euler, rotation_from_quaternion
@@ -237,6 +237,9 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     if sim["extra_time"] < 0:
         _fail(where, "simulation.extra_time", "a number >= 0 (s)", sim["extra_time"])
     sim["method"] = check_method(sim["method"], f"{where}: simulation.method", MissionError)
+    for key, step in (("controls.sample_dt", ct["sample_dt"]), ("simulation.dt", sim["dt"])):
+        if step < MIN_STEP:
+            _fail(where, key, f"a step of at least {MIN_STEP:g} s", step)
     total = sum(seg["duration"] for seg in segments) + sim["extra_time"]
     for key, step, most in (("controls.sample_dt", ct["sample_dt"], MAX_RECORDS),
                             ("simulation.dt", sim["dt"], MAX_STEPS)):

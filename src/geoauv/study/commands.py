@@ -17,7 +17,7 @@ import textwrap
 from pathlib import Path
 from typing import Any
 
-from .._validate import size_text
+from .._validate import MIN_STEP, size_text
 from ..io import OUT_RULE, allow_replacing, build_then_replace, check_output_dir, finite_json
 
 __all__ = ["add_montecarlo_parser", "cmd_montecarlo", "TABLE_FILE", "STATS_FILE"]
@@ -231,8 +231,10 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     if not (tol > 0 and tol < float("inf")):
         raise InputError(f"--tolerance: expected a positive finite number (m), found {tol}")
     dt = getattr(args, "dt", None)
-    if dt is not None and not (dt > 0 and dt < float("inf")):
-        raise InputError(f"--dt: expected a positive finite number (s), found {dt}")
+    step = opts.get("dt") if dt is None else dt
+    if step is not None and not (MIN_STEP <= step < float("inf")):
+        raise InputError(f"{'--dt' if dt is not None else 'montecarlo.dt'}: expected a finite "
+                         f"step of at least {MIN_STEP:g} s, found {step}")
     samples = getattr(args, "samples", None)
     n = int(opts.get("samples", 1000) if samples is None else samples)
     if n > MAX_SAMPLES:
