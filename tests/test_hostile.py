@@ -252,3 +252,16 @@ def test_real_processes_exit_2_with_one_line(corpus):
     assert snapshot(d) == before
     proc = _real([], d)
     assert proc.returncode == 2 and "usage: geoauv" in proc.stderr and proc.stdout == ""
+
+
+def test_histogram_of_errors_one_ulp_apart():
+    """Errors that differ by one ulp used to fail ("Too many bins for data range")."""
+    import numpy as np
+
+    from geoauv.report.figures import montecarlo_figure
+
+    x = np.full(4, 0.0721)
+    x[1:] = np.nextafter(x[1:], 1.0)
+    table = {"position_error": x, "attitude_error": np.full(4, 1e-14)}
+    stats = {"position_error": {"p95": 0.0721}, "attitude_error": {}, "sensitivity": {}}
+    assert montecarlo_figure(table, stats).startswith(b"\x89PNG")
