@@ -265,3 +265,50 @@ def test_histogram_of_errors_one_ulp_apart():
     table = {"position_error": x, "attitude_error": np.full(4, 1e-14)}
     stats = {"position_error": {"p95": 0.0721}, "attitude_error": {}, "sensitivity": {}}
     assert montecarlo_figure(table, stats).startswith(b"\x89PNG")
+
+
+_SLOW_FIGURES = """
+import sys, time
+import geoauv.report.figures as figures
+original = figures.pose_figure
+def slow(*args, **kwargs):
+    time.sleep(60)
+    return original(*args, **kwargs)
+figures.pose_figure = slow
+from geoauv.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
+def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatch,
+                                                     signal_name):
+    """Interrupted while writing its figures, a run leaves the previous folder intact: SIGINT
+    exits 130 and cleans up; SIGTERM kills it, and the next run into the same place removes
+    the half-built sibling it left."""
+    import signal
+
+    monkeypatch.chdir(tmp_path)
+    mission = str(mission_in(tmp_path / "in"))
+    assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
+    before = snapshot(tmp_path / "out")
+    src = str(Path(__file__).parents[1] / "src")
+    env = {**os.environ, "PYTHONPATH": src}
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_FIGURES, "run", mission, "--out",
+                             "out"], cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if line.startswith("geoauv: figures"):
+            break
+    proc.send_signal(getattr(signal, signal_name))
+    proc.wait(timeout=60)
+    assert snapshot(tmp_path / "out") == before
+    left = sorted(p.name for p in tmp_path.glob(".out.*"))
+    if signal_name == "SIGINT":
+        assert proc.returncode == 130 and left == []
+    else:
+        assert proc.returncode == -signal.SIGTERM and len(left) == 1, left
+        assert left[0].startswith(".out.new-")
+        assert is_geoauv_output(tmp_path / left[0])
+        assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
+        assert sorted(p.name for p in tmp_path.glob(".out.*")) == []
