@@ -143,6 +143,15 @@ def test_relative_vehicle_path_without_toml_is_relative_to_the_mission(corpus, c
     assert json.loads(out)["feasible"] is True
 
 
+@pytest.fixture
+def fast_figures(monkeypatch):
+    """Runs whose figures are a stub PNG: these tests are about the files, not the plots."""
+    from geoauv.report import figures
+
+    for name in ("wrench_figure", "pose_figure", "thruster_figure", "path3d_figure"):
+        monkeypatch.setattr(figures, name, lambda *a, **k: b"\x89PNG\r\n\x1a\n")
+
+
 def mission_in(folder: Path, extra: str = "") -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "rov.toml").write_text(GOOD_VEHICLE)
@@ -151,7 +160,7 @@ def mission_in(folder: Path, extra: str = "") -> Path:
     return path
 
 
-def test_out_replaces_only_what_geoauv_wrote(tmp_path, capsys, monkeypatch):
+def test_out_replaces_only_what_geoauv_wrote(tmp_path, capsys, monkeypatch, fast_figures):
     monkeypatch.chdir(tmp_path)
     mission = str(mission_in(tmp_path / "in"))
     assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
@@ -280,9 +289,8 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
 def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatch,
-                                                     signal_name):
+                                                     fast_figures):
     """Interrupted while writing its figures, a run leaves the previous folder intact: SIGINT
     exits 130 and cleans up; SIGTERM kills it, and the next run into the same place removes
     the half-built sibling it left."""
@@ -294,21 +302,21 @@ def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatc
     before = snapshot(tmp_path / "out")
     src = str(Path(__file__).parents[1] / "src")
     env = {**os.environ, "PYTHONPATH": src}
-    proc = subprocess.Popen([sys.executable, "-c", _SLOW_FIGURES, "run", mission, "--out",
-                             "out"], cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True)
-    assert proc.stderr is not None
-    for line in proc.stderr:
-        if line.startswith("geoauv: figures"):
-            break
-    proc.send_signal(getattr(signal, signal_name))
-    proc.wait(timeout=60)
-    assert snapshot(tmp_path / "out") == before
-    left = sorted(p.name for p in tmp_path.glob(".out.*"))
-    if signal_name == "SIGINT":
-        assert proc.returncode == 130 and left == []
-    else:
-        assert proc.returncode == -signal.SIGTERM and len(left) == 1, left
-        assert left[0].startswith(".out.new-")
-        assert is_geoauv_output(tmp_path / left[0])
-        assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
-        assert sorted(p.name for p in tmp_path.glob(".out.*")) == []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        proc = subprocess.Popen([sys.executable, "-c", _SLOW_FIGURES, "run", mission,
+                                 "--out", "out"], cwd=tmp_path, env=env,
+                                stderr=subprocess.PIPE, text=True)
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            if line.startswith("geoauv: figures"):
+                break
+        proc.send_signal(sig)
+        proc.wait(timeout=60)
+        assert snapshot(tmp_path / "out") == before
+        left = sorted(p.name for p in tmp_path.glob(".out.*"))
+        if sig == signal.SIGINT:
+            assert proc.returncode == 130 and left == [], (proc.returncode, left)
+    assert proc.returncode == -signal.SIGTERM and len(left) == 1, left
+    assert left[0].startswith(".out.new-") and is_geoauv_output(tmp_path / left[0])
+    assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
+    assert sorted(p.name for p in tmp_path.glob(".out.*")) == []
