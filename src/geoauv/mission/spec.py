@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, MIN_STEP, check_method
 from ..analysis.inputs import InputSet, input_set
 from ..errors import MissionError, VehicleError
 from ..geometry.rotations import rotation_from_euler, rotation_from_quaternion
@@ -176,6 +177,8 @@ def _number_list(where: str, value: Any, n: int, path: str, units: dict[str, flo
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
         _fail(where, path, "finite numbers", value)
+    if np.any(np.abs(arr) > MAX_MAGNITUDE):
+        _fail(where, path, f"numbers of magnitude at most {MAX_MAGNITUDE:g}", value)
     return list(arr * units[unit])
 
 
@@ -209,7 +212,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
         raise MissionError(f"mission: expected a TOML file, found no file at {p}")
     try:
         data = tomllib.loads(p.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as exc:
         raise MissionError(f"{p.name}: expected valid TOML, found {exc}") from None
     return mission_from_dict(data, where=p.name, base_dir=p.parent)
 
@@ -226,7 +229,8 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     assert isinstance(vref, str)
     candidate = (base_dir / vref) if base_dir is not None else Path(vref)
     try:
-        vehicle = load_vehicle(str(candidate) if candidate.suffix == ".toml" else vref)
+        is_path = candidate.suffix.lower() == ".toml" or "/" in vref or os.sep in vref
+        vehicle = load_vehicle(candidate if is_path else vref)
     except VehicleError as exc:
         raise MissionError(f"{where}: mission.vehicle: {exc}") from None
     inp = _keys(where, data.get("inputs", {}), _INPUTS, "inputs")
@@ -320,6 +324,19 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     sim["dt"] = _scalar(where, sim["dt"], "simulation.dt")
     if sim["dt"] <= 0:
         _fail(where, "simulation.dt", "a positive number (s)", sim["dt"])
+    sim["extra_time"] = _scalar(where, sim["extra_time"], "simulation.extra_time")
+    if sim["extra_time"] < 0:
+        _fail(where, "simulation.extra_time", "a number >= 0 (s)", sim["extra_time"])
+    sim["method"] = check_method(sim["method"], f"{where}: simulation.method", MissionError)
+    for key, step in (("controls.sample_dt", ct["sample_dt"]), ("simulation.dt", sim["dt"])):
+        if step < MIN_STEP:
+            _fail(where, key, f"a step of at least {MIN_STEP:g} s", step)
+    total = sum(seg["duration"] for seg in segments) + sim["extra_time"]
+    for key, step, most in (("controls.sample_dt", ct["sample_dt"], MAX_RECORDS),
+                            ("simulation.dt", sim["dt"], MAX_STEPS)):
+        if total / step > most:
+            _fail(where, key, f"at most {most:,} steps over the {total:g} s of the segments",
+                  f"{total / step:.3g} steps of {step:g} s")
     act = dict(_keys(where, data.get("actuation", {}), _ACTUATION, "actuation"))
     act.setdefault("step", ct["sample_dt"])
     act.setdefault("step_mode", "hold")
@@ -397,4 +414,6 @@ def _scalar(where: str, value: Any, path: str) -> float:
     x = float(value)
     if not np.isfinite(x):
         _fail(where, path, "a finite number", value)
+    if abs(x) > MAX_MAGNITUDE:
+        _fail(where, path, f"a number of magnitude at most {MAX_MAGNITUDE:g}", value)
     return x

@@ -304,8 +304,8 @@ def plan(
             timed, tnotes = time_chain(vehicle, iset, start_pose, ch, options)
             ass = assess_path(params, timed, iset) if timed.segments else None
             base = timed.duration if cost is None else cost(timed)
-            drift = ass.predicted_drift if ass is not None else 0.0
-            ranked.append((base * (1.0 + drift / DRIFT_SCALE), k, timed, tnotes, ch, ass))
+            moved = ass.predicted_drift if ass is not None else 0.0
+            ranked.append((base * (1.0 + moved / DRIFT_SCALE), k, timed, tnotes, ch, ass))
         ranked.sort(key=lambda x: (x[0], x[1]))
         _, _, traj, tnotes, chain, assessment = ranked[0]
         alternatives = tuple(x[2] for x in ranked[1:])
