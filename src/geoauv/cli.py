@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import tempfile
 from collections.abc import Callable, Sequence
@@ -25,8 +26,20 @@ __all__ = ["main"]
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
+#: a number or comma-separated numbers with a leading minus ("-1,0,2,0,0,0", "-2.5e-3"):
+#: an option's value, not an option (argparse alone accepts only a single "-1" or "-.5")
+_NEGATIVE_NUMBERS = re.compile(
+    r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+    r"(?:\s*,\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)*\s*,?$")
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports usage errors as one line and exit code 2."""
+    """argparse that reports usage errors as one line and exit code 2, and takes values
+    with a leading minus (``--goal -1,0,2,0,0,0``) as values."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBERS
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(f"{self.prog}: {message}")
@@ -49,6 +62,29 @@ def _ints(text: str, field: str) -> list[int]:
         return [int(x) for x in text.replace(" ", "").split(",") if x != ""]
     except ValueError:
         raise InputError(f"{field}: expected comma-separated integers, found {text!r}") from None
+
+
+def _n(x: Any, unit: str = "", digits: int = 4) -> str:
+    """A number for people: ``digits`` significant digits, round-off (below 1e-9 of the
+    unit) printed as 0, the unit after it ("0.65 N", "30°")."""
+    from .report.html import fmt
+
+    if isinstance(x, list | tuple | np.ndarray):
+        return fmt([0.0 if abs(float(v)) < 1e-9 else float(v) for v in np.ravel(x)], unit or None,
+                   digits)
+    v = float(x)
+    return fmt(0.0 if abs(v) < 1e-9 else v, unit or None, digits)
+
+
+_WRENCH_UNITS = {"surge": "N", "sway": "N", "heave": "N", "roll": "N·m", "pitch": "N·m",
+                 "yaw": "N·m"}
+
+
+def _thruster_names(text: str, vehicle: Any) -> str:
+    """Input-field labels "T1", "T2" … (1-based thruster numbers) as the thrusters' names."""
+    from .report.html import named_thrusters
+
+    return named_thrusters(text, [t.name for t in getattr(vehicle, "thrusters", ())])
 
 
 def _print_json(data: Any) -> None:
@@ -159,22 +195,28 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     twist = _floats(args.twist, 6, "--twist")
     result = simulate(vehicle, args.duration, control, initial_pose=pose, initial_twist=twist,
                       method=args.method, dt=args.dt, record_dt=args.record_dt)
-    summary = {"vehicle": vehicle.name, **result.summary()}
+    summary = {"vehicle": vehicle.name, "start_pose": _floats(args.start, 6, "--start"),
+               **result.summary()}
     if args.out:
         _write_trajectory(Path(args.out), result, summary)
         summary["output"] = str(args.out)
     if args.json:
         _print_json(summary)
     else:
+        start = _floats(args.start, 6, "--start")
+        fp, fe, tw = summary["final_position"], summary["final_euler_deg"], summary["final_twist"]
         print(f"vehicle {vehicle.name}: {result.status} ({result.message}), "
-              f"method {result.method}, {result.t.size} samples")
-        print("final position (m):  x={:.4f} y={:.4f} z={:.4f}".format(*summary["final_position"]))
-        print("final attitude (deg): roll={:.3f} pitch={:.3f} yaw={:.3f}".format(
-            *summary["final_euler_deg"]))
-        print("final twist: nu=({:.4f}, {:.4f}, {:.4f}) m/s  Omega=({:.4f}, {:.4f}, {:.4f}) "
-              "rad/s".format(*summary["final_twist"]))
-        print(f"max speed {summary['max_speed']:.4f} m/s, "
-              f"max angular speed {summary['max_angular_speed']:.4f} rad/s")
+              f"method {result.method}, {result.t.size} samples over {_n(args.duration, 's')}")
+        print(f"start pose:  x {_n(start[0], 'm')}, y {_n(start[1], 'm')}, "
+              f"z {_n(start[2], 'm')}; attitude roll {_n(start[3], '°')}, "
+              f"pitch {_n(start[4], '°')}, yaw {_n(start[5], '°')}")
+        print(f"final pose:  x {_n(fp[0], 'm')}, y {_n(fp[1], 'm')}, z {_n(fp[2], 'm')}; "
+              f"attitude roll {_n(fe[0], '°')}, pitch {_n(fe[1], '°')}, yaw {_n(fe[2], '°')}")
+        print(f"final twist: nu ({_n(tw[0])}, {_n(tw[1])}, {_n(tw[2])}) m/s, "
+              f"Omega ({_n(np.degrees(tw[3]))}, {_n(np.degrees(tw[4]))}, "
+              f"{_n(np.degrees(tw[5]))}) deg/s")
+        print(f"max speed {_n(summary['max_speed'], 'm/s')}, max angular speed "
+              f"{_n(np.degrees(summary['max_angular_speed']), 'deg/s')}")
         if args.out:
             print(f"trajectory written to {args.out}")
     return EXIT_OK if result.success else EXIT_INFEASIBLE
@@ -239,17 +281,29 @@ def _cmd_connection(args: argparse.Namespace) -> int:
         for i in range(6):
             for j in range(6):
                 e = np.asarray(table[i][j])
-                terms = [f"{e[k]:+.6g} {names[k]}" for k in range(6) if abs(e[k]) > 1e-12]
+                terms = [f"{e[k]:+.4g} {names[k]}" for k in range(6) if abs(e[k]) > 1e-12]
                 rows.append({"i": i + 1, "j": j + 1, "entry": " ".join(terms) or "0",
                              "vector": [float(x) for x in e]})
     if args.json:
         _print_json({"metric": label, "drag": not args.no_drag, "table": rows})
         return EXIT_OK
     kind = "Levi-Civita" if args.no_drag else "modified (drag) connection"
-    print(f"{kind}: (i, j) = nabla_(X_i) X_j for {label} (seed Table 4)")
-    for r in rows:
-        print(f"({r['i']}, {r['j']})  {r['entry']}")
+    print(f"{kind} for {label}: row i, column j holds (i, j) = nabla_(X_i) X_j "
+          "(the layout of seed Table 4)")
+    print("\n".join(_grid(rows)))
     return EXIT_OK
+
+
+def _grid(rows: list[dict[str, Any]]) -> list[str]:
+    """The 36 entries (i, j) as a 6 × 6 text table, rows i, columns j."""
+    cell = {(r["i"], r["j"]): r["entry"] for r in rows}
+    width = max([len(v) for v in cell.values()] + [6])
+    head = "i \\ j".ljust(6) + " | " + " | ".join(f"X{j}".center(width) for j in range(1, 7))
+    out = [head, "-" * len(head)]
+    for i in range(1, 7):
+        out.append(f"X{i}".ljust(6) + " | "
+                   + " | ".join(cell[(i, j)].ljust(width) for j in range(1, 7)))
+    return [line.rstrip() for line in out]
 
 
 def _input_args(vehicle: Any, args: argparse.Namespace) -> Any:
@@ -288,11 +342,14 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         return EXIT_OK
     print(f"{vehicle.name}, inputs {inputs.label} (rank {inputs.rank}; "
           f"missing wrench directions: {inputs.missing_axes_text()})")
+    if inputs.thrusters is not None:
+        print("  input fields: " + ", ".join(
+            f"{vehicle.thrusters[k].name} (thruster {k + 1})" for k in inputs.thrusters))
     print(f"  configuration accessible: {report.accessible} (rank {report.accessibility_rank}"
           + (f", misses {report.accessibility_missing})" if not report.accessible else ")"))
     print(f"  small-time locally configuration controllable: {report.stlcc_verdict}")
     for b in report.bad_products:
-        print(f"    bad symmetric product {b.name} (degree {b.degree}): "
+        print(f"    bad symmetric product {_thruster_names(b.name, vehicle)} (degree {b.degree}): "
               f"{'neutralised' if b.neutralised else 'NOT neutralised'}")
     kin = report.kinematically_controllable
     print(f"  kinematically controllable (Prop. 4.1): {kin} (rank {report.kinematic_rank}"
@@ -312,8 +369,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     if args.check is not None:
         chk = out["check"]
         print(f"  check {args.check}: {'decoupling' if chk['decoupling'] else 'NOT decoupling'}"
-              f" (residuals: " + ", ".join(f"{k} {v:.3g}" for k, v in chk["residual"].items())
-              + ")")
+              " (residuals, N or N·m per unit field: "
+              + ", ".join(f"{k} {_n(v, '', 3)}" for k, v in chk["residual"].items()) + ")")
     return EXIT_OK
 
 
@@ -330,6 +387,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         mission = load_mission(args.mission)
         result = plan_mission(mission)
         potential, drag = mission.controls["potential"], mission.controls["drag"]
+        sample_dt = (float(mission.controls["sample_dt"]) if args.sample_dt is None
+                     else args.sample_dt)
         if mission.switches is not None:
             args.scaling, args.switches = "few-switch", mission.switches
     else:
@@ -344,7 +403,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                               max_segments=args.max_segments)
         result = plan(vehicle, start, goal, inputs, options=options)
         potential, drag = args.potential, "mean"
-    data = result.to_json(sample_dt=args.sample_dt, potential=potential, drag=drag)
+        sample_dt = 0.1 if args.sample_dt is None else args.sample_dt
+    data = result.to_json(sample_dt=sample_dt, potential=potential, drag=drag)
     if args.scaling == "few-switch" and result.trajectory is not None:
         from .planning.limits import few_switch_schedules
 
@@ -356,30 +416,30 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(data)
     else:
+        from .report.html import displacement_text
+
         print(f"{result.vehicle.name}, inputs {result.inputs.label}: "
-              + ("feasible" if result.feasible else "NOT feasible"))
-        if not result.feasible:
-            print(f"  reason: {result.reason}")
+              + ("feasible" if result.feasible else f"NOT feasible: {result.reason}"))
         for k, seg in enumerate(result.segments):
-            f = ", ".join(f"{x:.4g}" for x in seg.field)
+            f = ", ".join(_n(x) for x in seg.field)
             print(f"  {k + 1}. t = {seg.start_time:7.2f} s  {seg.component}: field ({f}), "
-                  f"displacement {seg.displacement:.4g}, duration {seg.duration:.3g} s "
-                  f"({seg.scaling.kind})")
+                  f"{displacement_text(seg.field, seg.displacement)} in "
+                  f"{_n(seg.duration, 's', 3)} ({seg.scaling.kind})")
         if result.feasible:
-            print(f"  total time {result.total_time:.3f} s, final pose error "
-                  f"{result.final_pose_error:.3g}")
+            print(f"  total time {_n(result.total_time, 's')}, final pose error "
+                  f"{_n(result.final_pose_error, '', 3)} (SE(3) log norm, m and rad)")
             for note in result.notes:
                 print(f"  note: {note}")
             for k, fs in enumerate(data.get("few_switch", [])):
                 print(f"  few-switch {k + 1}: {fs['switchings']} switchings, "
-                      f"{fs['duration']:.3f} s vs time-optimal {fs['t_optimal']:.3f} s "
+                      f"{_n(fs['duration'], 's')} vs time-optimal {_n(fs['t_optimal'], 's')} "
                       f"(gap {100 * fs['gap_to_optimal']:.1f} %), final error "
-                      f"{fs['final_position_error']:.2g} m, {fs['status']}")
+                      f"{_n(fs['final_position_error'], 'm', 2)}, {fs['status']}")
             un = data.get("unattainable", {})
             if un.get("max_norm", 0.0) > 1e-9:
-                peaks = ", ".join(f"{k} {v:.3g}" for k, v in un["peak_per_axis"].items()
-                                  if v > 1e-9)
-                print(f"  wrench outside the inputs (potential '{potential}'): {peaks}")
+                peaks = ", ".join(f"{k} {_n(v, _WRENCH_UNITS.get(k, ''), 3)}"
+                                  for k, v in un["peak_per_axis"].items() if v > 1e-9)
+                print(f"  wrench outside the inputs, peak (potential '{potential}'): {peaks}")
     return EXIT_OK if result.feasible else EXIT_INFEASIBLE
 
 # ---------------------------------------------------------------------------
@@ -438,9 +498,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--schedule", help="CSV of a piecewise-constant schedule: t then values")
     p.add_argument("--schedule-kind", choices=["wrench", "thrust"], default="wrench",
                    help="what the schedule's value columns are (default wrench)")
-    p.add_argument("--start", default="0,0,0,0,10,0",
-                   help="initial pose x,y,z,roll,pitch,yaw (m, degrees); default pitched "
-                        "10 degrees: ODIN's righting moment then makes it oscillate")
+    p.add_argument("--start", default="0,0,0,0,0,0",
+                   help="initial pose x,y,z,roll,pitch,yaw (m, degrees); default level at "
+                        "the origin (e.g. 0,0,0,0,10,0 starts pitched 10 degrees: ODIN's "
+                        "righting moment then makes it oscillate)")
     p.add_argument("--twist", default="0,0,0,0,0,0", help="initial body twist (m/s, rad/s)")
     p.add_argument("--method", default="rkmk4",
                    help="rkmk4 (fixed step, default) or a solve_ivp method (RK45, DOP853...)")
@@ -506,7 +567,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--switches", type=int, default=3, help="switchings for few-switch")
     p.add_argument("--potential", default="full", choices=["full", "in-span", "off"],
                    help="compensation of gravity and buoyancy in the controls")
-    p.add_argument("--sample-dt", type=float, default=0.1, help="control sampling step, s")
+    p.add_argument("--sample-dt", type=float, default=None,
+                   help="control sampling step, s (default: the mission's [controls] "
+                        "sample_dt, else 0.1)")
     p.add_argument("--time-budget", type=float, default=5.0, help="search budget, s")
     p.add_argument("--max-segments", type=int, default=8, help="longest chain searched")
     p.add_argument("--json", action="store_true", help="print JSON")

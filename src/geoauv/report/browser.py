@@ -21,7 +21,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["BrowserCheck", "browser_unavailable_reason", "check_page_in_chromium", "main"]
+__all__ = ["BrowserCheck", "PageShot", "browser_unavailable_reason", "check_page_in_chromium",
+           "image_ink", "main", "screenshot_pages"]
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
@@ -226,6 +227,108 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
     result.message = "; ".join(problems) if problems else (
         f"ok: {result.frames} frames, canvas ink {result.canvas_ink:.1%}")
     return result
+
+
+@dataclass
+class PageShot:
+    """A whole page as Chromium draws it: ``png`` (full height), ``height`` (CSS px),
+    ``ink`` (share of pixels not in the page's most common colour, see
+    :func:`image_ink`), ``console_errors`` and ``message`` (empty when all went well)."""
+
+    path: str
+    png: bytes | None
+    height: int
+    ink: float
+    console_errors: list[str]
+    message: str = ""
+
+
+def image_ink(png: bytes) -> float:
+    """Share of a PNG's pixels that differ from its most common colour (0 = blank).
+
+    Colours are compared at 5 bits per channel, on at most about 200,000 sampled pixels.
+    Needs Pillow (installed with matplotlib).
+    """
+    import io
+
+    from PIL import Image
+
+    img = Image.open(io.BytesIO(png)).convert("RGB")
+    step = max(1, int((img.width * img.height / 200_000) ** 0.5))
+    small = img.reduce(step) if step > 1 else img
+    colours = small.quantize(colors=32, method=Image.Quantize.FASTOCTREE).getcolors(64) or []
+    total = sum(c for c, _ in colours)
+    return 1.0 - max(c for c, _ in colours) / total if total else 0.0
+
+
+def screenshot_pages(paths: list[str | os.PathLike[str]], timeout: float = 30, *,
+                     chromium: str = CHROMIUM, chromedriver: str = CHROMEDRIVER,
+                     width: int = 1280) -> list[PageShot]:
+    """Open each page (file://) in one headless Chromium and take a full-height screenshot
+    once it has loaded (and its 3D view, if any, reported ready).  Raises nothing: a
+    missing browser gives shots with ``png=None`` and the reason in ``message``."""
+    reason = browser_unavailable_reason(chromium, chromedriver)
+    if reason:
+        return [PageShot(str(p), None, 0, 0.0, [], reason) for p in paths]
+    from selenium import webdriver
+    from selenium.common.exceptions import TimeoutException
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    profile = tempfile.mkdtemp(prefix="geoauv-chromium-")
+    options = Options()
+    options.binary_location = chromium
+    for flag in CHROMIUM_FLAGS:
+        options.add_argument(flag)
+    options.add_argument(f"--window-size={width},900")
+    options.add_argument(f"--user-data-dir={profile}")
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    shots: list[PageShot] = []
+    driver = None
+    try:
+        driver = webdriver.Chrome(service=Service(executable_path=chromedriver),
+                                  options=options)
+        driver.set_page_load_timeout(timeout)
+        for path in paths:
+            page = Path(path).resolve()
+            message = ""
+            try:
+                driver.get(page.as_uri())
+                try:
+                    WebDriverWait(driver, timeout, poll_frequency=0.05).until(
+                        lambda d: d.execute_script(
+                            "return document.readyState === 'complete' && "
+                            "(!document.getElementById('geoauv-viewer') || "
+                            "document.body.dataset.viewerReady === '1')"))
+                except TimeoutException:
+                    message = "the page (or its 3D view) never finished loading"
+                height = int(driver.execute_script(
+                    "return Math.ceil(document.documentElement.scrollHeight)") or 0)
+                shot = driver.execute_cdp_cmd("Page.captureScreenshot", {
+                    "format": "png", "captureBeyondViewport": True,
+                    "clip": {"x": 0, "y": 0, "width": width, "height": max(1, height),
+                             "scale": 1}})
+                import base64
+
+                png = base64.b64decode(shot["data"])
+                errors = [str(e.get("message")) for e in driver.get_log("browser")
+                          if e.get("level") == "SEVERE"]
+                shots.append(PageShot(str(page), png, height, image_ink(png), errors, message))
+            except Exception as err:  # noqa: BLE001 - report, never raise
+                shots.append(PageShot(str(page), None, 0, 0.0, [], f"{type(err).__name__}: {err}"))
+    except Exception as err:  # noqa: BLE001
+        done = {s.path for s in shots}
+        shots += [PageShot(str(p), None, 0, 0.0, [], f"browser error: {err}") for p in paths
+                  if str(Path(p).resolve()) not in done]
+    finally:
+        if driver is not None:
+            try:
+                driver.quit()
+            except Exception:  # noqa: BLE001
+                pass
+        shutil.rmtree(profile, ignore_errors=True)
+    return shots
 
 
 def main(argv: list[str] | None = None) -> int:

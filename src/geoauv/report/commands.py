@@ -98,22 +98,30 @@ def _add_both(sub: Any, kw: dict[str, Any]) -> None:
 
 
 def _text_summary(s: dict[str, Any]) -> list[str]:
-    lines = [f"{s['mission']}: {s['vehicle']}, {s['inputs']}, "
-             f"{'feasible' if s['feasible'] else 'INFEASIBLE'}"]
-    if not s["feasible"]:
-        lines.append(f"  reason: {s['reason']}")
+    """The run's verdict with its cause first, then its numbers, each with its unit."""
+    from .html import fmt
+    from .run import summary_verdict
+
+    verdict = summary_verdict(s)
+    lines = [f"{s['mission']}: " + ("ok" if verdict["ok"] else
+                                    "NOT OK: " + (verdict.get("cause") or "no cause given")),
+             f"  {s['vehicle']}, {s['inputs']}, "
+             f"{'feasible' if s['feasible'] else 'infeasible'}"]
     if s["final_position_error"] is not None:
-        lines.append(f"  planned {s['total_time']:.4g} s; simulated final error "
-                     f"{s['final_position_error']:.3g} m, {s['final_attitude_error']:.3g} deg; "
-                     f"max tracking deviation {s['max_tracking_deviation']:.3g} m")
-        lines.append(f"  thrust^2 integral {s['energy']['total']:.4g} N^2 s; "
-                     f"{len(s['saturations'])} saturation interval(s)")
+        lines.append(f"  planned {fmt(s['total_time'], 's')}; simulated final error "
+                     f"{fmt(s['final_position_error'], 'm', 3)}, "
+                     f"{fmt(s['final_attitude_error'], '°', 3)}; max tracking deviation "
+                     f"{fmt(s['max_tracking_deviation'], 'm', 3)}")
+        tsi = s.get("thrust_squared_integral") or s.get("energy") or {}
+        wh = (s.get("energy_wh") or {}).get("total")
+        lines.append(f"  thrust² integral {fmt(tsi.get('total'), 'N²·s')}"
+                     + (f", energy {fmt(wh, 'Wh')}" if wh is not None else "")
+                     + f"; {len(s['saturations'])} saturation interval(s)")
     fb = s.get("feedback")
     if fb:
-        lines.append(f"  with feedback: final error {fb['final_position_error']:.3g} m, "
-                     f"{fb['final_attitude_error']:.3g} deg "
+        lines.append(f"  with feedback: final error {fmt(fb['final_position_error'], 'm', 3)}, "
+                     f"{fmt(fb['final_attitude_error'], '°', 3)} "
                      f"({'ok' if fb['ok'] else 'not ok'})")
-    lines.append("  " + ("ok" if s["ok"] else "NOT OK: " + "; ".join(s["problems"])))
     return lines
 
 

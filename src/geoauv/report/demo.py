@@ -29,17 +29,21 @@ def example_missions() -> list[Path]:
 
 
 def _status(summary: dict[str, Any]) -> str:
+    """One line for the index: the verdict and its cause first, then the numbers."""
+    from .html import fmt
+    from .run import summary_verdict
+
+    verdict = summary_verdict(summary)
+    head = "OK" if verdict["ok"] else "NOT OK: " + (verdict.get("cause") or "no cause given")
     if not summary["feasible"]:
-        return f"infeasible: {summary['reason']}"
-    parts = [f"{summary['total_time']:.3g} s planned"]
+        return head
+    parts = [f"{fmt(summary['total_time'], 's', 3)} planned"]
     if summary["final_position_error"] is not None:
-        parts.append(f"final error {summary['final_position_error']:.3g} m, "
-                     f"{summary['final_attitude_error']:.3g}°")
+        parts.append(f"final error {fmt(summary['final_position_error'], 'm', 3)}, "
+                     f"{fmt(summary['final_attitude_error'], '°', 3)}")
     if summary["saturations"]:
         parts.append(f"{len(summary['saturations'])} saturation(s)")
-    if not summary["ok"]:
-        parts.append("NOT OK: " + "; ".join(summary["problems"]))
-    return ", ".join(parts)
+    return head + " — " + ", ".join(parts)
 
 
 def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,

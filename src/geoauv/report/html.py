@@ -32,13 +32,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "Cell",
     "Image",
     "KeyValue",
+    "Notes",
     "Paragraph",
     "Preformatted",
     "Section",
     "Table",
+    "Verdict",
     "Viewer",
+    "displacement_text",
+    "named_thrusters",
     "embed_json",
     "fmt",
     "render_index",
@@ -108,7 +113,31 @@ class Viewer:
     caption: str | None = None
 
 
-Block = Paragraph | KeyValue | Table | Preformatted | Image | Viewer
+@dataclass(frozen=True)
+class Verdict:
+    """The report's first line, marked as a pass (``ok``) or a failure."""
+
+    text: str
+    ok: bool
+
+
+@dataclass(frozen=True)
+class Notes:
+    """A numbered list of footnotes (e.g. one per distinct source of the parameters)."""
+
+    items: Sequence[str]
+    caption: str | None = None
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A table cell with a hover text (``title``), e.g. a footnote number and its source."""
+
+    value: Any
+    title: str | None = None
+
+
+Block = Paragraph | KeyValue | Table | Preformatted | Image | Viewer | Verdict | Notes
 
 
 @dataclass
@@ -126,6 +155,10 @@ def _trim(s: str) -> str:
     return "0" if s in ("-0", "") else s
 
 
+#: |x| below this prints as 0: floating-point round-off, not a value
+NOISE = 1e-12
+
+
 def fmt(x: Any, unit: str | None = None, digits: int = 4) -> str:
     """Format a value for display (plain text, not escaped).
 
@@ -133,8 +166,9 @@ def fmt(x: Any, unit: str | None = None, digits: int = 4) -> str:
     (``123456.7 → "123457"``), drop trailing zeros (``2.50 → "2.5"``) and switch to
     scientific notation outside 1e-3 ≤ |x| < 1e7 (``1.234e-05``). Integers are
     printed exactly; ``None`` is "—", NaN "NaN", infinities "∞"/"−∞", booleans
-    "yes"/"no". Sequences and arrays are formatted element-wise in brackets. ``unit``
-    is appended after a space (directly after "°").
+    "yes"/"no". Round-off (|x| < :data:`NOISE`) prints as "0". Sequences and arrays are
+    formatted element-wise in brackets. ``unit`` is appended after a space (directly
+    after "°").
     """
     s = _fmt_value(x, digits)
     if unit and s != "—":
@@ -156,7 +190,7 @@ def _fmt_value(x: Any, digits: int) -> str:
             return "NaN"
         if math.isinf(v):
             return "∞" if v > 0 else "−∞"
-        if v == 0.0:
+        if abs(v) < NOISE:
             return "0"
         a = abs(v)
         if 1e-3 <= a < 1e7:
@@ -174,6 +208,33 @@ def _fmt_value(x: Any, digits: int) -> str:
     if isinstance(x, (list, tuple)):
         return "[" + ", ".join(_fmt_value(v, digits) for v in x) + "]"
     return str(x)
+
+
+def displacement_text(field: Any, displacement: float) -> str:
+    """A motion exp(s ξ) for people: "2.2 m" for a translation, "30°" for a rotation,
+    "1 m and 30°" for a screw (s the displacement, ξ the body twist field)."""
+    f = np.asarray(field, dtype=float).ravel()
+    s = float(displacement)
+    lin = float(np.linalg.norm(f[:3])) * s
+    ang = math.degrees(float(np.linalg.norm(f[3:6])) * s)
+    parts = []
+    if abs(lin) > NOISE or abs(ang) <= NOISE:
+        parts.append(fmt(lin, "m"))
+    if abs(ang) > NOISE:
+        parts.append(fmt(ang, "°"))
+    return " and ".join(parts)
+
+
+def named_thrusters(text: str, names: Sequence[str]) -> str:
+    """Input-field labels "T1", "T2", … (1-based thruster numbers, as the analysis names
+    them) replaced by the thrusters' own names, e.g. "<T1 : T3>" → "<HP : VF>"."""
+    import re
+
+    def name(m: re.Match[str]) -> str:
+        k = int(m.group(1))
+        return names[k - 1] if 1 <= k <= len(names) else m.group(0)
+
+    return re.sub(r"\bT(\d+)\b", name, text)
 
 
 def _is_number(x: Any) -> bool:
@@ -349,6 +410,11 @@ figcaption { color: var(--muted); font-size: .9rem; margin-top: .3rem; }
 ul.index { list-style: none; padding: 0; }
 ul.index li { padding: .55rem 0; border-bottom: 1px solid var(--line); }
 .status { color: var(--muted); }
+p.verdict { font-size: 1.08rem; font-weight: 600; padding: .5rem .8rem; border-radius: 6px; }
+p.verdict.ok { background: #e8f5ec; color: #14633a; }
+p.verdict.fail { background: #fdecee; color: #8c0018; }
+ol.notes { font-size: .8rem; color: var(--muted); padding-left: 1.6rem; }
+td.src { color: var(--muted); white-space: nowrap; cursor: help; }
 .status.ok::before { content: "\\2714  "; color: #1a9850; }
 .status.fail::before { content: "\\2718  "; color: #b00020; }
 @media print { .geoauv-controls, nav.toc { display: none; } }
@@ -364,6 +430,9 @@ def _caption(c: str | None) -> str:
 
 
 def _cell(v: Any, tag: str = "td") -> str:
+    if isinstance(v, Cell):
+        title = f' title="{_e(v.title)}"' if v.title else ""
+        return f"<{tag} class=\"src\"{title}>{_e(fmt(v.value))}</{tag}>"
     cls = ' class="num"' if _is_number(v) or isinstance(v, np.ndarray) else ""
     return f"<{tag}{cls}>{_e(fmt(v))}</{tag}>"
 
@@ -373,6 +442,12 @@ def _block(b: Any, viewer_html: str) -> str:
         b = Paragraph(b)
     if isinstance(b, Paragraph):
         return f"<p>{_e(b.text)}</p>"
+    if isinstance(b, Verdict):
+        return f'<p class="verdict {"ok" if b.ok else "fail"}">{_e(b.text)}</p>'
+    if isinstance(b, Notes):
+        cap = f"<p class=\"geoauv-hint\">{_e(b.caption)}</p>" if b.caption else ""
+        lis = "".join(f"<li>{_e(t)}</li>" for t in b.items)
+        return f'{cap}<ol class="notes">{lis}</ol>'
     if isinstance(b, KeyValue):
         items = b.rows.items() if isinstance(b.rows, Mapping) else b.rows
         rows = []

@@ -56,7 +56,7 @@ SATURATION_TOLERANCE = 0.02
 #: first two only).
 RUN_FILES = ("summary.json", "report.html", "planned.csv", "simulated.csv", "thrusters.csv",
              "thrusters.json", "allocation.json", "wrench.png", "pose.png", "thrusters.png",
-             "path3d.png")
+             "path3d.png", "layout.png")
 
 _POSE_HEADER = ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy",
                 "qz", "nu1", "nu2", "nu3", "omega1", "omega2", "omega3"]
@@ -96,18 +96,6 @@ def _angle_deg(r_a: Array, r_b: Array) -> float:
 def _pose6(positions: Array, rotations: Array) -> Array:
     """(n, 6): x, y, z (m), roll, pitch, yaw (degrees)."""
     return np.column_stack([positions, np.degrees(euler_from_rotation(rotations))])
-
-
-def _write_pose_csv(path: Path, t: Array, positions: Array, rotations: Array,
-                    twists: Array) -> None:
-    euler = np.degrees(euler_from_rotation(rotations))
-    quat = quaternion_from_rotation(rotations)
-    data = np.column_stack([t, positions, euler, quat, twists])
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(_POSE_HEADER)
-        for row in data:
-            w.writerow([repr(float(x)) for x in row])
 
 
 def _write_json(path: Path, doc: Any) -> None:
@@ -488,27 +476,190 @@ def _pose_values(pose: tuple[Array, Array]) -> list[float]:
     r, b = pose
     return list(np.asarray(b, dtype=float)) + list(np.degrees(euler_from_rotation(r)))
 
-
 # ---------------------------------------------------------------------------- files
+#: at most about this many rows in planned.csv / simulated.csv (every k-th sample, the
+#: last one and the sample of the largest tracking deviation are kept)
+CSV_MAX_ROWS = 500
+#: at most this many samples per trajectory in the report's 3D view
+VIEWER_MAX_SAMPLES = 800
+
+_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+_WRENCH_AXES = (("surge", "N"), ("sway", "N"), ("heave", "N"), ("roll", "N·m"),
+                ("pitch", "N·m"), ("yaw", "N·m"))
+#: below this a printed number is round-off and shown as 0 (m, deg, N)
+_NOISE = 1e-9
+
+
+def _clean(x: float | None, noise: float = _NOISE) -> float | None:
+    """``x`` with round-off (|x| < noise) replaced by 0."""
+    if x is None:
+        return None
+    return 0.0 if abs(float(x)) < noise else float(x)
+
+
+def _wrap_deg(a: float) -> float:
+    """An angle difference in (−180, 180] degrees."""
+    return float(-((-float(a) + 180.0) % 360.0 - 180.0))
+
+
+def _csv_rows(n: int, keep: Any = ()) -> NDArray[np.intp]:
+    """Indices of the rows written to a pose CSV of ``n`` samples (see CSV_MAX_ROWS)."""
+    step = max(1, int(math.ceil(n / CSV_MAX_ROWS)))
+    idx = np.arange(0, n, step)
+    extra = [int(k) for k in keep if 0 <= int(k) < n]
+    out = np.unique(np.concatenate([idx, [n - 1], extra])) if n else idx
+    return np.asarray(out, dtype=np.intp)
+
+
+def _write_pose_csv(path: Path, t: Array, positions: Array, rotations: Array,
+                    twists: Array, rows: Any = None) -> None:
+    """The pose CSV (header _POSE_HEADER): 10 significant digits, rows ``rows`` only."""
+    idx = np.arange(t.size) if rows is None else np.asarray(rows, dtype=int)
+    euler = np.degrees(euler_from_rotation(rotations[idx]))
+    quat = quaternion_from_rotation(rotations[idx])
+    data = np.column_stack([t[idx], positions[idx], euler, quat, twists[idx]])
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(_POSE_HEADER)
+        for row in data:
+            w.writerow([f"{float(x):.10g}" for x in row])
+
+
+def _round_doc(x: Any, digits: int = 10) -> Any:
+    """A JSON-ready copy with floats kept to ``digits`` significant digits and round-off
+    (|x| < 1e-12) written as 0."""
+    if isinstance(x, dict):
+        return {k: _round_doc(v, digits) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_round_doc(v, digits) for v in x]
+    if isinstance(x, float):
+        return 0.0 if abs(x) < 1e-12 else float(f"{x:.{digits}g}")
+    return x
+
+
+def _write_compact_json(path: Path, doc: Any, digits: int = 10) -> None:
+    """JSON with one top-level key per line, compact arrays, floats kept to ``digits``
+    significant digits (allocation.json, thrusters.json)."""
+    doc = _round_doc(_finite(doc), digits)
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("{\n")
+        items = list(doc.items())
+        for k, (key, value) in enumerate(items):
+            text = json.dumps(value, separators=(",", ":"), allow_nan=False)
+            fh.write(f" {json.dumps(key)}: {text}{',' if k + 1 < len(items) else ''}\n")
+        fh.write("}\n")
+
+
+def _unattainable_text(un: dict[str, Any] | None) -> str:
+    """'surge 0.65 N (peak), 11.7 N·s' style text of the wrench the inputs cannot give."""
+    if not un:
+        return ""
+    peaks = un.get("peak_per_axis") or {}
+    imp = un.get("impulse") or {}
+    units = dict(_WRENCH_AXES)
+    parts = []
+    for axis, value in peaks.items():
+        if value is None or abs(float(value)) <= 1e-6:
+            continue
+        u = units.get(axis, "")
+        text = f"{axis} {float(value):.3g} {u}"
+        if isinstance(imp, dict) and imp.get(axis) is not None:
+            text += f" (peak), {float(imp[axis]):.3g} {u}·s"
+        parts.append(text)
+    if parts and not (isinstance(imp, dict) and imp):
+        parts[-1] += " (peak)"
+    return ", ".join(parts)
+
+
+def summary_verdict(s: dict[str, Any]) -> dict[str, Any]:
+    """The verdict of a run summary: ``{"ok", "cause", "causes"}``.
+
+    The mission pipeline's own ``summary["verdict"]`` when present; otherwise one built
+    from ``ok``, ``problems``, the final error, the tolerance and the unattainable wrench,
+    so that older summaries still name their cause.
+    """
+    v = s.get("verdict")
+    if isinstance(v, dict) and "ok" in v:
+        out = dict(v)
+        out.setdefault("cause", "" if v["ok"] else "; ".join(s.get("problems") or []))
+        out.setdefault("causes", [])
+        return out
+    ok = bool(s.get("ok"))
+    if ok:
+        return {"ok": True, "cause": "", "causes": []}
+    problems = list(dict.fromkeys(s.get("problems") or []))
+    causes: list[dict[str, Any]] = []
+    texts: list[str] = []
+    missing = _unattainable_text(s.get("unattainable"))
+    for p in problems:
+        kind = ("infeasible" if p.startswith("infeasible") else
+                "simulation" if p.startswith("simulation") else
+                "position" if p.startswith("final position") else
+                "saturation" if "saturation" in p else
+                "unattainable" if "cannot produce" in p else "other")
+        text = p
+        if kind == "position" and missing:
+            text = f"{p}: the inputs could not give {missing}"
+        causes.append({"kind": kind, "text": text})
+        texts.append(text)
+    if not texts:
+        texts = ["not ok (no cause recorded)"]
+    return {"ok": False, "cause": "; ".join(texts), "causes": causes}
+
+
+def _add_reader_fields(s: dict[str, Any]) -> None:
+    """Fill the fields people read (verdict, final pose beside the goal, error per axis,
+    tolerance) when the pipeline did not, and name the thrust-squared integral for what
+    it is: ``thrust_squared_integral`` (N²·s) and ``energy_wh`` (Wh, only with a power
+    model) replace the old ``energy``."""
+    s["verdict"] = summary_verdict(s)
+    if "final_pose" not in s and s.get("final_position") is not None:
+        s["final_pose"] = list(s["final_position"]) + list(s.get("final_euler_deg") or [])
+    if "final_error_per_axis" not in s and s.get("final_pose") and s.get("goal"):
+        fp, g = s["final_pose"], s["goal"]
+        s["final_error_per_axis"] = {
+            a: (float(fp[i]) - float(g[i]) if i < 3 else _wrap_deg(float(fp[i]) - float(g[i])))
+            for i, a in enumerate(_AXES)}
+    if "tolerance" not in s:
+        s["tolerance"] = {"position": s.get("position_tolerance", POSITION_TOLERANCE),
+                          "attitude_deg": None}
+    energy = s.pop("energy", None)
+    if isinstance(energy, dict):
+        s["thrust_squared_integral"] = {"unit": "N^2 s", "total": energy.get("total"),
+                                        "per_thruster": energy.get("per_thruster", {})}
+        if energy.get("energy_wh") is not None:
+            s["energy_wh"] = {"unit": "Wh", "total": energy["energy_wh"],
+                              "per_thruster": energy.get("energy_wh_per_thruster", {})}
+    elif "thrust_squared_integral" not in s:
+        s["thrust_squared_integral"] = None
+
+
 def _write_outputs(tmp: Path, mission: Any, plan: Any, result: dict[str, Any],
                    progress: Progress, started: float) -> dict[str, Any]:
     from ..actuation import write_command_csv, write_command_json
     from .html import write_html
 
     summary = result["summary"]
+    _add_reader_fields(summary)
     images: dict[str, bytes] = {}
     files = ["summary.json", "report.html"]
     if result["ran"]:
         sim, planned = result["sim"], result["planned"]
+        rows = _csv_rows(sim.t.size, [int(np.argmax(result["deviation"]))])
         _write_pose_csv(tmp / "planned.csv", planned["t"], planned["positions"],
-                        planned["rotations"], planned["twists"])
+                        planned["rotations"], planned["twists"], rows)
         _write_pose_csv(tmp / "simulated.csv", sim.t, sim.positions, sim.rotations,
-                        sim.twists)
+                        sim.twists, rows)
         write_command_csv(tmp / "thrusters.csv", result["schedule"])
         write_command_json(tmp / "thrusters.json", result["schedule"])
         for name in ("thrusters.csv", "thrusters.json"):
             os.chmod(tmp / name, 0o644)
-        _write_json(tmp / "allocation.json", result["allocation"].to_json(arrays=True))
+        # thrusters.json as written by the exporter, without its one-number-a-line indent
+        _write_compact_json(tmp / "thrusters.json",
+                            json.loads((tmp / "thrusters.json").read_text(encoding="utf-8")),
+                            digits=10)
+        _write_compact_json(tmp / "allocation.json", result["allocation"].to_json(arrays=True),
+                            digits=6)
         _say(progress, "figures")
         images = _figures(mission, plan, result)
         for name, png in images.items():
@@ -523,7 +674,22 @@ def _write_outputs(tmp: Path, mission: Any, plan: Any, result: dict[str, Any],
     return summary
 
 
+def _failed(mission: Any) -> list[int]:
+    """0-based indices of the thrusters the mission's input set leaves out."""
+    working = getattr(mission.inputs, "thrusters", None)
+    n = mission.vehicle.n_thrusters
+    return [] if working is None else [k for k in range(n) if k not in set(working)]
+
+
+def _segment_bounds(plan: Any) -> list[float]:
+    segs = list(plan.segments)
+    if not segs:
+        return []
+    return [float(s.start_time) for s in segs] + [float(plan.total_time)]
+
+
 def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes]:
+    from ..vehicle.describe import vehicle_hull
     from . import figures
 
     v = mission.vehicle
@@ -534,64 +700,201 @@ def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes
     w_app = produced @ v.thruster_matrix.T
     if t_app.size > tg.size:
         w_app = np.vstack([w_app, w_app[-1]])
-    f_plot = np.vstack([result["fg"], result["fg"][-1]]) if t_app.size > tg.size \
-        else result["fg"]
-    c_plot = np.vstack([schedule.command, schedule.command[-1]]) if t_app.size > tg.size \
-        else schedule.command
     units = {u for u in schedule.units if u}
     every = max(1, sim.t.size // 12)
+    bounds = _segment_bounds(plan)
+    failed = _failed(mission)
+    goal = [float(x) for x in plan.goal_values]
+    hull = vehicle_hull(v)
+    size = 2 * hull[1][0] if hull[0] == "sphere" else max(hull[1])
+    # the wrench the inputs cannot give: what the plan asks outside their span, or under
+    # the "in-span" potential policy the compensation left out (as unattainable_summary)
+    unatt = (getattr(controls, "dropped", None) if getattr(controls, "potential", "") ==
+             "in-span" else getattr(controls, "unattainable", None))
     return {
-        "wrench.png": figures.wrench_figure(controls.t, controls.wrench, w_app, t_applied=t_app),
+        "wrench.png": figures.wrench_figure(controls.t, controls.wrench, w_app, t_applied=t_app,
+                                            unattainable=unatt, segments=bounds),
         "pose.png": figures.pose_figure(planned["t"],
                                         _pose6(planned["positions"], planned["rotations"]),
-                                        sim.t, _pose6(sim.positions, sim.rotations)),
+                                        sim.t, _pose6(sim.positions, sim.rotations),
+                                        segments=bounds, goal=goal),
         "thrusters.png": figures.thruster_figure(
-            t_app, f_plot, v.thrust_limits, schedule.names, commands=c_plot,
+            tg, result["fg"], v.thrust_limits, schedule.names, commands=schedule.command,
             command_unit=units.pop() if len(units) == 1 else "command",
-            command_ranges=schedule.command_ranges),
+            command_ranges=schedule.command_ranges, failed=failed, segments=bounds,
+            t_end=duration),
         "path3d.png": figures.path3d_figure(planned["positions"], sim.positions,
-                                            sim.rotations, every),
+                                            sim.rotations, every, goal=goal[:3],
+                                            axis_length=0.6 * size),
+        "layout.png": figures.thruster_layout_figure(
+            [th.position for th in v.thrusters], [th.direction for th in v.thrusters],
+            [th.name for th in v.thrusters], failed=failed, hull=hull,
+            title=f"{v.name}: thruster layout (arrows: positive thrust; circle: vertical)"),
     }
+
+
+def _vehicle_blocks(mission: Any, images: dict[str, bytes]) -> list[Any]:
+    """One compact table of values with units, the thruster table, the layout figure and
+    one footnote per distinct source (hover a source number for its text)."""
+    from ..vehicle import vehicle_to_json
+    from ..vehicle.describe import vehicle_hull
+    from .html import Cell, Image, KeyValue, Notes, Table
+
+    v = mission.vehicle
+    vj = vehicle_to_json(v)
+    prov: dict[str, str] = dict(vj.get("provenance", {}))
+    notes: list[str] = []
+
+    def src(*paths: str) -> Cell:
+        keys = [k for k in sorted(prov) if any(k == p or k.startswith(p + ".") for p in paths)]
+        nums = []
+        for k in keys:
+            text = prov[k]
+            if text not in notes:
+                notes.append(text)
+            n = notes.index(text) + 1
+            if n not in nums:
+                nums.append(n)
+        est = any("ESTIMATED" in prov[k] or "estimated" in prov[k].lower()[:40] for k in keys)
+        label = (", ".join(f"[{n}]" for n in nums) or "—") + (" est." if est else "")
+        return Cell(label, title=" | ".join(dict.fromkeys(prov[k] for k in keys)) or None)
+
+    net = v.weight - v.buoyancy
+    rows: list[list[Any]] = [
+        ["density ρ", v.density, "kg/m³", src("environment.density")],
+        ["gravity g", v.gravity, "m/s²", src("environment.gravity")],
+        ["mass m", v.mass, "kg", src("rigid_body.mass")],
+        ["weight W", v.weight, "N", src("rigid_body.weight")],
+        ["buoyancy B", v.buoyancy, "N", src("rigid_body.buoyancy")],
+        ["W − B", net, "N " + ("(rises)" if net < 0 else "(sinks)" if net > 0 else "(neutral)"),
+         Cell("derived")],
+        ["displaced volume V", v.displaced_volume, "m³", src("rigid_body.displaced_volume")],
+        ["centre of gravity r_G", np.asarray(v.cg), "m", src("rigid_body.cg")],
+        ["centre of buoyancy r_B", np.asarray(v.cb), "m", src("rigid_body.cb")],
+        ["inertia J (diagonal)", np.diag(v.inertia), "kg·m²", src("rigid_body.inertia")],
+        ["added mass (diagonal)", np.diag(v.added_mass), "kg ×3, kg·m² ×3", src("added_mass")],
+        ["linear damping (diagonal)", np.diag(v.linear_damping), "N·s/m ×3, N·m·s ×3",
+         src("damping.linear")],
+        ["quadratic damping at 0 speed", np.asarray(v.quadratic_damping.at_zero_speed()),
+         "kg/m ×3, kg·m² ×3", src("damping.quadratic")],
+    ]
+    kind, dims = vehicle_hull(v)
+    failed = set(_failed(mission))
+    th_rows = []
+    for k, th in enumerate(v.thrusters):
+        cm = th.command_map
+        th_rows.append([k + 1, th.name, "failed" if k in failed else "working",
+                        np.asarray(th.position), np.asarray(th.direction),
+                        f"{th.min_thrust:g} … {th.max_thrust:g}",
+                        "—" if cm is None else
+                        f"{cm.kind}, {cm.command_range[0]:g} … {cm.command_range[1]:g} {cm.unit}",
+                        src(f"thrusters.{th.name}")])
+    hull_text = (f"sphere of radius {dims[0]:.3g} m (the displaced volume)" if kind == "sphere"
+                 else "box " + " × ".join(f"{d:.3g}" for d in dims)
+                 + " m (uniform box with the vehicle's mass and inertia)")
+    blocks: list[Any] = [
+        KeyValue([("name", v.name), ("description", vj.get("description") or "—"),
+                  ("file", vj.get("source_file") or "built-in preset"),
+                  ("drawn as", hull_text)]),
+        Table(["parameter", "value", "unit", "source"], rows,
+              caption="Parameters (SI, body frame NED; hover a source for its text)"),
+        Table(["#", "name", "status", "position (m)", "direction", "thrust range (N)",
+               "command map", "source"], th_rows, caption="Thrusters"),
+    ]
+    if "layout.png" in images:
+        blocks.append(Image(images["layout.png"], alt="thruster layout",
+                            caption="Thruster positions and directions seen from above and "
+                                    "from starboard; failed thrusters crossed out in red."))
+    if notes:
+        blocks.append(Notes(notes, caption="Sources (est. marks estimated values)"))
+    return blocks
+
+
+def _displacement(field: Any, disp: float) -> str:
+    from .html import displacement_text
+
+    return displacement_text(field, disp)
 
 
 def _report_html(mission: Any, plan: Any, result: dict[str, Any],
                  images: dict[str, bytes]) -> str:
-    from ..vehicle import vehicle_to_json
-    from .html import Image, KeyValue, Paragraph, Section, Table, Viewer, render_report, viewer_data
+    from .html import (
+        Image,
+        KeyValue,
+        Paragraph,
+        Section,
+        Table,
+        Verdict,
+        Viewer,
+        named_thrusters,
+        render_report,
+        viewer_data,
+    )
 
     s = result["summary"]
+    if "verdict" not in s:
+        _add_reader_fields(s)
     v = mission.vehicle
+    verdict = s["verdict"]
+    tol = s.get("tolerance") or {}
+    pos_tol = tol.get("position", POSITION_TOLERANCE)
     sections: list[Section] = []
-    verdict = ("OK: the simulated vehicle reaches the goal within "
-               f"{POSITION_TOLERANCE:g} m without saturating a thruster." if s["ok"]
-               else "NOT OK: " + "; ".join(s["problems"]) + ".")
-    outcome: list[Any] = [Paragraph(verdict)]
-    if not s["feasible"]:
-        outcome.append(Paragraph(f"The mission is infeasible: {s['reason']}"))
-    outcome.append(KeyValue([
+    if verdict["ok"]:
+        head = (f"OK: the simulated vehicle ends {_clean(s['final_position_error']):.3g} m from "
+                f"the goal (tolerance {pos_tol:g} m) without saturating a thruster.")
+    else:
+        head = "NOT OK: " + (verdict.get("cause") or "; ".join(s["problems"])) + "."
+    outcome: list[Any] = [Verdict(head, ok=bool(verdict["ok"]))]
+    others = [c.get("text") for c in verdict.get("causes", [])[1:] if c.get("text")
+              and c.get("text") not in head]
+    if others:
+        outcome.append(Paragraph("Also: " + "; ".join(others) + "."))
+    fp, goal, err = s.get("final_pose"), s.get("goal"), s.get("final_error_per_axis") or {}
+    if fp and goal:
+        units = ("m", "m", "m", "°", "°", "°")
+        att_tol = tol.get("attitude_deg")
+        outcome.append(Table(
+            ["axis", "goal", "final (simulated)", "error", "tolerance"],
+            [[a, _with_unit(goal[i], units[i]), _with_unit(fp[i], units[i]),
+              _with_unit(err.get(a), units[i]),
+              _with_unit(pos_tol if i < 3 else att_tol, "m (distance)" if i < 3 else "°")
+              if (i == 0 or (i == 3 and att_tol is not None)) else ""]
+             for i, a in enumerate(_AXES)],
+            caption="Final pose beside the goal (NED; ZYX Euler angles)"))
+    sim_s = s.get("simulation") or {}
+    tsi = s.get("thrust_squared_integral") or {}
+    kv: list[Any] = [
         ("feasible", s["feasible"]),
         ("planned duration", s["total_time"], "s"),
-        ("simulated duration", (s["simulation"] or {}).get("duration"), "s"),
-        ("final position error (simulated vs goal)", s["final_position_error"], "m"),
-        ("final attitude error (simulated vs goal)", s["final_attitude_error"], "°"),
-        ("max tracking deviation |planned − simulated|", s["max_tracking_deviation"], "m"),
-        ("planner's final pose error (SE(3) log norm)", s["planner_final_pose_error"]),
+        ("simulated duration", sim_s.get("duration"), "s"),
+        ("final position error |simulated − goal|", _clean(s["final_position_error"]), "m"),
+        ("final attitude error (rotation angle)", _clean(s["final_attitude_error"]), "°"),
+        ("max tracking deviation |planned − simulated|", _clean(s["max_tracking_deviation"]),
+         "m"),
+        ("planner's final pose error (SE(3) log norm, m and rad)",
+         _clean(s["planner_final_pose_error"])),
         ("allocation status", s["allocation_status"]),
         ("saturation intervals", len(s["saturations"])),
-        ("thrust² integral (total)", (s["energy"] or {}).get("total"), "N²·s"),
-        ("simulation", None if s["simulation"] is None
-         else f"{s['simulation']['status']}: {s['simulation']['message']}"),
-    ], caption="Outcome"))
+        ("thrust² integral ∫u² dt (all thrusters)", tsi.get("total"), "N²·s"),
+    ]
+    if s.get("energy_wh"):
+        kv.append(("electrical energy (power model)", s["energy_wh"]["total"], "Wh"))
+    if sim_s:
+        kv.append(("simulation", f"{sim_s['status']}: {sim_s['message']}"))
+    outcome.append(KeyValue(kv, caption="Outcome"))
     sections.append(Section("Outcome", outcome))
 
+    start = s["start"]
     sections.append(Section("Mission", [KeyValue([
         ("name", mission.name),
         ("description", mission.description or "—"),
         ("file", s.get("mission_file", mission.path)),
         ("vehicle", v.name),
         ("inputs", mission.inputs.label),
-        ("start (x, y, z m; roll, pitch, yaw °)", s["start"]),
-        ("goal (x, y, z m; roll, pitch, yaw °)", s["goal"]),
+        ("start position", start[:3], "m"),
+        ("start attitude (roll, pitch, yaw)", start[3:], "°"),
+        ("goal position", goal[:3] if goal else None, "m"),
+        ("goal attitude (roll, pitch, yaw)", goal[3:] if goal else None, "°"),
         ("mode", "explicit segments" if mission.segments else "automatic planner"),
         ("potential compensation", mission.controls["potential"]),
         ("drag", mission.controls["drag"]),
@@ -600,22 +903,24 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
         ("extra simulated time", s["extra_time"], "s"),
     ])]))
 
-    vj = vehicle_to_json(v)
-    prov = sorted(vj.get("provenance", {}).items())
-    sections.append(Section("Vehicle", [
-        KeyValue([("name", v.name), ("description", vj.get("description") or "—"),
-                  ("file", vj.get("source_file") or "—"), ("mass", vj["mass"], "kg"),
-                  ("thrusters", ", ".join(th.name for th in v.thrusters))]),
-        Table(["parameter", "source"], [[k, t] for k, t in prov],
-              caption="Provenance of every parameter") if prov
-        else Paragraph("No provenance recorded."),
-    ]))
+    sections.append(Section("Vehicle", _vehicle_blocks(mission, images)))
 
     cj = plan.controllability.to_json()
     dj = plan.decoupling.to_json()
+    th_names = [th.name for th in v.thrusters]
+
+    def named(val: Any) -> Any:
+        if isinstance(val, list):
+            return ", ".join(named(x) for x in val) or "none"
+        if isinstance(val, dict) and "name" in val and "degree" in val:
+            return (f"{named(val['name'])} (degree {val['degree']}, "
+                    + ("neutralised)" if val.get("neutralised") else "NOT neutralised)"))
+        if isinstance(val, dict):
+            return ", ".join(f"{k} {named(x)}" for k, x in val.items())
+        return named_thrusters(val, th_names) if isinstance(val, str) else val
+
     sections.append(Section("Controllability", [KeyValue(
-        [(k.replace("_", " "), val if not isinstance(val, list) else
-          (", ".join(map(str, val)) or "none")) for k, val in cj.items()])]))
+        [(k.replace("_", " "), named(val)) for k, val in cj.items()])]))
     comps = [[c["name"], c["kind"], c["dimension"], "; ".join(c["equations"]),
               c["parametrization"]] for c in dj["components"]]
     dec_blocks: list[Any] = [KeyValue([
@@ -629,23 +934,29 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
     dec_blocks += [Paragraph(n) for n in dj.get("notes", [])]
     sections.append(Section("Decoupling vector fields", dec_blocks))
 
-    seg_rows = [[k + 1, sj.get("component") or "", sj["field"], sj["displacement"],
-                 sj["start_time"], sj["duration"], sj["scaling"]]
+    seg_rows = [[k + 1, sj.get("component") or "", sj["field"],
+                 _displacement(sj["field"], sj["displacement"]),
+                 _with_unit(sj["start_time"], "s"), _with_unit(sj["duration"], "s"), sj["scaling"]]
                 for k, sj in enumerate(s["segments"])]
     sections.append(Section("Plan", [
-        Table(["#", "name", "field (body twist)", "displacement (m or rad)", "start (s)",
-               "duration (s)", "scaling"], seg_rows, caption="Kinematic motions")
-        if seg_rows else Paragraph("No segments: " + (plan.reason or "no plan")),
+        Table(["#", "name", "field (body twist)", "motion", "start", "duration", "scaling"],
+              seg_rows, caption="Kinematic motions (numbered as on the figures)")
+        if seg_rows else Paragraph("No segments" + ("." if not s["feasible"] else
+                                                    ": " + (plan.reason or "no plan"))),
     ]))
 
     if result["ran"]:
         un = s["unattainable"] or {}
+        peaks = un.get("peak_per_axis") or {}
+        wunits = dict(_WRENCH_AXES)
         act: list[Any] = [KeyValue([
             ("allocation status", s["allocation_status"]),
-            ("max wrench residual", s.get("allocation_max_residual"), "N, N·m"),
-            ("unattainable / dropped part, peak norm", un.get("max_norm")),
-            ("… peak per axis", ", ".join(f"{k} {val:.3g}" for k, val in
-                                          (un.get("peak_per_axis") or {}).items())),
+            ("max wrench residual", _clean(s.get("allocation_max_residual")), "N or N·m"),
+            ("wrench the inputs cannot give, peak norm", _clean(un.get("max_norm")),
+             "N or N·m"),
+            ("… peak per axis", ", ".join(
+                f"{k} {_clean(val):.3g} {wunits.get(k, '')}" for k, val in peaks.items()
+                if val is not None) or "—"),
             ("schedule", f"{s['schedule']['steps']} steps, {s['schedule']['mode']}"
                          + ("" if s["schedule"]["step"] is None else
                             f", {s['schedule']['step']:g} s each")),
@@ -658,31 +969,74 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
                               for x in s["saturations"]], caption="Saturations"))
         else:
             act.append(Paragraph("No thruster saturates."))
-        energy = s["energy"]["per_thruster"]
-        act.append(Table(["thruster", "∫u² dt (N²·s)"], [[k, val] for k, val in energy.items()],
-                         caption="Thrust-squared integral"))
+        per = tsi.get("per_thruster") or {}
+        wh = (s.get("energy_wh") or {}).get("per_thruster") or {}
+        act.append(Table(["thruster", "∫u² dt (N²·s)"] + (["energy (Wh)"] if wh else []),
+                         [[k, val] + ([wh.get(k)] if wh else []) for k, val in per.items()],
+                         caption="Thrust-squared integral per thruster"))
         sections.append(Section("Actuation", act))
         captions = {
-            "wrench.png": "Control wrench σ1..σ6: planned (blue) and produced by the "
-                          "thrusters (orange steps).",
-            "pose.png": "Pose: planned (dashed) and simulated (solid).",
-            "thrusters.png": "Thruster forces (steps) with their limits (dashed red); "
-                             "commands in grey.",
-            "path3d.png": "Path in the NED frame with the simulated body axes.",
+            "wrench.png": "Control wrench σ1..σ6: planned (blue), produced by the thrusters "
+                          "(orange steps) and the part the inputs cannot give (dotted red); "
+                          "dotted grey lines separate the numbered motions.",
+            "pose.png": "Pose: planned (dashed) and simulated (solid) on the same axes, goal "
+                        "as a green star; still axes span at least 1 cm or 0.1°.",
+            "thrusters.png": "Each thruster's thrust as a share of its limit (top), then the "
+                             "thrust of every working, used thruster with its limits (dashed "
+                             "red) and its command (grey).",
+            "path3d.png": "Path in the NED frame (z down) with the simulated body axes, the "
+                          "goal and the sea surface.",
         }
-        sections.append(Section("Figures", [Image(png, alt=name, caption=captions.get(name))
-                                            for name, png in images.items()]))
+        sections.append(Section("Figures", [Image(images[name], alt=name,
+                                                  caption=captions.get(name))
+                                            for name in captions if name in images]))
         sim, planned = result["sim"], result["planned"]
+        from ..vehicle.describe import vehicle_hull
+
+        kind, dims = vehicle_hull(v)
         vdata = viewer_data(planned=(planned["t"], planned["positions"], planned["rotations"]),
                             simulated=sim, start=(plan.start[1], plan.start[0]),
                             goal=(plan.goal[1], plan.goal[0]),
-                            vehicle_name=v.name)
+                            vehicle_name=v.name,
+                            vehicle_size=(2 * dims[0],) * 3 if kind == "sphere" else dims,
+                            max_samples=VIEWER_MAX_SAMPLES)
+        vdata["vehicle"]["shape"] = kind
+        vdata["thrust"] = _viewer_thrust(v, result, vdata)
         sections.append(Section("Motion in 3D", [Viewer(
             "Planned (dashed blue) and simulated (solid orange) motion in the NED frame, "
-            "z down; drag to rotate.")]))
+            "z down; the vehicle at its real size, thrust arrows scaled to the commands; "
+            "drag to rotate, wheel to zoom.")]))
     else:
         vdata = None
     sections.append(Section("Files", [Paragraph(
         "Written next to this report: " + ", ".join(s["files"]) + ".")]))
     return render_report(sections, vdata, title=f"Mission {mission.name}",
-                         subtitle=f"{v.name}, {mission.inputs.label}")
+                         subtitle=f"{v.name}, {mission.inputs.label} — "
+                                  + ("OK" if verdict["ok"] else "NOT OK"))
+
+
+def _with_unit(x: Any, unit: str) -> str:
+    """A table cell with its unit (round-off shown as 0)."""
+    from .html import fmt
+
+    if x is None or x == "":
+        return "—"
+    if isinstance(x, list | tuple):
+        return fmt([_clean(float(v)) for v in x], unit)
+    return fmt(_clean(float(x)), unit)
+
+
+def _viewer_thrust(v: Any, result: dict[str, Any], vdata: dict[str, Any]) -> dict[str, Any]:
+    """Thrusters for the 3D view: body positions and directions, the limit, and the thrust
+    (N, the produced forces held as steps) at the viewer's times."""
+    tg, produced = result["tg"], result["produced"]
+    times = np.asarray(vdata.get("t", []), dtype=float)
+    idx = np.clip(np.searchsorted(tg, times, side="right") - 1, 0, tg.size - 1)
+    forces = np.round(produced[idx], 3) if times.size else np.zeros((0, v.n_thrusters))
+    lo, hi = v.thrust_limits
+    scale = float(np.max(np.abs(np.concatenate([lo[np.isfinite(lo)], hi[np.isfinite(hi)]]))
+                         )) if np.any(np.isfinite(lo)) or np.any(np.isfinite(hi)) else 1.0
+    return {"names": [th.name for th in v.thrusters],
+            "positions": [[round(float(x), 5) for x in th.position] for th in v.thrusters],
+            "directions": [[round(float(x), 5) for x in th.direction] for th in v.thrusters],
+            "limit": scale, "t": times, "forces": forces}

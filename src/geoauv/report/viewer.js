@@ -3,7 +3,10 @@
  * Plain JavaScript on a 2D <canvas> with its own perspective projection; no library,
  * no network. Data: the JSON text of the element #geoauv-data (an application/json script):
  *   {"t": [...], "planned": {"t", "positions", "quaternions"}, "simulated": {...},
- *    "goal": {"position", "quaternion"}, "start": {...}, "vehicle": {"name", "size"}}
+ *    "goal": {"position", "quaternion"}, "start": {...},
+ *    "vehicle": {"name", "size": [lx, ly, lz] m, "shape": "box" | "sphere" (diameter lx)},
+ *    "thrust": {"names", "positions" (body, m), "directions" (body, unit), "limit" (N),
+ *               "t": [...], "forces": [[N per thruster], ...]}}
  * in the NED earth frame (x north, y east, z down), quaternions (w, x, y, z) body -> earth.
  * Mouse: drag rotates, wheel zooms, shift-drag (or right-drag) pans, double-click resets.
  * After the first frame: document.body.dataset.viewerReady = "1" and
@@ -15,7 +18,7 @@
   var COL = {
     bg: "#f8fafc", grid: "#dde3ea", frame: "#8a96a3", text: "#1f2933", muted: "#5b6773",
     planned: "#1f6fd1", simulated: "#ee7d11", start: "#1a9850", goal: "#c2185b",
-    surface: "#7fb3e6", ax: ["#d62728", "#2ca02c", "#1f5fbf"]
+    surface: "#7fb3e6", ax: ["#d62728", "#2ca02c", "#1f5fbf"], thrust: "#7b2cbf"
   };
   var FONT = "12px system-ui, -apple-system, 'Segoe UI', sans-serif";
   var DEG = 180 / Math.PI;
@@ -99,6 +102,21 @@
     return { p: raw.position.slice(), q: q };
   }
 
+  function thrustData(raw) {      // thrusters and their forces, or null when malformed
+    if (!raw || !Array.isArray(raw.positions) || !Array.isArray(raw.directions) ||
+        !Array.isArray(raw.t) || !Array.isArray(raw.forces) || raw.t.length !== raw.forces.length) {
+      return null;
+    }
+    var n = raw.positions.length;
+    if (raw.directions.length !== n || !raw.positions.every(function (v) { return isVec(v, 3); }) ||
+        !raw.directions.every(function (v) { return isVec(v, 3); }) ||
+        !raw.forces.every(function (f) { return Array.isArray(f) && f.length === n; })) {
+      return null;
+    }
+    return { p: raw.positions, d: raw.directions, t: raw.t, f: raw.forces,
+             limit: fin(raw.limit) && raw.limit > 0 ? raw.limit : 1 };
+  }
+
   function buildScene(data) {
     var s = {
       planned: trajectory(data.planned), simulated: trajectory(data.simulated),
@@ -127,6 +145,8 @@
     var size = data.vehicle && isVec(data.vehicle.size, 3) ? data.vehicle.size.map(Math.abs) : null;
     if (!(ext > 0)) { ext = size ? 4 * Math.max(size[0], size[1], size[2]) : 1; }
     s.size = size || [0.12 * ext, 0.06 * ext, 0.05 * ext];
+    s.shape = data.vehicle && data.vehicle.shape === "sphere" ? "sphere" : "box";
+    s.thrust = thrustData(data.thrust);
     var pad = Math.max(s.size[0], s.size[1], s.size[2]) * 0.6 + 0.04 * ext;
     for (var k = 0; k < 3; k++) {
       var c = 0.5 * (lo[k] + hi[k]), h = Math.max(0.5 * (hi[k] - lo[k]) + pad, 0.15 * ext);
@@ -345,12 +365,13 @@
     var cx = corners[far][0], cy = corners[far][1];
     this.line([cx, cy, lo[2]], [cx, cy, hi[2]], COL.frame, 1);
     var off = 0.05 * (hi[0] - lo[0] + hi[1] - lo[1]);
-    var ox = cx === lo[0] ? -off : off, oy = cy === lo[1] ? -off : off;
+    var ox = cx === lo[0] ? -1.6 * off : 1.6 * off, oy = cy === lo[1] ? -1.6 * off : 1.6 * off;
     for (z = lo[2]; z <= hi[2] + eps; z += st) {
       this.line([cx, cy, z], [cx + ox * 0.3, cy + oy * 0.3, z], COL.frame, 1);
       this.label3(num(z, st), [cx + ox, cy + oy, z]);
     }
-    this.label3("D  z [m] \u2193", [cx + 2.2 * ox, cy + 2.2 * oy, 0.5 * (lo[2] + hi[2])], COL.text, "bold " + FONT);
+    // the axis name above the top of the depth axis, clear of its tick labels
+    this.label3("D  z [m] \u2193", [cx + ox, cy + oy, lo[2] - 0.6 * st], COL.text, "bold " + FONT);
     // north / east tick labels on the bottom edges nearest the camera
     var yEdge = this.project([0.5 * (lo[0] + hi[0]), lo[1], zb])[2] < this.project([0.5 * (lo[0] + hi[0]), hi[1], zb])[2] ? lo[1] : hi[1];
     var xEdge = this.project([lo[0], 0.5 * (lo[1] + hi[1]), zb])[2] < this.project([hi[0], 0.5 * (lo[1] + hi[1]), zb])[2] ? lo[0] : hi[0];
@@ -418,6 +439,68 @@
     return R;
   };
 
+  Viewer.prototype.sphere = function (p, q, fill, stroke, dash) {
+    // the vehicle as a sphere of diameter size[0]: shaded disc, body equator and meridian
+    var R = quatMat(q), r = 0.5 * this.scene.size[0], ctx = this.ctx, self = this;
+    var c = this.project(p), rad = this.cam.F * r / c[2];
+    if (fill) {
+      var g = ctx.createRadialGradient(c[0] - 0.35 * rad, c[1] - 0.35 * rad, 0.1 * rad, c[0], c[1], rad);
+      g.addColorStop(0, "#e6ebf0"); g.addColorStop(1, fill);
+      ctx.globalAlpha = 0.85; ctx.fillStyle = g;
+      ctx.beginPath(); ctx.arc(c[0], c[1], rad, 0, 2 * Math.PI); ctx.fill(); ctx.globalAlpha = 1;
+    }
+    ctx.strokeStyle = stroke; ctx.lineWidth = 1; ctx.setLineDash(dash || []);
+    ctx.beginPath(); ctx.arc(c[0], c[1], rad, 0, 2 * Math.PI); ctx.stroke();
+    [[0, 1], [0, 2]].forEach(function (ab) {     // body x-y equator, x-z meridian
+      ctx.beginPath();
+      for (var i = 0; i <= 48; i++) {
+        var a = 2 * Math.PI * i / 48, v = [0, 0, 0];
+        v[ab[0]] = r * Math.cos(a); v[ab[1]] = r * Math.sin(a);
+        var sp = self.project(add(p, matVec(R, v)));
+        if (i === 0) { ctx.moveTo(sp[0], sp[1]); } else { ctx.lineTo(sp[0], sp[1]); }
+      }
+      ctx.stroke();
+    });
+    ctx.setLineDash([]);
+    if (fill) {                                  // the bow: a yellow dot where body x exits
+      var bow = add(p, matVec(R, [r, 0, 0])), b = this.project(bow);
+      ctx.fillStyle = "#ffd166"; ctx.strokeStyle = "#46525e";
+      ctx.beginPath(); ctx.arc(b[0], b[1], Math.max(3, 0.12 * rad), 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
+    }
+    return R;
+  };
+
+  Viewer.prototype.body = function (p, q, fill, stroke, alpha, dash) {
+    return this.scene.shape === "sphere" ? this.sphere(p, q, fill, stroke, dash)
+                                         : this.box(p, q, fill, stroke, alpha, dash);
+  };
+
+  Viewer.prototype.thrusters = function (p, R) {
+    // one arrow per thruster from its position along its direction, length ∝ thrust
+    // (the force on the vehicle); the longest body dimension is the thrust limit
+    var th = this.scene.thrust;
+    if (!th || !th.t.length) { return; }
+    var lo = 0, hi = th.t.length - 1, t = this.time;
+    while (lo < hi) { var mid = (lo + hi + 1) >> 1; if (th.t[mid] <= t) { lo = mid; } else { hi = mid - 1; } }
+    var f = th.f[lo], L = 1.2 * Math.max(this.scene.size[0], this.scene.size[1], this.scene.size[2]);
+    var ctx = this.ctx;
+    for (var k = 0; k < f.length; k++) {
+      if (!fin(f[k]) || Math.abs(f[k]) < 1e-9 * th.limit) { continue; }
+      var a = add(p, matVec(R, th.p[k])), b = add(a, mul(matVec(R, th.d[k]), L * f[k] / th.limit));
+      var pa = this.project(a), pb = this.project(b);
+      ctx.strokeStyle = COL.thrust; ctx.fillStyle = COL.thrust; ctx.lineWidth = 2; ctx.setLineDash([]);
+      ctx.beginPath(); ctx.moveTo(pa[0], pa[1]); ctx.lineTo(pb[0], pb[1]); ctx.stroke();
+      var dx = pb[0] - pa[0], dy = pb[1] - pa[1], len = Math.sqrt(dx * dx + dy * dy);
+      if (len > 4) {
+        var ux = dx / len, uy = dy / len, hs = Math.min(8, 0.4 * len);
+        ctx.beginPath(); ctx.moveTo(pb[0], pb[1]);
+        ctx.lineTo(pb[0] - hs * ux + 0.5 * hs * uy, pb[1] - hs * uy - 0.5 * hs * ux);
+        ctx.lineTo(pb[0] - hs * ux - 0.5 * hs * uy, pb[1] - hs * uy + 0.5 * hs * ux);
+        ctx.closePath(); ctx.fill();
+      }
+    }
+  };
+
   Viewer.prototype.marker = function (p, color, ring, label) {
     var s = this.project(p), ctx = this.ctx;
     ctx.beginPath(); ctx.arc(s[0], s[1], 5, 0, 2 * Math.PI);
@@ -433,7 +516,12 @@
     if (sc.start) { rows.push(["dot", COL.start, null, "start"]); }
     if (sc.goal) { rows.push(["ring", COL.goal, null, "goal"]); }
     if (sc.lo[2] <= 0 && sc.hi[2] >= 0) { rows.push(["sea", COL.surface, null, "sea surface z = 0"]); }
-    if (sc.planned || sc.simulated) { rows.push(["box", "#c9d3dd", null, sc.name + " (bow yellow; body axes x y z)"]); }
+    if (sc.planned || sc.simulated) {
+      rows.push(["box", "#c9d3dd", null, sc.name + " at real size, " + fixed(sc.size[0], 2) +
+                 (sc.shape === "sphere" ? " m across" : " \u00D7 " + fixed(sc.size[1], 2) + " \u00D7 " +
+                  fixed(sc.size[2], 2) + " m") + " (bow yellow; body axes x y z)"]);
+    }
+    if (sc.thrust) { rows.push(["line", COL.thrust, [], "thrust (length \u221D force; " + fixed(sc.thrust.limit, 0) + " N = 1.2 \u00D7 size)"]); }
     if (!rows.length) { return; }
     ctx.font = FONT;
     var w = 0;
@@ -503,11 +591,12 @@
     if (sc.planned) { sp = this.drawPath(sc.planned, COL.planned, 2.2, [7, 5]); sp.which = "planned"; }
     if (sc.simulated) { ss = this.drawPath(sc.simulated, COL.simulated, 2.6, []); ss.which = "simulated"; }
     if (sc.goal && sc.goal.q) { this.triad(sc.goal.p, quatMat(sc.goal.q), 0.8 * L, 1.5, [3, 3]); }
-    if (sp && sc.planned.hasQ) { this.box(sp.p, sp.q, null, COL.planned, 1, [4, 3]); }
+    if (sp && sc.planned.hasQ) { this.body(sp.p, sp.q, null, COL.planned, 1, [4, 3]); }
     var cur = ss || sp;
     if (cur) {
-      var R = this.box(cur.p, cur.q, "#aab6c2", "#46525e", 0.9);
+      var R = this.body(cur.p, cur.q, "#aab6c2", "#46525e", 0.9);
       this.triad(cur.p, R, 0.5 * sc.size[0] + 0.6 * L, 2, [], ["x", "y", "z"]);
+      this.thrusters(cur.p, R);
     }
     if (sc.start) { this.marker(sc.start.p, COL.start, false, "start"); }
     if (sc.goal) { this.marker(sc.goal.p, COL.goal, true, "goal"); }

@@ -11,10 +11,40 @@ from numpy.typing import NDArray
 
 from .model import AXIS_NAMES, CommandMap, Thruster, Vehicle
 
-__all__ = ["vehicle_to_json", "format_vehicle"]
+__all__ = ["format_vehicle", "vehicle_hull", "vehicle_to_json"]
 
 _WRENCH_ROWS = ("X", "Y", "Z", "K", "M", "N")
 _WIDTH = 100
+
+
+# --------------------------------------------------------------------------------------
+# hull outline (for drawings)
+# --------------------------------------------------------------------------------------
+def vehicle_hull(v: Vehicle) -> tuple[str, tuple[float, ...]]:
+    """A hull outline for drawings, from the vehicle's own data (no shape is stored).
+
+    A vehicle whose rigid-body inertia is the same about every axis (within 2 %) is drawn
+    as the sphere of its displaced volume, radius r = (3 V / (4 π))^(1/3) (ODIN:
+    0.31 m); any other as the uniform box with its mass and principal inertia about the
+    CG, J_x = m (b² + c²) / 12 and so on, i.e. a² = 6 (J_y + J_z − J_x) / m (BlueROV2
+    Heavy: 0.39 × 0.42 × 0.23 m; the real frame is 0.46 × 0.58 × 0.25 m).
+
+    Returns ``("sphere", (radius,))`` or ``("box", (length x, width y, height z))``, m.
+    """
+    j = np.linalg.eigvalsh(np.asarray(v.inertia, dtype=float))
+    diag = np.diag(np.asarray(v.inertia, dtype=float))
+    volume = float(v.displaced_volume)
+    radius = (3.0 * volume / (4.0 * np.pi)) ** (1.0 / 3.0) if volume > 0 else 0.0
+    if float(j.max() - j.min()) <= 0.02 * float(j.max()) and radius > 0:
+        return ("sphere", (float(radius),))
+    m = float(v.mass)
+    jx, jy, jz = (float(x) for x in diag)
+    sq = np.array([jy + jz - jx, jx + jz - jy, jx + jy - jz]) * 6.0 / max(m, 1e-12)
+    dims = np.sqrt(np.clip(sq, 0.0, None))
+    if not np.all(dims > 0):
+        side = 2.0 * radius if radius > 0 else 0.3
+        dims = np.where(dims > 0, dims, side)
+    return ("box", tuple(float(x) for x in dims))
 
 
 # --------------------------------------------------------------------------------------
