@@ -41,7 +41,7 @@ def test_show_text_marks_estimates(capsys):
 
 def test_simulate_default_prints_a_summary(capsys):
     code, out, _ = run(["simulate", "odin", "--duration", "5"], capsys)
-    assert code == 0 and "final attitude" in out
+    assert code == 0 and "final pose" in out and "start pose" in out
 
 
 def test_simulate_writes_csv_and_json(tmp_path, capsys):

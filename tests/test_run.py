@@ -26,7 +26,9 @@ POSE_HEADER = ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "qw", "qx
                "nu1", "nu2", "nu3", "omega1", "omega2", "omega3"]
 SUMMARY_KEYS = ("mission", "vehicle", "feasible", "reason", "segments", "total_time",
                 "final_position_error", "final_attitude_error", "max_tracking_deviation",
-                "saturations", "unattainable", "energy", "planner_final_pose_error", "ok")
+                "saturations", "unattainable", "thrust_squared_integral",
+                "planner_final_pose_error", "ok", "verdict", "final_pose", "final_error_per_axis",
+                "tolerance")
 FAST_DT = 0.05        # integrator step for the tests (the missions use 0.01 s)
 
 
@@ -74,8 +76,8 @@ def test_every_example_writes_every_file(runs):
         assert disk["final_position_error"] >= 0 and disk["max_tracking_deviation"] >= 0
         assert disk["max_tracking_deviation"] >= disk["final_position_error"] - 1e-12
         assert 0 <= disk["final_attitude_error"] <= 180
-        assert disk["energy"]["total"] == pytest.approx(
-            sum(disk["energy"]["per_thruster"].values()))
+        assert disk["thrust_squared_integral"]["total"] == pytest.approx(
+            sum(disk["thrust_squared_integral"]["per_thruster"].values()))
         assert disk["ok"] == (disk["final_position_error"] <= POSITION_TOLERANCE
                               and not disk["saturations"]
                               and disk["simulation"]["status"] == "success")
@@ -90,7 +92,7 @@ def test_every_example_writes_every_file(runs):
         doc = json.loads((out / "thrusters.json").read_text())
         assert len(doc["thrusters"]) == len(doc["thrust"][0])
         html = (out / "report.html").read_text()
-        for text in (disk["mission"], disk["vehicle"], "Provenance", "Controllability",
+        for text in (disk["mission"], disk["vehicle"], "Sources", "Controllability",
                      "Decoupling vector fields", "geoauv-data", "data:image/png;base64"):
             assert text in html, (stem, text)
 
@@ -130,7 +132,7 @@ def test_failed_thruster_gets_no_thrust(runs):
     path, out, summary = runs["bluerov2-return-home"]
     header, data = read_csv(out / "thrusters.csv")
     assert np.all(data[:, header.index("T3_thrust_N")] == 0.0)
-    assert summary["energy"]["per_thruster"]["T3"] == 0.0
+    assert summary["thrust_squared_integral"]["per_thruster"]["T3"] == 0.0
     assert summary["ok"] and summary["final_position_error"] < POSITION_TOLERANCE
 
 
@@ -286,7 +288,7 @@ def test_auto_step_and_energy_in_wh(tmp_path):
     run_mission(mission, tmp_path / "out")
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["schedule"]["mode"] == "mean" and s["schedule"]["step"] > 0.05
-    assert s["energy"]["energy_wh"] > 0
+    assert s["energy_wh"]["total"] > 0
 
 
 def test_few_switch_mission_is_flown_as_its_thrust_schedule(tmp_path):

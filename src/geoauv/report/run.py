@@ -738,15 +738,18 @@ def _vehicle_blocks(mission: Any, images: dict[str, bytes]) -> list[Any]:
     one footnote per distinct source (hover a source number for its text)."""
     from ..vehicle import vehicle_to_json
     from ..vehicle.describe import vehicle_hull
-    from .html import Cell, Image, KeyValue, Notes, Table
+    from ..vehicle.model import AXIS_NAMES
+    from .html import Cell, Image, KeyValue, Notes, Table, fmt
 
     v = mission.vehicle
     vj = vehicle_to_json(v)
     prov: dict[str, str] = dict(vj.get("provenance", {}))
     notes: list[str] = []
+    used: set[str] = set()
 
     def src(*paths: str) -> Cell:
         keys = [k for k in sorted(prov) if any(k == p or k.startswith(p + ".") for p in paths)]
+        used.update(keys)
         nums = []
         for k in keys:
             text = prov[k]
@@ -778,6 +781,13 @@ def _vehicle_blocks(mission: Any, images: dict[str, bytes]) -> list[Any]:
         ["quadratic damping at 0 speed", np.asarray(v.quadratic_damping.at_zero_speed()),
          "kg/m ×3, kg·m² ×3", src("damping.quadratic")],
     ]
+    qd = v.quadratic_damping
+    for axis, (speed, coef) in sorted(qd.tables.items()):
+        name = AXIS_NAMES[axis]
+        rot = axis >= 3
+        rows.append([f"{name} drag table: D at speeds {fmt(list(speed))} "
+                     + ("rad/s" if rot else "m/s"), np.asarray(coef), "kg·m²" if rot else "kg/m",
+                     src(f"damping.quadratic_table.{name}")])
     kind, dims = vehicle_hull(v)
     failed = set(_failed(mission))
     th_rows = []
@@ -789,6 +799,9 @@ def _vehicle_blocks(mission: Any, images: dict[str, bytes]) -> list[Any]:
                         "—" if cm is None else
                         f"{cm.kind}, {cm.command_range[0]:g} … {cm.command_range[1]:g} {cm.unit}",
                         src(f"thrusters.{th.name}")])
+    rest = sorted(set(prov) - used)
+    if rest:
+        rows.append(["other entries: " + ", ".join(rest), "", "", src(*rest)])
     hull_text = (f"sphere of radius {dims[0]:.3g} m (the displaced volume)" if kind == "sphere"
                  else "box " + " × ".join(f"{d:.3g}" for d in dims)
                  + " m (uniform box with the vehicle's mass and inertia)")
