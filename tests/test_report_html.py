@@ -183,3 +183,47 @@ def test_viewer_renders_in_headless_chromium(tmp_path):
     assert res.time_advanced, res.message
     assert res.screenshot_png and res.screenshot_png.startswith(b"\x89PNG")
     assert res.ok, res.message
+
+
+@pytest.fixture(scope="module")
+def fast_demo(tmp_path_factory):
+    """The demo's missions with a coarse integrator step, run into one folder."""
+    from geoauv.report.demo import example_missions, run_demo
+
+    base = tmp_path_factory.mktemp("demo")
+    missions = []
+    for src in example_missions():
+        dst = base / src.name
+        dst.write_text(src.read_text() + "\n[simulation]\ndt = 0.05\n")
+        missions.append(dst)
+    return run_demo(base / "out", missions=missions)
+
+
+@pytest.mark.browser
+def test_every_demo_page_renders_and_is_not_blank(fast_demo, tmp_path):
+    """A full-height screenshot of the index and of every report: drawn (not blank), no
+    console error, the 3D view ready, and shorter than the old 12,400 px pages."""
+    from pathlib import Path
+
+    from geoauv.report.browser import image_ink, screenshot_pages
+
+    reason = browser_unavailable_reason()
+    if reason:
+        pytest.skip(f"headless Chromium check unavailable: {reason}")
+    out = Path(fast_demo["out_dir"])
+    pages = [out / "index.html"] + [out / s["folder"] / "report.html"
+                                    for s in fast_demo["missions"]]
+    shots = screenshot_pages(pages, timeout=40)
+    assert len(shots) == len(pages)
+    for page, shot in zip(pages, shots, strict=True):
+        assert shot.png is not None and shot.png.startswith(b"\x89PNG"), (page, shot.message)
+        assert shot.message == "", (page, shot.message)
+        assert shot.console_errors == [], (page, shot.console_errors)
+        assert shot.ink > 0.02, (page, shot.ink)          # text, tables and figures drawn
+        (tmp_path / f"{page.parent.name}.png").write_bytes(shot.png)
+        if page.name == "report.html":
+            assert 3000 < shot.height < 11000, (page, shot.height)
+    # a blank page really does measure as blank
+    blank = write_html(tmp_path / "blank.html", render_report([], None, title=""))
+    (shot,) = screenshot_pages([blank])
+    assert shot.png is not None and image_ink(shot.png) < 0.01

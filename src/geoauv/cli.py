@@ -76,6 +76,10 @@ def _n(x: Any, unit: str = "", digits: int = 4) -> str:
     return fmt(0.0 if abs(v) < 1e-9 else v, unit or None, digits)
 
 
+def _yes(flag: Any) -> str:
+    return "yes" if flag is True else "no" if flag is False else str(flag)
+
+
 _WRENCH_UNITS = {"surge": "N", "sway": "N", "heave": "N", "roll": "N·m", "pitch": "N·m",
                  "yaw": "N·m"}
 
@@ -345,14 +349,23 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     if inputs.thrusters is not None:
         print("  input fields: " + ", ".join(
             f"{vehicle.thrusters[k].name} (thruster {k + 1})" for k in inputs.thrusters))
-    print(f"  configuration accessible: {report.accessible} (rank {report.accessibility_rank}"
+    print(f"  configuration accessible: {_yes(report.accessible)} "
+          f"(rank {report.accessibility_rank}"
           + (f", misses {report.accessibility_missing})" if not report.accessible else ")"))
     print(f"  small-time locally configuration controllable: {report.stlcc_verdict}")
+    for b in report.bad_products:          # the ones that decide, by name
+        if not b.neutralised:
+            print(f"    bad symmetric product {_thruster_names(b.name, vehicle)} "
+                  f"(degree {b.degree}): NOT neutralised")
+    fine: dict[int, int] = {}
     for b in report.bad_products:
-        print(f"    bad symmetric product {_thruster_names(b.name, vehicle)} (degree {b.degree}): "
-              f"{'neutralised' if b.neutralised else 'NOT neutralised'}")
+        if b.neutralised:
+            fine[b.degree] = fine.get(b.degree, 0) + 1
+    for degree, count in sorted(fine.items()):
+        print(f"    {count} bad symmetric product(s) of degree {degree}: neutralised "
+              "(--json lists them)")
     kin = report.kinematically_controllable
-    print(f"  kinematically controllable (Prop. 4.1): {kin} (rank {report.kinematic_rank}"
+    print(f"  kinematically controllable (Prop. 4.1): {_yes(kin)} (rank {report.kinematic_rank}"
           + (f", misses {report.kinematic_missing})" if not kin else ")"))
     mode = "exact" if result.exact else f"numeric, tol {result.tolerance:g}"
     print(f"  decoupling vector fields ({mode}), V = sum v_i X_i:")

@@ -69,7 +69,7 @@ def _png(fig: Any) -> bytes:
     img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
     pal = img.quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
     buf = io.BytesIO()
-    pal.save(buf, format="PNG", optimize=True)
+    pal.save(buf, format="PNG", compress_level=6)
     return buf.getvalue()
 
 

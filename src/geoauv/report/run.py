@@ -10,8 +10,9 @@ of the planned and simulated motion.
 The output folder holds ``summary.json``, ``planned.csv``, ``simulated.csv``,
 ``thrusters.csv`` / ``thrusters.json`` (thrust, command and PWM per thruster, the
 export format of :mod:`geoauv.actuation.export`), ``allocation.json``, the figures
-(``wrench.png``, ``pose.png``, ``thrusters.png``, ``path3d.png``) and a self-contained
-``report.html``.  Everything is built in a temporary sibling folder that replaces the
+(``wrench.png``, ``pose.png``, ``thrusters.png``, ``path3d.png``, ``layout.png``) and a
+self-contained ``report.html``; the pose CSVs keep at most about :data:`CSV_MAX_ROWS` rows,
+so a folder stays under 1.5 MB.  Everything is built in a temporary sibling folder that replaces the
 output folder only at the end: a failure leaves the output folder as it was.
 
 After the plan ends (``total_time``) the thrusters hold the forces that give the
@@ -179,7 +180,10 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         position within :data:`POSITION_TOLERANCE`), ``problems``, ``segments``,
         ``total_time`` (s), ``final_position_error`` (m), ``final_attitude_error``
         (degrees), ``max_tracking_deviation`` (m), ``saturations``, ``unattainable``,
-        ``energy`` (N²·s), ``planner_final_pose_error``, ``files`` …
+        ``thrust_squared_integral`` (N²·s; formerly ``energy``), ``energy_wh`` (Wh, with
+        a power model), ``verdict`` (``ok``, ``cause``, ``causes``), ``final_pose`` and
+        ``goal`` (m, degrees), ``final_error_per_axis``, ``tolerance``,
+        ``planner_final_pose_error``, ``files`` …
 
     Raises
     ------
@@ -932,8 +936,22 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
             return ", ".join(f"{k} {named(x)}" for k, x in val.items())
         return named_thrusters(val, th_names) if isinstance(val, str) else val
 
+    def bad_products(val: list[dict[str, Any]]) -> str:
+        # the ones that decide the verdict by name; the neutralised ones counted by degree
+        if not val:
+            return "none"
+        worst = [named(b) for b in val if not b.get("neutralised")]
+        fine: dict[int, int] = {}
+        for b in val:
+            if b.get("neutralised"):
+                fine[int(b["degree"])] = fine.get(int(b["degree"]), 0) + 1
+        parts = ([f"{len(worst)} NOT neutralised: " + ", ".join(worst)] if worst else [])
+        parts += [f"{n} of degree {d} neutralised" for d, n in sorted(fine.items())]
+        return "; ".join(parts)
+
     sections.append(Section("Controllability", [KeyValue(
-        [(k.replace("_", " "), named(val)) for k, val in cj.items()])]))
+        [(k.replace("_", " "), bad_products(val) if k == "bad_products" else named(val))
+         for k, val in cj.items()])]))
     comps = [[c["name"], c["kind"], c["dimension"], "; ".join(c["equations"]),
               c["parametrization"]] for c in dj["components"]]
     dec_blocks: list[Any] = [KeyValue([
