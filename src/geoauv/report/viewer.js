@@ -359,9 +359,10 @@
       ctx.globalAlpha = 0.7; ctx.strokeStyle = COL.surface; ctx.lineWidth = 1; ctx.setLineDash([3, 4]);
       ctx.stroke(); ctx.setLineDash([]); ctx.globalAlpha = 1;
     }
-    // vertical (depth) axis on the bottom corner farthest from the camera
-    var corners = [[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]], far = 0, best = -Infinity;
-    corners.forEach(function (c, i) { var d = self.project([c[0], c[1], zb])[2]; if (d > best) { best = d; far = i; } });
+    // vertical (depth) axis on the corner that is leftmost on screen, so that its labels
+    // sit beside the scene rather than across the path
+    var corners = [[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]], far = 0, best = Infinity;
+    corners.forEach(function (c, i) { var sx = self.project([c[0], c[1], zb])[0]; if (sx < best) { best = sx; far = i; } });
     var cx = corners[far][0], cy = corners[far][1];
     this.line([cx, cy, lo[2]], [cx, cy, hi[2]], COL.frame, 1);
     var off = 0.05 * (hi[0] - lo[0] + hi[1] - lo[1]);
