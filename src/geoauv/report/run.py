@@ -25,6 +25,7 @@ Conventions: docs/conventions.md (NED, body twists/wrenches, ZYX Euler for displ
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 import os
@@ -730,11 +731,25 @@ def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes
         "path3d.png": figures.path3d_figure(planned["positions"], sim.positions,
                                             sim.rotations, every, goal=goal[:3],
                                             axis_length=0.6 * size),
-        "layout.png": figures.thruster_layout_figure(
-            [th.position for th in v.thrusters], [th.direction for th in v.thrusters],
-            [th.name for th in v.thrusters], failed=failed, hull=hull,
-            title=f"{v.name}: thruster layout (arrows: positive thrust; circle: vertical)"),
+        "layout.png": _layout_png(
+            v.name, tuple(tuple(float(x) for x in th.position) for th in v.thrusters),
+            tuple(tuple(float(x) for x in th.direction) for th in v.thrusters),
+            tuple(th.name for th in v.thrusters), tuple(failed),
+            (hull[0], tuple(hull[1]))),
     }
+
+
+@functools.lru_cache(maxsize=16)
+def _layout_png(name: str, positions: tuple[tuple[float, ...], ...],
+                directions: tuple[tuple[float, ...], ...], names: tuple[str, ...],
+                failed: tuple[int, ...], hull: tuple[str, tuple[float, ...]]) -> bytes:
+    """The thruster-layout figure, drawn once per vehicle layout and failure set (the
+    demo's ODIN missions share one)."""
+    from . import figures
+
+    return figures.thruster_layout_figure(
+        positions, directions, names, failed=failed, hull=hull,
+        title=f"{name}: thruster layout (arrows: positive thrust; circle: vertical)")
 
 
 def _vehicle_blocks(mission: Any, images: dict[str, bytes]) -> list[Any]:
