@@ -227,3 +227,13 @@ def test_every_demo_page_renders_and_is_not_blank(fast_demo, tmp_path):
     blank = write_html(tmp_path / "blank.html", render_report([], None, title=""))
     (shot,) = screenshot_pages([blank])
     assert shot.png is not None and image_ink(shot.png) < 0.01
+
+
+def test_every_demo_folder_stays_under_1_5_mb(fast_demo):
+    from pathlib import Path
+
+    out = Path(fast_demo["out_dir"])
+    for s in fast_demo["missions"]:
+        folder = out / s["folder"]
+        total = sum(p.stat().st_size for p in folder.iterdir())
+        assert total < 1_500_000, (s["folder"], total)

@@ -484,9 +484,9 @@ def _pose_values(pose: tuple[Array, Array]) -> list[float]:
 # ---------------------------------------------------------------------------- files
 #: at most about this many rows in planned.csv / simulated.csv (every k-th sample, the
 #: last one and the sample of the largest tracking deviation are kept)
-CSV_MAX_ROWS = 500
+CSV_MAX_ROWS = 400
 #: at most this many samples per trajectory in the report's 3D view
-VIEWER_MAX_SAMPLES = 800
+VIEWER_MAX_SAMPLES = 600
 
 _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 _WRENCH_AXES = (("surge", "N"), ("sway", "N"), ("heave", "N"), ("roll", "N·m"),
