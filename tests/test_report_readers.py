@@ -209,6 +209,17 @@ def test_thruster_figure_marks_failed_and_idle_and_shows_use_of_limit(monkeypatc
     assert hp.get_xdata()[-1] == 6.0 and hp.get_ydata()[-1] == pytest.approx(50.0)
 
 
+def test_traces_do_not_drop_to_a_zero_length_last_step(monkeypatch):
+    grabbed = []
+    monkeypatch.setattr(figures, "_png", lambda fig: grabbed.append(fig) or b"\x89PNG")
+    t = np.array([0.0, 1.0, 2.0])
+    u = np.array([[5.0], [4.0], [0.0]])            # the rest row starts at the end
+    figures.thruster_figure(t, u, (-10.0, 10.0), ["T1"], t_end=2.0)
+    line = grabbed[0].axes[1].lines[0]
+    assert list(line.get_xdata()) == [0.0, 1.0, 2.0]
+    assert list(line.get_ydata()) == [5.0, 4.0, 4.0]
+
+
 def test_wrench_figure_draws_the_unattainable_part(monkeypatch):
     grabbed = []
     monkeypatch.setattr(figures, "_png", lambda fig: grabbed.append(fig) or b"\x89PNG")

@@ -250,7 +250,8 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
     (N, steps) of every thruster that works and is used, with its limits (dashed red).
 
     t : (n_t,) s, step start times; forces : (n_t, n) N, held until the next time (the
-        last row until ``t_end`` when given); limits : (min (n,), max (n,)) N, infinite
+        last row until ``t_end`` when given; a last row starting at ``t_end`` holds for
+        no time and is not drawn); limits : (min (n,), max (n,)) N, infinite
         bounds are not drawn; names : n thruster names; commands : optional (n_t, n)
         commands (V or normalised, NaN for a thruster without a map) on a second axis,
         whose limits are the thruster's ``command_ranges[k]`` when given (so that the
@@ -268,6 +269,11 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
         raise ValueError(f"forces: expected {tt.shape[0]} rows (one per time), found {u.shape[0]}")
     lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in limits)
     cmd = None if commands is None else _rows(commands, n, "commands")
+    if t_end is not None and tt.size > 1 and t_end <= tt[-1]:
+        # the last row holds for no time (it starts at the end): not drawn, so that the
+        # traces do not drop to it at the last instant
+        tt, u = tt[:-1], u[:-1]
+        cmd = None if cmd is None else cmd[:-1]
     if t_end is not None and tt.size and t_end > tt[-1]:
         # hold the last step to the end (steps-post draws a row until the next time)
         tt = np.append(tt, t_end)

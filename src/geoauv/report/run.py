@@ -701,10 +701,12 @@ def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes
     sim, planned, controls = result["sim"], result["planned"], result["controls"]
     tg, produced, schedule = result["tg"], result["produced"], result["schedule"]
     duration = float(sim.t[-1])
-    t_app = np.append(tg, duration) if tg[-1] < duration else tg
     w_app = produced @ v.thruster_matrix.T
-    if t_app.size > tg.size:
-        w_app = np.vstack([w_app, w_app[-1]])
+    t_app = tg
+    if tg.size > 1 and tg[-1] >= duration:     # a last step that holds for no time
+        t_app, w_app = tg[:-1], w_app[:-1]
+    if t_app[-1] < duration:                   # hold the last step to the end
+        t_app, w_app = np.append(t_app, duration), np.vstack([w_app, w_app[-1]])
     units = {u for u in schedule.units if u}
     every = max(1, sim.t.size // 12)
     bounds = _segment_bounds(plan)
