@@ -178,7 +178,7 @@ def test_the_refinement_absorbs_the_dropped_surge():
 def test_a_miss_names_the_axis_the_inputs_could_not_give():
     run = execute(mission("odin-pitch-heave", expect=None))
     assert not run.verdict.ok
-    first = run.verdict.cause
+    first = run.verdict.headline
     assert first.startswith("NOT OK: final position")
     assert "surge" in first and "N·s" in first and "0.65 N" in first
 
@@ -213,7 +213,7 @@ def test_the_attitude_counts_too():
                           tolerance={"position": 5.0}))
     kinds = [c.kind for c in run.verdict.causes if c.kind not in ("unattainable", "unstable")]
     assert kinds == ["attitude"], run.verdict.cause
-    assert run.verdict.cause.startswith("NOT OK: final attitude")
+    assert run.verdict.headline.startswith("NOT OK: final attitude")
 
 
 def test_saturation_is_a_cause():

@@ -16,8 +16,8 @@ expected range — it reproduces the experiment.
 Every failed rule becomes a :class:`Cause`; misses are explained by what the plan left
 out of the dynamics: the potential wrench the inputs could not give (which axis, peak
 N or N·m, impulse N·s) and unstable open-loop stretches (when, how fast an error grows).
-The first line of :attr:`Verdict.cause` is what a report, the demo index and the CLI
-print first.
+:attr:`Verdict.headline` ("OK: …" / "NOT OK: …" and the cause) is what a report, the
+demo index and the CLI print first.
 """
 
 from __future__ import annotations
@@ -71,8 +71,13 @@ class Verdict:
 
     @property
     def cause(self) -> str:
-        """The first line a user reads: "OK: …" or "NOT OK: …"."""
+        """The cause in one line (without the OK / NOT OK prefix)."""
         return self.summary
+
+    @property
+    def headline(self) -> str:
+        """The first line a user reads: "OK: …" or "NOT OK: …"."""
+        return ("OK: " if self.ok else "NOT OK: ") + self.summary
 
     def to_json(self) -> dict[str, Any]:
         return {"ok": self.ok, "cause": self.summary, "reproduction": self.reproduction,
@@ -98,8 +103,8 @@ def _explanations(plan: Plan, flight: Flight | None, assessment: PathAssessment 
                 unit = _UNIT[AXIS_NAMES[k]]
                 out.append(Cause(
                     "unattainable",
-                    f"{verb} {AXIS_NAMES[k]}: peak {peaks[k]:.3g} {unit}, "
-                    f"impulse {abs(impulse[k]):.3g} {_IMPULSE_UNIT[unit]}",
+                    f"{verb} {AXIS_NAMES[k]} {peaks[k]:.3g} {unit} (peak), impulse "
+                    f"{abs(impulse[k]):.3g} {_IMPULSE_UNIT[unit]}",
                     {"axis": AXIS_NAMES[k], "peak": float(peaks[k]),
                      "impulse": float(impulse[k]), "unit": unit,
                      "policy": c.potential}))
@@ -138,7 +143,7 @@ def _in_span_shortfall(flight: Flight, mission: Mission) -> list[Cause]:
 
 def judge_infeasible(reason: str) -> Verdict:
     cause = Cause("infeasible", f"infeasible: {reason}")
-    return Verdict(False, (cause,), f"NOT OK: {cause.text}")
+    return Verdict(False, (cause,), cause.text)
 
 
 def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
@@ -176,7 +181,7 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
             worst = max(("x", "y", "z"), key=lambda a: abs(per[a]))
             broken.append(Cause(
                 "position", f"final position {pos:.3g} m from the goal (tolerance "
-                f"{tol.position:g} m; worst {worst} {per[worst]:+.3g} m)",
+                f"{tol.position:g} m), most of it in {worst} ({per[worst]:+.3g} m)",
                 {"final_position_error": pos, "tolerance": tol.position}))
         if not att <= tol.attitude_deg:
             broken.append(Cause(
@@ -197,12 +202,12 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
     ok = not broken
     if ok:
         if expect is not None:
-            summary = (f"OK: reproduces the expected miss — final position {pos:.3g} m, "
+            summary = (f"reproduces the expected miss — final position {pos:.3g} m, "
                        f"attitude {att:.3g}° from the goal")
             if why:
                 summary += f"; {why[0].text}"
         else:
-            summary = (f"OK: ends {pos:.3g} m and {att:.3g}° from the goal (tolerance "
+            summary = (f"ends {pos:.3g} m and {att:.3g}° from the goal (tolerance "
                        f"{tol.position:g} m, {tol.attitude_deg:g}°), no saturation, "
                        "below the surface")
         return Verdict(True, tuple(why), summary, reproduction)
@@ -210,4 +215,4 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
     if why and broken[0].kind in ("position", "attitude", "surfacing", "expectation"):
         first += f": {why[0].text}"
     more = f" (+{len(broken) - 1} more)" if len(broken) > 1 else ""
-    return Verdict(False, tuple(broken + why), f"NOT OK: {first}{more}", reproduction)
+    return Verdict(False, tuple(broken + why), f"{first}{more}", reproduction)
