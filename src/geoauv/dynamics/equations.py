@@ -18,9 +18,11 @@ M_RB ν̇ + C_RB(ν)ν + M_A ν̇_r + C_A(ν_r)ν_r + D(ν_r)ν_r + g = τ); wri
 instead is the classic mistake, which makes a vehicle at rest in the water
 accelerate.
 
-The planner (inverse dynamics), the allocator and the simulator all call these
-functions; no formula of the dynamics is written anywhere else.  Every function
-accepts a leading batch axis (…) on all its state arguments and on the parameters.
+The terms are written once, in compiled code (:mod:`geoauv.dynamics.compiled`); the
+functions here validate and broadcast their arguments and call it.  The planner
+(inverse dynamics), the allocator and the simulator all go through them; no formula
+of the dynamics is written anywhere else.  Every function accepts a leading batch
+axis (…) on all its state arguments and on the parameters.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ from .._validate import as_array
 from ..geometry.se3 import coadjoint
 from ..geometry.so3 import cross3
 from ..vehicle.model import Vehicle
+from . import compiled
+from .compiled import flat, members, pack
 from .parameters import ModelParameters
 
 __all__ = [
@@ -49,7 +53,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-_E3 = np.array([0.0, 0.0, 1.0])
 
 
 def parameters_of(model: Vehicle | ModelParameters) -> ModelParameters:
@@ -64,12 +67,29 @@ def parameters_of(model: Vehicle | ModelParameters) -> ModelParameters:
 
 
 def _mv(matrix: Array, vector: Array) -> Array:
-    """Batched matrix–vector product (…, a, b) @ (…, b) → (…, a).
-
-    A shared (unbatched) matrix takes the fast ``vector @ matrixᵀ`` route."""
+    """Batched matrix–vector product (…, a, b) @ (…, b) → (…, a)."""
     if matrix.ndim == 2:
         return vector @ matrix.T
     return np.einsum("...ij,...j->...i", matrix, vector)
+
+
+def _apply(kernel: Any, params: ModelParameters, rotation: Array, twist: Array,
+           third: Array, drag_coefficients: Array | None) -> Array:
+    """Run a compiled many-state kernel of :mod:`.compiled` with numpy broadcasting of
+    the states, the parameters' batch axis and the drag coefficients."""
+    rows, tx, ty, tn, flags = pack(params)
+    shapes = [rotation.shape[:-2], twist.shape[:-1], third.shape[:-1], params.batch_shape]
+    if drag_coefficients is not None:
+        drag_coefficients = np.asarray(drag_coefficients, dtype=float)
+        shapes.append(drag_coefficients.shape[:-1])
+    shape = np.broadcast_shapes(*shapes)
+    n = int(np.prod(shape, dtype=int))
+    dc = np.zeros((n, 6)) if drag_coefficients is None else flat(drag_coefficients, shape, (6,))
+    out = np.empty((n, 6))
+    kernel(rows, members(params, shape), tx, ty, tn, flags, flat(rotation, shape, (3, 3)),
+           flat(twist, shape, (6,)), flat(third, shape, (6,)), dc,
+           drag_coefficients is not None, out)
+    return out.reshape(shape + (6,))
 
 
 def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
@@ -77,16 +97,16 @@ def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
 
     Seed Eqs. 2.34–2.35: the returned vector is −g(η), i.e. the force
     (W − B) Rᵀe3 and the moment r_G × (W Rᵀe3) − r_B × (B Rᵀe3); rotation (…, 3, 3)
-    is body → earth (NED, z down).
+    is body → earth (NED, z down).  Computed by the compiled model
+    (:func:`geoauv.dynamics.compiled._restoring`).
     """
-    down = rotation[..., 2, :]  # Rᵀ e3: the earth's "down" in body coordinates
-    w = np.asarray(params.weight)[..., None]
-    b = np.asarray(params.buoyancy)[..., None]
-    force = (w - b) * down
-    moment = -cross3(params.cb, b * down)
-    if params.has_cg_offset:
-        moment = moment + cross3(params.cg, w * down)
-    return np.concatenate([force, moment], axis=-1)
+    rows, _, _, _, flags = pack(params)
+    rotation = np.asarray(rotation, dtype=float)
+    shape = np.broadcast_shapes(rotation.shape[:-2], params.batch_shape)
+    out = np.empty((int(np.prod(shape, dtype=int)), 6))
+    compiled.restoring_many(rows, members(params, shape), flags,
+                            flat(rotation, shape, (3, 3)), out)
+    return out.reshape(shape + (6,))
 
 
 def fluid_twist(params: ModelParameters, rotation: Array, twist: Array) -> Array:
@@ -104,33 +124,22 @@ def damping_wrench(
     """Dissipative wrench D_L ξ_r + D_Q(ξ_r), (…, 6), to be subtracted (seed Eq. 2.76).
 
     D_Q(ξ)_i = D_i ξ_i |ξ_i|, D_i from the speed tables at |ξ_i| unless
-    ``drag_coefficients`` (…, 6) fixes them (e.g. at a segment's mean speed).
+    ``drag_coefficients`` (…, 6) fixes them (e.g. at a segment's mean speed).  Computed
+    by the compiled model (:func:`geoauv.dynamics.compiled._damping_row`).
     """
-    coeff = (params.drag_coefficients(relative_twist) if drag_coefficients is None
-             else drag_coefficients)
-    return _mv(params.linear_damping, relative_twist) + coeff * relative_twist * np.abs(
-        relative_twist)
-
-
-def _rhs_without_inertia(
-    params: ModelParameters, rotation: Array, twist: Array,
-    drag_coefficients: Array | None = None,
-) -> Array:
-    """All body-frame terms except G ξ̇ and the control wrench, (…, 6)."""
-    rel = fluid_twist(params, rotation, twist)
-    if params.has_current:
-        out = coadjoint(twist, _mv(params.rigid_metric, twist))
-        out = out + coadjoint(rel, _mv(params.added_mass, rel))
-    else:
-        # ξ_r = ξ: the two Kirchhoff terms combine into ad_ξᵀ G ξ
-        out = coadjoint(twist, _mv(params.metric, twist))
-    if params.has_current:
-        nu_c = twist[..., :3] - rel[..., :3]
-        transport = np.concatenate(
-            [cross3(twist[..., 3:], nu_c), np.zeros(twist.shape[:-1] + (3,))], axis=-1)
-        out = out - _mv(params.added_mass, transport)
-    out = out - damping_wrench(params, rel, drag_coefficients)
-    return out + restoring_wrench(params, rotation)
+    rows, tx, ty, tn, _ = pack(params)
+    rel = np.asarray(relative_twist, dtype=float)
+    shapes = [rel.shape[:-1], params.batch_shape]
+    if drag_coefficients is not None:
+        drag_coefficients = np.asarray(drag_coefficients, dtype=float)
+        shapes.append(drag_coefficients.shape[:-1])
+    shape = np.broadcast_shapes(*shapes)
+    n = int(np.prod(shape, dtype=int))
+    dc = np.zeros((n, 6)) if drag_coefficients is None else flat(drag_coefficients, shape, (6,))
+    out = np.empty((n, 6))
+    compiled.damping_many(rows, members(params, shape), tx, ty, tn, flat(rel, shape, (6,)),
+                          dc, drag_coefficients is not None, out)
+    return out.reshape(shape + (6,))
 
 
 def body_acceleration(
@@ -150,19 +159,15 @@ def body_acceleration(
     twist : (…, 6) body twist (ν, Ω), m/s and rad/s.
     wrench : (…, 6) control wrench (force N, moment N·m) in the body frame about O_B.
     drag_coefficients : optional (…, 6) quadratic drag coefficients overriding the tables.
+
+    The terms are those of :func:`geoauv.dynamics.compiled.rhs_into` (the one model),
+    evaluated state by state in compiled code.
     """
     params = parameters_of(vehicle)
     rotation = as_array(rotation, "rotation", (*([None] * (np.ndim(rotation) - 2)), 3, 3))
     twist = as_array(twist, "twist", (*([None] * (np.ndim(twist) - 1)), 6))
     wrench = as_array(wrench, "wrench", (*([None] * (np.ndim(wrench) - 1)), 6))
-    return _mv(params.metric_inv,
-               _rhs_without_inertia(params, rotation, twist, drag_coefficients) + wrench)
-
-
-def acceleration_unchecked(params: ModelParameters, rotation: Array, twist: Array,
-                           wrench: Array) -> Array:
-    """:func:`body_acceleration` without input checks, for the integrators' inner loop."""
-    return _mv(params.metric_inv, _rhs_without_inertia(params, rotation, twist) + wrench)
+    return _apply(compiled.accel_many, params, rotation, twist, wrench, drag_coefficients)
 
 
 def inverse_dynamics(
@@ -184,8 +189,8 @@ def inverse_dynamics(
     rotation = np.asarray(rotation, dtype=float)
     twist = np.asarray(twist, dtype=float)
     acceleration = np.asarray(acceleration, dtype=float)
-    return _mv(params.metric, acceleration) - _rhs_without_inertia(
-        params, rotation, twist, drag_coefficients)
+    return _apply(compiled.inverse_many, params, rotation, twist, acceleration,
+                  drag_coefficients)
 
 
 def kinetic_energy(vehicle: Vehicle | ModelParameters, twist: Any) -> Array:

@@ -106,13 +106,19 @@ class ModelParameters:
         )
 
     def drag_coefficients(self, speed: Array) -> Array:
-        """Quadratic drag coefficients (…, 6) at absolute per-axis speeds (…, 6)."""
-        speed = np.abs(speed)
-        coeff = np.broadcast_to(self.quadratic, speed.shape).copy()
-        for axis, (s, d) in self.drag_tables.items():
-            scale = self.drag_scale[..., axis]
-            coeff[..., axis] = scale * np.interp(speed[..., axis], s, d)
-        return coeff
+        """Quadratic drag coefficients (…, 6) at absolute per-axis speeds (…, 6).
+
+        D_i = drag_scale_i · table_i(|v_i|) on an axis with a speed table (linear
+        interpolation, clamped at the ends), else quadratic_i; evaluated by the compiled
+        model (:func:`geoauv.dynamics.compiled.drag_coefficient`)."""
+        from .compiled import drag_many, flat, members, pack
+
+        speed = np.asarray(speed, dtype=float)
+        rows, tx, ty, tn, _ = pack(self)
+        shape = np.broadcast_shapes(speed.shape[:-1], self.batch_shape)
+        out = np.empty((int(np.prod(shape, dtype=int)), 6))
+        drag_many(rows, members(self, shape), tx, ty, tn, flat(speed, shape, (6,)), out)
+        return out.reshape(shape + (6,))
 
     def with_constant_drag(self, coefficients: Array) -> ModelParameters:
         """A copy whose quadratic drag is the given (6,)/(N, 6) constants (tables dropped).

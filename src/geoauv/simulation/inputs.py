@@ -37,6 +37,8 @@ class ControlInput:
         b (…, 3), ξ (…, 6) the current state; a batch passes (N, …) arrays).  It must be
         continuous in the state; jumps in time belong in ``breakpoints``.  The recorded
         ``wrenches`` of a simulation include it.
+    wrench_at_times : optional vectorised ``wrench``: times (k,) → (k, …, 6), equal to
+        stacking ``wrench(t)``; the simulators use it to fill a block of steps at once.
     """
 
     wrench: Callable[[float], Array]
@@ -44,12 +46,21 @@ class ControlInput:
     thrust: Callable[[float], Array] | None = None
     description: str = ""
     feedback: Callable[[float, Array, Array, Array], Array] | None = None
+    wrench_at_times: Callable[[Array], Array] | None = None
+
+    def wrenches(self, times: Array) -> Array:
+        """``wrench`` at many times, (k, …, 6)."""
+        times = np.asarray(times, dtype=float)
+        if self.wrench_at_times is not None:
+            return np.asarray(self.wrench_at_times(times), dtype=float)
+        return np.array([np.asarray(self.wrench(float(t)), dtype=float) for t in times])
 
 
 def constant_wrench(wrench: Any) -> ControlInput:
     """A constant body wrench (6,) or (N, 6)."""
     w = as_array(wrench, "wrench", (*([None] * (np.ndim(wrench) - 1)), 6), error=ScheduleError)
-    return ControlInput(lambda t: w, np.zeros(0), description="constant wrench")
+    return ControlInput(lambda t: w, np.zeros(0), description="constant wrench",
+                        wrench_at_times=lambda ts: np.broadcast_to(w, np.shape(ts) + w.shape))
 
 
 def wrench_function(fn: Callable[[float], Any]) -> ControlInput:
@@ -67,6 +78,16 @@ def _hold(times: Array, values: Array) -> Callable[[float], Array]:
     def at(t: float) -> Array:
         k = int(np.searchsorted(times, t, side="right")) - 1
         return values[min(max(k, 0), len(times) - 1)]
+
+    return at
+
+
+def _hold_many(times: Array, values: Array) -> Callable[[Array], Array]:
+    """:func:`_hold` at many times at once, (k, …)."""
+
+    def at(ts: Array) -> Array:
+        k = np.searchsorted(times, ts, side="right") - 1
+        return values[np.clip(k, 0, len(times) - 1)]
 
     return at
 
@@ -97,7 +118,8 @@ def piecewise_constant(times: Any, values: Any) -> ControlInput:
     zero row).  Before ``times[0]`` the first value applies.
     """
     t, v = _check_schedule(times, values, 6, "schedule")
-    return ControlInput(_hold(t, v), t[1:].copy(), description=f"schedule of {len(t)} steps")
+    return ControlInput(_hold(t, v), t[1:].copy(), description=f"schedule of {len(t)} steps",
+                        wrench_at_times=_hold_many(t, v))
 
 
 def thruster_input(
@@ -115,27 +137,41 @@ def thruster_input(
     """
     b = np.asarray(thruster_matrix, dtype=float)
     n = b.shape[-1]
+    many: Callable[[Array], Array] | None = None
     if callable(thrust):
         fn: Callable[[float], Array] = lambda t: np.asarray(thrust(t), dtype=float)  # noqa: E731
         breaks = np.zeros(0)
     elif times is not None:
         tt, vv = _check_schedule(times, thrust, n, "thrust schedule")
         fn = _hold(tt, vv)
+        many = _hold_many(tt, vv)
         breaks = tt[1:].copy()
     else:
         u = as_array(thrust, "thrust", (*([None] * (np.ndim(thrust) - 1)), n),
                      error=ScheduleError)
         fn = lambda t: u  # noqa: E731
+        many = lambda ts: np.broadcast_to(u, np.shape(ts) + u.shape)  # noqa: E731
         breaks = np.zeros(0)
     if limits is not None:
         lo, hi = (np.asarray(x, dtype=float) for x in limits)
         raw = fn
         fn = lambda t: np.clip(raw(t), lo, hi)  # noqa: E731
+        if many is not None:
+            raw_many = many
+            many = lambda ts: np.clip(raw_many(ts), lo, hi)  # noqa: E731
 
     def wrench(t: float) -> Array:
         return np.einsum("...ij,...j->...i", b, fn(t))
 
-    return ControlInput(wrench, breaks, thrust=fn, description=f"{n} thrusters")
+    wrench_many = None
+    if many is not None and b.ndim == 2:
+        forces = many
+
+        def wrench_many(ts: Array) -> Array:
+            return np.einsum("...ij,...j->...i", b, forces(ts))
+
+    return ControlInput(wrench, breaks, thrust=fn, description=f"{n} thrusters",
+                        wrench_at_times=wrench_many)
 
 
 def as_control_input(value: Any) -> ControlInput:

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import solve_ivp
 
 from .._validate import as_array, as_float
-from ..dynamics.equations import acceleration_unchecked, parameters_of
+from ..dynamics.compiled import pack
+from ..dynamics.equations import parameters_of
 from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
 from ..geometry.rotations import (
@@ -26,8 +26,8 @@ from ..geometry.rotations import (
     rotation_from_quaternion,
 )
 from ..vehicle.model import Vehicle
+from . import kernels
 from .inputs import ControlInput, as_control_input
-from .integrators import Dynamics, quaternion_rhs, rkmk4_step
 
 __all__ = ["SimulationResult", "BatchSimulationResult", "simulate", "simulate_batch",
            "time_grid"]
@@ -36,6 +36,18 @@ Array = NDArray[np.float64]
 
 #: Largest |twist| component (m/s or rad/s) before a run is declared diverged.
 DEFAULT_MAX_SPEED = 1.0e3
+
+#: Adaptive methods: a step shorter than this (s) before the end of a segment is a
+#: step-size collapse, reported as divergence.
+DEFAULT_MIN_STEP = 1.0e-7
+
+#: solve_ivp methods accepted by :func:`simulate`.
+ADAPTIVE_METHODS = ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")
+
+#: Floats of control wrenches prepared per call of the compiled stepping kernel.
+_BLOCK_FLOATS = 1 << 20
+
+_WHY = {kernels.NONFINITE: "NaN or infinite state"}
 
 
 @dataclass(frozen=True)
@@ -186,6 +198,7 @@ def simulate(
     atol: float = 1e-11,
     max_speed: float = DEFAULT_MAX_SPEED,
     t0: float = 0.0,
+    min_step: float = DEFAULT_MIN_STEP,
 ) -> SimulationResult:
     """Simulate one vehicle for ``duration`` seconds.
 
@@ -205,6 +218,12 @@ def simulate(
     record_dt : recording interval, s (default dt); inputs' breakpoints are recorded too.
     rtol, atol : tolerances of the adaptive methods.
     max_speed : a run whose twist exceeds this (m/s or rad/s) is reported "diverged".
+    min_step : adaptive methods only: an accepted step shorter than this (s) before the
+        end of a segment is a step-size collapse, reported "diverged".
+
+    Every method stops at the first non-finite state (or, adaptive, derivative), twist
+    above ``max_speed`` or step-size collapse, with status "diverged", a message saying
+    which and when, and the trajectory up to the last good record.
     """
     params = parameters_of(vehicle)
     if params.batch_shape:
@@ -213,78 +232,38 @@ def simulate(
     duration, dt = _check_times(duration, dt)
     record_dt = dt if record_dt is None else as_float(record_dt, "record_dt", minimum=0.0,
                                                       strict_minimum=True)
+    if not (isinstance(method, str) and (method == "rkmk4" or method in ADAPTIVE_METHODS)):
+        raise InputError(f"method: expected 'rkmk4' or one of {', '.join(ADAPTIVE_METHODS)}, "
+                         f"found {method!r}")
     ctl = as_control_input(control)
     t1 = t0 + duration
     inner_breaks = ctl.breakpoints[(ctl.breakpoints > t0) & (ctl.breakpoints < t1)]
     records = time_grid(t0, t1, record_dt, inner_breaks)
     rot, pos, xi = _initial_state(initial_pose, initial_twist, ())
     fb = ctl.feedback
-
-    def f_on(a: float, b: float) -> Dynamics:
-        # Inputs jump only at step boundaries; inside [a, b] use the left limit at b
-        # so that a step ending at a breakpoint sees the value it started with.
-        right = float(np.nextafter(b, a))
-
-        def f(t: float, r: Array, p: Array, x: Array) -> Array:
-            tc = min(t, right)
-            w = ctl.wrench(tc)
-            if fb is not None:
-                w = w + fb(tc, r, p, x)
-            return acceleration_unchecked(params, r, x, w)
-
-        return f
-
-    n = records.size
-    out_r = np.empty((n, 3, 3))
-    out_b = np.empty((n, 3))
-    out_x = np.empty((n, 6))
-    out_r[0], out_b[0], out_x[0] = rot, pos, xi
-    status, message, last = "success", f"integrated {duration:g} s", n - 1
+    status, message = "success", f"integrated {duration:g} s"
 
     if method == "rkmk4":
         grid = time_grid(t0, t1, dt, inner_breaks, records)
         rec_index = _nearest_index(grid, records)
-        k = 1
-        for i in range(grid.size - 1):
-            h = grid[i + 1] - grid[i]
-            rot, pos, xi = rkmk4_step(f_on(grid[i], grid[i + 1]), grid[i], h, rot, pos, xi)
-            bad = _bad_state(rot, pos, xi, max_speed)
-            if bad:
-                status, message = "diverged", f"{bad} at t = {grid[i + 1]:.6g} s"
-                last = k - 1
-                break
-            if k < n and i + 1 == rec_index[k]:
-                out_r[k], out_b[k], out_x[k] = rot, pos, xi
-                k += 1
+        run = _rkmk4(params, ctl, grid, rec_index, rot[None], pos[None], xi[None], max_speed,
+                     single=True)
+        out_r, out_b, out_x = run.rotations[0], run.positions[0], run.twists[0]
+        last = records.size - 1
+        if run.code[0] != kernels.OK:
+            i = int(run.bad_step[0])
+            why = _WHY.get(int(run.code[0]), f"twist exceeded {max_speed:g}")
+            status, message = "diverged", f"{why} at t = {grid[i + 1]:.6g} s"
+            last = int(np.searchsorted(rec_index, i, side="right")) - 1
     else:
-        y = np.concatenate([pos, quaternion_from_rotation(rot), xi])
-        edges = np.concatenate([[t0], inner_breaks, [t1]])
-        k = 1
-        for a, b_ in zip(edges[:-1], edges[1:], strict=True):
-            want = records[(records > a) & (records <= b_ + 1e-12)]
-            rhs = quaternion_rhs(f_on(a, b_))
-            try:
-                sol = solve_ivp(rhs, (a, b_), y, method=method, t_eval=want, rtol=rtol,
-                                atol=atol)
-            except ValueError as exc:  # unknown method name and the like
-                raise InputError(f"method: expected 'rkmk4' or a solve_ivp method, "
-                                 f"found {method!r} ({exc})") from None
-            ys = sol.y.T
-            for row in ys:
-                q = row[3:7] / np.linalg.norm(row[3:7])
-                out_b[k], out_r[k], out_x[k] = row[0:3], rotation_from_quaternion(q), row[7:]
-                k += 1
-            bad = "" if sol.success else sol.message
-            if not bad and ys.size:
-                bad = _bad_state(out_r[k - 1], out_b[k - 1], out_x[k - 1], max_speed)
-            if bad:
-                status, message, last = "diverged", f"{bad} before t = {b_:.6g} s", k - 1
-                break
-            y = sol.y[:, -1].copy()
-            y[3:7] /= np.linalg.norm(y[3:7])
+        out_r, out_b, out_x, last, bad = _adaptive(
+            params, ctl, method, records, inner_breaks, t0, t1, rot, pos, xi, rtol, atol,
+            max_speed, min_step)
+        if bad:
+            status, message = "diverged", bad
     keep = slice(0, last + 1)
     t = records[keep]
-    wrenches = np.array([ctl.wrench(ti) for ti in t]).reshape(t.size, 6)
+    wrenches = ctl.wrenches(t).reshape(t.size, 6)
     if fb is not None:
         wrenches = wrenches + np.array(
             [fb(ti, out_r[i], out_b[i], out_x[i]) for i, ti in enumerate(t)]).reshape(t.size, 6)
@@ -293,12 +272,183 @@ def simulate(
                             status, message, method)
 
 
-def _bad_state(rot: Array, pos: Array, xi: Array, max_speed: float) -> str:
-    if not (np.all(np.isfinite(xi)) and np.all(np.isfinite(pos)) and np.all(np.isfinite(rot))):
-        return "NaN or infinite state"
-    if np.max(np.abs(xi)) > max_speed:
-        return f"twist exceeded {max_speed:g}"
-    return ""
+@dataclass
+class _Run:
+    rotations: Array
+    positions: Array
+    twists: Array
+    code: NDArray[np.int64]
+    bad_step: NDArray[np.int64]
+
+
+def _stage_times(grid: Array) -> Array:
+    """(steps, 3): the times at which step i reads the input — its start, middle and end,
+    the end as the left limit (inputs jump only at step boundaries, so a step ending at a
+    breakpoint sees the value it started with)."""
+    a, b = grid[:-1], grid[1:]
+    h = b - a
+    right = np.nextafter(b, a)
+    return np.stack([np.minimum(a, right), np.minimum(a + 0.5 * h, right),
+                     np.minimum(a + h, right)], axis=1)
+
+
+def _wrench_rows(w: Array, nb: int, where: str) -> Array:
+    w = np.asarray(w, dtype=float)
+    if w.shape[-1:] != (6,) or w.ndim > 2 or (w.ndim == 2 and w.shape[0] not in (1, nb)):
+        raise InputError(f"control: expected a wrench of shape (6,) or ({nb}, 6) {where}, "
+                         f"found {w.shape}")
+    return w.reshape(-1, 6)
+
+
+def _rkmk4(params: ModelParameters, ctl: ControlInput, grid: Array, rec_index: Array,
+           rot: Array, pos: Array, xi: Array, max_speed: float, single: bool) -> _Run:
+    """Fixed-step RKMK4 of N vehicles (rot (N, 3, 3), pos (N, 3), xi (N, 6), modified in
+    place) over ``grid``, recording at grid indices ``rec_index``.
+
+    Open loop: the compiled :func:`kernels.run_block` over blocks of steps, the inputs of
+    a block evaluated first.  With state feedback: the same compiled stages, one step at
+    a time, the feedback called between them.  ``single``: the feedback takes and
+    returns one vehicle's arrays ((3, 3), (3,), (6,) → (6,)).
+    """
+    rows, tx, ty, tn, flags = pack(params)
+    nb = rot.shape[0]
+    pidx = (np.zeros(nb, dtype=np.int64) if rows.shape[0] == 1
+            else np.arange(nb, dtype=np.int64))
+    n_rec = rec_index.size
+    out_r = np.empty((nb, n_rec, 3, 3))
+    out_b = np.empty((nb, n_rec, 3))
+    out_x = np.empty((nb, n_rec, 6))
+    out_r[:, 0], out_b[:, 0], out_x[:, 0] = rot, pos, xi
+    steps = grid.size - 1
+    rec_slot = np.full(steps, -1, dtype=np.int64)
+    rec_slot[rec_index[1:] - 1] = np.arange(1, n_rec)
+    code = np.zeros(nb, dtype=np.int64)
+    bad_step = np.full(nb, -1, dtype=np.int64)
+    stage_t = _stage_times(grid)
+    fb = ctl.feedback
+    if fb is None:
+        first = _wrench_rows(ctl.wrench(float(stage_t[0, 0])), nb, "at the start")
+        m = first.shape[0]
+        widx = np.zeros(nb, dtype=np.int64) if m == 1 else np.arange(nb, dtype=np.int64)
+        block = max(1, min(steps, _BLOCK_FLOATS // (18 * m)))
+        for s0 in range(0, steps, block):
+            ts = stage_t[s0:s0 + block]
+            w = ctl.wrenches(ts.reshape(-1))
+            if w.shape[1:] not in ((6,), (m, 6)):
+                raise InputError(f"control: expected wrenches of shape (6,) or ({m}, 6), "
+                                 f"found {w.shape[1:]}")
+            w = np.ascontiguousarray(np.broadcast_to(
+                w.reshape(ts.shape + (-1, 6)), ts.shape + (m, 6)))
+            kernels.run_block(rows, pidx, tx, ty, tn, flags, rot, pos, xi, code, bad_step,
+                              grid, s0, w, widx, max_speed, rec_slot[s0:s0 + block], out_r,
+                              out_b, out_x)
+        return _Run(out_r, out_b, out_x, code, bad_step)
+    kt = np.empty((nb, 4, 6))
+    kx = np.empty((nb, 4, 6))
+    th = np.empty((nb, 6))
+    rs = np.empty((nb, 3, 3))
+    bs = np.empty((nb, 3))
+    xs = np.empty((nb, 6))
+    for i in range(steps):
+        h = grid[i + 1] - grid[i]
+        for st in range(4):
+            kernels.stages_state(st, h, rot, pos, xi, kt, kx, th, rs, bs, xs)
+            tc = float(stage_t[i, 0 if st == 0 else (1 if st < 3 else 2)])
+            if single:
+                w = np.asarray(ctl.wrench(tc), dtype=float) + fb(tc, rs[0], bs[0], xs[0])
+            else:
+                w = np.broadcast_to(ctl.wrench(tc), (nb, 6)) + fb(tc, rs, bs, xs)
+            w = np.ascontiguousarray(np.broadcast_to(w, (nb, 6)), dtype=np.float64)
+            kernels.stages_slope(st, rows, pidx, tx, ty, tn, flags, th, rs, xs, w, kt, kx)
+        kernels.stages_finish(h, rot, pos, xi, kt, kx, th, code, bad_step, i, max_speed)
+        k = rec_slot[i]
+        if k >= 0:
+            out_r[:, k], out_b[:, k], out_x[:, k] = rot, pos, xi
+        if single and code[0] != kernels.OK:
+            break
+    return _Run(out_r, out_b, out_x, code, bad_step)
+
+
+class _Diverged(Exception):
+    pass
+
+
+def _adaptive(params: ModelParameters, ctl: ControlInput, method: str, records: Array,
+              inner_breaks: Array, t0: float, t1: float, rot: Array, pos: Array, xi: Array,
+              rtol: float, atol: float, max_speed: float, min_step: float
+              ) -> tuple[Array, Array, Array, int, str]:
+    """One vehicle with a scipy ``OdeSolver`` on (b, q, ξ), segment by segment between
+    the inputs' breakpoints, the right-hand side compiled (:func:`kernels.quat_rhs`).
+
+    Stepped as ``solve_ivp`` does (same solver, same dense output at the record times),
+    checking every accepted step: a NaN/inf state or derivative, a twist component above
+    ``max_speed`` or a step shorter than ``min_step`` ends the run as diverged.
+    Returns the records, the index of the last one filled and the divergence message.
+    """
+    import scipy.integrate as si
+
+    solver_class = getattr(si, method)
+    rows, tx, ty, tn, flags = pack(params)
+    p = rows[0]
+    fb = ctl.feedback
+    n = records.size
+    out_r = np.empty((n, 3, 3))
+    out_b = np.empty((n, 3))
+    out_x = np.empty((n, 6))
+    out_r[0], out_b[0], out_x[0] = rot, pos, xi
+    y = np.concatenate([pos, quaternion_from_rotation(rot), xi])
+    edges = np.concatenate([[t0], inner_breaks, [t1]])
+    k = 1
+    for a, b_ in zip(edges[:-1], edges[1:], strict=True):
+        right = float(np.nextafter(b_, a))
+
+        def rhs(t: float, yy: Array, right: float = right) -> Array:
+            tc = min(t, right)
+            w = np.asarray(ctl.wrench(tc), dtype=float)
+            yy = np.ascontiguousarray(yy, dtype=np.float64)
+            if fb is not None:
+                r = np.empty((3, 3))
+                kernels.quat_rotation(yy, r)
+                w = w + fb(tc, r, yy[0:3], yy[7:13])
+            out = np.empty(13)
+            if not kernels.quat_rhs(p, tx, ty, tn, flags, yy,
+                                    np.ascontiguousarray(w, dtype=np.float64), out):
+                raise _Diverged(f"NaN or infinite state or derivative at t = {t:.6g} s")
+            return out
+
+        want = records[(records > a) & (records <= b_ + 1e-12)]
+        done = 0
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                solver = solver_class(rhs, float(a), y, float(b_), rtol=rtol, atol=atol)
+                while solver.status == "running":
+                    solver.step()
+                    if solver.status == "failed":
+                        raise _Diverged(f"{solver.message} at t = {solver.t:.6g} s")
+                    yt = solver.y
+                    if not np.all(np.isfinite(yt)):
+                        raise _Diverged(f"NaN or infinite state at t = {solver.t:.6g} s")
+                    if np.max(np.abs(yt[7:])) > max_speed:
+                        raise _Diverged(f"twist exceeded {max_speed:g} at t = "
+                                        f"{solver.t:.6g} s")
+                    if (solver.status == "running" and solver.step_size < min_step
+                            and b_ - solver.t > min_step):
+                        raise _Diverged(f"step size collapsed to {solver.step_size:.3g} s "
+                                        f"at t = {solver.t:.6g} s")
+                    upto = int(np.searchsorted(want, solver.t, side="right"))
+                    if upto > done:
+                        ys = np.atleast_2d(solver.dense_output()(want[done:upto]).T)
+                        for row in ys:
+                            q = row[3:7] / np.linalg.norm(row[3:7])
+                            out_b[k], out_r[k], out_x[k] = (row[0:3], rotation_from_quaternion(q),
+                                                            row[7:])
+                            k += 1
+                        done = upto
+        except _Diverged as exc:
+            return out_r, out_b, out_x, k - 1, str(exc)
+        y = solver.y.copy()
+        y[3:7] /= np.linalg.norm(y[3:7])
+    return out_r, out_b, out_x, k - 1, ""
 
 
 def simulate_batch(
@@ -343,48 +493,16 @@ def simulate_batch(
                else time_grid(t0, t1, record_dt, inner_breaks))
     rot, pos, xi = _initial_state(initial_pose, initial_twist, (nb,))
     fb = ctl.feedback
-    alive = np.ones(nb, dtype=bool)
-    when = np.full(nb, np.nan)
-
-    def f_on(a: float, b: float) -> Dynamics:
-        right = float(np.nextafter(b, a))
-
-        def f(t: float, r: Array, p: Array, x: Array) -> Array:
-            tc = min(t, right)
-            w = np.broadcast_to(ctl.wrench(tc), (nb, 6))
-            if fb is not None:
-                w = w + fb(tc, r, p, x)
-            return acceleration_unchecked(params, r, x, w)
-
-        return f
-
-    n = records.size
-    out_r = np.empty((nb, n, 3, 3))
-    out_b = np.empty((nb, n, 3))
-    out_x = np.empty((nb, n, 6))
-    out_r[:, 0], out_b[:, 0], out_x[:, 0] = rot, pos, xi
     grid = time_grid(t0, t1, dt, inner_breaks, records)
     rec_index = _nearest_index(grid, records)
-    k = 1
-    with np.errstate(invalid="ignore", over="ignore"):
-        for i in range(grid.size - 1):
-            h = grid[i + 1] - grid[i]
-            nr, nbp, nx = rkmk4_step(f_on(grid[i], grid[i + 1]), grid[i], h, rot, pos, xi)
-            ok = (np.isfinite(nx).all(axis=1) & np.isfinite(nbp).all(axis=1)
-                  & np.isfinite(nr).all(axis=(1, 2)) & (np.abs(nx).max(axis=1) <= max_speed))
-            newly_bad = alive & ~ok
-            when[newly_bad] = grid[i + 1]
-            alive &= ok
-            rot = np.where(alive[:, None, None], nr, rot)
-            pos = np.where(alive[:, None], nbp, pos)
-            xi = np.where(alive[:, None], nx, xi)
-            if k < n and i + 1 == rec_index[k]:
-                out_r[:, k], out_b[:, k], out_x[:, k] = rot, pos, xi
-                k += 1
+    run = _rkmk4(params, ctl, grid, rec_index, rot, pos, xi, max_speed, single=False)
+    out_r, out_b, out_x = run.rotations, run.positions, run.twists
+    alive = run.code == kernels.OK
     status = np.where(alive, "success", "diverged")
     bad = int((~alive).sum())
+    first = int(run.bad_step[~alive].min()) if bad else 0
     message = (f"integrated {duration:g} s for {nb} vehicles" if bad == 0 else
-               f"{bad} of {nb} vehicles diverged (first at t = {np.nanmin(when):.6g} s)")
+               f"{bad} of {nb} vehicles diverged (first at t = {grid[first + 1]:.6g} s)")
     wrenches = np.stack([np.broadcast_to(ctl.wrench(ti), (nb, 6)) for ti in records], axis=1)
     if fb is not None:
         wrenches = wrenches + np.stack(
