@@ -104,7 +104,6 @@ def _bracket(x: Array, y: Array, out: Array) -> None:  # pragma: no cover - comp
     out[5] = x[3] * y[4] - x[4] * y[3]
 
 
-_C = (0.0, 0.5, 0.5, 1.0)
 
 
 @jit()
