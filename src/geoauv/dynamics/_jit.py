@@ -19,14 +19,21 @@ __all__ = ["jit", "prange"]
 prange = numba.prange
 
 
-def jit(parallel: bool = False) -> Callable[[Callable[..., Any]], Any]:
+def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True)`` (``parallel`` for the batch kernels), IEEE arithmetic
-    (no fastmath: results must equal the reference to rounding)."""
+    (no fastmath: results must equal the reference to rounding).
+
+    ``inline``: the building blocks of the kernels are inlined into their callers at
+    Numba's IR level; a call between compiled functions otherwise passes every array
+    with reference counting, which cost more than the arithmetic here."""
+    options: dict[str, Any] = {"parallel": parallel, "error_model": "numpy"}
+    if inline:
+        options["inline"] = "always"
 
     def wrap(fn: Callable[..., Any]) -> Any:
         try:
-            return numba.njit(cache=True, parallel=parallel, error_model="numpy")(fn)
+            return numba.njit(cache=True, **options)(fn)
         except RuntimeError:  # no writable cache location
-            return numba.njit(cache=False, parallel=parallel, error_model="numpy")(fn)
+            return numba.njit(cache=False, **options)(fn)
 
     return wrap

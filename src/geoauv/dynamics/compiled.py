@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..geometry.so3 import _LIM_A, _LIM_B, _LIM_C, _SER_A, _SER_B, _SER_C
 from ._jit import jit, prange
 
 Array = NDArray[np.float64]
@@ -43,7 +44,8 @@ BUOY = 193
 CG = 194        # (3)
 CB = 197        # (3)
 CUR = 200       # current, earth frame (3)
-ROW = 203
+DCOEF = 203     # factor of the per-axis drag table: drag_scale_i, or quadratic_i (6)
+ROW = 209
 
 
 def pack(params: Any) -> tuple[Array, Array, Array, NDArray[np.int64], NDArray[np.int64]]:
@@ -78,14 +80,19 @@ def pack(params: Any) -> tuple[Array, Array, Array, NDArray[np.int64], NDArray[n
     put(CG, params.cg, 3)
     put(CB, params.cb, 3)
     put(CUR, params.current, 3)
+    # every axis gets a table: an axis without one has the one-point table 1.0 and its
+    # constant quadratic_i as factor (so that no branch is needed in the kernels)
     width = max([1] + [len(s) for s, _ in params.drag_tables.values()])
     tx = np.zeros((6, width))
-    ty = np.zeros((6, width))
-    tn = np.zeros(6, dtype=np.int64)
+    ty = np.ones((6, width))
+    tn = np.ones(6, dtype=np.int64)
+    coef = np.array(np.broadcast_to(params.quadratic, (n, 6)), dtype=float)
     for axis, (s, d) in params.drag_tables.items():
         tx[axis, :len(s)] = s
         ty[axis, :len(d)] = d
         tn[axis] = len(s)
+        coef[:, axis] = np.broadcast_to(params.drag_scale, (n, 6))[:, axis]
+    rows[:, DCOEF:DCOEF + 6] = coef
     flags = np.array([params.has_current, params.has_cg_offset], dtype=np.int64)
     out = (np.ascontiguousarray(rows), tx, ty, tn, flags)
     params.__dict__["_packed"] = out
@@ -105,26 +112,29 @@ def members(params: Any, shape: tuple[int, ...]) -> NDArray[np.int64]:
     return np.ascontiguousarray(np.broadcast_to(idx, shape)).reshape(-1)
 
 
-@jit()
-def interp(x: float, xs: Array, ys: Array, n: int) -> float:  # pragma: no cover - compiled
-    """numpy.interp at one point: linear between the table points, clamped at its ends."""
-    if x <= xs[0]:
-        return ys[0]  # type: ignore[no-any-return]
-    if x >= xs[n - 1]:
-        return ys[n - 1]  # type: ignore[no-any-return]
+@jit(inline=True)
+def interp(x: float, xs: Array, ys: Array, row: int, n: int) -> float:  # pragma: no cover
+    """numpy.interp at one point on table ``row`` (its first n entries): linear between
+    the table points, clamped at its ends (NaN gives NaN)."""
+    if x != x:
+        return x
+    if x <= xs[row, 0]:
+        return ys[row, 0]  # type: ignore[no-any-return]
+    if x >= xs[row, n - 1]:
+        return ys[row, n - 1]  # type: ignore[no-any-return]
     lo = 0
     hi = n - 1
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if xs[mid] <= x:
+        if xs[row, mid] <= x:
             lo = mid
         else:
             hi = mid
-    slope = (ys[lo + 1] - ys[lo]) / (xs[lo + 1] - xs[lo])
-    return slope * (x - xs[lo]) + ys[lo]  # type: ignore[no-any-return]
+    slope = (ys[row, lo + 1] - ys[row, lo]) / (xs[row, lo + 1] - xs[row, lo])
+    return slope * (x - xs[row, lo]) + ys[row, lo]  # type: ignore[no-any-return]
 
 
-@jit()
+@jit(inline=True)
 def _mv6(p: Array, off: int, x0: float, x1: float, x2: float, x3: float, x4: float,
          x5: float) -> tuple[float, float, float, float, float, float]:  # pragma: no cover
     """The 6×6 matrix stored row-major at p[off:off + 36] times x."""
@@ -143,7 +153,7 @@ def _mv6(p: Array, off: int, x0: float, x1: float, x2: float, x3: float, x4: flo
     return y0, y1, y2, y3, y4, y5
 
 
-@jit()
+@jit(inline=True)
 def _coad(n0: float, n1: float, n2: float, w0: float, w1: float, w2: float, m0: float,
           m1: float, m2: float, m3: float, m4: float, m5: float
           ) -> tuple[float, float, float, float, float, float]:  # pragma: no cover
@@ -190,45 +200,55 @@ def rhs_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array
     else:
         a0, a1, a2, a3, a4, a5 = _mv6(p, G_, nu0, nu1, nu2, om0, om1, om2)
         k0, k1, k2, k3, k4, k5 = _coad(nu0, nu1, nu2, om0, om1, om2, a0, a1, a2, a3, a4, a5)
-    out[0], out[1], out[2], out[3], out[4], out[5] = k0, k1, k2, k3, k4, k5
     # damping − (D_L ξr + D_Q(ξr)) (seed Eq. 2.76); D_i from the speed tables at |ξr_i|
-    for i in range(6):
-        out[i] -= _damping_row(p, tx, ty, tn, i, r0, r1, r2, om0, om1, om2, dc, use_dc)
+    _damping_into(p, tx, ty, tn, r0, r1, r2, om0, om1, om2, dc, use_dc, out)
     # gravity and buoyancy −g(η) (seed Eqs. 2.34–2.35)
     f0, f1, f2, m0, m1, m2 = _restoring(p, flags, rot)
-    out[0] += f0
-    out[1] += f1
-    out[2] += f2
-    out[3] += m0
-    out[4] += m1
-    out[5] += m2
+    out[0] = (k0 - out[0]) + f0
+    out[1] = (k1 - out[1]) + f1
+    out[2] = (k2 - out[2]) + f2
+    out[3] = (k3 - out[3]) + m0
+    out[4] = (k4 - out[4]) + m1
+    out[5] = (k5 - out[5]) + m2
 
 
-@jit()
+@jit(inline=True)
 def drag_coefficient(p: Array, tx: Array, ty: Array, tn: Array, i: int,
                      speed: float) -> float:  # pragma: no cover - compiled
-    """Quadratic drag coefficient D_i at |speed|: drag_scale_i · table_i(|v|) where axis i
-    has a speed table, else the constant quadratic_i."""
-    if tn[i] > 0:
-        return p[DSCALE + i] * interp(abs(speed), tx[i], ty[i], tn[i])  # type: ignore
-    return p[QUAD + i]  # type: ignore[no-any-return]
+    """Quadratic drag coefficient D_i at |speed|: drag_scale_i · table_i(|v|) on an axis
+    with a speed table, else the constant quadratic_i (see :func:`pack`)."""
+    return p[DCOEF + i] * interp(abs(speed), tx, ty, i, tn[i])  # type: ignore
 
 
-@jit()
-def _damping_row(p: Array, tx: Array, ty: Array, tn: Array, i: int, r0: float, r1: float,
-                 r2: float, r3: float, r4: float, r5: float, dc: Array,
-                 use_dc: bool) -> float:  # pragma: no cover - compiled
-    """Component i of D_L ξr + D_Q(ξr), D_Q(ξ)_i = D_i ξ_i |ξ_i| (seed Eq. 2.76)."""
-    rel = (r0, r1, r2, r3, r4, r5)
-    ri = rel[i]
-    coeff = dc[i] if use_dc else drag_coefficient(p, tx, ty, tn, i, ri)
-    o = DL + 6 * i
-    s = (p[o] * r0 + p[o + 1] * r1 + p[o + 2] * r2 + p[o + 3] * r3 + p[o + 4] * r4
-         + p[o + 5] * r5)
-    return s + coeff * ri * abs(ri)  # type: ignore[no-any-return]
+@jit(inline=True)
+def _quadratic(p: Array, tx: Array, ty: Array, tn: Array, i: int, ri: float, dc: Array,
+               use_dc: bool) -> float:  # pragma: no cover - compiled
+    """D_i ξ_i |ξ_i| of axis i at ξr_i = ri (D_i = dc[i] when use_dc)."""
+    if use_dc:
+        coeff = dc[i]
+    else:
+        coeff = drag_coefficient(p, tx, ty, tn, i, ri)
+    return coeff * ri * abs(ri)  # type: ignore[no-any-return]
 
 
-@jit()
+@jit(inline=True)
+def _damping_into(p: Array, tx: Array, ty: Array, tn: Array, r0: float, r1: float, r2: float,
+                  r3: float, r4: float, r5: float, dc: Array, use_dc: bool,
+                  out: Array) -> None:  # pragma: no cover - compiled
+    """D_L ξr + D_Q(ξr) into out (6), D_Q(ξ)_i = D_i ξ_i |ξ_i| (seed Eq. 2.76)."""
+    out[0], out[1], out[2], out[3], out[4], out[5] = r0, r1, r2, r3, r4, r5
+    for i in range(6):
+        out[i] = _quadratic(p, tx, ty, tn, i, out[i], dc, use_dc)
+    l0, l1, l2, l3, l4, l5 = _mv6(p, DL, r0, r1, r2, r3, r4, r5)
+    out[0] = l0 + out[0]
+    out[1] = l1 + out[1]
+    out[2] = l2 + out[2]
+    out[3] = l3 + out[3]
+    out[4] = l4 + out[4]
+    out[5] = l5 + out[5]
+
+
+@jit(inline=True)
 def _restoring(p: Array, flags: Array, rot: Array
                ) -> tuple[float, float, float, float, float, float]:  # pragma: no cover
     """−g(η) about O_B in the body frame (seed Eqs. 2.34–2.35): force (W − B) Rᵀe3, moment
@@ -251,16 +271,13 @@ def _restoring(p: Array, flags: Array, rot: Array
 
 @jit()
 def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array,
-               xi: Array, wrench: Array, tmp: Array, out: Array) -> None:  # pragma: no cover
-    """Body acceleration ξ̇ = G⁻¹ (rhs + w) into ``out`` (6); ``tmp`` is (6,) scratch."""
-    rhs_into(p, tx, ty, tn, flags, rot, xi, tmp, False, tmp)
-    for i in range(6):
-        tmp[i] += wrench[i]
-    for i in range(6):
-        s = 0.0
-        for j in range(6):
-            s += p[GINV + 6 * i + j] * tmp[j]
-        out[i] = s
+               xi: Array, wrench: Array, dc: Array, out: Array) -> None:  # pragma: no cover
+    """Body acceleration ξ̇ = G⁻¹ (rhs + w) into ``out`` (6); ``dc`` is unused scratch (6)."""
+    rhs_into(p, tx, ty, tn, flags, rot, xi, dc, False, out)
+    a0, a1, a2, a3, a4, a5 = _mv6(p, GINV, out[0] + wrench[0], out[1] + wrench[1],
+                                  out[2] + wrench[2], out[3] + wrench[3],
+                                  out[4] + wrench[4], out[5] + wrench[5])
+    out[0], out[1], out[2], out[3], out[4], out[5] = a0, a1, a2, a3, a4, a5
 
 
 @jit(parallel=True)
@@ -271,17 +288,13 @@ def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags:
     ``pidx[k]`` of ``rows`` applies to state k; ``dc`` (n, 6) replaces the drag tables
     when ``use_dc``."""
     for k in prange(xi.shape[0]):
-        tmp = np.empty(6)
-        rhs_into(rows[pidx[k]], tx, ty, tn, flags, rot[k], xi[k], dc[k],
-                 use_dc, tmp)
         p = rows[pidx[k]]
-        for i in range(6):
-            tmp[i] += wrench[k, i]
-        for i in range(6):
-            s = 0.0
-            for j in range(6):
-                s += p[GINV + 6 * i + j] * tmp[j]
-            out[k, i] = s
+        o = out[k]
+        rhs_into(p, tx, ty, tn, flags, rot[k], xi[k], dc[k], use_dc, o)
+        a0, a1, a2, a3, a4, a5 = _mv6(p, GINV, o[0] + wrench[k, 0], o[1] + wrench[k, 1],
+                                      o[2] + wrench[k, 2], o[3] + wrench[k, 3],
+                                      o[4] + wrench[k, 4], o[5] + wrench[k, 5])
+        o[0], o[1], o[2], o[3], o[4], o[5] = a0, a1, a2, a3, a4, a5
 
 
 @jit(parallel=True)
@@ -317,9 +330,8 @@ def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel:
     """D_L ξr + D_Q(ξr) for n relative twists (n, 6) → out (n, 6)."""
     for k in prange(rel.shape[0]):
         r = rel[k]
-        for i in range(6):
-            out[k, i] = _damping_row(rows[pidx[k]], tx, ty, tn, i, r[0], r[1], r[2], r[3],
-                                     r[4], r[5], dc[k], use_dc)
+        _damping_into(rows[pidx[k]], tx, ty, tn, r[0], r[1], r[2], r[3], r[4], r[5], dc[k],
+                      use_dc, out[k])
 
 
 @jit(parallel=True)
@@ -329,3 +341,305 @@ def drag_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: 
     for k in prange(speed.shape[0]):
         for i in range(6):
             out[k, i] = drag_coefficient(rows[pidx[k]], tx, ty, tn, i, speed[k, i])
+
+
+# ======================================================================================
+# The stepping core: RKMK4 on SE(3) × R⁶ and the adaptive path's right-hand side.
+# (In this module with the model on purpose: Numba's cache is invalidated per source
+# file, so a kernel cached in another file would keep using an outdated model.)
+# ======================================================================================
+
+_SA = np.array(_SER_A)
+_SB = np.array(_SER_B)
+_SC = np.array(_SER_C)
+
+#: divergence codes
+OK, NONFINITE, TOO_FAST = 0, 1, 2
+
+
+@jit()
+def _horner(t: float, c: Array) -> float:  # pragma: no cover - compiled
+    out = c[c.shape[0] - 1]
+    for k in range(c.shape[0] - 2, -1, -1):
+        out = out * t + c[k]
+    return out  # type: ignore[no-any-return]
+
+
+@jit()
+def _coeffs(theta: float) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """sin θ/θ, (1 − cos θ)/θ², (θ − sin θ)/θ³ as in geoauv.geometry.so3 (series below
+    the same limits)."""
+    if theta < _LIM_A:
+        a = _horner(theta * theta, _SA)
+    else:
+        a = np.sin(theta) / theta
+    if theta < _LIM_B:
+        b = _horner(theta * theta, _SB)
+    else:
+        h = np.sin(0.5 * theta) / theta
+        b = 2.0 * h * h
+    if theta < _LIM_C:
+        c = _horner(theta * theta, _SC)
+    else:
+        c = (theta - np.sin(theta)) / theta**3
+    return a, b, c
+
+
+@jit()
+def advance(rot: Array, pos: Array, th: Array, rot_out: Array,
+            pos_out: Array) -> None:  # pragma: no cover - compiled
+    """g · exp(θ) for g = (R, b): R exp_so3(Ω_θ), b + R J_l(Ω_θ) ν_θ (seed §2.2)."""
+    n0, n1, n2, x, y, z = th[0], th[1], th[2], th[3], th[4], th[5]
+    sq = x * x + y * y + z * z
+    a, c1, c2 = _coeffs(np.sqrt(sq))
+    # exp_so3 = I + a ŵ + c1 ŵ² with ŵ² = w wᵀ − |w|² I
+    e00 = 1.0 + c1 * (x * x - sq)
+    e11 = 1.0 + c1 * (y * y - sq)
+    e22 = 1.0 + c1 * (z * z - sq)
+    bxy, bxz, byz = c1 * x * y, c1 * x * z, c1 * y * z
+    ax, ay, az = a * x, a * y, a * z
+    e01, e10 = bxy - az, bxy + az
+    e02, e20 = bxz + ay, bxz - ay
+    e12, e21 = byz - ax, byz + ax
+    # b = ν + c1 Ω × ν + c2 Ω × (Ω × ν)
+    o0 = y * n2 - z * n1
+    o1 = z * n0 - x * n2
+    o2 = x * n1 - y * n0
+    d0 = n0 + c1 * o0 + c2 * (y * o2 - z * o1)
+    d1 = n1 + c1 * o1 + c2 * (z * o0 - x * o2)
+    d2 = n2 + c1 * o2 + c2 * (x * o1 - y * o0)
+    for i in range(3):
+        r0, r1, r2 = rot[i, 0], rot[i, 1], rot[i, 2]
+        rot_out[i, 0] = r0 * e00 + r1 * e10 + r2 * e20
+        rot_out[i, 1] = r0 * e01 + r1 * e11 + r2 * e21
+        rot_out[i, 2] = r0 * e02 + r1 * e12 + r2 * e22
+        pos_out[i] = pos[i] + (r0 * d0 + r1 * d1 + r2 * d2)
+
+
+@jit()
+def _bracket(x: Array, y: Array, out: Array) -> None:  # pragma: no cover - compiled
+    """[x, y] = (Ω_x × ν_y − Ω_y × ν_x, Ω_x × Ω_y)."""
+    out[0] = (x[4] * y[2] - x[5] * y[1]) - (y[4] * x[2] - y[5] * x[1])
+    out[1] = (x[5] * y[0] - x[3] * y[2]) - (y[5] * x[0] - y[3] * x[2])
+    out[2] = (x[3] * y[1] - x[4] * y[0]) - (y[3] * x[1] - y[4] * x[0])
+    out[3] = x[4] * y[5] - x[5] * y[4]
+    out[4] = x[5] * y[3] - x[3] * y[5]
+    out[5] = x[3] * y[4] - x[4] * y[3]
+
+
+
+
+@jit()
+def stage_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
+                th: Array, rs: Array, bs: Array, xs: Array) -> None:  # pragma: no cover
+    """State (rs, bs, xs) and Lie-algebra offset th of RKMK4 stage s (0..3)."""
+    if s == 0:
+        for i in range(6):
+            th[i] = 0.0
+            xs[i] = xi[i]
+        for i in range(3):
+            bs[i] = pos[i]
+            for j in range(3):
+                rs[i, j] = rot[i, j]
+        return
+    c = 0.5 * h if s < 3 else h
+    for i in range(6):
+        th[i] = c * kt[s - 1, i]
+        xs[i] = xi[i] + c * kx[s - 1, i]
+    advance(rot, pos, th, rs, bs)
+
+
+@jit()
+def stage_slope(s: int, th: Array, xs: Array, acc: Array, kt: Array, kx: Array,
+                tmp: Array) -> None:  # pragma: no cover - compiled
+    """k_s^ξ = acc and k_s^θ = ξ_s + ½[θ, ξ_s] + 1/12 [θ, [θ, ξ_s]] (dexp⁻¹ to the
+    order RKMK4 needs; k_0^θ = ξ)."""
+    for i in range(6):
+        kx[s, i] = acc[i]
+    if s == 0:
+        for i in range(6):
+            kt[0, i] = xs[i]
+        return
+    _bracket(th, xs, tmp[0:6])
+    _bracket(th, tmp[0:6], tmp[6:12])
+    for i in range(6):
+        kt[s, i] = xs[i] + 0.5 * tmp[i] + tmp[6 + i] / 12.0
+
+
+@jit()
+def finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array, th: Array,
+           rot_out: Array, pos_out: Array, xi_out: Array) -> int:  # pragma: no cover
+    """The step's new state; returns a divergence code (0 ok, 1 non-finite)."""
+    w = h / 6.0
+    for i in range(6):
+        th[i] = w * (kt[0, i] + 2.0 * kt[1, i] + 2.0 * kt[2, i] + kt[3, i])
+        xi_out[i] = xi[i] + w * (kx[0, i] + 2.0 * kx[1, i] + 2.0 * kx[2, i] + kx[3, i])
+    advance(rot, pos, th, rot_out, pos_out)
+    return OK
+
+
+@jit()
+def check(rot: Array, pos: Array, xi: Array, max_speed: float) -> int:  # pragma: no cover
+    """0 if the state is finite with every |ξ_i| ≤ max_speed, else 1 (NaN/inf) or 2."""
+    for i in range(3):
+        if not np.isfinite(pos[i]):
+            return NONFINITE
+        for j in range(3):
+            if not np.isfinite(rot[i, j]):
+                return NONFINITE
+    fast = False
+    for i in range(6):
+        if not np.isfinite(xi[i]):
+            return NONFINITE
+        if abs(xi[i]) > max_speed:
+            fast = True
+    return TOO_FAST if fast else OK
+
+
+@jit(parallel=True)
+def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+              rot: Array,
+              pos: Array, xi: Array, code: Array, bad_step: Array, grid: Array, s0: int,
+              wrench: Array, widx: Array, max_speed: float, rec_slot: Array, out_r: Array,
+              out_b: Array, out_x: Array) -> None:  # pragma: no cover - compiled
+    """Advance N vehicles over the steps s0 … s0 + S − 1 of ``grid`` (in place).
+
+    rows packed models, vehicle v uses row pidx[v]; rot (N, 3, 3), pos (N, 3), xi (N, 6)
+    the state; wrench (S, 3, M, 6) the control at the step's start, middle and end (left
+    limit), vehicle v uses column widx[v]; code (N,) 0 while alive, else why it diverged, at global step bad_step (N,):
+    a diverged vehicle stays frozen at its last good state.  After step s the state is
+    written to record rec_slot[s] of out_r (N, n, 3, 3), out_b, out_x unless it is −1.
+    """
+    n = xi.shape[0]
+    nsteps = wrench.shape[0]
+    for v in prange(n):
+        p = rows[pidx[v]]
+        wv = widx[v]
+        kt = np.empty((4, 6))
+        kx = np.empty((4, 6))
+        th = np.empty(6)
+        rs = np.empty((3, 3))
+        bs = np.empty(3)
+        xs = np.empty(6)
+        acc = np.empty(6)
+        tmp = np.empty(12)
+        r_new = np.empty((3, 3))
+        b_new = np.empty(3)
+        x_new = np.empty(6)
+        r_v = rot[v]
+        b_v = pos[v]
+        x_v = xi[v]
+        for s in range(nsteps):
+            if code[v] == OK:
+                g = s0 + s
+                h = grid[g + 1] - grid[g]
+                for st in range(4):
+                    stage_state(st, h, r_v, b_v, x_v, kt, kx, th, rs, bs, xs)
+                    w_idx = 0 if st == 0 else (1 if st < 3 else 2)
+                    accel_into(p, tx, ty, tn, flags, rs, xs, wrench[s, w_idx, wv], tmp, acc)
+                    stage_slope(st, th, xs, acc, kt, kx, tmp)
+                finish(h, r_v, b_v, x_v, kt, kx, th, r_new, b_new, x_new)
+                c = check(r_new, b_new, x_new, max_speed)
+                if c != OK:
+                    code[v] = c
+                    bad_step[v] = g
+                else:
+                    r_v[:, :] = r_new
+                    b_v[:] = b_new
+                    x_v[:] = x_new
+            k = rec_slot[s]
+            if k >= 0:
+                out_r[v, k] = r_v
+                out_b[v, k] = b_v
+                out_x[v, k] = x_v
+
+
+# ------------------------------------------------- stage-wise batch (state feedback)
+@jit(parallel=True)
+def stages_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
+                 kx: Array, th: Array, rs: Array, bs: Array,
+                 xs: Array) -> None:  # pragma: no cover - compiled
+    """:func:`stage_state` for N vehicles (kt, kx (N, 4, 6); th, xs (N, 6); …)."""
+    for v in prange(xi.shape[0]):
+        stage_state(s, h, rot[v], pos[v], xi[v], kt[v], kx[v], th[v], rs[v], bs[v], xs[v])
+
+
+@jit(parallel=True)
+def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array,
+                 flags: Array,
+                 th: Array, rs: Array, xs: Array, wrench: Array, kt: Array,
+                 kx: Array) -> None:  # pragma: no cover - compiled
+    """Dynamics and :func:`stage_slope` of stage s for N vehicles (wrench (N, 6))."""
+    for v in prange(xs.shape[0]):
+        tmp = np.empty(12)
+        acc = np.empty(6)
+        accel_into(rows[pidx[v]], tx, ty, tn, flags, rs[v], xs[v], wrench[v], tmp, acc)
+        stage_slope(s, th[v], xs[v], acc, kt[v], kx[v], tmp)
+
+
+@jit(parallel=True)
+def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
+                  th: Array, code: Array, bad_step: Array, step: int,
+                  max_speed: float) -> None:  # pragma: no cover - compiled
+    """:func:`finish` and :func:`check` for N vehicles, in place; diverged ones freeze."""
+    for v in prange(xi.shape[0]):
+        if code[v] != OK:
+            continue
+        r_new = np.empty((3, 3))
+        b_new = np.empty(3)
+        x_new = np.empty(6)
+        finish(h, rot[v], pos[v], xi[v], kt[v], kx[v], th[v], r_new, b_new, x_new)
+        c = check(r_new, b_new, x_new, max_speed)
+        if c != OK:
+            code[v] = c
+            bad_step[v] = step
+        else:
+            rot[v] = r_new
+            pos[v] = b_new
+            xi[v] = x_new
+
+
+# ----------------------------------------------------------------- adaptive (solve_ivp)
+@jit()
+def quat_rotation(y: Array, rot: Array) -> None:  # pragma: no cover - compiled
+    """R(q) of the state y = (b, q, ξ), q normalised first (as rotation_from_quaternion)."""
+    n = np.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
+    w, x, yy, z = y[3] / n, y[4] / n, y[5] / n, y[6] / n
+    rot[0, 0] = 1.0 - 2.0 * (yy * yy + z * z)
+    rot[0, 1] = 2.0 * (x * yy - w * z)
+    rot[0, 2] = 2.0 * (x * z + w * yy)
+    rot[1, 0] = 2.0 * (x * yy + w * z)
+    rot[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    rot[1, 2] = 2.0 * (yy * z - w * x)
+    rot[2, 0] = 2.0 * (x * z - w * yy)
+    rot[2, 1] = 2.0 * (yy * z + w * x)
+    rot[2, 2] = 1.0 - 2.0 * (x * x + yy * yy)
+
+
+@jit()
+def quat_rhs(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, y: Array,
+             wrench: Array, out: Array) -> bool:  # pragma: no cover - compiled
+    """ẏ for y = (b (3), q (4), ξ (6)): ḃ = R(q) ν, q̇ = ½ q ⊗ (0, Ω), ξ̇ = the model.
+
+    q is normalised whenever it is read.  Returns False when y or ẏ is not finite."""
+    rot = np.empty((3, 3))
+    quat_rotation(y, rot)
+    n = np.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
+    w, v0, v1, v2 = y[3] / n, y[4] / n, y[5] / n, y[6] / n
+    om0, om1, om2 = y[10], y[11], y[12]
+    for i in range(3):
+        out[i] = rot[i, 0] * y[7] + rot[i, 1] * y[8] + rot[i, 2] * y[9]
+    out[3] = 0.5 * -(v0 * om0 + v1 * om1 + v2 * om2)
+    out[4] = 0.5 * (w * om0 + (v1 * om2 - v2 * om1))
+    out[5] = 0.5 * (w * om1 + (v2 * om0 - v0 * om2))
+    out[6] = 0.5 * (w * om2 + (v0 * om1 - v1 * om0))
+    tmp = np.empty(6)
+    acc = np.empty(6)
+    accel_into(p, tx, ty, tn, flags, rot, y[7:13], wrench, tmp, acc)
+    ok = True
+    for i in range(6):
+        out[7 + i] = acc[i]
+    for i in range(13):
+        if not (np.isfinite(out[i]) and np.isfinite(y[i])):
+            ok = False
+    return ok

@@ -133,6 +133,16 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
             cache[k] = w
         return w
 
+    table: list[Array] = []
+
+    def open_wrenches(ts: Array) -> Array:
+        # every schedule row's perturbed wrench (K, n, 6), computed once, then gathered
+        if not table:
+            table.append(np.stack([_produced(f, batch.gain, batch.deadband, lo, hi) @ b_mat.T
+                                   for f in job.forces]))
+        k = np.clip(np.searchsorted(job.times, ts, side="right") - 1, 0, len(job.times) - 1)
+        return table[0][k]
+
     def observe(t: float, pos: Array) -> None:
         # the first RKMK4 stage of a step sees the true state at a grid time
         i = int(np.searchsorted(grid, t))
@@ -154,12 +164,8 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
         control = ControlInput(lambda t: zero, job.times[1:].copy(), feedback=fb,
                                description="feedback")
     else:
-        def watch(t: float, rot: Array, pos: Array, xi: Array) -> Array:
-            observe(t, pos)
-            return np.zeros(())
-
-        control = ControlInput(open_wrench, job.times[1:].copy(), feedback=watch,
-                               description="perturbed thrusters")
+        control = ControlInput(open_wrench, job.times[1:].copy(),
+                               description="perturbed thrusters", wrench_at_times=open_wrenches)
         # saturation: gain · u beyond a limit at some step (gain may be negative)
         umax, umin = job.forces.max(axis=0), job.forces.min(axis=0)
         fmax = np.maximum(batch.gain * umax, batch.gain * umin)
@@ -167,9 +173,18 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
         keep_hi = np.abs(fmax) >= batch.deadband
         keep_lo = np.abs(fmin) >= batch.deadband
         sat = (((fmax > hi + 1e-9) & keep_hi) | ((fmin < lo - 1e-9) & keep_lo)).any(axis=1)
-    res = simulate_batch(batch.params, job.duration, control,
-                         initial_pose=(batch.initial_rotation, batch.initial_position),
-                         dt=job.dt, record="final")
+    if closed:
+        res = simulate_batch(batch.params, job.duration, control,
+                             initial_pose=(batch.initial_rotation, batch.initial_position),
+                             dt=job.dt, record="final")
+    else:
+        # open loop: no Python between the steps (the compiled kernel runs the whole
+        # chunk); the tracking deviation is read from the positions recorded at the grid
+        res = simulate_batch(batch.params, job.duration, control,
+                             initial_pose=(batch.initial_rotation, batch.initial_position),
+                             dt=job.dt, record="all", record_dt=job.dt)
+        ref_b = np.array([ref.at(float(t))[1] for t in res.t])
+        np.maximum(dev, np.linalg.norm(res.positions - ref_b, axis=-1).max(axis=1), out=dev)
     pos = res.positions[:, -1]
     rot = res.rotations[:, -1]
     r_end, b_end, _ = ref.at(job.duration)
@@ -205,9 +220,22 @@ def _stats(x: Array) -> dict[str, float | None]:
             "p95": float(q[2]), "p99": float(q[3]), "max": float(x.max())}
 
 
-def _spearman(x: Array, y: Array) -> float | None:
-    from scipy.stats import rankdata
+def rankdata(x: Array) -> Array:
+    """Ranks 1..n of x, ties given their average rank (as scipy.stats.rankdata; written
+    here so that a study does not import scipy.stats, 2 s)."""
+    x = np.asarray(x)
+    order = np.argsort(x, kind="mergesort")
+    xs = x[order]
+    new = np.concatenate([[True], xs[1:] != xs[:-1]])
+    group = np.cumsum(new) - 1
+    starts = np.flatnonzero(np.concatenate([new, [True]]))
+    average = 0.5 * (starts[:-1] + starts[1:] - 1) + 1.0
+    ranks = np.empty(x.size)
+    ranks[order] = average[group]
+    return ranks
 
+
+def _spearman(x: Array, y: Array) -> float | None:
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 3:
         return None
