@@ -51,8 +51,20 @@ def _ints(text: str, field: str) -> list[int]:
         raise InputError(f"{field}: expected comma-separated integers, found {text!r}") from None
 
 
+def _json_safe(data: Any) -> Any:
+    """``data`` with every non-finite float replaced by None (JSON null): a diverged run's
+    summary (e.g. an infinite speed) still prints as valid JSON."""
+    if isinstance(data, float):
+        return data if np.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: _json_safe(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_json_safe(v) for v in data]
+    return data
+
+
 def _print_json(data: Any) -> None:
-    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    sys.stdout.write(json.dumps(_json_safe(data), indent=2, allow_nan=False) + "\n")
 
 
 def write_atomically(path: Path, writer: Callable[[Path], None]) -> None:
@@ -186,8 +198,9 @@ def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
     if path.suffix.lower() == ".json":
         def write(tmp: Path) -> None:
             table = trajectory_table(result)
-            tmp.write_text(json.dumps({"summary": summary, "columns": table[0],
-                                       "rows": table[1].tolist()}, allow_nan=False))
+            tmp.write_text(json.dumps(_json_safe({"summary": summary, "columns": table[0],
+                                                  "rows": table[1].tolist()}),
+                                      allow_nan=False))
     elif path.suffix.lower() == ".csv":
         def write(tmp: Path) -> None:
             header, rows = trajectory_table(result)

@@ -422,7 +422,12 @@ def _adaptive(params: ModelParameters, ctl: ControlInput, method: str, records: 
             with np.errstate(over="ignore", invalid="ignore"):
                 solver = solver_class(rhs, float(a), y, float(b_), rtol=rtol, atol=atol)
                 while solver.status == "running":
-                    solver.step()
+                    try:
+                        solver.step()
+                    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+                        # e.g. an implicit method's Jacobian overflowing to inf
+                        raise _Diverged(f"the solver failed ({exc}) at t = "
+                                        f"{solver.t:.6g} s") from None
                     if solver.status == "failed":
                         raise _Diverged(f"{solver.message} at t = {solver.t:.6g} s")
                     yt = solver.y
