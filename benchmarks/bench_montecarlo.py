@@ -1,9 +1,10 @@
 """Benchmark: Monte-Carlo throughput (vehicle-seconds simulated per wall second).
 
-Mission: the seed's pitch–heave (examples/missions/odin-pitch-heave.toml, 18 s), its
-exported thruster schedule run open loop on N perturbed vehicles, fixed-step RKMK4 with
-dt = 0.05 s, record "final".  Perturbations: added mass ±10 %, drag ±20 %, thruster
-gain 5 %, deadband 0–0.5 N, current 0.05 m/s, initial position 5 cm, attitude 1°.
+Mission: the seed's pitch–heave robustness example
+(examples/missions/odin-pitch-heave-robustness.toml, 18 s), its exported thruster
+schedule run open loop on N perturbed vehicles, fixed-step RKMK4 with dt = 0.05 s.
+Perturbations: the mission's own ``[montecarlo.perturb]`` table (added mass, drag,
+buoyancy, CB height, thruster gain, current, initial position).
 
 Rows:
   baseline  — the same samples one by one with ``simulate`` (a subset, extrapolated to N)
@@ -27,18 +28,20 @@ import numpy as np
 
 from geoauv.dynamics import ModelParameters
 from geoauv.planning import load_mission, plan_mission
-from geoauv.report.run import mission_schedule
+
+try:  # the mission pipeline moved out of report/run.py (issue 10)
+    from geoauv.mission import mission_schedule  # type: ignore[attr-defined]
+except ImportError:
+    from geoauv.report.run import mission_schedule
 from geoauv.simulation import simulate
 from geoauv.simulation.inputs import ControlInput
-from geoauv.study.montecarlo import run_montecarlo
+from geoauv.study.montecarlo import montecarlo_options, run_montecarlo
 from geoauv.study.perturbations import apply, draw, perturbations_from
 
-MISSION = Path(__file__).resolve().parents[1] / "examples" / "missions" / "odin-pitch-heave.toml"
+MISSION = (Path(__file__).resolve().parents[1] / "examples" / "missions"
+           / "odin-pitch-heave-robustness.toml")
 DT = 0.05
-PERTURB = ["added_mass=normal(0,0.1)", "drag=uniform(-0.2,0.2)",
-           "thruster_gain=normal(0,0.05)", "thruster_deadband=uniform(0,0.5)",
-           "current=normal(0,0.05)", "initial_position=normal(0,0.05)",
-           "initial_attitude=normal(0,1)"]
+PERTURB: list[str] = []  # the mission's [montecarlo.perturb] table applies
 
 
 def baseline(mission, n_total: int, m: int, seed: int) -> dict:
@@ -48,7 +51,8 @@ def baseline(mission, n_total: int, m: int, seed: int) -> dict:
     v = mission.vehicle
     lo, hi = v.thrust_limits
     b_mat = v.thruster_matrix
-    d = draw(perturbations_from(None, PERTURB), n_total, v.n_thrusters, seed).take(0, m)
+    perts = perturbations_from(montecarlo_options(mission).get("perturb"), PERTURB)
+    d = draw(perts, n_total, v.n_thrusters, seed).take(0, m)
     batch = apply(ModelParameters.from_vehicle(v), d, plan.start)
     errors = []
     t0 = time.perf_counter()

@@ -35,8 +35,12 @@ BENCHMARKS = {
 
 #: (label, flattened key prefix, "<" or ">=", target)
 AIMS = [
-    ("batch RKMK4 at N = 10,000: per vehicle-step speedup over the per-step Euler loop ≥ 20",
-     "dynamics.speedup_vs_baseline.rkmk4_batch_10000", ">=", 20.0),
+    ("issue 11: one RKMK4 step of one vehicle (simulate) cheaper than one baseline Euler "
+     "step (speed-up ≥ 1)", "dynamics.speedup_vs_baseline.rkmk4_step_single", ">=", 1.0),
+    ("issue 11: simulate_batch at N = 10,000, per vehicle-step, ≥ 100× faster than the "
+     "baseline", "dynamics.speedup_vs_baseline.rkmk4_batch_10000", ">=", 100.0),
+    ("issue 11: plain compiled kernel at N = 10,000, per vehicle-step, ≥ 100× faster than "
+     "the baseline", "dynamics.speedup_vs_baseline.kernel_10000", ">=", 100.0),
     ("exact classification of all 63 coordinate input sets < 5 s",
      "analysis.exact_63_unique_s", "<", 5.0),
     ("planner median latency, ODIN {3,4,5}, random goals < 0.5 s",
@@ -45,8 +49,8 @@ AIMS = [
     ("planner latency, no goal over 5 s (BlueROV2 double failures)",
      "planner.rov_double_max_s", "<", 5.0),
     ("time-optimal scaling < 50 ms per motion (median)", "timeopt[", "<", 0.0),
-    ("10,000-sample Monte-Carlo of the pitch–heave mission < 60 s (in-process)",
-     "montecarlo.rows[local (in-process)].wall_time", "<", 60.0),
+    ("issue 11: 10,000-sample Monte-Carlo of the pitch–heave robustness example < 5 s "
+     "(in-process)", "montecarlo.rows[local (in-process)].wall_time", "<", 5.0),
 ]
 
 
@@ -93,6 +97,8 @@ def main(argv: list[str]) -> int:
         print(f"\n## {name} ({results[name]['wall_s']:.1f} s)")
         for k, v in flat.items():
             print(f"  {k:<52} {v:14.6g}")
+        if name == "dynamics":
+            _print_ratios(res)
     meta = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "python": platform.python_version(), "machine": platform.machine(),
             "cores": os.cpu_count(), "quick": quick}
@@ -106,6 +112,15 @@ def main(argv: list[str]) -> int:
                                       default=float))
         _write_doc(meta, {k: merged[k] for k in BENCHMARKS if k in merged})
     return 0
+
+
+def _print_ratios(res: dict) -> None:
+    """The issue-11 table: µs per step and the ratio to the baseline measured with it."""
+    figs = res["figures_us"]
+    base = figs["baseline_euler_step_us"]
+    print(f"\n  {'per step (BlueROV2 heavy, dt 0.01 s)':<48}{'µs':>10}{'vs baseline':>14}")
+    for k, v in figs.items():
+        print(f"  {k:<48}{v:>10.3f}{base / v:>13.2f}×")
 
 
 def _write_doc(meta: dict, results: dict) -> None:

@@ -8,17 +8,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from .errors import GeoauvError, InfeasibleError, InputError, MissingDependencyError
+
+if TYPE_CHECKING:  # numpy is imported by the commands that need it, not by --help
+    import numpy as np
 
 __all__ = ["main"]
 
@@ -39,7 +41,7 @@ def _floats(text: str, n: int | None, field: str) -> list[float]:
         raise InputError(f"{field}: expected comma-separated numbers, found {text!r}") from None
     if n is not None and len(values) != n:
         raise InputError(f"{field}: expected {n} comma-separated numbers, found {len(values)}")
-    if not all(np.isfinite(values)):
+    if not all(math.isfinite(x) for x in values):
         raise InputError(f"{field}: expected finite numbers, found {text!r}")
     return values
 
@@ -55,7 +57,7 @@ def _json_safe(data: Any) -> Any:
     """``data`` with every non-finite float replaced by None (JSON null): a diverged run's
     summary (e.g. an infinite speed) still prints as valid JSON."""
     if isinstance(data, float):
-        return data if np.isfinite(data) else None
+        return data if math.isfinite(data) else None
     if isinstance(data, dict):
         return {k: _json_safe(v) for k, v in data.items()}
     if isinstance(data, list | tuple):
@@ -120,6 +122,8 @@ def _pose_from_text(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _read_schedule_csv(path: str, width: int) -> tuple[np.ndarray, np.ndarray]:
+    import numpy as np
+
     p = Path(path)
     if not p.is_file():
         raise InputError(f"--schedule: expected a CSV file, found no file at {path}")
@@ -193,6 +197,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
+    import numpy as np
+
     from .simulation.export import trajectory_table
 
     if path.suffix.lower() == ".json":
@@ -216,6 +222,8 @@ def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
 # connection / analyze
 # ---------------------------------------------------------------------------
 def _cmd_connection(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .geometry.connection import connection_table
     from .vehicle import load_vehicle
 
@@ -281,6 +289,8 @@ def _input_args(vehicle: Any, args: argparse.Namespace) -> Any:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .analysis import controllability, decoupling_fields
     from .vehicle import load_vehicle
 

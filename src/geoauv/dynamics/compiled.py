@@ -506,8 +506,9 @@ def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: 
 
     rows packed models, vehicle v uses row pidx[v]; rot (N, 3, 3), pos (N, 3), xi (N, 6)
     the state; wrench (S, 3, M, 6) the control at the step's start, middle and end (left
-    limit), vehicle v uses column widx[v]; code (N,) 0 while alive, else why it diverged, at global step bad_step (N,):
-    a diverged vehicle stays frozen at its last good state.  After step s the state is
+    limit), vehicle v uses column widx[v]; code (N,) 0 while alive, else why it
+    diverged, at global step bad_step (N,): a diverged vehicle stays frozen at its last
+    good state.  After step s the state is
     written to record rec_slot[s] of out_r (N, n, 3, 3), out_b, out_x unless it is −1.
     """
     n = xi.shape[0]

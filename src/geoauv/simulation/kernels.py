@@ -20,20 +20,20 @@ keep running an outdated model after an edit of that one.
 """
 
 from ..dynamics.compiled import (
-    OK,
     NONFINITE,
+    OK,
     TOO_FAST,
     advance,
-    stage_state,
-    stage_slope,
-    finish,
     check,
-    run_block,
-    stages_state,
-    stages_slope,
-    stages_finish,
-    quat_rotation,
+    finish,
     quat_rhs,
+    quat_rotation,
+    run_block,
+    stage_slope,
+    stage_state,
+    stages_finish,
+    stages_slope,
+    stages_state,
 )
 
 __all__ = [

@@ -300,7 +300,7 @@ def _wrench_rows(w: Array, nb: int, where: str) -> Array:
     return w.reshape(-1, 6)
 
 
-def _rkmk4(params: ModelParameters, ctl: ControlInput, grid: Array, rec_index: Array,
+def _rkmk4(params: ModelParameters, ctl: ControlInput, grid: Array, rec_index: NDArray[Any],
            rot: Array, pos: Array, xi: Array, max_speed: float, single: bool) -> _Run:
     """Fixed-step RKMK4 of N vehicles (rot (N, 3, 3), pos (N, 3), xi (N, 6), modified in
     place) over ``grid``, recording at grid indices ``rec_index``.
