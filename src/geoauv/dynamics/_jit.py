@@ -9,12 +9,17 @@ process) rather than fail at import.
 
 from __future__ import annotations
 
+import types
 from collections.abc import Callable
 from typing import Any
 
 import numba
 
-__all__ = ["jit", "prange"]
+__all__ = ["jit", "prange", "serial_and_parallel", "PARALLEL_FROM"]
+
+#: Batches at least this large use the parallel kernels; below, starting Numba's thread
+#: pool costs more than it saves.
+PARALLEL_FROM = 512
 
 prange = numba.prange
 
@@ -37,3 +42,14 @@ def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[...,
             return numba.njit(cache=False, **options)(fn)
 
     return wrap
+
+
+def serial_and_parallel(fn: Callable[..., Any]) -> tuple[Any, Any]:
+    """Two compiled versions of a loop written with ``prange``: serial (for one vehicle
+    or a small batch) and parallel.  The serial copy gets its own name so that the two
+    are cached apart."""
+    serial = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
+                                fn.__defaults__, fn.__closure__)
+    serial.__qualname__ = fn.__qualname__ + "_serial"
+    serial.__doc__ = fn.__doc__
+    return jit()(serial), jit(parallel=True)(fn)

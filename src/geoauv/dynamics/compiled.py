@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..geometry.so3 import _LIM_A, _LIM_B, _LIM_C, _SER_A, _SER_B, _SER_C
-from ._jit import jit, prange
+from ._jit import PARALLEL_FROM, jit, prange, serial_and_parallel
 
 Array = NDArray[np.float64]
 
@@ -280,8 +280,7 @@ def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Arr
     out[0], out[1], out[2], out[3], out[4], out[5] = a0, a1, a2, a3, a4, a5
 
 
-@jit(parallel=True)
-def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+def _accel_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                rot: Array, xi: Array, wrench: Array, dc: Array, use_dc: bool,
                out: Array) -> None:  # pragma: no cover - compiled
     """ξ̇ for n states (rot (n, 3, 3), xi (n, 6), wrench (n, 6) → out (n, 6)); member
@@ -297,8 +296,16 @@ def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags:
         o[0], o[1], o[2], o[3], o[4], o[5] = a0, a1, a2, a3, a4, a5
 
 
-@jit(parallel=True)
-def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+_accel_many_serial, _accel_many_parallel = serial_and_parallel(_accel_many_loop)
+
+
+def accel_many(*args: Any) -> None:
+    """:func:`_accel_many_loop`, in parallel over the batch when it is large."""
+    n = args[7].shape[0]
+    (_accel_many_parallel if n >= PARALLEL_FROM else _accel_many_serial)(*args)
+
+
+def _inverse_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                  rot: Array, xi: Array, acc: Array, dc: Array, use_dc: bool,
                  out: Array) -> None:  # pragma: no cover - compiled
     """w = G ξ̇ − rhs for n states: the exact inverse of :func:`accel_many`."""
@@ -314,8 +321,16 @@ def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flag
             out[k, i] = s - tmp[i]
 
 
-@jit(parallel=True)
-def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
+_inverse_many_serial, _inverse_many_parallel = serial_and_parallel(_inverse_many_loop)
+
+
+def inverse_many(*args: Any) -> None:
+    """:func:`_inverse_many_loop`, in parallel over the batch when it is large."""
+    n = args[7].shape[0]
+    (_inverse_many_parallel if n >= PARALLEL_FROM else _inverse_many_serial)(*args)
+
+
+def _restoring_many_loop(rows: Array, pidx: Array, flags: Array, rot: Array,
                    out: Array) -> None:  # pragma: no cover - compiled
     """:func:`_restoring` for n rotations (n, 3, 3) → out (n, 6)."""
     for k in prange(rot.shape[0]):
@@ -324,8 +339,16 @@ def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
         out[k, 3], out[k, 4], out[k, 5] = m0, m1, m2
 
 
-@jit(parallel=True)
-def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel: Array,
+_restoring_many_serial, _restoring_many_parallel = serial_and_parallel(_restoring_many_loop)
+
+
+def restoring_many(*args: Any) -> None:
+    """:func:`_restoring_many_loop`, in parallel over the batch when it is large."""
+    n = args[3].shape[0]
+    (_restoring_many_parallel if n >= PARALLEL_FROM else _restoring_many_serial)(*args)
+
+
+def _damping_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel: Array,
                  dc: Array, use_dc: bool, out: Array) -> None:  # pragma: no cover
     """D_L ξr + D_Q(ξr) for n relative twists (n, 6) → out (n, 6)."""
     for k in prange(rel.shape[0]):
@@ -334,13 +357,30 @@ def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel:
                       use_dc, out[k])
 
 
-@jit(parallel=True)
-def drag_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: Array,
+_damping_many_serial, _damping_many_parallel = serial_and_parallel(_damping_many_loop)
+
+
+def damping_many(*args: Any) -> None:
+    """:func:`_damping_many_loop`, in parallel over the batch when it is large."""
+    n = args[5].shape[0]
+    (_damping_many_parallel if n >= PARALLEL_FROM else _damping_many_serial)(*args)
+
+
+def _drag_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: Array,
               out: Array) -> None:  # pragma: no cover - compiled
     """Quadratic drag coefficients (n, 6) at per-axis speeds (n, 6)."""
     for k in prange(speed.shape[0]):
         for i in range(6):
             out[k, i] = drag_coefficient(rows[pidx[k]], tx, ty, tn, i, speed[k, i])
+
+
+_drag_many_serial, _drag_many_parallel = serial_and_parallel(_drag_many_loop)
+
+
+def drag_many(*args: Any) -> None:
+    """:func:`_drag_many_loop`, in parallel over the batch when it is large."""
+    n = args[5].shape[0]
+    (_drag_many_parallel if n >= PARALLEL_FROM else _drag_many_serial)(*args)
 
 
 # ======================================================================================
@@ -496,8 +536,7 @@ def check(rot: Array, pos: Array, xi: Array, max_speed: float) -> int:  # pragma
     return TOO_FAST if fast else OK
 
 
-@jit(parallel=True)
-def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+def _run_block_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
               rot: Array,
               pos: Array, xi: Array, code: Array, bad_step: Array, grid: Array, s0: int,
               wrench: Array, widx: Array, max_speed: float, rec_slot: Array, out_r: Array,
@@ -555,9 +594,17 @@ def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: 
                 out_x[v, k] = x_v
 
 
+_run_block_serial, _run_block_parallel = serial_and_parallel(_run_block_loop)
+
+
+def run_block(*args: Any) -> None:
+    """:func:`_run_block_loop`, in parallel over the batch when it is large."""
+    n = args[8].shape[0]
+    (_run_block_parallel if n >= PARALLEL_FROM else _run_block_serial)(*args)
+
+
 # ------------------------------------------------- stage-wise batch (state feedback)
-@jit(parallel=True)
-def stages_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
+def _stages_state_loop(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
                  kx: Array, th: Array, rs: Array, bs: Array,
                  xs: Array) -> None:  # pragma: no cover - compiled
     """:func:`stage_state` for N vehicles (kt, kx (N, 4, 6); th, xs (N, 6); …)."""
@@ -565,8 +612,16 @@ def stages_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
         stage_state(s, h, rot[v], pos[v], xi[v], kt[v], kx[v], th[v], rs[v], bs[v], xs[v])
 
 
-@jit(parallel=True)
-def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array,
+_stages_state_serial, _stages_state_parallel = serial_and_parallel(_stages_state_loop)
+
+
+def stages_state(*args: Any) -> None:
+    """:func:`_stages_state_loop`, in parallel over the batch when it is large."""
+    n = args[4].shape[0]
+    (_stages_state_parallel if n >= PARALLEL_FROM else _stages_state_serial)(*args)
+
+
+def _stages_slope_loop(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array,
                  flags: Array,
                  th: Array, rs: Array, xs: Array, wrench: Array, kt: Array,
                  kx: Array) -> None:  # pragma: no cover - compiled
@@ -578,8 +633,16 @@ def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Arr
         stage_slope(s, th[v], xs[v], acc, kt[v], kx[v], tmp)
 
 
-@jit(parallel=True)
-def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
+_stages_slope_serial, _stages_slope_parallel = serial_and_parallel(_stages_slope_loop)
+
+
+def stages_slope(*args: Any) -> None:
+    """:func:`_stages_slope_loop`, in parallel over the batch when it is large."""
+    n = args[9].shape[0]
+    (_stages_slope_parallel if n >= PARALLEL_FROM else _stages_slope_serial)(*args)
+
+
+def _stages_finish_loop(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
                   th: Array, code: Array, bad_step: Array, step: int,
                   max_speed: float) -> None:  # pragma: no cover - compiled
     """:func:`finish` and :func:`check` for N vehicles, in place; diverged ones freeze."""
@@ -598,6 +661,15 @@ def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Ar
             rot[v] = r_new
             pos[v] = b_new
             xi[v] = x_new
+
+
+_stages_finish_serial, _stages_finish_parallel = serial_and_parallel(_stages_finish_loop)
+
+
+def stages_finish(*args: Any) -> None:
+    """:func:`_stages_finish_loop`, in parallel over the batch when it is large."""
+    n = args[3].shape[0]
+    (_stages_finish_parallel if n >= PARALLEL_FROM else _stages_finish_serial)(*args)
 
 
 # ----------------------------------------------------------------- adaptive (solve_ivp)
