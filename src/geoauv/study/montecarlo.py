@@ -105,6 +105,11 @@ class _Job:
     controller: Any = None            # TrackingController or None
 
 
+#: With ``workers`` and no explicit chunk size, chunks are cut so that every worker
+#: gets about this many tasks.
+TASKS_PER_WORKER = 4
+
+
 def _produced(u: Array, gain: Array, deadband: Array, lo: Array, hi: Array) -> Array:
     f = gain * u
     f = np.where(np.abs(f) < deadband, 0.0, f)
@@ -434,7 +439,7 @@ def run_montecarlo(
         overriding by name) the mission's ``[montecarlo.perturb]`` table.  No
         perturbation at all simulates the nominal vehicle N times.
     chunk_size : samples per vectorised batch (default ``montecarlo.chunk_size``, else
-        2000); it never changes the results.
+        2000, or with ``workers`` about 4 tasks per worker); it never changes the results.
     scheduler : the address of a running dask.distributed scheduler (or a
         ``distributed.Client``); each chunk becomes one task.
     workers : start a ``LocalCluster(n_workers=workers, threads_per_worker=1)`` for the
@@ -480,6 +485,10 @@ def run_montecarlo(
     v = mission.vehicle
     nt = job.thruster_matrix.shape[1]
     draws = draw(perts, n, nt, seed)
+    if workers is not None and chunk_size is None and "chunk_size" not in opts:
+        # several tasks per worker, so that Dask can balance them (the table does not
+        # depend on the chunking)
+        size = max(1, min(size, -(-n // (TASKS_PER_WORKER * int(workers)))))
     chunks = _chunks(n, size)
     bar = _Progress(progress, n, f"montecarlo {mission.name}")
     try:
