@@ -457,16 +457,16 @@ def advance(rot: Array, pos: Array, th: Array, rot_out: Array,
 
 
 @jit()
-def _bracket(x: Array, y: Array, out: Array) -> None:  # pragma: no cover - compiled
+def _bracket(x0: float, x1: float, x2: float, x3: float, x4: float, x5: float, y0: float,
+             y1: float, y2: float, y3: float, y4: float, y5: float
+             ) -> tuple[float, float, float, float, float, float]:  # pragma: no cover
     """[x, y] = (Ω_x × ν_y − Ω_y × ν_x, Ω_x × Ω_y)."""
-    out[0] = (x[4] * y[2] - x[5] * y[1]) - (y[4] * x[2] - y[5] * x[1])
-    out[1] = (x[5] * y[0] - x[3] * y[2]) - (y[5] * x[0] - y[3] * x[2])
-    out[2] = (x[3] * y[1] - x[4] * y[0]) - (y[3] * x[1] - y[4] * x[0])
-    out[3] = x[4] * y[5] - x[5] * y[4]
-    out[4] = x[5] * y[3] - x[3] * y[5]
-    out[5] = x[3] * y[4] - x[4] * y[3]
-
-
+    return ((x4 * y2 - x5 * y1) - (y4 * x2 - y5 * x1),
+            (x5 * y0 - x3 * y2) - (y5 * x0 - y3 * x2),
+            (x3 * y1 - x4 * y0) - (y3 * x1 - y4 * x0),
+            x4 * y5 - x5 * y4,
+            x5 * y3 - x3 * y5,
+            x3 * y4 - x4 * y3)
 
 
 @jit()
@@ -500,10 +500,16 @@ def stage_slope(s: int, th: Array, xs: Array, acc: Array, kt: Array, kx: Array,
         for i in range(6):
             kt[0, i] = xs[i]
         return
-    _bracket(th, xs, tmp[0:6])
-    _bracket(th, tmp[0:6], tmp[6:12])
-    for i in range(6):
-        kt[s, i] = xs[i] + 0.5 * tmp[i] + tmp[6 + i] / 12.0
+    t0, t1, t2, t3, t4, t5 = th[0], th[1], th[2], th[3], th[4], th[5]
+    b0, b1, b2, b3, b4, b5 = _bracket(t0, t1, t2, t3, t4, t5,
+                                      xs[0], xs[1], xs[2], xs[3], xs[4], xs[5])
+    c0, c1, c2, c3, c4, c5 = _bracket(t0, t1, t2, t3, t4, t5, b0, b1, b2, b3, b4, b5)
+    kt[s, 0] = xs[0] + 0.5 * b0 + c0 / 12.0
+    kt[s, 1] = xs[1] + 0.5 * b1 + c1 / 12.0
+    kt[s, 2] = xs[2] + 0.5 * b2 + c2 / 12.0
+    kt[s, 3] = xs[3] + 0.5 * b3 + c3 / 12.0
+    kt[s, 4] = xs[4] + 0.5 * b4 + c4 / 12.0
+    kt[s, 5] = xs[5] + 0.5 * b5 + c5 / 12.0
 
 
 @jit()
@@ -584,14 +590,20 @@ def _run_block_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, f
                     code[v] = c
                     bad_step[v] = g
                 else:
-                    r_v[:, :] = r_new
-                    b_v[:] = b_new
-                    x_v[:] = x_new
+                    for i in range(3):
+                        b_v[i] = b_new[i]
+                        for j in range(3):
+                            r_v[i, j] = r_new[i, j]
+                    for i in range(6):
+                        x_v[i] = x_new[i]
             k = rec_slot[s]
             if k >= 0:
-                out_r[v, k] = r_v
-                out_b[v, k] = b_v
-                out_x[v, k] = x_v
+                for i in range(3):
+                    out_b[v, k, i] = b_v[i]
+                    for j in range(3):
+                        out_r[v, k, i, j] = r_v[i, j]
+                for i in range(6):
+                    out_x[v, k, i] = x_v[i]
 
 
 _run_block_serial, _run_block_parallel = serial_and_parallel(_run_block_loop)
