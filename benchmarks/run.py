@@ -3,7 +3,7 @@
 Each benchmark module in this folder exposes ``run(**kwargs) -> dict`` and measures its
 figures beside a baseline measured in the same run.  Usage:
 
-    python benchmarks/run.py [--quick] [--json] [--no-write] [--only NAME ...]
+    python benchmarks/run.py [--quick] [--json] [--no-write] [--doc-only] [--only NAME ...]
 
 ``--quick`` uses smaller problem sizes (for a smoke test); the figures recorded in
 docs/benchmarks.md come from a full run.
@@ -77,6 +77,11 @@ def _flatten(prefix: str, value, out: dict) -> None:
 
 
 def main(argv: list[str]) -> int:
+    if "--doc-only" in argv:  # rewrite docs/benchmarks.md from benchmarks/results.json
+        saved = json.loads(RESULTS.read_text())
+        _write_doc(saved["meta"], {k: saved["results"][k] for k in BENCHMARKS
+                                   if k in saved["results"]})
+        return 0
     quick = "--quick" in argv
     only = argv[argv.index("--only") + 1:] if "--only" in argv else list(BENCHMARKS)
     results: dict[str, dict] = {}
@@ -151,6 +156,36 @@ def _write_doc(meta: dict, results: dict) -> None:
         ok = v < target if op == "<" else v >= target
         lines.append(f"| {label} | {v:.4g} | {'yes' if ok else 'no'} |")
     lines.append("")
+    if "dynamics" in results:
+        figs = results["dynamics"]["figures"]["figures_us"]
+        base = figs["baseline_euler_step_us"]
+        lines += [
+            "## Issue 11: the compiled core against the baseline",
+            "",
+            "Interleaved rounds in one process (medians); the baseline is the numpy",
+            "forward-Euler step in the style of PythonVehicleSimulator",
+            "(benchmarks/bench_dynamics.py). The machine was shared with other jobs, so",
+            "absolute times are inflated; the ratios are what to compare.",
+            "",
+            "| per step (BlueROV2 heavy, dt 0.01 s) | µs | × faster than the baseline |",
+            "|---|---|---|",
+        ]
+        names = {"baseline_euler_step_us": "baseline: numpy forward Euler, one vehicle",
+                 "body_acceleration_us": "`body_acceleration`, one call (not a step)",
+                 "rkmk4_step_single_us": "`simulate()`, one vehicle, per RKMK4 step"}
+        for k, v in figs.items():
+            label = names.get(k, k.replace("kernel_", "plain compiled kernel `run_block`, N = ")
+                              .replace("rkmk4_batch_", "`simulate_batch`, N = ")
+                              .replace("_us_per_vehicle_step", ", per vehicle-step"))
+            lines.append(f"| {label} | {v:.3f} | {base / v:.1f} |")
+        lines += [
+            "",
+            "`--workers`: a `LocalCluster` on this 2-core machine costs its start-up and",
+            "gains nothing over the in-process run, whose kernel already uses both cores;",
+            "Dask pays off with more cores than one process uses, or several machines",
+            "(`--scheduler`). See docs/simulation.md.",
+            "",
+        ]
     for name, res in results.items():
         flat: dict[str, float] = {}
         _flatten("", res["figures"], flat)
