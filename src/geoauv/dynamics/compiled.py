@@ -569,6 +569,7 @@ def _run_block_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, f
         xs = np.empty(6)
         acc = np.empty(6)
         tmp = np.empty(12)
+        wb = np.empty(6)
         r_new = np.empty((3, 3))
         b_new = np.empty(3)
         x_new = np.empty(6)
@@ -582,7 +583,9 @@ def _run_block_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, f
                 for st in range(4):
                     stage_state(st, h, r_v, b_v, x_v, kt, kx, th, rs, bs, xs)
                     w_idx = 0 if st == 0 else (1 if st < 3 else 2)
-                    accel_into(p, tx, ty, tn, flags, rs, xs, wrench[s, w_idx, wv], tmp, acc)
+                    for i in range(6):
+                        wb[i] = wrench[s, w_idx, wv, i]
+                    accel_into(p, tx, ty, tn, flags, rs, xs, wb, tmp, acc)
                     stage_slope(st, th, xs, acc, kt, kx, tmp)
                 finish(h, r_v, b_v, x_v, kt, kx, th, r_new, b_new, x_new)
                 c = check(r_new, b_new, x_new, max_speed)
