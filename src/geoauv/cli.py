@@ -8,20 +8,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from ._validate import INTEGRATORS, MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, check_method, size_text
 from .errors import GeoauvError, InfeasibleError, InputError, MissingDependencyError
-from .io import check_output_file, write_atomically
+from .io import check_output_file, finite_json, write_atomically
+
+if TYPE_CHECKING:  # numpy is imported by the commands that need it, not by --help
+    import numpy as np
 
 __all__ = ["main"]
 
@@ -55,7 +57,7 @@ def _floats(text: str, n: int | None, field: str, *, bounded: bool = False) -> l
         raise InputError(f"{field}: expected comma-separated numbers, found {text!r}") from None
     if n is not None and len(values) != n:
         raise InputError(f"{field}: expected {n} comma-separated numbers, found {len(values)}")
-    if not all(np.isfinite(values)):
+    if not all(math.isfinite(x) for x in values):
         raise InputError(f"{field}: expected finite numbers, found {text!r}")
     if bounded and any(abs(v) > MAX_MAGNITUDE for v in values):
         raise InputError(f"{field}: expected numbers of magnitude at most {MAX_MAGNITUDE:g}, "
@@ -73,6 +75,8 @@ def _ints(text: str, field: str) -> list[int]:
 def _n(x: Any, unit: str = "", digits: int = 4) -> str:
     """A number for people: ``digits`` significant digits, round-off (below 1e-9 of the
     unit) printed as 0, the unit after it ("0.65 N", "30°")."""
+    import numpy as np
+
     from .report.html import fmt
 
     if isinstance(x, list | tuple | np.ndarray):
@@ -98,7 +102,7 @@ def _thruster_names(text: str, vehicle: Any) -> str:
 
 
 def _print_json(data: Any) -> None:
-    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
+    sys.stdout.write(json.dumps(finite_json(data), indent=2, allow_nan=False) + "\n")
 
 
 # ---------------------------------------------------------------------------
@@ -137,6 +141,8 @@ def _pose_from_text(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _read_schedule_csv(path: str, width: int) -> tuple[np.ndarray, np.ndarray]:
+    import numpy as np
+
     p = Path(path)
     if not p.is_file():
         raise InputError(f"--schedule: expected a CSV file, found no file at {path}")
@@ -165,6 +171,8 @@ def _first_line_numeric(p: Path) -> bool:
 
 def _check_simulation_size(args: argparse.Namespace) -> None:
     """Refuse, before any work, a simulation too large to record or to finish."""
+    import numpy as np
+
     duration, dt, record_dt = args.duration, args.dt, args.record_dt
     for name, v in (("--duration", duration), ("--dt", dt), ("--record-dt", record_dt)):
         if not np.isfinite(v) or not v > 0:
@@ -184,6 +192,8 @@ def _check_simulation_size(args: argparse.Namespace) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .simulation import piecewise_constant, simulate, thruster_input
     from .simulation.export import TRAJECTORY_COLUMNS
     from .simulation.inputs import constant_wrench
@@ -246,13 +256,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
+    import numpy as np
+
     from .simulation.export import trajectory_table
 
     if path.suffix.lower() == ".json":
         def write(tmp: Path) -> None:
             table = trajectory_table(result)
-            tmp.write_text(json.dumps({"summary": summary, "columns": table[0],
-                                       "rows": table[1].tolist()}, allow_nan=False))
+            tmp.write_text(json.dumps(finite_json({"summary": summary, "columns": table[0],
+                                                  "rows": table[1].tolist()}),
+                                      allow_nan=False))
     elif path.suffix.lower() == ".csv":
         def write(tmp: Path) -> None:
             header, rows = trajectory_table(result)
@@ -268,6 +281,8 @@ def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
 # connection / analyze
 # ---------------------------------------------------------------------------
 def _cmd_connection(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .geometry.connection import connection_table
     from .vehicle import load_vehicle
 
@@ -345,6 +360,8 @@ def _input_args(vehicle: Any, args: argparse.Namespace) -> Any:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .analysis import controllability, decoupling_fields
     from .vehicle import load_vehicle
 
@@ -410,6 +427,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 # plan
 # ---------------------------------------------------------------------------
 def _cmd_plan(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .mission import kinematic_plan, load_mission, refine_plan
     from .planning import PlanOptions, plan, pose_to_values
     from .vehicle import load_vehicle
@@ -664,7 +683,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     stderr: a problem they point at shows up as a result or an error of its own.  With
     ``-v`` they are shown.
     """
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return _main(argv)
 
@@ -677,12 +696,14 @@ def _main(argv: Sequence[str] | None) -> int:
         verbose = args.verbose
         if verbose >= 1:            # restored when main's warning context ends
             warnings.simplefilter("default")
-            np.seterr(all="warn")
         if not getattr(args, "func", None):
             parser.print_help(sys.stderr)
             sys.stderr.write("geoauv: error: expected a COMMAND (see the list above)\n")
             return EXIT_BAD_INPUT
-        return int(args.func(args))
+        import numpy as np  # only once a command runs: `geoauv --help` stays fast
+
+        with np.errstate(all="warn" if verbose >= 1 else "ignore"):
+            return int(args.func(args))
     except SystemExit as exc:  # --help / --version
         return int(exc.code or 0)
     except InfeasibleError as exc:
