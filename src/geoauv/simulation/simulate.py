@@ -508,9 +508,10 @@ def simulate_batch(
     first = int(run.bad_step[~alive].min()) if bad else 0
     message = (f"integrated {duration:g} s for {nb} vehicles" if bad == 0 else
                f"{bad} of {nb} vehicles diverged (first at t = {grid[first + 1]:.6g} s)")
-    w_rec = ctl.wrenches(records)
-    wrenches = np.ascontiguousarray(np.swapaxes(np.broadcast_to(
-        w_rec.reshape(records.size, -1, 6), (records.size, nb, 6)), 0, 1))
+    w_rec = ctl.wrenches(records).reshape(records.size, -1, 6)
+    if w_rec.shape[1] != nb:
+        w_rec = np.broadcast_to(w_rec, (records.size, nb, 6)).copy()
+    wrenches = np.swapaxes(w_rec, 0, 1)
     if fb is not None:
         wrenches = wrenches + np.stack(
             [np.broadcast_to(fb(ti, out_r[:, j], out_b[:, j], out_x[:, j]), (nb, 6))

@@ -143,8 +143,8 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
     def open_wrenches(ts: Array) -> Array:
         # every schedule row's perturbed wrench (K, n, 6), computed once, then gathered
         if not table:
-            table.append(np.stack([_produced(f, batch.gain, batch.deadband, lo, hi) @ b_mat.T
-                                   for f in job.forces]))
+            f = _produced(job.forces[:, None, :], batch.gain, batch.deadband, lo, hi)
+            table.append(np.einsum("knj,ij->kni", f, b_mat))
         k = np.clip(np.searchsorted(job.times, ts, side="right") - 1, 0, len(job.times) - 1)
         return table[0][k]
 
