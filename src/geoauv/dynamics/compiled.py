@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._jit import PARALLEL_FROM, jit, prange, serial_and_parallel
 from ..geometry.so3 import _LIM_A, _LIM_B, _LIM_C, _SER_A, _SER_B, _SER_C
-from ._jit import PARALLEL_FROM, jit, prange, serial_and_parallel
 
 Array = NDArray[np.float64]
 

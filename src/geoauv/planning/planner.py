@@ -51,16 +51,10 @@ from ..dynamics.equations import restoring_wrench
 from ..dynamics.parameters import ModelParameters
 from ..dynamics.stability import attitude_margin, level_margin
 from ..errors import InputError
+from ..geometry import kernels
 from ..geometry.se3 import (
-    Ad,
-    compose,
-    inverse,
     log_error,
-    right_jacobian_inv_se3,
-    right_jacobian_se3,
 )
-from ..geometry.se3 import exp as se3_exp
-from ..geometry.se3 import log as se3_log
 from ..vehicle.model import AXIS_NAMES
 from .motion import Segment, Trajectory
 from .scaling import TimeScaling, scaling_for
@@ -238,27 +232,26 @@ class PathLimits:
         return res[0] if single else res
 
 
-def path_samples(start: tuple[Array, Array], xis: Any, samples: int) -> tuple[Array, Array]:
-    """Poses g0 Π_{j<i} exp(ξ_j) · exp(s ξ_i) at s = 1/m, 2/m, …, 1 of every segment i.
+def path_samples(start: tuple[Array, Array], xis: Any, samples: int | Array
+                 ) -> tuple[Array, Array]:
+    """Poses g0 Π_{j<i} exp(ξ_j) · exp(s ξ_i) at s = 1/m, 2/m, …, 1 of every segment i
+    (or at the given fractions s).
 
-    ``xis`` (…, k, 6); returns rotations (…, k·m, 3, 3) and positions (…, k·m, 3).  All
-    exponentials are taken in one vectorised call; only the k segment-end products are
-    chained."""
+    ``xis`` (…, k, 6); returns rotations (…, k·m, 3, 3) and positions (…, k·m, 3)
+    (compiled: :func:`geoauv.geometry.kernels.chain_samples`)."""
     x = np.asarray(xis, dtype=float)
     lead, k = x.shape[:-2], x.shape[-2]
-    s = np.arange(1, samples + 1, dtype=float) / samples
-    dr, db = se3_exp(x[..., :, None, :] * s[:, None])           # (…, k, m, 3, 3), (…, k, m, 3)
-    r = np.broadcast_to(np.asarray(start[0], dtype=float), lead + (3, 3))
-    b = np.broadcast_to(np.asarray(start[1], dtype=float), lead + (3,))
-    rots = np.empty(lead + (k, samples, 3, 3))
-    poss = np.empty(lead + (k, samples, 3))
-    for i in range(k):
-        rr = r[..., None, :, :] @ dr[..., i, :, :, :]
-        bb = b[..., None, :] + np.einsum("...ij,...mj->...mi", r, db[..., i, :, :])
-        rots[..., i, :, :, :] = rr
-        poss[..., i, :, :] = bb
-        r, b = rr[..., -1, :, :], bb[..., -1, :]
-    return (rots.reshape(lead + (k * samples, 3, 3)), poss.reshape(lead + (k * samples, 3)))
+    if np.ndim(samples) == 0:
+        frac = np.arange(1, int(samples) + 1, dtype=float) / int(samples)
+    else:
+        frac = np.asarray(samples, dtype=float)
+    m = frac.size
+    flat = np.ascontiguousarray(x.reshape((-1, k, 6)))
+    rots = np.empty((flat.shape[0], k * m, 3, 3))
+    poss = np.empty((flat.shape[0], k * m, 3))
+    kernels.chain_samples(np.ascontiguousarray(start[0], dtype=float),
+                          np.ascontiguousarray(start[1], dtype=float), flat, frac, rots, poss)
+    return rots.reshape(lead + (k * m, 3, 3)), poss.reshape(lead + (k * m, 3))
 
 
 @dataclass(frozen=True)
@@ -298,12 +291,7 @@ class DriftModel:
                          1e-6)                               # cubic peak speed 1.5 S/T
         t_start = np.cumsum(dur, axis=-1) - dur
         total = dur.sum(axis=-1)
-        dr, _ = se3_exp(x[..., :, None, :] * frac[:, None])  # (…, k, m, 3, 3)
-        r = np.broadcast_to(np.asarray(start[0], dtype=float), lead + (3, 3))
-        rots = np.empty(lead + (k, m, 3, 3))
-        for i in range(k):
-            rots[..., i, :, :, :] = r[..., None, :, :] @ dr[..., i, :, :, :]
-            r = r @ se3_exp(x[..., i, :])[0]
+        rots = path_samples(start, x, frac)[0].reshape(lead + (k, m, 3, 3))
         out = -restoring_wrench(self.params, rots) @ (self.annihilator @ self.annihilator.T).T
         acc_body = -(out @ np.asarray(self.params.metric_inv, dtype=float).T)[..., :3]
         acc = np.einsum("...ij,...j->...i", rots, acc_body)  # earth frame
@@ -451,40 +439,30 @@ def chain_twists(families: Sequence[Parametrised], p: Array) -> list[Array]:
 
 
 def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
-                           p: Array, goal_inv: tuple[Array, Array],
+                           p: Array, goal: tuple[Array, Array],
                            start: tuple[Array, Array],
                            limits: PathLimits | None = None, *, jacobian: bool = True
                            ) -> tuple[Array, Array]:
     """All residuals at p and, unless ``jacobian`` is False (then an empty (0, n)
     array), their Jacobian."""
+    start = (np.ascontiguousarray(start[0], dtype=float),
+             np.ascontiguousarray(start[1], dtype=float))
     xis = [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
-    x_all = np.array(xis)
-    # one vectorised call for the k exponentials
-    exp_r, exp_b = se3_exp(x_all)
-    # suffix products S_i = E_{i+1} ⋯ E_k
+    x_all = np.ascontiguousarray(xis, dtype=float)
     k = len(families)
-    suffix: list[tuple[Array, Array]] = [(np.eye(3), np.zeros(3))] * k
-    acc = (np.eye(3), np.zeros(3))
-    for i in range(k - 1, -1, -1):
-        suffix[i] = acc
-        acc = (exp_r[i] @ acc[0], exp_r[i] @ acc[1] + exp_b[i])
-    total = compose(start[0], start[1], acc[0], acc[1])
-    g = compose(goal_inv[0], goal_inv[1], total[0], total[1])
-    r = se3_log(g[0], g[1])
+    r = np.empty(6)
+    blocks = np.empty((k, 6, 6))
+    # the product of exponentials, its log and the exact blocks
+    # J_r(r)⁻¹ Ad(S_i⁻¹) J_r(ξ_i), S_i = exp(ξ_{i+1}) ⋯ exp(ξ_k), compiled
+    kernels.chain_residual(x_all, start[0], start[1], goal[0], goal[1], jacobian, r, blocks)
     if not jacobian:
         extra = [f.constraint(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:],
                                                          strict=True) if f.constraint is not None]
         if limits is not None and limits.active:
             extra.append(limits.residuals(start, x_all))
         return (np.concatenate([r, *extra]) if extra else r), np.zeros((0, p.size))
-    jr_all = right_jacobian_se3(x_all)
-    jr_inv = right_jacobian_inv_se3(r)
-    s_r = np.array([sr.T for sr, _ in suffix])
-    s_b = np.array([-(sr.T @ sb) for sr, sb in suffix])
-    ads = Ad(s_r, s_b)
-    cols = [ads[i] @ jr_all[i] @ f.jac(p[a:b])
-            for i, (f, a, b) in enumerate(zip(families, splits[:-1], splits[1:], strict=True))]
-    jac = jr_inv @ np.hstack(cols)
+    jac = np.hstack([blocks[i] @ f.jac(p[a:b]) for i, (f, a, b) in enumerate(
+        zip(families, splits[:-1], splits[1:], strict=True))])
     extra_r, extra_j = [], []
     for f, a, b in zip(families, splits[:-1], splits[1:], strict=True):
         if f.constraint is None:
@@ -537,9 +515,10 @@ def solve_chain(
     """
     splits = _splits(families)
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
-    goal_inv = inverse(*goal)
+    goal_c = (np.ascontiguousarray(goal[0], dtype=float),
+              np.ascontiguousarray(goal[1], dtype=float))
     p = np.maximum(np.asarray(p0, dtype=float), lower)
-    r, jac = residual_and_jacobian(families, splits, p, goal_inv, start, limits)
+    r, jac = residual_and_jacobian(families, splits, p, goal_c, start, limits)
     cost = float(r @ r)
     mu = 1e-3 * max(1.0, float(np.max(np.sum(jac * jac, axis=0))))
     history = [cost]
@@ -561,12 +540,12 @@ def solve_chain(
                 mu *= 8.0
                 continue
             trial = np.maximum(p + step, lower)
-            r_t, _ = residual_and_jacobian(families, splits, trial, goal_inv, start,
+            r_t, _ = residual_and_jacobian(families, splits, trial, goal_c, start,
                                             limits, jacobian=False)
             c_t = float(r_t @ r_t)
             if np.isfinite(c_t) and c_t < cost:
                 p, cost = trial, c_t
-                r, jac = residual_and_jacobian(families, splits, p, goal_inv, start, limits)
+                r, jac = residual_and_jacobian(families, splits, p, goal_c, start, limits)
                 mu = max(mu / 5.0, 1e-15)
                 improved = True
                 break
@@ -596,7 +575,8 @@ def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array]
     """
     splits = _splits(families)
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
-    goal_inv = inverse(*goal)
+    goal_c = (np.ascontiguousarray(goal[0], dtype=float),
+              np.ascontiguousarray(goal[1], dtype=float))
 
     def twists(q: Array) -> Array:
         return np.array([f.xi(q[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:],
@@ -618,16 +598,16 @@ def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array]
         return (f[1:] - f[0]) / h
 
     def correct(q: Array) -> tuple[Array, float, Array, Array]:
-        r, jac = residual_and_jacobian(families, splits, q, goal_inv, start, limits)
+        r, jac = residual_and_jacobian(families, splits, q, goal_c, start, limits)
         for _ in range(4):
             if float(np.linalg.norm(r)) < tol:
                 break
             q = np.maximum(q - np.linalg.lstsq(jac, r, rcond=None)[0], lower)
-            r, jac = residual_and_jacobian(families, splits, q, goal_inv, start, limits)
+            r, jac = residual_and_jacobian(families, splits, q, goal_c, start, limits)
         return q, float(np.linalg.norm(r)), r, jac
 
     best = np.asarray(p, dtype=float)
-    r, jac = residual_and_jacobian(families, splits, best, goal_inv, start, limits)
+    r, jac = residual_and_jacobian(families, splits, best, goal_c, start, limits)
     best_err = float(np.linalg.norm(r))
     best_f = float(objective(best[None])[0])
     for _ in range(iterations):
