@@ -211,7 +211,7 @@ def test_the_attitude_counts_too():
     run = execute(mission("odin-pitch", controls={"potential": "off"},
                           simulation={"dt": 0.05, "extra_time": 5.0},
                           tolerance={"position": 5.0}))
-    kinds = [c.kind for c in run.verdict.causes if c.kind not in ("unattainable", "unstable")]
+    kinds = [c.kind for c in run.verdict.causes if c.kind not in ("unattainable", "unstable", "unholdable")]
     assert kinds == ["attitude"], run.verdict.cause
     assert run.verdict.headline.startswith("NOT OK: final attitude")
 

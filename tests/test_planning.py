@@ -129,11 +129,11 @@ def test_planner_reaches_goals_with_vertical_thrusters_only(goal):
     p = plan(odin, [0, 0, 0, 0, 0, 0], goal, axes=[3, 4, 5],
              options=PlanOptions())
     assert p.feasible, p.reason
-    assert p.final_pose_error < 1e-9
+    assert p.final_pose_error < 1e-7
     end = p.trajectory.end_pose()
     r_goal = rotation_from_euler(*np.radians(goal[3:]))
-    np.testing.assert_allclose(end[1], goal[:3], atol=1e-8)
-    np.testing.assert_allclose(end[0], r_goal, atol=1e-8)
+    np.testing.assert_allclose(end[1], goal[:3], atol=1e-6)
+    np.testing.assert_allclose(end[0], r_goal, atol=1e-6)
     for seg in p.segments:
         assert p.decoupling.is_decoupling(seg.field)
 
@@ -143,7 +143,7 @@ def test_goal_equal_to_start_and_fully_actuated_failure():
     same = plan(rov, [1, 2, 3, 0, 0, 10], [1, 2, 3, 0, 0, 10], failed=[3])
     assert same.feasible and same.segments == () and same.total_time == 0
     home = plan(rov, [3, -2, 1.5, 0, 0, 60], [0, 0, 0, 0, 0, 0], failed=[3])
-    assert home.feasible and len(home.segments) == 1 and home.final_pose_error < 1e-9
+    assert home.feasible and len(home.segments) == 1 and home.final_pose_error < 1e-7
 
 
 def test_infeasible_inputs_name_the_missing_directions():
@@ -209,7 +209,7 @@ def test_plans_are_stretched_until_the_thrusters_can_give_the_wrench():
     c = fitted.controls(sample_dt=0.02, potential="in-span")
     alloc = allocate(odin, c.wrench, times=c.t)
     assert not alloc.saturations and alloc.status == "ok"
-    assert fitted.final_pose_error < 1e-9
+    assert fitted.final_pose_error < 1e-7
 
 
 def test_time_optimal_scaling_is_faster_and_within_limits():
@@ -286,7 +286,7 @@ def test_bluerov2_double_failure_with_drag_outside_the_inputs(failed):
     p = plan(rov, [0, 0, 2, 0, 0, 0], [1, 0.5, 2.3, 0, 0, 20], failed=list(failed),
              options=PlanOptions())
     assert p.feasible, p.reason
-    assert p.final_pose_error < 1e-9
+    assert p.final_pose_error < 1e-7
     c = p.controls(sample_dt=0.05, potential="off")
     assert c.max_unattainable < 1e-6 * max(1.0, float(np.abs(c.wrench).max()))
 

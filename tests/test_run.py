@@ -88,9 +88,18 @@ def test_every_example_writes_every_file(runs):
         assert 0 <= disk["final_attitude_error"] <= 180
         assert disk["thrust_squared_integral"]["total"] == pytest.approx(
             sum(disk["thrust_squared_integral"]["per_thruster"].values()))
-        assert disk["ok"] == (disk["final_position_error"] <= POSITION_TOLERANCE
-                              and not disk["saturations"]
-                              and disk["simulation"]["status"] == "success")
+        # the verdict rules (geoauv.mission.verdict): tolerance, or the stated expectation
+        kinds = {c["kind"] for c in disk["verdict"]["causes"]}
+        if disk["expect"] is None:
+            within = (disk["final_position_error"] <= disk["tolerance"]["position"]
+                      and disk["final_attitude_error"] <= disk["tolerance"]["attitude_deg"])
+        else:
+            lo, hi = disk["expect"]["final_position_error"]
+            within = lo <= disk["final_position_error"] <= hi
+        assert disk["ok"] == disk["verdict"]["ok"] == (
+            within and "saturation" not in kinds and "surfacing" not in kinds
+            and disk["simulation"]["status"] == "success"), stem
+        assert disk["ok"], (stem, disk["verdict"]["cause"])     # every shipped mission
         for name in ("planned.csv", "simulated.csv"):
             header, data = read_csv(out / name)
             assert header == POSE_HEADER

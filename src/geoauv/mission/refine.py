@@ -109,7 +109,7 @@ def _with(plan: Plan, chain: Chain, traj: Trajectory) -> Plan:
     end = traj.end_pose()
     err = float(np.linalg.norm(se3_log(*compose(*inverse(*plan.goal), *end))))
     return replace(plan, trajectory=traj, chain=chain, total_time=traj.duration,
-                   final_pose_error=err, alternatives=())
+                   final_pose_error=err, alternatives=(), alternative_chains=())
 
 
 def _retarget(plan: Plan, chain: Chain, target: Pose, limits: PathLimits | None,
@@ -122,6 +122,31 @@ def _retarget(plan: Plan, chain: Chain, target: Pose, limits: PathLimits | None,
 
 
 def refine_plan(mission: Mission, plan: Plan, *,
+                progress: Callable[[str], None] | None = None, candidates: int = 3
+                ) -> tuple[Plan, Flight, RefineReport]:
+    """Refine ``plan`` until its flown execution ends at the goal (module doc); when its
+    best chain does not get there, its alternative chains are refined in turn (at most
+    ``candidates`` chains in all), and the one that flies closest is kept."""
+    best = _refine_one(mission, plan, progress=progress)
+    tried = 1
+    for chain, traj in zip(plan.alternative_chains, plan.alternatives, strict=False):
+        if best[2].converged or tried >= candidates:
+            break
+        say = progress or (lambda text: None)
+        say(f"refining alternative chain {tried + 1}")
+        alt = replace(plan, chain=chain, trajectory=traj, total_time=traj.duration,
+                      alternatives=(), alternative_chains=())
+        other = _refine_one(mission, alt, progress=progress)
+        tried += 1
+        if _score(other[1], mission) < _score(best[1], mission):
+            best = other
+    refined, flight, report = best
+    if tried > 1:
+        report = replace(report, reason=f"{report.reason} ({tried} candidate chains refined)")
+    return refined, flight, report
+
+
+def _refine_one(mission: Mission, plan: Plan, *,
                 progress: Callable[[str], None] | None = None) -> tuple[Plan, Flight,
                                                                       RefineReport]:
     """Refine ``plan`` until its flown execution ends at the goal (module doc).

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.equations import parameters_of, restoring_wrench
 from ..planning.api import Plan
 from ..planning.assessment import PathAssessment, assess_path
 from ..vehicle.model import AXIS_NAMES
@@ -44,7 +45,8 @@ class Cause:
     """One reason a run is not ok (or, kind "explanation", why it missed).
 
     kind : "infeasible", "simulation", "position", "attitude", "saturation",
-    "surfacing", "expectation", "unattainable" or "unstable".  text : one sentence with
+    "surfacing", "expectation" (rules), "unholdable", "unattainable" or "unstable"
+    (explanations).  text : one sentence with
     its numbers and units.  values : the numbers, for JSON.
     """
 
@@ -87,6 +89,20 @@ class Verdict:
 def _explanations(plan: Plan, flight: Flight | None, assessment: PathAssessment | None
                   ) -> list[Cause]:
     out: list[Cause] = []
+    # a goal attitude whose gravity/buoyancy moment lies outside the inputs cannot be
+    # held at rest: the vehicle must leave it once the plan ends
+    params = parameters_of(plan.vehicle)
+    hold = -restoring_wrench(params, np.asarray(plan.goal[0], dtype=float))
+    ann = plan.inputs.annihilator
+    off = hold @ (ann @ ann.T).T
+    if float(np.abs(off).max()) > 1e-3:
+        k = int(np.argmax(np.abs(off)))
+        unit = _UNIT[AXIS_NAMES[k]]
+        out.append(Cause(
+            "unholdable",
+            f"the goal attitude cannot be held at rest: the inputs cannot give the "
+            f"{abs(off[k]):.3g} {unit} of {AXIS_NAMES[k]} that gravity and buoyancy ask there",
+            {"axis": AXIS_NAMES[k], "wrench": float(off[k]), "unit": unit}))
     if flight is not None:
         c = flight.schedule.controls
         # "full" asks for everything and reports what lies outside the inputs; "in-span"

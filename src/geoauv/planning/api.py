@@ -80,6 +80,7 @@ class Plan:
     assessment : what the chain leaves out of the dynamics (stability, the potential
         wrench outside the inputs, depth), see :mod:`geoauv.planning.assessment`.
     options : the planner options used (None for explicit segments).
+    alternative_chains : the chains of ``alternatives``, same order.
     """
 
     feasible: bool
@@ -100,6 +101,7 @@ class Plan:
     chain: Chain | None = None
     assessment: PathAssessment | None = None
     options: PlanOptions | None = None
+    alternative_chains: tuple[Chain, ...] = ()
 
     @property
     def segments(self) -> tuple[Segment, ...]:
@@ -297,6 +299,7 @@ def plan(
     alternatives: tuple[Trajectory, ...] = ()
     chain: Chain | None = None
     assessment: PathAssessment | None = None
+    alternative_chains: tuple[Chain, ...] = ()
     err = res.final_pose_error
     if res.trajectory is not None and res.chains:
         ranked = []
@@ -309,12 +312,13 @@ def plan(
         ranked.sort(key=lambda x: (x[0], x[1]))
         _, _, traj, tnotes, chain, assessment = ranked[0]
         alternatives = tuple(x[2] for x in ranked[1:])
+        alternative_chains = tuple(x[4] for x in ranked[1:])
         notes += list(tnotes)
         end = traj.end_pose()
         err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
     return Plan(res.feasible, res.reason, vehicle, iset, start_pose, goal_pose, goal_values,
                 traj, alternatives, traj.duration if traj is not None else 0.0, err, dec,
-                ctrl, res, tuple(notes), chain, assessment, options)
+                ctrl, res, tuple(notes), chain, assessment, options, alternative_chains)
 
 
 def segments_chain(trajectory: Trajectory) -> Chain:

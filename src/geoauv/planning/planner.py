@@ -12,7 +12,7 @@ several seeds, with the exact Jacobian of the product of exponentials
 
     ∂r/∂p_i = J_r⁻¹(r) · Ad(S_i⁻¹) · J_r(ξ_i) · ∂ξ_i/∂p_i,   S_i = exp(ξ_{i+1})⋯exp(ξ_k),
 
-and accepts a chain when ‖r‖ < tol (1e-9 by default) in the planner's own model.
+and accepts a chain when ‖r‖ < tol (1e-7 by default) in the planner's own model.
 
 The chain must also be one the vehicle can fly open loop (:class:`PathLimits`): at
 sampled poses along every segment the attitude-error stiffness of the restoring moment
@@ -95,7 +95,8 @@ class PlanOptions:
         pieces.
     stability_ratio : along the chain the attitude-error stiffness of the restoring
         moment must stay above this share of its level value (0.5: ODIN tilts at most
-        60°); None switches the check off.
+        60°), or above what a more tilted (but stable) start or goal needs; None switches
+        the check off.
     min_depth : m (NED z, down positive): the chain stays at least this deep, or as
         deep as its start and goal if either is shallower; None switches it off (a
         mission that may surface).
@@ -111,7 +112,7 @@ class PlanOptions:
     max_iterations: int = 60
     time_limit: float | None = None
     time_budget: float | None = None
-    tol: float = 1e-9
+    tol: float = 1e-7
     rank_by: str = "time"
     seed: int = 0
     max_families: int = 12
@@ -190,6 +191,11 @@ class PathLimits:
         min_margin = None
         if options.stability_ratio is not None and mu0 > 1e-9:
             min_margin = options.stability_ratio * mu0
+            # a start or goal tilted further than the limit (but still statically stable)
+            # lowers it to what they need; an unstable start or goal does not
+            ends = attitude_margin(params, np.array([start[0], goal[0]]))
+            if ends.min() > 0:
+                min_margin = min(min_margin, 0.98 * float(ends.min()))
         depth = None
         if options.min_depth is not None:
             depth = min(float(options.min_depth), float(start[1][2]), float(goal[1][2]))

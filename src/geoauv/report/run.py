@@ -157,7 +157,7 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         "ok": run.verdict.ok,
         "verdict": run.verdict.to_json(),
         "problems": [c.text for c in run.verdict.causes
-                     if c.kind not in ("unattainable", "unstable")],
+                     if c.kind not in ("unattainable", "unstable", "unholdable")],
         "segments": [s.to_json() for s in plan.segments],
         "total_time": float(plan.total_time),
         "extra_time": float(sim_opts.extra_time),
