@@ -162,17 +162,21 @@ def test_heave_scaling_is_consistent(odin, z_odin):
     assert s[0] == 0.0 and abs(s[-1] - S_HEAVE) < 1e-12
     assert v[0] == 0.0 and v[-1] == 0.0
     assert np.all(np.diff(s) >= -1e-15)
-    # ṡ is the derivative of s, s̈ of ṡ (piecewise-constant acceleration)
+    # ṡ is the derivative of s, s̈ of ṡ (piecewise-linear acceleration)
     assert np.allclose(np.gradient(s, t), v, atol=2e-3)
+    # the facets of Z moved inward (locally) so that the wrench stays inside between
+    # the nodes: by a small fraction of the 80 N heave authority
+    assert 0.0 <= res.margin < 0.01
+    f_acc = 78.7
     # near the start s ≈ ½ a t² with the full acceleration (80 − 1.3) / 196
     tt = np.array([1e-3, 1e-2])
-    assert np.allclose(sc.s(tt), 0.5 * (78.7 / 196.0) * tt ** 2, rtol=1e-3)
+    assert np.allclose(sc.s(tt), 0.5 * (f_acc / 196.0) * tt ** 2, rtol=1e-3)
     assert np.all(a[t < res.switch_times[0] - 1e-9] > 0.0)
     assert np.all(a[t > res.switch_times[0] + 1e-9] < 0.0)
     # the profile at the nodes agrees with the closed-form maximum-acceleration curve
     before = res.s_grid <= res.switches[0][0]
-    v2 = 78.7 / D3 * (1.0 - np.exp(-2.0 * D3 * res.s_grid[before] / M3))
-    assert np.allclose(res.sdot[before] ** 2, v2, atol=1e-5)
+    v2 = f_acc / D3 * (1.0 - np.exp(-2.0 * D3 * res.s_grid[before] / M3))
+    assert np.allclose(res.sdot[before] ** 2, v2, atol=2e-5)  # of 0.6 m²/s²
     # outside [0, T] the vehicle is at rest at the ends
     assert sc.s(-1.0) == 0.0 and sc.s(res.duration + 1.0) == S_HEAVE
     assert sc.ds(res.duration + 1.0) == 0.0
@@ -485,3 +489,55 @@ def test_zonotope_batched_interval_and_vehicle_facets(odin, z_odin):
     failed = Zonotope.from_vehicle(odin, failed=[0])
     u, res = failed.allocate(np.array([0.0, 0.0, 40.0, 0.0, 0.0, 0.0]))
     assert res < 1e-9 and failed.full_forces(u)[0] == 0.0
+
+
+# ---------------------------------------------------------------------------------
+# Every sampled control of a time-optimal plan is attainable within the limits
+# ---------------------------------------------------------------------------------
+def _assert_within_limits(vehicle, wrench, working, t):
+    from geoauv.actuation import allocate
+
+    alloc = allocate(vehicle, wrench, working=working, times=t)  # t None: sample indices
+    lo, hi = vehicle.thrust_limits
+    # the allocation geoauv run flies reproduces every wrench (round-off only) ...
+    assert bool(np.all(alloc.attainable)), alloc.max_residual
+    assert alloc.max_residual < 1e-9
+    # ... with every thruster within its limits, no tolerance beyond round-off
+    assert np.all(alloc.forces >= lo - 1e-9) and np.all(alloc.forces <= hi + 1e-9)
+    return alloc
+
+
+def test_time_optimal_plan_controls_stay_within_limits(odin):
+    """Sampled at the mission's sample_dt and at 10× the profile's node density."""
+    from geoauv.planning import PlanOptions, plan
+    from geoauv.planning.controls import dynamic_controls
+
+    p = plan(odin, [0] * 6, [0.8, 0, 1.5, 0, 0, 0], axes=[3, 4, 5],
+             options=PlanOptions(scaling="time-optimal"))
+    assert p.feasible and all(s.scaling.kind == "time-optimal" for s in p.segments)
+    working = p.inputs.working_thrusters(odin.thruster_matrix)
+    dense = np.concatenate([np.linspace(s.start_time, s.start_time + s.duration,
+                                        10 * 301 + 1) for s in p.segments])
+    for kw in ({"sample_dt": 0.05}, {"sample_dt": 0.01}, {"t": dense}):
+        c = dynamic_controls(odin, p.trajectory, p.inputs, potential="in-span", **kw)
+        alloc = _assert_within_limits(odin, c.wrench, working, None)
+        # the profile rides the limits: some thruster is at its bound
+        assert np.max(np.abs(alloc.forces)) > 19.9
+
+
+@pytest.mark.parametrize(("failed", "twist"), [((), SURGE), ((5,), SURGE),
+                                               ((5, 6), HEAVE)])
+def test_time_optimal_wrench_attainable_between_nodes(bluerov, failed, twist):
+    zon = Zonotope.from_vehicle(bluerov, failed=list(failed))
+    working = [k for k in range(8) if k not in failed]
+    path = KinematicPath(bluerov, twist, 2.0)
+    res = time_optimal(path, zon, drop_unattainable_potential=True)
+    assert res.success, res.message
+    assert res.max_wrench_excess == 0.0 and res.margin < 0.01 * 30.4
+    t = np.linspace(0.0, res.duration, 20 * 301 + 1)
+    _assert_within_limits(bluerov, res.wrench_at(t), working, t)
+    # the forces of the time-optimal path come from the same allocation
+    u = res.thrusts_at(t[::97])
+    from geoauv.actuation import allocate
+    np.testing.assert_allclose(u, allocate(bluerov, res.wrench_at(t[::97]),
+                                           working=working).forces, atol=1e-9)

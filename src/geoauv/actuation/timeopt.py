@@ -57,21 +57,34 @@ predictor–corrector) rule, second order, h_i = s_{i+1} − s_i,
 
 and similarly backward with α.  Inside the grid interval where F meets L the switch
 point is found by solving F(θ) = L(θ) with partial Heun steps (F forward over θh_i,
-L backward over (1 − θ)h_i) and inserted as a node.  Between nodes the profile has
-constant s̈_k = (z_{k+1} − z_k)/(2Δs_k); then ṡ_{k+1} − ṡ_k = s̈_k Δt_k with
+L backward over (1 − θ)h_i) and inserted as a node.  Between nodes s̈ is linear in
+time, starting from the active bound at the interval's start (β accelerating, α
+braking) — the trapezoidal rule of the Heun step then ends it within O(h²) of the
+bound at the next node.  With τ = t − t_k, jerk j_k and
+Δṡ = ṡ_{k+1} − ṡ_k,
 
 .. math::
 
-    \\Delta t_k = \\frac{2\\,\\Delta s_k}{\\dot s_k + \\dot s_{k+1}}, \\qquad
-    s(t) = s_k + \\dot s_k \\tau + \\tfrac12 \\ddot s_k \\tau^2
-    \\quad (\\tau = t - t_k),
+    j_k \\Delta t_k^2 = 2(\\Delta\\dot s - \\ddot s_k \\Delta t_k), \\qquad
+    \\tfrac16 \\ddot s_k \\Delta t_k^2 + (\\dot s_k + \\tfrac13 \\Delta\\dot s)\\,\\Delta t_k
+    = \\Delta s_k ,
 
-exact for constant s̈, so there is no singularity at the rest ends (s ≈ ½ s̈ t²).  The
-grid is solved twice: on n/2 uniform intervals, then on n intervals placed by
-equidistributing Δs/S + Δt/T + Δs̈/TV(s̈) of the first profile (fine steps at the
-slow ends and where the bound changes fast, e.g. short braking arcs), because a
-piecewise-constant s̈ exceeds the pointwise bound by about half its change over an
-interval (reported as ``max_wrench_excess``; it is O(1/n)).
+a quadratic for Δt_k (constant s̈, Δt_k = 2Δs_k/(ṡ_k + ṡ_{k+1}), where it has no
+suitable root, e.g. on the velocity limit).  The grid is solved twice: on n/2 uniform
+intervals, then on n intervals placed by equidistributing Δs/S + Δt/T + Δs̈/TV(s̈) of
+the first profile (fine steps at the slow ends and where the bound changes fast).
+
+Inside the limits between the nodes
+-----------------------------------
+The wrench A s̈ + r of the interpolated profile is then checked at both ends of every
+node interval and at SAMPLES_PER_INTERVAL − 1 times inside it.  Where it is not at
+least GUARD · size(Z) inside every facet of Z, the facets are moved inward at the grid
+nodes around that interval by 1.25 × the excess (a per-node margin) and the profile
+is solved again (at most MAX_MARGIN_ROUNDS times; two rounds in practice, margins of
+a few mN).  So every control sampled from the scaling — at any time, not only at the
+nodes — is attainable by the working thrusters within their limits; the price is the
+margin (the duration is 2e-5 from the closed-form bang-bang heave at 300 intervals,
+against 5e-6 with the wrench grazing the limits by up to 1 % between nodes).
 
 The MVC is needed only below the two free curves (the optimum lies under both): it is
 found per grid node by sampling feasibility up to min(F, L) and bisecting the first
@@ -109,7 +122,7 @@ from ..simulation import simulate, thruster_input
 from ..simulation.simulate import SimulationResult
 from ..vehicle.model import Vehicle
 from .path_dynamics import KinematicPath, PathDynamics
-from .zonotope import DEFAULT_TOL, Zonotope
+from .zonotope import DEFAULT_TOL, Zonotope, _interval_from
 
 __all__ = [
     "NodeScaling",
@@ -129,16 +142,29 @@ LIMIT = "limit"
 #: default number of grid intervals of :func:`time_optimal`
 DEFAULT_GRID = 300
 
+#: wrench samples per node interval in the admissibility check of :func:`time_optimal`
+SAMPLES_PER_INTERVAL = 8
+
+#: the profile's wrench is kept this far inside every facet of Z (relative to its size):
+#: a band for the wrench between the checked samples (its change there is O(Δt²))
+GUARD = 1e-6
+
+#: largest number of margin rounds of :func:`time_optimal`
+MAX_MARGIN_ROUNDS = 12
+
 
 # =====================================================================================
 # Results
 # =====================================================================================
 @dataclass(frozen=True)
 class NodeScaling:
-    """s(t) with piecewise-constant s̈ between profile nodes, t ∈ [0, duration].
+    """s(t) with piecewise-linear s̈ between profile nodes, t ∈ [0, duration].
 
     t_nodes, s_nodes, v_nodes : (m,) node times (s), positions and speeds ṡ.
-    accelerations : (m − 1,) the constant s̈ on each node interval.
+    accelerations : (m − 1,) s̈ at the start of each node interval.
+    jerks : (m − 1,) the constant d s̈/dt on each interval (None: all zero, s̈
+        piecewise constant).  On interval k, with τ = t − t_k,
+        s = s_k + ṡ_k τ + ½ a_k τ² + ⅙ j_k τ³.
     Outside [0, duration] the motion is at rest at s = 0 or s = S.
     """
 
@@ -146,37 +172,40 @@ class NodeScaling:
     s_nodes: Array
     v_nodes: Array
     accelerations: Array
+    jerks: Array | None = None
 
     @property
     def duration(self) -> float:
         return float(self.t_nodes[-1])
 
-    def _locate(self, t: Any) -> tuple[Array, NDArray[np.intp], Array, Array, Array]:
+    def _locate(self, t: Any) -> tuple[Array, NDArray[np.intp], Array, Array, Array, Array]:
         t = np.asarray(t, dtype=float)
         tc = np.clip(t, 0.0, self.duration)
         k = np.clip(np.searchsorted(self.t_nodes, tc, side="right") - 1, 0,
                     self.accelerations.size - 1)
         tau = tc - self.t_nodes[k]
-        return t, k, tau, self.v_nodes[k], self.accelerations[k]
+        j = np.zeros_like(tau) if self.jerks is None else self.jerks[k]
+        return t, k, tau, self.v_nodes[k], self.accelerations[k], j
 
     def s(self, t: Any) -> Array:
         """Path position s(t), vectorised."""
-        t, k, tau, v, a = self._locate(t)
-        out = self.s_nodes[k] + v * tau + 0.5 * a * tau * tau
+        t, k, tau, v, a, j = self._locate(t)
+        out = self.s_nodes[k] + tau * (v + tau * (0.5 * a + tau * j / 6.0))
+        out = np.minimum(out, self.s_nodes[k + 1])
         out = np.where(t >= self.duration, self.s_nodes[-1], out)
         return np.asarray(np.where(t <= 0.0, self.s_nodes[0], out), dtype=np.float64)
 
     def ds(self, t: Any) -> Array:
         """ṡ(t), vectorised (≥ 0)."""
-        t, k, tau, v, a = self._locate(t)
-        out = np.maximum(v + a * tau, 0.0)
+        t, k, tau, v, a, j = self._locate(t)
+        out = np.maximum(v + tau * (a + 0.5 * j * tau), 0.0)
         return np.asarray(np.where((t <= 0.0) | (t >= self.duration), 0.0, out),
                           dtype=np.float64)
 
     def dds(self, t: Any) -> Array:
-        """s̈(t), vectorised (piecewise constant)."""
-        t, k, tau, v, a = self._locate(t)
-        return np.asarray(np.where((t < 0.0) | (t > self.duration), 0.0, a),
+        """s̈(t), vectorised (piecewise linear)."""
+        t, k, tau, v, a, j = self._locate(t)
+        return np.asarray(np.where((t < 0.0) | (t > self.duration), 0.0, a + j * tau),
                           dtype=np.float64)
 
 
@@ -197,9 +226,12 @@ class TimeOptimalResult:
     method : which algorithm and evaluation mode produced it.
     unattainable_potential : largest norm (N, N·m) of the static wrench r(s, 0)
         outside span(B_w) (potential forces the working thrusters cannot balance).
-    max_wrench_excess : largest excess (N, N·m) of the profile's wrench over Z at the
-        nodes (a discretisation effect, 0 inside Z).
+    max_wrench_excess : largest excess (N, N·m) of the profile's wrench over Z, sampled
+        at the nodes and inside every node interval (0 inside Z; :func:`time_optimal`
+        keeps it 0 with its margin).
     error_estimate : Richardson estimate of the duration error (s), when requested.
+    margin : how far (N, N·m) the facets of Z were moved inward so that the wrench
+        stays inside Z between the nodes too (:func:`time_optimal`; 0 otherwise).
     """
 
     duration: float
@@ -216,6 +248,7 @@ class TimeOptimalResult:
     unattainable_potential: float = 0.0
     max_wrench_excess: float = 0.0
     error_estimate: float | None = None
+    margin: float = 0.0
     path: PathDynamics | None = field(default=None, repr=False, compare=False)
     zonotope: Zonotope | None = field(default=None, repr=False, compare=False)
     drop_potential: bool = field(default=False, repr=False)
@@ -356,12 +389,13 @@ class _DirectBounds(_Bounds):
     mode = "direct"
 
     def __init__(self, path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: Array,
-                 tol: float) -> None:
+                 tol: float, margin: Array | None = None) -> None:
         self.path, self.zon, self.s, self.shift, self.tol = path, zon, s_nodes, shift, tol
+        self.margin = np.zeros(s_nodes.size) if margin is None else margin
 
     def _interval(self, idx: Any, x: Any) -> tuple[Array, Array]:
         a, r = self.path.affine(self.s[idx], x)
-        return self.zon.interval(a, r - self.shift[idx], self.tol)
+        return _shrunk_interval(self.zon, a, r - self.shift[idx], self.tol, self.margin[idx])
 
     def beta(self, i: int, x: float) -> float:
         return float(self._interval(i, x)[1])
@@ -374,8 +408,24 @@ class _DirectBounds(_Bounds):
         return np.asarray(lo <= hi)
 
 
+def _shrunk_halfspaces(zon: Zonotope, tol: float, margin: Array) -> tuple[Array, Array]:
+    """Halfspaces of Z with its facets moved inward by ``margin`` (…,) per point:
+    normals (F', 6), offsets (…, F') (the out-of-span slabs keep their width tol)."""
+    normals, offsets = zon.halfspaces(tol)
+    facet = np.zeros(offsets.size)
+    facet[:zon.facets[0].shape[0]] = 1.0
+    return normals, offsets - np.asarray(margin, dtype=float)[..., None] * facet
+
+
+def _shrunk_interval(zon: Zonotope, a: Array, r: Array, tol: float, margin: Array
+                     ) -> tuple[Array, Array]:
+    """Admissible σ with a σ + r in Z shrunk by ``margin`` (…,) per point."""
+    normals, offsets = _shrunk_halfspaces(zon, tol, margin)
+    return _interval_from(np.asarray(a @ normals.T), np.asarray(offsets - r @ normals.T))
+
+
 def _probe_polynomial(path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: Array,
-                      tol: float) -> _PolyBounds | None:
+                      tol: float, margin: Array | None = None) -> _PolyBounds | None:
     """Fit r = r0 + r1 ṡ + r2 ṡ² from ṡ = 0, 1, 2 and check it at ṡ = 0.5, 3.
 
     Returns None when r is not such a polynomial (speed tables, current) or A depends
@@ -395,7 +445,8 @@ def _probe_polynomial(path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: 
     if (np.max(np.abs(model - r[3:])) > eps or
             np.max(np.abs(a - a[0])) > 1e-10 * max(1.0, float(np.abs(a).max()))):
         return None
-    normals, offsets = zon.halfspaces(tol)
+    normals, offsets = _shrunk_halfspaces(zon, tol, np.zeros(s_nodes.size) if margin is None
+                                          else margin)
     return _PolyBounds(a[0], r0, r1, r2, normals, offsets)
 
 
@@ -591,17 +642,58 @@ def _meet(b: _Bounds, i: int, h: float, z0: float, l0: float, c1: float, l1: flo
     return th, 0.5 * (zf + zl)
 
 
-def _assemble(s: Array, z: Array, labels: list[str]) -> tuple[
-        NodeScaling, list[tuple[float, str]], list[tuple[float, float, str]], list[float]]:
+def _linear_acceleration(ds: Array, x: Array, a0: Array) -> tuple[Array, Array, Array]:
+    """Per interval, (Δt, s̈ at the start, jerk) of the motion with s̈ linear in time
+    that starts with s̈ = a0, covers Δs and changes the speed from x_k to x_{k+1}.
+
+    With j Δt² = 2(Δẋ − a0 Δt) the distance condition is the quadratic
+    (a0/6) Δt² + (x_k + Δẋ/3) Δt − Δs = 0; where it has no positive root that keeps
+    the speed ≥ 0 (or a0 is not finite) the interval keeps constant s̈ (j = 0).
+    """
+    dv = np.diff(x)
+    const_dt = 2.0 * ds / (x[:-1] + x[1:])
+    const_a = dv / const_dt
+    qa = a0 / 6.0
+    qb = x[:-1] + dv / 3.0
+    disc = qb * qb + 4.0 * qa * ds
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.sqrt(np.maximum(disc, 0.0))
+        # the root of qa Δt² + qb Δt − Δs nearest the constant-s̈ one, written stably
+        dt = np.where(qb > 0.0, 2.0 * ds / (qb + root), (root - qb) / (2.0 * qa))
+        jerk = 2.0 * (dv - a0 * dt) / (dt * dt)
+    good = np.isfinite(a0) & (disc >= 0.0) & np.isfinite(dt) & (dt > 0.0) & np.isfinite(jerk)
+    # the speed stays ≥ 0 inside the interval (a quadratic in τ: check its vertex)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tv = np.where(jerk != 0.0, -a0 / jerk, -1.0)
+    inside = good & (tv > 0.0) & (tv < dt)
+    vmin = x[:-1] + tv * (a0 + 0.5 * jerk * tv)
+    good &= ~(inside & (vmin < 0.0))
+    # and stays within a factor of the constant-s̈ interval (no far-off root)
+    good &= np.abs(dt - const_dt) <= 0.5 * const_dt
+    return (np.where(good, dt, const_dt), np.where(good, a0, const_a),
+            np.where(good, jerk, 0.0))
+
+
+def _assemble(s: Array, z: Array, labels: list[str], start_acc: Array | None = None
+              ) -> tuple[NodeScaling, list[tuple[float, str]], list[tuple[float, float, str]],
+                         list[float]]:
+    """The node scaling of a profile (s, z = ṡ²) and its arcs.  With ``start_acc``
+    (the active bound of each interval at its start node, nan for none) s̈ is linear
+    in time on each interval, from that bound to about the bound at its end (the
+    trapezoidal rule of the Heun steps); otherwise constant."""
     x = np.sqrt(np.maximum(z, 0.0))
     ds = np.diff(s)
     denom = x[:-1] + x[1:]
     if np.any(denom <= 0.0):
         raise _Infeasible("the profile stops inside the path (ṡ = 0 on a whole interval)")
-    dt = 2.0 * ds / denom
-    acc = (z[1:] - z[:-1]) / (2.0 * ds)
+    if start_acc is None:
+        dt = 2.0 * ds / denom
+        acc = (z[1:] - z[:-1]) / (2.0 * ds)
+        jerk = None
+    else:
+        dt, acc, jerk = _linear_acceleration(ds, x, start_acc)
     t = np.concatenate([[0.0], np.cumsum(dt)])
-    scaling = NodeScaling(t, s.copy(), x, acc)
+    scaling = NodeScaling(t, s.copy(), x, acc, jerk)
     arcs: list[tuple[float, float, str]] = []
     switches: list[tuple[float, str]] = []
     times: list[float] = []
@@ -659,20 +751,41 @@ def _infeasible(message: str, method: str, unattainable: float, path: PathDynami
                 zon: Zonotope) -> TimeOptimalResult:
     empty = np.zeros(0)
     return TimeOptimalResult(math.inf, "infeasible", message, empty, empty, empty, [], [],
-                             [], None, method, unattainable, 0.0, None, path, zon)
+                             [], None, method, unattainable, 0.0, None, 0.0, path, zon)
+
+
+def _sampled_violation(path: PathDynamics, zon: Zonotope, scaling: NodeScaling,
+                       shift_of: Callable[[Array], Array], per_interval: int = SAMPLES_PER_INTERVAL
+                       ) -> Array:
+    """Per node interval, the largest facet violation max_j(n_jᵀw − o_j) of the
+    scaling's wrench over Z (negative: the distance inside), at both ends of the
+    interval and at ``per_interval − 1`` times evenly spaced inside it."""
+    t = scaling.t_nodes
+    frac = np.linspace(0.0, 1.0, per_interval + 1)
+    k = np.repeat(np.arange(t.size - 1), frac.size)
+    tau = (np.diff(t)[:, None] * frac).ravel()
+    # each interval with its own coefficients, both ends included (s̈ may jump at nodes)
+    v0, a0 = scaling.v_nodes[k], scaling.accelerations[k]
+    j0 = np.zeros_like(tau) if scaling.jerks is None else scaling.jerks[k]
+    ss = np.minimum(scaling.s_nodes[k] + tau * (v0 + tau * (0.5 * a0 + tau * j0 / 6.0)),
+                    scaling.s_nodes[k + 1])
+    xx = np.maximum(v0 + tau * (a0 + 0.5 * j0 * tau), 0.0)
+    acc = a0 + j0 * tau
+    a, r = path.affine(ss, xx)
+    w = a * acc[:, None] + r - shift_of(ss)
+    worst = zon.facet_violation(w)
+    # the part outside span(B) (zero for a decoupling path, up to round-off)
+    off = np.linalg.norm(zon.out_of_span(w), axis=-1)
+    worst = np.where(off <= 1e-9 * zon.scale, worst, np.maximum(worst, off))
+    return np.asarray(np.max(worst.reshape(-1, frac.size), axis=1), dtype=np.float64)
 
 
 def _wrench_excess(path: PathDynamics, zon: Zonotope, s: Array, z: Array, shift_of: Callable[
         [Array], Array]) -> float:
-    """Largest excess of the profile's wrench over Z at both ends of every interval."""
-    x = np.sqrt(np.maximum(z, 0.0))
-    acc = (z[1:] - z[:-1]) / (2.0 * np.diff(s))
-    ss = np.concatenate([s[:-1], s[1:]])
-    xx = np.concatenate([x[:-1], x[1:]])
-    aa = np.concatenate([acc, acc])
-    a, r = path.affine(ss, xx)
-    w = a * aa[:, None] + r - shift_of(ss)
-    return float(max(0.0, np.max(zon.violation(w))))
+    """Largest excess of the profile's wrench over Z, sampled densely in every node
+    interval (0 when inside)."""
+    scaling = _assemble(s, z, ["x"] * (s.size - 1))[0]
+    return max(0.0, float(np.max(_sampled_violation(path, zon, scaling, shift_of))))
 
 
 def _shift_function(path: PathDynamics, zon: Zonotope, drop: bool) -> Callable[[Array], Array]:
@@ -733,22 +846,23 @@ def time_optimal(
     shift_of = _shift_function(path, zonotope, drop_unattainable_potential)
     mode_used = [""]
 
-    def solve(nodes: Array) -> tuple[Array, Array, list[str], Array]:
+    def solve(nodes: Array, margin: Array | None = None
+              ) -> tuple[Array, Array, list[str], Array]:
         shift = shift_of(nodes)
         bounds: _Bounds | None = None
         if mode != "direct":
-            bounds = _probe_polynomial(path, zonotope, nodes, shift, tol_abs)
+            bounds = _probe_polynomial(path, zonotope, nodes, shift, tol_abs, margin)
             if bounds is None and mode == "polynomial":
                 raise InputError("mode: 'polynomial' requested but r is not a quadratic "
                                  "polynomial in ṡ (speed-dependent drag tables or a current)")
         if bounds is None:
-            bounds = _DirectBounds(path, zonotope, nodes, shift, tol_abs)
+            bounds = _DirectBounds(path, zonotope, nodes, shift, tol_abs, margin)
         mode_used[0] = bounds.mode
         out = _profile(bounds, nodes)
         if bounds.mode == "polynomial" and mode == "auto" and not _poly_matches(
                 path, zonotope, out[0], np.sqrt(np.maximum(out[1], 0.0))):
             # the quadratic model does not hold at the speeds actually used
-            bounds = _DirectBounds(path, zonotope, nodes, shift, tol_abs)
+            bounds = _DirectBounds(path, zonotope, nodes, shift, tol_abs, margin)
             mode_used[0] = bounds.mode
             out = _profile(bounds, nodes)
         return out
@@ -759,12 +873,34 @@ def time_optimal(
             a1, r1 = path.affine(s, np.sqrt(np.maximum(z, 0.0)))
             lo1, hi1 = zonotope.interval(a1, r1 - shift_of(s), tol_abs)
             s_nodes = _adapted_grid(s, z, labels, n, lo1, hi1)
-        s, z, labels, zmax = solve(s_nodes)
-        scaling, switches, arcs, times = _assemble(s, z, labels)
+        # keep the wrench inside Z between the nodes too: move the facets inward, at
+        # the grid nodes around every interval whose sampled wrench is not GUARD inside
+        # every facet, by 1.25 × its excess, and solve again
+        guard = GUARD * zonotope.scale
+        margin = np.zeros(s_nodes.size)
+        for _ in range(MAX_MARGIN_ROUNDS):
+            s, z, labels, zmax = solve(s_nodes, margin)
+            x = np.sqrt(np.maximum(z, 0.0))
+            a_n, r_n = path.affine(s, x)
+            lo_n, hi_n = _shrunk_interval(zonotope, a_n, r_n - shift_of(s), tol_abs,
+                                          np.interp(s, s_nodes, margin))
+            start = np.array([hi_n[k] if kind == ACCELERATE else lo_n[k] if kind == BRAKE
+                              else np.nan for k, kind in enumerate(labels)])
+            scaling, switches, arcs, times = _assemble(s, z, labels, start)
+            per = _sampled_violation(path, zonotope, scaling, shift_of)
+            worst = float(np.max(per))
+            if worst <= -guard:
+                break
+            grow = np.zeros(s_nodes.size)
+            for k in np.flatnonzero(per > -guard):
+                i0 = max(int(np.searchsorted(s_nodes, s[k], side="right")) - 1, 0)
+                i1 = min(int(np.searchsorted(s_nodes, s[k + 1], side="left")), s_nodes.size - 1)
+                grow[i0:i1 + 1] = np.maximum(grow[i0:i1 + 1], 1.25 * (per[k] + guard))
+            margin = margin + grow
     except _Infeasible as exc:
         return _infeasible(str(exc), f"{method} ({mode_used[0]})", unattainable, path,
                            zonotope)
-    excess = _wrench_excess(path, zonotope, s, z, shift_of)
+    excess = max(0.0, worst)
     err = None
     if estimate_error:
         half = time_optimal(path, zonotope, n_grid=max(4, n // 2), tol=tol,
@@ -777,7 +913,7 @@ def time_optimal(
         f"time-optimal scaling on {n} intervals: {len(arcs)} arcs, T = "
         f"{scaling.duration:.6g} s", s, np.sqrt(np.maximum(z, 0.0)), np.sqrt(zmax),
         switches, arcs, times, scaling, f"{method} ({mode_used[0]})", unattainable, excess,
-        err, path, zonotope, drop_unattainable_potential)
+        err, float(np.max(margin)), path, zonotope, drop_unattainable_potential)
 
 
 def _adapted_grid(s: Array, z: Array, labels: list[str], n: int, lo: Array,
@@ -974,7 +1110,7 @@ def brute_force_time_optimal(
         scaling.duration, "optimal",
         f"dynamic programming on {n_s} x {n_v} lattice: T = {scaling.duration:.6g} s",
         s_nodes, np.sqrt(z), np.sqrt(zmax), switches, arcs, times, scaling, method,
-        unattainable, excess, None, path, zonotope, drop_unattainable_potential)
+        unattainable, excess, None, 0.0, path, zonotope, drop_unattainable_potential)
 
 
 # =====================================================================================

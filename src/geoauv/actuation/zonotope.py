@@ -46,7 +46,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import lsq_linear
 
 from .._validate import as_array
 from ..errors import InputError
@@ -227,17 +226,20 @@ class Zonotope:
         normals, offsets = self.facets
         return np.asarray(normals @ self.basis.T, dtype=np.float64), offsets
 
-    def halfspaces(self, tol: float | None = None) -> tuple[Array, Array]:
+    def halfspaces(self, tol: float | None = None, margin: float = 0.0
+                   ) -> tuple[Array, Array]:
         """(normals (F', 6), offsets (F',)) in wrench space, including the slabs
         |e_lᵀ w| ≤ tol for the directions e_l outside span(B); offsets inflated by tol.
 
-        ``tol`` is absolute (N, N·m); default DEFAULT_TOL · scale.
+        ``tol`` is absolute (N, N·m); default DEFAULT_TOL · scale.  ``margin`` ≥ 0
+        (N, N·m) moves every facet inward (the facets of the shrunken set Z ⊖ margin·ball
+        along each normal; the out-of-span slabs keep their width ``tol``).
         """
         t = self._tol(tol)
         n6, off = self._wrench_halfspaces
         e = self.complement.T
         normals = np.vstack([n6, e, -e])
-        offsets = np.concatenate([off + t, np.full(2 * e.shape[0], t)])
+        offsets = np.concatenate([off + t - float(margin), np.full(2 * e.shape[0], t)])
         return normals, offsets
 
     def _tol(self, tol: float | None) -> float:
@@ -264,43 +266,51 @@ class Zonotope:
             return np.zeros(w.shape[:-1])
         return np.asarray(np.max(w @ normals.T - offsets, axis=-1), dtype=np.float64)
 
-    def interval(self, A: Any, r: Any, tol: float | None = None) -> tuple[Array, Array]:
+    def facet_violation(self, w: Any) -> Array:
+        """Largest facet excess max_j(n_jᵀw − o_j) (…,) of the facets of Z alone (the
+        out-of-span slabs left out): ≤ 0 inside, and then minus the distance from w
+        to the nearest facet plane (unit normals), N or N·m."""
+        w = np.asarray(w, dtype=float)
+        normals, offsets = self._wrench_halfspaces
+        if normals.shape[0] == 0:
+            return np.zeros(w.shape[:-1])
+        return np.asarray(np.max(w @ normals.T - offsets, axis=-1), dtype=np.float64)
+
+    def interval(self, A: Any, r: Any, tol: float | None = None, margin: float = 0.0
+                 ) -> tuple[Array, Array]:
         """Admissible σ with A σ + r ∈ Z: (lo (…,), hi (…,)); empty where lo > hi.
 
-        A, r : (…, 6) broadcastable.  ``tol`` absolute (N, N·m) inflates Z.
+        A, r : (…, 6) broadcastable.  ``tol`` absolute (N, N·m) inflates Z; ``margin``
+        (N, N·m) shrinks its facets (see :meth:`halfspaces`).
         """
         a = np.asarray(A, dtype=float)
         rr = np.asarray(r, dtype=float)
-        normals, offsets = self.halfspaces(tol)
+        normals, offsets = self.halfspaces(tol, margin)
         p = a @ normals.T
         q = offsets - rr @ normals.T
         return _interval_from(p, q)
 
     # ---- allocation -------------------------------------------------------------
     def allocate(self, w: Any) -> tuple[Array, Array]:
-        """Forces u (…, k) within [lo, hi] minimising |B u − w|, and the residual (…,).
+        """Forces u (…, k) within [lo, hi] for wrenches w (…, 6), and the residual
+        norm |B u − w| (…,).
 
-        Exact (residual ≈ 0) for w in Z; a bounded least-squares problem per wrench
-        (scipy.optimize.lsq_linear).
+        The same allocation ``geoauv run`` flies (:func:`geoauv.actuation.allocate`,
+        method "auto"): the minimum-norm forces within the bounds when w ∈ Z (residual
+        at round-off), otherwise the minimum-norm forces of the closest attainable
+        wrench.
         """
+        from .allocation import allocate
+
         w = np.asarray(w, dtype=float)
         flat = w.reshape(-1, 6)
         k = self.generators.shape[1]
-        out = np.empty((flat.shape[0], k))
-        res = np.empty(flat.shape[0])
-        fixed = self.lo == self.hi
-        free = ~fixed
-        for i, wi in enumerate(flat):
-            u = np.where(fixed, self.lo, 0.0)
-            target = wi - self.generators[:, fixed] @ self.lo[fixed]
-            if np.any(free):
-                sol = lsq_linear(self.generators[:, free], target,
-                                 bounds=(self.lo[free], self.hi[free]), method="bvls",
-                                 tol=1e-12)
-                u[free] = np.clip(sol.x, self.lo[free], self.hi[free])
-            out[i] = u
-            res[i] = float(np.linalg.norm(self.generators @ u - wi))
-        return out.reshape(w.shape[:-1] + (k,)), res.reshape(w.shape[:-1])
+        if flat.shape[0] == 0:
+            return np.zeros(w.shape[:-1] + (k,)), np.zeros(w.shape[:-1])
+        alloc = allocate(self.generators, flat, limits=(self.lo, self.hi))
+        u = alloc.forces
+        res = np.linalg.norm(alloc.residual, axis=1)
+        return u.reshape(w.shape[:-1] + (k,)), res.reshape(w.shape[:-1])
 
     def full_forces(self, u: Any) -> Array:
         """Expand forces (…, k) of the working thrusters to all n thrusters (zeros)."""
