@@ -30,6 +30,7 @@ BENCHMARKS = {
     "planner": ("bench_planner.py", {"n_goals": 30}, {"n_goals": 5}),
     "timeopt": ("bench_timeopt.py", {}, {}),
     "montecarlo": ("bench_montecarlo.py", {}, {"quick": True}),
+    "direct": ("bench_direct.py", {"n_goals": 20}, {"quick": True}),
 }
 
 
@@ -137,6 +138,11 @@ def _write_doc(meta: dict, results: dict) -> None:
         lines.append(f"| {label} | {v:.4g} | {'yes' if ok else 'no'} |")
     lines.append("")
     for name, res in results.items():
+        # a module with its own Markdown (e.g. a side-by-side table) writes its section
+        mod = _load(HERE / BENCHMARKS[name][0])
+        if hasattr(mod, "markdown"):
+            lines += [*mod.markdown(res["figures"]), ""]
+            continue
         flat: dict[str, float] = {}
         _flatten("", res["figures"], flat)
         lines += [f"## {name}", "", "| figure | value |", "|---|---|"]
