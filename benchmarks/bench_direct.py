@@ -11,24 +11,27 @@ simulator (:func:`geoauv.simulation.simulate`, RKMK4) from rest:
   shooting on the full model, the working thrusters' forces as piecewise-constant
   controls within their limits, free final time.
 
-Direct problem (multiple shooting, N intervals of length T/N, RK4 with M sub-steps):
-state x = (b, q, ξ) — position (NED, m), unit quaternion (w, x, y, z) body → earth, body
-twist (ν, Ω); controls u_k ∈ [lo, hi] (working thrusters, N) held on each interval;
+Direct problem (multiple shooting, N = 40 intervals of length T/N, each integrated by
+M = 3 RK4 steps, T ≤ 60 s): state x = (b, q, ξ) — position (NED, m), unit quaternion
+(w, x, y, z) body → earth, body twist (ν, Ω); controls u_k ∈ [lo, hi] (the working
+thrusters' forces, N) held on each interval;
 
 .. math::
 
     \\min_{T, x_k, u_k} \\; T + w_u \\frac{T}{N} \\sum_k \\lVert u_k \\rVert^2
     \\quad \\text{s.t.} \\quad x_{k+1} = \\Phi_{T/N}(x_k, u_k),\\; x_0 = x_{start},\\;
     b_N = b_{goal},\\; \\xi_N = 0,\\; \\operatorname{vec}(\\bar q_{goal} q_N) = 0,\\;
-    q_{goal} \\cdot q_N \\ge 0,\\; b_{z,k} \\ge 0,
+    q_{goal} \\cdot q_N \\ge 0,\\; b_{z,k} \\ge 0,\\; |\\xi_{k,i}| \\le 3,
 
 i.e. minimum time — the same aim as geoauv's time-optimal scalings — with a small
 effort term (w_u = 1e-5 s per N²·s: about 1 % of T at full thrust) that picks one of
 the many minimum-time controls of a vehicle with redundant thrusters.  Rest to rest,
-below the surface (z ≥ 0 at every node).  The initial guess knows nothing of geoauv: a
-straight line in position, a normalised linear blend of the quaternions, zero twist and
-zero thrust, T₀ = 4 s + 2 s/m · distance + 2 s/rad · angle.  IPOPT is capped at
-``max_iter`` iterations.
+below the surface (z ≥ 0 at every node); Φ renormalises the quaternion after each
+interval, and every twist component is bounded by 3 m/s or rad/s at the nodes (it keeps
+IPOPT away from the model's blow-ups; no goal here needs more).  The initial guess
+knows nothing of geoauv: a straight line in position, a normalised linear blend of the
+quaternions, zero twist and zero thrust, T₀ = 4 s + 2 s/m · distance + 2 s/rad · angle.
+IPOPT is capped at ``max_iter`` iterations.
 
 The model is built with CasADi from geoauv's own parameter arrays
 (:class:`geoauv.dynamics.parameters.ModelParameters`: metric G = M_RB + M_A, Kirchhoff
@@ -69,6 +72,8 @@ from geoauv.simulation import simulate, thruster_input
 POSITION_TOL = 0.1  # m
 ATTITUDE_TOL_DEG = 2.0
 EFFORT_WEIGHT = 1e-5  # s per N²·s
+SPEED_BOUND = 3.0  # m/s and rad/s, every twist component at the shooting nodes
+T_MAX = 60.0  # s, upper bound of the free final time (keeps the RK4 steps stable)
 SEED = 10
 
 
@@ -286,7 +291,7 @@ def _quat(r: np.ndarray) -> np.ndarray:
     return np.asarray(quaternion_from_rotation(r), dtype=float)
 
 
-def direct_solve(case: Case, *, intervals: int = 40, substeps: int = 2,
+def direct_solve(case: Case, *, intervals: int = 40, substeps: int = 3,
                  max_iter: int = 300) -> Outcome:
     """Multiple-shooting minimum-time problem (module docstring) solved by IPOPT, then
     its piecewise-constant thrust flown on geoauv's simulator."""
@@ -308,8 +313,16 @@ def direct_solve(case: Case, *, intervals: int = 40, substeps: int = 2,
     us = opti.variable(k, n)
     tf = opti.variable()
     h = tf / n / substeps
-    for i in range(n):
-        opti.subject_to(xs[:, i + 1] == _rk4(f, xs[:, i], us[:, i], h, substeps))
+    # one shooting interval as an SX function, mapped over all intervals
+    xsym, usym, hsym = ca.SX.sym("x", 13), ca.SX.sym("u", k), ca.SX.sym("h")
+    nxt = _rk4(f, xsym, usym, hsym, substeps)
+    # the quaternion renormalised after each interval (RK4 does not keep |q| = 1)
+    nxt = ca.vertcat(nxt[0:3], nxt[3:7] / ca.norm_2(nxt[3:7]), nxt[7:13])
+    step = ca.Function("step", [xsym, usym, hsym], [nxt]).map(n)
+    opti.subject_to(xs[:, 1:] == step(xs[:, :n], us, ca.repmat(h, 1, n)))
+    # keep the NLP in a sane region: unit-ish quaternions, bounded speeds
+    opti.subject_to(opti.bounded(-1.0, ca.vec(xs[3:7, 1:]), 1.0))
+    opti.subject_to(opti.bounded(-SPEED_BOUND, ca.vec(xs[7:13, 1:]), SPEED_BOUND))
     opti.subject_to(xs[:, 0] == np.concatenate([bs, qs, np.zeros(6)]))
     opti.subject_to(xs[0:3, n] == bg)
     opti.subject_to(xs[7:13, n] == 0)
@@ -321,7 +334,7 @@ def direct_solve(case: Case, *, intervals: int = 40, substeps: int = 2,
     opti.subject_to(xs[2, :] >= 0)  # below the surface (NED, z down)
     for j, idx in enumerate(working):
         opti.subject_to(opti.bounded(lo[idx], us[j, :], hi[idx]))
-    opti.subject_to(opti.bounded(0.2, tf, 200.0))
+    opti.subject_to(opti.bounded(0.2, tf, T_MAX))
     opti.minimize(tf + EFFORT_WEIGHT * tf / n * ca.sumsqr(us))
     # initial guess: straight line, blended quaternions, rest, no thrust
     dist = float(np.linalg.norm(bg - bs))
@@ -421,7 +434,7 @@ def run(n_goals: int = 20, quick: bool = False, max_iter: int = 300,
         paired["effort_ratio_median"] = float(np.median(
             [r["effort_ratio_direct_over_geoauv"] for r in both]))
     return {"summary": summary, "paired": paired, "settings": {
-        "intervals": 40, "rk4_substeps": 2, "max_iter": max_iter,
+        "intervals": 40, "rk4_substeps": 3, "max_iter": max_iter, "t_max": T_MAX,
         "effort_weight": EFFORT_WEIGHT, "seed": SEED, "quick": quick}, "goals": per_goal}
 
 
