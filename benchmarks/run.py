@@ -55,6 +55,7 @@ def _load(path: Path):
     spec = importlib.util.spec_from_file_location(path.stem, path)
     assert spec and spec.loader
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = mod  # dataclasses of the module look it up
     spec.loader.exec_module(mod)
     return mod
 
