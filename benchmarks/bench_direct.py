@@ -476,8 +476,9 @@ def _wins(result: dict[str, Any]) -> list[str]:
                 continue
             who = "geoauv" if better(gv, dv) == gv else "direct"
             ratio = (max(gv, dv) / min(gv, dv)) if min(gv, dv) > 0 else float("inf")
-            parts.append(f"{label}: {who} ({gv:.3g} vs {dv:.3g}, ×{ratio:.2g})"
-                         if key != "reached" else f"{label}: {who} ({gv:.0f} vs {dv:.0f})")
+            parts.append(f"{label}: {who} (geoauv {gv:.3g}, direct {dv:.3g}: ×{ratio:.2g})"
+                         if key != "reached" else
+                         f"{label}: {who} (geoauv {gv:.0f}, direct {dv:.0f})")
         out.append(f"- {grp} — " + "; ".join(parts) + ".")
     return out
 
