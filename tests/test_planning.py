@@ -233,7 +233,7 @@ def test_time_optimal_scaling_is_faster_and_within_limits():
     alloc = allocate(odin, c.wrench, working=working, times=c.t)
     # the bounded allocation reproduces the wrench up to a small excess (between profile
     # nodes s̈ is constant, so the profile grazes the limits by a fraction of a newton)
-    assert alloc.max_residual < 1.0
+    assert alloc.max_residual < 1e-9
     # and plan() with scaling = "time-optimal" returns time-optimal segments
     p = plan(odin, [0] * 6, goal, axes=[3, 4, 5],
              options=PlanOptions(scaling="time-optimal"))
