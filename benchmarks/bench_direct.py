@@ -184,10 +184,10 @@ def _failed(compute: float, note: str) -> Outcome:
 # geoauv's side (one function: the mission pipeline may replace it)
 # =====================================================================================
 def geoauv_solve(case: Case) -> Outcome:
-    """Plan with geoauv (time-optimal scalings), build the schedule ``geoauv run`` flies,
-    fly it."""
-    from geoauv.planning.mission import mission_from_dict, plan_mission
-    from geoauv.report.run import mission_schedule
+    """Plan with geoauv (time-optimal scalings), refine the chain against its flown
+    execution (:func:`geoauv.mission.plan_mission`), build the schedule ``geoauv run``
+    flies, fly it."""
+    from geoauv.mission import mission_from_dict, mission_schedule, plan_mission
 
     inputs = ({"axes": list(case.axes)} if case.axes is not None else
               {"failed": list(case.failed or ())})

@@ -161,3 +161,39 @@ if __name__ == "__main__":
                 print(f"   NOT OK {bad['inputs']} {np.round(bad['goal'], 2).tolist()}: "
                       f"{bad['cause']}")
         print(f"determinism: identical = {res['determinism']['identical']}")
+
+
+def markdown(result: dict[str, Any]) -> list[str]:
+    """The docs/benchmarks.md section of a :func:`run` result."""
+    lines = [
+        "## missions: random goals planned, refined and flown (issue 10)",
+        "",
+        "Written by `benchmarks/bench_missions.py`. Start at rest 2 m deep; goal within "
+        "±4 m horizontally and 0.5–6 m deep, roll and pitch within ±60°, any yaw; each "
+        "planned, refined against its flown execution and flown open loop on the full "
+        f"model (integrator step {DT} s) through `geoauv.mission.execute`. *ok* is the "
+        "run's verdict (final position ≤ 0.1 m, attitude ≤ 2°, no saturation, below the "
+        "surface). Times include planning, refinement and the final flight; the baseline "
+        "is one kinematic chain search of the seed's pitch–heave sequence in the same run "
+        f"({result['baseline_chain_solve_s']:.3f} s).",
+        "",
+        "| case | planned | ok | surfaced | median s | max s | worst flown error m / ° |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, label in (("odin_345", "ODIN {3,4,5}"),
+                        ("rov_failures", "BlueROV2 Heavy, random single/double failures")):
+        r = result[name]
+        worst = (f"{r['max_position_error']:.3g} / {r['max_attitude_error_deg']:.3g}"
+                 if r["max_position_error"] is not None else "–")
+        lines.append(f"| {label} | {r['planned']}/{r['goals']} | {r['ok']} | {r['surfaced']} "
+                     f"| {r['median_s']:.2f} | {r['max_s']:.2f} | {worst} |")
+    lines += ["", "Not ok, with the verdict's cause:", ""]
+    for name in ("odin_345", "rov_failures"):
+        for bad in result[name]["not_ok"]:
+            goal = ", ".join(f"{x:.3g}" for x in bad["goal"])
+            lines.append(f"- {bad['inputs']}, goal ({goal}): {bad['cause']}")
+    det = result["determinism"]
+    lines += ["", f"Determinism: the first ODIN mission planned twice, the second time with "
+              f"both cores loaded by other processes: plan JSON identical = "
+              f"{det['identical']} ({det['bytes']} bytes)."]
+    return lines

@@ -31,6 +31,7 @@ BENCHMARKS = {
     "timeopt": ("bench_timeopt.py", {}, {}),
     "montecarlo": ("bench_montecarlo.py", {}, {"quick": True}),
     "direct": ("bench_direct.py", {"n_goals": 20}, {"quick": True}),
+    "missions": ("bench_missions.py", {"n_goals": 20}, {"n_goals": 4}),
 }
 
 
@@ -52,6 +53,20 @@ AIMS = [
     ("time-optimal scaling < 50 ms per motion (median)", "timeopt[", "<", 0.0),
     ("issue 11: 10,000-sample Monte-Carlo of the pitch–heave robustness example < 5 s "
      "(in-process)", "montecarlo.rows[local (in-process)].wall_time", "<", 5.0),
+    ("issue 10: 20 random ODIN {3,4,5} goals all ok open loop (count)",
+     "missions.odin_345.ok", ">=", 20.0),
+    ("issue 10: 20 random BlueROV2 single/double-failure goals all ok open loop (count)",
+     "missions.rov_failures.ok", ">=", 20.0),
+    ("issue 10: planning incl. refinement, median < 2 s (ODIN)",
+     "missions.odin_345.median_s", "<", 2.0),
+    ("issue 10: planning incl. refinement, max < 10 s (ODIN)",
+     "missions.odin_345.max_s", "<", 10.0),
+    ("issue 10: planning incl. refinement, median < 2 s (BlueROV2 failures)",
+     "missions.rov_failures.median_s", "<", 2.0),
+    ("issue 10: planning incl. refinement, max < 10 s (BlueROV2 failures)",
+     "missions.rov_failures.max_s", "<", 10.0),
+    ("issue 10: the same mission planned twice, once under load: identical JSON",
+     "missions.determinism.identical", ">=", 1.0),
 ]
 
 

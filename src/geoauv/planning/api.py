@@ -224,6 +224,9 @@ def time_chain(vehicle: Vehicle, inputs: InputSet, start: tuple[Array, Array], c
     return traj, tuple(notes)
 
 
+#: stability ratio of the second search when none is found within the preferred one
+RELAXED_STABILITY = 0.25
+
 #: ranking: a chain whose dropped potential wrench would push a free body 1 m counts
 #: as twice as long (the refinement must then absorb that drift)
 DRIFT_SCALE = 1.0
@@ -292,6 +295,24 @@ def plan(
              if iset.annihilator.shape[1] else None)
     res = search_chains(dec, start_pose, goal_pose, search_options, cost=cost, limits=limits,
                         drift=drift)
+    if (not res.feasible and not res.cut_by_time and options.stability_ratio is not None
+            and options.stability_ratio > RELAXED_STABILITY and limits.min_margin is not None
+            and "not reachable" not in res.reason):
+        # no chain within the preferred tilt: search once more with the relaxed limit,
+        # still statically stable (an ODIN yaw of 180° needs tilts past 60°)
+        relaxed = replace(search_options, stability_ratio=RELAXED_STABILITY)
+        limits = PathLimits.for_plan(params, relaxed, start_pose, goal_pose)
+        second = search_chains(dec, start_pose, goal_pose, relaxed, cost=cost, limits=limits,
+                               drift=drift)
+        if second.feasible:
+            notes.append(f"no chain within the stability ratio {options.stability_ratio:g}; "
+                         f"planned with the relaxed ratio {RELAXED_STABILITY:g} (still "
+                         "statically stable open loop)")
+            res = replace(second, sequences_tried=res.sequences_tried
+                          + second.sequences_tried)
+            options = replace(options, stability_ratio=RELAXED_STABILITY)
+        else:
+            res = replace(res, sequences_tried=res.sequences_tried + second.sequences_tried)
     if res.cut_by_time:
         notes.append(f"the search was cut by its time limit ({options.time_limit:g} s): "
                      "the result depends on the machine's speed")
