@@ -229,4 +229,30 @@ def test_every_shipped_mission_loads_its_new_tables():
     for path in sorted(MISSIONS.glob("*.toml")):
         m = load_mission(path)
         assert m.tolerance.position == pytest.approx(0.1)
-        assert m.refine.enabled == (not m.segments or "refined" in m.name)
+        if m.expect is not None:           # a seed reproduction flies the seed's controls
+            assert not m.refine.enabled
+        if "refined" in m.name or not m.segments:
+            assert m.refine.enabled
+
+
+def test_demo_exits_1_when_a_mission_is_not_ok(tmp_path, monkeypatch):
+    """`geoauv demo` fails when any shipped mission is not ok (here: the seed's
+    pitch–heave judged against the tolerance instead of its expectation)."""
+    import argparse
+
+    import geoauv.report.demo as demo
+    from geoauv.report.commands import cmd_demo
+
+    text = (MISSIONS / "odin-pitch-heave.toml").read_text().split("\n[expect]")[0]
+    bad = tmp_path / "odin-pitch-heave.toml"
+    bad.write_text(text + "\n[simulation]\ndt = 0.05\n")
+    good = tmp_path / "odin-pitch.toml"
+    good.write_text((MISSIONS / "odin-pitch.toml").read_text() + "\n[simulation]\ndt = 0.05\n")
+    args = argparse.Namespace(out=str(tmp_path / "out"), force=False, json=False, quiet=True,
+                              verbose=0)
+    monkeypatch.setattr(demo, "example_missions", lambda: [good])
+    assert cmd_demo(args) == 0
+    monkeypatch.setattr(demo, "example_missions", lambda: [good, bad])
+    assert cmd_demo(args) == 1
+    index = (tmp_path / "out" / "index.html").read_text()
+    assert "NOT OK: final position" in index and "with feedback" in index

@@ -285,6 +285,7 @@ def plan(
             w = c.wrench - c.unattainable
             return float(np.trapezoid(np.sum(w * w, axis=1), c.t))
 
+    used = options                   # the options the plan was found with
     limits = PathLimits.for_plan(params, options, start_pose, goal_pose)
     # search and rank with cubic durations; time_chain re-times time-optimal plans
     search_options = (replace(options, scaling="cubic") if options.scaling == "time-optimal"
@@ -310,7 +311,7 @@ def plan(
                          "statically stable open loop)")
             res = replace(second, sequences_tried=res.sequences_tried
                           + second.sequences_tried)
-            options = replace(options, stability_ratio=RELAXED_STABILITY)
+            used = replace(options, stability_ratio=RELAXED_STABILITY)
         else:
             res = replace(res, sequences_tried=res.sequences_tried + second.sequences_tried)
     if res.cut_by_time:
@@ -339,7 +340,7 @@ def plan(
         err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
     return Plan(res.feasible, res.reason, vehicle, iset, start_pose, goal_pose, goal_values,
                 traj, alternatives, traj.duration if traj is not None else 0.0, err, dec,
-                ctrl, res, tuple(notes), chain, assessment, options, alternative_chains)
+                ctrl, res, tuple(notes), chain, assessment, used, alternative_chains)
 
 
 def segments_chain(trajectory: Trajectory) -> Chain:

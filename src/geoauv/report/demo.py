@@ -45,7 +45,11 @@ def _status(summary: dict[str, Any]) -> str:
                      f"{fmt(summary['final_attitude_error'], '°', 3)}")
     if summary["saturations"]:
         parts.append(f"{len(summary['saturations'])} saturation(s)")
-    return head + " — " + ", ".join(parts)
+    fb = summary.get("feedback")
+    if fb:
+        parts.append(f"with feedback {fmt(fb['final_position_error'], 'm', 3)}, "
+                     f"{fmt(fb['final_attitude_error'], '°', 3)}")
+    return head + " — open loop: " + ", ".join(parts)
 
 
 def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
@@ -66,7 +70,8 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
         for k, path in enumerate(paths, 1):
             if progress is not None:
                 progress(f"[{k}/{len(paths)}] {path.stem}")
-            summary = run_mission(path, tmp / path.stem, progress=progress)
+            # open loop (the verdict) and with tracking feedback, side by side
+            summary = run_mission(path, tmp / path.stem, progress=progress, feedback=True)
             summary["folder"] = path.stem
             summaries.append(summary)
         entries = [{"href": f"{s['folder']}/report.html", "title": s["mission"],

@@ -703,6 +703,22 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
     if sim_s:
         kv.append(("simulation", f"{sim_s['status']}: {sim_s['message']}"))
     outcome.append(KeyValue(kv, caption="Outcome"))
+    fb = s.get("feedback")
+    if fb:
+        ol, cl = fb["open_loop"], fb["closed_loop"]
+        outcome.append(Table(
+            ["", "final position error", "final attitude error", "max tracking deviation",
+             "verdict"],
+            [["open loop (the verdict)", _with_unit(ol["final_position_error"], "m"),
+              _with_unit(ol["final_attitude_error"], "°"),
+              _with_unit(ol["max_tracking_deviation"], "m"),
+              "OK" if s["ok"] else "NOT OK"],
+             [f"feedback ({fb['controller']}, {fb['bandwidth']:g} rad/s)",
+              _with_unit(cl["final_position_error"], "m"),
+              _with_unit(cl["final_attitude_error"], "°"),
+              _with_unit(cl["max_tracking_deviation"], "m"),
+              "OK" if fb["ok"] else "NOT OK"]],
+            caption="Open loop and feedback side by side (the same refined plan and schedule)"))
     sections.append(Section("Outcome", outcome))
 
     start = s["start"]
