@@ -17,7 +17,14 @@ from .flight import Flight, fly_schedule
 from .refine import RefineReport, refine_plan
 from .schedule import MissionSchedule, mission_schedule
 from .spec import Mission
-from .tracking import DEFAULT_BANDWIDTH, TrackingController, plan_reference
+from .tracking import (
+    DEFAULT_BANDWIDTH,
+    TrackingController,
+    flown_reference,
+    integrator_times,
+    plan_reference,
+    tabulated_reference,
+)
 from .verdict import Verdict, judge, judge_infeasible
 
 __all__ = ["MissionRun", "execute", "kinematic_plan", "plan_mission"]
@@ -107,8 +114,19 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     fb = fb_verdict = None
     if feedback:
         _say(progress, f"simulating with feedback (bandwidth {bandwidth:g} rad/s)")
-        ctl = TrackingController.for_mission(mission, schedule, plan_reference(flown),
-                                             bandwidth)
+        # the reference tabulated once at every time the fixed-step integrator visits:
+        # a refined plan's nominal flight (its kinematic chain ends off the goal by the
+        # drift it absorbs), else the plan itself; an adaptive integrator samples the
+        # plan on demand
+        if mission.simulation.method == "rkmk4":
+            _, stages = integrator_times(schedule.duration, mission.simulation.dt,
+                                         schedule.t[1:])
+            reference = (flown_reference(mission, flown, schedule, mission.simulation.dt,
+                                         stages)
+                         if refinement is not None else tabulated_reference(flown, stages))
+        else:
+            reference = plan_reference(flown)
+        ctl = TrackingController.for_mission(mission, schedule, reference, bandwidth)
         fb = fly_schedule(mission, flown, schedule, controller=ctl)
         fb_verdict = judge(mission, flown, fb)
     return MissionRun(mission, kin, flown, refinement, schedule, flight, verdict, fb,

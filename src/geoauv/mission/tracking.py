@@ -35,13 +35,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..geometry import kernels
 from ..geometry.se3 import log_error
 from ..simulation.inputs import ControlInput
 from ..simulation.simulate import time_grid
 from .schedule import planned_motion
 
 __all__ = ["DEFAULT_BANDWIDTH", "Reference", "TrackingController", "tracking_gains",
-           "plan_reference", "tabulated_reference", "integrator_times", "hold_index",
+           "plan_reference", "tabulated_reference", "flown_reference", "integrator_times",
+           "hold_index",
            "feedback_input"]
 
 Array = NDArray[np.float64]
@@ -125,6 +127,33 @@ def tabulated_reference(plan: Any, times: Array) -> Reference:
     return Reference(np.asarray(times, dtype=float), m.rotations, m.positions, m.twists)
 
 
+def flown_reference(mission: Any, plan: Any, schedule: Any, dt: float, times: Array
+                    ) -> Reference:
+    """The reference of a plan whose chain was refined against its flown execution: the
+    nominal open-loop flight of its schedule (which ends at the goal), not its kinematic
+    chain (which ends off the goal by the drift the refinement absorbs).  Flown once
+    with the fixed step ``dt``; ``times`` (see :func:`integrator_times`) between its
+    samples (the RKMK4 stage midpoints) are reached by a first-order step along the
+    recorded twist."""
+    from ..geometry.so3 import exp_so3
+    from ..simulation import simulate, thruster_input
+
+    v = mission.vehicle
+    sim = simulate(v, schedule.duration, thruster_input(v.thruster_matrix, schedule.forces,
+                                                        schedule.t, limits=v.thrust_limits),
+                   initial_pose=plan.start, dt=dt, method="rkmk4")
+    tt = np.asarray(times, dtype=float)
+    k = np.clip(np.searchsorted(sim.t, tt + 1e-12, side="right") - 1, 0, sim.t.size - 1)
+    h = tt - sim.t[k]
+    tw = sim.twists[k]
+    rot = sim.rotations[k] @ exp_so3(tw[:, 3:] * h[:, None])
+    pos = sim.positions[k] + np.einsum("nij,nj->ni", sim.rotations[k], tw[:, :3]) * h[:, None]
+    k1 = np.minimum(k + 1, sim.t.size - 1)
+    span = np.where(k1 > k, sim.t[k1] - sim.t[k], 1.0)
+    twist = tw + (sim.twists[k1] - tw) * (h / span)[:, None]
+    return Reference(tt, rot, pos, twist)
+
+
 @dataclass(frozen=True)
 class TrackingController:
     """u(t, g, ξ) = clip(u_ff(t) + A Π_W (− K_p e − K_d (ξ − ξ_ref)), limits).
@@ -179,7 +208,13 @@ class TrackingController:
                         ) -> Array:
         """w_fb = − K_p e − K_d (ξ − ξ_ref), (…, 6)."""
         r_ref, b_ref, x_ref = self.reference.at(t)
-        e = log_error(r_ref, b_ref, rotation, position)
+        if np.ndim(rotation) == 2:
+            # one vehicle (called at every integrator stage): the compiled log
+            e = np.empty(6)
+            kernels.log_se3(np.ascontiguousarray(r_ref.T @ rotation),
+                            np.ascontiguousarray(r_ref.T @ (position - b_ref)), e)
+        else:
+            e = log_error(r_ref, b_ref, rotation, position)
         return -(e @ self.kp.T) - ((twist - x_ref) @ self.kd.T)
 
     def command(self, t: float, rotation: Array, position: Array, twist: Array) -> Array:

@@ -380,7 +380,12 @@ class _Progress:
 def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float
              ) -> tuple[_Job, Any]:
     from ..mission import mission_schedule, plan_mission
-    from ..mission.tracking import TrackingController, integrator_times, tabulated_reference
+    from ..mission.tracking import (
+        TrackingController,
+        flown_reference,
+        integrator_times,
+        tabulated_reference,
+    )
 
     plan = plan_mission(mission)
     sched = mission_schedule(mission, plan)
@@ -389,7 +394,10 @@ def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float
     if not step > 0:
         raise InputError(f"dt: expected a positive number (s), found {dt}")
     grid, stages = integrator_times(sched.duration, step, sched.t[1:])
-    reference = tabulated_reference(plan, stages)
+    # a refined plan is tracked along its nominal flight (its chain ends off the goal by
+    # the drift the refinement absorbs)
+    reference = (flown_reference(mission, plan, sched, step, stages)
+                 if mission.refine.enabled else tabulated_reference(plan, stages))
     controller = (TrackingController.for_mission(mission, sched, reference, bandwidth)
                   if feedback else None)
     lo, hi = (np.asarray(x, dtype=float) for x in v.thrust_limits)
