@@ -36,7 +36,7 @@ from ..dynamics.equations import parameters_of
 from ..geometry.se3 import compose, inverse
 from ..geometry.se3 import exp as se3_exp
 from ..geometry.se3 import log as se3_log
-from ..planning.api import Plan, drift_model, pose_to_values, time_chain
+from ..planning.api import Plan, pose_to_values, time_chain
 from ..planning.assessment import assess_path
 from ..planning.motion import Segment, Trajectory
 from ..planning.planner import Chain, PathLimits, PlanOptions, solve_chain
@@ -165,8 +165,7 @@ def _refine_one(mission: Mission, plan: Plan, *,
                                           end, end, "the plan has no chain to refine")
     options = plan.options or PlanOptions()
     params = parameters_of(mission.vehicle)
-    limits = PathLimits.for_plan(params, options, plan.start, plan.goal,
-                                 drift_model(params, mission.inputs, options)) \
+    limits = PathLimits.for_plan(params, options, plan.start, plan.goal) \
         if plan.options is not None else None
     goal = (np.asarray(plan.goal[0], dtype=float), np.asarray(plan.goal[1], dtype=float))
     goal_inv = inverse(*goal)

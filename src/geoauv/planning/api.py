@@ -35,7 +35,7 @@ from .planner import (
 from .scaling import scaling_for
 
 __all__ = ["Plan", "plan", "pose_from_values", "pose_to_values", "plan_segments", "time_chain",
-           "analysis_of", "segments_chain", "drift_model"]
+           "analysis_of", "segments_chain"]
 
 Array = NDArray[np.float64]
 
@@ -193,13 +193,6 @@ def _inputs(vehicle: Vehicle, inputs: Any, axes: Any, thrusters: Any, failed: An
     return input_set(vehicle, axes=axes, thrusters=thrusters, failed=failed)
 
 
-def drift_model(params: Any, inputs: InputSet, options: PlanOptions) -> DriftModel | None:
-    """The drift model of an input set (None when the inputs span every axis)."""
-    if not inputs.annihilator.shape[1]:
-        return None
-    return DriftModel(params, inputs.annihilator, options.max_speed, options.max_angular_speed)
-
-
 def time_chain(vehicle: Vehicle, inputs: InputSet, start: tuple[Array, Array], chain: Chain,
                options: PlanOptions) -> tuple[Trajectory, tuple[str, ...]]:
     """Time a chain the way :func:`plan` does: polynomial durations from the speed
@@ -293,38 +286,32 @@ def plan(
             return float(np.trapezoid(np.sum(w * w, axis=1), c.t))
 
     used = options                   # the options the plan was found with
-    # among the chains that reach the goal, prefer those whose unattainable potential
-    # wrench cancels itself out (none to cancel when the inputs span every axis); the
-    # depth limit holds for the kinematic path plus that drift
-    drift = drift_model(params, iset, options)
-    limits = PathLimits.for_plan(params, options, start_pose, goal_pose, drift)
+    limits = PathLimits.for_plan(params, options, start_pose, goal_pose)
     # search and rank with cubic durations; time_chain re-times time-optimal plans
     search_options = (replace(options, scaling="cubic") if options.scaling == "time-optimal"
                       else options)
+    # among the chains that reach the goal, prefer those whose unattainable potential
+    # wrench cancels itself out (none to cancel when the inputs span every axis)
+    drift = (DriftModel(params, iset.annihilator, options.max_speed, options.max_angular_speed)
+             if iset.annihilator.shape[1] else None)
     res = search_chains(dec, start_pose, goal_pose, search_options, cost=cost, limits=limits,
                         drift=drift)
-    can_relax = ((options.stability_ratio is not None
-                  and options.stability_ratio > RELAXED_STABILITY
-                  and limits.min_margin is not None)
-                 or (options.drift_depth and limits.min_depth is not None and drift is not None))
-    if (not res.feasible and not res.cut_by_time and can_relax
+    if (not res.feasible and not res.cut_by_time and options.stability_ratio is not None
+            and options.stability_ratio > RELAXED_STABILITY and limits.min_margin is not None
             and "not reachable" not in res.reason):
-        # no chain within the preferred limits: search once more with the relaxed ones —
-        # a tilt limit that is still statically stable (an ODIN yaw of 180° needs tilts
-        # past 60°) and the depth limit on the kinematic path alone
-        ratio = (min(options.stability_ratio, RELAXED_STABILITY)
-                 if options.stability_ratio is not None else None)
-        relaxed = replace(search_options, stability_ratio=ratio, drift_depth=False)
-        limits = PathLimits.for_plan(params, relaxed, start_pose, goal_pose, drift)
+        # no chain within the preferred tilt: search once more with the relaxed limit,
+        # still statically stable (an ODIN yaw of 180° needs tilts past 60°)
+        relaxed = replace(search_options, stability_ratio=RELAXED_STABILITY)
+        limits = PathLimits.for_plan(params, relaxed, start_pose, goal_pose)
         second = search_chains(dec, start_pose, goal_pose, relaxed, cost=cost, limits=limits,
                                drift=drift)
         if second.feasible:
-            notes.append("no chain within the preferred limits; planned with the relaxed "
-                         f"ones (stability ratio {ratio}, depth limit on the kinematic path "
-                         "without the predicted drift)")
+            notes.append(f"no chain within the stability ratio {options.stability_ratio:g}; "
+                         f"planned with the relaxed ratio {RELAXED_STABILITY:g} (still "
+                         "statically stable open loop)")
             res = replace(second, sequences_tried=res.sequences_tried
                           + second.sequences_tried)
-            used = replace(options, stability_ratio=ratio, drift_depth=False)
+            used = replace(options, stability_ratio=RELAXED_STABILITY)
         else:
             res = replace(res, sequences_tried=res.sequences_tried + second.sequences_tried)
     if res.cut_by_time:

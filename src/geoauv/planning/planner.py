@@ -65,10 +65,6 @@ __all__ = ["PlanOptions", "PlanResult", "PathLimits", "Chain", "DriftModel", "so
 
 Array = NDArray[np.float64]
 
-#: s: no planned segment is shorter (a tiny displacement flown in microseconds would ask
-#: the thrusters for an unbounded wrench)
-MIN_SEGMENT_DURATION = 0.5
-
 
 @dataclass(frozen=True)
 class PlanOptions:
@@ -104,10 +100,6 @@ class PlanOptions:
     min_depth : m (NED z, down positive): the chain stays at least this deep, or as
         deep as its start and goal if either is shallower; None switches it off (a
         mission that may surface).
-    drift_depth : the depth limit holds for the kinematic path plus the predicted
-        vertical drift of the potential wrench the inputs cannot give
-        (:class:`DriftModel`); when no chain meets it, the planner searches once more
-        with the limit on the kinematic path alone.
     """
 
     scaling: str | Callable[[Array, float], TimeScaling] = "cubic"
@@ -128,7 +120,6 @@ class PlanOptions:
     potential_check: str = "in-span"
     stability_ratio: float | None = 0.5
     min_depth: float | None = 0.0
-    drift_depth: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.scaling, str | type(None)) and not callable(self.scaling):
@@ -192,12 +183,10 @@ class PathLimits:
     samples: int = 3
     check_samples: int = 16
     slack: float = 0.02
-    drift: DriftModel | None = None
 
     @classmethod
     def for_plan(cls, params: ModelParameters, options: PlanOptions,
-                 start: tuple[Array, Array], goal: tuple[Array, Array],
-                 drift: DriftModel | None = None) -> PathLimits:
+                 start: tuple[Array, Array], goal: tuple[Array, Array]) -> PathLimits:
         mu0 = level_margin(params)
         min_margin = None
         if options.stability_ratio is not None and mu0 > 1e-9:
@@ -210,8 +199,7 @@ class PathLimits:
         depth = None
         if options.min_depth is not None:
             depth = min(float(options.min_depth), float(start[1][2]), float(goal[1][2]))
-        return cls(params, min_margin, max(mu0, 1e-9), depth,
-                   drift=drift if options.drift_depth else None)
+        return cls(params, min_margin, max(mu0, 1e-9), depth)
 
     @property
     def active(self) -> bool:
@@ -238,21 +226,14 @@ class PathLimits:
             x = x[None]
         if not self.active or x.shape[1] == 0:
             return np.zeros((x.shape[0], 0))[0] if single else np.zeros((x.shape[0], 0))
-        # samples evenly in time along each cubic segment (s/S = 3u² − 2u³)
-        u = np.arange(1, self.samples + 1, dtype=float) / self.samples
-        rots, pos = path_samples(start, x, 3 * u * u - 2 * u ** 3)
+        rots, pos = path_samples(start, x, self.samples)
         out = []
         if self.min_margin is not None:
             assert self.params is not None
             mu = attitude_margin(self.params, rots)
             out.append(np.maximum(0.0, self.min_margin - mu) / self.reference_margin)
         if self.min_depth is not None:
-            z = pos[..., 2]
-            if self.drift is not None:
-                # the vehicle flies where the kinematic path goes plus the drift of the
-                # potential wrench it cannot give (upward when tilted with net buoyancy)
-                z = z + self.drift.vertical(start, x, u)
-            out.append(np.maximum(0.0, self.min_depth - z))
+            out.append(np.maximum(0.0, self.min_depth - pos[..., 2]))
         res = np.concatenate(out, axis=-1)
         return res[0] if single else res
 
@@ -302,52 +283,28 @@ class DriftModel:
     max_angular_speed: float
     samples: int = 4
 
-    def _accelerations(self, start: tuple[Array, Array], x: Array
-                       ) -> tuple[Array, Array, Array, Array, Array]:
-        """Sample times t (…, k, m), their weights dt (…, k, m), the free-body
-        accelerations a (…, k, m, 3) (earth frame), segment durations (…, k), total (…)."""
+    def displacement(self, start: tuple[Array, Array], xis: Any) -> Array:
+        """D (…, 3) m for chains ``xis`` (…, k, 6)."""
+        x = np.asarray(xis, dtype=float)
         lead, k = x.shape[:-2], x.shape[-2]
         m = self.samples
         u = (np.arange(m, dtype=float) + 0.5) / m
         frac = 3 * u * u - 2 * u ** 3                        # cubic s(t)/S
-        dur = segment_durations(x, self.max_speed, self.max_angular_speed)
+        disp = np.linalg.norm(x, axis=-1)                    # (…, k)
+        lin = np.linalg.norm(x[..., :3], axis=-1)
+        ang = np.linalg.norm(x[..., 3:], axis=-1)
+        dur = np.maximum(1.5 * np.maximum(lin / self.max_speed, ang / self.max_angular_speed),
+                         1e-6)                               # cubic peak speed 1.5 S/T
         t_start = np.cumsum(dur, axis=-1) - dur
+        total = dur.sum(axis=-1)
         rots = path_samples(start, x, frac)[0].reshape(lead + (k, m, 3, 3))
         out = -restoring_wrench(self.params, rots) @ (self.annihilator @ self.annihilator.T).T
         acc_body = -(out @ np.asarray(self.params.metric_inv, dtype=float).T)[..., :3]
         acc = np.einsum("...ij,...j->...i", rots, acc_body)  # earth frame
         t = t_start[..., :, None] + u[None, :] * dur[..., :, None]
-        dt = np.broadcast_to(dur[..., :, None] / m, t.shape)
-        return t, dt, acc, dur, dur.sum(axis=-1)
-
-    def displacement(self, start: tuple[Array, Array], xis: Any) -> Array:
-        """D (…, 3) m for chains ``xis`` (…, k, 6)."""
-        x = np.asarray(xis, dtype=float)
-        t, dt, acc, _, total = self._accelerations(start, x)
-        weight = (total[..., None, None] - t) * dt
+        weight = (total[..., None, None] - t) * (dur[..., :, None] / m)
+        del disp
         return np.einsum("...km,...kmi->...i", weight, acc)
-
-    def vertical(self, start: tuple[Array, Array], xis: Any, u: Array) -> Array:
-        """The vertical part (NED z, m) of the drift by the times t_i + u·T_i (u the time
-        fractions (q,)) of every segment i: (…, k·q)."""
-        x = np.asarray(xis, dtype=float)
-        t, dt, acc, dur, _ = self._accelerations(start, x)
-        lead = x.shape[:-2]
-        t_start = np.cumsum(dur, axis=-1) - dur
-        tq = (t_start[..., :, None] + np.asarray(u)[None, :] * dur[..., :, None]).reshape(
-            lead + (-1,))
-        ts = t.reshape(lead + (-1,))
-        w = np.maximum(0.0, tq[..., :, None] - ts[..., None, :]) * dt.reshape(lead + (1, -1))
-        return np.einsum("...qs,...s->...q", w, acc[..., 2].reshape(lead + (-1,)))
-
-
-def segment_durations(xis: Array, max_speed: float, max_angular_speed: float) -> Array:
-    """Cubic segment durations (…, k) s from the peak-speed limits (as
-    :func:`segment_duration`: the cubic's peak speed is 1.5 S/T)."""
-    lin = np.linalg.norm(xis[..., :3], axis=-1)
-    ang = np.linalg.norm(xis[..., 3:], axis=-1)
-    return np.maximum(1.5 * np.maximum(lin / max_speed, ang / max_angular_speed),
-                      MIN_SEGMENT_DURATION)
 
 
 @dataclass(frozen=True)
@@ -693,7 +650,7 @@ def segment_duration(field: Array, displacement: float, options: PlanOptions) ->
     lin = float(np.linalg.norm(field[:3])) * displacement
     ang = float(np.linalg.norm(field[3:])) * displacement
     return max(v_peak * lin / options.max_speed, v_peak * ang / options.max_angular_speed,
-               MIN_SEGMENT_DURATION)
+               1e-6)
 
 
 def build_trajectory(start: tuple[Array, Array], steps: Sequence[tuple[Array, str]],
