@@ -65,6 +65,10 @@ __all__ = ["PlanOptions", "PlanResult", "PathLimits", "Chain", "DriftModel", "so
 
 Array = NDArray[np.float64]
 
+#: s: no planned segment is shorter (a tiny displacement flown in microseconds would ask
+#: the thrusters for an unbounded wrench)
+MIN_SEGMENT_DURATION = 0.5
+
 
 @dataclass(frozen=True)
 class PlanOptions:
@@ -294,7 +298,7 @@ class DriftModel:
         lin = np.linalg.norm(x[..., :3], axis=-1)
         ang = np.linalg.norm(x[..., 3:], axis=-1)
         dur = np.maximum(1.5 * np.maximum(lin / self.max_speed, ang / self.max_angular_speed),
-                         1e-6)                               # cubic peak speed 1.5 S/T
+                         MIN_SEGMENT_DURATION)               # cubic peak speed 1.5 S/T
         t_start = np.cumsum(dur, axis=-1) - dur
         total = dur.sum(axis=-1)
         rots = path_samples(start, x, frac)[0].reshape(lead + (k, m, 3, 3))
@@ -650,7 +654,7 @@ def segment_duration(field: Array, displacement: float, options: PlanOptions) ->
     lin = float(np.linalg.norm(field[:3])) * displacement
     ang = float(np.linalg.norm(field[3:])) * displacement
     return max(v_peak * lin / options.max_speed, v_peak * ang / options.max_angular_speed,
-               1e-6)
+               MIN_SEGMENT_DURATION)
 
 
 def build_trajectory(start: tuple[Array, Array], steps: Sequence[tuple[Array, str]],
