@@ -37,9 +37,10 @@ from ..geometry.se3 import compose, inverse
 from ..geometry.se3 import exp as se3_exp
 from ..geometry.se3 import log as se3_log
 from ..planning.api import Plan, pose_to_values, time_chain
+from ..planning.api import plan as plan_from
 from ..planning.assessment import assess_path
 from ..planning.motion import Segment, Trajectory
-from ..planning.planner import Chain, PathLimits, PlanOptions, solve_chain
+from ..planning.planner import Chain, Parametrised, PathLimits, PlanOptions, solve_chain
 from ..planning.scaling import scaling_for
 from .flight import Flight, fly
 from .spec import Mission
@@ -127,23 +128,87 @@ def refine_plan(mission: Mission, plan: Plan, *,
     """Refine ``plan`` until its flown execution ends at the goal (module doc); when its
     best chain does not get there, its alternative chains are refined in turn (at most
     ``candidates`` chains in all), and the one that flies closest is kept."""
+    say = progress or (lambda text: None)
+
+    def rank(result: tuple[Plan, Flight, RefineReport]) -> tuple[bool, float]:
+        """Below the surface first (unless the mission may surface), then the miss."""
+        surfaced = result[1].surfaced() and not mission.tolerance.allow_surface
+        return surfaced, _score(result[1], mission)
+
     best = _refine_one(mission, plan, progress=progress)
     tried = 1
     for chain, traj in zip(plan.alternative_chains, plan.alternatives, strict=False):
-        if best[2].converged or tried >= candidates:
+        if (best[2].converged and not rank(best)[0]) or tried >= candidates:
             break
-        say = progress or (lambda text: None)
         say(f"refining alternative chain {tried + 1}")
         alt = replace(plan, chain=chain, trajectory=traj, total_time=traj.duration,
                       alternatives=(), alternative_chains=())
         other = _refine_one(mission, alt, progress=progress)
         tried += 1
-        if _score(other[1], mission) < _score(best[1], mission):
+        if rank(other) < rank(best):
             best = other
+    if rank(best)[0]:
+        # the flown path rises above the surface (the potential wrench the inputs cannot
+        # give lifts a buoyant vehicle while it is tilted): dive first by that much, then
+        # fly the chain re-solved from the deeper start
+        dived = dive_first(mission, plan, -best[1].min_depth + DIVE_MARGIN)
+        if dived is not None:
+            say(f"the flown path surfaces by {-best[1].min_depth:.3g} m: diving first")
+            other = _refine_one(mission, dived, progress=progress)
+            tried += 1
+            if rank(other) < rank(best):
+                best = other
     refined, flight, report = best
     if tried > 1:
         report = replace(report, reason=f"{report.reason} ({tried} candidate chains refined)")
     return refined, flight, report
+
+
+#: m: how much deeper than the observed rise a dive-first chain goes
+DIVE_MARGIN = 0.3
+
+
+def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
+    """The plan with a first motion straight down by at least ``depth`` m and its chain
+    re-solved from there to the goal; None when the vehicle cannot dive along a
+    decoupling field from its start attitude or the chain does not re-solve.  The dive
+    is a segment of the chain like the others (a one-sided ray, displacement ≥ depth),
+    so the refinement may lengthen it."""
+    if plan.chain is None or plan.options is None or not depth > 0:
+        return None
+    r0, b0 = (np.asarray(x, dtype=float) for x in plan.start)
+    down = np.concatenate([r0.T @ np.array([0.0, 0.0, 1.0]), np.zeros(3)])
+    if not plan.decoupling.is_decoupling(down, tol=1e-7):
+        return None
+    d = down[:, None]
+
+    def xi(p: Array) -> Array:
+        return d[:, 0] * p[0]
+
+    def jac(p: Array) -> Array:
+        return d
+
+    dive = Parametrised("dive (heave down)", 1, xi, jac, d, depth)
+    options = plan.options
+    params = parameters_of(mission.vehicle)
+    deeper = compose(r0, b0, *se3_exp(depth * down))
+    limits = PathLimits.for_plan(params, options, plan.start, plan.goal)
+    p, err = solve_chain(list(plan.chain.families), deeper, plan.goal, plan.chain.p,
+                         tol=options.tol, max_iter=options.max_iterations, limits=limits)
+    families, coeffs = plan.chain.families, p
+    if not err < options.tol:
+        # the chain does not bend that far: plan afresh from the deeper start
+        again = plan_from(mission.vehicle, deeper, plan.goal, mission.inputs, options=options,
+                          decoupling=plan.decoupling)
+        if again.chain is None or not again.feasible:
+            return None
+        families, coeffs = again.chain.families, again.chain.p
+    chain = Chain((dive, *families), np.concatenate([[depth], coeffs]))
+    traj, _ = time_chain(mission.vehicle, mission.inputs, plan.start, chain, options)
+    return replace(plan, chain=chain, trajectory=traj, total_time=traj.duration,
+                   alternatives=(), alternative_chains=(),
+                   notes=(*plan.notes, f"dives {depth:.3g} m first so that the flown path "
+                          "stays below the surface"))
 
 
 def _refine_one(mission: Mission, plan: Plan, *,

@@ -690,9 +690,11 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
         ("simulated duration", sim_s.get("duration"), "s"),
         ("final position error |simulated − goal|", _clean(s["final_position_error"]), "m"),
         ("final attitude error (rotation angle)", _clean(s["final_attitude_error"]), "°"),
-        ("max tracking deviation |planned − simulated|", _clean(s["max_tracking_deviation"]),
-         "m"),
-        ("planner's final pose error (SE(3) log norm, m and rad)",
+        ("max tracking deviation |planned − simulated|"
+         + (" (the refined chain is aimed off the goal by the drift it absorbs)"
+            if s.get("refinement") else ""), _clean(s["max_tracking_deviation"]), "m"),
+        ("kinematic chain's end vs goal (SE(3) log norm, m and rad)"
+         + (": the drift the refinement absorbs" if s.get("refinement") else ""),
          _clean(s["planner_final_pose_error"])),
         ("allocation status", s["allocation_status"]),
         ("saturation intervals", len(s["saturations"])),
