@@ -256,3 +256,23 @@ def test_demo_exits_1_when_a_mission_is_not_ok(tmp_path, monkeypatch):
     assert cmd_demo(args) == 1
     index = (tmp_path / "out" / "index.html").read_text()
     assert "NOT OK: final position" in index and "with feedback" in index
+
+
+def test_dive_first_prepends_a_heave_down_and_still_reaches_the_goal():
+    """When a flown path would surface, the refinement can start the chain with a dive
+    (a one-sided heave of at least the given depth) and re-solve the rest."""
+    from geoauv.mission.refine import dive_first
+    from geoauv.mission.pipeline import kinematic_plan
+
+    m = mission("odin-plan-yaw", goal={"position": [0.6, 0.0, 3.4]},
+                start={"position": [0.0, 0.0, 3.0]})
+    k = kinematic_plan(m)
+    d = dive_first(m, k, 1.0)
+    assert d is not None
+    first = d.segments[0]
+    np.testing.assert_allclose(first.field, [0, 0, 1, 0, 0, 0], atol=1e-12)
+    assert first.displacement >= 1.0 - 1e-12
+    end = d.trajectory.end_pose()
+    np.testing.assert_allclose(end[1], [0.6, 0.0, 3.4], atol=1e-6)
+    for seg in d.segments:
+        assert d.decoupling.is_decoupling(seg.field, tol=1e-7)
