@@ -211,7 +211,8 @@ def test_the_attitude_counts_too():
     run = execute(mission("odin-pitch", controls={"potential": "off"},
                           simulation={"dt": 0.05, "extra_time": 5.0},
                           tolerance={"position": 5.0}))
-    kinds = [c.kind for c in run.verdict.causes if c.kind not in ("unattainable", "unstable", "unholdable")]
+    kinds = [c.kind for c in run.verdict.causes
+             if c.kind not in ("unattainable", "unstable", "unholdable")]
     assert kinds == ["attitude"], run.verdict.cause
     assert run.verdict.headline.startswith("NOT OK: final attitude")
 
@@ -261,8 +262,8 @@ def test_demo_exits_1_when_a_mission_is_not_ok(tmp_path, monkeypatch):
 def test_dive_first_prepends_a_heave_down_and_still_reaches_the_goal():
     """When a flown path would surface, the refinement can start the chain with a dive
     (a one-sided heave of at least the given depth) and re-solve the rest."""
-    from geoauv.mission.refine import dive_first
     from geoauv.mission.pipeline import kinematic_plan
+    from geoauv.mission.refine import dive_first
 
     m = mission("odin-plan-yaw", goal={"position": [0.6, 0.0, 3.4]},
                 start={"position": [0.0, 0.0, 3.0]})
