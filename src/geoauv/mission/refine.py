@@ -40,7 +40,7 @@ from ..planning.api import Plan, pose_to_values, time_chain
 from ..planning.api import plan as plan_from
 from ..planning.assessment import assess_path
 from ..planning.motion import Segment, Trajectory
-from ..planning.planner import Chain, Parametrised, PathLimits, PlanOptions, solve_chain
+from ..planning.planner import Chain, PathLimits, PlanOptions, ray_family, solve_chain
 from ..planning.scaling import scaling_for
 from .flight import Flight, fly
 from .spec import Mission
@@ -180,15 +180,7 @@ def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
     down = np.concatenate([r0.T @ np.array([0.0, 0.0, 1.0]), np.zeros(3)])
     if not plan.decoupling.is_decoupling(down, tol=1e-7):
         return None
-    d = down[:, None]
-
-    def xi(p: Array) -> Array:
-        return d[:, 0] * p[0]
-
-    def jac(p: Array) -> Array:
-        return d
-
-    dive = Parametrised("dive (heave down)", 1, xi, jac, d, depth)
+    dive = ray_family("dive (heave down)", down, depth)
     options = plan.options
     params = parameters_of(mission.vehicle)
     deeper = compose(r0, b0, *se3_exp(depth * down))

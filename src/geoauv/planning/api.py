@@ -25,11 +25,11 @@ from .motion import Segment, Trajectory
 from .planner import (
     Chain,
     DriftModel,
-    Parametrised,
     PathLimits,
     PlanOptions,
     PlanResult,
     build_trajectory,
+    ray_family,
     search_chains,
 )
 from .scaling import scaling_for
@@ -346,17 +346,8 @@ def plan(
 def segments_chain(trajectory: Trajectory) -> Chain:
     """Explicit segments as a chain of rays: segment i's displacement S_i is parameter i
     (its field stays fixed), so a refinement can re-solve the displacements."""
-    fams = []
-    for k, seg in enumerate(trajectory.segments):
-        d = np.asarray(seg.field, dtype=float)[:, None]
-
-        def xi(p: Array, d: Array = d) -> Array:
-            return d[:, 0] * p[0]
-
-        def jac(p: Array, d: Array = d) -> Array:
-            return d
-
-        fams.append(Parametrised(seg.component or f"segment {k + 1}", 1, xi, jac, d))
+    fams = [ray_family(seg.component or f"segment {k + 1}", seg.field, -np.inf)
+            for k, seg in enumerate(trajectory.segments)]
     return Chain(tuple(fams), np.array([s.displacement for s in trajectory.segments]))
 
 

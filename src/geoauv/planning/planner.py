@@ -337,7 +337,8 @@ def _linear(name: str, basis: Array) -> Parametrised:
     return Parametrised(name, b.shape[1], lambda p: b @ p, lambda p: b, b)
 
 
-def _ray(name: str, direction: Array, lower: float) -> Parametrised:
+def ray_family(name: str, direction: Array, lower: float) -> Parametrised:
+    """The motions p · direction (6,) with one coefficient p ≥ ``lower``."""
     d = np.asarray(direction, dtype=float)[:, None]
     return Parametrised(name, 1, lambda p: d[:, 0] * p[0], lambda p: d, d, lower)
 
@@ -423,7 +424,7 @@ def _parametrise(comp: DecouplingComponent, rng: np.random.Generator) -> list[Pa
     assert cone is not None and to_tw is not None
     if comp.signs is not None and comp.kind not in ("linear", "quadric"):
         # one-sided curved piece: a few sampled rays, travelled forward only
-        return [_ray(f"{comp.name} ray {k + 1}", comp.sample(rng), 0.0) for k in range(3)]
+        return [ray_family(f"{comp.name} ray {k + 1}", comp.sample(rng), 0.0) for k in range(3)]
     # one-sided linear and quadric pieces use their full family; the search keeps only
     # solutions whose every segment passes the decoupling check (right orthant)
     if comp.kind == "linear":
@@ -431,7 +432,7 @@ def _parametrise(comp: DecouplingComponent, rng: np.random.Generator) -> list[Pa
     if comp.kind == "quadric" and len(cone.forms) == 1:
         return [_quadric(comp.name, to_tw @ cone.basis, np.asarray(cone.forms[0]))]
     # varieties: sampled directions, both ways
-    return [_ray(f"{comp.name} direction {k + 1}", comp.sample(rng), -np.inf)
+    return [ray_family(f"{comp.name} direction {k + 1}", comp.sample(rng), -np.inf)
             for k in range(4)]
 
 
