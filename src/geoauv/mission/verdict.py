@@ -177,20 +177,18 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
     reproduction: bool | None = None
     if expect is not None:
         reproduction = True
-        if expect.final_position_error is not None:
-            lo, hi = expect.final_position_error
-            if not lo <= pos <= hi:
+        for label, value, unit, key, wanted in (
+                ("position", pos, " m", "final_position_error", expect.final_position_error),
+                ("attitude", att, "°", "final_attitude_error_deg",
+                 expect.final_attitude_error_deg)):
+            if wanted is None:
+                continue
+            lo, hi = wanted
+            if not lo <= value <= hi:
                 reproduction = False
                 broken.append(Cause(
-                    "expectation", f"final position {pos:.3g} m from the goal, expected "
-                    f"{lo:g}–{hi:g} m", {"final_position_error": pos, "expected": [lo, hi]}))
-        if expect.final_attitude_error_deg is not None:
-            lo, hi = expect.final_attitude_error_deg
-            if not lo <= att <= hi:
-                reproduction = False
-                broken.append(Cause(
-                    "expectation", f"final attitude {att:.3g}° from the goal, expected "
-                    f"{lo:g}–{hi:g}°", {"final_attitude_error_deg": att, "expected": [lo, hi]}))
+                    "expectation", f"final {label} {value:.3g}{unit} from the goal, expected "
+                    f"{lo:g}–{hi:g}{unit}", {key: value, "expected": [lo, hi]}))
     else:
         if not pos <= tol.position:
             per = flight.error_per_axis

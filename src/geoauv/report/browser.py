@@ -20,6 +20,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 __all__ = ["BrowserCheck", "PageShot", "browser_unavailable_reason", "check_page_in_chromium",
            "image_ink", "main", "screenshot_pages"]
@@ -81,6 +82,21 @@ class BrowserCheck:
         return self.frames > self.frames_before_drag
 
 
+def _chromium_options(chromium: str, window: tuple[int, int], profile: str) -> Any:
+    """Headless Chromium options: the machine's flags, window size, a fresh profile and
+    the browser console captured."""
+    from selenium.webdriver.chrome.options import Options
+
+    options = Options()
+    options.binary_location = chromium
+    for flag in CHROMIUM_FLAGS:
+        options.add_argument(flag)
+    options.add_argument(f"--window-size={window[0]},{window[1]}")
+    options.add_argument(f"--user-data-dir={profile}")
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    return options
+
+
 def browser_unavailable_reason(chromium: str = CHROMIUM,
                                chromedriver: str = CHROMEDRIVER) -> str | None:
     """Why the headless check cannot run here, or ``None`` when it can."""
@@ -125,20 +141,13 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
 
     from selenium import webdriver
     from selenium.common.exceptions import TimeoutException, WebDriverException
-    from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support.ui import WebDriverWait
 
     profile = tempfile.mkdtemp(prefix="geoauv-chromium-")
-    options = Options()
-    options.binary_location = chromium
-    for flag in CHROMIUM_FLAGS:
-        options.add_argument(flag)
-    options.add_argument(f"--window-size={window[0]},{window[1]}")
-    options.add_argument(f"--user-data-dir={profile}")
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    options = _chromium_options(chromium, window, profile)
     driver = None
     problems: list[str] = []
     result = BrowserCheck(ok=False, console_errors=[], viewer_ready=False, frames=0,
@@ -272,18 +281,11 @@ def screenshot_pages(paths: list[str | os.PathLike[str]], timeout: float = 30, *
         return [PageShot(str(p), None, 0, 0.0, [], reason) for p in paths]
     from selenium import webdriver
     from selenium.common.exceptions import TimeoutException
-    from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
     from selenium.webdriver.support.ui import WebDriverWait
 
     profile = tempfile.mkdtemp(prefix="geoauv-chromium-")
-    options = Options()
-    options.binary_location = chromium
-    for flag in CHROMIUM_FLAGS:
-        options.add_argument(flag)
-    options.add_argument(f"--window-size={width},900")
-    options.add_argument(f"--user-data-dir={profile}")
-    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    options = _chromium_options(chromium, (width, 900), profile)
     shots: list[PageShot] = []
     driver = None
     try:
