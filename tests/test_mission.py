@@ -49,6 +49,33 @@ def test_attitude_margin_is_the_pendulum_of_the_seed_values():
     assert level_margin(p) == pytest.approx(1215.8 * 0.007 / j, rel=1e-9)
 
 
+def test_attitude_margin_equals_the_eigenvalues_of_the_linearised_stiffness():
+    """Independent route for any vehicle and attitude: build K₆ from finite differences
+    of the one model's restoring wrench, take the eigenvalues of (G⁻¹ K₆) on the
+    attitude block numerically, and compare the smaller nonzero one with the compiled
+    closed form."""
+    from scipy.spatial.transform import Rotation
+
+    for name in ("odin", "bluerov2-heavy"):
+        p = parameters_of(load_vehicle(name))
+        rots = Rotation.random(25, random_state=3).as_matrix()
+        mu = attitude_margin(p, rots)
+        assert mu.shape == (25,)
+        for r, m in zip(rots, mu, strict=True):
+            h = 1e-6
+            cols = []
+            for e in np.eye(3):
+                plus = restoring_wrench(p, r @ rotation_from_euler(*(h * e)))
+                minus = restoring_wrench(p, r @ rotation_from_euler(*(-h * e)))
+                cols.append((plus - minus) / (2 * h))
+            k6 = -np.column_stack(cols)              # wrench change per attitude error
+            block = (np.asarray(p.metric_inv) @ k6)[3:]
+            lam = np.linalg.eigvals(block)
+            lam = lam[np.argsort(np.abs(lam))][1:]      # drop the zero (turn about down)
+            ref = min(float(np.real(x)) - abs(float(np.imag(x))) for x in lam)
+            assert m == pytest.approx(ref, abs=1e-5 * max(1.0, abs(ref)))
+
+
 def test_divergence_rate_matches_the_simulated_growth():
     """Independent check on the one model: hold ODIN at 150° roll with the wrench that
     balances gravity and buoyancy there, tilt it by 1e-4 rad, and measure how fast the

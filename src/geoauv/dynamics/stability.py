@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from .._jit import jit
 from .parameters import ModelParameters
 
 __all__ = ["attitude_margin", "divergence_rate", "level_margin"]
@@ -59,25 +60,43 @@ def attitude_margin(params: ModelParameters, rotation: Array) -> Array:
     """
     p = _single(params)
     rot = np.asarray(rotation, dtype=float)
-    a = rot[..., 2, :]                                    # Rᵀ e3, (…, 3)
     w, b = float(p.weight), float(p.buoyancy)
     c = b * np.asarray(p.cb, dtype=float) - w * np.asarray(p.cg, dtype=float)
-    ginv = np.asarray(p.metric_inv, dtype=float)
-    g21, g22 = ginv[3:, :3], ginv[3:, 3:]
-    ac = a @ c
-    k = a[..., :, None] * c[None, :] - ac[..., None, None] * np.eye(3)
-    ahat = np.zeros(a.shape[:-1] + (3, 3))
-    ahat[..., 0, 1], ahat[..., 0, 2] = -a[..., 2], a[..., 1]
-    ahat[..., 1, 0], ahat[..., 1, 2] = a[..., 2], -a[..., 0]
-    ahat[..., 2, 0], ahat[..., 2, 1] = -a[..., 1], a[..., 0]
-    m = g21 @ (-(w - b) * ahat) + g22 @ k
-    # M a = 0: the characteristic polynomial is λ (λ² − tr M λ + m₂)
-    tr = np.trace(m, axis1=-2, axis2=-1)
-    m2 = (m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
-          + m[..., 0, 0] * m[..., 2, 2] - m[..., 0, 2] * m[..., 2, 0]
-          + m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 1])
-    disc = tr * tr - 4.0 * m2
-    return np.asarray(0.5 * (tr - np.sqrt(np.abs(disc))), dtype=float)
+    ginv = np.ascontiguousarray(p.metric_inv, dtype=float)
+    down = np.ascontiguousarray(rot[..., 2, :].reshape(-1, 3))      # Rᵀ e3 per rotation
+    out = np.empty(down.shape[0])
+    _margins(down, c, w - b, ginv, out)
+    return out.reshape(rot.shape[:-2])
+
+
+@jit()
+def _margins(down: Array, c: Array, net: float, ginv: Array, out: Array) -> None:
+    """μ for each row a of ``down``: M = G⁻¹₂₁ (−(W − B) â) + G⁻¹₂₂ (a cᵀ − (a·c) I).
+
+    M a = 0, so the characteristic polynomial is λ (λ² − tr M λ + m₂) and
+    μ = ½ (tr M − √|tr² − 4 m₂|)."""
+    m = np.empty((3, 3))
+    k = np.empty((3, 3))
+    h = np.empty((3, 3))
+    for n in range(down.shape[0]):
+        a0, a1, a2 = down[n, 0], down[n, 1], down[n, 2]
+        ac = a0 * c[0] + a1 * c[1] + a2 * c[2]
+        for i in range(3):
+            for j in range(3):
+                k[i, j] = down[n, i] * c[j] - (ac if i == j else 0.0)
+        h[0, 0], h[0, 1], h[0, 2] = 0.0, net * a2, -net * a1      # −(W − B) â
+        h[1, 0], h[1, 1], h[1, 2] = -net * a2, 0.0, net * a0
+        h[2, 0], h[2, 1], h[2, 2] = net * a1, -net * a0, 0.0
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for q in range(3):
+                    acc += ginv[3 + i, q] * h[q, j] + ginv[3 + i, 3 + q] * k[q, j]
+                m[i, j] = acc
+        tr = m[0, 0] + m[1, 1] + m[2, 2]
+        m2 = (m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0] + m[0, 0] * m[2, 2] - m[0, 2] * m[2, 0]
+              + m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
+        out[n] = 0.5 * (tr - np.sqrt(abs(tr * tr - 4.0 * m2)))
 
 
 def divergence_rate(params: ModelParameters, rotation: Array) -> Array:

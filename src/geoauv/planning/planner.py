@@ -319,7 +319,9 @@ class Parametrised:
     ``lower`` bound on the parameters (0 for one-sided rays, −inf otherwise).
     ``constraint(p)`` optional residuals that must vanish (the decoupling condition of a
     free field of the input distribution); ``repeatable`` families may follow
-    themselves in a chain (their members differ from segment to segment).
+    themselves in a chain (their members differ from segment to segment).  ``basis``
+    (6, dim): set when the family is linear, ξ(p) = basis · p (the solver then perturbs
+    all coefficients at once instead of calling ``xi`` per coefficient).
     """
 
     name: str
@@ -330,17 +332,18 @@ class Parametrised:
     lower: float = -np.inf
     constraint: Callable[[Array], Array] | None = None
     repeatable: bool = False
+    basis: Array | None = None
 
 
 def _linear(name: str, basis: Array) -> Parametrised:
     b = np.array(basis, dtype=float)
-    return Parametrised(name, b.shape[1], lambda p: b @ p, lambda p: b, b)
+    return Parametrised(name, b.shape[1], lambda p: b @ p, lambda p: b, b, basis=b)
 
 
 def ray_family(name: str, direction: Array, lower: float) -> Parametrised:
     """The motions p · direction (6,) with one coefficient p ≥ ``lower``."""
     d = np.asarray(direction, dtype=float)[:, None]
-    return Parametrised(name, 1, lambda p: d[:, 0] * p[0], lambda p: d, d, lower)
+    return Parametrised(name, 1, lambda p: d[:, 0] * p[0], lambda p: d, d, lower, basis=d)
 
 
 def _quadric(name: str, to_twist: Array, form: Array) -> Parametrised:
@@ -403,7 +406,7 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
 
     return Parametrised("decoupling field (free, drag-aware)", y.shape[1], lambda p: y @ p,
                         lambda p: y, orthonormal_span(y.T), constraint=constraint,
-                        repeatable=True)
+                        repeatable=True, basis=y)
 
 
 def component_parametrisations(result: DecouplingResult, rng: np.random.Generator
@@ -490,16 +493,24 @@ def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
     if limits is not None and limits.active:
         # hinge residuals of the path limits; their Jacobian (forward differences, all
         # perturbed chains in one vectorised evaluation) is needed only where one is active
-        c0 = limits.residuals(start, np.array(xis))
+        c0 = limits.residuals(start, x_all)
         rows = np.zeros((c0.size, p.size))
         if np.any(c0 > 0):
             h = 1e-7 * max(1.0, float(np.linalg.norm(p)))
-            variants = np.empty((p.size, len(families), 6))
-            for j in range(p.size):
-                q = p.copy()
-                q[j] += h
-                variants[j] = [f.xi(q[a:b]) for f, a, b in zip(families, splits[:-1],
-                                                             splits[1:], strict=True)]
+            if all(f.basis is not None for f in families):
+                # linear families: coefficient j moves only its own segment, by h·basis_j
+                variants = np.repeat(x_all[None], p.size, axis=0)
+                for i, (f, a, b) in enumerate(zip(families, splits[:-1], splits[1:],
+                                                  strict=True)):
+                    assert f.basis is not None
+                    variants[a:b, i, :] = x_all[i] + h * f.basis.T
+            else:
+                variants = np.empty((p.size, len(families), 6))
+                for j in range(p.size):
+                    q = p.copy()
+                    q[j] += h
+                    variants[j] = [f.xi(q[a:b]) for f, a, b in zip(families, splits[:-1],
+                                                                 splits[1:], strict=True)]
             rows = ((limits.residuals(start, variants) - c0[None, :]) / h).T
         extra_r.append(c0)
         extra_j.append(rows)

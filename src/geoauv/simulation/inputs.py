@@ -39,6 +39,7 @@ class ControlInput:
         ``wrenches`` of a simulation include it.
     wrench_at_times : optional vectorised ``wrench``: times (k,) → (k, …, 6), equal to
         stacking ``wrench(t)``; the simulators use it to fill a block of steps at once.
+    thrust_at_times : optional vectorised ``thrust``, times (k,) → (k, …, n).
     """
 
     wrench: Callable[[float], Array]
@@ -47,6 +48,25 @@ class ControlInput:
     description: str = ""
     feedback: Callable[[float, Array, Array, Array], Array] | None = None
     wrench_at_times: Callable[[Array], Array] | None = None
+    thrust_at_times: Callable[[Array], Array] | None = None
+
+    def thrusts(self, times: Array) -> Array | None:
+        """``thrust`` at many times, (k, …, n), or None for an input without thrusters.
+
+        Parameters
+        ----------
+        times : (k,) s.
+
+        Returns
+        -------
+        The stacked thruster forces (N), or None.
+        """
+        if self.thrust is None:
+            return None
+        times = np.asarray(times, dtype=float)
+        if self.thrust_at_times is not None:
+            return np.asarray(self.thrust_at_times(times), dtype=float)
+        return np.array([np.asarray(self.thrust(float(t)), dtype=float) for t in times])
 
     def wrenches(self, times: Array) -> Array:
         """``wrench`` at many times, (k, …, 6)."""
@@ -171,7 +191,7 @@ def thruster_input(
             return np.einsum("...ij,...j->...i", b, forces(ts))
 
     return ControlInput(wrench, breaks, thrust=fn, description=f"{n} thrusters",
-                        wrench_at_times=wrench_many)
+                        wrench_at_times=wrench_many, thrust_at_times=many)
 
 
 def as_control_input(value: Any) -> ControlInput:

@@ -267,7 +267,7 @@ def simulate(
     if fb is not None:
         wrenches = wrenches + np.array(
             [fb(ti, out_r[i], out_b[i], out_x[i]) for i, ti in enumerate(t)]).reshape(t.size, 6)
-    thrusts = None if ctl.thrust is None else np.array([ctl.thrust(ti) for ti in t])
+    thrusts = ctl.thrusts(t)
     return SimulationResult(t, out_b[keep], out_r[keep], out_x[keep], wrenches, thrusts,
                             status, message, method)
 
