@@ -304,3 +304,61 @@ def test_json_controls_are_sampled_every_sample_dt(capsys):
     assert t[0] == 0 and t[-1] == pytest.approx(d["total_time"])
     assert len(d["controls"]["wrench"]) == t.size and len(d["controls"]["wrench"][0]) == 6
     assert d["goal"] == [0, 0, 2.5, 0, 0, 0]
+
+
+def test_compiled_chain_solver_is_the_python_loop():
+    """solve_chain runs a compiled Levenberg–Marquardt for chains of linear families;
+    the Python loop (the same families without their basis) is the reference: same
+    convergence, same solution to solver precision, with the path limits active."""
+    from dataclasses import replace
+
+    from geoauv.dynamics import parameters_of
+    from geoauv.planning.api import analysis_of
+    from geoauv.planning.planner import (
+        PathLimits,
+        PlanOptions,
+        component_parametrisations,
+        solve_chain,
+    )
+
+    odin = load_vehicle("odin")
+    dec, _ = analysis_of(odin, input_set(odin, axes=[3, 4, 5]))
+    fams = component_parametrisations(dec, np.random.default_rng(0))
+    assert fams and all(f.basis is not None for f in fams)
+    by = {f.dim: f for f in fams}
+    rot, heave = by[2], by[1]
+    start = (np.eye(3), np.array([0.0, 0.0, 2.0]))
+    goal = (rotation_from_euler(*np.radians([20.0, -10.0, 40.0])), np.array([1.0, 0.5, 3.0]))
+    limits = PathLimits.for_plan(parameters_of(odin), PlanOptions(), start, goal)
+    rng = np.random.default_rng(7)
+    seqs = [[rot, heave, rot, rot, heave, rot], [rot, rot, heave, rot, heave, rot, rot],
+            [rot, heave, rot, heave], [rot, rot, rot, heave, rot, rot, rot, heave]]
+    converged = 0
+    for seq in seqs:
+        ref_seq = [replace(f, basis=None) for f in seq]
+        for _ in range(6):
+            p0 = rng.normal(size=sum(f.dim for f in seq)) * 0.8
+            p, err = solve_chain(seq, start, goal, p0, tol=1e-7, limits=limits)
+            q, err_ref = solve_chain(ref_seq, start, goal, p0, tol=1e-7, limits=limits)
+            assert (err < 1e-7) == (err_ref < 1e-7)
+            if err_ref < 1e-7:
+                converged += 1
+                assert np.allclose(p, q, atol=1e-6)
+            else:
+                assert err == pytest.approx(err_ref, rel=1e-3, abs=1e-6) or err > 1e-4
+    assert converged >= 2           # the comparison covered solutions, not only failures
+
+
+def test_compiled_motion_samples_equal_the_numpy_maps():
+    from geoauv.geometry.se3 import compose
+    from geoauv.geometry.se3 import exp as se3_exp
+    from geoauv.planning.motion import motion_pose
+
+    rng = np.random.default_rng(4)
+    for _ in range(4):
+        r0 = rotation_from_euler(*rng.uniform(-3, 3, size=3))
+        b0, v = rng.normal(size=3), rng.normal(size=6)
+        s = np.concatenate([np.linspace(0.0, 3.0, 40), [1e-9, 1e-4]])
+        r, b = motion_pose(r0, b0, v, s)
+        rr, bb = compose(r0, b0, *se3_exp(s[:, None] * v))
+        assert np.abs(r - rr).max() < 1e-14 and np.abs(b - bb).max() < 1e-14

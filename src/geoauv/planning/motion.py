@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from ..geometry.se3 import compose
 from ..geometry.se3 import exp as se3_exp
+from .compiled import motion_samples
 from .scaling import TimeScaling
 
 __all__ = ["Segment", "Trajectory", "chain_pose", "motion_pose"]
@@ -28,8 +29,17 @@ Array = NDArray[np.float64]
 def motion_pose(rotation: Array, position: Array, field: Array, s: Any) -> tuple[Array, Array]:
     """g0 · exp(s V): the kinematic motion of field V (6,) from (R0, b0), vectorised in s."""
     s = np.asarray(s, dtype=float)
-    dr, db = se3_exp(s[..., None] * np.asarray(field, dtype=float))
-    return compose(rotation, position, dr, db)
+    r0, b0 = np.asarray(rotation, dtype=float), np.asarray(position, dtype=float)
+    v = np.asarray(field, dtype=float)
+    if s.ndim == 1 and s.size > 8 and r0.shape == (3, 3) and b0.shape == (3,) \
+            and v.shape == (6,):
+        # many samples of one motion: the compiled loop (same closed forms)
+        out_r, out_b = np.empty((s.size, 3, 3)), np.empty((s.size, 3))
+        motion_samples(np.ascontiguousarray(r0), np.ascontiguousarray(b0),
+                       np.ascontiguousarray(v), np.ascontiguousarray(s), out_r, out_b)
+        return out_r, out_b
+    dr, db = se3_exp(s[..., None] * v)
+    return compose(r0, b0, dr, db)
 
 
 def chain_pose(rotation: Array, position: Array, steps: Sequence[Array]) -> tuple[Array, Array]:

@@ -56,6 +56,7 @@ from ..geometry.se3 import (
     log_error,
 )
 from ..vehicle.model import AXIS_NAMES
+from .compiled import solve_linear_chain
 from .motion import Segment, Trajectory
 from .scaling import TimeScaling, scaling_for
 
@@ -539,6 +540,9 @@ def solve_chain(
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
     goal_c = (np.ascontiguousarray(goal[0], dtype=float),
               np.ascontiguousarray(goal[1], dtype=float))
+    if families and all(f.basis is not None and f.constraint is None for f in families):
+        return _solve_linear(families, start, goal_c, np.asarray(p0, dtype=float), lower,
+                             tol, max_iter, limits)
     p = np.maximum(np.asarray(p0, dtype=float), lower)
     r, jac = residual_and_jacobian(families, splits, p, goal_c, start, limits)
     cost = float(r @ r)
@@ -576,6 +580,43 @@ def solve_chain(
         if not improved:
             break
     return p, float(np.sqrt(cost))
+
+
+def _solve_linear(families: Sequence[Parametrised], start: tuple[Array, Array],
+                  goal: tuple[Array, Array], p0: Array, lower: Array, tol: float,
+                  max_iter: int, limits: PathLimits | None) -> tuple[Array, float]:
+    """:func:`solve_chain` for chains of linear families without constraints: the same
+    algorithm, compiled (:mod:`geoauv.planning.compiled`)."""
+    k = len(families)
+    dmax = max(f.dim for f in families)
+    bases = np.zeros((k, 6, dmax))
+    for i, f in enumerate(families):
+        assert f.basis is not None
+        bases[i, :, :f.dim] = f.basis
+    dims = np.array([f.dim for f in families], dtype=np.int64)
+    on = limits is not None and limits.active
+    margin_on = on and limits is not None and limits.min_margin is not None
+    depth_on = on and limits is not None and limits.min_depth is not None
+    samples = limits.samples if limits is not None else 1
+    fractions = np.arange(1, samples + 1, dtype=float) / samples
+    c, net, ginv = np.zeros(3), 0.0, np.eye(6)
+    if margin_on:
+        assert limits is not None and limits.params is not None
+        prm = limits.params
+        c = (float(prm.buoyancy) * np.asarray(prm.cb, dtype=float)
+             - float(prm.weight) * np.asarray(prm.cg, dtype=float))
+        net = float(prm.weight) - float(prm.buoyancy)
+        ginv = np.ascontiguousarray(prm.metric_inv, dtype=float)
+    p = np.empty(p0.size)
+    err = solve_linear_chain(
+        bases, dims, lower, np.ascontiguousarray(p0), np.ascontiguousarray(start[0], float),
+        np.ascontiguousarray(start[1], float), goal[0], goal[1], fractions, margin_on,
+        float(limits.min_margin) if margin_on and limits is not None
+        and limits.min_margin is not None else 0.0,
+        float(limits.reference_margin) if limits is not None else 1.0, c, net, ginv,
+        depth_on, float(limits.min_depth) if depth_on and limits is not None
+        and limits.min_depth is not None else 0.0, float(tol), int(max_iter), p)
+    return p, float(err)
 
 
 def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array],
