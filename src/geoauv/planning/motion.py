@@ -31,12 +31,14 @@ def motion_pose(rotation: Array, position: Array, field: Array, s: Any) -> tuple
     s = np.asarray(s, dtype=float)
     r0, b0 = np.asarray(rotation, dtype=float), np.asarray(position, dtype=float)
     v = np.asarray(field, dtype=float)
-    if s.ndim == 1 and s.size > 8 and r0.shape == (3, 3) and b0.shape == (3,) \
-            and v.shape == (6,):
-        # many samples of one motion: the compiled loop (same closed forms)
-        out_r, out_b = np.empty((s.size, 3, 3)), np.empty((s.size, 3))
+    if s.ndim <= 1 and r0.shape == (3, 3) and b0.shape == (3,) and v.shape == (6,):
+        # one motion from one pose: the compiled loop (same closed forms)
+        flat = np.ascontiguousarray(s.reshape(-1))
+        out_r, out_b = np.empty((flat.size, 3, 3)), np.empty((flat.size, 3))
         motion_samples(np.ascontiguousarray(r0), np.ascontiguousarray(b0),
-                       np.ascontiguousarray(v), np.ascontiguousarray(s), out_r, out_b)
+                       np.ascontiguousarray(v), flat, out_r, out_b)
+        if s.ndim == 0:
+            return out_r[0], out_b[0]
         return out_r, out_b
     dr, db = se3_exp(s[..., None] * v)
     return compose(r0, b0, dr, db)

@@ -187,8 +187,10 @@ def thruster_input(
     if many is not None and b.ndim == 2:
         forces = many
 
+        bt = np.ascontiguousarray(b.T)
+
         def wrench_many(ts: Array) -> Array:
-            return np.einsum("...ij,...j->...i", b, forces(ts))
+            return forces(ts) @ bt
 
     return ControlInput(wrench, breaks, thrust=fn, description=f"{n} thrusters",
                         wrench_at_times=wrench_many, thrust_at_times=many)
