@@ -14,11 +14,13 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog, minimize
 
 from geoauv.actuation import (
+    ALLOCATION_METHODS,
     ARDUSUB_VECTORED6DOF,
     ARDUSUB_VECTORED6DOF_FACTORS,
     ArduSubMotor,
     actuation_energy,
     allocate,
+    allocation_matrix,
     ardusub_pwm,
     choose_step,
     command_schedule,
@@ -192,6 +194,30 @@ def test_wrench_outside_the_span_is_least_squares():
     np.testing.assert_allclose(a.achieved[0], [10.0, 0, 0, 0, 0, 0], atol=1e-9)
     assert a.status == "unattainable"
     assert np.all(a.forces[0, 4:] == 0.0)
+
+
+def test_allocation_matrix_is_method_pinv_and_methods_are_a_registry():
+    """The pseudo-inverse map used by feedback control is the allocator's "pinv" method,
+    and a new method is one function and one registry entry."""
+    rng = np.random.default_rng(1)
+    w = rng.normal(size=(25, 6)) * 30.0
+    working = [0, 1, 2, 4, 5, 6]
+    a = allocation_matrix(ODIN, working=working)
+    assert a.shape == (8, 6) and not np.any(a[[3, 7]])
+    np.testing.assert_allclose(w @ a.T, allocate(ODIN, w, working=working,
+                                                 method="pinv").forces, atol=1e-12)
+    assert set(ALLOCATION_METHODS) >= {"auto", "pinv", "clip"}
+
+    def zero(solver, wrenches, minimum_norm, tol):
+        return np.zeros_like(minimum_norm)
+
+    ALLOCATION_METHODS["zero"] = zero
+    try:
+        out = allocate(ODIN, w, method="zero")
+        assert not np.any(out.forces) and out.method == "zero"
+        assert out.status == "unattainable"
+    finally:
+        del ALLOCATION_METHODS["zero"]
 
 
 def test_allocate_validates_inputs():

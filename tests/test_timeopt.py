@@ -17,6 +17,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, linprog
 
 from geoauv import load_vehicle
+from geoauv.actuation.allocation import allocate
 from geoauv.actuation.path_dynamics import KinematicPath, PathDynamics
 from geoauv.actuation.timeopt import (
     brute_force_time_optimal,
@@ -24,6 +25,8 @@ from geoauv.actuation.timeopt import (
     time_optimal,
 )
 from geoauv.actuation.zonotope import Zonotope
+from geoauv.analysis.inputs import input_set
+from geoauv.errors import InputError
 from geoauv.geometry.so3 import log_so3
 from geoauv.simulation import simulate, thruster_input
 from geoauv.vehicle.model import QuadraticDamping
@@ -192,7 +195,8 @@ def test_pitch_simulated_with_allocated_thrusts(odin, z_odin):
     lo, hi = odin.thrust_limits
     t = np.linspace(0.0, res.duration, 401)
     w = res.wrench_at(t)
-    u, resid = z_odin.allocate(w)
+    alloc = allocate(z_odin, w)
+    u, resid = alloc.forces, np.linalg.norm(alloc.residual, axis=1)
     # the requested wrench lies in Z up to the discretisation (≪ thruster size)
     assert resid.max() < 0.01 * 20.0
     assert np.all(u >= lo - 1e-9) and np.all(u <= hi + 1e-9)
@@ -202,7 +206,7 @@ def test_pitch_simulated_with_allocated_thrusts(odin, z_odin):
     assert np.max(np.abs(u_mn)) > 20.0
 
     def thrust(tt: float) -> np.ndarray:
-        return z_odin.allocate(res.wrench_at(np.array([tt])))[0][0]
+        return allocate(z_odin, res.wrench_at(np.array([tt]))).forces[0]
 
     run = simulate(odin, res.duration, thruster_input(odin.thruster_matrix, thrust),
                    dt=0.005)
@@ -487,8 +491,28 @@ def test_zonotope_batched_interval_and_vehicle_facets(odin, z_odin):
     lo, hi = z_odin.interval(a, r)
     assert np.allclose(hi, (80.0 - r[:, 2]) / M3) and np.allclose(lo, (-80.0 - r[:, 2]) / M3)
     failed = Zonotope.from_vehicle(odin, failed=[0])
-    u, res = failed.allocate(np.array([0.0, 0.0, 40.0, 0.0, 0.0, 0.0]))
-    assert res < 1e-9 and failed.full_forces(u)[0] == 0.0
+    alloc = allocate(failed, np.array([0.0, 0.0, 40.0, 0.0, 0.0, 0.0]))
+    assert alloc.max_residual < 1e-9 and alloc.forces.shape == (1, 8)
+    assert alloc.forces[0, 0] == 0.0 and alloc.working == tuple(range(1, 8))
+
+
+def test_allocation_on_a_zonotope_is_the_allocation_geoauv_run_flies(odin):
+    """One allocator: the forces for a zonotope of working thrusters are those of
+    allocate(vehicle, working=...) — bit for bit — for wrenches inside and outside Z."""
+    rng = np.random.default_rng(7)
+    w = rng.normal(size=(40, 6)) * np.array([50.0, 50.0, 50.0, 8.0, 8.0, 8.0])
+    working = [1, 2, 4, 5, 6, 7]
+    zon = Zonotope.from_vehicle(odin, failed=[0, 3])
+    np.testing.assert_array_equal(allocate(zon, w).forces,
+                                  allocate(odin, w, working=working).forces)
+    # the working-thrusters zonotope of an input set (ODIN's vertical group for heave,
+    # roll and pitch)
+    ins = input_set(odin, directions=np.eye(6)[:, 2:5])
+    vertical = Zonotope.from_inputs(odin, ins)
+    assert list(vertical.thrusters) == list(ins.working_thrusters(odin.thruster_matrix))
+    assert vertical.thrusters.size == 4 and vertical.n_total == 8
+    with pytest.raises(InputError, match="working, limits"):
+        allocate(zon, w, working=working)
 
 
 # ---------------------------------------------------------------------------------

@@ -7,10 +7,12 @@ Seed §5.5 (the discretised control structure, Tables 9 and 12) and App. B.2/B.4
 from __future__ import annotations
 
 from .allocation import (
+    ALLOCATION_METHODS,
     ATTAINABLE_TOL,
     Allocation,
     Saturation,
     allocate,
+    allocation_matrix,
     is_attainable,
     max_wrench_along,
 )
@@ -69,6 +71,7 @@ __all__ = [
     "ARDUSUB_VECTORED6DOF",
     "ARDUSUB_VECTORED6DOF_FACTORS",
     "ATTAINABLE_TOL",
+    "ALLOCATION_METHODS",
     "Allocation",
     "ArduSubMotor",
     "CommandConversion",
@@ -80,6 +83,7 @@ __all__ = [
     "StepChoice",
     "actuation_energy",
     "allocate",
+    "allocation_matrix",
     "ardusub_pwm",
     "choose_step",
     "command_schedule",

@@ -28,11 +28,26 @@ the bounded least-squares forces are returned as they are.
 The attainable wrench set is the zonotope B·[lo, hi]; :func:`max_wrench_along`
 measures it along a direction with a linear program (``scipy.optimize.linprog``) and
 :func:`is_attainable` tests membership.
+
+Methods
+-------
+:func:`allocate` is the one allocator of the package (``geoauv run``, the time-optimal
+and few-switch schedules, the tracking controller and the minimum-effort scaling all go
+through it).  Its methods are the entries of :data:`ALLOCATION_METHODS`; each is one function
+
+    method(solver, wrenches (n_t, 6), minimum_norm (n_t, n_w), tol) -> forces (n_t, n_w)
+
+that receives the working columns (``solver.b`` (6, n_w), their bounds ``solver.lo``,
+``solver.hi``, the pseudo-inverse ``solver.pinv`` and the bounded solvers above), the
+requested wrenches and their minimum-norm forces, and returns the forces of the working
+thrusters.  A new method is one such function and one entry in :data:`ALLOCATION_METHODS`.
+:func:`allocation_matrix` returns the linear map of method "pinv" itself, for callers
+that apply it many times (feedback control, quadrature).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,12 +59,15 @@ from .._validate import as_array, as_float, fail
 from ..errors import InfeasibleError
 from ..io import finite_json
 from ..vehicle.model import Vehicle
+from .zonotope import Zonotope
 
 __all__ = [
     "ATTAINABLE_TOL",
     "Allocation",
+    "ALLOCATION_METHODS",
     "Saturation",
     "allocate",
+    "allocation_matrix",
     "is_attainable",
     "max_wrench_along",
 ]
@@ -65,8 +83,6 @@ _BOUND_TOL = 1e-12
 
 #: Relative singular-value threshold for the rank of the working columns.
 _RANK_TOL = 1e-10
-
-_METHODS = ("auto", "pinv", "clip")
 
 
 # ---------------------------------------------------------------------------
@@ -225,6 +241,8 @@ class _Setup:
 
 
 def _setup(vehicle_or_matrix: Any, working: Any, limits: Any) -> _Setup:
+    if isinstance(vehicle_or_matrix, Zonotope):
+        return _zonotope_setup(vehicle_or_matrix, working, limits)
     if isinstance(vehicle_or_matrix, Vehicle):
         b = np.asarray(vehicle_or_matrix.thruster_matrix, dtype=float)
         names = tuple(t.name for t in vehicle_or_matrix.thrusters)
@@ -249,6 +267,25 @@ def _setup(vehicle_or_matrix: Any, working: Any, limits: Any) -> _Setup:
         fail("limits", "min <= max for every thruster", f"{names[k]}: min {lo[k]:g} N > "
              f"max {hi[k]:g} N")
     return _Setup(b, lo, hi, names, _working(working, n))
+
+
+def _zonotope_setup(zon: Zonotope, working: Any, limits: Any) -> _Setup:
+    """The zonotope's working thrusters inside all ``n_total`` of the vehicle (the
+    others fixed at zero force), so that the forces come out for every thruster."""
+    if working is not None or limits is not None:
+        fail("working, limits", "neither with a Zonotope (it holds its thrusters and "
+             "limits)", f"working={working!r}, limits={limits!r}")
+    k = zon.generators.shape[1]
+    idx = np.arange(k) if zon.thrusters is None else np.asarray(zon.thrusters)
+    n = int(zon.n_total or k)
+    b = np.zeros((6, n))
+    lo = np.zeros(n)
+    hi = np.zeros(n)
+    b[:, idx] = zon.generators
+    lo[idx] = zon.lo
+    hi[idx] = zon.hi
+    names = tuple(f"T{j + 1}" for j in range(n))
+    return _Setup(b, lo, hi, names, tuple(int(j) for j in idx))
 
 
 def _working(working: Any, n: int) -> tuple[int, ...]:
@@ -414,6 +451,44 @@ def _least_distance(g: Array, h: Array) -> Array | None:
 
 
 # ---------------------------------------------------------------------------
+# the methods (contract in the module docstring)
+# ---------------------------------------------------------------------------
+AllocationMethod = Callable[["_Solver", Array, Array, float], Array]
+
+
+def _method_auto(solver: _Solver, wrenches: Array, minimum_norm: Array, tol: float) -> Array:
+    """The minimum-norm forces where they are within the bounds and reproduce the
+    wrench; elsewhere the bounded solutions (module docstring, steps 2 and 3)."""
+    eps = _BOUND_TOL * solver.force_scale
+    outside = ((minimum_norm > solver.hi + eps) | (minimum_norm < solver.lo - eps)).any(axis=1)
+    forces = np.clip(minimum_norm, solver.lo, solver.hi)
+    res0 = wrenches - forces @ solver.b.T if solver.n else wrenches.copy()
+    scale = np.maximum(1.0, np.linalg.norm(wrenches, axis=1))
+    ok = np.linalg.norm(res0, axis=1) <= tol * scale
+    for i in np.flatnonzero(~ok | outside):
+        forces[i] = solver.solve(wrenches[i], tol)
+    return forces
+
+
+def _method_pinv(solver: _Solver, wrenches: Array, minimum_norm: Array, tol: float) -> Array:
+    """The minimum-norm forces B_w⁺ w, ignoring the bounds."""
+    return minimum_norm
+
+
+def _method_clip(solver: _Solver, wrenches: Array, minimum_norm: Array, tol: float) -> Array:
+    """The minimum-norm forces clipped to the bounds (what a naive controller does)."""
+    return np.clip(minimum_norm, solver.lo, solver.hi)
+
+
+#: The allocation methods of :func:`allocate`, by name (contract: module docstring).
+ALLOCATION_METHODS: dict[str, AllocationMethod] = {
+    "auto": _method_auto,
+    "pinv": _method_pinv,
+    "clip": _method_clip,
+}
+
+
+# ---------------------------------------------------------------------------
 # public API
 # ---------------------------------------------------------------------------
 def allocate(
@@ -431,16 +506,19 @@ def allocate(
 
     Parameters
     ----------
-    vehicle_or_matrix : Vehicle, or a thruster matrix B (6, n) (column k = (d_k,
-        p_k × d_k), docs/conventions.md).  A bare matrix has no limits unless
-        ``limits`` is given.
+    vehicle_or_matrix : Vehicle, a thruster matrix B (6, n) (column k = (d_k,
+        p_k × d_k), docs/conventions.md), or a
+        :class:`~geoauv.actuation.zonotope.Zonotope` (its working thrusters and
+        limits; the forces come out for all ``n_total`` thrusters).  A bare matrix has
+        no limits unless ``limits`` is given.
     wrench : (6,) or (n_t, 6) body wrench(es): force (N), moment about O_B (N·m).
     working : 0-based indices of the usable thrusters (an InputSet built from
         thrusters is accepted too); the others get zero force.  Default: all.
     limits : (min (n,), max (n,)) N; default the vehicle's thrust limits.  ±inf allowed.
-    method : "auto" (minimum norm, then the bounded solutions described in the module
-        docstring), "pinv" (minimum norm ignoring the bounds: forces may exceed them),
-        or "clip" (minimum norm clipped to the bounds, as a naive controller would).
+    method : a key of :data:`ALLOCATION_METHODS`: "auto" (minimum norm, then the bounded
+        solutions described in the module docstring), "pinv" (minimum norm ignoring
+        the bounds: forces may exceed them), or "clip" (minimum norm clipped to the
+        bounds, as a naive controller would).
     times : (n_t,) s, strictly increasing, used for reporting saturation intervals;
         default the sample indices 0, 1, ….
     tol : relative tolerance of ``attainable`` (default 1e-9).
@@ -460,8 +538,8 @@ def allocate(
     bounded solvers (a few hundred µs each).
     """
     setup = _setup(vehicle_or_matrix, working, limits)
-    if method not in _METHODS:
-        fail("method", "one of " + ", ".join(repr(m) for m in _METHODS), method)
+    if method not in ALLOCATION_METHODS:
+        fail("method", "one of " + ", ".join(repr(m) for m in ALLOCATION_METHODS), method)
     tol = as_float(tol, "tol", minimum=0.0, strict_minimum=True)
     w_in = as_array(wrench, "wrench")
     if w_in.ndim == 1 and w_in.shape == (6,):
@@ -488,24 +566,11 @@ def allocate(
     unconstrained = np.zeros((n_t, n))
     unconstrained[:, idx] = u0_w
     eps = _BOUND_TOL * solver.force_scale
-    over = u0_w > hi[idx] + eps
-    under = u0_w < lo[idx] - eps
     saturated = np.zeros((n_t, n), dtype=bool)
-    saturated[:, idx] = over | under
+    saturated[:, idx] = (u0_w > hi[idx] + eps) | (u0_w < lo[idx] - eps)
 
     forces = np.zeros((n_t, n))
-    if method == "pinv":
-        forces[:, idx] = u0_w
-    elif method == "clip":
-        forces[:, idx] = np.clip(u0_w, lo[idx], hi[idx])
-    else:
-        fw = np.clip(u0_w, lo[idx], hi[idx])
-        res0 = w_all - fw @ solver.b.T if idx.size else w_all.copy()
-        scale = np.maximum(1.0, np.linalg.norm(w_all, axis=1))
-        ok = np.linalg.norm(res0, axis=1) <= tol * scale
-        for i in np.flatnonzero(~ok | (over | under).any(axis=1)):
-            fw[i] = solver.solve(w_all[i], tol)
-        forces[:, idx] = fw
+    forces[:, idx] = ALLOCATION_METHODS[method](solver, w_all, u0_w, tol)
 
     achieved = forces @ b.T
     residual = w_all - achieved
@@ -518,6 +583,33 @@ def allocate(
         saturations=events, working=setup.working, names=setup.names, lower=lo, upper=hi,
         tolerance=tol, method=method,
     )
+
+
+def allocation_matrix(
+    vehicle_or_matrix: Vehicle | Any,
+    *,
+    working: Any = None,
+) -> Array:
+    """The linear map w ↦ u of method "pinv": the pseudo-inverse of the working columns.
+
+    ``allocate(v, w, working=..., method="pinv").forces[0] == allocation_matrix(v,
+    working=...) @ w`` for every wrench w; for callers that apply the minimum-norm
+    allocation many times (a feedback law, a quadrature).
+
+    Parameters
+    ----------
+    vehicle_or_matrix, working : as in :func:`allocate`.
+
+    Returns
+    -------
+    (n, 6) array
+        N per N (N·m) of wrench; zero rows for the thrusters that do not work.
+    """
+    setup = _setup(vehicle_or_matrix, working, None)
+    idx = np.array(setup.working, dtype=int)
+    out = np.zeros((setup.matrix.shape[1], 6))
+    out[idx] = _Solver(setup.matrix[:, idx], setup.lower[idx], setup.upper[idx], None).pinv
+    return out
 
 
 def _times(times: Any, n_t: int) -> Array:

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
 from .._validate import as_float, as_int
+from .allocation import allocation_matrix
 from .path_dynamics import PathDynamics
 from .zonotope import Zonotope
 
@@ -88,21 +89,42 @@ def _shape(u: Array, c: Array, length: float) -> tuple[Array, Array, Array]:
     return length * s, length * ds, length * dds
 
 
-def _forces(path: PathDynamics, zon: Zonotope, t: Array, c: Array, T: float) -> Array:
+def _forces(path: PathDynamics, pinv: Array, t: Array, c: Array, T: float) -> Array:
+    """Minimum-norm forces (n_t, k) of the working thrusters along the member c: the
+    allocator's method "pinv" (``pinv`` = :func:`allocation_matrix` of the zonotope's
+    generators), i.e. the in-span part of the wrench."""
     u = t / T
     s, ds, dds = _shape(u, c, path.length)
     a, r = path.affine(s, ds / T)
     w = a * (dds / T**2)[:, None] + r
-    # minimum-norm allocation on the working thrusters (in-span part of w)
-    return np.asarray(np.linalg.lstsq(zon.generators, w.T, rcond=None)[0].T, dtype=np.float64)
+    return np.asarray(w @ pinv.T, dtype=np.float64)
 
 
 def effort_of(path: PathDynamics, zon: Zonotope, T: float, c: Array | None = None,
               n: int = 64) -> float:
-    """J (N²·s) of the family member c (default the cubic) by Gauss–Legendre quadrature."""
+    """J (N²·s) of the family member c (default the cubic) by Gauss–Legendre quadrature.
+
+    Parameters
+    ----------
+    path : the path's dynamics.
+    zon : the working thrusters (generators and limits).
+    T : duration, s.
+    c : (m,) family coefficients; default none (the cubic).
+    n : number of Gauss–Legendre points.
+
+    Returns
+    -------
+    float
+        J, N²·s.
+    """
+    return _effort(path, allocation_matrix(zon.generators), T,
+                   np.zeros(0) if c is None else np.asarray(c, float), n)
+
+
+def _effort(path: PathDynamics, pinv: Array, T: float, c: Array, n: int) -> float:
     x, wq = legendre.leggauss(n)
     t = 0.5 * T * (x + 1.0)
-    f = _forces(path, zon, t, np.zeros(0) if c is None else np.asarray(c, float), T)
+    f = _forces(path, pinv, t, c, T)
     return float(0.5 * T * np.sum(wq * np.sum(f * f, axis=1)))
 
 
@@ -114,7 +136,15 @@ def min_effort_scaling(path: PathDynamics, zonotope: Zonotope, duration: float, 
     ----------
     path : the path's dynamics (e.g. :class:`KinematicPath`).
     zonotope : the working thrusters (generators and limits).
-    duration : T, s.  n_coefficients : m, size of the search family.
+    duration : T, s.
+    n_coefficients : m, size of the search family.
+    n_quadrature : Gauss–Legendre points of the effort integral (≥ 8).
+
+    Returns
+    -------
+    MinEffortResult
+        The coefficients, the effort and the cubic's effort, the largest excess over
+        the limits.
     """
     T = as_float(duration, "duration", minimum=0.0, strict_minimum=True)
     m = as_int(n_coefficients, "n_coefficients", minimum=0, maximum=20)
@@ -122,24 +152,25 @@ def min_effort_scaling(path: PathDynamics, zonotope: Zonotope, duration: float, 
     t = 0.5 * T * (x + 1.0)
     sq = np.sqrt(0.5 * T * wq)
     u_dense = np.linspace(0.0, 1.0, 201)
+    pinv = allocation_matrix(zonotope.generators)
 
     def residuals(c: Array) -> Array:
-        f = _forces(path, zonotope, t, c, T)
+        f = _forces(path, pinv, t, c, T)
         ds = _shape(u_dense, c, path.length)[1]
         penalty = 1e3 * np.minimum(ds, 0.0) * np.sqrt(np.sum(f * f) + 1.0)
         return np.concatenate([(f * sq[:, None]).ravel(), penalty])
 
     c0 = np.zeros(m)
-    cubic = effort_of(path, zonotope, T, c0, n_quadrature)
+    cubic = _effort(path, pinv, T, c0, n_quadrature)
     best = c0
     if m:
         res = least_squares(residuals, c0, method="trf", x_scale=1.0, max_nfev=200)
         if np.all(_shape(u_dense, res.x, path.length)[1] >= -1e-9):
             best = res.x
-    effort = effort_of(path, zonotope, T, best, n_quadrature)
+    effort = _effort(path, pinv, T, best, n_quadrature)
     if effort > cubic:
         best, effort = c0, cubic
-    f = _forces(path, zonotope, np.linspace(0.0, T, 201), best, T)
+    f = _forces(path, pinv, np.linspace(0.0, T, 201), best, T)
     lo, hi = zonotope.lo, zonotope.hi
     viol = float(max(0.0, np.max(f - hi), np.max(lo - f)))
     return MinEffortResult(T, np.asarray(best, dtype=float), effort, cubic, viol, path.length)

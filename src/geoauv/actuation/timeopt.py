@@ -121,6 +121,7 @@ from ..geometry.so3 import log_so3
 from ..simulation import simulate, thruster_input
 from ..simulation.simulate import SimulationResult
 from ..vehicle.model import Vehicle
+from .allocation import allocate
 from .path_dynamics import KinematicPath, PathDynamics
 from .zonotope import DEFAULT_TOL, Zonotope, _interval_from
 
@@ -274,11 +275,13 @@ class TimeOptimalResult:
         return np.asarray(aa * a[..., None] + r, dtype=np.float64)
 
     def thrusts_at(self, t: Any) -> Array:
-        """Forces (…, n) of all thrusters (failed ones 0) realising :meth:`wrench_at`,
-        by bounded least squares within the limits."""
+        """Forces (…, n) of all thrusters (failed ones 0) realising :meth:`wrench_at`:
+        the allocation ``geoauv run`` flies (:func:`geoauv.actuation.allocate`,
+        method "auto", within the limits)."""
         _, _, zon = self._need()
-        u, _ = zon.allocate(self.wrench_at(t))
-        return zon.full_forces(u)
+        w = self.wrench_at(t)
+        forces = allocate(zon, w.reshape(-1, 6)).forces
+        return np.asarray(forces.reshape(w.shape[:-1] + (forces.shape[1],)), dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -1157,8 +1160,7 @@ def _arc_forces(result: TimeOptimalResult, arcs: list[tuple[float, float, str]])
     acc = np.where([k == ACCELERATE for _, _, k in arcs], hi,
                    np.where([k == BRAKE for _, _, k in arcs], lo, mid))
     acc = np.clip(acc, np.minimum(lo, hi), np.maximum(lo, hi))
-    u, _ = zon.allocate(a * acc[:, None] + r)
-    return np.clip(zon.full_forces(u), zon.full_forces(zon.lo), zon.full_forces(zon.hi))
+    return allocate(zon, a * acc[:, None] + r).forces
 
 
 def _final_errors(path: KinematicPath, run: SimulationResult) -> tuple[float, float, float,

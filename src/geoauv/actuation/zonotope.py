@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import as_array
+from ..analysis.inputs import InputSet
 from ..errors import InputError
 from ..vehicle.model import Vehicle
 
@@ -107,8 +108,12 @@ class Zonotope:
     generators : (6, k) columns b_i of the thruster matrix for the working thrusters.
     lo, hi : (k,) thrust limits, N, lo ≤ hi.
     thrusters : optional (k,) indices of these thrusters in the vehicle (0-based), so
-        that :meth:`full_forces` can expand forces to all n thrusters of the vehicle.
+        that an allocation on the zonotope (:func:`geoauv.actuation.allocate`) gives
+        forces for all n thrusters of the vehicle.
     n_total : number of thrusters of the vehicle (default k).
+
+    Geometry only: thruster forces for a wrench come from the one allocator,
+    ``allocate(zonotope, w)``.
 
     Attributes (computed once): ``basis`` (6, d) orthonormal basis of span(B),
     ``facets`` = (normals (F, d), offsets (F,)) in span coordinates y = basisᵀ w with
@@ -144,7 +149,17 @@ class Zonotope:
     # ---- construction -----------------------------------------------------------
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle, failed: Any = ()) -> Zonotope:
-        """The zonotope of a vehicle's working thrusters (``failed``: 0-based indices)."""
+        """The zonotope of a vehicle's working thrusters.
+
+        Parameters
+        ----------
+        vehicle : the vehicle (thruster matrix and thrust limits).
+        failed : 0-based indices of the thrusters that do not work (default none).
+
+        Returns
+        -------
+        Zonotope
+        """
         failed_set = {int(i) for i in np.atleast_1d(np.asarray(failed, dtype=int))}
         n = vehicle.n_thrusters
         bad = [i for i in failed_set if not 0 <= i < n]
@@ -154,6 +169,26 @@ class Zonotope:
         lo, hi = vehicle.thrust_limits
         return cls(vehicle.thruster_matrix[:, work], lo[work], hi[work], thrusters=work,
                    n_total=n)
+
+    @classmethod
+    def from_inputs(cls, vehicle: Vehicle, inputs: InputSet) -> Zonotope:
+        """The zonotope of the thrusters an input set works with: the one place that
+        builds it for planning, time-optimal scaling and few-switch schedules.
+
+        Parameters
+        ----------
+        vehicle : the vehicle.
+        inputs : the input set; its working thrusters are
+            ``inputs.working_thrusters(vehicle.thruster_matrix)`` (for an axis-based
+            set, those whose wrench lies in its span).
+
+        Returns
+        -------
+        Zonotope
+        """
+        working = set(inputs.working_thrusters(vehicle.thruster_matrix))
+        return cls.from_vehicle(vehicle, failed=[k for k in range(vehicle.n_thrusters)
+                                                 if k not in working])
 
     # ---- geometry ---------------------------------------------------------------
     @cached_property
@@ -289,37 +324,6 @@ class Zonotope:
         p = a @ normals.T
         q = offsets - rr @ normals.T
         return _interval_from(p, q)
-
-    # ---- allocation -------------------------------------------------------------
-    def allocate(self, w: Any) -> tuple[Array, Array]:
-        """Forces u (…, k) within [lo, hi] for wrenches w (…, 6), and the residual
-        norm |B u − w| (…,).
-
-        The same allocation ``geoauv run`` flies (:func:`geoauv.actuation.allocate`,
-        method "auto"): the minimum-norm forces within the bounds when w ∈ Z (residual
-        at round-off), otherwise the minimum-norm forces of the closest attainable
-        wrench.
-        """
-        from .allocation import allocate
-
-        w = np.asarray(w, dtype=float)
-        flat = w.reshape(-1, 6)
-        k = self.generators.shape[1]
-        if flat.shape[0] == 0:
-            return np.zeros(w.shape[:-1] + (k,)), np.zeros(w.shape[:-1])
-        alloc = allocate(self.generators, flat, limits=(self.lo, self.hi))
-        u = alloc.forces
-        res = np.linalg.norm(alloc.residual, axis=1)
-        return u.reshape(w.shape[:-1] + (k,)), res.reshape(w.shape[:-1])
-
-    def full_forces(self, u: Any) -> Array:
-        """Expand forces (…, k) of the working thrusters to all n thrusters (zeros)."""
-        u = np.asarray(u, dtype=float)
-        if self.thrusters is None:
-            return u
-        out = np.zeros(u.shape[:-1] + (int(self.n_total or 0),))
-        out[..., self.thrusters] = u
-        return out
 
 
 def _interval_from(p: Array, q: Array) -> tuple[Array, Array]:

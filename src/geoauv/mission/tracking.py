@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..actuation.allocation import allocation_matrix
 from ..errors import InputError
 from ..geometry import kernels
 from ..geometry.se3 import log_error
@@ -180,12 +181,11 @@ class TrackingController:
         """Controller for thrusters B (6, n), working indices (None: all), the input
         span's orthonormal basis (6, m) and the metric G (6, 6)."""
         b = np.asarray(thruster_matrix, dtype=float)
-        n = b.shape[1]
-        idx = list(range(n)) if working is None else [int(k) for k in working]
+        idx = None if working is None else [int(k) for k in working]
         basis = np.asarray(span_basis, dtype=float)
         proj = basis @ basis.T
-        alloc = np.zeros((n, 6))
-        alloc[idx] = np.linalg.pinv(b[:, idx]) @ proj
+        # the allocator's minimum-norm map (method "pinv") on the working thrusters
+        alloc = allocation_matrix(b, working=idx) @ proj
         kp, kd = tracking_gains(metric, bandwidth)
         lo, hi = (np.asarray(x, dtype=float) for x in limits)
         return cls(reference, np.asarray(times, dtype=float), np.asarray(forces, dtype=float),
