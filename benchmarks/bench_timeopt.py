@@ -24,7 +24,8 @@ from typing import Any
 
 from geoauv import load_vehicle
 from geoauv.actuation.path_dynamics import KinematicPath
-from geoauv.actuation.timeopt import DEFAULT_GRID, brute_force_time_optimal, time_optimal
+from geoauv.actuation.timeopt import DEFAULT_GRID, time_optimal
+from geoauv.actuation.timeopt_reference import brute_force_time_optimal
 from geoauv.actuation.zonotope import Zonotope
 
 

@@ -22,11 +22,9 @@ from geoauv.actuation import (
     allocate,
     allocation_matrix,
     ardusub_pwm,
-    choose_step,
     command_schedule,
     command_to_thrust,
     derive_ardusub_mapping,
-    discretisation_error,
     discretise,
     is_attainable,
     max_wrench_along,
@@ -40,6 +38,7 @@ from geoauv.actuation import (
     write_command_json,
 )
 from geoauv.errors import InfeasibleError, InputError, ScheduleError
+from geoauv.mission.stepping import SampledFlight, choose_step, discretisation_error
 from geoauv.vehicle import load_vehicle
 from geoauv.vehicle.model import CommandMap
 
@@ -414,8 +413,8 @@ def _wave(duration=6.0, n=61):
 
 def test_choose_step_keeps_the_error_under_the_bound():
     t, w = _wave()
-    choice = choose_step(ODIN, t, w, bound_position=1e-3, bound_attitude_deg=0.5,
-                         candidates=(1.5, 0.1), dt=0.05)
+    choice = choose_step(SampledFlight(ODIN, t, w, dt=0.05), bound_position=1e-3,
+                         bound_attitude_deg=0.5, candidates=(1.5, 0.1))
     assert choice.candidates == (0.1, 1.5)
     assert choice.step == 0.1
     assert choice.error is not None and choice.error.within(1e-3, 0.5)
@@ -423,15 +422,15 @@ def test_choose_step_keeps_the_error_under_the_bound():
     assert big.step == 1.5
     assert big.position_error > 1e-3 or big.attitude_error_deg > 0.5
     json.dumps(choice.to_json(), allow_nan=False)
-    none = choose_step(ODIN, t, w, bound_position=0.0, bound_attitude_deg=0.0,
-                       candidates=(1.5,), dt=0.05)
+    none = choose_step(SampledFlight(ODIN, t, w, dt=0.05), bound_position=0.0,
+                       bound_attitude_deg=0.0, candidates=(1.5,))
     assert none.step is None and not none.feasible
 
 
 def test_discretisation_error_against_a_goal():
     t, w = _wave(3.0, 31)
     goal = (np.eye(3), np.zeros(3))
-    err = discretisation_error(ODIN, t, w, 0.5, "hold", goal=goal, dt=0.05)
+    err = discretisation_error(SampledFlight(ODIN, t, w, goal=goal, dt=0.05), 0.5, "hold")
     assert err.continuous.success and err.stepped.success
     assert err.goal_position_error is not None and err.goal_attitude_error_deg is not None
     cont, step = err.goal_position_error

@@ -19,15 +19,13 @@ from scipy.optimize import brentq, linprog
 from geoauv import load_vehicle
 from geoauv.actuation.allocation import allocate
 from geoauv.actuation.path_dynamics import KinematicPath, PathDynamics
-from geoauv.actuation.timeopt import (
-    brute_force_time_optimal,
-    few_switch,
-    time_optimal,
-)
+from geoauv.actuation.timeopt import time_optimal
+from geoauv.actuation.timeopt_reference import brute_force_time_optimal
 from geoauv.actuation.zonotope import Zonotope
 from geoauv.analysis.inputs import input_set
 from geoauv.errors import InputError
 from geoauv.geometry.so3 import log_so3
+from geoauv.mission.few_switch import few_switch
 from geoauv.simulation import simulate, thruster_input
 from geoauv.vehicle.model import QuadraticDamping
 

@@ -482,13 +482,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                          "kinematic_end": pose_to_values(result.trajectory.end_pose())
                          if result.trajectory is not None else None}
     if args.scaling == "few-switch" and result.trajectory is not None:
-        from .planning.limits import few_switch_schedules
+        from .mission.few_switch import few_switch_schedules
 
         if args.switches < 0:
             raise InputError(f"--switches: expected a non-negative integer, found {args.switches}")
-        data["few_switch"] = few_switch_schedules(result.vehicle, result.trajectory,
-                                                  result.inputs, args.switches,
-                                                  potential=potential)
+        data["few_switch"] = [s.to_json() for s in few_switch_schedules(
+            result.vehicle, result.trajectory, result.inputs, args.switches,
+            potential=potential)]
     if args.json:
         _print_json(data)
     else:

@@ -1,4 +1,8 @@
-"""Actuation: thrust allocation, thrust ↔ command maps, stepped schedules, export, effort.
+"""Actuation: thrust allocation, thrust ↔ command maps, stepped schedules, export, effort,
+time-optimal and minimum-effort scalings.
+
+Nothing here flies the vehicle: what is checked on the simulator (few-switch schedules,
+the error of stepping a control) is in :mod:`geoauv.mission`.
 
 Seed §5.5 (the discretised control structure, Tables 9 and 12) and App. B.2/B.4
 (thrust ↔ voltage on [−3, 3] V).  Conventions: docs/conventions.md.
@@ -37,32 +41,20 @@ from .energy import EnergyReport, actuation_energy, thrust_squared_integral
 from .export import CommandSchedule, command_schedule, write_command_csv, write_command_json
 from .min_effort import MinEffortResult, min_effort_scaling
 from .path_dynamics import KinematicPath, PathDynamics
-from .schedules import (
-    DEFAULT_STEP_CANDIDATES,
-    DiscretisationError,
-    StepChoice,
-    choose_step,
-    discretisation_error,
-    discretise,
-)
-from .timeopt import (
-    FewSwitchResult,
-    TimeOptimalResult,
-    brute_force_time_optimal,
-    few_switch,
-    time_optimal,
-)
+from .profile import NodeScaling, TimeOptimalResult
+from .schedules import discretise
+from .timeopt import time_optimal
+from .timeopt_reference import brute_force_time_optimal
 from .zonotope import Zonotope
 
 __all__ = [
-    "FewSwitchResult",
     "KinematicPath",
     "MinEffortResult",
+    "NodeScaling",
     "PathDynamics",
     "TimeOptimalResult",
     "Zonotope",
     "brute_force_time_optimal",
-    "few_switch",
     "min_effort_scaling",
     "time_optimal",
     "ARDUSUB_NEUTRAL_US",
@@ -76,20 +68,15 @@ __all__ = [
     "ArduSubMotor",
     "CommandConversion",
     "CommandSchedule",
-    "DEFAULT_STEP_CANDIDATES",
-    "DiscretisationError",
     "EnergyReport",
     "Saturation",
-    "StepChoice",
     "actuation_energy",
     "allocate",
     "allocation_matrix",
     "ardusub_pwm",
-    "choose_step",
     "command_schedule",
     "command_to_thrust",
     "derive_ardusub_mapping",
-    "discretisation_error",
     "discretise",
     "is_attainable",
     "max_wrench_along",

@@ -94,57 +94,52 @@ after), r = r₀(s) + r₁(s)ṡ + r₂(s)ṡ² is obtained from three calls of 
 each facet bound is a quadratic in ṡ (a handful of vector operations per
 evaluation); otherwise every evaluation calls the model itself (slower, same
 results).
-
-Reference and few switchings
-----------------------------
-:func:`brute_force_time_optimal` is an independent check: dynamic programming over
-a fine (s, ṡ²) lattice (backward recursion of the controllable sets with the
-admissibility tested at every lattice point, then the forward greedy sweep), first
-order with constraints at the start of every step.  :func:`few_switch` builds a
-piecewise-constant thrust schedule with at most k switchings (Chyba et al., Ocean
-Engineering 35 (2008) 63–76) and tunes its switching times on the full simulator.
+The shared pieces (results, profile assembly, span checks) are in
+:mod:`geoauv.actuation.profile`; the dynamic-programming reference solver is
+:func:`geoauv.actuation.timeopt_reference.brute_force_time_optimal`, and the
+simulator-driven few-switch schedules are :mod:`geoauv.mission.few_switch`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares, minimize
 
 from ..errors import InputError
-from ..geometry.so3 import log_so3
-from ..simulation import simulate, thruster_input
-from ..simulation.simulate import SimulationResult
-from ..vehicle.model import Vehicle
-from .allocation import allocate
-from .path_dynamics import KinematicPath, PathDynamics
-from .zonotope import DEFAULT_TOL, Zonotope, _interval_from
+from .path_dynamics import PathDynamics
+from .profile import (
+    ACCELERATE,
+    BRAKE,
+    LIMIT,
+    NodeScaling,
+    ProfileInfeasible,
+    TimeOptimalResult,
+    assemble_profile,
+    check_problem,
+    infeasible_result,
+    potential_shift,
+    sampled_violation,
+    span_failure,
+    static_part,
+)
+from .zonotope import DEFAULT_TOL, Zonotope, interval_from_halfspaces
 
 __all__ = [
+    "DEFAULT_GRID",
+    "GUARD",
+    "MAX_MARGIN_ROUNDS",
     "NodeScaling",
     "TimeOptimalResult",
-    "FewSwitchResult",
     "time_optimal",
-    "brute_force_time_optimal",
-    "few_switch",
 ]
 
 Array = NDArray[np.float64]
 
-ACCELERATE = "accelerate"
-BRAKE = "brake"
-LIMIT = "limit"
-
 #: default number of grid intervals of :func:`time_optimal`
 DEFAULT_GRID = 300
-
-#: wrench samples per node interval in the admissibility check of :func:`time_optimal`
-SAMPLES_PER_INTERVAL = 8
 
 #: the profile's wrench is kept this far inside every facet of Z (relative to its size):
 #: a band for the wrench between the checked samples (its change there is O(Δt²))
@@ -152,166 +147,6 @@ GUARD = 1e-6
 
 #: largest number of margin rounds of :func:`time_optimal`
 MAX_MARGIN_ROUNDS = 12
-
-
-# =====================================================================================
-# Results
-# =====================================================================================
-@dataclass(frozen=True)
-class NodeScaling:
-    """s(t) with piecewise-linear s̈ between profile nodes, t ∈ [0, duration].
-
-    t_nodes, s_nodes, v_nodes : (m,) node times (s), positions and speeds ṡ.
-    accelerations : (m − 1,) s̈ at the start of each node interval.
-    jerks : (m − 1,) the constant d s̈/dt on each interval (None: all zero, s̈
-        piecewise constant).  On interval k, with τ = t − t_k,
-        s = s_k + ṡ_k τ + ½ a_k τ² + ⅙ j_k τ³.
-    Outside [0, duration] the motion is at rest at s = 0 or s = S.
-    """
-
-    t_nodes: Array
-    s_nodes: Array
-    v_nodes: Array
-    accelerations: Array
-    jerks: Array | None = None
-
-    @property
-    def duration(self) -> float:
-        return float(self.t_nodes[-1])
-
-    def _locate(self, t: Any) -> tuple[Array, NDArray[np.intp], Array, Array, Array, Array]:
-        t = np.asarray(t, dtype=float)
-        tc = np.clip(t, 0.0, self.duration)
-        k = np.clip(np.searchsorted(self.t_nodes, tc, side="right") - 1, 0,
-                    self.accelerations.size - 1)
-        tau = tc - self.t_nodes[k]
-        j = np.zeros_like(tau) if self.jerks is None else self.jerks[k]
-        return t, k, tau, self.v_nodes[k], self.accelerations[k], j
-
-    def s(self, t: Any) -> Array:
-        """Path position s(t), vectorised."""
-        t, k, tau, v, a, j = self._locate(t)
-        out = self.s_nodes[k] + tau * (v + tau * (0.5 * a + tau * j / 6.0))
-        out = np.minimum(out, self.s_nodes[k + 1])
-        out = np.where(t >= self.duration, self.s_nodes[-1], out)
-        return np.asarray(np.where(t <= 0.0, self.s_nodes[0], out), dtype=np.float64)
-
-    def ds(self, t: Any) -> Array:
-        """ṡ(t), vectorised (≥ 0)."""
-        t, k, tau, v, a, j = self._locate(t)
-        out = np.maximum(v + tau * (a + 0.5 * j * tau), 0.0)
-        return np.asarray(np.where((t <= 0.0) | (t >= self.duration), 0.0, out),
-                          dtype=np.float64)
-
-    def dds(self, t: Any) -> Array:
-        """s̈(t), vectorised (piecewise linear)."""
-        t, k, tau, v, a, j = self._locate(t)
-        return np.asarray(np.where((t < 0.0) | (t > self.duration), 0.0, a + j * tau),
-                          dtype=np.float64)
-
-
-@dataclass(frozen=True)
-class TimeOptimalResult:
-    """Outcome of :func:`time_optimal` or :func:`brute_force_time_optimal`.
-
-    duration : T (s), inf when infeasible.
-    status : "optimal" or "infeasible"; message says why.
-    s_grid, sdot : (m,) the optimal velocity profile ṡ(s) at its nodes (switch points
-        inserted).
-    mvc : (m,) the maximum-velocity curve ṡ_max(s) where it matters (inf elsewhere).
-    switches : [(s, "accelerate→brake"), …] where the kind of arc changes.
-    arcs : [(s_start, s_end, kind)], kind "accelerate", "brake" or "limit" (riding
-        the maximum-velocity curve).
-    switch_times : times (s) of the switches.
-    scaling : :class:`NodeScaling` (None when infeasible).
-    method : which algorithm and evaluation mode produced it.
-    unattainable_potential : largest norm (N, N·m) of the static wrench r(s, 0)
-        outside span(B_w) (potential forces the working thrusters cannot balance).
-    max_wrench_excess : largest excess (N, N·m) of the profile's wrench over Z, sampled
-        at the nodes and inside every node interval (0 inside Z; :func:`time_optimal`
-        keeps it 0 with its margin).
-    error_estimate : Richardson estimate of the duration error (s), when requested.
-    margin : how far (N, N·m) the facets of Z were moved inward so that the wrench
-        stays inside Z between the nodes too (:func:`time_optimal`; 0 otherwise).
-    """
-
-    duration: float
-    status: str
-    message: str
-    s_grid: Array
-    sdot: Array
-    mvc: Array
-    switches: list[tuple[float, str]]
-    arcs: list[tuple[float, float, str]]
-    switch_times: list[float]
-    scaling: NodeScaling | None
-    method: str
-    unattainable_potential: float = 0.0
-    max_wrench_excess: float = 0.0
-    error_estimate: float | None = None
-    margin: float = 0.0
-    path: PathDynamics | None = field(default=None, repr=False, compare=False)
-    zonotope: Zonotope | None = field(default=None, repr=False, compare=False)
-    drop_potential: bool = field(default=False, repr=False)
-
-    @property
-    def success(self) -> bool:
-        return self.status == "optimal"
-
-    def _need(self) -> tuple[NodeScaling, PathDynamics, Zonotope]:
-        if self.scaling is None or self.path is None or self.zonotope is None:
-            raise InputError(f"result: expected a feasible result, found status "
-                             f"{self.status!r} ({self.message})")
-        return self.scaling, self.path, self.zonotope
-
-    def wrench_at(self, t: Any) -> Array:
-        """The wrench (…, 6) A s̈ + r along the optimal scaling at times t."""
-        sc, path, zon = self._need()
-        s, v, a = sc.s(t), sc.ds(t), sc.dds(t)
-        aa, r = path.affine(s, v)
-        if self.drop_potential:
-            _, r0 = path.affine(s, np.zeros_like(v))
-            r = r - zon.out_of_span(r0)
-        return np.asarray(aa * a[..., None] + r, dtype=np.float64)
-
-    def thrusts_at(self, t: Any) -> Array:
-        """Forces (…, n) of all thrusters (failed ones 0) realising :meth:`wrench_at`:
-        the allocation ``geoauv run`` flies (:func:`geoauv.actuation.allocate`,
-        method "auto", within the limits)."""
-        _, _, zon = self._need()
-        w = self.wrench_at(t)
-        forces = allocate(zon, w.reshape(-1, 6)).forces
-        return np.asarray(forces.reshape(w.shape[:-1] + (forces.shape[1],)), dtype=np.float64)
-
-
-@dataclass(frozen=True)
-class FewSwitchResult:
-    """A piecewise-constant thrust schedule with at most k switchings.
-
-    duration : total time (s).  switch_times : (k,) arc boundaries (s) after 0.
-    arc_durations : (k + 1,) s.  forces : (k + 1, n) constant thruster forces per arc.
-    switchings : how many times the force vector actually changes (≤ k).
-    final_position_error (m), final_attitude_error_deg, final_speed (m/s, linear),
-    final_angular_speed (rad/s) : the simulated end state against the goal at rest.
-    t_optimal : the time-optimal duration; gap_to_optimal = duration / t_optimal − 1.
-    status : "converged" (final errors within the tolerances) or "approximate".
-    simulation : the simulated run of the schedule.
-    """
-
-    duration: float
-    switch_times: Array
-    arc_durations: Array
-    forces: Array
-    switchings: int
-    final_position_error: float
-    final_attitude_error_deg: float
-    final_speed: float
-    final_angular_speed: float
-    t_optimal: float
-    gap_to_optimal: float
-    status: str
-    message: str
-    simulation: SimulationResult | None = field(default=None, repr=False, compare=False)
 
 
 # =====================================================================================
@@ -424,7 +259,7 @@ def _shrunk_interval(zon: Zonotope, a: Array, r: Array, tol: float, margin: Arra
                      ) -> tuple[Array, Array]:
     """Admissible σ with a σ + r in Z shrunk by ``margin`` (…,) per point."""
     normals, offsets = _shrunk_halfspaces(zon, tol, margin)
-    return _interval_from(np.asarray(a @ normals.T), np.asarray(offsets - r @ normals.T))
+    return interval_from_halfspaces(np.asarray(a @ normals.T), np.asarray(offsets - r @ normals.T))
 
 
 def _probe_polynomial(path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: Array,
@@ -456,8 +291,6 @@ def _probe_polynomial(path: PathDynamics, zon: Zonotope, s_nodes: Array, shift: 
 # =====================================================================================
 # Phase-plane integration
 # =====================================================================================
-class _Infeasible(Exception):
-    pass
 
 
 def _forward(b: _Bounds, hs: Array, cap: Array | None = None
@@ -484,7 +317,7 @@ def _forward(b: _Bounds, hs: Array, cap: Array | None = None
             c = cap[i + 1]
             capped[i] = True
         if c <= 0.0 and i + 1 < n:
-            raise _Infeasible(
+            raise ProfileInfeasible(
                 f"the thrusters cannot keep the motion going: the speed drops to zero "
                 f"near s = {float(np.sum(hs[:i + 1])):.6g} even at maximum acceleration")
         zi = max(c, 0.0)
@@ -512,7 +345,7 @@ def _backward(b: _Bounds, hs: Array, zmax: Array | None = None
             c = zmax[i]
             on_mvc[i] = True
         if c < 0.0 or (c == 0.0 and i > 0):
-            raise _Infeasible(
+            raise ProfileInfeasible(
                 f"the motion cannot be brought to rest at s = S: even the maximum "
                 f"deceleration fails near s = {float(np.sum(hs[:i])):.6g}")
         zi = c
@@ -558,7 +391,7 @@ def _profile(b: _Bounds, s_nodes: Array) -> tuple[Array, Array, list[str], Array
     zmax = _mvc(b, np.minimum(zf, zb))
     if np.any(zmax < 0.0):
         where = s_nodes[zmax < 0.0]
-        raise _Infeasible(
+        raise ProfileInfeasible(
             f"no admissible wrench even at rest (no s̈ with A s̈ + r ∈ Z at ṡ = 0) for s in "
             f"[{where.min():.6g}, {where.max():.6g}]")
     if np.all(np.isinf(zmax)):
@@ -645,161 +478,6 @@ def _meet(b: _Bounds, i: int, h: float, z0: float, l0: float, c1: float, l1: flo
     return th, 0.5 * (zf + zl)
 
 
-def _linear_acceleration(ds: Array, x: Array, a0: Array) -> tuple[Array, Array, Array]:
-    """Per interval, (Δt, s̈ at the start, jerk) of the motion with s̈ linear in time
-    that starts with s̈ = a0, covers Δs and changes the speed from x_k to x_{k+1}.
-
-    With j Δt² = 2(Δẋ − a0 Δt) the distance condition is the quadratic
-    (a0/6) Δt² + (x_k + Δẋ/3) Δt − Δs = 0; where it has no positive root that keeps
-    the speed ≥ 0 (or a0 is not finite) the interval keeps constant s̈ (j = 0).
-    """
-    dv = np.diff(x)
-    const_dt = 2.0 * ds / (x[:-1] + x[1:])
-    const_a = dv / const_dt
-    qa = a0 / 6.0
-    qb = x[:-1] + dv / 3.0
-    disc = qb * qb + 4.0 * qa * ds
-    with np.errstate(invalid="ignore", divide="ignore"):
-        root = np.sqrt(np.maximum(disc, 0.0))
-        # the root of qa Δt² + qb Δt − Δs nearest the constant-s̈ one, written stably
-        dt = np.where(qb > 0.0, 2.0 * ds / (qb + root), (root - qb) / (2.0 * qa))
-        jerk = 2.0 * (dv - a0 * dt) / (dt * dt)
-    good = np.isfinite(a0) & (disc >= 0.0) & np.isfinite(dt) & (dt > 0.0) & np.isfinite(jerk)
-    # the speed stays ≥ 0 inside the interval (a quadratic in τ: check its vertex)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        tv = np.where(jerk != 0.0, -a0 / jerk, -1.0)
-    inside = good & (tv > 0.0) & (tv < dt)
-    vmin = x[:-1] + tv * (a0 + 0.5 * jerk * tv)
-    good &= ~(inside & (vmin < 0.0))
-    # and stays within a factor of the constant-s̈ interval (no far-off root)
-    good &= np.abs(dt - const_dt) <= 0.5 * const_dt
-    return (np.where(good, dt, const_dt), np.where(good, a0, const_a),
-            np.where(good, jerk, 0.0))
-
-
-def _assemble(s: Array, z: Array, labels: list[str], start_acc: Array | None = None
-              ) -> tuple[NodeScaling, list[tuple[float, str]], list[tuple[float, float, str]],
-                         list[float]]:
-    """The node scaling of a profile (s, z = ṡ²) and its arcs.  With ``start_acc``
-    (the active bound of each interval at its start node, nan for none) s̈ is linear
-    in time on each interval, from that bound to about the bound at its end (the
-    trapezoidal rule of the Heun steps); otherwise constant."""
-    x = np.sqrt(np.maximum(z, 0.0))
-    ds = np.diff(s)
-    denom = x[:-1] + x[1:]
-    if np.any(denom <= 0.0):
-        raise _Infeasible("the profile stops inside the path (ṡ = 0 on a whole interval)")
-    if start_acc is None:
-        dt = 2.0 * ds / denom
-        acc = (z[1:] - z[:-1]) / (2.0 * ds)
-        jerk = None
-    else:
-        dt, acc, jerk = _linear_acceleration(ds, x, start_acc)
-    t = np.concatenate([[0.0], np.cumsum(dt)])
-    scaling = NodeScaling(t, s.copy(), x, acc, jerk)
-    arcs: list[tuple[float, float, str]] = []
-    switches: list[tuple[float, str]] = []
-    times: list[float] = []
-    start = 0
-    for k in range(1, len(labels) + 1):
-        if k == len(labels) or labels[k] != labels[start]:
-            arcs.append((float(s[start]), float(s[k]), labels[start]))
-            if k < len(labels):
-                switches.append((float(s[k]), f"{labels[start]}→{labels[k]}"))
-                times.append(float(t[k]))
-            start = k
-    return scaling, switches, arcs, times
-
-
-def _static_part(path: PathDynamics, zon: Zonotope, s_nodes: Array) -> tuple[Array, float,
-                                                                              float]:
-    """Out-of-span part (m, 6) of the static wrench r(s, 0), its largest norm, and the
-    largest relative out-of-span part |P⊥A| / |A| of the inertial term."""
-    a, r0 = path.affine(s_nodes, np.zeros_like(s_nodes))
-    perp = zon.out_of_span(r0)
-    na = np.linalg.norm(a, axis=-1)
-    if np.any(na <= 0.0) or not np.all(np.isfinite(na)):
-        raise InputError("path: expected A(s) ≠ 0 (accelerating along the path needs a "
-                         "wrench), found A = 0 at some s")
-    rel = float(np.max(np.linalg.norm(zon.out_of_span(a), axis=-1) / na))
-    return perp, float(np.max(np.linalg.norm(perp, axis=-1))), rel
-
-
-def _span_failure(zon: Zonotope, perp: Array, unattainable: float, rel_a: float,
-                  tol_abs: float, drop: bool, s_nodes: Array) -> str:
-    """Why the working thrusters cannot follow the path at all ('' if they may)."""
-    if rel_a > 1e-6:
-        return (f"the working thrusters cannot produce the wrench A = G V needed to "
-                f"accelerate along the path ({100 * rel_a:.3g} % of it lies outside their "
-                f"span): the path is not a decoupling direction for this input set")
-    if unattainable > tol_abs and not drop:
-        bad = s_nodes[np.linalg.norm(perp, axis=-1) > tol_abs]
-        return (f"the potential (static) wrench has a part of up to {unattainable:.4g} N "
-                f"(N·m) outside the span of the working thrusters for s in "
-                f"[{bad.min():.6g}, {bad.max():.6g}]; pass drop_unattainable_potential=True "
-                f"to ignore it")
-    return ""
-
-
-def _check_inputs(path: PathDynamics, zon: Zonotope) -> float:
-    if not isinstance(zon, Zonotope):
-        raise InputError(f"zonotope: expected a Zonotope, found {type(zon).__name__}")
-    length = float(getattr(path, "length", float("nan")))
-    if not (math.isfinite(length) and length > 0.0):
-        raise InputError(f"path.length: expected a positive number, found {length}")
-    return length
-
-
-def _infeasible(message: str, method: str, unattainable: float, path: PathDynamics,
-                zon: Zonotope) -> TimeOptimalResult:
-    empty = np.zeros(0)
-    return TimeOptimalResult(math.inf, "infeasible", message, empty, empty, empty, [], [],
-                             [], None, method, unattainable, 0.0, None, 0.0, path, zon)
-
-
-def _sampled_violation(path: PathDynamics, zon: Zonotope, scaling: NodeScaling,
-                       shift_of: Callable[[Array], Array], per_interval: int = SAMPLES_PER_INTERVAL
-                       ) -> Array:
-    """Per node interval, the largest facet violation max_j(n_jᵀw − o_j) of the
-    scaling's wrench over Z (negative: the distance inside), at both ends of the
-    interval and at ``per_interval − 1`` times evenly spaced inside it."""
-    t = scaling.t_nodes
-    frac = np.linspace(0.0, 1.0, per_interval + 1)
-    k = np.repeat(np.arange(t.size - 1), frac.size)
-    tau = (np.diff(t)[:, None] * frac).ravel()
-    # each interval with its own coefficients, both ends included (s̈ may jump at nodes)
-    v0, a0 = scaling.v_nodes[k], scaling.accelerations[k]
-    j0 = np.zeros_like(tau) if scaling.jerks is None else scaling.jerks[k]
-    ss = np.minimum(scaling.s_nodes[k] + tau * (v0 + tau * (0.5 * a0 + tau * j0 / 6.0)),
-                    scaling.s_nodes[k + 1])
-    xx = np.maximum(v0 + tau * (a0 + 0.5 * j0 * tau), 0.0)
-    acc = a0 + j0 * tau
-    a, r = path.affine(ss, xx)
-    w = a * acc[:, None] + r - shift_of(ss)
-    worst = zon.facet_violation(w)
-    # the part outside span(B) (zero for a decoupling path, up to round-off)
-    off = np.linalg.norm(zon.out_of_span(w), axis=-1)
-    worst = np.where(off <= 1e-9 * zon.scale, worst, np.maximum(worst, off))
-    return np.asarray(np.max(worst.reshape(-1, frac.size), axis=1), dtype=np.float64)
-
-
-def _wrench_excess(path: PathDynamics, zon: Zonotope, s: Array, z: Array, shift_of: Callable[
-        [Array], Array]) -> float:
-    """Largest excess of the profile's wrench over Z, sampled densely in every node
-    interval (0 when inside)."""
-    scaling = _assemble(s, z, ["x"] * (s.size - 1))[0]
-    return max(0.0, float(np.max(_sampled_violation(path, zon, scaling, shift_of))))
-
-
-def _shift_function(path: PathDynamics, zon: Zonotope, drop: bool) -> Callable[[Array], Array]:
-    def shift(s: Array) -> Array:
-        if not drop:
-            return np.zeros(np.shape(s) + (6,))
-        _, r0 = path.affine(s, np.zeros_like(s))
-        return zon.out_of_span(r0)
-    return shift
-
-
 def time_optimal(
     path: PathDynamics,
     zonotope: Zonotope,
@@ -832,7 +510,7 @@ def time_optimal(
     mode : "auto" (polynomial evaluation when r is quadratic in ṡ, checked),
         "direct" (call the model at every evaluation) or "polynomial".
     """
-    length = _check_inputs(path, zonotope)
+    length = check_problem(path, zonotope)
     if int(n_grid) < 4:
         raise InputError(f"n_grid: expected an integer >= 4, found {n_grid}")
     if mode not in ("auto", "direct", "polynomial"):
@@ -840,13 +518,13 @@ def time_optimal(
     n = int(n_grid)
     s_nodes = np.linspace(0.0, length, n + 1)
     tol_abs = float(tol) * zonotope.scale
-    perp, unattainable, rel_a = _static_part(path, zonotope, s_nodes)
+    perp, unattainable, rel_a = static_part(path, zonotope, s_nodes)
     method = "phase-plane"
-    why = _span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
+    why = span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
                         drop_unattainable_potential, s_nodes)
     if why:
-        return _infeasible(why, method, unattainable, path, zonotope)
-    shift_of = _shift_function(path, zonotope, drop_unattainable_potential)
+        return infeasible_result(why, method, unattainable, path, zonotope)
+    shift_of = potential_shift(path, zonotope, drop_unattainable_potential)
     mode_used = [""]
 
     def solve(nodes: Array, margin: Array | None = None
@@ -889,8 +567,8 @@ def time_optimal(
                                           np.interp(s, s_nodes, margin))
             start = np.array([hi_n[k] if kind == ACCELERATE else lo_n[k] if kind == BRAKE
                               else np.nan for k, kind in enumerate(labels)])
-            scaling, switches, arcs, times = _assemble(s, z, labels, start)
-            per = _sampled_violation(path, zonotope, scaling, shift_of)
+            scaling, switches, arcs, times = assemble_profile(s, z, labels, start)
+            per = sampled_violation(path, zonotope, scaling, shift_of)
             worst = float(np.max(per))
             if worst <= -guard:
                 break
@@ -900,8 +578,8 @@ def time_optimal(
                 i1 = min(int(np.searchsorted(s_nodes, s[k + 1], side="left")), s_nodes.size - 1)
                 grow[i0:i1 + 1] = np.maximum(grow[i0:i1 + 1], 1.25 * (per[k] + guard))
             margin = margin + grow
-    except _Infeasible as exc:
-        return _infeasible(str(exc), f"{method} ({mode_used[0]})", unattainable, path,
+    except ProfileInfeasible as exc:
+        return infeasible_result(str(exc), f"{method} ({mode_used[0]})", unattainable, path,
                            zonotope)
     excess = max(0.0, worst)
     err = None
@@ -967,344 +645,3 @@ def _poly_matches(path: PathDynamics, zon: Zonotope, s: Array, x: Array) -> bool
     r1 = r[1] - r[0] - r2
     model = r[0] + x[:, None] * r1 + (x * x)[:, None] * r2
     return bool(np.max(np.abs(model - r[3])) <= 1e-8 * zon.scale)
-
-
-# =====================================================================================
-# Brute-force reference: dynamic programming on an (s, ṡ²) lattice
-# =====================================================================================
-def brute_force_time_optimal(
-    path: PathDynamics,
-    zonotope: Zonotope,
-    n_s: int = 2000,
-    n_v: int = 100,
-    *,
-    tol: float = DEFAULT_TOL,
-    drop_unattainable_potential: bool = False,
-    v_max: float | None = None,
-    chunk: int = 4000,
-) -> TimeOptimalResult:
-    """Independent reference: dynamic programming over an (s, z = ṡ²) lattice.
-
-    With n_s steps of length h and constant s̈ = u_i on each, z_{i+1} = z_i + 2h u_i
-    and the admissibility α(s_i, ṡ_i) ≤ u_i ≤ β(s_i, ṡ_i) is checked at the start of
-    each step (first order).  The Bellman recursion of the minimum-time problem with
-    a 0/∞ terminal cost reduces to the controllable sets K_i = [0, L_i]:
-
-    .. math::
-
-        L_N = 0, \\qquad
-        L_i = \\max\\{z \\in \\mathcal F_i : z + 2h\\,\\alpha_i(z) \\le L_{i+1}\\},
-
-    with 𝓕_i the admissible z at s_i — evaluated on n_v + 1 lattice values of z at
-    every node (the MVC refined by bisection), the root between lattice values by
-    linear interpolation.  The forward sweep then takes the largest admissible step,
-    z_{i+1} = min(z_i + 2h β_i(z_i), L_{i+1}), β evaluated exactly.  No polynomial
-    model, no Heun steps, no switching-point logic: it uses only ``path.affine`` and
-    ``Zonotope.interval``.  The lattice top is a speed the motion provably cannot
-    reach (X² ≥ 2 S max β over ṡ ≤ X) unless ``v_max`` is given.
-    """
-    length = _check_inputs(path, zonotope)
-    if n_s < 4 or n_v < 4:
-        raise InputError(f"n_s, n_v: expected integers >= 4, found {n_s}, {n_v}")
-    s_nodes = np.linspace(0.0, length, n_s + 1)
-    h = length / n_s
-    tol_abs = float(tol) * zonotope.scale
-    method = "dynamic programming"
-    perp, unattainable, rel_a = _static_part(path, zonotope, s_nodes)
-    why = _span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
-                        drop_unattainable_potential, s_nodes)
-    if why:
-        return _infeasible(why, method, unattainable, path, zonotope)
-    shift = perp if drop_unattainable_potential else np.zeros_like(perp)
-
-    def interval(idx: Any, x: Any) -> tuple[Array, Array]:
-        flat_i = np.asarray(idx).ravel()
-        flat_x = np.asarray(x, dtype=float).ravel()
-        lo = np.empty(flat_x.size)
-        hi = np.empty(flat_x.size)
-        for k in range(0, flat_x.size, chunk):
-            sl = slice(k, k + chunk)
-            a, r = path.affine(s_nodes[flat_i[sl]], flat_x[sl])
-            lo[sl], hi[sl] = zonotope.interval(a, r - shift[flat_i[sl]], tol_abs)
-        return lo.reshape(np.shape(x)), hi.reshape(np.shape(x))
-
-    nodes = np.arange(n_s + 1)
-    if v_max is None:
-        geo = np.concatenate([[0.0], 1e-4 * 2.0 ** np.arange(44)])
-        lo_g, hi_g = interval(np.broadcast_to(nodes[:, None], (nodes.size, geo.size)),
-                              np.broadcast_to(geo, (nodes.size, geo.size)))
-        beta_ok = np.where(lo_g <= hi_g, hi_g, -np.inf)
-        running = np.maximum.accumulate(np.max(beta_ok, axis=0))
-        good = geo * geo >= 2.0 * length * np.maximum(running, 0.0)
-        good[0] = False
-        if not np.any(good):
-            return _infeasible("brute force: no speed bound found for the lattice "
-                               "(pass v_max)", method, unattainable, path, zonotope)
-        top = 1.1 * float(geo[np.argmax(good)])
-    else:
-        top = float(v_max)
-    zlat = np.linspace(0.0, top * top, n_v + 1)
-    xlat = np.sqrt(zlat)
-    grid_i = np.broadcast_to(nodes[:, None], (nodes.size, zlat.size))
-    lo_l, hi_l = interval(grid_i, np.broadcast_to(xlat, grid_i.shape))
-    feas = lo_l <= hi_l
-    if not np.all(feas[:, 0]):
-        where = s_nodes[~feas[:, 0]]
-        return _infeasible(f"no admissible wrench even at rest for s in [{where.min():.6g}, "
-                           f"{where.max():.6g}]", method, unattainable, path, zonotope)
-    first_bad = np.where(feas.all(axis=1), zlat.size, np.argmin(feas, axis=1))
-    # refine the MVC between the last feasible and first infeasible lattice values
-    ztop = np.full(nodes.size, zlat[-1])
-    rows = nodes[first_bad < zlat.size]
-    if rows.size:
-        xl = xlat[first_bad[rows] - 1]
-        xh = xlat[first_bad[rows]]
-        for _ in range(50):
-            mid = 0.5 * (xl + xh)
-            lo_m, hi_m = interval(rows, mid)
-            okm = lo_m <= hi_m
-            xl = np.where(okm, mid, xl)
-            xh = np.where(okm, xh, mid)
-        ztop[rows] = xl * xl
-    alpha_top, _ = interval(nodes, np.sqrt(ztop))
-
-    lim = np.zeros(n_s + 1)
-    on_mvc = np.zeros(n_s + 1, dtype=bool)
-    for i in range(n_s - 1, -1, -1):
-        m = int(first_bad[i])
-        zz = np.concatenate([zlat[:m], [ztop[i]]]) if m < zlat.size else zlat
-        aa = np.concatenate([lo_l[i, :m], [alpha_top[i]]]) if m < zlat.size else lo_l[i]
-        g = zz + 2.0 * h * aa
-        target = lim[i + 1]
-        over = g > target
-        if over[0]:
-            return _infeasible(f"brute force: the motion cannot be stopped at s = S "
-                               f"(from s = {s_nodes[i]:.6g})", method, unattainable, path,
-                               zonotope)
-        if not np.any(over):
-            lim[i] = zz[-1]
-            on_mvc[i] = m < zlat.size
-            continue
-        j = int(np.argmax(over))
-        frac = (target - g[j - 1]) / (g[j] - g[j - 1])
-        lim[i] = zz[j - 1] + frac * (zz[j] - zz[j - 1])
-    z = np.zeros(n_s + 1)
-    labels: list[str] = []
-    for i in range(n_s):
-        beta = float(interval(np.array([i]), np.array([math.sqrt(z[i])]))[1][0])
-        cand = z[i] + 2.0 * h * beta
-        if cand > lim[i + 1]:
-            z[i + 1] = lim[i + 1]
-            labels.append(LIMIT if on_mvc[i] and on_mvc[i + 1] else BRAKE)
-        else:
-            z[i + 1] = cand
-            labels.append(ACCELERATE)
-        if z[i + 1] <= 0.0 and i + 1 < n_s:
-            return _infeasible(f"brute force: the speed drops to zero near s = "
-                               f"{s_nodes[i + 1]:.6g}", method, unattainable, path, zonotope)
-    try:
-        scaling, switches, arcs, times = _assemble(s_nodes, z, labels)
-    except _Infeasible as exc:
-        return _infeasible(str(exc), method, unattainable, path, zonotope)
-    shift_of = _shift_function(path, zonotope, drop_unattainable_potential)
-    excess = _wrench_excess(path, zonotope, s_nodes, z, shift_of)
-    zmax = np.where(first_bad < zlat.size, ztop, np.inf)
-    return TimeOptimalResult(
-        scaling.duration, "optimal",
-        f"dynamic programming on {n_s} x {n_v} lattice: T = {scaling.duration:.6g} s",
-        s_nodes, np.sqrt(z), np.sqrt(zmax), switches, arcs, times, scaling, method,
-        unattainable, excess, None, 0.0, path, zonotope, drop_unattainable_potential)
-
-
-# =====================================================================================
-# Few switchings: a piecewise-constant thrust schedule tuned on the simulator
-# =====================================================================================
-def _split_arcs(result: TimeOptimalResult, count: int) -> list[tuple[float, float, str]]:
-    """``count`` constant-thrust arcs (t_start, t_end, kind) following the optimal
-    arcs: each optimal arc gets at least one (the shortest merged into a neighbour
-    when count is smaller), the rest in proportion to duration."""
-    sc = result.scaling
-    assert sc is not None
-    bounds = [0.0, *result.switch_times, sc.duration]
-    phases = [(bounds[i], bounds[i + 1], result.arcs[i][2]) for i in range(len(bounds) - 1)]
-    while len(phases) > count and len(phases) > 1:
-        j = int(np.argmin([b - a for a, b, _ in phases]))
-        if j == 0:
-            phases[0:2] = [(phases[0][0], phases[1][1], phases[1][2])]
-        else:
-            phases[j - 1:j + 1] = [(phases[j - 1][0], phases[j][1], phases[j - 1][2])]
-    per = [1] * len(phases)
-    lengths = np.array([b - a for a, b, _ in phases])
-    for _ in range(max(0, count - len(phases))):
-        per[int(np.argmax(lengths / np.array(per)))] += 1
-    out = []
-    for (a, b, kind), m in zip(phases, per, strict=True):
-        edges = np.linspace(a, b, m + 1)
-        out += [(float(edges[j]), float(edges[j + 1]), kind) for j in range(m)]
-    return out
-
-
-def _arc_forces(result: TimeOptimalResult, arcs: list[tuple[float, float, str]]) -> Array:
-    """Thruster forces (len(arcs), n) for each arc: the extreme attainable wrench of
-    the arc's kind at its starting state — A β + r (accelerate), A α + r (brake), the
-    optimal A s̈ + r (limit) — allocated within the limits."""
-    sc, path, zon = result._need()
-    t0 = np.array([a for a, _, _ in arcs])
-    s0, x0 = sc.s(t0), sc.ds(t0)
-    a, r = path.affine(s0, x0)
-    if result.drop_potential:
-        _, rs = path.affine(s0, np.zeros_like(s0))
-        r = r - zon.out_of_span(rs)
-    lo, hi = zon.interval(a, r)
-    mid = np.array([sc.dds(min(ta + 1e-9 * max(tb - ta, 0.0), tb)) for ta, tb, _ in arcs])
-    acc = np.where([k == ACCELERATE for _, _, k in arcs], hi,
-                   np.where([k == BRAKE for _, _, k in arcs], lo, mid))
-    acc = np.clip(acc, np.minimum(lo, hi), np.maximum(lo, hi))
-    return allocate(zon, a * acc[:, None] + r).forces
-
-
-def _final_errors(path: KinematicPath, run: SimulationResult) -> tuple[float, float, float,
-                                                                       float, Array]:
-    rg, bg = path.goal
-    pos = run.positions[-1] - bg
-    att = log_so3(rg.T @ run.rotations[-1])
-    nu = run.twists[-1, :3]
-    om = run.twists[-1, 3:]
-    return (float(np.linalg.norm(pos)), float(np.degrees(np.linalg.norm(att))),
-            float(np.linalg.norm(nu)), float(np.linalg.norm(om)),
-            np.concatenate([pos, att, nu, om]))
-
-
-def few_switch(
-    path: KinematicPath,
-    zonotope: Zonotope,
-    vehicle: Vehicle,
-    k: int,
-    *,
-    t_optimal: float | TimeOptimalResult | None = None,
-    dt: float | None = None,
-    position_tol: float = 1e-3,
-    attitude_tol_deg: float = 0.1,
-    speed_tol: float = 1e-3,
-    max_nfev: int = 20,
-) -> FewSwitchResult:
-    """Piecewise-constant thruster forces with at most k switchings (k + 1 arcs).
-
-    Method: the time-optimal solution is cut into k + 1 arcs in time (every optimal
-    arc — accelerate, brake, limit — gets at least one, the others in proportion to
-    their durations).  Each arc holds the thruster forces of the extreme wrench of
-    its kind at the arc's starting state (A β + r accelerating, A α + r braking;
-    bounded least-squares allocation, within [lo, hi]).  The arc durations τ_j ≥ 0
-    are then tuned on the full simulator (geoauv.simulation.simulate from rest at g0
-    with ``thruster_input(..., times=...)``), first by least squares on the weighted
-    final-state error
-
-    .. math::
-
-        e(\\tau) = \\big(\\Delta b,\\; \\ell \\log(R_g^T R(T)),\\; \\bar t\\,\\nu(T),\\;
-                   \\ell \\bar t\\,\\Omega(T)\\big), \\qquad \\ell = 1\\,\\mathrm m,\\;
-                   \\bar t = T^*/4,
-
-    then, when the k + 1 durations are more than the m directions of e they control
-    (singular values of ∂e/∂τ), by SLSQP on
-
-    .. math::
-
-        \\min_{\\tau \\ge 0} \\sum_j \\tau_j \\quad \\text{s.t.} \\quad
-        U_m^T e(\\tau) = U_m^T e(\\tau^{(1)}),
-
-    i.e. the shortest schedule that keeps the first-stage final error.  With
-    potential forces that change along the path, or Coriolis terms, constant forces
-    cannot follow the path: the final errors are reported as they are and ``status``
-    is "approximate" when they exceed the tolerances.
-
-    vehicle : the vehicle that is simulated (normally the path's own; another one,
-        e.g. with perturbed parameters, shows how the schedule degrades).
-    t_optimal : the time-optimal result (or its duration) to compare with; computed
-        when None.  dt : simulator step (default min(0.05, T*/100)).
-    """
-    if not isinstance(path, KinematicPath):
-        raise InputError(f"path: expected a KinematicPath (few_switch simulates the "
-                         f"vehicle), found {type(path).__name__}")
-    if isinstance(k, bool) or int(k) != k or k < 0:
-        raise InputError(f"k: expected a non-negative integer, found {k}")
-    k = int(k)
-    opt = t_optimal if isinstance(t_optimal, TimeOptimalResult) else time_optimal(
-        path, zonotope)
-    if not opt.success or opt.scaling is None:
-        raise InputError(f"path: the time-optimal problem is infeasible ({opt.message})")
-    t_star = opt.duration if t_optimal is None or isinstance(
-        t_optimal, TimeOptimalResult) else float(t_optimal)
-    arcs = _split_arcs(opt, k + 1)
-    forces = _arc_forces(opt, arcs)
-    bmat = vehicle.thruster_matrix
-    if bmat.shape[1] != forces.shape[1]:
-        raise InputError(f"vehicle: expected {forces.shape[1]} thrusters (as the "
-                         f"zonotope), found {bmat.shape[1]}")
-    step = min(0.05, opt.duration / 100.0) if dt is None else float(dt)
-    tbar = max(opt.duration / 4.0, 1e-3)
-    weights = np.concatenate([np.ones(6), np.full(6, tbar)])
-    cache: dict[tuple[float, ...], SimulationResult] = {}
-
-    def run(tau: Array) -> SimulationResult:
-        tau = np.maximum(np.asarray(tau, dtype=float), 0.0)
-        key = tuple(np.round(tau, 13))
-        hit = cache.get(key)
-        if hit is not None:
-            return hit
-        total = max(float(np.sum(tau)), 1e-6)
-        times = np.concatenate([[0.0], np.cumsum(tau)[:-1]])
-        keep = np.concatenate([[True], np.diff(times) > 1e-12])
-        ctl = thruster_input(bmat, forces[keep], times=times[keep])
-        res = simulate(vehicle, total, ctl, initial_pose=(path.start_rotation,
-                                                          path.start_position),
-                       dt=min(step, total / 10.0), record_dt=total)
-        cache[key] = res
-        return res
-
-    def residual(tau: Array) -> Array:
-        return _final_errors(path, run(tau))[4] * weights
-
-    tau0 = np.array([b - a for a, b, _ in arcs])
-    scale = np.maximum(tau0, 0.05 * opt.duration)
-    fit = least_squares(residual, tau0, bounds=(0.0, np.inf), x_scale=scale,
-                        diff_step=1e-6, max_nfev=max_nfev, xtol=1e-9, ftol=1e-9,
-                        gtol=1e-12)
-    tau = np.maximum(fit.x, 0.0)
-    jac = np.asarray(fit.jac)
-    u_svd, sv, _ = np.linalg.svd(jac, full_matrices=False)
-    rank = int(np.sum(sv > 1e-6 * sv[0])) if sv.size and sv[0] > 0 else 0
-    if k + 1 > rank > 0:
-        um = u_svd[:, :rank]
-        target = um.T @ residual(tau)
-
-        def cons(t: Array) -> Array:
-            return np.asarray(um.T @ residual(t) - target, dtype=np.float64)
-
-        sl = minimize(lambda t: float(np.sum(t)), tau, jac=lambda t: np.ones_like(t),
-                      method="SLSQP", bounds=[(0.0, None)] * tau.size,
-                      constraints=[{"type": "eq", "fun": cons}],
-                      options={"maxiter": 30, "ftol": 1e-10, "eps": 1e-6})
-        cand = np.maximum(sl.x, 0.0)
-        if (np.sum(cand) < np.sum(tau) and float(np.sum(residual(cand) ** 2))
-                <= float(np.sum(residual(tau) ** 2)) * (1.0 + 1e-3) + 1e-14):
-            tau = cand
-    final = run(tau)
-    pos_err, att_err, speed, ang, _ = _final_errors(path, final)
-    duration = float(np.sum(tau))
-    edges = np.cumsum(tau)[:-1]
-    fscale = max(1.0, float(np.abs(forces).max()))
-    changes = sum(1 for j in range(k) if tau[j + 1] > 1e-12 and
-                  np.linalg.norm(forces[j + 1] - forces[j]) > 1e-9 * fscale)
-    ok = (pos_err <= position_tol and att_err <= attitude_tol_deg and speed <= speed_tol
-          and ang <= speed_tol)
-    gap = duration / t_star - 1.0
-    msg = (f"{k + 1} arcs, {changes} switchings, T = {duration:.6g} s "
-           f"({100 * gap:+.2f} % of the optimum); final error {pos_err:.3g} m, "
-           f"{att_err:.3g} deg, {speed:.3g} m/s, {ang:.3g} rad/s")
-    if not ok:
-        msg += (" — constant thrusts cannot follow this path exactly (potential forces "
-                "that vary along s, or Coriolis terms): the final errors are real")
-    return FewSwitchResult(duration, edges, tau, forces, changes, pos_err, att_err, speed,
-                           ang, t_star, gap, "converged" if ok else "approximate", msg,
-                           final)

@@ -323,10 +323,10 @@ class Zonotope:
         normals, offsets = self.halfspaces(tol, margin)
         p = a @ normals.T
         q = offsets - rr @ normals.T
-        return _interval_from(p, q)
+        return interval_from_halfspaces(p, q)
 
 
-def _interval_from(p: Array, q: Array) -> tuple[Array, Array]:
+def interval_from_halfspaces(p: Array, q: Array) -> tuple[Array, Array]:
     """Interval of σ with p_j σ ≤ q_j for all j (last axis); scale-aware zero test."""
     pscale = np.max(np.abs(p), axis=-1, keepdims=True) if p.shape[-1] else np.zeros(
         p.shape[:-1] + (1,))

@@ -16,12 +16,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..actuation import Allocation, allocate, discretise
-from ..actuation.schedules import choose_step
 from ..errors import InfeasibleError
 from ..planning.api import Plan
 from ..planning.controls import Controls
-from ..planning.limits import few_switch_schedules
+from .few_switch import few_switch_schedules
 from .spec import Mission
+from .stepping import SampledFlight, choose_step
 
 __all__ = ["MissionSchedule", "PlannedMotion", "mission_schedule", "planned_motion"]
 
@@ -108,10 +108,10 @@ def mission_schedule(mission: Mission, plan: Plan, *, progress: Progress = None
     if step == "auto":
         # the largest step whose simulated discretisation error stays under the bounds
         # (the wrench is B·u: stepping the wrench and stepping the forces are the same)
-        choice = choose_step(v, controls.t, alloc.achieved,
+        choice = choose_step(SampledFlight(v, controls.t, alloc.achieved,
+                                           initial_pose=plan.start, dt=float(sim_opts.dt)),
                              bound_position=act.step_bound_position,
-                             bound_attitude_deg=act.step_bound_attitude_deg,
-                             mode=mode, initial_pose=plan.start, dt=float(sim_opts.dt))
+                             bound_attitude_deg=act.step_bound_attitude_deg, mode=mode)
         step = choice.step if choice.step is not None else float(ct.sample_dt)
         _say(progress, f"schedule step chosen: {step:g} s")
     tg, fg = discretise(controls.t, alloc.forces, float(step), mode)
@@ -128,10 +128,10 @@ def mission_schedule(mission: Mission, plan: Plan, *, progress: Progress = None
         t0 = 0.0
         for seg in few_switch_schedules(v, plan.trajectory, mission.inputs,
                                         int(mission.switches), potential=ct.potential):
-            starts = [0.0, *[float(x) for x in seg["switch_times"]]]
+            starts = [0.0, *[float(x) for x in seg.switch_times]]
             arcs_t += [t0 + x for x in starts]
-            arcs_f += [np.asarray(row, dtype=float) for row in seg["forces"]]
-            t0 += float(seg["duration"])
+            arcs_f += [np.asarray(row, dtype=float) for row in seg.forces]
+            t0 += float(seg.duration)
         tg, fg = np.asarray(arcs_t), np.vstack(arcs_f)
         step_used, mode_used = None, f"few-switch (k = {mission.switches})"
         total = t0

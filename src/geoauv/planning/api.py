@@ -11,6 +11,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import as_array
+from ..actuation.min_effort import min_effort_scaling
+from ..actuation.path_dynamics import KinematicPath
+from ..actuation.zonotope import Zonotope
 from ..analysis.controllability import ControllabilityReport, controllability
 from ..analysis.decoupling import DecouplingResult, decoupling_fields
 from ..analysis.inputs import InputSet, input_set
@@ -21,6 +24,7 @@ from ..geometry.se3 import log_error
 from ..vehicle.model import Vehicle
 from .assessment import PathAssessment, assess_path
 from .controls import Controls, dynamic_controls
+from .limits import fit_durations, time_optimal_trajectory
 from .motion import Segment, Trajectory
 from .planner import (
     Chain,
@@ -32,7 +36,7 @@ from .planner import (
     ray_family,
     search_chains,
 )
-from .scaling import scaling_for
+from .scaling import TimeScaling, scaling_for
 
 __all__ = ["Plan", "plan", "pose_from_values", "pose_to_values", "plan_segments", "time_chain",
            "analysis_of", "segments_chain"]
@@ -204,8 +208,6 @@ def time_chain(vehicle: Vehicle, inputs: InputSet, start: tuple[Array, Array], c
     traj = build_trajectory(start, chain.steps(), base)
     notes: list[str] = []
     if options.fit_to_limits and vehicle.n_thrusters and traj.segments:
-        from .limits import fit_durations
-
         fit = fit_durations(vehicle, traj, inputs, potential=options.potential_check)
         traj = fit.trajectory
         if fit.stretched:
@@ -215,8 +217,6 @@ def time_chain(vehicle: Vehicle, inputs: InputSet, start: tuple[Array, Array], c
             notes.append("segments " + ", ".join(str(k + 1) for k in fit.unattainable)
                          + " ask for more than the thrusters can give at any speed")
     if timeopt and vehicle.n_thrusters and traj.segments:
-        from .limits import time_optimal_trajectory
-
         traj, extra = time_optimal_trajectory(vehicle, traj, inputs,
                                               potential=options.potential_check)
         notes += list(extra)
@@ -411,14 +411,7 @@ def _min_effort(vehicle: Vehicle, field: Array, displacement: float, duration: f
                 inputs: InputSet, start: tuple[Array, Array]) -> Any:
     """The minimum thrust-squared scaling of one motion for a given duration
     (:func:`geoauv.actuation.min_effort.min_effort_scaling`) as a TimeScaling."""
-    from ..actuation.min_effort import min_effort_scaling
-    from ..actuation.path_dynamics import KinematicPath
-    from ..actuation.zonotope import Zonotope
-    from .scaling import TimeScaling
-
-    working = inputs.working_thrusters(vehicle.thruster_matrix)
-    zon = Zonotope.from_vehicle(vehicle, failed=[k for k in range(vehicle.n_thrusters)
-                                                 if k not in working])
+    zon = Zonotope.from_inputs(vehicle, inputs)
     path = KinematicPath(vehicle, field, displacement, start_rotation=start[0],
                          start_position=start[1])
     res = min_effort_scaling(path, zon, duration)

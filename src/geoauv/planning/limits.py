@@ -14,19 +14,21 @@ any speed (the static compensation alone exceeds the limits) is reported.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..actuation.allocation import allocate
+from ..actuation.path_dynamics import KinematicPath
+from ..actuation.timeopt import time_optimal
+from ..actuation.zonotope import Zonotope
 from ..analysis.inputs import InputSet
 from ..vehicle.model import Vehicle
 from .controls import dynamic_controls
 from .motion import Segment, Trajectory, motion_pose
-from .scaling import scaling_for
+from .scaling import TimeScaling, scaling_for
 
-__all__ = ["DurationFit", "fit_durations", "segment_attainable", "time_optimal_trajectory",
-           "few_switch_schedules"]
+__all__ = ["DurationFit", "fit_durations", "segment_attainable", "time_optimal_trajectory"]
 
 Array = NDArray[np.float64]
 
@@ -49,9 +51,23 @@ class DurationFit:
 def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, Array],
                        inputs: InputSet, *, potential: str = "in-span", drag: str = "mean",
                        samples: int = 41) -> bool:
-    """Whether the segment's in-span wrench is within the working thrusters' limits."""
-    from ..actuation import allocate
+    """Whether the segment's in-span wrench is within the working thrusters' limits.
 
+    Parameters
+    ----------
+    vehicle : the vehicle.
+    segment : one motion (its own duration and scaling).
+    start : (R (3, 3), b (3,) m) pose where the segment starts.
+    inputs : the input set (its working thrusters are allocated).
+    potential, drag : how the controls treat potential forces and drag
+        (:func:`geoauv.planning.controls.dynamic_controls`).
+    samples : number of wrench samples along the segment.
+
+    Returns
+    -------
+    bool
+        No sample saturates a thruster and every sample is attainable.
+    """
     traj = Trajectory(start[0], start[1], (replace(segment, start_time=0.0),))
     t = np.linspace(0.0, segment.duration, samples)
     c = dynamic_controls(vehicle, traj, inputs, t=t, potential=potential, drag=drag)
@@ -64,7 +80,23 @@ def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, A
 def fit_durations(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, *,
                   potential: str = "in-span", drag: str = "mean", max_factor: float = 64.0,
                   rel_tol: float = 0.01) -> DurationFit:
-    """Lengthen polynomial-scaled segments until their wrench is attainable."""
+    """Lengthen polynomial-scaled segments until their wrench is attainable.
+
+    Parameters
+    ----------
+    vehicle : the vehicle.
+    trajectory : the planned motions (cubic or quintic scalings are lengthened; others
+        are kept).
+    inputs : the input set.
+    potential, drag : as in :func:`segment_attainable`.
+    max_factor : largest lengthening tried (×); beyond it the segment is reported.
+    rel_tol : relative accuracy of the bisected duration.
+
+    Returns
+    -------
+    DurationFit
+        The new trajectory, the durations before and after, the unattainable segments.
+    """
     segs: list[Segment] = []
     before, after, bad = [], [], []
     t0 = 0.0
@@ -113,15 +145,20 @@ def time_optimal_trajectory(vehicle: Vehicle, trajectory: Trajectory, inputs: In
     time_optimal`, phase-plane method); potential forces are compensated, and with
     ``potential = "in-span"`` their part outside the inputs is dropped.  A segment whose
     time-optimal problem is infeasible keeps its polynomial scaling (noted).
-    """
-    from ..actuation.path_dynamics import KinematicPath
-    from ..actuation.timeopt import time_optimal
-    from ..actuation.zonotope import Zonotope
-    from .scaling import TimeScaling
 
-    working = inputs.working_thrusters(vehicle.thruster_matrix)
-    failed = [k for k in range(vehicle.n_thrusters) if k not in working]
-    zon = Zonotope.from_vehicle(vehicle, failed=failed)
+    Parameters
+    ----------
+    vehicle : the vehicle.
+    trajectory : the planned motions.
+    inputs : the input set (its working thrusters, :meth:`Zonotope.from_inputs`).
+    potential : "in-span", "full" or "off" (see above).
+
+    Returns
+    -------
+    (Trajectory, list of str)
+        The re-timed trajectory and notes on segments that kept their scaling.
+    """
+    zon = Zonotope.from_inputs(vehicle, inputs)
     segs: list[Segment] = []
     notes: list[str] = []
     t0 = 0.0
@@ -142,38 +179,3 @@ def time_optimal_trajectory(vehicle: Vehicle, trajectory: Trajectory, inputs: In
         t0 += seg.duration
         r, b = motion_pose(r, b, seg.field, seg.displacement)
     return Trajectory(trajectory.start_rotation, trajectory.start_position, tuple(segs)), notes
-
-
-def few_switch_schedules(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, k: int,
-                         *, potential: str = "in-span") -> list[dict[str, Any]]:
-    """Per segment, a piecewise-constant thrust schedule with at most k switchings and
-    its duration against the time-optimal one (in the spirit of Chyba et al. 2008).
-
-    Returns one JSON-friendly dict per segment: duration, t_optimal, gap_to_optimal,
-    switchings, switch_times, forces (k+1, n), final errors, status and message.
-    """
-    from ..actuation.path_dynamics import KinematicPath
-    from ..actuation.timeopt import few_switch, time_optimal
-    from ..actuation.zonotope import Zonotope
-
-    working = inputs.working_thrusters(vehicle.thruster_matrix)
-    zon = Zonotope.from_vehicle(vehicle, failed=[j for j in range(vehicle.n_thrusters)
-                                                 if j not in working])
-    out: list[dict[str, Any]] = []
-    r, b = trajectory.start_rotation, trajectory.start_position
-    for seg in trajectory.segments:
-        path = KinematicPath(vehicle, seg.field, seg.displacement, start_rotation=r,
-                             start_position=b, compensate_potential=potential != "off")
-        opt = time_optimal(path, zon, drop_unattainable_potential=potential != "full")
-        res = few_switch(path, zon, vehicle, k, t_optimal=opt)
-        out.append({
-            "duration": float(res.duration), "t_optimal": float(res.t_optimal),
-            "gap_to_optimal": float(res.gap_to_optimal), "switchings": int(res.switchings),
-            "switch_times": [float(x) for x in res.switch_times],
-            "forces": [[float(x) for x in row] for row in res.forces],
-            "final_position_error": float(res.final_position_error),
-            "final_attitude_error_deg": float(res.final_attitude_error_deg),
-            "status": res.status, "message": res.message,
-        })
-        r, b = motion_pose(r, b, seg.field, seg.displacement)
-    return out
