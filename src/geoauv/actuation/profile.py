@@ -197,6 +197,18 @@ def linear_acceleration(ds: Array, x: Array, a0: Array) -> tuple[Array, Array, A
     With j Δt² = 2(Δẋ − a0 Δt) the distance condition is the quadratic
     (a0/6) Δt² + (x_k + Δẋ/3) Δt − Δs = 0; where it has no positive root that keeps
     the speed ≥ 0 (or a0 is not finite) the interval keeps constant s̈ (j = 0).
+
+    Parameters
+    ----------
+    ds : (m,) interval lengths Δs.
+    x : (m + 1,) speeds ṡ at the nodes.
+    a0 : (m,) s̈ at the start of each interval (nan: none).
+
+    Returns
+    -------
+    dt : (m,) s, interval durations.
+    acceleration : (m,) s̈ at each interval's start.
+    jerk : (m,) d s̈/dt on each interval (0 where s̈ stays constant).
     """
     dv = np.diff(x)
     const_dt = 2.0 * ds / (x[:-1] + x[1:])
@@ -223,12 +235,33 @@ def linear_acceleration(ds: Array, x: Array, a0: Array) -> tuple[Array, Array, A
 
 
 def assemble_profile(s: Array, z: Array, labels: list[str], start_acc: Array | None = None
-              ) -> tuple[NodeScaling, list[tuple[float, str]], list[tuple[float, float, str]],
-                         list[float]]:
-    """The node scaling of a profile (s, z = ṡ²) and its arcs.  With ``start_acc``
-    (the active bound of each interval at its start node, nan for none) s̈ is linear
-    in time on each interval, from that bound to about the bound at its end (the
-    trapezoidal rule of the Heun steps); otherwise constant."""
+                     ) -> tuple[NodeScaling, list[tuple[float, str]],
+                                list[tuple[float, float, str]], list[float]]:
+    """The node scaling of a profile (s, z = ṡ²) and its arcs.
+
+    With ``start_acc`` (the active bound of each interval at its start node, nan for
+    none) s̈ is linear in time on each interval, from that bound to about the bound at
+    its end (the trapezoidal rule of the Heun steps); otherwise constant.
+
+    Parameters
+    ----------
+    s : (m + 1,) profile nodes.
+    z : (m + 1,) ṡ² at the nodes.
+    labels : m arc kinds (:data:`ACCELERATE`, :data:`BRAKE`, :data:`LIMIT`).
+    start_acc : optional (m,) s̈ at each interval's start.
+
+    Returns
+    -------
+    scaling : NodeScaling
+    switches : [(s, "kind→kind")] where the arc kind changes.
+    arcs : [(s_start, s_end, kind)].
+    times : switch times, s.
+
+    Raises
+    ------
+    ProfileInfeasible
+        When ṡ = 0 on a whole interval.
+    """
     x = np.sqrt(np.maximum(z, 0.0))
     ds = np.diff(s)
     denom = x[:-1] + x[1:]
@@ -256,10 +289,22 @@ def assemble_profile(s: Array, z: Array, labels: list[str], start_acc: Array | N
     return scaling, switches, arcs, times
 
 
-def static_part(path: PathDynamics, zon: Zonotope, s_nodes: Array) -> tuple[Array, float,
-                                                                              float]:
-    """Out-of-span part (m, 6) of the static wrench r(s, 0), its largest norm, and the
-    largest relative out-of-span part |P⊥A| / |A| of the inertial term."""
+def static_part(path: PathDynamics, zon: Zonotope, s_nodes: Array
+                ) -> tuple[Array, float, float]:
+    """The parts of the path's wrench the working thrusters cannot give.
+
+    Parameters
+    ----------
+    path : the path's dynamics.
+    zon : the working thrusters.
+    s_nodes : (m,) path positions.
+
+    Returns
+    -------
+    perp : (m, 6) out-of-span part of the static wrench r(s, 0), N and N·m.
+    unattainable : its largest norm.
+    relative : the largest relative out-of-span part |P⊥A| / |A| of the inertial term.
+    """
     a, r0 = path.affine(s_nodes, np.zeros_like(s_nodes))
     perp = zon.out_of_span(r0)
     na = np.linalg.norm(a, axis=-1)
@@ -271,8 +316,22 @@ def static_part(path: PathDynamics, zon: Zonotope, s_nodes: Array) -> tuple[Arra
 
 
 def span_failure(zon: Zonotope, perp: Array, unattainable: float, rel_a: float,
-                  tol_abs: float, drop: bool, s_nodes: Array) -> str:
-    """Why the working thrusters cannot follow the path at all ('' if they may)."""
+                 tol_abs: float, drop: bool, s_nodes: Array) -> str:
+    """Why the working thrusters cannot follow the path at all.
+
+    Parameters
+    ----------
+    zon : the working thrusters.
+    perp, unattainable, rel_a : the outputs of :func:`static_part`.
+    tol_abs : N (N·m), the tolerance on the out-of-span parts.
+    drop : whether the out-of-span potential wrench is ignored.
+    s_nodes : (m,) the path positions of ``perp``.
+
+    Returns
+    -------
+    str
+        The reason, or "" when they may follow it.
+    """
     if rel_a > 1e-6:
         return (f"the working thrusters cannot produce the wrench A = G V needed to "
                 f"accelerate along the path ({100 * rel_a:.3g} % of it lies outside their "
@@ -287,6 +346,23 @@ def span_failure(zon: Zonotope, perp: Array, unattainable: float, rel_a: float,
 
 
 def check_problem(path: PathDynamics, zon: Zonotope) -> float:
+    """Check the solvers' inputs at their boundary.
+
+    Parameters
+    ----------
+    path : a path with a positive ``length``.
+    zon : a :class:`Zonotope`.
+
+    Returns
+    -------
+    float
+        The path length S.
+
+    Raises
+    ------
+    InputError
+        Naming the field that is wrong.
+    """
     if not isinstance(zon, Zonotope):
         raise InputError(f"zonotope: expected a Zonotope, found {type(zon).__name__}")
     length = float(getattr(path, "length", float("nan")))
@@ -296,18 +372,45 @@ def check_problem(path: PathDynamics, zon: Zonotope) -> float:
 
 
 def infeasible_result(message: str, method: str, unattainable: float, path: PathDynamics,
-                zon: Zonotope) -> TimeOptimalResult:
+                      zon: Zonotope) -> TimeOptimalResult:
+    """The result with status "infeasible".
+
+    Parameters
+    ----------
+    message : why.
+    method : the solver.
+    unattainable : N (N·m), the largest out-of-span static wrench.
+    path, zon : the problem.
+
+    Returns
+    -------
+    TimeOptimalResult
+    """
     empty = np.zeros(0)
     return TimeOptimalResult(math.inf, "infeasible", message, empty, empty, empty, [], [],
                              [], None, method, unattainable, 0.0, None, 0.0, path, zon)
 
 
 def sampled_violation(path: PathDynamics, zon: Zonotope, scaling: NodeScaling,
-                       shift_of: Callable[[Array], Array], per_interval: int = SAMPLES_PER_INTERVAL
-                       ) -> Array:
+                      shift_of: Callable[[Array], Array],
+                      per_interval: int = SAMPLES_PER_INTERVAL) -> Array:
     """Per node interval, the largest facet violation max_j(n_jᵀw − o_j) of the
     scaling's wrench over Z (negative: the distance inside), at both ends of the
-    interval and at ``per_interval − 1`` times evenly spaced inside it."""
+    interval and at ``per_interval − 1`` times evenly spaced inside it.
+
+    Parameters
+    ----------
+    path : the path's dynamics.
+    zon : the working thrusters.
+    scaling : the node scaling.
+    shift_of : s ↦ (…, 6) wrench removed from r (see :func:`potential_shift`).
+    per_interval : samples per node interval.
+
+    Returns
+    -------
+    (m,) array
+        N (N·m), one value per node interval.
+    """
     t = scaling.t_nodes
     frac = np.linspace(0.0, 1.0, per_interval + 1)
     k = np.repeat(np.arange(t.size - 1), frac.size)
@@ -328,15 +431,40 @@ def sampled_violation(path: PathDynamics, zon: Zonotope, scaling: NodeScaling,
     return np.asarray(np.max(worst.reshape(-1, frac.size), axis=1), dtype=np.float64)
 
 
-def wrench_excess(path: PathDynamics, zon: Zonotope, s: Array, z: Array, shift_of: Callable[
-        [Array], Array]) -> float:
+def wrench_excess(path: PathDynamics, zon: Zonotope, s: Array, z: Array,
+                  shift_of: Callable[[Array], Array]) -> float:
     """Largest excess of the profile's wrench over Z, sampled densely in every node
-    interval (0 when inside)."""
+    interval.
+
+    Parameters
+    ----------
+    path, zon : the problem.
+    s, z : (m + 1,) the profile's nodes and ṡ² there (constant s̈ between them).
+    shift_of : as in :func:`sampled_violation`.
+
+    Returns
+    -------
+    float
+        N (N·m), 0 when the wrench stays inside Z.
+    """
     scaling = assemble_profile(s, z, ["x"] * (s.size - 1))[0]
     return max(0.0, float(np.max(sampled_violation(path, zon, scaling, shift_of))))
 
 
 def potential_shift(path: PathDynamics, zon: Zonotope, drop: bool) -> Callable[[Array], Array]:
+    """The wrench removed from r(s, ṡ): the out-of-span part of the static wrench when
+    it is dropped, else zero.
+
+    Parameters
+    ----------
+    path, zon : the problem.
+    drop : whether the out-of-span potential wrench is ignored.
+
+    Returns
+    -------
+    callable
+        s (…,) ↦ (…, 6) N, N·m.
+    """
     def shift(s: Array) -> Array:
         if not drop:
             return np.zeros(np.shape(s) + (6,))

@@ -521,7 +521,7 @@ def time_optimal(
     perp, unattainable, rel_a = static_part(path, zonotope, s_nodes)
     method = "phase-plane"
     why = span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
-                        drop_unattainable_potential, s_nodes)
+                       drop_unattainable_potential, s_nodes)
     if why:
         return infeasible_result(why, method, unattainable, path, zonotope)
     shift_of = potential_shift(path, zonotope, drop_unattainable_potential)
@@ -580,7 +580,7 @@ def time_optimal(
             margin = margin + grow
     except ProfileInfeasible as exc:
         return infeasible_result(str(exc), f"{method} ({mode_used[0]})", unattainable, path,
-                           zonotope)
+                                 zonotope)
     excess = max(0.0, worst)
     err = None
     if estimate_error:

@@ -18,21 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from . import profile
 from .path_dynamics import PathDynamics
-from .profile import (
-    ACCELERATE,
-    BRAKE,
-    LIMIT,
-    ProfileInfeasible,
-    TimeOptimalResult,
-    assemble_profile,
-    check_problem,
-    infeasible_result,
-    potential_shift,
-    span_failure,
-    static_part,
-    wrench_excess,
-)
 from .zonotope import DEFAULT_TOL, Zonotope
 
 __all__ = ["brute_force_time_optimal"]
@@ -50,7 +37,7 @@ def brute_force_time_optimal(
     drop_unattainable_potential: bool = False,
     v_max: float | None = None,
     chunk: int = 4000,
-) -> TimeOptimalResult:
+) -> profile.TimeOptimalResult:
     """Independent reference: dynamic programming over an (s, z = ṡ²) lattice.
 
     With n_s steps of length h and constant s̈ = u_i on each, z_{i+1} = z_i + 2h u_i
@@ -71,18 +58,22 @@ def brute_force_time_optimal(
     ``Zonotope.interval``.  The lattice top is a speed the motion provably cannot
     reach (X² ≥ 2 S max β over ṡ ≤ X) unless ``v_max`` is given.
     """
-    length = check_problem(path, zonotope)
+    length = profile.check_problem(path, zonotope)
     if n_s < 4 or n_v < 4:
         raise InputError(f"n_s, n_v: expected integers >= 4, found {n_s}, {n_v}")
     s_nodes = np.linspace(0.0, length, n_s + 1)
     h = length / n_s
     tol_abs = float(tol) * zonotope.scale
     method = "dynamic programming"
-    perp, unattainable, rel_a = static_part(path, zonotope, s_nodes)
-    why = span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
-                        drop_unattainable_potential, s_nodes)
+    perp, unattainable, rel_a = profile.static_part(path, zonotope, s_nodes)
+
+    def infeasible(why: str) -> profile.TimeOptimalResult:
+        return profile.infeasible_result(why, method, unattainable, path, zonotope)
+
+    why = profile.span_failure(zonotope, perp, unattainable, rel_a, tol_abs,
+                               drop_unattainable_potential, s_nodes)
     if why:
-        return infeasible_result(why, method, unattainable, path, zonotope)
+        return infeasible(why)
     shift = perp if drop_unattainable_potential else np.zeros_like(perp)
 
     def interval(idx: Any, x: Any) -> tuple[Array, Array]:
@@ -106,8 +97,7 @@ def brute_force_time_optimal(
         good = geo * geo >= 2.0 * length * np.maximum(running, 0.0)
         good[0] = False
         if not np.any(good):
-            return infeasible_result("brute force: no speed bound found for the lattice "
-                               "(pass v_max)", method, unattainable, path, zonotope)
+            return infeasible("brute force: no speed bound found for the lattice (pass v_max)")
         top = 1.1 * float(geo[np.argmax(good)])
     else:
         top = float(v_max)
@@ -118,8 +108,8 @@ def brute_force_time_optimal(
     feas = lo_l <= hi_l
     if not np.all(feas[:, 0]):
         where = s_nodes[~feas[:, 0]]
-        return infeasible_result(f"no admissible wrench even at rest for s in [{where.min():.6g}, "
-                           f"{where.max():.6g}]", method, unattainable, path, zonotope)
+        return infeasible(f"no admissible wrench even at rest for s in [{where.min():.6g}, "
+                          f"{where.max():.6g}]")
     first_bad = np.where(feas.all(axis=1), zlat.size, np.argmin(feas, axis=1))
     # refine the MVC between the last feasible and first infeasible lattice values
     ztop = np.full(nodes.size, zlat[-1])
@@ -146,9 +136,8 @@ def brute_force_time_optimal(
         target = lim[i + 1]
         over = g > target
         if over[0]:
-            return infeasible_result(f"brute force: the motion cannot be stopped at s = S "
-                               f"(from s = {s_nodes[i]:.6g})", method, unattainable, path,
-                               zonotope)
+            return infeasible(f"brute force: the motion cannot be stopped at s = S "
+                              f"(from s = {s_nodes[i]:.6g})")
         if not np.any(over):
             lim[i] = zz[-1]
             on_mvc[i] = m < zlat.size
@@ -163,21 +152,21 @@ def brute_force_time_optimal(
         cand = z[i] + 2.0 * h * beta
         if cand > lim[i + 1]:
             z[i + 1] = lim[i + 1]
-            labels.append(LIMIT if on_mvc[i] and on_mvc[i + 1] else BRAKE)
+            labels.append(profile.LIMIT if on_mvc[i] and on_mvc[i + 1] else profile.BRAKE)
         else:
             z[i + 1] = cand
-            labels.append(ACCELERATE)
+            labels.append(profile.ACCELERATE)
         if z[i + 1] <= 0.0 and i + 1 < n_s:
-            return infeasible_result(f"brute force: the speed drops to zero near s = "
-                               f"{s_nodes[i + 1]:.6g}", method, unattainable, path, zonotope)
+            return infeasible(f"brute force: the speed drops to zero near s = "
+                              f"{s_nodes[i + 1]:.6g}")
     try:
-        scaling, switches, arcs, times = assemble_profile(s_nodes, z, labels)
-    except ProfileInfeasible as exc:
-        return infeasible_result(str(exc), method, unattainable, path, zonotope)
-    shift_of = potential_shift(path, zonotope, drop_unattainable_potential)
-    excess = wrench_excess(path, zonotope, s_nodes, z, shift_of)
+        scaling, switches, arcs, times = profile.assemble_profile(s_nodes, z, labels)
+    except profile.ProfileInfeasible as exc:
+        return infeasible(str(exc))
+    shift_of = profile.potential_shift(path, zonotope, drop_unattainable_potential)
+    excess = profile.wrench_excess(path, zonotope, s_nodes, z, shift_of)
     zmax = np.where(first_bad < zlat.size, ztop, np.inf)
-    return TimeOptimalResult(
+    return profile.TimeOptimalResult(
         scaling.duration, "optimal",
         f"dynamic programming on {n_s} x {n_v} lattice: T = {scaling.duration:.6g} s",
         s_nodes, np.sqrt(z), np.sqrt(zmax), switches, arcs, times, scaling, method,
