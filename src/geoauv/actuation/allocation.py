@@ -118,7 +118,12 @@ class Saturation:
     samples: int
 
     def to_json(self) -> dict[str, Any]:
-        """JSON-ready dict; ``number`` is the 1-based thruster number used in files."""
+        """JSON-ready dict; ``number`` is the 1-based thruster number used in files.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "number": self.thruster + 1,
             "name": self.name,
@@ -198,8 +203,14 @@ class Allocation:
     def to_json(self, arrays: bool = True) -> dict[str, Any]:
         """JSON-ready dict.  Thrusters are named and numbered from 1 (file convention).
 
+        Parameters
+        ----------
         arrays : include the per-sample arrays (t, forces, achieved, residual,
             attainable); otherwise only the summary and the saturation events.
+
+        Returns
+        -------
+        dict
         """
         out: dict[str, Any] = {
             "status": self.status,

@@ -252,6 +252,7 @@ class CommandConversion:
 
     @property
     def any_clipped(self) -> bool:
+        """Whether some requested thrust was outside the map's range."""
         return bool(np.any(self.clipped))
 
 
@@ -461,6 +462,17 @@ def derive_ardusub_mapping(
     For each motor, the signs of its nonzero factors (read as in the module docstring)
     are compared with the signs of the same wrench components of every thruster
     column B[:, k]; the thruster (and sense ±1) that agrees on all of them is taken.
+
+    Parameters
+    ----------
+    vehicle : the vehicle whose thrusters are matched.
+    factors : ArduSub motor number → its six factors (roll, pitch, yaw, throttle,
+        forward, lateral); default the Vectored-6DOF frame.
+
+    Returns
+    -------
+    tuple of ArduSubMotor
+        One per motor, in motor order.
 
     Raises
     ------

@@ -142,6 +142,12 @@ class EnergyReport:
     hold: bool
 
     def to_json(self) -> dict[str, Any]:
+        """JSON-ready dict (units in the key names).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "thrust_squared_N2s": self.thrust_squared.tolist(),
             "total_thrust_squared_N2s": self.total_thrust_squared,
@@ -164,7 +170,8 @@ def actuation_energy(
 
     Parameters
     ----------
-    times : (n_t,) s.  forces : (n_t, n) N (e.g. ``Allocation.forces``).
+    times : (n_t,) s.
+    forces : (n_t, n) N (e.g. ``Allocation.forces``).
     power : None, a callable forces (n_t, n) N → power (n_t, n) W, a sequence of
         coefficients c_j of P(|u|) = Σ c_j |u|^j W shared by every thruster, or a
         sequence of n such sequences.

@@ -75,7 +75,18 @@ class CommandSchedule:
         return tuple(u == "normalised" for u in self.units)
 
     def ardusub_pwm(self, mapping: Sequence[ArduSubMotor], **pwm_options: Any) -> Array:
-        """(n_t, m) µs in ArduSub motor order (``mapping[j].motor``) from the commands."""
+        """PWM pulse widths in ArduSub motor order from the commands.
+
+        Parameters
+        ----------
+        mapping : ArduSub motor → thruster and sense (:func:`derive_ardusub_mapping`).
+        **pwm_options : passed to :func:`pwm_from_normalised` (neutral, range).
+
+        Returns
+        -------
+        (n_t, m) array
+            µs, column j for ``mapping[j].motor``.
+        """
         cols = []
         for m in mapping:
             if m.thruster not in self.names:
@@ -91,7 +102,16 @@ class CommandSchedule:
         return pwm_from_normalised(np.column_stack(cols), **pwm_options)
 
     def to_json(self, ardusub: Sequence[ArduSubMotor] | None = None) -> dict[str, Any]:
-        """The JSON document described in the module docstring."""
+        """The JSON document described in the module docstring.
+
+        Parameters
+        ----------
+        ardusub : optional ArduSub motor mapping; adds the PWM columns.
+
+        Returns
+        -------
+        dict
+        """
         def rows(a: Array, keep: Sequence[bool]) -> list[list[float | None]]:
             return [[float(x) if ok and np.isfinite(x) else None
                      for x, ok in zip(r, keep, strict=True)] for r in a]

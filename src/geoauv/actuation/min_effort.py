@@ -65,12 +65,42 @@ class MinEffortResult:
         return np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)
 
     def s(self, t: Array) -> Array:
+        """Path position s(t), vectorised (held outside [0, T]).
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         return _shape(self._u(t), self.coefficients, self.length)[0]
 
     def ds(self, t: Array) -> Array:
+        """ṡ(t), vectorised.
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         return _shape(self._u(t), self.coefficients, self.length)[1] / self.duration
 
     def dds(self, t: Array) -> Array:
+        """s̈(t), vectorised.
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         return _shape(self._u(t), self.coefficients, self.length)[2] / self.duration**2
 
 

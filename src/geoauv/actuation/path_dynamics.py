@@ -55,11 +55,32 @@ class PathDynamics:
     length: float
 
     def affine(self, s: Any, sdot: Any) -> tuple[Array, Array]:
-        """(A (…, 6), r (…, 6)) at path positions s (…) and speeds ṡ (…), broadcast."""
+        """The wrench along the path as an affine function of s̈: w = A s̈ + r.
+
+        Parameters
+        ----------
+        s : (…,) path positions.
+        sdot : (…,) path speeds ṡ (broadcast with s).
+
+        Returns
+        -------
+        A : (…, 6) N, N·m per unit s̈.
+        r : (…, 6) N, N·m: Coriolis, drag and potential terms.
+        """
         raise NotImplementedError
 
     def wrench(self, s: Any, sdot: Any, sddot: Any) -> Array:
-        """The wrench (…, 6) A(s) s̈ + r(s, ṡ)."""
+        """The wrench A(s) s̈ + r(s, ṡ).
+
+        Parameters
+        ----------
+        s, sdot, sddot : (…,) path position, speed and acceleration (broadcast).
+
+        Returns
+        -------
+        (…, 6) array
+            N, N·m.
+        """
         a, r = self.affine(s, sdot)
         return np.asarray(a * np.asarray(sddot, dtype=float)[..., None] + r, dtype=np.float64)
 
@@ -116,16 +137,36 @@ class KinematicPath(PathDynamics):
 
     @property
     def name(self) -> str:
+        """The vehicle's name (for messages)."""
         return getattr(self.vehicle, "name", "vehicle")
 
     def rotation(self, s: Any) -> Array:
-        """R(s) = R0 · exp_so3(s Ω_V), (…, 3, 3)."""
+        """R(s) = R0 · exp_so3(s Ω_V).
+
+        Parameters
+        ----------
+        s : (…,) path positions.
+
+        Returns
+        -------
+        (…, 3, 3) array
+        """
         s = np.asarray(s, dtype=float)
         return np.asarray(self.start_rotation @ exp_so3(s[..., None] * self.twist[3:]),
                           dtype=np.float64)
 
     def pose(self, s: Any) -> tuple[Array, Array]:
-        """g(s) = g0 · exp(s V̂) as (R (…, 3, 3), b (…, 3))."""
+        """g(s) = g0 · exp(s V̂).
+
+        Parameters
+        ----------
+        s : (…,) path positions.
+
+        Returns
+        -------
+        rotation : (…, 3, 3).
+        position : (…, 3) m.
+        """
         s = np.asarray(s, dtype=float)
         r1, b1 = se3.exp(s[..., None] * self.twist)
         rot, pos = se3.compose(self.start_rotation, self.start_position, r1, b1)
@@ -137,7 +178,18 @@ class KinematicPath(PathDynamics):
         return self.pose(self.length)
 
     def affine(self, s: Any, sdot: Any) -> tuple[Array, Array]:
-        """(A, r) with w = A s̈ + r, (…, 6) each, from two calls of inverse_dynamics."""
+        """(A, r) with w = A s̈ + r, from one batched call of inverse_dynamics.
+
+        Parameters
+        ----------
+        s : (…,) path positions.
+        sdot : (…,) path speeds ṡ (broadcast with s).
+
+        Returns
+        -------
+        A : (…, 6) N, N·m per unit s̈.
+        r : (…, 6) N, N·m.
+        """
         s_arr, x_arr = np.broadcast_arrays(np.asarray(s, dtype=float),
                                            np.asarray(sdot, dtype=float))
         rot = self.rotation(s_arr)
@@ -155,7 +207,17 @@ class KinematicPath(PathDynamics):
         return np.asarray(w[1] - w[0], dtype=np.float64), np.asarray(r, dtype=np.float64)
 
     def potential(self, s: Any) -> Array:
-        """The potential part −w_rest(R(s)) of r (…, 6) (zero without compensation)."""
+        """The potential part −w_rest(R(s)) of r (zero without compensation).
+
+        Parameters
+        ----------
+        s : (…,) path positions.
+
+        Returns
+        -------
+        (…, 6) array
+            N, N·m.
+        """
         rot = self.rotation(np.asarray(s, dtype=float))
         if not self.compensate_potential:
             return np.zeros(rot.shape[:-2] + (6,))

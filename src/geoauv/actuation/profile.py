@@ -78,6 +78,7 @@ class NodeScaling:
 
     @property
     def duration(self) -> float:
+        """T, s (the last node time)."""
         return float(self.t_nodes[-1])
 
     def _locate(self, t: Any) -> tuple[Array, NDArray[np.intp], Array, Array, Array, Array]:
@@ -90,7 +91,16 @@ class NodeScaling:
         return t, k, tau, self.v_nodes[k], self.accelerations[k], j
 
     def s(self, t: Any) -> Array:
-        """Path position s(t), vectorised."""
+        """Path position s(t), vectorised.
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         t, k, tau, v, a, j = self._locate(t)
         out = self.s_nodes[k] + tau * (v + tau * (0.5 * a + tau * j / 6.0))
         out = np.minimum(out, self.s_nodes[k + 1])
@@ -98,14 +108,32 @@ class NodeScaling:
         return np.asarray(np.where(t <= 0.0, self.s_nodes[0], out), dtype=np.float64)
 
     def ds(self, t: Any) -> Array:
-        """ṡ(t), vectorised (≥ 0)."""
+        """ṡ(t), vectorised (≥ 0).
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         t, k, tau, v, a, j = self._locate(t)
         out = np.maximum(v + tau * (a + 0.5 * j * tau), 0.0)
         return np.asarray(np.where((t <= 0.0) | (t >= self.duration), 0.0, out),
                           dtype=np.float64)
 
     def dds(self, t: Any) -> Array:
-        """s̈(t), vectorised (piecewise linear)."""
+        """s̈(t), vectorised (piecewise linear).
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         t, k, tau, v, a, j = self._locate(t)
         return np.asarray(np.where((t < 0.0) | (t > self.duration), 0.0, a + j * tau),
                           dtype=np.float64)
@@ -157,6 +185,7 @@ class TimeOptimalResult:
 
     @property
     def success(self) -> bool:
+        """Whether ``status`` is "optimal"."""
         return self.status == "optimal"
 
     def _need(self) -> tuple[NodeScaling, PathDynamics, Zonotope]:
@@ -166,7 +195,17 @@ class TimeOptimalResult:
         return self.scaling, self.path, self.zonotope
 
     def wrench_at(self, t: Any) -> Array:
-        """The wrench (…, 6) A s̈ + r along the optimal scaling at times t."""
+        """The wrench A s̈ + r along the optimal scaling.
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…, 6) array
+            N, N·m.
+        """
         sc, path, zon = self._need()
         s, v, a = sc.s(t), sc.ds(t), sc.dds(t)
         aa, r = path.affine(s, v)
@@ -178,7 +217,17 @@ class TimeOptimalResult:
     def thrusts_at(self, t: Any) -> Array:
         """Forces (…, n) of all thrusters (failed ones 0) realising :meth:`wrench_at`:
         the allocation ``geoauv run`` flies (:func:`geoauv.actuation.allocate`,
-        method "auto", within the limits)."""
+        method "auto", within the limits).
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…, n) array
+            N.
+        """
         _, _, zon = self._need()
         w = self.wrench_at(t)
         forces = allocate(zon, w.reshape(-1, 6)).forces

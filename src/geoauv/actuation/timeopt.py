@@ -509,6 +509,12 @@ def time_optimal(
     estimate_error : also solve on n_grid/2 and report a Richardson error estimate.
     mode : "auto" (polynomial evaluation when r is quadratic in ṡ, checked),
         "direct" (call the model at every evaluation) or "polynomial".
+
+    Returns
+    -------
+    TimeOptimalResult
+        ``status`` "optimal" with the scaling, its arcs and switch times, or
+        "infeasible" with the reason in ``message``.
     """
     length = check_problem(path, zonotope)
     if int(n_grid) < 4:

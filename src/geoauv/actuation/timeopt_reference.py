@@ -57,6 +57,22 @@ def brute_force_time_optimal(
     model, no Heun steps, no switching-point logic: it uses only ``path.affine`` and
     ``Zonotope.interval``.  The lattice top is a speed the motion provably cannot
     reach (X² ≥ 2 S max β over ṡ ≤ X) unless ``v_max`` is given.
+
+    Parameters
+    ----------
+    path : a :class:`~geoauv.actuation.path_dynamics.PathDynamics`.
+    zonotope : the attainable wrenches of the working thrusters.
+    n_s : lattice steps in s (≥ 4).
+    n_v : lattice values of z = ṡ² per node (≥ 4).
+    tol : feasibility tolerance relative to the size of Z.
+    drop_unattainable_potential : as in :func:`geoauv.actuation.timeopt.time_optimal`.
+    v_max : top speed of the lattice (default: a bound the motion cannot reach).
+    chunk : lattice points per batched model call (memory only).
+
+    Returns
+    -------
+    TimeOptimalResult
+        ``method`` "dynamic programming"; ``status`` "optimal" or "infeasible".
     """
     length = profile.check_problem(path, zonotope)
     if n_s < 4 or n_v < 4:

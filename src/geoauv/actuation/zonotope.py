@@ -217,6 +217,7 @@ class Zonotope:
 
     @property
     def dimension(self) -> int:
+        """d, the dimension of span(B)."""
         return int(self.basis.shape[1])
 
     @cached_property
@@ -266,9 +267,17 @@ class Zonotope:
         """(normals (F', 6), offsets (F',)) in wrench space, including the slabs
         |e_lᵀ w| ≤ tol for the directions e_l outside span(B); offsets inflated by tol.
 
-        ``tol`` is absolute (N, N·m); default DEFAULT_TOL · scale.  ``margin`` ≥ 0
-        (N, N·m) moves every facet inward (the facets of the shrunken set Z ⊖ margin·ball
-        along each normal; the out-of-span slabs keep their width ``tol``).
+        Parameters
+        ----------
+        tol : absolute (N, N·m); default DEFAULT_TOL · scale.
+        margin : ≥ 0 (N, N·m), moves every facet inward (the facets of the shrunken
+            set Z ⊖ margin·ball along each normal; the out-of-span slabs keep their
+            width ``tol``).
+
+        Returns
+        -------
+        normals : (F', 6) unit normals.
+        offsets : (F',) N, N·m.
         """
         t = self._tol(tol)
         n6, off = self._wrench_halfspaces
@@ -282,19 +291,47 @@ class Zonotope:
 
     # ---- queries ----------------------------------------------------------------
     def out_of_span(self, w: Any) -> Array:
-        """Component (…, 6) of w outside span(B): w − Q Qᵀ w."""
+        """Component of w outside span(B): w − Q Qᵀ w.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+
+        Returns
+        -------
+        (…, 6) array
+        """
         w = np.asarray(w, dtype=float)
         q = self.basis
         return np.asarray(w - (w @ q) @ q.T, dtype=np.float64)
 
     def contains(self, w: Any, tol: float | None = None) -> NDArray[np.bool_]:
-        """Whether each wrench (…, 6) lies in Z, within the absolute tolerance ``tol``."""
+        """Whether each wrench lies in Z.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+        tol : absolute tolerance (N, N·m); default DEFAULT_TOL · scale.
+
+        Returns
+        -------
+        (…,) bool array
+        """
         w = np.asarray(w, dtype=float)
         normals, offsets = self.halfspaces(tol)
         return np.asarray(np.all(w @ normals.T <= offsets, axis=-1))
 
     def violation(self, w: Any) -> Array:
-        """Largest facet (or out-of-span) excess max_j(n_jᵀw − o_j), (…,); ≤ 0 inside."""
+        """Largest facet (or out-of-span) excess max_j(n_jᵀw − o_j); ≤ 0 inside.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+
+        Returns
+        -------
+        (…,) array
+        """
         w = np.asarray(w, dtype=float)
         normals, offsets = self.halfspaces(0.0)
         if normals.shape[0] == 0:
@@ -304,7 +341,16 @@ class Zonotope:
     def facet_violation(self, w: Any) -> Array:
         """Largest facet excess max_j(n_jᵀw − o_j) (…,) of the facets of Z alone (the
         out-of-span slabs left out): ≤ 0 inside, and then minus the distance from w
-        to the nearest facet plane (unit normals), N or N·m."""
+        to the nearest facet plane (unit normals), N or N·m.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+
+        Returns
+        -------
+        (…,) array
+        """
         w = np.asarray(w, dtype=float)
         normals, offsets = self._wrench_halfspaces
         if normals.shape[0] == 0:
@@ -313,10 +359,17 @@ class Zonotope:
 
     def interval(self, A: Any, r: Any, tol: float | None = None, margin: float = 0.0
                  ) -> tuple[Array, Array]:
-        """Admissible σ with A σ + r ∈ Z: (lo (…,), hi (…,)); empty where lo > hi.
+        """Admissible σ with A σ + r ∈ Z (closed form, module docstring).
 
-        A, r : (…, 6) broadcastable.  ``tol`` absolute (N, N·m) inflates Z; ``margin``
-        (N, N·m) shrinks its facets (see :meth:`halfspaces`).
+        Parameters
+        ----------
+        A, r : (…, 6) broadcastable, N and N·m (per unit σ for A).
+        tol : absolute (N, N·m), inflates Z.
+        margin : N, N·m, shrinks its facets (see :meth:`halfspaces`).
+
+        Returns
+        -------
+        lo, hi : (…,) the interval; empty where lo > hi.
         """
         a = np.asarray(A, dtype=float)
         rr = np.asarray(r, dtype=float)
@@ -327,7 +380,16 @@ class Zonotope:
 
 
 def interval_from_halfspaces(p: Array, q: Array) -> tuple[Array, Array]:
-    """Interval of σ with p_j σ ≤ q_j for all j (last axis); scale-aware zero test."""
+    """Interval of σ with p_j σ ≤ q_j for all j (last axis); scale-aware zero test.
+
+    Parameters
+    ----------
+    p, q : (…, F) coefficients and offsets of the inequalities.
+
+    Returns
+    -------
+    lo, hi : (…,) the interval; (inf, −inf) where some q_j < 0 with p_j = 0.
+    """
     pscale = np.max(np.abs(p), axis=-1, keepdims=True) if p.shape[-1] else np.zeros(
         p.shape[:-1] + (1,))
     zero = np.abs(p) <= 1e-12 * pscale

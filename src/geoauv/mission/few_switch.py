@@ -165,7 +165,8 @@ def few_switch(
     arc — accelerate, brake, limit — gets at least one, the others in proportion to
     their durations).  Each arc holds the thruster forces of the extreme wrench of
     its kind at the arc's starting state (A β + r accelerating, A α + r braking;
-    bounded least-squares allocation, within [lo, hi]).  The arc durations τ_j ≥ 0
+    allocated as ``geoauv run`` allocates, :func:`geoauv.actuation.allocate`, within
+    [lo, hi]).  The arc durations τ_j ≥ 0
     are then tuned on the full simulator (geoauv.simulation.simulate from rest at g0
     with ``thruster_input(..., times=...)``), first by least squares on the weighted
     final-state error
@@ -189,10 +190,23 @@ def few_switch(
     cannot follow the path: the final errors are reported as they are and ``status``
     is "approximate" when they exceed the tolerances.
 
+    Parameters
+    ----------
+    path : the kinematic motion.
+    zonotope : the working thrusters (:meth:`Zonotope.from_inputs`).
     vehicle : the vehicle that is simulated (normally the path's own; another one,
         e.g. with perturbed parameters, shows how the schedule degrades).
+    k : largest number of switchings (k ≥ 0).
     t_optimal : the time-optimal result (or its duration) to compare with; computed
-        when None.  dt : simulator step (default min(0.05, T*/100)).
+        when None.
+    dt : simulator step, s (default min(0.05, T*/100)).
+    position_tol, attitude_tol_deg, speed_tol : m, degrees, m/s (and rad/s): final
+        errors within which ``status`` is "converged".
+    max_nfev : model evaluations of the least-squares stage.
+
+    Returns
+    -------
+    FewSwitchResult
     """
     if not isinstance(path, KinematicPath):
         raise InputError(f"path: expected a KinematicPath (few_switch simulates the "

@@ -45,6 +45,7 @@ class DurationFit:
 
     @property
     def stretched(self) -> bool:
+        """Whether some segment was lengthened."""
         return any(a > b * (1 + 1e-9) for a, b in zip(self.after, self.before, strict=True))
 
 

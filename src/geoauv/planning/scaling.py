@@ -57,29 +57,62 @@ class TimeScaling:
         return np.clip(t, 0.0, self.duration), inside
 
     def s(self, t: Any) -> Array:
+        """s(t), vectorised (0 before the start, S after the end).
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         tc, _ = self._clip(t)
         return np.asarray(self._s(tc), dtype=float)
 
     def ds(self, t: Any) -> Array:
+        """ṡ(t), vectorised (0 outside [0, T]).
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         tc, inside = self._clip(t)
         return np.where(inside, self._ds(tc), 0.0)
 
     def dds(self, t: Any) -> Array:
+        """s̈(t), vectorised (0 outside [0, T]).
+
+        Parameters
+        ----------
+        t : (…,) s.
+
+        Returns
+        -------
+        (…,) array
+        """
         tc, inside = self._clip(t)
         return np.where(inside, self._dds(tc), 0.0)
 
     @property
     def peak_speed(self) -> float:
+        """Largest |ṡ| on [0, T] (2001 samples)."""
         t = np.linspace(0.0, self.duration, 2001)
         return float(np.max(np.abs(self.ds(t))))
 
     @property
     def peak_acceleration(self) -> float:
+        """Largest |s̈| on [0, T] (2001 samples)."""
         t = np.linspace(0.0, self.duration, 2001)
         return float(np.max(np.abs(self.dds(t))))
 
     @property
     def mean_speed(self) -> float:
+        """S / T."""
         return self.displacement / self.duration
 
 
@@ -90,7 +123,17 @@ def _check(displacement: float, duration: float) -> tuple[float, float]:
 
 
 def cubic(displacement: float, duration: float) -> TimeScaling:
-    """s = S(3u² − 2u³), u = t/T (zero speed at the ends)."""
+    """s = S(3u² − 2u³), u = t/T (zero speed at the ends).
+
+    Parameters
+    ----------
+    displacement : S, in the unit of the motion's parameter (≥ 0).
+    duration : T, s (> 0).
+
+    Returns
+    -------
+    TimeScaling
+    """
     S, T = _check(displacement, duration)
     return TimeScaling(
         "cubic", S, T,
@@ -101,7 +144,17 @@ def cubic(displacement: float, duration: float) -> TimeScaling:
 
 
 def quintic(displacement: float, duration: float) -> TimeScaling:
-    """s = S(10u³ − 15u⁴ + 6u⁵) (zero speed and acceleration at the ends)."""
+    """s = S(10u³ − 15u⁴ + 6u⁵) (zero speed and acceleration at the ends).
+
+    Parameters
+    ----------
+    displacement : S, in the unit of the motion's parameter (≥ 0).
+    duration : T, s (> 0).
+
+    Returns
+    -------
+    TimeScaling
+    """
     S, T = _check(displacement, duration)
     return TimeScaling(
         "quintic", S, T,
@@ -115,7 +168,24 @@ def custom(s: Callable[[Array], Array], ds: Callable[[Array], Array],
            dds: Callable[[Array], Array], duration: float, *, tol: float = 1e-9
            ) -> TimeScaling:
     """A user scaling with its derivatives; checks s(0) = 0, ṡ(0) = ṡ(T) = 0, ṡ ≥ 0
-    and that ds and dds are the derivatives of s (central differences)."""
+    and that ds and dds are the derivatives of s (central differences).
+
+    Parameters
+    ----------
+    s, ds, dds : vectorised callables t ↦ s(t), ṡ(t), s̈(t) on [0, T].
+    duration : T, s (> 0).
+    tol : relative tolerance of the boundary conditions.
+
+    Returns
+    -------
+    TimeScaling
+        kind "custom", S = s(T).
+
+    Raises
+    ------
+    InputError
+        When a condition fails.
+    """
     T = as_float(duration, "duration", minimum=0.0, strict_minimum=True)
     t = np.linspace(0.0, T, 401)
     sv, dv, ddv = (np.asarray(f(t), dtype=float) for f in (s, ds, dds))
@@ -144,7 +214,21 @@ SCALINGS: dict[str, Callable[[float, float], TimeScaling]] = {"cubic": cubic,
 def duration_for_limits(kind: str, displacement: float, *, max_speed: float | None = None,
                         max_acceleration: float | None = None) -> float:
     """Shortest duration of a ``kind`` scaling whose peak speed and acceleration respect
-    the limits (in the motion parameter's units per s and s²)."""
+    the limits.
+
+    Parameters
+    ----------
+    kind : "cubic" or "quintic".
+    displacement : S, in the unit of the motion's parameter.
+    max_speed : peak speed limit, S-units per s (optional).
+    max_acceleration : peak acceleration limit, S-units per s² (optional; at least
+        one of the two).
+
+    Returns
+    -------
+    float
+        T, s.
+    """
     if kind not in _PEAKS:
         raise InputError(f"scaling: expected one of {sorted(_PEAKS)}, found {kind!r}")
     if max_speed is None and max_acceleration is None:
@@ -162,7 +246,18 @@ def duration_for_limits(kind: str, displacement: float, *, max_speed: float | No
 
 
 def scaling_for(kind: str, displacement: float, duration: float) -> TimeScaling:
-    """A named polynomial scaling."""
+    """A named polynomial scaling.
+
+    Parameters
+    ----------
+    kind : a key of :data:`SCALINGS` ("cubic", "quintic").
+    displacement : S.
+    duration : T, s.
+
+    Returns
+    -------
+    TimeScaling
+    """
     try:
         return SCALINGS[kind](displacement, duration)
     except KeyError:
