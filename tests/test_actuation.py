@@ -425,6 +425,8 @@ def test_choose_step_keeps_the_error_under_the_bound():
     none = choose_step(SampledFlight(ODIN, t, w, dt=0.05), bound_position=0.0,
                        bound_attitude_deg=0.0, candidates=(1.5,))
     assert none.step is None and not none.feasible
+    assert (none.status, none.ok, choice.status, choice.ok) == ("infeasible", False,
+                                                                "success", True)
 
 
 def test_discretisation_error_against_a_goal():

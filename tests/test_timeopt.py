@@ -390,7 +390,7 @@ def test_few_switch_heave(odin, z_odin, k):
     assert fs.gap_to_optimal == pytest.approx(fs.duration / opt.duration - 1.0, abs=1e-15)
     assert fs.gap_to_optimal < 0.10
     assert fs.final_position_error < 1e-3 and fs.final_speed < 1e-3
-    assert fs.status == "converged"
+    assert fs.status == "success" and fs.ok and fs.converged
     lo, hi = odin.thrust_limits
     assert np.all(fs.forces >= lo - 1e-9) and np.all(fs.forces <= hi + 1e-9)
     # the reported end state is the simulator's
@@ -410,7 +410,8 @@ def test_few_switch_reports_what_constant_thrust_cannot_do(odin, z_odin):
     assert fs.final_speed > 2e-4
     within = (fs.final_position_error <= 1e-3 and fs.final_attitude_error_deg <= 0.1
               and fs.final_speed <= 1e-3 and fs.final_angular_speed <= 1e-3)
-    assert fs.status == ("converged" if within else "approximate")
+    assert fs.status == ("success" if within else "missed") and fs.ok == within
+    assert fs.to_json()["converged"] == within
     assert fs.final_attitude_error_deg < 1.0  # but close to the goal
     assert fs.duration >= fs.t_optimal * (1.0 - 1e-3)
 

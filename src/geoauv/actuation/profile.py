@@ -144,7 +144,8 @@ class TimeOptimalResult:
     """Outcome of :func:`time_optimal` or :func:`brute_force_time_optimal`.
 
     duration : T (s), inf when infeasible.
-    status : "optimal" or "infeasible"; message says why.
+    status : "optimal" or "infeasible" (the solvers' own pair, docs/conventions.md);
+        ``ok`` (older name ``success``) is ``status == "optimal"``; message says why.
     s_grid, sdot : (m,) the optimal velocity profile ṡ(s) at its nodes (switch points
         inserted).
     mvc : (m,) the maximum-velocity curve ṡ_max(s) where it matters (inf elsewhere).
@@ -184,9 +185,14 @@ class TimeOptimalResult:
     drop_potential: bool = field(default=False, repr=False)
 
     @property
-    def success(self) -> bool:
-        """Whether ``status`` is "optimal"."""
+    def ok(self) -> bool:
+        """Whether ``status`` is "optimal" (a scaling was found)."""
         return self.status == "optimal"
+
+    @property
+    def success(self) -> bool:
+        """Older name of :attr:`ok`."""
+        return self.ok
 
     def _need(self) -> tuple[NodeScaling, PathDynamics, Zonotope]:
         if self.scaling is None or self.path is None or self.zonotope is None:

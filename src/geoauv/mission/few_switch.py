@@ -48,7 +48,10 @@ class FewSwitchResult:
     final_position_error (m), final_attitude_error_deg, final_speed (m/s, linear),
     final_angular_speed (rad/s) : the simulated end state against the goal at rest.
     t_optimal : the time-optimal duration; gap_to_optimal = duration / t_optimal − 1.
-    status : "converged" (final errors within the tolerances) or "approximate".
+    status : "success" (the simulated end is within the tolerances) or "missed" (it
+        is not: constant thrusts cannot follow this path exactly), the package's status
+        vocabulary (docs/conventions.md); ``ok`` is ``status == "success"``, and
+        ``converged`` the older name of ``ok`` (kept, also in ``to_json``).
     message : what was found, in words.
     simulation : the simulated run of the schedule.
     """
@@ -68,6 +71,16 @@ class FewSwitchResult:
     message: str
     simulation: SimulationResult | None = field(default=None, repr=False, compare=False)
 
+    @property
+    def ok(self) -> bool:
+        """Whether ``status`` is "success"."""
+        return self.status == "success"
+
+    @property
+    def converged(self) -> bool:
+        """Older name of :attr:`ok`."""
+        return self.ok
+
     def to_json(self) -> dict[str, Any]:
         """JSON-ready summary (no simulation): the keys ``geoauv plan --json`` writes
         under ``few_switch`` (durations s, forces N, errors m and degrees).
@@ -84,7 +97,8 @@ class FewSwitchResult:
             "forces": [[float(x) for x in row] for row in self.forces],
             "final_position_error": float(self.final_position_error),
             "final_attitude_error_deg": float(self.final_attitude_error_deg),
-            "status": self.status, "message": self.message,
+            "status": self.status, "ok": self.ok, "converged": self.converged,
+            "message": self.message,
         })
 
 
@@ -188,7 +202,7 @@ def few_switch(
     i.e. the shortest schedule that keeps the first-stage final error.  With
     potential forces that change along the path, or Coriolis terms, constant forces
     cannot follow the path: the final errors are reported as they are and ``status``
-    is "approximate" when they exceed the tolerances.
+    is "missed" when they exceed the tolerances.
 
     Parameters
     ----------
@@ -201,7 +215,7 @@ def few_switch(
         when None.
     dt : simulator step, s (default min(0.05, T*/100)).
     position_tol, attitude_tol_deg, speed_tol : m, degrees, m/s (and rad/s): final
-        errors within which ``status`` is "converged".
+        errors within which ``status`` is "success".
     max_nfev : model evaluations of the least-squares stage.
 
     Returns
@@ -291,8 +305,7 @@ def few_switch(
         msg += (" — constant thrusts cannot follow this path exactly (potential forces "
                 "that vary along s, or Coriolis terms): the final errors are real")
     return FewSwitchResult(duration, edges, tau, forces, changes, pos_err, att_err, speed,
-                           ang, t_star, gap, "converged" if ok else "approximate", msg,
-                           final)
+                           ang, t_star, gap, "success" if ok else "missed", msg, final)
 
 
 def few_switch_schedules(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, k: int,

@@ -253,6 +253,8 @@ class StepChoice:
     error : the :class:`DiscretisationError` of that step (None if none).
     candidates : the steps tried, ascending.  errors : one DiscretisationError each.
     bound_position : m.  bound_attitude_deg : deg.  mode : "mean" or "hold".
+    status : "success" (a step meets the bounds) or "infeasible" (none does), with
+    ``ok`` (docs/conventions.md); ``feasible`` is the older name of ``ok``.
     """
 
     step: float | None
@@ -264,9 +266,19 @@ class StepChoice:
     mode: str
 
     @property
-    def feasible(self) -> bool:
-        """Whether some candidate meets both bounds."""
+    def status(self) -> str:
+        """"success" when some candidate meets both bounds, else "infeasible"."""
+        return "success" if self.step is not None else "infeasible"
+
+    @property
+    def ok(self) -> bool:
+        """Whether ``status`` is "success"."""
         return self.step is not None
+
+    @property
+    def feasible(self) -> bool:
+        """Older name of :attr:`ok`."""
+        return self.ok
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict: the step chosen, the bounds and every candidate's errors.
@@ -276,6 +288,7 @@ class StepChoice:
         dict
         """
         return {
+            "status": self.status,
             "step": self.step,
             "mode": self.mode,
             "bound_position": self.bound_position,
