@@ -26,7 +26,7 @@ from ..actuation.timeopt import time_optimal
 from ..actuation.zonotope import Zonotope
 from ..analysis.inputs import InputSet
 from ..errors import InputError
-from ..geometry.so3 import log_so3
+from ..geometry.so3 import log_so3, rotation_angle
 from ..io import finite_json
 from ..planning.motion import Trajectory, motion_pose
 from ..simulation import simulate, thruster_input
@@ -150,12 +150,16 @@ def _arc_forces(result: TimeOptimalResult, arcs: list[tuple[float, float, str]])
 
 def _final_errors(path: KinematicPath, run: SimulationResult) -> tuple[float, float, float,
                                                                        float, Array]:
+    """(position error m, attitude error deg — the angle every report uses,
+    :func:`~geoauv.geometry.so3.rotation_angle` —, speed m/s, angular speed rad/s, and
+    the final-state error vector (Δb, log(R_gᵀ R), ν, Ω) (12,) the tuning drives to 0)."""
     rg, bg = path.goal
     pos = run.positions[-1] - bg
     att = log_so3(rg.T @ run.rotations[-1])
     nu = run.twists[-1, :3]
     om = run.twists[-1, 3:]
-    return (float(np.linalg.norm(pos)), float(np.degrees(np.linalg.norm(att))),
+    return (float(np.linalg.norm(pos)),
+            float(np.degrees(rotation_angle(rg, run.rotations[-1]))),
             float(np.linalg.norm(nu)), float(np.linalg.norm(om)),
             np.concatenate([pos, att, nu, om]))
 
