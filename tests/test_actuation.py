@@ -14,17 +14,17 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog, minimize
 
 from geoauv.actuation import (
+    ALLOCATION_METHODS,
     ARDUSUB_VECTORED6DOF,
     ARDUSUB_VECTORED6DOF_FACTORS,
     ArduSubMotor,
     actuation_energy,
     allocate,
+    allocation_matrix,
     ardusub_pwm,
-    choose_step,
     command_schedule,
     command_to_thrust,
     derive_ardusub_mapping,
-    discretisation_error,
     discretise,
     is_attainable,
     max_wrench_along,
@@ -38,6 +38,7 @@ from geoauv.actuation import (
     write_command_json,
 )
 from geoauv.errors import InfeasibleError, InputError, ScheduleError
+from geoauv.mission.stepping import SampledFlight, choose_step, discretisation_error
 from geoauv.vehicle import load_vehicle
 from geoauv.vehicle.model import CommandMap
 
@@ -192,6 +193,30 @@ def test_wrench_outside_the_span_is_least_squares():
     np.testing.assert_allclose(a.achieved[0], [10.0, 0, 0, 0, 0, 0], atol=1e-9)
     assert a.status == "unattainable"
     assert np.all(a.forces[0, 4:] == 0.0)
+
+
+def test_allocation_matrix_is_method_pinv_and_methods_are_a_registry():
+    """The pseudo-inverse map used by feedback control is the allocator's "pinv" method,
+    and a new method is one function and one registry entry."""
+    rng = np.random.default_rng(1)
+    w = rng.normal(size=(25, 6)) * 30.0
+    working = [0, 1, 2, 4, 5, 6]
+    a = allocation_matrix(ODIN, working=working)
+    assert a.shape == (8, 6) and not np.any(a[[3, 7]])
+    np.testing.assert_allclose(w @ a.T, allocate(ODIN, w, working=working,
+                                                 method="pinv").forces, atol=1e-12)
+    assert set(ALLOCATION_METHODS) >= {"auto", "pinv", "clip"}
+
+    def zero(solver, wrenches, minimum_norm, tol):
+        return np.zeros_like(minimum_norm)
+
+    ALLOCATION_METHODS["zero"] = zero
+    try:
+        out = allocate(ODIN, w, method="zero")
+        assert not np.any(out.forces) and out.method == "zero"
+        assert out.status == "unattainable"
+    finally:
+        del ALLOCATION_METHODS["zero"]
 
 
 def test_allocate_validates_inputs():
@@ -388,8 +413,8 @@ def _wave(duration=6.0, n=61):
 
 def test_choose_step_keeps_the_error_under_the_bound():
     t, w = _wave()
-    choice = choose_step(ODIN, t, w, bound_position=1e-3, bound_attitude_deg=0.5,
-                         candidates=(1.5, 0.1), dt=0.05)
+    choice = choose_step(SampledFlight(ODIN, t, w, dt=0.05), bound_position=1e-3,
+                         bound_attitude_deg=0.5, candidates=(1.5, 0.1))
     assert choice.candidates == (0.1, 1.5)
     assert choice.step == 0.1
     assert choice.error is not None and choice.error.within(1e-3, 0.5)
@@ -397,15 +422,17 @@ def test_choose_step_keeps_the_error_under_the_bound():
     assert big.step == 1.5
     assert big.position_error > 1e-3 or big.attitude_error_deg > 0.5
     json.dumps(choice.to_json(), allow_nan=False)
-    none = choose_step(ODIN, t, w, bound_position=0.0, bound_attitude_deg=0.0,
-                       candidates=(1.5,), dt=0.05)
+    none = choose_step(SampledFlight(ODIN, t, w, dt=0.05), bound_position=0.0,
+                       bound_attitude_deg=0.0, candidates=(1.5,))
     assert none.step is None and not none.feasible
+    assert (none.status, none.ok, choice.status, choice.ok) == ("infeasible", False,
+                                                                "success", True)
 
 
 def test_discretisation_error_against_a_goal():
     t, w = _wave(3.0, 31)
     goal = (np.eye(3), np.zeros(3))
-    err = discretisation_error(ODIN, t, w, 0.5, "hold", goal=goal, dt=0.05)
+    err = discretisation_error(SampledFlight(ODIN, t, w, goal=goal, dt=0.05), 0.5, "hold")
     assert err.continuous.success and err.stepped.success
     assert err.goal_position_error is not None and err.goal_attitude_error_deg is not None
     cont, step = err.goal_position_error

@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import as_array
+from ..analysis.inputs import InputSet
 from ..errors import InputError
 from ..vehicle.model import Vehicle
 
@@ -107,8 +108,12 @@ class Zonotope:
     generators : (6, k) columns b_i of the thruster matrix for the working thrusters.
     lo, hi : (k,) thrust limits, N, lo ≤ hi.
     thrusters : optional (k,) indices of these thrusters in the vehicle (0-based), so
-        that :meth:`full_forces` can expand forces to all n thrusters of the vehicle.
+        that an allocation on the zonotope (:func:`geoauv.actuation.allocate`) gives
+        forces for all n thrusters of the vehicle.
     n_total : number of thrusters of the vehicle (default k).
+
+    Geometry only: thruster forces for a wrench come from the one allocator,
+    ``allocate(zonotope, w)``.
 
     Attributes (computed once): ``basis`` (6, d) orthonormal basis of span(B),
     ``facets`` = (normals (F, d), offsets (F,)) in span coordinates y = basisᵀ w with
@@ -144,7 +149,17 @@ class Zonotope:
     # ---- construction -----------------------------------------------------------
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle, failed: Any = ()) -> Zonotope:
-        """The zonotope of a vehicle's working thrusters (``failed``: 0-based indices)."""
+        """The zonotope of a vehicle's working thrusters.
+
+        Parameters
+        ----------
+        vehicle : the vehicle (thruster matrix and thrust limits).
+        failed : 0-based indices of the thrusters that do not work (default none).
+
+        Returns
+        -------
+        Zonotope
+        """
         failed_set = {int(i) for i in np.atleast_1d(np.asarray(failed, dtype=int))}
         n = vehicle.n_thrusters
         bad = [i for i in failed_set if not 0 <= i < n]
@@ -154,6 +169,26 @@ class Zonotope:
         lo, hi = vehicle.thrust_limits
         return cls(vehicle.thruster_matrix[:, work], lo[work], hi[work], thrusters=work,
                    n_total=n)
+
+    @classmethod
+    def from_inputs(cls, vehicle: Vehicle, inputs: InputSet) -> Zonotope:
+        """The zonotope of the thrusters an input set works with: the one place that
+        builds it for planning, time-optimal scaling and few-switch schedules.
+
+        Parameters
+        ----------
+        vehicle : the vehicle.
+        inputs : the input set; its working thrusters are
+            ``inputs.working_thrusters(vehicle.thruster_matrix)`` (for an axis-based
+            set, those whose wrench lies in its span).
+
+        Returns
+        -------
+        Zonotope
+        """
+        working = set(inputs.working_thrusters(vehicle.thruster_matrix))
+        return cls.from_vehicle(vehicle, failed=[k for k in range(vehicle.n_thrusters)
+                                                 if k not in working])
 
     # ---- geometry ---------------------------------------------------------------
     @cached_property
@@ -182,6 +217,7 @@ class Zonotope:
 
     @property
     def dimension(self) -> int:
+        """d, the dimension of span(B)."""
         return int(self.basis.shape[1])
 
     @cached_property
@@ -231,9 +267,17 @@ class Zonotope:
         """(normals (F', 6), offsets (F',)) in wrench space, including the slabs
         |e_lᵀ w| ≤ tol for the directions e_l outside span(B); offsets inflated by tol.
 
-        ``tol`` is absolute (N, N·m); default DEFAULT_TOL · scale.  ``margin`` ≥ 0
-        (N, N·m) moves every facet inward (the facets of the shrunken set Z ⊖ margin·ball
-        along each normal; the out-of-span slabs keep their width ``tol``).
+        Parameters
+        ----------
+        tol : absolute (N, N·m); default DEFAULT_TOL · scale.
+        margin : ≥ 0 (N, N·m), moves every facet inward (the facets of the shrunken
+            set Z ⊖ margin·ball along each normal; the out-of-span slabs keep their
+            width ``tol``).
+
+        Returns
+        -------
+        normals : (F', 6) unit normals.
+        offsets : (F',) N, N·m.
         """
         t = self._tol(tol)
         n6, off = self._wrench_halfspaces
@@ -247,19 +291,47 @@ class Zonotope:
 
     # ---- queries ----------------------------------------------------------------
     def out_of_span(self, w: Any) -> Array:
-        """Component (…, 6) of w outside span(B): w − Q Qᵀ w."""
+        """Component of w outside span(B): w − Q Qᵀ w.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+
+        Returns
+        -------
+        (…, 6) array
+        """
         w = np.asarray(w, dtype=float)
         q = self.basis
         return np.asarray(w - (w @ q) @ q.T, dtype=np.float64)
 
     def contains(self, w: Any, tol: float | None = None) -> NDArray[np.bool_]:
-        """Whether each wrench (…, 6) lies in Z, within the absolute tolerance ``tol``."""
+        """Whether each wrench lies in Z.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+        tol : absolute tolerance (N, N·m); default DEFAULT_TOL · scale.
+
+        Returns
+        -------
+        (…,) bool array
+        """
         w = np.asarray(w, dtype=float)
         normals, offsets = self.halfspaces(tol)
         return np.asarray(np.all(w @ normals.T <= offsets, axis=-1))
 
     def violation(self, w: Any) -> Array:
-        """Largest facet (or out-of-span) excess max_j(n_jᵀw − o_j), (…,); ≤ 0 inside."""
+        """Largest facet (or out-of-span) excess max_j(n_jᵀw − o_j); ≤ 0 inside.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+
+        Returns
+        -------
+        (…,) array
+        """
         w = np.asarray(w, dtype=float)
         normals, offsets = self.halfspaces(0.0)
         if normals.shape[0] == 0:
@@ -269,7 +341,16 @@ class Zonotope:
     def facet_violation(self, w: Any) -> Array:
         """Largest facet excess max_j(n_jᵀw − o_j) (…,) of the facets of Z alone (the
         out-of-span slabs left out): ≤ 0 inside, and then minus the distance from w
-        to the nearest facet plane (unit normals), N or N·m."""
+        to the nearest facet plane (unit normals), N or N·m.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+
+        Returns
+        -------
+        (…,) array
+        """
         w = np.asarray(w, dtype=float)
         normals, offsets = self._wrench_halfspaces
         if normals.shape[0] == 0:
@@ -278,52 +359,37 @@ class Zonotope:
 
     def interval(self, A: Any, r: Any, tol: float | None = None, margin: float = 0.0
                  ) -> tuple[Array, Array]:
-        """Admissible σ with A σ + r ∈ Z: (lo (…,), hi (…,)); empty where lo > hi.
+        """Admissible σ with A σ + r ∈ Z (closed form, module docstring).
 
-        A, r : (…, 6) broadcastable.  ``tol`` absolute (N, N·m) inflates Z; ``margin``
-        (N, N·m) shrinks its facets (see :meth:`halfspaces`).
+        Parameters
+        ----------
+        A, r : (…, 6) broadcastable, N and N·m (per unit σ for A).
+        tol : absolute (N, N·m), inflates Z.
+        margin : N, N·m, shrinks its facets (see :meth:`halfspaces`).
+
+        Returns
+        -------
+        lo, hi : (…,) the interval; empty where lo > hi.
         """
         a = np.asarray(A, dtype=float)
         rr = np.asarray(r, dtype=float)
         normals, offsets = self.halfspaces(tol, margin)
         p = a @ normals.T
         q = offsets - rr @ normals.T
-        return _interval_from(p, q)
-
-    # ---- allocation -------------------------------------------------------------
-    def allocate(self, w: Any) -> tuple[Array, Array]:
-        """Forces u (…, k) within [lo, hi] for wrenches w (…, 6), and the residual
-        norm |B u − w| (…,).
-
-        The same allocation ``geoauv run`` flies (:func:`geoauv.actuation.allocate`,
-        method "auto"): the minimum-norm forces within the bounds when w ∈ Z (residual
-        at round-off), otherwise the minimum-norm forces of the closest attainable
-        wrench.
-        """
-        from .allocation import allocate
-
-        w = np.asarray(w, dtype=float)
-        flat = w.reshape(-1, 6)
-        k = self.generators.shape[1]
-        if flat.shape[0] == 0:
-            return np.zeros(w.shape[:-1] + (k,)), np.zeros(w.shape[:-1])
-        alloc = allocate(self.generators, flat, limits=(self.lo, self.hi))
-        u = alloc.forces
-        res = np.linalg.norm(alloc.residual, axis=1)
-        return u.reshape(w.shape[:-1] + (k,)), res.reshape(w.shape[:-1])
-
-    def full_forces(self, u: Any) -> Array:
-        """Expand forces (…, k) of the working thrusters to all n thrusters (zeros)."""
-        u = np.asarray(u, dtype=float)
-        if self.thrusters is None:
-            return u
-        out = np.zeros(u.shape[:-1] + (int(self.n_total or 0),))
-        out[..., self.thrusters] = u
-        return out
+        return interval_from_halfspaces(p, q)
 
 
-def _interval_from(p: Array, q: Array) -> tuple[Array, Array]:
-    """Interval of σ with p_j σ ≤ q_j for all j (last axis); scale-aware zero test."""
+def interval_from_halfspaces(p: Array, q: Array) -> tuple[Array, Array]:
+    """Interval of σ with p_j σ ≤ q_j for all j (last axis); scale-aware zero test.
+
+    Parameters
+    ----------
+    p, q : (…, F) coefficients and offsets of the inequalities.
+
+    Returns
+    -------
+    lo, hi : (…,) the interval; (inf, −inf) where some q_j < 0 with p_j = 0.
+    """
     pscale = np.max(np.abs(p), axis=-1, keepdims=True) if p.shape[-1] else np.zeros(
         p.shape[:-1] + (1,))
     zero = np.abs(p) <= 1e-12 * pscale
