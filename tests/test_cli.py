@@ -94,13 +94,14 @@ def test_bad_vehicle_file_one_line(tmp_path, capsys):
 
 
 def test_console_script_entry_point():
-    proc = subprocess.run([sys.executable, "-m", "geoauv.cli", "--version"],
-                          capture_output=True, text=True, check=False)
-    assert proc.returncode == 0 and proc.stdout.startswith("geoauv ")
+    for module in ("geoauv.cli", "geoauv"):
+        proc = subprocess.run([sys.executable, "-m", module, "--version"],
+                              capture_output=True, text=True, check=False)
+        assert proc.returncode == 0 and proc.stdout.startswith("geoauv "), module
 
 
 def test_failed_write_leaves_previous_file(tmp_path):
-    from geoauv.cli import write_atomically
+    from geoauv.io import write_atomically
 
     target = tmp_path / "keep.csv"
     target.write_text("old")

@@ -178,8 +178,8 @@ def test_adaptive_speed_bound_and_unknown_method():
 
 
 def test_json_output_of_a_diverged_result_has_nulls(capsys):
-    from geoauv.cli import _print_json
+    from geoauv.cli.common import print_json
 
-    _print_json({"max_speed": float("inf"), "final": [1.0, float("nan")]})
+    print_json({"max_speed": float("inf"), "final": [1.0, float("nan")]})
     out = json.loads(capsys.readouterr().out)
     assert out == {"max_speed": None, "final": [1.0, None]}

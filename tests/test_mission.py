@@ -242,7 +242,7 @@ def test_demo_exits_1_when_a_mission_is_not_ok(tmp_path, monkeypatch):
     import argparse
 
     import geoauv.report.demo as demo
-    from geoauv.report.commands import cmd_demo
+    from geoauv.cli.demo import command as cmd_demo
 
     text = (MISSIONS / "odin-pitch-heave.toml").read_text().split("\n[expect]")[0]
     bad = tmp_path / "odin-pitch-heave.toml"

@@ -238,7 +238,8 @@ def _ns(**kw):
 
 
 def test_cli_json_on_stdout_progress_on_stderr(tmp_path, capsys):
-    from geoauv.study.commands import STATS_FILE, TABLE_FILE, cmd_montecarlo
+    from geoauv.cli.montecarlo import command as cmd_montecarlo
+    from geoauv.report.montecarlo import STATS_FILE, TABLE_FILE
 
     out = tmp_path / "mc"
     code = cmd_montecarlo(_ns(out=str(out), tolerance=10.0))
@@ -259,12 +260,9 @@ def test_cli_json_on_stdout_progress_on_stderr(tmp_path, capsys):
 
 
 def test_cli_parser_and_bad_input():
-    from geoauv.cli import _Parser
-    from geoauv.study.commands import add_montecarlo_parser
+    from geoauv.cli import build_parser
 
-    parser = _Parser(prog="geoauv")
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
-    add_montecarlo_parser(sub, _Parser)
+    parser = build_parser()
     args = parser.parse_args(["montecarlo", str(HEAVE), "--samples", "10", "--perturb",
                               "drag=uniform(-0.2,0.2)", "--perturb", "current=normal(0,1)",
                               "--workers", "2", "--feedback"])

@@ -15,8 +15,8 @@ import pytest
 pytest.importorskip("matplotlib")
 
 from geoauv.cli import main  # noqa: E402
+from geoauv.cli.run import text_summary  # noqa: E402
 from geoauv.report import demo, figures  # noqa: E402
-from geoauv.report.commands import _text_summary  # noqa: E402
 from geoauv.report.html import displacement_text, fmt, named_thrusters  # noqa: E402
 from geoauv.report.run import run_mission, summary_verdict  # noqa: E402
 from geoauv.vehicle import load_vehicle  # noqa: E402
@@ -118,7 +118,7 @@ def test_not_ok_names_its_cause_in_report_index_and_cli(pitch_heave):
     assert first.startswith("NOT OK: final position") and "surge 0.65 N" in first
     assert html.index('class="verdict fail"') < html.index("<table")   # the first line
     assert demo._status(summary).startswith("NOT OK: " + cause)
-    assert _text_summary(summary)[0] == f"{summary['mission']}: NOT OK: {cause}"
+    assert text_summary(summary)[0] == f"{summary['mission']}: NOT OK: {cause}"
 
 
 def test_final_pose_is_beside_the_goal(pitch_heave):

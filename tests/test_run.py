@@ -1,4 +1,4 @@
-"""End-to-end mission runs: geoauv.report.run, .demo, .commands and .figures."""
+"""End-to-end mission runs: geoauv.report.run, .demo and .figures, and geoauv.cli.run."""
 
 from __future__ import annotations
 
@@ -12,12 +12,13 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
+from geoauv.cli import build_parser  # noqa: E402
+from geoauv.cli.run import command as cmd_run  # noqa: E402
 from geoauv.errors import MissionError  # noqa: E402
 from geoauv.io import MANIFEST, is_geoauv_output  # noqa: E402
 from geoauv.mission import load_mission  # noqa: E402
 from geoauv.report import figures  # noqa: E402
 from geoauv.report.browser import browser_unavailable_reason, check_page_in_chromium  # noqa: E402
-from geoauv.report.commands import add_run_parsers, cmd_run  # noqa: E402
 from geoauv.report.demo import example_missions, run_demo  # noqa: E402
 from geoauv.report.run import POSITION_TOLERANCE, RUN_FILES, run_mission  # noqa: E402
 from geoauv.simulation import simulate, thruster_input  # noqa: E402
@@ -234,8 +235,7 @@ def test_infeasible_missions_write_a_summary_and_report_that_say_why(tmp_path, c
 
 
 def test_cmd_run_exit_code_and_parsers(tmp_path, capsys):
-    parser = argparse.ArgumentParser(prog="geoauv")
-    add_run_parsers(parser.add_subparsers(dest="command"), argparse.ArgumentParser)
+    parser = build_parser()
     src = next(p for p in example_missions() if p.stem == "bluerov2-return-home")
     path = fast_copy(src, tmp_path, dt=0.1)
     args = parser.parse_args(["run", str(path), "--out", str(tmp_path / "o"), "--json"])

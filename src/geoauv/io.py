@@ -1,8 +1,10 @@
 """File output, written once: atomic file writes, the build-then-swap folder replacement,
 the rule for what ``--out`` may replace, and JSON cleaning.
 
-This module sits at the bottom of the package (it imports only :mod:`geoauv.errors`), so
-every layer that writes files uses it.
+This module sits at the bottom of the package (it imports only :mod:`geoauv.errors` and
+:mod:`geoauv._version`), so every layer that writes files uses it: :func:`write_atomically`
+(any writer), :func:`write_text`, :func:`write_bytes` and :func:`write_json` for whole
+files, :func:`build_then_replace` for folders.
 
 The ``--out`` rule
 ------------------
@@ -31,17 +33,19 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
 from typing import Any, TypeVar
 
+from ._version import __version__
 from .errors import InputError
 
 __all__ = ["MANIFEST", "OUT_RULE", "OutputError", "allow_replacing", "build_then_replace",
            "check_output_dir", "check_output_file", "clean_leftovers", "finite_json",
-           "is_geoauv_output", "replace_directory", "write_atomically"]
+           "is_geoauv_output", "json_text", "replace_directory", "write_atomically",
+           "write_bytes", "write_json", "write_text"]
 
 #: Name of the manifest file marking a folder written by geoauv.
 MANIFEST = ".geoauv-output.json"
@@ -62,16 +66,29 @@ class OutputError(InputError):
 
 
 # ---------------------------------------------------------------------------- JSON
-def finite_json(x: Any) -> Any:
-    """JSON-ready copy: numpy scalars and arrays converted, non-finite floats as None."""
+def finite_json(x: Any, *, strict: bool = False) -> Any:
+    """JSON-ready copy: numpy scalars and arrays converted, non-finite floats as None.
+
+    Parameters
+    ----------
+    x : data made of mappings, lists / tuples, numpy arrays and scalars, numbers,
+        strings and None.
+    strict : raise ``TypeError`` for any other object (default: keep it as it is, for
+        ``json`` to judge).
+
+    Returns
+    -------
+    Any
+        The same data with plain Python containers and numbers.
+    """
     import numpy as np
 
-    if isinstance(x, dict):
-        return {str(k): finite_json(v) for k, v in x.items()}
+    if isinstance(x, Mapping):
+        return {str(k): finite_json(v, strict=strict) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [finite_json(v) for v in x]
+        return [finite_json(v, strict=strict) for v in x]
     if isinstance(x, np.ndarray):
-        return finite_json(x.tolist())
+        return finite_json(x.tolist(), strict=strict)
     if isinstance(x, bool | np.bool_):
         return bool(x)
     if isinstance(x, int | np.integer):
@@ -79,26 +96,116 @@ def finite_json(x: Any) -> Any:
     if isinstance(x, float | np.floating):
         v = float(x)
         return v if math.isfinite(v) else None
+    if strict and not (x is None or isinstance(x, str)):
+        raise TypeError(f"cannot write {type(x).__name__} as JSON")
     return x
 
 
+def json_text(doc: Any, *, indent: int | None = 1) -> str:
+    """``doc`` as JSON text (:func:`finite_json` first, so NaN and inf become null),
+    ending with a newline.
+
+    Parameters
+    ----------
+    doc : JSON-like data.
+    indent : as for :func:`json.dumps`.
+
+    Returns
+    -------
+    str
+        The text.
+    """
+    return json.dumps(finite_json(doc), indent=indent, allow_nan=False) + "\n"
+
+
 # ---------------------------------------------------------------------------- files
-def write_atomically(path: str | os.PathLike[str], writer: Callable[[Path], None]) -> None:
+def write_atomically(path: str | os.PathLike[str], writer: Callable[[Path], None]) -> Path:
     """Write a file through a temporary name in the same folder, then move it in place.
 
-    ``writer(tmp)`` writes the content to ``tmp``.  A failure leaves the previous file
-    (if any) untouched and no partial file behind.
+    The file is flushed to disk and made readable by everyone (mode 0644, like a file
+    written with ``open``) before the move.  A failure leaves the previous file (if
+    any) untouched and no partial file behind.
+
+    Parameters
+    ----------
+    path : the file to write (its folder is created).
+    writer : ``writer(tmp)`` writes the content to the temporary path ``tmp``.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         writer(Path(tmp))
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return path
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` (UTF-8, ``\\n`` line ends) to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : the file to write.
+    text : its content.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    def writer(tmp: Path) -> None:
+        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+
+    return write_atomically(path, writer)
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : the file to write.
+    data : its content.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    def writer(tmp: Path) -> None:
+        tmp.write_bytes(data)
+
+    return write_atomically(path, writer)
+
+
+def write_json(path: str | os.PathLike[str], doc: Any, *, indent: int | None = 1) -> Path:
+    """Write ``doc`` as JSON (:func:`json_text`: non-finite numbers as null) atomically.
+
+    Parameters
+    ----------
+    path : the file to write.
+    doc : JSON-like data (numpy arrays and scalars allowed).
+    indent : as for :func:`json.dumps`.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    return write_text(path, json_text(doc, indent=indent))
 
 
 def check_output_file(path: str | os.PathLike[str], *, field: str = "--out",
@@ -234,11 +341,9 @@ def clean_leftovers(out_dir: str | os.PathLike[str]) -> list[Path]:
 
 
 def _write_manifest(folder: Path, command: str) -> None:
-    from . import __version__
-
     doc = {"written_by": "geoauv", "command": command, "version": __version__,
            "note": "geoauv replaces this folder as a whole on the next run into it"}
-    (folder / MANIFEST).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    write_json(folder / MANIFEST, doc, indent=1)
 
 
 @contextmanager

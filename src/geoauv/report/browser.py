@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..io import write_bytes
+
 __all__ = ["BrowserCheck", "PageShot", "browser_unavailable_reason", "check_page_in_chromium",
            "image_ink", "main", "screenshot_pages"]
 
@@ -343,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     res = check_page_in_chromium(args.file, timeout=args.timeout)
     if args.screenshot and res.screenshot_png:
-        Path(args.screenshot).write_bytes(res.screenshot_png)
+        write_bytes(args.screenshot, res.screenshot_png)
     print(res.message)
     if not res.available:
         return 2

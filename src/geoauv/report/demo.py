@@ -16,7 +16,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .run import build_then_replace, run_mission
+from ..io import build_then_replace
+from .run import run_mission
 
 __all__ = ["example_missions", "run_demo"]
 

@@ -20,7 +20,6 @@ import html
 import json
 import math
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -30,6 +29,8 @@ from urllib.parse import quote, urlsplit
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ..io import finite_json, write_text
 
 __all__ = [
     "Cell",
@@ -243,31 +244,11 @@ def _is_number(x: Any) -> bool:
 
 
 # ---------------------------------------------------------------------------- JSON
-def _plain(x: Any) -> Any:
-    """JSON-ready copy: arrays → lists, numpy scalars → Python, non-finite → null."""
-    if isinstance(x, np.ndarray):
-        return _plain(x.tolist())
-    if isinstance(x, Mapping):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if x is None or isinstance(x, str):
-        return x
-    raise TypeError(f"cannot embed {type(x).__name__} in the report data")
-
-
 def embed_json(data: Any) -> str:
     """JSON text safe inside ``<script type="application/json">``: ``<``, ``>`` and
     ``&`` (and U+2028/U+2029) are written as ``\\uXXXX`` escapes, so no string can
     close the script element or open a comment; ``JSON.parse`` restores them."""
-    text = json.dumps(_plain(data), ensure_ascii=False, separators=(",", ":"),
+    text = json.dumps(finite_json(data, strict=True), ensure_ascii=False, separators=(",", ":"),
                       allow_nan=False)
     for ch, esc in (("<", "\\u003c"), (">", "\\u003e"), ("&", "\\u0026"),
                     ("\u2028", "\\u2028"), ("\u2029", "\\u2029")):
@@ -565,22 +546,16 @@ def render_index(entries: Sequence[Mapping[str, Any]], *, title: str,
 
 
 def write_html(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically: a temporary file in the same
-    folder, flushed to disk, then :func:`os.replace`. Returns the path."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
+    """Write the page ``text`` (UTF-8) to ``path`` atomically (:func:`geoauv.io.write_text`).
+
+    Parameters
+    ----------
+    path : the file to write.
+    text : the page, from :func:`render_report` or :func:`render_index`.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    return write_text(path, text)

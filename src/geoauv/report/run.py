@@ -24,7 +24,6 @@ Conventions: docs/conventions.md (NED, body twists/wrenches, ZYX Euler for displ
 
 from __future__ import annotations
 
-import csv
 import functools
 import json
 import math
@@ -39,11 +38,10 @@ from numpy.typing import NDArray
 
 from ..actuation import actuation_energy, command_schedule, thrust_squared_integral
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
-from ..io import build_then_replace, replace_directory
-from ..io import finite_json as _finite
+from ..io import build_then_replace, finite_json, write_bytes, write_json, write_text
 from ..mission import Flight, MissionRun, execute, load_mission
 
-__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "replace_directory", "summarise"]
+__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "summarise"]
 
 Array = NDArray[np.float64]
 Progress = Callable[[str], None] | None
@@ -72,14 +70,6 @@ def _say(progress: Progress, text: str) -> None:
 def _pose6(positions: Array, rotations: Array) -> Array:
     """(n, 6): x, y, z (m), roll, pitch, yaw (degrees)."""
     return np.column_stack([positions, np.degrees(euler_from_rotation(rotations))])
-
-
-def _write_json(path: Path, doc: Any) -> None:
-    with open(path, "w", encoding="utf-8") as fh:
-        json.dump(_finite(doc), fh, indent=1, allow_nan=False)
-        fh.write("\n")
-
-
 
 
 # ---------------------------------------------------------------------------- the run
@@ -313,11 +303,9 @@ def _write_pose_csv(path: Path, t: Array, positions: Array, rotations: Array,
     euler = np.degrees(euler_from_rotation(rotations[idx]))
     quat = quaternion_from_rotation(rotations[idx])
     data = np.column_stack([t[idx], positions[idx], euler, quat, twists[idx]])
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(_POSE_HEADER)
-        for row in data:
-            w.writerow([f"{float(x):.10g}" for x in row])
+    lines = [",".join(_POSE_HEADER)] + [",".join(f"{float(x):.10g}" for x in row)
+                                         for row in data]
+    write_text(path, "\r\n".join(lines) + "\r\n")
 
 
 def _round_doc(x: Any, digits: int = 10) -> Any:
@@ -335,14 +323,10 @@ def _round_doc(x: Any, digits: int = 10) -> Any:
 def _write_compact_json(path: Path, doc: Any, digits: int = 10) -> None:
     """JSON with one top-level key per line, compact arrays, floats kept to ``digits``
     significant digits (allocation.json, thrusters.json)."""
-    doc = _round_doc(_finite(doc), digits)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write("{\n")
-        items = list(doc.items())
-        for k, (key, value) in enumerate(items):
-            text = json.dumps(value, separators=(",", ":"), allow_nan=False)
-            fh.write(f" {json.dumps(key)}: {text}{',' if k + 1 < len(items) else ''}\n")
-        fh.write("}\n")
+    doc = _round_doc(finite_json(doc), digits)
+    items = [f" {json.dumps(key)}: {json.dumps(value, separators=(',', ':'), allow_nan=False)}"
+             for key, value in doc.items()]
+    write_text(path, "{\n" + ",\n".join(items) + ("\n" if items else "") + "}\n")
 
 
 def _unattainable_text(un: dict[str, Any] | None) -> str:
@@ -447,8 +431,6 @@ def _write_outputs(tmp: Path, mission: Any, plan: Any, result: dict[str, Any],
                         sim.twists, rows)
         write_command_csv(tmp / "thrusters.csv", result["schedule"])
         write_command_json(tmp / "thrusters.json", result["schedule"])
-        for name in ("thrusters.csv", "thrusters.json"):
-            os.chmod(tmp / name, 0o644)
         # thrusters.json as written by the exporter, without its one-number-a-line indent
         _write_compact_json(tmp / "thrusters.json",
                             json.loads((tmp / "thrusters.json").read_text(encoding="utf-8")),
@@ -458,14 +440,14 @@ def _write_outputs(tmp: Path, mission: Any, plan: Any, result: dict[str, Any],
         _say(progress, "figures")
         images = _figures(mission, plan, result)
         for name, png in images.items():
-            (tmp / name).write_bytes(png)
+            write_bytes(tmp / name, png)
         files = list(RUN_FILES)
     summary["files"] = files
     _say(progress, "report")
     text = _report_html(mission, plan, result, images)
     write_html(tmp / "report.html", text)
     summary["run_time"] = time.perf_counter() - started
-    _write_json(tmp / "summary.json", summary)
+    write_json(tmp / "summary.json", summary)
     return summary
 
 

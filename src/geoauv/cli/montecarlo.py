@@ -1,35 +1,32 @@
-"""The ``montecarlo`` subcommand of the CLI.
+"""``geoauv montecarlo``: robustness of a mission's exported schedule under perturbations.
 
-:func:`add_montecarlo_parser` adds it to the CLI's subparsers; its ``func`` default is
-:func:`cmd_montecarlo`, which returns the exit code: 0 when the 95th percentile of the
-final position error is within ``--tolerance`` (default 0.1 m; with ``--feedback`` the
-closed-loop one), 1 otherwise (or when some sample diverged).  Bad input raises
-:class:`~geoauv.errors.InputError` (exit code 2 in the CLI).  Progress goes to stderr
-only, so ``--json`` output on stdout stays parseable.
+Exit codes: 0 when the 95th percentile of the final position error is within
+``--tolerance`` (default 0.1 m; with ``--feedback`` the closed-loop one) and no sample
+diverged, 1 otherwise, 2 bad input.  Progress goes to stderr only, so ``--json`` output
+on stdout stays parseable.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import textwrap
 from pathlib import Path
 from typing import Any
 
 from .._validate import MIN_STEP, size_text
-from ..io import OUT_RULE, allow_replacing, build_then_replace, check_output_dir, finite_json
+from ..errors import InputError
+from ..io import OUT_RULE, allow_replacing, check_output_dir
+from ..report.montecarlo import REPORT_FILE, STATS_FILE, TABLE_FILE, write_study
+from .common import EXAMPLES, EXIT_NOT_OK, EXIT_OK, print_json, wrap
 
-__all__ = ["add_montecarlo_parser", "cmd_montecarlo", "TABLE_FILE", "STATS_FILE"]
+__all__ = ["DEFAULT_TOLERANCE", "MAX_SAMPLES", "add_parser", "command", "judge_study"]
 
-EXIT_OK = 0
-EXIT_NOT_OK = 1
-
-#: Files written into ``--out DIR``.
-TABLE_FILE = "samples.csv"
-STATS_FILE = "montecarlo.json"
-REPORT_FILE = "report.html"
+#: m: the p95 final position error allowed by default
 DEFAULT_TOLERANCE = 0.1
+#: Largest study the CLI starts (the perturbations of all samples are drawn up front).
+MAX_SAMPLES = 10_000_000
+#: Rough memory per sample: drawn perturbations, final states and the table row.
+_BYTES_PER_SAMPLE = 8 * 96
 
 _DESCRIPTION = (
     "Run a mission's exported thruster schedule (the one `geoauv run` writes) on N "
@@ -60,16 +57,6 @@ _EPILOG = (
     "  geoauv montecarlo mission.toml --scheduler tcp://10.0.0.5:8786 --samples 100000")
 
 
-def _wrap(text: str) -> str:
-    return "\n\n".join(textwrap.fill(par, 78) for par in text.split("\n\n"))
-
-
-#: Largest study the CLI starts (the perturbations of all samples are drawn up front).
-MAX_SAMPLES = 10_000_000
-#: Rough memory per sample: drawn perturbations, final states and the table row.
-_BYTES_PER_SAMPLE = 8 * 96
-
-
 def _integer(text: str, minimum: int) -> int:
     try:
         v = int(text)
@@ -98,22 +85,16 @@ def _seed(text: str) -> int:
     return v
 
 
-def add_montecarlo_parser(sub: Any, parser_class: Any = None) -> None:
-    """Add ``montecarlo`` to ``sub`` (from ``parser.add_subparsers``).
+def add_parser(sub: Any) -> None:
+    """Add ``montecarlo`` to the CLI's subparsers.
 
-    parser_class : the parser class for the new subparser (the CLI's own); default
-        whatever ``sub`` uses.
+    Parameters
+    ----------
+    sub : the action returned by ``add_subparsers`` of the CLI's parser.
     """
-    previous = getattr(sub, "_parser_class", None)
-    if parser_class is not None and previous is not None:
-        sub._parser_class = parser_class
-    try:
-        p = sub.add_parser("montecarlo", help="robustness of a mission under perturbations",
-                           description=_wrap(_DESCRIPTION), epilog=_EPILOG,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
-    finally:
-        if previous is not None:
-            sub._parser_class = previous
+    p = sub.add_parser("montecarlo", help="robustness of a mission under perturbations",
+                       description=wrap(_DESCRIPTION), epilog=_EPILOG,
+                       formatter_class=EXAMPLES)
     p.add_argument("mission", metavar="MISSION", help="mission TOML file")
     p.add_argument("--samples", metavar="N", type=_positive_int, default=None,
                    help=f"number of samples, at most {MAX_SAMPLES:,} (default montecarlo.samples, "
@@ -143,7 +124,7 @@ def add_montecarlo_parser(sub: Any, parser_class: Any = None) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace an existing DIR even if geoauv did not write it")
     p.add_argument("--json", action="store_true", help="print the statistics as JSON")
-    p.set_defaults(func=cmd_montecarlo)
+    p.set_defaults(func=command)
 
 
 def _text(doc: dict[str, Any]) -> list[str]:
@@ -172,52 +153,47 @@ def _text(doc: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _write_report(path: Path, result: Any, doc: dict[str, Any]) -> None:
-    """A self-contained page: the statistics, the histograms and the sensitivity scatter."""
-    from ..report.figures import montecarlo_figure
-    from ..report.html import Image, KeyValue, Section, Table, render_report, write_html
+def judge_study(doc: dict[str, Any], tolerance: float) -> dict[str, Any]:
+    """The study's verdict: ok when the p95 final position error (closed loop with
+    feedback) is within ``tolerance`` and no sample diverged.
 
-    def row(label: str, stats: dict[str, Any], key: str, unit: str) -> list[str]:
-        s = stats[key]
-        return [label, key.replace("_", " ")] + [
-            "—" if s.get(q) is None else f"{s[q]:.4g} {unit}"
-            for q in ("mean", "p50", "p95", "p99", "max")]
+    Parameters
+    ----------
+    doc : the statistics document (``MonteCarloResult.to_json()``).
+    tolerance : m, the p95 final position error allowed.
 
-    rows = [row("open loop", doc, "position_error", "m"),
-            row("open loop", doc, "attitude_error", "deg")]
-    if doc.get("feedback") and doc.get("closed_loop"):
-        rows += [row("feedback", doc["closed_loop"], "position_error", "m"),
-                 row("feedback", doc["closed_loop"], "attitude_error", "deg")]
-    sens = doc.get("sensitivity", {})
-    png = montecarlo_figure(result.table, doc, feedback=bool(doc.get("feedback")))
-    sections = [
-        Section("Study", [KeyValue([
-            ("mission", doc["mission"]), ("vehicle", doc["vehicle"]),
-            ("samples", str(doc["samples"])), ("seed", str(doc["seed"])),
-            ("integrator", f"{doc['integrator']}, dt {doc['dt']} s"),
-            ("executed", str(doc["executed"])),
-            ("verdict", "ok" if doc.get("ok") else "; ".join(doc.get("problems", []))),
-            ("probability of saturation", f"{doc['probability_of_saturation']:.3g}"),
-        ]), KeyValue([(k, str(v)) for k, v in doc.get("perturbations", {}).items()],
-                     caption="perturbations")]),
-        Section("Final errors", [Table(["run", "error", "mean", "p50", "p95", "p99", "max"],
-                                       rows),
-                                 Image(png, "histograms and sensitivity scatter",
-                                       caption="final errors over the samples; scatter "
-                                               "against the most influential parameter")]),
-        Section("Sensitivity", [Table(["parameter", "Spearman ρ with the position error"],
-                                      [[k, "—" if v is None else f"{v:+.3f}"]
-                                       for k, v in sens.get("rho", {}).items()])]),
-    ]
-    write_html(path, render_report(sections, None,
-                                   title=f"Monte-Carlo study: {doc['mission']}"))
+    Returns
+    -------
+    dict
+        ``tolerance``, ``judged`` ("feedback" or "open loop"), ``ok`` and ``problems``
+        (texts), to add to ``doc``.
+    """
+    judged = doc["closed_loop"] if doc["feedback"] else doc
+    p95 = judged["position_error"]["p95"]
+    problems: list[str] = []
+    if p95 is None or not p95 <= tolerance:
+        problems.append(f"p95 final position error {p95:.3g} m exceeds the tolerance "
+                        f"{tolerance:g} m" if p95 is not None else "no finite position error")
+    if judged["diverged"]:
+        problems.append(f"{judged['diverged']} sample(s) diverged")
+    return {"tolerance": tolerance, "judged": "feedback" if doc["feedback"] else "open loop",
+            "ok": not problems, "problems": problems}
 
 
-def cmd_montecarlo(args: argparse.Namespace) -> int:
-    """``geoauv montecarlo MISSION …``; returns the exit code (0 or 1)."""
-    from ..errors import InputError
+def command(args: argparse.Namespace) -> int:
+    """Run the study, judge it, optionally write ``--out``, print the statistics.
+
+    Parameters
+    ----------
+    args : the parsed arguments.
+
+    Returns
+    -------
+    int
+        The exit code: 0 ok, 1 not ok.
+    """
     from ..mission import load_mission
-    from .montecarlo import montecarlo_options, run_montecarlo
+    from ..study.montecarlo import montecarlo_options, run_montecarlo
 
     quiet = bool(getattr(args, "quiet", False))
     out = getattr(args, "out", None)
@@ -250,33 +226,17 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         feedback=getattr(args, "feedback", None), dt=getattr(args, "dt", None),
         progress=None if quiet else True)
     doc = result.to_json()
-    judged = doc["closed_loop"] if doc["feedback"] else doc
-    p95 = judged["position_error"]["p95"]
-    problems: list[str] = []
-    if p95 is None or not p95 <= tol:
-        problems.append(f"p95 final position error {p95:.3g} m exceeds the tolerance "
-                        f"{tol:g} m" if p95 is not None else "no finite position error")
-    if judged["diverged"]:
-        problems.append(f"{judged['diverged']} sample(s) diverged")
-    doc.update({"tolerance": tol, "judged": "feedback" if doc["feedback"] else "open loop",
-                "ok": not problems, "problems": problems})
+    doc.update(judge_study(doc, tol))
     if out is not None:
-        def build(tmp: Path) -> None:
-            result.to_csv(tmp / TABLE_FILE)
-            with open(tmp / STATS_FILE, "w", encoding="utf-8") as fh:
-                json.dump(finite_json(doc), fh, indent=1, allow_nan=False)
-                fh.write("\n")
-            _write_report(tmp / REPORT_FILE, result, doc)
-
         with allow_replacing(*([out_dir] if force else [])):
-            build_then_replace(out, build, command="montecarlo")
+            files = write_study(out, result, doc)
         doc["out_dir"] = str(out)
-        doc["files"] = [TABLE_FILE, STATS_FILE, REPORT_FILE]
+        doc["files"] = files
         if not quiet:
             sys.stderr.write(f"geoauv: wrote {Path(out) / TABLE_FILE} and "
                              f"{Path(out) / STATS_FILE}\n")
     if getattr(args, "json", False):
-        sys.stdout.write(json.dumps(finite_json(doc), indent=2, allow_nan=False) + "\n")
+        print_json(doc)
     else:
         print("\n".join(_text(doc)))
     return EXIT_OK if doc["ok"] else EXIT_NOT_OK

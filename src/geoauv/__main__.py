@@ -1,0 +1,7 @@
+"""``python -m geoauv``: the ``geoauv`` command (:mod:`geoauv.cli`)."""
+
+import sys
+
+from .cli.app import main
+
+sys.exit(main())

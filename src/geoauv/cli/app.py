@@ -1,0 +1,128 @@
+"""The ``geoauv`` parser and :func:`main`: every command's module adds its subparser,
+and errors become exit codes with one line on stderr."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+from collections.abc import Sequence
+
+from .._version import __version__
+from ..errors import GeoauvError, InfeasibleError, MissingDependencyError
+from . import analyze, connection, demo, montecarlo, plan, run, show, simulate, vehicles
+from .common import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL, EXIT_OK, Parser
+
+__all__ = ["COMMANDS", "build_parser", "main"]
+
+#: the command modules, in the order of ``geoauv --help``
+COMMANDS = (vehicles, show, simulate, connection, analyze, plan, run, demo, montecarlo)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``geoauv`` parser with every command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        A :class:`~geoauv.cli.common.Parser` whose subcommands set ``func``.
+    """
+    parser = Parser(
+        prog="geoauv",
+        description="Geometric control of underwater vehicles: model, analyse, plan, "
+                    "actuate and simulate on SE(3).",
+        epilog="Examples:\n  geoauv demo\n  geoauv vehicles\n  geoauv show odin\n"
+               "  geoauv analyze odin --axes 3,4,5\n"
+               "  geoauv plan --vehicle odin --axes 3,4,5 --goal 1.25,0,2.2,0,0,90\n"
+               "  geoauv run examples/missions/odin-pitch-heave.toml --out out\n"
+               "  geoauv montecarlo examples/missions/odin-heave.toml --samples 1000\n"
+               "  geoauv simulate odin --start 0,0,0,0,10,0 --duration 20\n",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"geoauv {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="more output (-vv shows tracebacks of internal errors)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="only errors and results")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for module in COMMANDS:
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code.
+
+    Python warnings (numpy's floating-point RuntimeWarnings and the like) never reach
+    stderr: a problem they point at shows up as a result or an error of its own.  With
+    ``-v`` they are shown.
+
+    Parameters
+    ----------
+    argv : the command-line words (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 ok, 1 infeasible or not ok, 2 bad input (one line on stderr), 3 internal
+        error, 130 interrupted.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    parser = build_parser()
+    verbose = 0
+    try:
+        args = parser.parse_args(argv)
+        verbose = args.verbose
+        if verbose >= 1:            # restored when main's warning context ends
+            warnings.simplefilter("default")
+        if not getattr(args, "func", None):
+            parser.print_help(sys.stderr)
+            sys.stderr.write("geoauv: error: expected a COMMAND (see the list above)\n")
+            return EXIT_BAD_INPUT
+        import numpy as np  # only once a command runs: `geoauv --help` stays fast
+
+        with np.errstate(all="warn" if verbose >= 1 else "ignore"):
+            return int(args.func(args))
+    except SystemExit as exc:  # --help / --version
+        return int(exc.code or 0)
+    except InfeasibleError as exc:
+        _one_line(exc)
+        return EXIT_INFEASIBLE
+    except BrokenPipeError:
+        # the reader went away (e.g. `geoauv show odin | head`): stop quietly
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return EXIT_OK
+    except MissingDependencyError as exc:
+        _one_line(exc)
+        return EXIT_BAD_INPUT
+    except (GeoauvError, OSError) as exc:
+        _one_line(exc)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("geoauv: interrupted\n")
+        return 130
+    except MemoryError:
+        if verbose >= 2:
+            raise
+        sys.stderr.write("geoauv: error: out of memory: the request is too large for this "
+                         "machine (smaller sizes, durations or sample counts)\n")
+        return EXIT_BAD_INPUT
+    except Exception as exc:  # noqa: BLE001 - last line of defence: one line, no traceback
+        if verbose >= 2:
+            raise
+        _one_line(exc, prefix="internal error (rerun with -vv for details)")
+        return EXIT_INTERNAL
+
+
+def _one_line(exc: BaseException, prefix: str = "error") -> None:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    sys.stderr.write(f"geoauv: {prefix}: {text}\n")

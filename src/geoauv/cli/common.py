@@ -1,0 +1,325 @@
+"""What every command shares: the parser class, exit codes, value parsing, printing.
+
+Nothing here imports numpy or the library's heavy modules at import time, so that
+``geoauv --help`` stays fast; the helpers that need them import them when called.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+import textwrap
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
+
+from .._validate import MAX_MAGNITUDE
+from ..errors import InputError
+from ..io import finite_json
+
+if TYPE_CHECKING:  # numpy is imported by the commands that need it, not by --help
+    import numpy as np
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK", "EXIT_OK",
+           "EXAMPLES", "Parser", "WRENCH_UNITS", "add_input_flags", "floats", "input_set_from",
+           "ints", "number", "pose_from_text", "print_json", "progress_printer",
+           "thruster_names", "wrap", "yes"]
+
+EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+#: a run or study that is not ok exits like an infeasible plan
+EXIT_NOT_OK = EXIT_INFEASIBLE
+
+#: every subparser's help keeps its own line breaks (the examples are one per line)
+EXAMPLES = argparse.RawDescriptionHelpFormatter
+
+#: a number or comma-separated numbers with a leading minus ("-1,0,2,0,0,0", "-2.5e-3"):
+#: an option's value, not an option (argparse alone accepts only a single "-1" or "-.5")
+_NEGATIVE_NUMBERS = re.compile(
+    r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+    r"(?:\s*,\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)*\s*,?$")
+
+WRENCH_UNITS = {"surge": "N", "sway": "N", "heave": "N", "roll": "N·m", "pitch": "N·m",
+                "yaw": "N·m"}
+
+
+def joined_negative_values(argv: Sequence[str]) -> list[str]:
+    """``argv`` with every ``--option -1,0,2`` written as ``--option=-1,0,2``.
+
+    Parameters
+    ----------
+    argv : the command-line words (after the program name).
+
+    Returns
+    -------
+    list of str
+        The same words; a long option followed by a negative number (or a
+        comma-separated list starting with one) becomes one ``--option=value`` word, so
+        argparse takes the number as the option's value.  Words after ``--`` are kept.
+    """
+    words = list(argv)
+    out: list[str] = []
+    k = 0
+    while k < len(words):
+        word = words[k]
+        if word == "--":
+            out.extend(words[k:])
+            break
+        if (word.startswith("--") and "=" not in word and k + 1 < len(words)
+                and _NEGATIVE_NUMBERS.match(words[k + 1])):
+            out.append(f"{word}={words[k + 1]}")
+            k += 2
+            continue
+        out.append(word)
+        k += 1
+    return out
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as one line and exit code 2, and takes values
+    with a leading minus (``--goal -1,0,2,0,0,0``) as values."""
+
+    def parse_known_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
+                         namespace: argparse.Namespace | None = None
+                         ) -> tuple[argparse.Namespace, list[str]]:
+        """As :meth:`argparse.ArgumentParser.parse_known_args`, with negative values
+        joined to their option first (:func:`joined_negative_values`).
+
+        Parameters
+        ----------
+        args : the command-line words (default ``sys.argv[1:]``).
+        namespace : the namespace to fill (default a new one).
+
+        Returns
+        -------
+        tuple
+            The namespace and the words not recognised.
+        """
+        words = sys.argv[1:] if args is None else args
+        return super().parse_known_args(joined_negative_values(words), namespace)
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        """Raise :class:`~geoauv.errors.InputError` (the CLI prints one line, exit 2).
+
+        Parameters
+        ----------
+        message : argparse's description of the usage error.
+        """
+        raise InputError(f"{self.prog}: {message}")
+
+
+def wrap(text: str) -> str:
+    """``text`` filled to 78 columns, paragraph by paragraph (blank-line separated).
+
+    Parameters
+    ----------
+    text : paragraphs separated by blank lines.
+
+    Returns
+    -------
+    str
+        The filled text.
+    """
+    return "\n\n".join(textwrap.fill(par, 78) for par in text.split("\n\n"))
+
+
+def floats(text: str, n: int | None, field: str, *, bounded: bool = False) -> list[float]:
+    """Comma-separated finite numbers.
+
+    Parameters
+    ----------
+    text : the option's value, e.g. ``"1.25,0,2.2,0,0,90"``.
+    n : how many numbers are expected (None: any number).
+    field : the option's name, for the error message.
+    bounded : also require magnitudes of at most ``MAX_MAGNITUDE``.
+
+    Returns
+    -------
+    list of float
+        The numbers.
+
+    Raises
+    ------
+    InputError
+        naming ``field``, for text that is not such a list.
+    """
+    try:
+        values = [float(x) for x in text.replace(" ", "").split(",") if x != ""]
+    except ValueError:
+        raise InputError(f"{field}: expected comma-separated numbers, found {text!r}") from None
+    if n is not None and len(values) != n:
+        raise InputError(f"{field}: expected {n} comma-separated numbers, found {len(values)}")
+    if not all(math.isfinite(x) for x in values):
+        raise InputError(f"{field}: expected finite numbers, found {text!r}")
+    if bounded and any(abs(v) > MAX_MAGNITUDE for v in values):
+        raise InputError(f"{field}: expected numbers of magnitude at most {MAX_MAGNITUDE:g}, "
+                         f"found {text!r}")
+    return values
+
+
+def ints(text: str, field: str) -> list[int]:
+    """Comma-separated integers.
+
+    Parameters
+    ----------
+    text : the option's value, e.g. ``"3,4,5"``.
+    field : the option's name, for the error message.
+
+    Returns
+    -------
+    list of int
+        The integers.
+    """
+    try:
+        return [int(x) for x in text.replace(" ", "").split(",") if x != ""]
+    except ValueError:
+        raise InputError(f"{field}: expected comma-separated integers, found {text!r}") from None
+
+
+def pose_from_text(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
+    """A pose ``x,y,z,roll,pitch,yaw`` (m, degrees) as (rotation, position).
+
+    Parameters
+    ----------
+    text : six comma-separated numbers.
+    field : the option's name, for the error message.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The rotation matrix (3, 3) and the position (3,).
+    """
+    from ..planning.api import pose_from_values
+
+    return pose_from_values(floats(text, 6, field, bounded=True), field)
+
+
+def number(x: Any, unit: str = "", digits: int = 4) -> str:
+    """A number for people: round-off (below 1e-9 of the unit) printed as 0.
+
+    Parameters
+    ----------
+    x : a number, or a sequence / array of numbers.
+    unit : written after the number ("0.65 N", "30°"); empty for none.
+    digits : significant digits.
+
+    Returns
+    -------
+    str
+        The formatted number(s).
+    """
+    import numpy as np
+
+    from ..report.html import fmt
+
+    if isinstance(x, list | tuple | np.ndarray):
+        return fmt([0.0 if abs(float(v)) < 1e-9 else float(v) for v in np.ravel(x)], unit or None,
+                   digits)
+    v = float(x)
+    return fmt(0.0 if abs(v) < 1e-9 else v, unit or None, digits)
+
+
+def yes(flag: Any) -> str:
+    """``"yes"`` / ``"no"`` for a bool, anything else as text.
+
+    Parameters
+    ----------
+    flag : a bool or another verdict (such as "unknown").
+
+    Returns
+    -------
+    str
+        The text printed.
+    """
+    return "yes" if flag is True else "no" if flag is False else str(flag)
+
+
+def thruster_names(text: str, vehicle: Any) -> str:
+    """Input-field labels "T1", "T2" … (1-based thruster numbers) as the thrusters' names.
+
+    Parameters
+    ----------
+    text : a label such as ``"<T1:T2>"``.
+    vehicle : the vehicle whose thrusters are named.
+
+    Returns
+    -------
+    str
+        The label with thruster names.
+    """
+    from ..report.html import named_thrusters
+
+    return named_thrusters(text, [t.name for t in getattr(vehicle, "thrusters", ())])
+
+
+def print_json(data: Any) -> None:
+    """Print ``data`` as indented JSON on stdout, non-finite numbers as null.
+
+    Parameters
+    ----------
+    data : JSON-like data (numpy arrays and scalars allowed).
+    """
+    sys.stdout.write(json.dumps(finite_json(data), indent=2, allow_nan=False) + "\n")
+
+
+def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
+    """The progress callback of a long command: one ``geoauv: …`` line per stage on
+    stderr (never stdout, so ``--json`` output stays parseable).
+
+    Parameters
+    ----------
+    args : the parsed arguments (``quiet`` silences progress).
+
+    Returns
+    -------
+    callable or None
+        None with ``--quiet``.
+    """
+    if getattr(args, "quiet", False):
+        return None
+
+    def say(text: str) -> None:
+        sys.stderr.write(f"geoauv: {text}\n")
+        sys.stderr.flush()
+
+    return say
+
+
+def add_input_flags(parser: argparse.ArgumentParser) -> None:
+    """Add ``--axes``, ``--thrusters`` and ``--failed`` (1-based numbers) to ``parser``.
+
+    Parameters
+    ----------
+    parser : a command's parser.
+    """
+    parser.add_argument("--axes", help="available body axes, 1-based, e.g. 3,4,5")
+    parser.add_argument("--thrusters", help="working thrusters, 1-based numbers")
+    parser.add_argument("--failed", help="failed thrusters, 1-based numbers")
+
+
+def input_set_from(vehicle: Any, args: argparse.Namespace) -> Any:
+    """The input set the flags of :func:`add_input_flags` name (every thruster if none).
+
+    Parameters
+    ----------
+    vehicle : the vehicle.
+    args : the parsed arguments.
+
+    Returns
+    -------
+    InputSet
+        From :func:`geoauv.analysis.input_set`.
+    """
+    from ..analysis import input_set
+
+    given = [x is not None for x in (args.axes, args.thrusters, args.failed)]
+    if sum(given) > 1:
+        raise InputError("inputs: expected one of --axes, --thrusters, --failed")
+    if args.axes is not None:
+        return input_set(vehicle, axes=ints(args.axes, "--axes"))
+    if args.thrusters is not None:
+        return input_set(vehicle, thrusters=ints(args.thrusters, "--thrusters"))
+    if args.failed is not None:
+        return input_set(vehicle, failed=ints(args.failed, "--failed"))
+    return input_set(vehicle, thrusters=list(range(1, vehicle.n_thrusters + 1)))

@@ -1,0 +1,142 @@
+"""``geoauv run``: plan, allocate, simulate and report one mission.
+
+Exit codes: 0 ok; 1 infeasible or not ok (a thruster saturates, the simulation fails,
+or the simulated final pose is outside the mission's tolerance); 2 bad input.
+Progress goes to stderr, one short line per stage (never to stdout, so ``--json``
+output stays parseable).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..io import OUT_RULE, allow_replacing, check_output_dir
+from .common import EXAMPLES, EXIT_NOT_OK, EXIT_OK, print_json, progress_printer, wrap
+
+__all__ = ["add_parser", "command", "text_summary"]
+
+
+def add_parser(sub: Any) -> None:
+    """Add ``run`` to the CLI's subparsers.
+
+    Parameters
+    ----------
+    sub : the action returned by ``add_subparsers`` of the CLI's parser.
+    """
+    p = sub.add_parser(
+        "run", formatter_class=EXAMPLES,
+        help="plan, allocate, simulate and report one mission",
+        description=wrap("Run a mission end to end: plan the motion, compute the controls, "
+                         "allocate them to the working thrusters within their limits, "
+                         "simulate the full nonlinear model driven by the thrusters, and "
+                         "compare planned and simulated motion. Writes summary.json, "
+                         "planned.csv, simulated.csv, thrusters.csv/.json, figures and a "
+                         "self-contained report.html into DIR (replaced as a whole; left "
+                         "untouched when the run fails). " + OUT_RULE
+                         + "\n\nExit codes: 0 ok; 1 infeasible, "
+                         "a thruster saturates or the simulated final position misses the "
+                         "goal by more than 0.1 m; 2 bad input."),
+        epilog="Examples:\n"
+               "  geoauv run examples/missions/odin-heave.toml --out runs/odin-heave\n"
+               "  geoauv run examples/missions/bluerov2-return-home.toml --out out "
+               "--json\n"
+               "  geoauv run my-mission.toml --out out --check-browser")
+    p.add_argument("mission", metavar="MISSION", help="mission TOML file")
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="output folder: new, or one geoauv wrote")
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing DIR even if geoauv did not write it")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.add_argument("--check-browser", action="store_true",
+                   help="load report.html in headless Chromium and check the 3D view")
+    p.add_argument("--feedback", action="store_true",
+                   help="also simulate with SE(3) PD feedback around the plan (bandwidth "
+                        "0.5 rad/s); summary.json reports both errors under 'feedback'")
+    p.set_defaults(func=command)
+
+
+def text_summary(s: dict[str, Any]) -> list[str]:
+    """The run's verdict with its cause first, then its numbers, each with its unit.
+
+    Parameters
+    ----------
+    s : a run summary (:func:`geoauv.report.run.run_mission`).
+
+    Returns
+    -------
+    list of str
+        The lines printed.
+    """
+    from ..report.html import fmt
+
+    verdict = s["verdict"]
+    cause = verdict.get("cause") or ""
+    lines = [f"{s['mission']}: " + (("OK: " + cause if cause else "OK") if verdict["ok"] else
+                                    "NOT OK: " + (cause or "no cause given")),
+             f"  {s['vehicle']}, {s['inputs']}, "
+             f"{'feasible' if s['feasible'] else 'infeasible'}"]
+    if s["final_position_error"] is not None:
+        lines.append(f"  planned {fmt(s['total_time'], 's')}; simulated final error "
+                     f"{fmt(s['final_position_error'], 'm', 3)}, "
+                     f"{fmt(s['final_attitude_error'], '°', 3)}; max tracking deviation "
+                     f"{fmt(s['max_tracking_deviation'], 'm', 3)}")
+        tsi = s.get("thrust_squared_integral") or {}
+        wh = (s.get("energy_wh") or {}).get("total")
+        lines.append(f"  thrust² integral {fmt(tsi.get('total'), 'N²·s')}"
+                     + (f", energy {fmt(wh, 'Wh')}" if wh is not None else "")
+                     + f"; {len(s['saturations'])} saturation interval(s)")
+    fb = s.get("feedback")
+    if fb:
+        lines.append(f"  with feedback: final error {fmt(fb['final_position_error'], 'm', 3)}, "
+                     f"{fmt(fb['final_attitude_error'], '°', 3)} "
+                     f"({'ok' if fb['ok'] else 'not ok'})")
+    return lines
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run the mission into ``--out`` and print its verdict (or the summary as JSON).
+
+    Parameters
+    ----------
+    args : the parsed arguments.
+
+    Returns
+    -------
+    int
+        The exit code: 0 ok, 1 not ok (or the browser check failed).
+    """
+    from ..report.run import run_mission
+
+    say = progress_printer(args)
+    force = bool(getattr(args, "force", False))
+    out_dir = check_output_dir(args.out, force=force)      # before any work
+    with allow_replacing(*([out_dir] if force else [])):
+        summary = run_mission(args.mission, args.out, progress=say,
+                              feedback=bool(getattr(args, "feedback", False)))
+    code = EXIT_OK if summary["ok"] else EXIT_NOT_OK
+    out: dict[str, Any] = dict(summary)
+    out["out_dir"] = str(args.out)
+    if getattr(args, "check_browser", False):
+        from ..report.browser import check_page_in_chromium
+
+        if say:
+            say("checking report.html in headless Chromium")
+        check = check_page_in_chromium(Path(args.out) / "report.html")
+        out["browser"] = {"available": check.available, "ok": check.ok,
+                          "message": check.message}
+        if not check.available:
+            sys.stderr.write(f"geoauv: browser check skipped: {check.message}\n")
+        elif not check.ok and summary.get("final_position_error") is not None:
+            sys.stderr.write(f"geoauv: browser check failed: {check.message}\n")
+            code = EXIT_NOT_OK
+        elif say:
+            say(f"browser check: {check.message}")
+    if getattr(args, "json", False):
+        print_json(out)
+    else:
+        print("\n".join(text_summary(summary)))
+        print(f"  report: {Path(args.out) / 'report.html'}")
+    return code

@@ -1,0 +1,216 @@
+"""``geoauv simulate``: the full model under a constant or scheduled input."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .._validate import INTEGRATORS, MAX_RECORDS, MAX_STEPS, check_method, size_text
+from ..errors import InputError
+from ..io import check_output_file, finite_json, write_atomically
+from .common import EXAMPLES, EXIT_INFEASIBLE, EXIT_OK, floats, number, pose_from_text, print_json
+
+if TYPE_CHECKING:
+    import numpy as np
+
+__all__ = ["add_parser", "command"]
+
+
+def add_parser(sub: Any) -> None:
+    """Add ``simulate`` to the CLI's subparsers.
+
+    Parameters
+    ----------
+    sub : the action returned by ``add_subparsers`` of the CLI's parser.
+    """
+    p = sub.add_parser(
+        "simulate", help="simulate a vehicle under a constant or scheduled input",
+        description="Simulate the full nonlinear model under a constant body wrench, "
+                    "constant thruster forces, or a piecewise-constant CSV schedule.\n\n"
+                    "--out FILE: an existing FILE is overwritten only if geoauv wrote it (a "
+                    "trajectory CSV/JSON);\nanything else is refused (exit 2) unless "
+                    "--force is given, and a folder never is.",
+        epilog="Examples:\n  geoauv simulate odin --start 0,0,0,0,10,0 --duration 20\n"
+               "  geoauv simulate odin --wrench 0,0,20,0,0,0 --duration 10 --json\n"
+               "  geoauv simulate bluerov2-heavy --thrust 10,10,-10,-10,0,0,0,0 "
+               "--out run.csv\n"
+               "  geoauv simulate odin --schedule controls.csv   "
+               "(columns t,f1,f2,f3,m1,m2,m3)",
+        formatter_class=EXAMPLES)
+    p.add_argument("vehicle", help="preset name or vehicle TOML file")
+    p.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
+    p.add_argument("--wrench", help="constant body wrench f1,f2,f3,m1,m2,m3 (N, N·m)")
+    p.add_argument("--thrust", help="constant thruster forces u1,...,un (N), clipped to limits")
+    p.add_argument("--schedule", help="CSV of a piecewise-constant schedule: t then values")
+    p.add_argument("--schedule-kind", choices=["wrench", "thrust"], default="wrench",
+                   help="what the schedule's value columns are (default wrench)")
+    p.add_argument("--start", default="0,0,0,0,0,0",
+                   help="initial pose x,y,z,roll,pitch,yaw (m, degrees); default level at "
+                        "the origin (e.g. 0,0,0,0,10,0 starts pitched 10 degrees: ODIN's "
+                        "righting moment then makes it oscillate)")
+    p.add_argument("--twist", default="0,0,0,0,0,0", help="initial body twist (m/s, rad/s)")
+    p.add_argument("--method", default="rkmk4",
+                   help="rkmk4 (fixed step, default) or a solve_ivp method: "
+                        + ", ".join(INTEGRATORS[1:]))
+    p.add_argument("--dt", type=float, default=0.01,
+                   help=f"integration step, s (at most {MAX_STEPS:,} steps)")
+    p.add_argument("--record-dt", type=float, default=0.1,
+                   help=f"output interval, s (at most {MAX_RECORDS:,} samples)")
+    p.add_argument("--out", metavar="FILE",
+                   help="write the trajectory to FILE.csv or FILE.json; an existing FILE is "
+                        "overwritten only if geoauv wrote it (--force overwrites any regular "
+                        "file, never a folder)")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite an existing --out file that geoauv did not write")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=command)
+
+
+def _read_schedule_csv(path: str, width: int) -> tuple[np.ndarray, np.ndarray]:
+    import numpy as np
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"--schedule: expected a CSV file, found no file at {path}")
+    try:
+        data = np.loadtxt(p, delimiter=",", comments="#", ndmin=2,
+                          skiprows=1 if not _first_line_numeric(p) else 0)
+    except ValueError as exc:
+        raise InputError(f"--schedule: expected numeric CSV rows, found {exc}") from None
+    if data.shape[1] != width + 1:
+        raise InputError(f"--schedule: expected {width + 1} columns (t and {width} values), "
+                         f"found {data.shape[1]}")
+    return data[:, 0], data[:, 1:]
+
+
+def _first_line_numeric(p: Path) -> bool:
+    with p.open() as fh:
+        for line in fh:
+            if line.strip() and not line.startswith("#"):
+                try:
+                    [float(x) for x in line.split(",")]
+                    return True
+                except ValueError:
+                    return False
+    return True
+
+
+def _check_simulation_size(args: argparse.Namespace) -> None:
+    """Refuse, before any work, a simulation too large to record or to finish."""
+    import numpy as np
+
+    duration, dt, record_dt = args.duration, args.dt, args.record_dt
+    for name, v in (("--duration", duration), ("--dt", dt), ("--record-dt", record_dt)):
+        if not np.isfinite(v) or not v > 0:
+            raise InputError(f"{name}: expected a positive finite number (s), found {v:g}")
+    records = duration / record_dt + 1
+    if records > MAX_RECORDS:
+        size = size_text(records * 8 * 64)
+        raise InputError(f"--record-dt: expected at most {MAX_RECORDS:,} recorded samples, "
+                         f"found --duration {duration:g} s / --record-dt {record_dt:g} s = "
+                         f"{records:.3g} samples (about {size}); raise --record-dt or "
+                         "shorten --duration")
+    steps = duration / dt
+    if args.method == "rkmk4" and steps > MAX_STEPS:
+        raise InputError(f"--dt: expected at most {MAX_STEPS:,} integration steps, found "
+                         f"--duration {duration:g} s / --dt {dt:g} s = {steps:.3g} steps; "
+                         "raise --dt or shorten --duration")
+
+
+def command(args: argparse.Namespace) -> int:
+    """Simulate and print the summary (or its JSON); optionally write the trajectory.
+
+    Parameters
+    ----------
+    args : the parsed arguments.
+
+    Returns
+    -------
+    int
+        The exit code: 0 when the simulation succeeded, 1 when it diverged or failed.
+    """
+    import numpy as np
+
+    from ..simulation import piecewise_constant, simulate, thruster_input
+    from ..simulation.export import TRAJECTORY_COLUMNS
+    from ..simulation.inputs import constant_wrench
+    from ..vehicle import load_vehicle
+
+    check_method(args.method, "--method")
+    _check_simulation_size(args)
+    if args.out is not None:
+        suffix = Path(args.out).suffix.lower()
+        if suffix not in (".csv", ".json"):
+            raise InputError(f"--out: expected a .csv or .json file name, found {args.out!r}")
+        signature = (",".join(TRAJECTORY_COLUMNS) if suffix == ".csv"
+                     else '{"summary": {"vehicle": ').encode()
+        check_output_file(args.out, signature=signature, force=args.force)
+    vehicle = load_vehicle(args.vehicle)
+    given = [x is not None for x in (args.wrench, args.thrust, args.schedule)]
+    if sum(given) > 1:
+        raise InputError("simulate: expected at most one of --wrench, --thrust, --schedule")
+    if args.thrust is not None:
+        control = thruster_input(vehicle.thruster_matrix,
+                                 floats(args.thrust, vehicle.n_thrusters, "--thrust"),
+                                 limits=vehicle.thrust_limits)
+    elif args.schedule is not None:
+        width = 6 if args.schedule_kind == "wrench" else vehicle.n_thrusters
+        times, values = _read_schedule_csv(args.schedule, width)
+        control = (piecewise_constant(times, values) if args.schedule_kind == "wrench" else
+                   thruster_input(vehicle.thruster_matrix, values, times,
+                                  limits=vehicle.thrust_limits))
+    else:
+        control = constant_wrench(floats(args.wrench or "0,0,0,0,0,0", 6, "--wrench"))
+    pose = pose_from_text(args.start, "--start")
+    twist = floats(args.twist, 6, "--twist")
+    result = simulate(vehicle, args.duration, control, initial_pose=pose, initial_twist=twist,
+                      method=args.method, dt=args.dt, record_dt=args.record_dt)
+    summary = {"vehicle": vehicle.name, "start_pose": floats(args.start, 6, "--start"),
+               **result.summary()}
+    if args.out is not None:
+        _write_trajectory(Path(args.out), result, summary)
+        summary["output"] = str(args.out)
+    if args.json:
+        print_json(summary)
+    else:
+        start = floats(args.start, 6, "--start")
+        fp, fe, tw = summary["final_position"], summary["final_euler_deg"], summary["final_twist"]
+        n = number
+        print(f"vehicle {vehicle.name}: {result.status} ({result.message}), "
+              f"method {result.method}, {result.t.size} samples over {n(args.duration, 's')}")
+        print(f"start pose:  x {n(start[0], 'm')}, y {n(start[1], 'm')}, "
+              f"z {n(start[2], 'm')}; attitude roll {n(start[3], '°')}, "
+              f"pitch {n(start[4], '°')}, yaw {n(start[5], '°')}")
+        print(f"final pose:  x {n(fp[0], 'm')}, y {n(fp[1], 'm')}, z {n(fp[2], 'm')}; "
+              f"attitude roll {n(fe[0], '°')}, pitch {n(fe[1], '°')}, yaw {n(fe[2], '°')}")
+        print(f"final twist: nu ({n(tw[0])}, {n(tw[1])}, {n(tw[2])}) m/s, "
+              f"Omega ({n(np.degrees(tw[3]))}, {n(np.degrees(tw[4]))}, "
+              f"{n(np.degrees(tw[5]))}) deg/s")
+        print(f"max speed {n(summary['max_speed'], 'm/s')}, max angular speed "
+              f"{n(np.degrees(summary['max_angular_speed']), 'deg/s')}")
+        if args.out is not None:
+            print(f"trajectory written to {args.out}")
+    return EXIT_OK if result.success else EXIT_INFEASIBLE
+
+
+def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
+    import numpy as np
+
+    from ..simulation.export import trajectory_table
+
+    if path.suffix.lower() == ".json":
+        def write(tmp: Path) -> None:
+            table = trajectory_table(result)
+            tmp.write_text(json.dumps(finite_json({"summary": summary, "columns": table[0],
+                                                  "rows": table[1].tolist()}),
+                                      allow_nan=False))
+    elif path.suffix.lower() == ".csv":
+        def write(tmp: Path) -> None:
+            header, rows = trajectory_table(result)
+            np.savetxt(tmp, rows, delimiter=",", header=",".join(header), comments="",
+                       fmt="%.10g")
+    else:
+        raise InputError(f"--out: expected a .csv or .json file name, found {path.name}")
+    write_atomically(path, write)
