@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..io import write_text
 from ..vehicle.model import QuadraticDamping, Vehicle
 from .decoupling import DecouplingComponent, DecouplingResult, decoupling_fields
 from .seed_claims import ALL_INPUT_SETS, SEED_CLAIMS, SEED_CLAIMS_SYMMETRIC, SeedClaim
@@ -675,8 +676,7 @@ def main(argv: Sequence[str] | None = None, default_output: str | Path | None = 
     odin = compare_with_seed(odin_g, rng=rng, n_samples=args.samples)
     metrics.append(("ODIN preset", odin_g))
     text = render_markdown(unique, odin, metrics, intro=_INTRO.format(n=args.samples))
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(text, encoding="utf-8")
+    write_text(args.output, text)
     print(f"wrote {args.output}")
     return 0
 

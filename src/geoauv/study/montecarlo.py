@@ -37,6 +37,7 @@ from .._optional import require
 from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
 from ..geometry.so3 import rotation_angle
+from ..io import write_atomically
 from ..mission.tracking import DEFAULT_BANDWIDTH, Reference, hold_index
 from .perturbations import Draws, Perturbation, apply, draw, perturbations_from
 
@@ -301,18 +302,27 @@ class MonteCarloResult:
     def to_csv(self, path: str | Path) -> None:
         """Write the table as CSV (floats with repr precision)."""
         cols = self.columns
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(cols)
-            data = [self.table[c] for c in cols]
-            for i in range(self.n_samples):
-                w.writerow([_cell(d[i]) for d in data])
+
+        def writer(tmp: Path) -> None:
+            with open(tmp, "w", newline="", encoding="utf-8") as fh:
+                w = csv.writer(fh)
+                w.writerow(cols)
+                data = [self.table[c] for c in cols]
+                for i in range(self.n_samples):
+                    w.writerow([_cell(d[i]) for d in data])
+
+        write_atomically(path, writer)
 
     def to_parquet(self, path: str | Path) -> None:
         """Write the table as Parquet (needs pyarrow)."""
         pa = require("pyarrow", "Parquet output", "parquet")
         pq = require("pyarrow.parquet", "Parquet output", "parquet")
-        pq.write_table(pa.table({c: np.asarray(v) for c, v in self.table.items()}), str(path))
+        table = pa.table({c: np.asarray(v) for c, v in self.table.items()})
+
+        def writer(tmp: Path) -> None:
+            pq.write_table(table, str(tmp))
+
+        write_atomically(path, writer)
 
 
 def _cell(x: Any) -> str:
