@@ -18,7 +18,7 @@ from geoauv.cli import main  # noqa: E402
 from geoauv.cli.run import text_summary  # noqa: E402
 from geoauv.report import demo, figures  # noqa: E402
 from geoauv.report.html import displacement_text, fmt, named_thrusters  # noqa: E402
-from geoauv.report.run import run_mission, summary_verdict  # noqa: E402
+from geoauv.report.run import run_mission  # noqa: E402
 from geoauv.vehicle import load_vehicle  # noqa: E402
 from geoauv.vehicle.describe import vehicle_hull  # noqa: E402
 
@@ -131,14 +131,6 @@ def test_final_pose_is_beside_the_goal(pitch_heave):
     assert s["tolerance"]["position"] == 0.1
     html = (out / "report.html").read_text()
     assert "Final pose beside the goal" in html and "final (simulated)" in html
-
-
-def test_the_pipelines_verdict_is_used_when_present():
-    s = {"ok": False, "problems": ["final position 1 m from the goal (tolerance 0.1 m)"],
-         "verdict": {"ok": False, "cause": "the vehicle surfaced at t = 3 s",
-                     "causes": [{"kind": "surfacing", "text": "the vehicle surfaced"}]}}
-    assert summary_verdict(s)["cause"] == "the vehicle surfaced at t = 3 s"
-    assert summary_verdict({"ok": True})["ok"] is True
 
 
 def test_infeasible_report_gives_its_reason_once(tmp_path):

@@ -23,7 +23,13 @@ __all__ = ["example_missions", "run_demo"]
 
 
 def example_missions() -> list[Path]:
-    """The mission files shipped with the package, sorted by name."""
+    """The mission files shipped with the package, sorted by name.
+
+    Returns
+    -------
+    list of Path
+        The ``geoauv/report/missions/*.toml`` files.
+    """
     folder = resources.files("geoauv.report") / "missions"
     with resources.as_file(folder) as path:
         return sorted(Path(path).glob("*.toml"))
@@ -32,9 +38,7 @@ def example_missions() -> list[Path]:
 def _status(summary: dict[str, Any]) -> str:
     """One line for the index: the verdict and its cause first, then the numbers."""
     from .html import fmt
-    from .run import summary_verdict
-
-    verdict = summary_verdict(summary)
+    verdict = summary["verdict"]
     cause = verdict.get("cause") or ""
     head = (("OK" + (f": {cause}" if cause else "")) if verdict["ok"]
             else "NOT OK: " + (cause or "no cause given"))
@@ -58,8 +62,18 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
              progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run the example missions (or ``missions``) into ``out_dir`` with an index page.
 
-    Returns ``{"out_dir", "index", "ok" (every mission ok), "missions": [summary, …]}``;
-    each summary also has ``"folder"`` (relative to out_dir).
+    Parameters
+    ----------
+    out_dir : the output folder (new, or one geoauv wrote; :mod:`geoauv.io`).
+    missions : mission files to run instead of :func:`example_missions`.
+    progress : optional callable receiving one short line per stage.
+
+    Returns
+    -------
+    dict
+        ``{"out_dir", "index", "ok" (every mission ok), "missions": [summary, …]}``;
+        each summary (:func:`geoauv.report.run.run_mission`) also has ``"folder"``
+        (relative to out_dir).
     """
     from .html import render_index, write_html
 

@@ -36,10 +36,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..actuation import actuation_energy, command_schedule, thrust_squared_integral
+from ..actuation import (
+    CommandSchedule,
+    actuation_energy,
+    command_schedule,
+    thrust_squared_integral,
+)
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
 from ..io import build_then_replace, finite_json, write_bytes, write_json, write_text
-from ..mission import Flight, MissionRun, execute, load_mission
+from ..mission import Flight, MissionRun, MissionSchedule, execute, load_mission
 
 __all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "summarise"]
 
@@ -112,12 +117,12 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     _say(progress, f"loading mission {path}")
     mission = load_mission(path)
     run = execute(mission, feedback=feedback, progress=progress)
-    result = _render_inputs(run)
-    result["summary"]["mission_file"] = str(path)
+    summary = summarise(run)
+    summary["mission_file"] = str(path)
 
     def build(tmp: Path) -> dict[str, Any]:
         _say(progress, "writing results")
-        return _write_outputs(tmp, mission, run.plan, result, progress, started)
+        return _write_outputs(tmp, run, summary, progress, started)
 
     summary = build_then_replace(out_dir, build, command="run")
     _say(progress, f"done: {Path(out_dir)} ({'ok' if summary['ok'] else 'not ok'})")
@@ -133,8 +138,18 @@ def _flight_errors(flight: Flight) -> dict[str, Any]:
 
 
 def summarise(run: MissionRun) -> dict[str, Any]:
-    """The summary dict of a run (what ``summary.json`` holds, less ``files`` and
-    ``run_time``)."""
+    """The summary of a run: what ``summary.json`` holds, less ``files``, ``run_time``
+    and ``mission_file``.
+
+    Parameters
+    ----------
+    run : the pipeline's result (:func:`geoauv.mission.execute`).
+
+    Returns
+    -------
+    dict
+        The keys listed in :func:`run_mission`.
+    """
     mission, plan = run.mission, run.plan
     ct, sim_opts, tol = mission.controls, mission.simulation, mission.tolerance
     summary: dict[str, Any] = {
@@ -171,7 +186,6 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         "saturations": [],
         "allocation_status": None,
         "unattainable": None,
-        "energy": None,
         "simulation": None,
         "controls": {"potential": ct.potential, "drag": ct.drag,
                      "on_unattainable": ct.on_unattainable, "sample_dt": ct.sample_dt},
@@ -181,6 +195,7 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         summary["reason"] = run.verdict.causes[0].text.removeprefix("infeasible: ")
     flight, sched = run.flight, run.schedule
     if flight is None or sched is None:
+        summary["thrust_squared_integral"] = None
         return summary
     v = mission.vehicle
     sim = flight.simulation
@@ -201,7 +216,6 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         "allocation_status": sched.allocation.status,
         "allocation_max_residual": sched.allocation.max_residual,
         "unattainable": sched.controls.unattainable_summary(),
-        "energy": _energy(v, sched.t, flight.produced, sched.duration, tot, per, names),
         "schedule": {"step": sched.step, "mode": sched.mode, "steps": int(sched.t.size)},
         "simulation": {"status": sim.status, "message": sim.message, "method": sim.method,
                        "dt": float(sim_opts.dt), "duration": sched.duration,
@@ -221,39 +235,24 @@ def summarise(run: MissionRun) -> dict[str, Any]:
             "ok": run.feedback_verdict.ok,
             "verdict": run.feedback_verdict.to_json(),
         }
+    summary.update(_energy(v, sched.t, flight.produced, sched.duration, tot, per, names))
     return summary
-
-
-def _render_inputs(run: MissionRun) -> dict[str, Any]:
-    """What the files and the report are drawn from."""
-    out: dict[str, Any] = {"summary": summarise(run), "ran": False, "run": run}
-    flight, sched = run.flight, run.schedule
-    if flight is None or sched is None:
-        return out
-    pm = flight.planned
-    dev = np.linalg.norm(pm.positions - flight.simulation.positions, axis=1)
-    out.update({"ran": True, "controls": sched.controls, "allocation": sched.allocation,
-                "tg": sched.t, "fg": sched.forces, "produced": flight.produced,
-                "schedule": command_schedule(run.mission.vehicle, sched.t, sched.forces),
-                "sim": flight.simulation,
-                "planned": {"t": pm.t, "positions": pm.positions, "rotations": pm.rotations,
-                            "twists": pm.twists},
-                "deviation": dev})
-    return out
 
 
 def _energy(v: Any, tg: Array, produced: Array, duration: float, tot: float, per: Array,
             names: Any) -> dict[str, Any]:
-    """Thrust-squared integral, and energy in Wh when every thruster has a power model."""
-    out: dict[str, Any] = {"unit": "N^2 s", "total": tot,
-                           "per_thruster": {name: float(x) for name, x in zip(
-                               names, per, strict=True)}}
+    """``thrust_squared_integral`` (∫u² dt, N²·s), and ``energy_wh`` (Wh) when every
+    thruster has a power model."""
+    out: dict[str, Any] = {"thrust_squared_integral": {
+        "unit": "N^2 s", "total": tot,
+        "per_thruster": {name: float(x) for name, x in zip(names, per, strict=True)}}}
     if v.thrusters and all(t.power for t in v.thrusters):
         rep = actuation_energy(tg, produced, power=[list(t.power) for t in v.thrusters],
                                hold=True, end=duration)
-        out["energy_wh"] = rep.total_energy_wh
-        out["energy_wh_per_thruster"] = {name: float(x) for name, x in zip(
-            names, rep.energy_wh if rep.energy_wh is not None else [], strict=False)}
+        out["energy_wh"] = {"unit": "Wh", "total": rep.total_energy_wh,
+                            "per_thruster": {name: float(x) for name, x in zip(
+                                names, rep.energy_wh if rep.energy_wh is not None else [],
+                                strict=False)}}
     return out
 
 
@@ -280,11 +279,6 @@ def _clean(x: float | None, noise: float = _NOISE) -> float | None:
     if x is None:
         return None
     return 0.0 if abs(float(x)) < noise else float(x)
-
-
-def _wrap_deg(a: float) -> float:
-    """An angle difference in (−180, 180] degrees."""
-    return float(-((-float(a) + 180.0) % 360.0 - 180.0))
 
 
 def _csv_rows(n: int, keep: Any = ()) -> NDArray[np.intp]:
@@ -329,122 +323,39 @@ def _write_compact_json(path: Path, doc: Any, digits: int = 10) -> None:
     write_text(path, "{\n" + ",\n".join(items) + ("\n" if items else "") + "}\n")
 
 
-def _unattainable_text(un: dict[str, Any] | None) -> str:
-    """'surge 0.65 N (peak), 11.7 N·s' style text of the wrench the inputs cannot give."""
-    if not un:
-        return ""
-    peaks = un.get("peak_per_axis") or {}
-    imp = un.get("impulse") or {}
-    units = dict(_WRENCH_AXES)
-    parts = []
-    for axis, value in peaks.items():
-        if value is None or abs(float(value)) <= 1e-6:
-            continue
-        u = units.get(axis, "")
-        text = f"{axis} {float(value):.3g} {u}"
-        if isinstance(imp, dict) and imp.get(axis) is not None:
-            text += f" (peak), {float(imp[axis]):.3g} {u}·s"
-        parts.append(text)
-    if parts and not (isinstance(imp, dict) and imp):
-        parts[-1] += " (peak)"
-    return ", ".join(parts)
-
-
-def summary_verdict(s: dict[str, Any]) -> dict[str, Any]:
-    """The verdict of a run summary: ``{"ok", "cause", "causes"}``.
-
-    The mission pipeline's own ``summary["verdict"]`` when present; otherwise one built
-    from ``ok``, ``problems``, the final error, the tolerance and the unattainable wrench,
-    so that older summaries still name their cause.
-    """
-    v = s.get("verdict")
-    if isinstance(v, dict) and "ok" in v:
-        out = dict(v)
-        out.setdefault("cause", "" if v["ok"] else "; ".join(s.get("problems") or []))
-        out.setdefault("causes", [])
-        return out
-    ok = bool(s.get("ok"))
-    if ok:
-        return {"ok": True, "cause": "", "causes": []}
-    problems = list(dict.fromkeys(s.get("problems") or []))
-    causes: list[dict[str, Any]] = []
-    texts: list[str] = []
-    missing = _unattainable_text(s.get("unattainable"))
-    for p in problems:
-        kind = ("infeasible" if p.startswith("infeasible") else
-                "simulation" if p.startswith("simulation") else
-                "position" if p.startswith("final position") else
-                "saturation" if "saturation" in p else
-                "unattainable" if "cannot produce" in p else "other")
-        text = p
-        if kind == "position" and missing:
-            text = f"{p}: the inputs could not give {missing}"
-        causes.append({"kind": kind, "text": text})
-        texts.append(text)
-    if not texts:
-        texts = ["not ok (no cause recorded)"]
-    return {"ok": False, "cause": "; ".join(texts), "causes": causes}
-
-
-def _add_reader_fields(s: dict[str, Any]) -> None:
-    """Fill the fields people read (verdict, final pose beside the goal, error per axis,
-    tolerance) when the pipeline did not, and name the thrust-squared integral for what
-    it is: ``thrust_squared_integral`` (N²·s) and ``energy_wh`` (Wh, only with a power
-    model) replace the old ``energy``."""
-    s["verdict"] = summary_verdict(s)
-    if "final_pose" not in s and s.get("final_position") is not None:
-        s["final_pose"] = list(s["final_position"]) + list(s.get("final_euler_deg") or [])
-    if "final_error_per_axis" not in s and s.get("final_pose") and s.get("goal"):
-        fp, g = s["final_pose"], s["goal"]
-        s["final_error_per_axis"] = {
-            a: (float(fp[i]) - float(g[i]) if i < 3 else _wrap_deg(float(fp[i]) - float(g[i])))
-            for i, a in enumerate(_AXES)}
-    if "tolerance" not in s:
-        s["tolerance"] = {"position": s.get("position_tolerance", POSITION_TOLERANCE),
-                          "attitude_deg": None}
-    energy = s.pop("energy", None)
-    if isinstance(energy, dict):
-        s["thrust_squared_integral"] = {"unit": "N^2 s", "total": energy.get("total"),
-                                        "per_thruster": energy.get("per_thruster", {})}
-        if energy.get("energy_wh") is not None:
-            s["energy_wh"] = {"unit": "Wh", "total": energy["energy_wh"],
-                              "per_thruster": energy.get("energy_wh_per_thruster", {})}
-    elif "thrust_squared_integral" not in s:
-        s["thrust_squared_integral"] = None
-
-
-def _write_outputs(tmp: Path, mission: Any, plan: Any, result: dict[str, Any],
+def _write_outputs(tmp: Path, run: MissionRun, summary: dict[str, Any],
                    progress: Progress, started: float) -> dict[str, Any]:
     from ..actuation import write_command_csv, write_command_json
     from .html import write_html
 
-    summary = result["summary"]
-    _add_reader_fields(summary)
     images: dict[str, bytes] = {}
     files = ["summary.json", "report.html"]
-    if result["ran"]:
-        sim, planned = result["sim"], result["planned"]
-        rows = _csv_rows(sim.t.size, [int(np.argmax(result["deviation"]))])
-        _write_pose_csv(tmp / "planned.csv", planned["t"], planned["positions"],
-                        planned["rotations"], planned["twists"], rows)
+    flight, sched = run.flight, run.schedule
+    if flight is not None and sched is not None:
+        sim, planned = flight.simulation, flight.planned
+        deviation = np.linalg.norm(planned.positions - sim.positions, axis=1)
+        rows = _csv_rows(sim.t.size, [int(np.argmax(deviation))])
+        _write_pose_csv(tmp / "planned.csv", planned.t, planned.positions,
+                        planned.rotations, planned.twists, rows)
         _write_pose_csv(tmp / "simulated.csv", sim.t, sim.positions, sim.rotations,
                         sim.twists, rows)
-        write_command_csv(tmp / "thrusters.csv", result["schedule"])
-        write_command_json(tmp / "thrusters.json", result["schedule"])
+        commands = command_schedule(run.mission.vehicle, sched.t, sched.forces)
+        write_command_csv(tmp / "thrusters.csv", commands)
+        write_command_json(tmp / "thrusters.json", commands)
         # thrusters.json as written by the exporter, without its one-number-a-line indent
         _write_compact_json(tmp / "thrusters.json",
                             json.loads((tmp / "thrusters.json").read_text(encoding="utf-8")),
                             digits=10)
-        _write_compact_json(tmp / "allocation.json", result["allocation"].to_json(arrays=True),
+        _write_compact_json(tmp / "allocation.json", sched.allocation.to_json(arrays=True),
                             digits=6)
         _say(progress, "figures")
-        images = _figures(mission, plan, result)
+        images = _figures(run, flight, sched, commands)
         for name, png in images.items():
             write_bytes(tmp / name, png)
         files = list(RUN_FILES)
     summary["files"] = files
     _say(progress, "report")
-    text = _report_html(mission, plan, result, images)
+    text = _report_html(run, summary, images)
     write_html(tmp / "report.html", text)
     summary["run_time"] = time.perf_counter() - started
     write_json(tmp / "summary.json", summary)
@@ -465,13 +376,15 @@ def _segment_bounds(plan: Any) -> list[float]:
     return [float(s.start_time) for s in segs] + [float(plan.total_time)]
 
 
-def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes]:
+def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
+             schedule: CommandSchedule) -> dict[str, bytes]:
     from ..vehicle.describe import vehicle_hull
     from . import figures
 
+    mission, plan = run.mission, run.plan
     v = mission.vehicle
-    sim, planned, controls = result["sim"], result["planned"], result["controls"]
-    tg, produced, schedule = result["tg"], result["produced"], result["schedule"]
+    sim, planned, controls = flight.simulation, flight.planned, sched.controls
+    tg, produced = sched.t, flight.produced
     duration = float(sim.t[-1])
     w_app = produced @ v.thruster_matrix.T
     t_app = tg
@@ -493,16 +406,16 @@ def _figures(mission: Any, plan: Any, result: dict[str, Any]) -> dict[str, bytes
     return {
         "wrench.png": figures.wrench_figure(controls.t, controls.wrench, w_app, t_applied=t_app,
                                             unattainable=unatt, segments=bounds),
-        "pose.png": figures.pose_figure(planned["t"],
-                                        _pose6(planned["positions"], planned["rotations"]),
+        "pose.png": figures.pose_figure(planned.t,
+                                        _pose6(planned.positions, planned.rotations),
                                         sim.t, _pose6(sim.positions, sim.rotations),
                                         segments=bounds, goal=goal),
         "thrusters.png": figures.thruster_figure(
-            tg, result["fg"], v.thrust_limits, schedule.names, commands=schedule.command,
+            tg, sched.forces, v.thrust_limits, schedule.names, commands=schedule.command,
             command_unit=units.pop() if len(units) == 1 else "command",
             command_ranges=schedule.command_ranges, failed=failed, segments=bounds,
             t_end=duration),
-        "path3d.png": figures.path3d_figure(planned["positions"], sim.positions,
+        "path3d.png": figures.path3d_figure(planned.positions, sim.positions,
                                             sim.rotations, every, goal=goal[:3],
                                             axis_length=0.6 * size),
         "layout.png": _layout_png(
@@ -622,8 +535,7 @@ def _displacement(field: Any, disp: float) -> str:
     return displacement_text(field, disp)
 
 
-def _report_html(mission: Any, plan: Any, result: dict[str, Any],
-                 images: dict[str, bytes]) -> str:
+def _report_html(run: MissionRun, s: dict[str, Any], images: dict[str, bytes]) -> str:
     from .html import (
         Image,
         KeyValue,
@@ -637,9 +549,7 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
         viewer_data,
     )
 
-    s = result["summary"]
-    if "verdict" not in s:
-        _add_reader_fields(s)
+    mission, plan = run.mission, run.plan
     v = mission.vehicle
     verdict = s["verdict"]
     tol = s.get("tolerance") or {}
@@ -726,7 +636,7 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
 
     sections.append(Section("Vehicle", _vehicle_blocks(mission, images)))
 
-    cj = plan.controllability.to_json()
+    cj: dict[str, Any] = plan.controllability.to_json()
     dj = plan.decoupling.to_json()
     th_names = [th.name for th in v.thrusters]
 
@@ -780,7 +690,8 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
                                                     ": " + (plan.reason or "no plan"))),
     ]))
 
-    if result["ran"]:
+    flight, sched = run.flight, run.schedule
+    if flight is not None and sched is not None:
         un = s["unattainable"] or {}
         peaks = un.get("peak_per_axis") or {}
         wunits = dict(_WRENCH_AXES)
@@ -825,18 +736,18 @@ def _report_html(mission: Any, plan: Any, result: dict[str, Any],
         sections.append(Section("Figures", [Image(images[name], alt=name,
                                                   caption=captions.get(name))
                                             for name in captions if name in images]))
-        sim, planned = result["sim"], result["planned"]
+        sim, planned = flight.simulation, flight.planned
         from ..vehicle.describe import vehicle_hull
 
         kind, dims = vehicle_hull(v)
-        vdata = viewer_data(planned=(planned["t"], planned["positions"], planned["rotations"]),
+        vdata = viewer_data(planned=(planned.t, planned.positions, planned.rotations),
                             simulated=sim, start=(plan.start[1], plan.start[0]),
                             goal=(plan.goal[1], plan.goal[0]),
                             vehicle_name=v.name,
                             vehicle_size=(2 * dims[0],) * 3 if kind == "sphere" else dims,
                             max_samples=VIEWER_MAX_SAMPLES)
         vdata["vehicle"]["shape"] = kind
-        vdata["thrust"] = _viewer_thrust(v, result, vdata)
+        vdata["thrust"] = _viewer_thrust(v, sched.t, flight.produced, vdata)
         sections.append(Section("Motion in 3D", [Viewer(
             "Planned (dashed blue) and simulated (solid orange) motion in the NED frame, "
             "z down; the vehicle at its real size, thrust arrows scaled to the commands; "
@@ -861,10 +772,11 @@ def _with_unit(x: Any, unit: str) -> str:
     return fmt(_clean(float(x)), unit)
 
 
-def _viewer_thrust(v: Any, result: dict[str, Any], vdata: dict[str, Any]) -> dict[str, Any]:
+def _viewer_thrust(v: Any, tg: Array, produced: Array, vdata: dict[str, Any]
+                   ) -> dict[str, Any]:
     """Thrusters for the 3D view: body positions and directions, the limit, and the thrust
-    (N, the produced forces held as steps) at the viewer's times."""
-    tg, produced = result["tg"], result["produced"]
+    (N, the produced forces held as steps at the schedule times ``tg``) at the viewer's
+    times."""
     times = np.asarray(vdata.get("t", []), dtype=float)
     idx = np.clip(np.searchsorted(tg, times, side="right") - 1, 0, tg.size - 1)
     forces = np.round(produced[idx], 3) if times.size else np.zeros((0, v.n_thrusters))
