@@ -210,12 +210,30 @@ def write_json(path: str | os.PathLike[str], doc: Any, *, indent: int | None = 1
 
 def check_output_file(path: str | os.PathLike[str], *, field: str = "--out",
                       signature: bytes | None = None, force: bool = False) -> Path:
-    """Check that ``path`` may be written as one output file; returns it as a Path.
+    """Check that ``path`` may be written as one output file.
 
     Refused (:class:`OutputError`): an empty path, an existing folder (or anything that
     is not a regular file), and an existing regular file that does not start with
     ``signature`` (the first bytes of every file of this kind geoauv writes) unless
     ``force``.
+
+    Parameters
+    ----------
+    path : the file to be written.
+    field : the option or field named in the error message.
+    signature : the first bytes of every file of this kind geoauv writes (None: no
+        existing file may be overwritten without ``force``).
+    force : overwrite any existing regular file.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OutputError
+        when the file may not be written.
     """
     text = os.fspath(path)
     if not str(text).strip():
@@ -251,7 +269,17 @@ def _kind(p: Path) -> str:
 
 # ---------------------------------------------------------------------------- folders
 def is_geoauv_output(path: str | os.PathLike[str]) -> bool:
-    """True when ``path`` is a folder (not a link) holding a geoauv manifest."""
+    """Whether ``path`` is a folder (not a link) holding a geoauv manifest.
+
+    Parameters
+    ----------
+    path : the folder.
+
+    Returns
+    -------
+    bool
+        True when geoauv wrote it (:data:`MANIFEST` names geoauv).
+    """
     p = Path(path)
     if p.is_symlink() or not p.is_dir():
         return False
@@ -283,11 +311,27 @@ def check_output_dir(out_dir: str | os.PathLike[str], *, field: str = "--out",
                      force: bool = False) -> Path:
     """Check, before any work, that ``out_dir`` may be written as an output folder.
 
-    Returns the absolute path.  Accepted: a path that does not exist yet, or an existing
-    folder with the geoauv manifest; with ``force`` also any other folder except the
-    current, home or a root folder and their parents.  Refused (:class:`OutputError`,
-    naming ``field``): an empty path, a regular file or link in the way, any other
-    existing folder.
+    Accepted: a path that does not exist yet, or an existing folder with the geoauv
+    manifest; with ``force`` (or inside :func:`allow_replacing`) also any other folder
+    except the current, home or a root folder and their parents, a top-level folder or a
+    mount point.
+
+    Parameters
+    ----------
+    out_dir : the output folder.
+    field : the option or field named in the error message.
+    force : allow replacing a folder without the manifest.
+
+    Returns
+    -------
+    Path
+        The absolute path.
+
+    Raises
+    ------
+    OutputError
+        naming ``field``: an empty path, a regular file or link in the way, any other
+        existing folder.
     """
     text = os.fspath(out_dir)
     if not str(text).strip():
@@ -319,8 +363,17 @@ def check_output_dir(out_dir: str | os.PathLike[str], *, field: str = "--out",
 
 def clean_leftovers(out_dir: str | os.PathLike[str]) -> list[Path]:
     """Remove ``.NAME.new-*`` / ``.NAME.old-*`` siblings of ``out_dir`` left by an
-    interrupted run; only those that are empty or carry the geoauv manifest.  Returns
-    the paths removed."""
+    interrupted run; only those that are empty or carry the geoauv manifest.
+
+    Parameters
+    ----------
+    out_dir : the output folder whose siblings are looked at.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
     out = Path(out_dir).absolute()
     parent = out.parent
     removed: list[Path] = []
@@ -350,7 +403,17 @@ def _write_manifest(folder: Path, command: str) -> None:
 def allow_replacing(*paths: str | os.PathLike[str]) -> Iterator[None]:
     """Within this block, :func:`build_then_replace` may replace these folders even
     without a manifest (what ``--force`` means); never a file, the current, home or a
-    root folder."""
+    root folder.
+
+    Parameters
+    ----------
+    *paths : the folders allowed.
+
+    Returns
+    -------
+    contextmanager
+        A context in which the folders may be replaced.
+    """
     token = _FORCED.set(_FORCED.get() | {Path(p).absolute() for p in paths})
     try:
         yield
@@ -364,6 +427,11 @@ def replace_directory(build: str | os.PathLike[str], out_dir: str | os.PathLike[
     An existing ``out_dir`` is first renamed aside and deleted only once the new folder
     is in place; if the final rename fails the old folder is put back.  This does not
     check whether ``out_dir`` may be replaced: :func:`build_then_replace` does.
+
+    Parameters
+    ----------
+    build : the finished folder (a sibling of ``out_dir``).
+    out_dir : the folder it replaces.
     """
     build, out_dir = Path(build), Path(out_dir)
     backup = None
@@ -386,7 +454,7 @@ def replace_directory(build: str | os.PathLike[str], out_dir: str | os.PathLike[
 
 def build_then_replace(out_dir: str | os.PathLike[str], build: Callable[[Path], T], *,
                        command: str = "run", force: bool = False) -> T:
-    """Build an output folder aside and swap it in; returns what ``build`` returns.
+    """Build an output folder aside and swap it in.
 
     ``out_dir`` is checked first (:func:`check_output_dir`: refused unless new, written
     by geoauv, or ``force``), leftovers of interrupted runs beside it are removed
@@ -394,6 +462,18 @@ def build_then_replace(out_dir: str | os.PathLike[str], build: Callable[[Path], 
     naming ``command`` (first, so that a leftover of a killed run is recognisable),
     ``build(tmp)`` fills it, and it replaces ``out_dir`` when ``build`` returns.  On any
     exception the sibling is removed and ``out_dir`` stays as it was.
+
+    Parameters
+    ----------
+    out_dir : the output folder.
+    build : ``build(tmp)`` writes the folder's files into ``tmp``.
+    command : the command named in the manifest.
+    force : allow replacing a folder without the manifest.
+
+    Returns
+    -------
+    object
+        What ``build`` returns.
     """
     out = check_output_dir(out_dir, force=force)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -101,7 +101,18 @@ def _chromium_options(chromium: str, window: tuple[int, int], profile: str) -> A
 
 def browser_unavailable_reason(chromium: str = CHROMIUM,
                                chromedriver: str = CHROMEDRIVER) -> str | None:
-    """Why the headless check cannot run here, or ``None`` when it can."""
+    """Why the headless check cannot run here, or ``None`` when it can.
+
+    Parameters
+    ----------
+    chromium : the Chromium executable.
+    chromedriver : the chromedriver executable.
+
+    Returns
+    -------
+    str or None
+        The reason (selenium, Chromium or chromedriver missing), None when all are there.
+    """
     missing = []
     try:
         have_selenium = importlib.util.find_spec("selenium") is not None
@@ -132,6 +143,20 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
     console entries. The screenshot shows the viewer in its default view, before any
     interaction (the page when there is no viewer). Never raises for a broken page:
     problems are in ``message``.
+
+    Parameters
+    ----------
+    path : the report page.
+    timeout : s, how long to wait for the page and the viewer.
+    chromium : the Chromium executable.
+    chromedriver : the chromedriver executable.
+    window : the window size in pixels (width, height).
+    playback : also press play and check that the time advances.
+
+    Returns
+    -------
+    BrowserCheck
+        ``available`` (could the check run), ``ok``, ``message`` and the screenshot.
     """
     reason = browser_unavailable_reason(chromium, chromedriver)
     if reason:
@@ -259,6 +284,15 @@ def image_ink(png: bytes) -> float:
 
     Colours are compared at 5 bits per channel, on at most about 200,000 sampled pixels.
     Needs Pillow (installed with matplotlib).
+
+    Parameters
+    ----------
+    png : the PNG bytes.
+
+    Returns
+    -------
+    float
+        The share, in [0, 1].
     """
     import io
 
@@ -276,8 +310,24 @@ def screenshot_pages(paths: list[str | os.PathLike[str]], timeout: float = 30, *
                      chromium: str = CHROMIUM, chromedriver: str = CHROMEDRIVER,
                      width: int = 1280) -> list[PageShot]:
     """Open each page (file://) in one headless Chromium and take a full-height screenshot
-    once it has loaded (and its 3D view, if any, reported ready).  Raises nothing: a
-    missing browser gives shots with ``png=None`` and the reason in ``message``."""
+    once it has loaded (and its 3D view, if any, reported ready).
+
+    Raises nothing: a missing browser gives shots with ``png=None`` and the reason in
+    ``message``.
+
+    Parameters
+    ----------
+    paths : the pages.
+    timeout : s, how long to wait for each page.
+    chromium : the Chromium executable.
+    chromedriver : the chromedriver executable.
+    width : the window width in pixels.
+
+    Returns
+    -------
+    list of PageShot
+        One per page, in order.
+    """
     reason = browser_unavailable_reason(chromium, chromedriver)
     if reason:
         return [PageShot(str(p), None, 0, 0.0, [], reason) for p in paths]
@@ -336,7 +386,17 @@ def screenshot_pages(paths: list[str | os.PathLike[str]], timeout: float = 30, *
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m geoauv.report.browser FILE``: exit 0 when the page passes."""
+    """``python -m geoauv.report.browser FILE``: exit 0 when the page passes.
+
+    Parameters
+    ----------
+    argv : the command-line words (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 the page passes, 1 it does not, 2 the check cannot run here.
+    """
     parser = argparse.ArgumentParser(prog="python -m geoauv.report.browser",
                                      description="check a geoauv report in headless Chromium")
     parser.add_argument("file")

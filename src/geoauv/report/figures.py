@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._optional import require
+from ..errors import InputError
 
 __all__ = ["MIN_SPAN_ANGLE", "MIN_SPAN_FORCE", "MIN_SPAN_POSITION", "montecarlo_figure",
            "path3d_figure", "pose_figure", "thruster_figure", "thruster_layout_figure",
@@ -78,7 +79,7 @@ def _rows(values: Any, width: int | None, name: str) -> Array:
     if a.ndim == 1 and width is not None and a.shape[0] == width:
         a = a[None, :]
     if a.ndim != 2 or (width is not None and a.shape[1] != width):
-        raise ValueError(f"{name}: expected an array of shape (n, {width}), found {a.shape}")
+        raise InputError(f"{name}: expected an array of shape (n, {width}), found {a.shape}")
     return a
 
 
@@ -92,7 +93,17 @@ def _thin(t: Array, *arrays: Array) -> tuple[Array, ...]:
 
 
 def unwrap_degrees(angles: Any) -> Array:
-    """Angles (deg) along the first axis without jumps of 360° (e.g. yaw through ±180°)."""
+    """Angles (deg) along the first axis without jumps of 360° (e.g. yaw through ±180°).
+
+    Parameters
+    ----------
+    angles : (n,) or (n, k) angles in degrees.
+
+    Returns
+    -------
+    numpy.ndarray
+        The unwrapped angles, same shape.
+    """
     a = np.asarray(angles, dtype=float)
     return np.degrees(np.unwrap(np.radians(a), axis=0))
 
@@ -139,12 +150,22 @@ def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None
                   segments: Sequence[float] | None = None, title: str | None = None) -> bytes:
     """The six wrench components σ1..σ6 against time (like the seed's Fig. 27).
 
-    t : (n,) s; planned_wrench : (n, 6) what the plan asks for (N, N·m), solid blue.
+    Parameters
+    ----------
+    t : (n,) s.
+    planned_wrench : (n, 6) what the plan asks for (N, N·m), solid blue.
     applied_wrench : (m, 6) the wrench the thrusters actually give, drawn as steps
-        (sample-and-hold); at ``t_applied`` (m,) when given, else at ``t``.
+        (sample-and-hold); at ``t_applied`` when given, else at ``t``.
+    t_applied : (m,) s, the times of ``applied_wrench``.
     unattainable : (n, 6) at ``t``, the part of the planned wrench outside the inputs'
         span (what the thrusters cannot give), dotted red.
     segments : the motion boundary times (s), drawn as dotted lines.
+    title : the figure title (default a description).
+
+    Returns
+    -------
+    bytes
+        The PNG.
     """
     tt = np.asarray(t, dtype=float)
     wp = _rows(planned_wrench, 6, "planned_wrench")
@@ -190,9 +211,22 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
                 title: str | None = None) -> bytes:
     """x, y, z (m) and φ, θ, ψ (deg) against time: planned dashed, simulated solid.
 
-    plan_pose6 : (n, 6) at t_plan (n,); sim_pose6 : (m, 6) at t_sim (m,).  Angles are
-    unwrapped.  goal : the goal pose (x, y, z m, φ, θ, ψ deg), a star at the end time.
+    Angles are unwrapped.
+
+    Parameters
+    ----------
+    t_plan : (n,) s.
+    plan_pose6 : (n, 6) the planned pose at ``t_plan``.
+    t_sim : (m,) s.
+    sim_pose6 : (m, 6) the simulated pose at ``t_sim``.
     segments : the motion boundary times (s), dotted lines.
+    goal : the goal pose (x, y, z m, φ, θ, ψ deg), a star at the end time.
+    title : the figure title (default a description).
+
+    Returns
+    -------
+    bytes
+        The PNG.
     """
     tp = np.asarray(t_plan, dtype=float)
     ts = np.asarray(t_sim, dtype=float)
@@ -249,24 +283,38 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
     """Thruster use against time: each thruster's share of its limit, then the thrust
     (N, steps) of every thruster that works and is used, with its limits (dashed red).
 
-    t : (n_t,) s, step start times; forces : (n_t, n) N, held until the next time (the
-        last row until ``t_end`` when given; a last row starting at ``t_end`` holds for
-        no time and is not drawn); limits : (min (n,), max (n,)) N, infinite
-        bounds are not drawn; names : n thruster names; commands : optional (n_t, n)
-        commands (V or normalised, NaN for a thruster without a map) on a second axis,
-        whose limits are the thruster's ``command_ranges[k]`` when given (so that the
-        ends of the command range line up with the thrust limits).
+    Thrusters with zero thrust throughout are listed as idle, not drawn.
+
+    Parameters
+    ----------
+    t : (n_t,) s, step start times.
+    forces : (n_t, n) N, held until the next time (the last row until ``t_end`` when
+        given; a last row starting at ``t_end`` holds for no time and is not drawn).
+    limits : (min (n,), max (n,)) N; infinite bounds are not drawn.
+    names : n thruster names.
+    commands : optional (n_t, n) commands (V or normalised, NaN for a thruster without a
+        map) on a second axis.
+    command_unit : the unit of ``commands``.
+    command_ranges : per thruster, the command range drawn at the ends of the thrust
+        limits (so that they line up), or None.
     failed : 0-based indices of failed thrusters, listed (crossed) in the legend and not
-        drawn; thrusters with zero thrust throughout are listed as idle, not drawn.
+        drawn.
     segments : the motion boundary times (s), dotted lines.
+    t_end : s, the end of the last step.
+    title : the figure title (default a description).
+
+    Returns
+    -------
+    bytes
+        The PNG.
     """
     tt = np.asarray(t, dtype=float)
     u = _rows(forces, None, "forces")
     n = u.shape[1]
     if len(names) != n:
-        raise ValueError(f"names: expected {n} names, found {len(names)}")
+        raise InputError(f"names: expected {n} names, found {len(names)}")
     if u.shape[0] != tt.shape[0]:
-        raise ValueError(f"forces: expected {tt.shape[0]} rows (one per time), found {u.shape[0]}")
+        raise InputError(f"forces: expected {tt.shape[0]} rows (one per time), found {u.shape[0]}")
     lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in limits)
     cmd = None if commands is None else _rows(commands, n, "commands")
     if t_end is not None and tt.size > 1 and t_end <= tt[-1]:
@@ -365,13 +413,26 @@ def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None
                   every: int = 50, *, goal: Sequence[float] | None = None,
                   surface: bool = True, axis_length: float | None = None,
                   title: str | None = None) -> bytes:
-    """The path in 3D (NED, z axis pointing down): planned dashed blue, simulated
-    orange, with the body axes (x red, y green, z blue) drawn every ``every`` samples
-    of the simulated run (``rotations`` (m, 3, 3) body → earth, matching sim_positions).
+    """The path in 3D (NED, z axis pointing down): planned dashed blue, simulated orange,
+    with the body axes (x red, y green, z blue) drawn every ``every`` samples of the
+    simulated run.
 
-    goal : (3,) goal position (m), a green star.  surface : draw the sea surface z = 0
-    (a light blue plane) when it is near the path (within twice the path's extent).
+    Parameters
+    ----------
+    plan_positions : (n, 3) m.
+    sim_positions : (m, 3) m.
+    rotations : (m, 3, 3) body → earth, matching ``sim_positions`` (None: no axes).
+    every : draw the body axes every this many samples.
+    goal : (3,) goal position (m), a green star.
+    surface : draw the sea surface z = 0 (a light blue plane) when it is near the path
+        (within twice the path's extent).
     axis_length : length of the drawn body axes (m), default 8 % of the path's extent.
+    title : the figure title (default a description).
+
+    Returns
+    -------
+    bytes
+        The PNG.
     """
     pp = _rows(plan_positions, 3, "plan_positions")
     sp = _rows(sim_positions, 3, "sim_positions")
@@ -409,7 +470,7 @@ def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None
     if rotations is not None:
         rot = np.asarray(rotations, dtype=float)
         if rot.shape != (sp.shape[0], 3, 3):
-            raise ValueError(f"rotations: expected shape ({sp.shape[0]}, 3, 3), "
+            raise InputError(f"rotations: expected shape ({sp.shape[0]}, 3, 3), "
                              f"found {rot.shape}")
         step = max(1, int(every))
         idx = np.unique(np.append(np.arange(0, sp.shape[0], step), sp.shape[0] - 1))
@@ -437,10 +498,20 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
                            = None, title: str | None = None) -> bytes:
     """Where the thrusters are and where they push, seen from above and from the side.
 
-    positions : (n, 3) m and directions : (n, 3) unit, body frame (x forward, y starboard,
-    z down); names : n names; failed : 0-based indices, crossed out in red.
+    Parameters
+    ----------
+    positions : (n, 3) m, body frame (x forward, y starboard, z down).
+    directions : (n, 3) unit vectors, body frame.
+    names : n names.
+    failed : 0-based indices, crossed out in red.
     hull : ``("sphere", (radius,))`` or ``("box", (length, width, height))`` in m, the
-    outline drawn around the body origin.
+        outline drawn around the body origin.
+    title : the figure title (default a description).
+
+    Returns
+    -------
+    bytes
+        The PNG.
     """
     from matplotlib.patches import Circle, Rectangle
 
@@ -448,7 +519,7 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
     d = _rows(directions, 3, "directions")
     n = p.shape[0]
     if d.shape[0] != n or len(names) != n:
-        raise ValueError(f"directions, names: expected {n} of each, found {d.shape[0]} "
+        raise InputError(f"directions, names: expected {n} of each, found {d.shape[0]} "
                          f"and {len(names)}")
     bad = {int(k) for k in failed}
     fig = _figure(10.0, 4.6)
@@ -508,7 +579,19 @@ def montecarlo_figure(table: Any, statistics: dict[str, Any], *,
                       feedback: bool = False) -> bytes:
     """Histograms of the final position and attitude errors (open loop, and feed-forward +
     feedback when present) and a scatter of the position error against the parameter
-    that drives it most (Spearman rank correlation).  Returns PNG bytes."""
+    that drives it most (Spearman rank correlation).
+
+    Parameters
+    ----------
+    table : the study's table (column name → per-sample values).
+    statistics : the study's statistics document (``sensitivity`` names the parameter).
+    feedback : also draw the closed-loop errors.
+
+    Returns
+    -------
+    bytes
+        The PNG.
+    """
     fig = _figure(11.0, 3.6)
     fig.subplots_adjust(left=0.06, right=0.99, top=0.9, bottom=0.16, wspace=0.28)
     axes = fig.subplots(1, 3)

@@ -30,6 +30,7 @@ from urllib.parse import quote, urlsplit
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import GeoauvError, InputError
 from ..io import finite_json, write_text
 
 __all__ = [
@@ -168,8 +169,18 @@ def fmt(x: Any, unit: str | None = None, digits: int = 4) -> str:
     scientific notation outside 1e-3 ≤ |x| < 1e7 (``1.234e-05``). Integers are
     printed exactly; ``None`` is "—", NaN "NaN", infinities "∞"/"−∞", booleans
     "yes"/"no". Round-off (|x| < :data:`NOISE`) prints as "0". Sequences and arrays are
-    formatted element-wise in brackets. ``unit`` is appended after a space (directly
-    after "°").
+    formatted element-wise in brackets.
+
+    Parameters
+    ----------
+    x : a number, bool, None, or a sequence / array of them.
+    unit : appended after a space (directly after "°"); None for none.
+    digits : significant digits of floats.
+
+    Returns
+    -------
+    str
+        The text.
     """
     s = _fmt_value(x, digits)
     if unit and s != "—":
@@ -213,7 +224,18 @@ def _fmt_value(x: Any, digits: int) -> str:
 
 def displacement_text(field: Any, displacement: float) -> str:
     """A motion exp(s ξ) for people: "2.2 m" for a translation, "30°" for a rotation,
-    "1 m and 30°" for a screw (s the displacement, ξ the body twist field)."""
+    "1 m and 30°" for a screw.
+
+    Parameters
+    ----------
+    field : ξ, the body twist field (6,).
+    displacement : s, the displacement along it.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     f = np.asarray(field, dtype=float).ravel()
     s = float(displacement)
     lin = float(np.linalg.norm(f[:3])) * s
@@ -228,7 +250,18 @@ def displacement_text(field: Any, displacement: float) -> str:
 
 def named_thrusters(text: str, names: Sequence[str]) -> str:
     """Input-field labels "T1", "T2", … (1-based thruster numbers, as the analysis names
-    them) replaced by the thrusters' own names, e.g. "<T1 : T3>" → "<HP : VF>"."""
+    them) replaced by the thrusters' own names, e.g. "<T1 : T3>" → "<HP : VF>".
+
+    Parameters
+    ----------
+    text : a label.
+    names : the thrusters' names, in order.
+
+    Returns
+    -------
+    str
+        The label with names.
+    """
     import re
 
     def name(m: re.Match[str]) -> str:
@@ -245,9 +278,22 @@ def _is_number(x: Any) -> bool:
 
 # ---------------------------------------------------------------------------- JSON
 def embed_json(data: Any) -> str:
-    """JSON text safe inside ``<script type="application/json">``: ``<``, ``>`` and
-    ``&`` (and U+2028/U+2029) are written as ``\\uXXXX`` escapes, so no string can
-    close the script element or open a comment; ``JSON.parse`` restores them."""
+    """JSON text safe inside ``<script type="application/json">``.
+
+    ``<``, ``>`` and ``&`` (and U+2028/U+2029) are written as ``\\uXXXX`` escapes, so
+    no string can close the script element or open a comment; ``JSON.parse`` restores
+    them.
+
+    Parameters
+    ----------
+    data : JSON-like data (numpy arrays and scalars allowed; non-finite numbers become
+        null; any other object is a ``TypeError``).
+
+    Returns
+    -------
+    str
+        The JSON text.
+    """
     text = json.dumps(finite_json(data, strict=True), ensure_ascii=False, separators=(",", ":"),
                       allow_nan=False)
     for ch, esc in (("<", "\\u003c"), (">", "\\u003e"), ("&", "\\u0026"),
@@ -257,10 +303,16 @@ def embed_json(data: Any) -> str:
 
 
 def viewer_script() -> str:
-    """The viewer's JavaScript source (package data ``geoauv/report/viewer.js``)."""
+    """The viewer's JavaScript source (package data ``geoauv/report/viewer.js``).
+
+    Returns
+    -------
+    str
+        The script.
+    """
     text = resources.files("geoauv.report").joinpath("viewer.js").read_text(encoding="utf-8")
     if "</script" in text.lower() or "<!--" in text:
-        raise RuntimeError("viewer.js must not contain '</script' or '<!--'")
+        raise GeoauvError("viewer.js must not contain '</script' or '<!--'")
     return text
 
 
@@ -331,6 +383,21 @@ def viewer_data(*, planned: Any = None, simulated: Any = None, start: Any = None
     object with attributes ``t``, ``positions``, ``rotations``. A pose is
     ``(position, rotation)`` or a mapping with ``position`` and ``rotation`` or
     ``quaternion``. Rotations are body → earth (docs/conventions.md).
+
+    Parameters
+    ----------
+    planned : the planned trajectory.
+    simulated : the simulated trajectory.
+    start : the start pose.
+    goal : the goal pose.
+    vehicle_name : the name shown in the view.
+    vehicle_size : the vehicle's box (length, width, height) in m.
+    max_samples : at most this many samples per trajectory (None: all).
+
+    Returns
+    -------
+    dict
+        The data object ``viewer.js`` reads.
     """
     data: dict[str, Any] = {}
     ts = []
@@ -452,7 +519,7 @@ def _block(b: Any, viewer_html: str) -> str:
     if isinstance(b, Image):
         png = bytes(b.png)
         if not png.startswith(PNG_MAGIC):
-            raise ValueError(f"image {b.alt!r} is not PNG data")
+            raise InputError(f"image {b.alt!r} is not PNG data")
         uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
         cap = f"<figcaption>{_e(b.caption)}</figcaption>" if b.caption else ""
         return f'<figure><img src="{uri}" alt="{_e(b.alt)}">{cap}</figure>'
@@ -478,9 +545,21 @@ def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | 
                   title: str, subtitle: str | None = None) -> str:
     """The whole report page as one self-contained HTML string.
 
-    ``viewer_data`` is the viewer's data object (see :func:`viewer_data` and
-    ``viewer.js``) or ``None`` for a report without the 3D view. The view goes where a
-    :class:`Viewer` block is, or into a final section "Motion in 3D".
+    The view goes where a :class:`Viewer` block is, or into a final section
+    "Motion in 3D".
+
+    Parameters
+    ----------
+    sections : the report's sections, in order.
+    viewer_data : the viewer's data object (see :func:`viewer_data` and ``viewer.js``),
+        or None for a report without the 3D view.
+    title : the page title.
+    subtitle : an optional line under the title.
+
+    Returns
+    -------
+    str
+        The page.
     """
     sections = list(sections)
     has_slot = any(isinstance(b, Viewer) for s in sections for b in s.blocks)
@@ -517,7 +596,7 @@ def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | 
 def _relative_href(href: str) -> str:
     parts = urlsplit(href)
     if parts.scheme or parts.netloc or href.startswith(("/", "\\")) or ":" in href.split("/")[0]:
-        raise ValueError(f"index links must be relative paths, got {href!r}")
+        raise InputError(f"index links must be relative paths, got {href!r}")
     return quote(href, safe="/#?=&.-_~%")
 
 
@@ -525,9 +604,18 @@ def render_index(entries: Sequence[Mapping[str, Any]], *, title: str,
                  subtitle: str | None = None) -> str:
     """A page linking to several reports with a one-line status each.
 
-    Each entry has ``href`` (a relative path, e.g. ``"odin-dive/report.html"``), and
-    optionally ``title`` (default: the href), ``status`` (one line of text) and ``ok``
-    (``True``/``False`` marks the status with a tick or a cross), ``description``.
+    Parameters
+    ----------
+    entries : each with ``href`` (a relative path, e.g. ``"odin-dive/report.html"``), and
+        optionally ``title`` (default: the href), ``status`` (one line of text), ``ok``
+        (``True``/``False`` marks the status with a tick or a cross) and ``description``.
+    title : the page title.
+    subtitle : an optional line under the title.
+
+    Returns
+    -------
+    str
+        The page.
     """
     items = []
     for entry in entries:
