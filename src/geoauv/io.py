@@ -33,7 +33,7 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
@@ -45,7 +45,7 @@ from .errors import InputError
 __all__ = ["MANIFEST", "OUT_RULE", "OutputError", "allow_replacing", "build_then_replace",
            "check_output_dir", "check_output_file", "clean_leftovers", "finite_json",
            "is_geoauv_output", "json_text", "replace_directory", "write_atomically",
-           "write_bytes", "write_json", "write_text"]
+           "write_bytes", "write_csv", "write_json", "write_text"]
 
 #: Name of the manifest file marking a folder written by geoauv.
 MANIFEST = ".geoauv-output.json"
@@ -206,6 +206,28 @@ def write_json(path: str | os.PathLike[str], doc: Any, *, indent: int | None = 1
         ``path``.
     """
     return write_text(path, json_text(doc, indent=indent))
+
+
+def write_csv(path: str | os.PathLike[str], header: Sequence[str], rows: Any, *,
+              digits: int = 10) -> Path:
+    """Write a numeric table as CSV atomically: one header line, then one line per row,
+    each number with ``digits`` significant digits (``nan`` / ``inf`` as such).
+
+    Parameters
+    ----------
+    path : the file to write.
+    header : the column names.
+    rows : (n, len(header)) numbers.
+    digits : significant digits.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    form = f"{{:.{digits}g}}"
+    lines = [",".join(header)] + [",".join(form.format(float(x)) for x in row) for row in rows]
+    return write_text(path, "\n".join(lines) + "\n")
 
 
 def check_output_file(path: str | os.PathLike[str], *, field: str = "--out",

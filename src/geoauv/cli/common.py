@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # numpy is imported by the commands that need it, not by --he
     import numpy as np
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK", "EXIT_OK",
-           "EXAMPLES", "Parser", "WRENCH_UNITS", "add_input_flags", "floats", "input_set_from",
+           "EXAMPLES", "Parser", "add_input_flags", "floats", "input_set_from",
            "ints", "number", "pose_from_text", "print_json", "progress_printer",
            "thruster_names", "wrap", "yes"]
 
@@ -39,9 +39,6 @@ EXAMPLES = argparse.RawDescriptionHelpFormatter
 _NEGATIVE_NUMBERS = re.compile(
     r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
     r"(?:\s*,\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)*\s*,?$")
-
-WRENCH_UNITS = {"surge": "N", "sway": "N", "heave": "N", "roll": "N·m", "pitch": "N·m",
-                "yaw": "N·m"}
 
 
 def joined_negative_values(argv: Sequence[str]) -> list[str]:

@@ -11,7 +11,6 @@ from .common import (
     EXAMPLES,
     EXIT_INFEASIBLE,
     EXIT_OK,
-    WRENCH_UNITS,
     add_input_flags,
     floats,
     input_set_from,
@@ -145,6 +144,7 @@ def command(args: argparse.Namespace) -> int:
 
 def _print_text(result: Any, flown: Any, data: dict[str, Any], potential: str) -> None:
     from ..report.html import displacement_text
+    from ..vehicle.model import WRENCH_UNITS
 
     print(f"{result.vehicle.name}, inputs {result.inputs.label}: "
           + ("feasible" if result.feasible else f"NOT feasible: {result.reason}"))

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from .._validate import INTEGRATORS, MAX_RECORDS, MAX_STEPS, check_method, size_text
 from ..errors import InputError
-from ..io import check_output_file, finite_json, write_atomically
+from ..io import check_output_file, finite_json, write_csv, write_text
 from .common import EXAMPLES, EXIT_INFEASIBLE, EXIT_OK, floats, number, pose_from_text, print_json
 
 if TYPE_CHECKING:
@@ -196,21 +196,15 @@ def command(args: argparse.Namespace) -> int:
 
 
 def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
-    import numpy as np
-
+    """The trajectory table (:func:`geoauv.simulation.export.trajectory_table`) as CSV,
+    or as JSON with the summary."""
     from ..simulation.export import trajectory_table
 
+    header, rows = trajectory_table(result)
     if path.suffix.lower() == ".json":
-        def write(tmp: Path) -> None:
-            table = trajectory_table(result)
-            tmp.write_text(json.dumps(finite_json({"summary": summary, "columns": table[0],
-                                                  "rows": table[1].tolist()}),
-                                      allow_nan=False))
+        write_text(path, json.dumps(finite_json({"summary": summary, "columns": header,
+                                                 "rows": rows}), allow_nan=False))
     elif path.suffix.lower() == ".csv":
-        def write(tmp: Path) -> None:
-            header, rows = trajectory_table(result)
-            np.savetxt(tmp, rows, delimiter=",", header=",".join(header), comments="",
-                       fmt="%.10g")
+        write_csv(path, header, rows)
     else:
         raise InputError(f"--out: expected a .csv or .json file name, found {path.name}")
-    write_atomically(path, write)

@@ -30,13 +30,13 @@ import numpy as np
 from ..dynamics.equations import parameters_of, restoring_wrench
 from ..planning.api import Plan
 from ..planning.assessment import PathAssessment, assess_path
-from ..vehicle.model import AXIS_NAMES
+from ..vehicle.model import AXIS_NAMES, WRENCH_UNITS
 from .flight import SURFACE_ALLOWANCE, Flight
 from .spec import Mission
 
 __all__ = ["Cause", "Verdict", "judge", "judge_infeasible"]
 
-_UNIT = {"surge": "N", "sway": "N", "heave": "N", "roll": "N·m", "pitch": "N·m", "yaw": "N·m"}
+_UNIT = WRENCH_UNITS
 _IMPULSE_UNIT = {"N": "N·s", "N·m": "N·m·s"}
 
 

@@ -43,8 +43,17 @@ from ..actuation import (
     thrust_squared_integral,
 )
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
-from ..io import build_then_replace, finite_json, write_bytes, write_json, write_text
+from ..io import (
+    build_then_replace,
+    finite_json,
+    write_bytes,
+    write_csv,
+    write_json,
+    write_text,
+)
 from ..mission import Flight, MissionRun, MissionSchedule, execute, load_mission
+from ..simulation.export import TRAJECTORY_COLUMNS
+from ..vehicle.model import WRENCH_UNITS
 
 __all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "summarise"]
 
@@ -60,8 +69,10 @@ RUN_FILES = ("summary.json", "report.html", "planned.csv", "simulated.csv", "thr
              "thrusters.json", "allocation.json", "wrench.png", "pose.png", "thrusters.png",
              "path3d.png", "layout.png")
 
-_POSE_HEADER = ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy",
-                "qz", "nu1", "nu2", "nu3", "omega1", "omega2", "omega3"]
+#: the columns of planned.csv / simulated.csv: the pose and twist columns of the one
+#: trajectory table format (:data:`geoauv.simulation.export.TRAJECTORY_COLUMNS`, which
+#: ``geoauv simulate --out`` writes, adds the wrench and thrusts)
+POSE_COLUMNS = tuple(TRAJECTORY_COLUMNS[:TRAJECTORY_COLUMNS.index("omega3") + 1])
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -268,8 +279,6 @@ CSV_MAX_ROWS = 400
 VIEWER_MAX_SAMPLES = 600
 
 _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
-_WRENCH_AXES = (("surge", "N"), ("sway", "N"), ("heave", "N"), ("roll", "N·m"),
-                ("pitch", "N·m"), ("yaw", "N·m"))
 #: below this a printed number is round-off and shown as 0 (m, deg, N)
 _NOISE = 1e-9
 
@@ -292,14 +301,12 @@ def _csv_rows(n: int, keep: Any = ()) -> NDArray[np.intp]:
 
 def _write_pose_csv(path: Path, t: Array, positions: Array, rotations: Array,
                     twists: Array, rows: Any = None) -> None:
-    """The pose CSV (header _POSE_HEADER): 10 significant digits, rows ``rows`` only."""
+    """The pose CSV (:data:`POSE_COLUMNS`): 10 significant digits, rows ``rows`` only."""
     idx = np.arange(t.size) if rows is None else np.asarray(rows, dtype=int)
     euler = np.degrees(euler_from_rotation(rotations[idx]))
     quat = quaternion_from_rotation(rotations[idx])
-    data = np.column_stack([t[idx], positions[idx], euler, quat, twists[idx]])
-    lines = [",".join(_POSE_HEADER)] + [",".join(f"{float(x):.10g}" for x in row)
-                                         for row in data]
-    write_text(path, "\r\n".join(lines) + "\r\n")
+    write_csv(path, POSE_COLUMNS,
+              np.column_stack([t[idx], positions[idx], euler, quat, twists[idx]]))
 
 
 def _round_doc(x: Any, digits: int = 10) -> Any:
@@ -694,7 +701,7 @@ def _report_html(run: MissionRun, s: dict[str, Any], images: dict[str, bytes]) -
     if flight is not None and sched is not None:
         un = s["unattainable"] or {}
         peaks = un.get("peak_per_axis") or {}
-        wunits = dict(_WRENCH_AXES)
+        wunits = WRENCH_UNITS
         act: list[Any] = [KeyValue([
             ("allocation status", s["allocation_status"]),
             ("max wrench residual", _clean(s.get("allocation_max_residual")), "N or N·m"),

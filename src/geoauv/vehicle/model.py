@@ -23,10 +23,13 @@ __all__ = [
     "QuadraticDamping",
     "Vehicle",
     "AXIS_NAMES",
+    "WRENCH_UNITS",
 ]
 
 #: Names of the six body axes in twist/wrench order (docs/conventions.md).
 AXIS_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+#: the unit of each wrench component by axis name: forces in N, moments in N·m
+WRENCH_UNITS = dict(zip(AXIS_NAMES, ("N", "N", "N", "N·m", "N·m", "N·m"), strict=True))
 
 
 @dataclass(frozen=True)
