@@ -100,6 +100,32 @@ def test_console_script_entry_point():
         assert proc.returncode == 0 and proc.stdout.startswith("geoauv "), module
 
 
+def test_negative_values_are_joined_to_their_option():
+    from geoauv.cli.common import joined_negative_values
+
+    words = ["plan", "--goal", "-1,0,2.5e-1,0,0,-90", "--start", "0,0,0,0,0,0", "--dt", "-.5",
+             "--goal", "-x", "--", "--goal", "-1"]
+    assert joined_negative_values(words) == [
+        "plan", "--goal=-1,0,2.5e-1,0,0,-90", "--start", "0,0,0,0,0,0", "--dt=-.5",
+        "--goal", "-x", "--", "--goal", "-1"]
+
+
+def test_the_cli_uses_only_public_argparse():
+    """No command module reaches into private attributes (argparse's or any other's)."""
+    import ast
+    from pathlib import Path
+
+    import geoauv.cli
+
+    folder = Path(geoauv.cli.__file__).parent
+    private = [f"{path.name}:{node.lineno} .{node.attr}"
+               for path in sorted(folder.glob("*.py"))
+               for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+               if isinstance(node, ast.Attribute) and node.attr.startswith("_")
+               and not node.attr.startswith("__")]
+    assert not private, private
+
+
 def test_failed_write_leaves_previous_file(tmp_path):
     from geoauv.io import write_atomically
 

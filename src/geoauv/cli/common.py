@@ -22,10 +22,10 @@ from ..io import finite_json
 if TYPE_CHECKING:  # numpy is imported by the commands that need it, not by --help
     import numpy as np
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK", "EXIT_OK",
-           "EXAMPLES", "Parser", "add_input_flags", "floats", "input_set_from",
-           "ints", "number", "pose_from_text", "print_json", "progress_printer",
-           "thruster_names", "wrap", "yes"]
+__all__ = ["EXAMPLES", "EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK",
+           "EXIT_OK", "Parser", "add_input_flags", "floats", "input_set_from", "ints",
+           "joined_negative_values", "number", "pose_from_text", "print_json",
+           "progress_printer", "thruster_names", "wrap", "yes"]
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: a run or study that is not ok exits like an infeasible plan
