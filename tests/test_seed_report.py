@@ -5,20 +5,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from geoauv.analysis.seed_claims import (
+from geoauv.errors import InputError
+from geoauv.validation.seed_claims import (
     ALL_INPUT_SETS,
     SEED_CLAIMS,
     SEED_CLAIMS_SYMMETRIC,
     eq_5_45_heave_control,
 )
-from geoauv.analysis.seed_report import (
+from geoauv.validation.seed_report import (
     claims_for_metric,
     compare_with_seed,
     independent_check,
     notation_checks,
     render_markdown,
 )
-from geoauv.errors import InputError
 
 pytest.importorskip("sympy")
 

@@ -19,7 +19,7 @@ real solution set is computed by :func:`geoauv.analysis.quadrics.real_cone_compo
 (exact with sympy when the data are exact decimals, numeric otherwise) and returned
 as a union of components: linear subspaces, quadric cones and, rarely, intersections
 of quadrics.  Nothing here transcribes Theorem 5.2; the theorem is compared against
-the computation in :mod:`geoauv.analysis.seed_report`.
+the computation in :mod:`geoauv.validation.seed_report`.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ supported on {a, b} (I_a⁻¹ is a multiple of X_a for a diagonal metric).
 
 This module is the one place where these statements are written down.  The
 computation (:mod:`geoauv.analysis.decoupling`) never reads it; only
-:mod:`geoauv.analysis.seed_report` does, to compare.
+:mod:`geoauv.validation.seed_report` does, to compare.
 
 Data
 ----
