@@ -24,16 +24,18 @@ the computation in :mod:`geoauv.validation.seed_report`.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
-from ..geometry.connection import coadjoint
+from ..geometry.arithmetic import choose_exact, rational_matrix
+from ..geometry.connection import steady_motion_wrench
 from ..vehicle.model import AXIS_NAMES, Vehicle
 from .inputs import InputSet, input_set
 from .quadrics import ConeComponent, real_cone_components
@@ -170,7 +172,7 @@ class DecouplingResult:
         g = self.metric
         gv = g @ v
         scale = max(1e-300, float(np.linalg.norm(gv)))
-        quad = -coadjoint(v, gv) + self.drag * v * np.abs(v)
+        quad = steady_motion_wrench(g, v, drag=self.drag)
         n = self.inputs.annihilator
         return {
             "input": float(np.linalg.norm(n.T @ gv) / scale),
@@ -203,35 +205,8 @@ class DecouplingResult:
 
 
 # ---------------------------------------------------------------------------
-# arithmetic backends: floats or exact sympy rationals, one algorithm
+# the setup's linear algebra in either arithmetic (chosen once, by choose_exact)
 # ---------------------------------------------------------------------------
-def _short_decimal(x: float, digits: int = 10) -> bool:
-    text = repr(float(x)).lower()
-    if "e" in text:
-        mant, exp = text.split("e")
-        if int(exp) < -digits:
-            return x == 0.0
-        text = mant
-    significant = text.replace("-", "").replace(".", "").lstrip("0")
-    return len(significant) <= digits
-
-
-def _exact_possible(*arrays: Array) -> bool:
-    try:
-        import sympy  # noqa: F401
-    except ImportError:
-        return False
-    return all(_short_decimal(x) for a in arrays for x in np.ravel(a))
-
-
-def _rational(a: Array) -> Any:
-    import sympy
-
-    a = np.atleast_2d(np.asarray(a, dtype=float))
-    return sympy.Matrix(a.shape[0], a.shape[1], [sympy.Rational(repr(float(x)))
-                                                 for x in a.ravel()])
-
-
 def _normalise_columns(d: Array) -> Array:
     d = np.asarray(d, dtype=float)
     scale = np.abs(d).max(axis=0)
@@ -239,7 +214,47 @@ def _normalise_columns(d: Array) -> Array:
     return d / scale
 
 
-class _Num:
+class SetupAlgebra(Protocol):
+    """Linear algebra for the setup of the decoupling equations, numeric or exact.
+
+    Matrices are numpy arrays (:class:`_NumericSetup`) or sympy Matrices
+    (:class:`_ExactSetup`); :func:`_classify` is written once against this protocol.
+    """
+
+    exact: bool
+
+    def matrix(self, values: Array) -> Any:
+        """The float data ``values`` (1-D or 2-D) as a matrix of this arithmetic."""
+
+    def inverse(self, a: Any) -> Any:
+        """a⁻¹ of a square matrix."""
+
+    def product(self, *factors: Any) -> Any:
+        """The matrix product of the factors, left to right."""
+
+    def transpose(self, a: Any) -> Any:
+        """aᵀ."""
+
+    def span_and_annihilator(self, directions: Any) -> tuple[Any, Any]:
+        """Bases of the column span W of ``directions`` and of W⊥."""
+
+    def echelon(self, t: Any) -> tuple[Any, list[int]]:
+        """Basis y_i of span(t) with y_i[p_j] = δ_ij for pivot rows p."""
+
+    def null(self, c: Any) -> Any:
+        """Basis of the null space of c (identity when c is zero)."""
+
+    def rows(self, a: Any, rows: list[int]) -> Any:
+        """The sub-matrix of the given rows."""
+
+    def is_zero(self, form: Any, threshold: float) -> bool:
+        """Whether a form vanishes (exactly, or up to ``threshold``)."""
+
+    def to_float(self, a: Any) -> Array:
+        """The matrix as a float array."""
+
+
+class _NumericSetup:
     """Floating-point linear algebra for the setup of the equations."""
 
     exact = False
@@ -247,13 +262,24 @@ class _Num:
     def __init__(self, tol: float) -> None:
         self.tol = tol
 
-    def span_and_annihilator(self, d: Array) -> tuple[Array, Array]:
-        u, s, _ = np.linalg.svd(d, full_matrices=True)
+    def matrix(self, values: Array) -> Array:
+        return np.asarray(values, dtype=float)
+
+    def inverse(self, a: Array) -> Array:
+        return np.asarray(np.linalg.inv(a), dtype=np.float64)
+
+    def product(self, *factors: Array) -> Array:
+        return functools.reduce(np.matmul, factors)
+
+    def transpose(self, a: Array) -> Array:
+        return a.T
+
+    def span_and_annihilator(self, directions: Array) -> tuple[Array, Array]:
+        u, s, _ = np.linalg.svd(directions, full_matrices=True)
         r = int(np.sum(s > 1e-9 * max(1.0, s[0]))) if s.size else 0
         return u[:, :r], u[:, r:]
 
     def echelon(self, t: Array) -> tuple[Array, list[int]]:
-        """Basis y_i of span(t) with y_i[p_j] = δ_ij for pivot rows p."""
         from scipy.linalg import qr
 
         if t.shape[1] == 0:
@@ -269,21 +295,39 @@ class _Num:
         r = int(np.sum(s > self.tol * max(1.0, s[0])))
         return vt[r:].T
 
+    def rows(self, a: Array, rows: list[int]) -> Array:
+        return a[rows, :]
+
+    def is_zero(self, form: Array, threshold: float) -> bool:
+        return not float(np.abs(form).max()) > threshold
+
     def to_float(self, a: Any) -> Array:
         return np.asarray(a, dtype=float)
 
 
-class _Exact:
+class _ExactSetup:
     """Exact rational linear algebra (sympy) for the setup of the equations."""
 
     exact = True
 
-    def span_and_annihilator(self, d: Any) -> tuple[Any, Any]:
+    def matrix(self, values: Array) -> Any:
+        return rational_matrix(values)
+
+    def inverse(self, a: Any) -> Any:
+        return a.inv()
+
+    def product(self, *factors: Any) -> Any:
+        return functools.reduce(lambda a, b: a * b, factors)
+
+    def transpose(self, a: Any) -> Any:
+        return a.T
+
+    def span_and_annihilator(self, directions: Any) -> tuple[Any, Any]:
         import sympy
 
-        cols = d.columnspace()
+        cols = directions.columnspace()
         span = sympy.Matrix.hstack(*cols) if cols else sympy.zeros(6, 0)
-        null = d.T.nullspace()
+        null = directions.T.nullspace()
         ann = sympy.Matrix.hstack(*null) if null else sympy.zeros(6, 0)
         return span, ann
 
@@ -301,6 +345,12 @@ class _Exact:
             return sympy.eye(c.shape[1])
         ns = c.nullspace()
         return sympy.Matrix.hstack(*ns) if ns else sympy.zeros(c.shape[1], 0)
+
+    def rows(self, a: Any, rows: list[int]) -> Any:
+        return a[rows, :]
+
+    def is_zero(self, form: Any, threshold: float) -> bool:
+        return bool(form.is_zero_matrix)
 
     def to_float(self, a: Any) -> Array:
         return np.array(a.tolist(), dtype=float) if a.shape[1] else np.zeros((a.shape[0], 0))
@@ -361,15 +411,10 @@ def decoupling_fields(
     if d_q.shape != (6,) or np.any(d_q < 0):
         raise InputError(f"drag: expected 6 non-negative numbers, found {d_q}")
     directions = _normalise_columns(iset.directions)
-    use_exact = (_exact_possible(metric, d_q, d_l, directions) if exact == "auto"
-                 else bool(exact))
+    use_exact = choose_exact(exact, metric, d_q, d_l, directions)
     notes: list[str] = []
-    if use_exact:
-        comps, relevant = _classify(_Exact(), metric, d_q, d_l, directions, tol,
-                                    rational=True)
-    else:
-        comps, relevant = _classify(_Num(tol), metric, d_q, d_l, directions, tol,
-                                    rational=False)
+    algebra: SetupAlgebra = _ExactSetup() if use_exact else _NumericSetup(tol)
+    comps, relevant = _classify(algebra, metric, d_q, d_l, directions, tol)
     if relevant:
         notes.append("drag acts outside the input span on "
                       + ", ".join(AXIS_NAMES[k] for k in relevant)
@@ -379,37 +424,26 @@ def decoupling_fields(
                             tuple(relevant), tuple(notes))
 
 
-def _classify(la: Any, metric: Array, d_q: Array, d_l: Array, directions: Array, tol: float,
-              *, rational: bool) -> tuple[list[DecouplingComponent], list[int]]:
-    if rational:
-        g, dq, dl, dirs = (_rational(metric), _rational(d_q[None, :]), _rational(d_l),
-                           _rational(directions))
-        dq_list = list(dq)
-        g_inv = g.inv()
-    else:
-        g, dl, dirs = metric, d_l, directions
-        dq_list = list(d_q)
-        g_inv = np.linalg.inv(metric)
+def _classify(la: SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directions: Array,
+              tol: float) -> tuple[list[DecouplingComponent], list[int]]:
+    g, dl, dirs = la.matrix(metric), la.matrix(d_l), la.matrix(directions)
+    dq = la.matrix(d_q[None, :])
+    dq_list = [dq[0, j] for j in range(6)]
+    g_inv = la.inverse(g)
     w_span, ann = la.span_and_annihilator(dirs)
-    t = g_inv @ w_span if not rational else g_inv * w_span
-    y, _pivots = la.echelon(t)
+    y, _pivots = la.echelon(la.product(g_inv, w_span))
     ann_f = la.to_float(ann)
     # linear damping must map the fields into W: restrict to that subspace
-    c = ann.T * dl * y if rational else ann.T @ dl @ y
-    k = la.null(c)
-    yk = y * k if rational else y @ k
+    yk = la.product(y, la.null(la.product(la.transpose(ann), dl, y)))
     yk_f = la.to_float(yk)
     m = yk_f.shape[1]
     if m == 0:
         return [], []
     n_dirs = ann.shape[1]
-    # bilinear forms of the ideal-fluid part: B_k(u, v) = n_k · ½ G⟨u : v⟩
+    # quadratic forms of the ideal-fluid part: A_k(u, v) = n_k · σ(u, v), σ the
+    # steady-motion wrench polarised (G∇_V V = −ad_Vᵀ G V on the diagonal)
     cols = [yk[:, a] for a in range(m)]
-    base_forms = []
-    for kk in range(n_dirs):
-        nk = ann[:, kk]
-        a_k = _form_matrix(g, nk, cols, rational)
-        base_forms.append(a_k)
+    base_forms = [_form_matrix(la, g, ann[:, kk], cols) for kk in range(n_dirs)]
     relevant = [j for j in range(6)
                 if n_dirs and float(d_q[j]) != 0.0 and np.abs(ann_f[j, :]).max() > tol
                 and np.abs(yk_f[j, :]).max() > tol]
@@ -420,39 +454,34 @@ def _classify(la: Any, metric: Array, d_q: Array, d_l: Array, directions: Array,
         1e-300, float(np.abs(yk_f).max()) ** 2)
 
     def clean(forms: list[Any]) -> list[Any]:
-        if rational:
-            return [f for f in forms if not f.is_zero_matrix]
-        return [f for f in forms if float(np.abs(f).max()) > tol * scale]
+        return [f for f in forms if not la.is_zero(f, tol * scale)]
 
     if not relevant:
-        cones = real_cone_components(clean(base_forms), exact=rational, tol=tol, m=m)
-        return [_component(cone, yk_f, yk if rational else None, None, m) for cone in cones], []
+        cones = real_cone_components(clean(base_forms), exact=la.exact, tol=tol, m=m)
+        return [_component(cone, yk_f, yk if la.exact else None, None, m)
+                for cone in cones], []
     # drag outside the input span: one system per sign pattern of the relevant axes
     pieces: dict[Any, tuple[ConeComponent, Any, list[dict[int, int]]]] = {}
     for pattern in itertools.product((-1, 0, 1), repeat=len(relevant)):
         zero_rows = [j for j, s in zip(relevant, pattern, strict=True) if s == 0]
-        if zero_rows:
-            z = (yk[zero_rows, :] if rational else yk[zero_rows, :])
-            kz = la.null(z)
-        else:
-            kz = None
-        sub = yk if kz is None else (yk * kz if rational else yk @ kz)
+        kz = la.null(la.rows(yk, zero_rows)) if zero_rows else None
+        sub = yk if kz is None else la.product(yk, kz)
         sub_f = la.to_float(sub)
         if sub_f.shape[1] == 0:
             continue
         forms = []
         for kk in range(n_dirs):
             nk = ann[:, kk]
-            a_k = base_forms[kk] if kz is None else (kz.T * base_forms[kk] * kz if rational
-                                                     else kz.T @ base_forms[kk] @ kz)
+            a_k = (base_forms[kk] if kz is None
+                   else la.product(la.transpose(kz), base_forms[kk], kz))
             dd = [nk[j] * dq_list[j] * s for j, s in zip(relevant, pattern, strict=True)
                   if s != 0]
             rows = [j for j, s in zip(relevant, pattern, strict=True) if s != 0]
             if rows:
-                extra = _diag_form(sub, rows, dd, rational)
-                a_k = a_k + extra
+                a_k = a_k + _diag_form(la, sub, rows, dd)
             forms.append(a_k)
-        cones = real_cone_components(clean(forms), exact=rational, tol=tol, m=sub_f.shape[1])
+        cones = real_cone_components(clean(forms), exact=la.exact, tol=tol,
+                                     m=sub_f.shape[1])
         pat = dict(zip(relevant, pattern, strict=True))
         for cone in cones:
             comp_tw = sub_f @ cone.basis
@@ -466,45 +495,32 @@ def _classify(la: Any, metric: Array, d_q: Array, d_l: Array, directions: Array,
     out = []
     for cone, sub, pats in pieces.values():
         sub_f = la.to_float(sub)
-        out.append(_component(cone, sub_f, sub if rational else None, pats, m))
+        out.append(_component(cone, sub_f, sub if la.exact else None, pats, m))
     return out, relevant
 
 
-def _form_matrix(g: Any, nk: Any, cols: list[Any], rational: bool) -> Any:
-    """Symmetric matrix of the quadratic form h ↦ n_k · G∇_V V, V = Σ h_a y_a."""
+def _form_matrix(la: SetupAlgebra, g: Any, nk: Any, cols: list[Any]) -> Any:
+    """Symmetric matrix of the quadratic form h ↦ n_k · σ(V), V = Σ h_a y_a, σ the
+    ideal-fluid steady-motion wrench G∇_V V (:func:`steady_motion_wrench`)."""
     m = len(cols)
-    if rational:
-        import sympy
-
-        a = sympy.zeros(m, m)
-        for i in range(m):
-            for j in range(i, m):
-                val = -(nk.T * (coadjoint(cols[i], g * cols[j])
-                                + coadjoint(cols[j], g * cols[i])))[0] / 2
-                a[i, j] = a[j, i] = val
-        return a
-    a = np.empty((m, m))
+    entries: dict[tuple[int, int], Any] = {}
     for i in range(m):
         for j in range(i, m):
-            a[i, j] = a[j, i] = -0.5 * nk @ (coadjoint(cols[i], g @ cols[j])
-                                             + coadjoint(cols[j], g @ cols[i]))
-    return a
-
-
-def _diag_form(sub: Any, rows: list[int], coeffs: list[Any], rational: bool) -> Any:
-    """Σ_j c_j v_j² on V = sub · z as a symmetric matrix in z."""
-    if rational:
+            w = steady_motion_wrench(g, cols[i], cols[j])
+            entries[i, j] = (nk.T * w)[0] if la.exact else float(nk @ w)
+    if la.exact:
         import sympy
 
-        out = sympy.zeros(sub.shape[1], sub.shape[1])
-        for j, cj in zip(rows, coeffs, strict=True):
-            r = sub[j, :]
-            out += cj * (r.T * r)
-        return out
-    out = np.zeros((sub.shape[1], sub.shape[1]))
+        return sympy.Matrix(m, m, lambda i, j: entries[min(i, j), max(i, j)])
+    return np.array([[entries[min(i, j), max(i, j)] for j in range(m)] for i in range(m)])
+
+
+def _diag_form(la: SetupAlgebra, sub: Any, rows: list[int], coeffs: list[Any]) -> Any:
+    """Σ_j c_j v_j² on V = sub · z as a symmetric matrix in z."""
+    out = la.matrix(np.zeros((sub.shape[1], sub.shape[1])))
     for j, cj in zip(rows, coeffs, strict=True):
-        r = sub[j, :]
-        out += float(cj) * np.outer(r, r)
+        r = la.rows(sub, [j])
+        out = out + (cj if la.exact else float(cj)) * la.product(la.transpose(r), r)
     return out
 
 

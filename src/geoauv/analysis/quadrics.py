@@ -93,6 +93,7 @@ from scipy import linalg as sla
 from scipy.optimize import least_squares
 
 from ..errors import InputError, MissingDependencyError
+from ..geometry.arithmetic import choose_exact, is_exact
 
 __all__ = [
     "ConeComponent",
@@ -1596,14 +1597,6 @@ def _prune(comps: list[ConeComponent], rng: np.random.Generator,
 # ----------------------------------------------------------------------------------
 
 
-def _is_sympy_matrix(F: Any) -> bool:
-    try:
-        from sympy.matrices import MatrixBase
-    except ImportError:  # pragma: no cover
-        return False
-    return isinstance(F, MatrixBase)
-
-
 def _exact_input(forms: Sequence[Any], m: int) -> tuple[Any, list[Any]]:
     import sympy as sp
     from sympy.polys.constructor import construct_domain
@@ -1643,7 +1636,7 @@ def _numeric_input(forms: Sequence[Any], m: int, tol: float) -> list[FloatArray]
     out = []
     for k, F in enumerate(forms):
         try:
-            A = np.asarray(F.evalf() if _is_sympy_matrix(F) else F, dtype=float)
+            A = np.asarray(F.evalf() if is_exact(F) else F, dtype=float)
         except (TypeError, ValueError):
             raise InputError(f"forms[{k}]: expected a numeric ({m}, {m}) matrix") from None
         if A.shape != (m, m):
@@ -1658,7 +1651,7 @@ def _numeric_input(forms: Sequence[Any], m: int, tol: float) -> list[FloatArray]
 
 def _ambient(forms: Sequence[Any], m: int | None) -> int:
     if forms:
-        shape = np.shape(forms[0]) if not _is_sympy_matrix(forms[0]) else forms[0].shape
+        shape = np.shape(forms[0]) if not is_exact(forms[0]) else forms[0].shape
         if len(shape) != 2 or shape[0] != shape[1]:
             raise InputError(f"forms[0]: expected a square matrix, found shape {shape}")
         if m is not None and m != shape[0]:
@@ -1699,8 +1692,7 @@ def real_cone_components(
     list of ConeComponent, none contained in another; [] when only h = 0 solves.
     """
     mm = _ambient(forms, m)
-    if exact is None:
-        exact = any(_is_sympy_matrix(F) for F in forms)
+    exact = choose_exact(exact, *forms)
     rng = np.random.default_rng(seed)
     be: Any
     if exact:
@@ -1816,7 +1808,7 @@ def verify_components(
     mm = _ambient(forms, m)
     mats = []
     for F in forms:
-        A = np.asarray(F.evalf() if _is_sympy_matrix(F) else F, dtype=float)
+        A = np.asarray(F.evalf() if is_exact(F) else F, dtype=float)
         A = (A + A.T) / 2
         n = float(np.linalg.norm(A))
         if n > 0:

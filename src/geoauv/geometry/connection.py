@@ -26,12 +26,13 @@ the separate term G⁻¹ D_L ξ in :func:`geodesic_spray`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from . import se3
+from ..errors import InputError
+from .arithmetic import any_exact, assemble_twist, is_exact, twist_components
+from .se3 import bracket, coadjoint
 
 __all__ = [
     "Metric",
@@ -41,32 +42,10 @@ __all__ = [
     "symmetric_product",
     "drag_tensor",
     "modified_covariant_derivative",
+    "steady_motion_wrench",
     "geodesic_spray",
     "connection_table",
 ]
-
-
-def _is_symbolic(x: Any) -> bool:
-    return type(x).__module__.startswith("sympy")
-
-
-def _comps(x: Any) -> list[Any]:
-    """The six components of a twist (numpy (…, 6) or sympy 6×1/1×6 or a sequence)."""
-    if isinstance(x, np.ndarray):
-        return [x[..., i] for i in range(6)]
-    return [x[i] for i in range(6)]
-
-
-def _assemble(comps: Sequence[Any], symbolic: bool) -> Any:
-    if symbolic:
-        import sympy
-
-        return sympy.Matrix(list(comps))
-    return np.stack([np.asarray(c, dtype=float) for c in comps], axis=-1)
-
-
-def _symbolic_any(*xs: Any) -> bool:
-    return any(_is_symbolic(x) for x in xs)
 
 
 class Metric:
@@ -75,11 +54,21 @@ class Metric:
     ``matrix`` is a numpy (6, 6) array or a sympy 6×6 Matrix (rationals, algebraic
     numbers or symbols).  ``apply(v)`` = G v, ``solve(w)`` = G⁻¹ w, component-wise on
     twists of either kind.
+
+    Parameters
+    ----------
+    matrix : array_like (6, 6) or sympy.Matrix (6, 6)
+        The metric G.
+
+    Raises
+    ------
+    InputError
+        When a numeric matrix is not (6, 6).
     """
 
     def __init__(self, matrix: Any) -> None:
-        self.symbolic = _is_symbolic(matrix)
-        if self.symbolic:
+        self.exact = is_exact(matrix)
+        if self.exact:
             import sympy
 
             self.matrix = sympy.Matrix(matrix)
@@ -87,125 +76,306 @@ class Metric:
         else:
             self.matrix = np.asarray(matrix, dtype=float)
             if self.matrix.shape != (6, 6):
-                raise ValueError(f"metric: expected a (6, 6) matrix, found {self.matrix.shape}")
+                raise InputError(f"metric: expected a (6, 6) matrix, found {self.matrix.shape}")
             self._inverse = np.linalg.inv(self.matrix)
 
-    def _mul(self, m: Any, v: Any) -> Any:
-        if self.symbolic or _is_symbolic(v):
+    @property
+    def symbolic(self) -> bool:
+        """Alias of :attr:`exact` (sympy arithmetic)."""
+        return self.exact
+
+    def multiply(self, matrix: Any, v: Any) -> Any:
+        """A 6×6 matrix times a twist of either arithmetic.
+
+        Parameters
+        ----------
+        matrix : ndarray (6, 6) or sympy.Matrix (6, 6)
+            The matrix.
+        v : ndarray (..., 6) or sympy 6×1 Matrix
+            The twist.
+
+        Returns
+        -------
+        ndarray (..., 6) or sympy.Matrix (6, 1)
+            ``matrix @ v``, exact when the metric or ``v`` is.
+        """
+        if self.exact or is_exact(v):
             import sympy
 
-            return sympy.Matrix(m) * sympy.Matrix(_comps(v))
-        return np.einsum("ij,...j->...i", m, v)
+            return sympy.Matrix(matrix) * sympy.Matrix(twist_components(v))
+        return np.einsum("ij,...j->...i", matrix, v)
 
     def apply(self, v: Any) -> Any:
-        """G v."""
-        return self._mul(self.matrix, v)
+        """G v.
+
+        Parameters
+        ----------
+        v : ndarray (..., 6) or sympy 6×1 Matrix
+            A twist.
+
+        Returns
+        -------
+        ndarray (..., 6) or sympy.Matrix (6, 1)
+            The momentum G v.
+        """
+        return self.multiply(self.matrix, v)
 
     def solve(self, w: Any) -> Any:
-        """G⁻¹ w."""
-        return self._mul(self._inverse, w)
+        """G⁻¹ w.
+
+        Parameters
+        ----------
+        w : ndarray (..., 6) or sympy 6×1 Matrix
+            A wrench or momentum.
+
+        Returns
+        -------
+        ndarray (..., 6) or sympy.Matrix (6, 1)
+            The twist G⁻¹ w.
+        """
+        return self.multiply(self._inverse, w)
 
 
 def _as_metric(metric: Any) -> Metric:
     return metric if isinstance(metric, Metric) else Metric(metric)
 
 
-def bracket(x: Any, y: Any) -> Any:
-    """[x, y] = ad_x y = (Ω_x × ν_y − Ω_y × ν_x, Ω_x × Ω_y) (seed Eq. 5.10)."""
-    if not _symbolic_any(x, y):
-        return se3.bracket(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    a, b = _comps(x), _comps(y)
-    nx, ox, ny, oy = a[:3], a[3:], b[:3], b[3:]
-    lin = [c1 - c2 for c1, c2 in zip(_cross(ox, ny), _cross(oy, nx), strict=True)]
-    return _assemble(lin + _cross(ox, oy), _symbolic_any(x, y))
-
-
-def coadjoint(x: Any, mu: Any) -> Any:
-    """ad_xᵀ μ = (P × Ω, P × ν + Π × Ω) for x = (ν, Ω), μ = (P, Π) (seed Eqs. 2.41–2.42)."""
-    if not _symbolic_any(x, mu):
-        return se3.coadjoint(np.asarray(x, dtype=float), np.asarray(mu, dtype=float))
-    a, m = _comps(x), _comps(mu)
-    nu, om, p, pi = a[:3], a[3:], m[:3], m[3:]
-    ang = [c1 + c2 for c1, c2 in zip(_cross(p, nu), _cross(pi, om), strict=True)]
-    return _assemble(_cross(p, om) + ang, _symbolic_any(x, mu))
-
-
-def _cross(a: Sequence[Any], b: Sequence[Any]) -> list[Any]:
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-
-
 def _add(*terms: Any) -> Any:
-    comps = [_comps(t) for t in terms]
+    comps = [twist_components(t) for t in terms]
     out = [sum(c[i] for c in comps) for i in range(6)]
-    return _assemble(out, _symbolic_any(*terms))
+    return assemble_twist(out, any_exact(*terms))
 
 
 def _scale(c: Any, x: Any) -> Any:
-    return _assemble([c * v for v in _comps(x)], _symbolic_any(c, x))
+    return assemble_twist([c * v for v in twist_components(x)], any_exact(c, x))
+
+
+def _half(exact: bool) -> Any:
+    if exact:
+        import sympy
+
+        return sympy.Rational(1, 2)
+    return 0.5
 
 
 def symmetric_product(metric: Any, x: Any, y: Any) -> Any:
-    """⟨X : Y⟩ = ∇_X Y + ∇_Y X = −G⁻¹(ad_Xᵀ G Y + ad_Yᵀ G X) for left-invariant X, Y."""
+    """⟨X : Y⟩ = ∇_X Y + ∇_Y X = −G⁻¹(ad_Xᵀ G Y + ad_Yᵀ G X) for left-invariant X, Y.
+
+    Parameters
+    ----------
+    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
+        The kinetic-energy metric G.
+    x, y : ndarray (..., 6) or sympy 6×1 Matrix
+        Body twists.
+
+    Returns
+    -------
+    ndarray (..., 6) or sympy.Matrix (6, 1)
+        The symmetric product, exact when any operand is.
+    """
     g = _as_metric(metric)
     return _scale(-1, g.solve(_add(coadjoint(x, g.apply(y)), coadjoint(y, g.apply(x)))))
 
 
 def covariant_derivative(metric: Any, x: Any, y: Any) -> Any:
-    """∇_X Y of the Levi-Civita connection of G, for left-invariant X, Y (Koszul)."""
-    return _scale(sympy_half() if _symbolic_any(metric, x, y) else 0.5,
-                  _add(bracket(x, y), symmetric_product(metric, x, y)))
+    """∇_X Y of the Levi-Civita connection of G, for left-invariant X, Y (Koszul).
 
+    Parameters
+    ----------
+    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
+        The kinetic-energy metric G.
+    x, y : ndarray (..., 6) or sympy 6×1 Matrix
+        Body twists.
 
-def sympy_half() -> Any:
-    import sympy
-
-    return sympy.Rational(1, 2)
+    Returns
+    -------
+    ndarray (..., 6) or sympy.Matrix (6, 1)
+        ½([X, Y] + ⟨X : Y⟩).
+    """
+    exact = any_exact(metric.matrix if isinstance(metric, Metric) else metric, x, y)
+    return _scale(_half(exact), _add(bracket(x, y), symmetric_product(metric, x, y)))
 
 
 def drag_tensor(metric: Any, drag: Any, x: Any, y: Any, signs: Any = None) -> Any:
     """Δ_s(X, Y) = G⁻¹ diag(s ∘ D)(X ∘ Y): the drag part of the modified connection.
 
-    drag : (6,) per-axis quadratic coefficients D_i.  signs : (6,) of ±1 (default +1,
-    the seed's assumption ν|ν| = ν², Remark 2.3).
+    Parameters
+    ----------
+    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
+        The kinetic-energy metric G.
+    drag : sequence of 6
+        Per-axis quadratic drag coefficients D_i.
+    x, y : ndarray (..., 6) or sympy 6×1 Matrix
+        Body twists.
+    signs : sequence or array (..., 6) of ±1, optional
+        The signs s of the twist's components along the curve (default +1, the seed's
+        assumption ν|ν| = ν², Remark 2.3).
+
+    Returns
+    -------
+    ndarray (..., 6) or sympy.Matrix (6, 1)
+        Δ_s(X, Y).
     """
     g = _as_metric(metric)
-    d, a, b = list(drag), _comps(x), _comps(y)
-    s = [1] * 6 if signs is None else list(signs)
-    return g.solve(_assemble([s[i] * d[i] * a[i] * b[i] for i in range(6)],
-                             _symbolic_any(metric, x, y) or any(_is_symbolic(v) for v in d)))
+    d, a, b = twist_components(drag), twist_components(x), twist_components(y)
+    s = [1] * 6 if signs is None else twist_components(signs)
+    exact = any_exact(g.matrix, x, y) or any(is_exact(v) for v in d)
+    return g.solve(assemble_twist([s[i] * d[i] * a[i] * b[i] for i in range(6)], exact))
 
 
 def modified_covariant_derivative(metric: Any, drag: Any, x: Any, y: Any,
                                   signs: Any = None) -> Any:
-    """∇̃_X Y = ∇_X Y + Δ_s(X, Y) (seed Eqs. 2.81, 2.85; Proposition 5.1)."""
+    """∇̃_X Y = ∇_X Y + Δ_s(X, Y) (seed Eqs. 2.81, 2.85; Proposition 5.1).
+
+    Parameters
+    ----------
+    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
+        The kinetic-energy metric G.
+    drag : sequence of 6
+        Per-axis quadratic drag coefficients D_i.
+    x, y : ndarray (..., 6) or sympy 6×1 Matrix
+        Body twists.
+    signs : sequence or array (..., 6) of ±1, optional
+        Signs of the twist's components (see :func:`drag_tensor`).
+
+    Returns
+    -------
+    ndarray (..., 6) or sympy.Matrix (6, 1)
+        ∇̃_X Y.
+    """
     return _add(covariant_derivative(metric, x, y), drag_tensor(metric, drag, x, y, signs))
+
+
+def steady_motion_wrench(metric: Any, twist: Any, other: Any = None, *, drag: Any = None,
+                         signs: Any = None) -> Any:
+    """The wrench that holds a constant body twist: σ(V) = G ∇_V V + D∘V∘|V|.
+
+    Along a kinematic motion γ(t) = g0·exp(s(t) V) the control wrench is
+    σ = G V s̈ + (G ∇_V V + D_Q(V)) ṡ² + D_L V ṡ (seed Eqs. 4.10, 5.44, without the
+    potential forces); this is the coefficient of ṡ², with G ∇_V V = −ad_Vᵀ G V (seed
+    Eqs. 2.41–2.42) — the steady-motion wrench of the one model
+    (:func:`geoauv.dynamics.inverse_dynamics` at constant twist, W = B, CG = CB, no
+    linear damping).  It is G ∇̃_V V of the drag-modified connection (Eq. 2.85).  The
+    decoupling condition (Corollary 4.1) asks it to lie in the input span; the
+    decoupling analysis and the planner use this function for it.
+
+    Given ``other`` = W, the symmetric bilinear form whose diagonal is σ:
+    σ_s(V, W) = −½(ad_Vᵀ G W + ad_Wᵀ G V) + diag(s∘D)(V∘W).
+
+    Parameters
+    ----------
+    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
+        The kinetic-energy metric G.
+    twist : ndarray (..., 6) or sympy 6×1 Matrix
+        The body twist V.
+    other : ndarray (..., 6) or sympy 6×1 Matrix, optional
+        A second twist W (polarised form); default V itself.
+    drag : sequence of 6, optional
+        Quadratic drag coefficients D_i (default none: the ideal fluid).
+    signs : sequence or array (..., 6) of ±1, optional
+        Signs s for the drag term.  Default: the true V|V| for σ(V), +1 for σ(V, W).
+
+    Returns
+    -------
+    ndarray (..., 6) or sympy.Matrix (6, 1)
+        The body wrench (N, N·m per unit ṡ²), exact when any operand is.
+    """
+    matrix = metric.matrix if isinstance(metric, Metric) else metric
+    y = twist if other is None else other
+    if any_exact(matrix, twist, y) or (drag is not None and any(
+            is_exact(v) for v in twist_components(drag))):
+        import sympy
+
+        gm = sympy.Matrix(matrix)
+        vx = sympy.Matrix(twist_components(twist))
+        vy = vx if other is None else sympy.Matrix(twist_components(y))
+        half = sympy.Rational(1, 2)
+        out = -half * (coadjoint(vx, gm * vy) + coadjoint(vy, gm * vx))
+        if drag is not None:
+            d = twist_components(drag)
+            if signs is None and other is None:
+                extra = [d[i] * vx[i] * abs(vx[i]) for i in range(6)]
+            else:
+                s = [1] * 6 if signs is None else twist_components(signs)
+                extra = [s[i] * d[i] * vx[i] * vy[i] for i in range(6)]
+            out = out + sympy.Matrix(extra)
+        return out
+    gm = np.asarray(matrix, dtype=float)
+    vx = np.asarray(twist, dtype=float)
+
+    def times_g(v: Any) -> Any:
+        return gm @ v if v.ndim == 1 else np.einsum("ij,...j->...i", gm, v)
+
+    if other is None:
+        out = -coadjoint(vx, times_g(vx))
+        vy = vx
+    else:
+        vy = np.asarray(other, dtype=float)
+        out = -0.5 * (coadjoint(vx, times_g(vy)) + coadjoint(vy, times_g(vx)))
+    if drag is not None:
+        coefficients = np.asarray(drag, dtype=float)
+        if signs is None and other is None:
+            out = out + coefficients * vx * np.abs(vx)
+        else:
+            sign = 1.0 if signs is None else np.asarray(signs, dtype=float)
+            out = out + sign * coefficients * vx * vy
+    return out
 
 
 def geodesic_spray(metric: Any, twist: Any, drag: Any = None, linear_damping: Any = None
                    ) -> Any:
-    """Body acceleration of a force-free motion, ξ̇ = −∇_ξ ξ − G⁻¹(D_Q(ξ) + D_L ξ)
-    (the velocity part of seed Eq. 2.90's spray), with the true ξ|ξ| drag."""
+    """Body acceleration of a force-free motion (the velocity part of seed Eq. 2.90's
+    spray), with the true ξ|ξ| drag.
+
+    ξ̇ = −G⁻¹(σ(ξ) + D_L ξ), σ the steady-motion wrench (:func:`steady_motion_wrench`,
+    i.e. −ad_ξᵀ G ξ + D∘ξ∘|ξ|): with D_L = 0 this is −∇̃_ξ ξ of the modified connection
+    with the twist's own signs.  It equals :func:`geoauv.dynamics.body_acceleration`
+    without control, with W = B and CG = CB (tests/test_connection.py checks it); the
+    dynamics package sits above geometry in the layer order, so the spray is written
+    with the connection's terms rather than by calling it.
+
+    Parameters
+    ----------
+    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
+        The kinetic-energy metric G.
+    twist : ndarray (..., 6) or sympy 6×1 Matrix
+        The body twist ξ.
+    drag : sequence of 6, optional
+        Quadratic drag coefficients D_i.
+    linear_damping : ndarray (6, 6) or sympy.Matrix (6, 6), optional
+        Linear damping D_L.
+
+    Returns
+    -------
+    ndarray (..., 6) or sympy.Matrix (6, 1)
+        ξ̇ (m/s², rad/s²).
+    """
     g = _as_metric(metric)
-    out = _scale(-1, covariant_derivative(g, twist, twist))
-    comps = _comps(twist)
-    if drag is not None:
-        d = list(drag)
-        absf = (lambda v: abs(v)) if _is_symbolic(twist) else np.abs
-        q = _assemble([d[i] * comps[i] * absf(comps[i]) for i in range(6)], g.symbolic)
-        out = _add(out, _scale(-1, g.solve(q)))
+    wrench = steady_motion_wrench(g, twist, drag=drag)
     if linear_damping is not None:
-        out = _add(out, _scale(-1, g.solve(g._mul(linear_damping, twist))))
-    return out
+        wrench = _add(wrench, g.multiply(linear_damping, twist))
+    return _scale(-1, g.solve(wrench))
 
 
 def connection_table(metric: Any, drag: Any = None, signs: Any = None) -> list[list[Any]]:
     """The 6×6 table T[i][j] = ∇̃_{X_i} X_j in the basis X_1..X_6 (seed Table 4).
 
-    Without ``drag`` this is the Levi-Civita table.  Entries are numpy (6,) arrays or
-    sympy 6×1 matrices, like the metric.
+    Parameters
+    ----------
+    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
+        The kinetic-energy metric G.
+    drag : sequence of 6, optional
+        Quadratic drag coefficients; without it this is the Levi-Civita table.
+    signs : sequence of 6 of ±1, optional
+        Signs of the drag term (see :func:`drag_tensor`).
+
+    Returns
+    -------
+    list of 6 lists of 6
+        Entries are numpy (6,) arrays or sympy 6×1 matrices, like the metric.
     """
     g = _as_metric(metric)
-    if g.symbolic:
+    if g.exact:
         import sympy
 
         basis = [sympy.Matrix([1 if k == i else 0 for k in range(6)]) for i in range(6)]

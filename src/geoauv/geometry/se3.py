@@ -17,9 +17,12 @@ Coefficients that are 0/0 at zero angle come from their Taylor series at small a
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .arithmetic import any_exact, assemble_twist, cross, twist_components
 from .so3 import (
     _mat,
     _norm,
@@ -209,20 +212,27 @@ def ad(xi: ArrayLike) -> NDArray[np.float64]:
     return _blocks(W, hat3(xi[..., :3]), W)
 
 
-def bracket(x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
-    """Lie bracket of two twists, [x, y] = ad_x y.
+def bracket(x: Any, y: Any) -> Any:
+    """Lie bracket of two twists, [x, y] = ad_x y (seed Eq. 5.10).
+
+    The one definition, for both arithmetics (:mod:`geoauv.geometry.arithmetic`).
 
     Parameters
     ----------
-    x, y : array_like, shape (..., 6)
+    x, y : array_like, shape (..., 6), or sympy 6×1 Matrices
         Twists (ν, Ω), broadcast against each other.
 
     Returns
     -------
-    ndarray, shape (..., 6)
+    ndarray, shape (..., 6), or sympy.Matrix (6, 1) when either operand is exact
         (Ω_x × ν_y - Ω_y × ν_x, Ω_x × Ω_y), equal to ``ad(x) @ y`` and to the matrix
         commutator vee(x̂ ŷ - ŷ x̂). E.g. [X1, X5] = X3 with X_i = eye(6)[i - 1].
     """
+    if any_exact(x, y):
+        a, b = twist_components(x), twist_components(y)
+        nx, ox, ny, oy = a[:3], a[3:], b[:3], b[3:]
+        linear = [c1 - c2 for c1, c2 in zip(cross(ox, ny), cross(oy, nx), strict=True)]
+        return assemble_twist(linear + cross(ox, oy), True)
     x = _vec(x, 6, "x")
     y = _vec(y, 6, "y")
     x, y = np.broadcast_arrays(x, y)
@@ -231,21 +241,29 @@ def bracket(x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
     return np.concatenate([lin, ang], axis=-1)
 
 
-def coadjoint(xi: ArrayLike, mu: ArrayLike) -> NDArray[np.float64]:
+def coadjoint(xi: Any, mu: Any) -> Any:
     """ad_ξᵀ μ = (P × Ω, P × ν + Π × Ω) for ξ = (ν, Ω), μ = (P, Π) (seed Eqs. 2.41–2.42).
+
+    The one definition, for both arithmetics (:mod:`geoauv.geometry.arithmetic`).
 
     Parameters
     ----------
-    xi : array_like, shape (..., 6)
+    xi : array_like, shape (..., 6), or sympy 6×1 Matrix
         Body twist (ν, Ω).
-    mu : array_like, shape (..., 6)
+    mu : array_like, shape (..., 6), or sympy 6×1 Matrix
         Body momentum (P, Π) (or any covector paired with twists).
 
     Returns
     -------
-    ndarray, shape (..., 6)
+    ndarray, shape (..., 6), or sympy.Matrix (6, 1) when either operand is exact
         ad(xi)ᵀ @ mu, written out with cross products (the Kirchhoff terms).
     """
+    if any_exact(xi, mu):
+        a, m = twist_components(xi), twist_components(mu)
+        lin_x, ang_x, lin_m, ang_m = a[:3], a[3:], m[:3], m[3:]
+        ang = [c1 + c2 for c1, c2 in zip(cross(lin_m, lin_x), cross(ang_m, ang_x),
+                                         strict=True)]
+        return assemble_twist(cross(lin_m, ang_x) + ang, True)
     xi = np.asarray(xi, dtype=float)
     mu = np.asarray(mu, dtype=float)
     nu, om = xi[..., :3], xi[..., 3:]

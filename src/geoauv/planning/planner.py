@@ -52,6 +52,7 @@ from ..dynamics.parameters import ModelParameters
 from ..dynamics.stability import attitude_margin, level_margin
 from ..errors import InputError
 from ..geometry import kernels
+from ..geometry.connection import steady_motion_wrench
 from ..geometry.se3 import (
     log_error,
 )
@@ -379,8 +380,6 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
     one-sided pieces, and solving with the condition directly lets each segment find its
     own orthant.
     """
-    from ..geometry.se3 import coadjoint
-
     g = result.metric
     n = result.inputs.annihilator
     if n.shape[1] == 0:
@@ -399,7 +398,7 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
 
     def constraint(p: Array) -> Array:
         v = y @ p
-        return (n.T @ (-coadjoint(v, g @ v) + drag * v * np.abs(v))) / scale
+        return (n.T @ steady_motion_wrench(g, v, drag=drag)) / scale
 
     return Parametrised("decoupling field (free, drag-aware)", y.shape[1], lambda p: y @ p,
                         lambda p: y, orthonormal_span(y.T), constraint=constraint,
