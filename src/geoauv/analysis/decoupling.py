@@ -33,7 +33,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError
+from ..errors import InfeasibleError, InputError
 from ..geometry.arithmetic import choose_exact, rational_matrix
 from ..geometry.connection import steady_motion_wrench
 from ..vehicle.model import AXIS_NAMES, Vehicle
@@ -92,7 +92,7 @@ class DecouplingComponent:
                 v = -v
             if self.signs is None or _pattern_allowed(v, self.signs):
                 return v / np.linalg.norm(v)
-        raise RuntimeError(f"could not sample the component {self.name!r}")
+        raise InfeasibleError(f"could not sample the component {self.name!r}")
 
     def contains(self, twist: Array, tol: float = 1e-8) -> bool:
         """Whether a twist lies on the component (relative tolerance)."""
