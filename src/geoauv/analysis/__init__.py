@@ -1,6 +1,6 @@
 """Geometric analysis: input distributions, controllability, decoupling vector fields."""
 
-from .controllability import ControllabilityReport, controllability
+from .controllable import ControllabilityReport, controllability
 from .decoupling import DecouplingComponent, DecouplingResult, decoupling_fields
 from .inputs import InputSet, coordinate_input_sets, input_set
 

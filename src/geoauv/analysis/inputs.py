@@ -5,6 +5,13 @@ matrix of the working thrusters, or coordinate axes as in the seed).  The input 
 fields are the twists G⁻¹ w for those wrench directions w (seed §2.5: I⁻¹ = G♯ of the
 input forces), so angled thrusters, a CG offset or cross terms in the added mass give
 non-coordinate distributions.
+
+Index base (docs/conventions.md): inside Python every axis and thruster index is
+0-based (:attr:`InputSet.axes`, :attr:`InputSet.thrusters`,
+:attr:`InputSet.coordinate_axes`).  Numbers the way the seed, the CLI and the files
+write them — axes 1..6 (I3, I4, I5 = ``[3, 4, 5]``), thrusters 1..n — enter through
+:func:`input_set` (and the functions that forward to it), which converts them once;
+labels and names (``"axes {3,4,5}"``, ``"I3"``) keep the seed's 1-based numbering.
 """
 
 from __future__ import annotations
@@ -31,11 +38,21 @@ RANK_TOL = 1e-9
 class InputSet:
     """The wrench directions an under-actuated vehicle can still apply.
 
-    directions : (6, k) body wrench directions (N per unit input), columns may be
-        linearly dependent (redundant thrusters).
-    label : readable description, e.g. "axes {3,4,5}" or "failed thrusters {T3}".
-    axes : the 1-based coordinate axes when the set is a coordinate set, else None.
-    thrusters : 0-based indices of the working thrusters when built from thrusters.
+    Build one with :func:`input_set`.
+
+    Parameters
+    ----------
+    directions : ndarray (6, k)
+        Body wrench directions (N per unit input); columns may be linearly dependent
+        (redundant thrusters).
+    label : str
+        Readable description, e.g. "axes {3,4,5}" or "failed thrusters {T3}" (the
+        seed's 1-based numbering).
+    axes : tuple of int or None
+        0-based coordinate axes when the set is a coordinate set (seed I3, I4, I5 are
+        ``(2, 3, 4)``), else None.
+    thrusters : tuple of int or None
+        0-based indices of the working thrusters when built from thrusters, else None.
     """
 
     directions: Array
@@ -43,13 +60,17 @@ class InputSet:
     axes: tuple[int, ...] | None = None
     thrusters: tuple[int, ...] | None = None
 
+    def _split(self) -> tuple[Array, int]:
+        """Left singular vectors of the directions and the rank of W."""
+        u, s, _ = np.linalg.svd(self.directions, full_matrices=True)
+        return u, int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+
     @property
     def basis(self) -> Array:
         """(6, m) orthonormal basis of the wrench span W (m = rank)."""
         if self.directions.shape[1] == 0:
             return np.zeros((6, 0))
-        u, s, _ = np.linalg.svd(self.directions, full_matrices=True)
-        rank = int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+        u, rank = self._split()
         return u[:, :rank]
 
     @property
@@ -57,12 +78,12 @@ class InputSet:
         """(6, 6 − m) orthonormal basis of W⊥ (the wrenches no input can produce)."""
         if self.directions.shape[1] == 0:
             return np.eye(6)
-        u, s, _ = np.linalg.svd(self.directions, full_matrices=True)
-        rank = int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+        u, rank = self._split()
         return u[:, rank:]
 
     @property
     def rank(self) -> int:
+        """Dimension m of the wrench span W."""
         return self.basis.shape[1]
 
     @property
@@ -74,17 +95,28 @@ class InputSet:
 
     @property
     def coordinate_axes(self) -> tuple[int, ...] | None:
-        """The 1-based axes spanning W when :attr:`is_coordinate`, else None."""
+        """The 0-based axes spanning W when :attr:`is_coordinate`, else None."""
         if self.axes is not None:
             return self.axes
         if not self.is_coordinate:
             return None
         support = np.abs(self.basis).max(axis=1) > RANK_TOL
-        return tuple(int(i) + 1 for i in np.flatnonzero(support))
+        return tuple(int(i) for i in np.flatnonzero(support))
 
     def working_thrusters(self, thruster_matrix: Array) -> tuple[int, ...]:
         """0-based thrusters that may be used: the given ones, or — for an axis-based
-        set — those whose wrench lies in W (ODIN's vertical thrusters for axes 3, 4, 5)."""
+        set — those whose wrench lies in W (ODIN's vertical thrusters for I3, I4, I5).
+
+        Parameters
+        ----------
+        thruster_matrix : ndarray (6, n_thrusters)
+            The vehicle's thruster matrix B.
+
+        Returns
+        -------
+        tuple of int
+            0-based thruster indices.
+        """
         if self.thrusters is not None:
             return self.thrusters
         n = self.annihilator
@@ -94,21 +126,62 @@ class InputSet:
                          1.0, float(np.linalg.norm(cols[:, k]))))
 
     def input_fields(self, metric: Array) -> Array:
-        """(6, k) input vector fields G⁻¹ w for the given directions (twists)."""
+        """Input vector fields G⁻¹ w for the given directions (twists).
+
+        Parameters
+        ----------
+        metric : ndarray (6, 6)
+            Kinetic-energy metric G.
+
+        Returns
+        -------
+        ndarray (6, k)
+            One twist per direction.
+        """
         return np.asarray(np.linalg.solve(metric, self.directions), dtype=np.float64)
 
     def residual(self, wrench: Array) -> Array:
-        """The part of a wrench (…, 6) outside W (orthogonal projection), (…, 6)."""
+        """The part of a wrench outside W (orthogonal projection onto W⊥).
+
+        Parameters
+        ----------
+        wrench : ndarray (…, 6)
+            Body wrenches.
+
+        Returns
+        -------
+        ndarray (…, 6)
+            Their components in W⊥.
+        """
         n = self.annihilator
         return np.einsum("ij,...j->...i", n @ n.T, wrench)
 
     def contains(self, wrench: Array, tol: float = 1e-9) -> bool:
-        """Whether a wrench lies in W (relative tolerance)."""
+        """Whether a wrench lies in W.
+
+        Parameters
+        ----------
+        wrench : array_like (6,)
+            A body wrench.
+        tol : float
+            Relative tolerance on the part outside W.
+
+        Returns
+        -------
+        bool
+        """
         w = np.asarray(wrench, dtype=float)
         return bool(np.linalg.norm(self.residual(w)) <= tol * max(1.0, float(np.linalg.norm(w))))
 
     def missing_axes_text(self) -> str:
-        """Readable description of W⊥, e.g. "surge, sway, yaw" for coordinate sets."""
+        """Readable description of W⊥.
+
+        Returns
+        -------
+        str
+            E.g. "surge, sway, yaw" for coordinate sets, signed combinations otherwise,
+            "none" when every wrench is available.
+        """
         n = self.annihilator
         if n.shape[1] == 0:
             return "none"
@@ -143,12 +216,34 @@ def input_set(
     failed: Sequence[int | str] | None = None,
     directions: Any = None,
 ) -> InputSet:
-    """Build an input set from exactly one of:
+    """Build an input set from exactly one of ``axes``, ``thrusters``, ``failed``,
+    ``directions``.
 
-    axes : 1-based body axes (the seed's coordinate inputs), e.g. [3, 4, 5].
-    thrusters : the working thrusters (1-based numbers or names).
-    failed : the failed thrusters (1-based numbers or names); the others work.
-    directions : a (6, m) array of wrench directions.
+    This is the boundary where the seed's and the CLI's 1-based numbers become the
+    0-based indices stored in :class:`InputSet`.
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+        Needed for ``thrusters`` and ``failed``.
+    axes : sequence of int, optional
+        Body axes numbered 1..6 as in the seed (its coordinate inputs I_a), e.g.
+        [3, 4, 5]; stored 0-based.
+    thrusters : sequence of int or str, optional
+        The working thrusters (numbers 1..n or names).
+    failed : sequence of int or str, optional
+        The failed thrusters (numbers 1..n or names); the others work.
+    directions : array_like (6, m), optional
+        Wrench directions.
+
+    Returns
+    -------
+    InputSet
+
+    Raises
+    ------
+    InputError
+        When not exactly one source is given or a number is out of range.
     """
     given = [x is not None for x in (axes, thrusters, failed, directions)]
     if sum(given) != 1:
@@ -156,8 +251,9 @@ def input_set(
                          f"directions, found {sum(given)}")
     if axes is not None:
         ax = _one_based(list(axes), 6, "axes")
-        return InputSet(np.eye(6)[:, [a - 1 for a in ax]], "axes {" + ",".join(map(str, ax)) + "}",
-                        axes=ax)
+        zero_based = tuple(a - 1 for a in ax)
+        return InputSet(np.eye(6)[:, list(zero_based)],
+                        "axes {" + ",".join(map(str, ax)) + "}", axes=zero_based)
     if directions is not None:
         d = np.asarray(directions, dtype=float)
         if d.ndim != 2 or d.shape[0] != 6 or not np.all(np.isfinite(d)):
@@ -191,7 +287,18 @@ def input_set(
 
 
 def coordinate_input_sets(max_size: int = 6) -> list[tuple[int, ...]]:
-    """All 63 non-empty subsets of the axes {1..6} (sizes up to ``max_size``)."""
+    """All non-empty subsets of the seed's axes {1..6} (63 of them).
+
+    Parameters
+    ----------
+    max_size : int
+        Largest subset size.
+
+    Returns
+    -------
+    list of tuple of int
+        The subsets, numbered 1..6 as :func:`input_set` (``axes=``) takes them.
+    """
     from itertools import combinations
 
     return [c for k in range(1, max_size + 1) for c in combinations(range(1, 7), k)]

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import as_array
-from ..analysis.controllability import ControllabilityReport, controllability
+from ..analysis.controllable import ControllabilityReport, controllability
 from ..analysis.decoupling import DecouplingResult, decoupling_fields
 from ..analysis.inputs import InputSet, input_set
 from ..dynamics.equations import parameters_of

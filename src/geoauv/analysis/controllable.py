@@ -103,7 +103,7 @@ def _input_basis(inputs: InputSet, metric: Array) -> tuple[list[Array], list[str
     """Independent input fields G⁻¹ w (dropping redundant thrusters) and their names."""
     fields = inputs.input_fields(metric)
     if inputs.axes is not None:
-        names = [f"I{a}" for a in inputs.axes]
+        names = [f"I{a + 1}" for a in inputs.axes]
     elif inputs.thrusters is not None:
         names = [f"T{k + 1}" for k in inputs.thrusters]
     else:
