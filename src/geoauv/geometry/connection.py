@@ -182,15 +182,13 @@ def covariant_derivative(metric: Any, x: Any, y: Any) -> Any:
 
     Parameters
     ----------
-    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
-        The kinetic-energy metric G.
-    x, y : ndarray (..., 6) or sympy 6×1 Matrix
-        Body twists.
+    metric, x, y
+        As for :func:`symmetric_product`.
 
     Returns
     -------
     ndarray (..., 6) or sympy.Matrix (6, 1)
-        ½([X, Y] + ⟨X : Y⟩).
+        ½([X, Y] + ⟨X : Y⟩), exact when any operand is.
     """
     exact = any_exact(metric.matrix if isinstance(metric, Metric) else metric, x, y)
     return _scale(_half(exact), _add(bracket(x, y), symmetric_product(metric, x, y)))
@@ -229,14 +227,8 @@ def modified_covariant_derivative(metric: Any, drag: Any, x: Any, y: Any,
 
     Parameters
     ----------
-    metric : ndarray (6, 6), sympy.Matrix (6, 6) or Metric
-        The kinetic-energy metric G.
-    drag : sequence of 6
-        Per-axis quadratic drag coefficients D_i.
-    x, y : ndarray (..., 6) or sympy 6×1 Matrix
-        Body twists.
-    signs : sequence or array (..., 6) of ±1, optional
-        Signs of the twist's components (see :func:`drag_tensor`).
+    metric, drag, x, y, signs
+        As for :func:`drag_tensor`.
 
     Returns
     -------

@@ -63,12 +63,12 @@ treated as zero (rank, definiteness and vanishing decisions).
 
 Layout
 ------
-:mod:`.backends` holds the protocol :class:`~.backends.QuadricBackend` and its two
-implementations (numeric, exact); :mod:`.decomposition` the recursion written once
-against it and :func:`real_cone_components`; :mod:`.components` the result type
-:class:`ConeComponent` with its sampling and text; :mod:`.verification` the
-independent check; :mod:`.exact_algebra` and :mod:`.numeric_algebra` the linear
-algebra both back ends build on.
+``_backends.py`` holds the protocol ``QuadricBackend`` and its two implementations
+(``NumericBackend``, ``ExactBackend``); ``_decomposition.py`` the recursion written
+once against it (``Decomposition``) and :func:`real_cone_components`;
+:mod:`.components` the result type :class:`ConeComponent` with its text;
+:mod:`.verification` the independent check; ``_sampling.py``, ``_exact_algebra.py``
+and ``_numeric_algebra.py`` the points, reduced bases and linear algebra underneath.
 
 Completeness and limitations
 ----------------------------
@@ -89,8 +89,8 @@ the Gröbner step.
 
 from __future__ import annotations
 
+from ._decomposition import real_cone_components
 from .components import ConeComponent
-from .decomposition import real_cone_components
 from .verification import VerificationReport, verify_components
 
 __all__ = [

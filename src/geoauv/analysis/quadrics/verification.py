@@ -10,9 +10,10 @@ import numpy as np
 
 from ...errors import InfeasibleError
 from ...geometry.arithmetic import is_exact
-from .components import ConeComponent, solve_on_sphere
-from .decomposition import ambient_dimension
-from .numeric_algebra import FloatArray
+from ._decomposition import ambient_dimension
+from ._numeric_algebra import FloatArray
+from ._sampling import solve_on_sphere
+from .components import ConeComponent
 
 __all__ = ["VerificationReport", "verify_components"]
 

@@ -10,8 +10,9 @@ import numpy as np
 
 from ...errors import InfeasibleError, InputError
 from ...geometry.arithmetic import choose_exact, is_exact
-from .backends import ExactBackend, NumericBackend, QuadricBackend, RawComponent
-from .components import ConeComponent, jacobian_dimension, variety_points
+from ._backends import ExactBackend, NumericBackend, QuadricBackend, RawComponent
+from ._sampling import jacobian_dimension, variety_points
+from .components import ConeComponent
 
 __all__ = ["Decomposition", "ambient_dimension", "real_cone_components"]
 

@@ -22,8 +22,7 @@ from scipy import linalg as sla
 
 from ...errors import InputError, MissingDependencyError
 from ...geometry.arithmetic import is_exact
-from .components import reduce_basis
-from .exact_algebra import (
+from ._exact_algebra import (
     Rows,
     congruence_diagonal,
     determinant,
@@ -37,7 +36,7 @@ from .exact_algebra import (
     transposed,
     upper_pairs,
 )
-from .numeric_algebra import (
+from ._numeric_algebra import (
     FloatArray,
     definite_member_probe,
     distinct_rows,
@@ -47,6 +46,7 @@ from .numeric_algebra import (
     random_orthonormal,
     rank_two_zero_subspaces,
 )
+from ._sampling import reduce_basis
 
 __all__ = ["ExactBackend", "NumericBackend", "QuadricBackend", "RawComponent",
            "saturation_branches"]

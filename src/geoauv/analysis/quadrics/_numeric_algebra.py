@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import linalg as sla
 
-from .exact_algebra import pencil_cubic, upper_pairs
+from ._exact_algebra import pencil_cubic, upper_pairs
 
 __all__ = [
     "FloatArray",
