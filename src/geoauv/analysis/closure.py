@@ -25,7 +25,20 @@ SPAN_TOL = 1e-9
 
 
 def orthonormal_span(vectors: Iterable[Array] | Array, tol: float = SPAN_TOL) -> Array:
-    """(6, r) orthonormal basis of the span of the given twists (columns or iterable)."""
+    """Orthonormal basis of the span of the given twists.
+
+    Parameters
+    ----------
+    vectors : ndarray (6, k) (columns) or iterable of (6,) arrays
+        The twists.
+    tol : float
+        Relative singular-value threshold of the rank.
+
+    Returns
+    -------
+    ndarray (6, r)
+        Orthonormal columns spanning the same subspace (r = its dimension).
+    """
     vs = np.asarray(list(vectors) if not isinstance(vectors, np.ndarray) else vectors.T,
                     dtype=float)
     if vs.size == 0:
@@ -40,7 +53,21 @@ def orthonormal_span(vectors: Iterable[Array] | Array, tol: float = SPAN_TOL) ->
 
 
 def span_contains(basis: Array, v: Array, tol: float = 1e-8) -> bool:
-    """Whether twist v lies in the span of the orthonormal columns of ``basis``."""
+    """Whether a twist lies in the span of orthonormal columns.
+
+    Parameters
+    ----------
+    basis : ndarray (6, r)
+        Orthonormal columns.
+    v : array_like (6,)
+        The twist.
+    tol : float
+        Relative tolerance on the part of v outside the span.
+
+    Returns
+    -------
+    bool
+    """
     v = np.asarray(v, dtype=float)
     nv = np.linalg.norm(v)
     if nv == 0:
@@ -62,23 +89,74 @@ def _close(basis: Array, op: Callable[[Array, Array], Array], include_self: bool
 
 
 def lie_closure(vectors: Iterable[Array] | Array) -> Array:
-    """Orthonormal basis of Lie(∞): the smallest subalgebra containing the twists."""
+    """Lie(∞): the smallest subalgebra of se(3) containing the twists.
+
+    Parameters
+    ----------
+    vectors : ndarray (6, k) (columns) or iterable of (6,) arrays
+        Left-invariant vector fields (constant body twists).
+
+    Returns
+    -------
+    ndarray (6, r)
+        Orthonormal basis of the involutive closure under the bracket (seed Eq. 5.10).
+    """
     return _close(orthonormal_span(vectors), bracket, include_self=False)
 
 
 def symmetric_closure(metric: Array, vectors: Iterable[Array] | Array) -> Array:
-    """Orthonormal basis of Sym(∞): closed under ⟨X : Y⟩ of the Levi-Civita connection."""
+    """Sym(∞): the smallest subspace containing the twists and closed under ⟨X : Y⟩.
+
+    Parameters
+    ----------
+    metric : ndarray (6, 6)
+        Kinetic-energy metric G (its Levi-Civita connection gives ⟨X : Y⟩).
+    vectors : ndarray (6, k) (columns) or iterable of (6,) arrays
+        The input vector fields.
+
+    Returns
+    -------
+    ndarray (6, r)
+        Orthonormal basis of the symmetric closure.
+    """
     return _close(orthonormal_span(vectors), lambda a, b: symmetric_product(metric, a, b))
 
 
 def accessibility_closure(metric: Array, vectors: Iterable[Array] | Array) -> Array:
     """Lie(Sym(∞)(Y)): the distribution whose full rank means local configuration
-    accessibility of the affine connection control system (Lewis & Murray 1997)."""
+    accessibility of the affine connection control system (Lewis & Murray 1997).
+
+    Parameters
+    ----------
+    metric : ndarray (6, 6)
+        Kinetic-energy metric G.
+    vectors : ndarray (6, k) (columns) or iterable of (6,) arrays
+        The input vector fields Y.
+
+    Returns
+    -------
+    ndarray (6, r)
+        Orthonormal basis; r = 6 means accessible.
+    """
     return lie_closure(symmetric_closure(metric, vectors))
 
 
 def complement_text(basis: Array, names: tuple[str, ...]) -> str:
-    """Readable description of the directions of R⁶ the span of ``basis`` misses."""
+    """Readable description of the directions of R⁶ the span of ``basis`` misses.
+
+    Parameters
+    ----------
+    basis : ndarray (6, r)
+        Orthonormal columns.
+    names : tuple of 6 str
+        Names of the coordinate axes (e.g. ``AXIS_NAMES``).
+
+    Returns
+    -------
+    str
+        "none", the missing axes' names, or signed combinations such as
+        "(+1·surge -0.5·yaw)".
+    """
     if basis.shape[1] >= 6:
         return "none"
     proj = np.eye(6) - basis @ basis.T

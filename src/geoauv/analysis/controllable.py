@@ -73,6 +73,8 @@ class ControllabilityReport:
 
     @property
     def stlcc_verdict(self) -> str:
+        """Small-time local configuration controllability, in words: yes / no / undecided
+        with the condition that decided it."""
         if not self.accessible:
             return "no (not accessible)"
         if self.stlcc_sufficient:
@@ -82,6 +84,14 @@ class ControllabilityReport:
         return "undecided (sufficient condition fails, necessary condition holds)"
 
     def to_json(self) -> dict[str, object]:
+        """The verdicts as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Keys ``inputs``, ``accessible``, ``stlcc`` (the verdict text),
+            ``bad_products``, ``kinematically_controllable``, … (the fields above).
+        """
         return {
             "inputs": self.input_label,
             "accessible": self.accessible,
@@ -178,9 +188,22 @@ def controllability(metric: Array, inputs: InputSet, decoupling_spans: list[Arra
                     ) -> ControllabilityReport:
     """Controllability verdicts of the input set ``inputs`` for the metric G.
 
-    metric : (6, 6) kinetic-energy metric.  decoupling_spans : optional list of (6, d)
-    arrays spanning the decoupling components (from
-    :func:`geoauv.analysis.decoupling.decoupling_fields`) for Proposition 4.1.
+    Parameters
+    ----------
+    metric : ndarray (6, 6)
+        Kinetic-energy metric G.
+    inputs : InputSet
+        The available inputs.
+    decoupling_spans : list of ndarray (6, d), optional
+        Spans of the decoupling components (``DecouplingResult.spans()`` of
+        :func:`geoauv.analysis.decoupling.decoupling_fields`), for the kinematic
+        controllability test of Proposition 4.1.
+
+    Returns
+    -------
+    ControllabilityReport
+        Accessibility, the STLCC sufficient and necessary conditions, and — when
+        ``decoupling_spans`` is given — kinematic controllability.
     """
     fields, names = _input_basis(inputs, metric)
     acc = accessibility_closure(metric, fields) if fields else np.zeros((6, 0))

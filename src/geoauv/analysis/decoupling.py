@@ -84,7 +84,23 @@ class DecouplingComponent:
         return any(tuple(sorted((k, -v) for k, v in p)) not in pats for p in pats)
 
     def sample(self, rng: np.random.Generator) -> Array:
-        """A random unit twist (6,) of the component."""
+        """A random unit twist of the component.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of randomness.
+
+        Returns
+        -------
+        ndarray (6,)
+            A unit twist on the component (respecting its sign patterns).
+
+        Raises
+        ------
+        InfeasibleError
+            When no point with an allowed sign pattern is found.
+        """
         assert self._cone is not None and self._to_twist is not None
         for _ in range(2000):
             v = self._to_twist @ self._cone.sample(rng)
@@ -95,7 +111,19 @@ class DecouplingComponent:
         raise InfeasibleError(f"could not sample the component {self.name!r}")
 
     def contains(self, twist: Array, tol: float = 1e-8) -> bool:
-        """Whether a twist lies on the component (relative tolerance)."""
+        """Whether a twist lies on the component.
+
+        Parameters
+        ----------
+        twist : array_like (6,)
+            The body twist.
+        tol : float
+            Relative tolerance.
+
+        Returns
+        -------
+        bool
+        """
         assert self._cone is not None and self._to_twist is not None
         v = np.asarray(twist, dtype=float)
         nv = np.linalg.norm(v)
@@ -110,6 +138,21 @@ class DecouplingComponent:
 
     def to_json(self, rng: np.random.Generator | None = None, n_samples: int = 3
                 ) -> dict[str, Any]:
+        """The component as a JSON-ready dict.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator, optional
+            Source of the samples (default seeded 0).
+        n_samples : int
+            Number of sample twists to include.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``dimension``, ``name``, ``equations``, ``parametrization``,
+            ``samples`` and, for one-sided pieces, ``sign_patterns``.
+        """
         rng = rng or np.random.default_rng(0)
         out: dict[str, Any] = {
             "kind": self.kind,
@@ -163,9 +206,19 @@ class DecouplingResult:
                    for c in self.components)
 
     def residual(self, twist: Any) -> dict[str, float]:
-        """Relative sizes of the three parts of the decoupling condition at V = twist:
-        ``input`` (G V ∉ W), ``quadratic`` (G∇_V V + D∘V∘|V| ∉ W) and ``linear``
-        (D_L V ∉ W)."""
+        """Relative sizes of the three parts of the decoupling condition at a twist.
+
+        Parameters
+        ----------
+        twist : array_like (6,)
+            The body twist V.
+
+        Returns
+        -------
+        dict of str to float
+            ``input`` (G V ∉ W), ``quadratic`` (the steady-motion wrench
+            G∇_V V + D∘V∘|V| ∉ W) and ``linear`` (D_L V ∉ W), each relative.
+        """
         v = np.asarray(twist, dtype=float)
         if v.shape != (6,) or not np.all(np.isfinite(v)):
             raise InputError(f"twist: expected 6 finite numbers, found {v!r}")
@@ -183,14 +236,45 @@ class DecouplingResult:
 
     def is_decoupling(self, twist: Any, tol: float = 1e-8) -> bool:
         """Check the decoupling condition at a twist directly (independent of the
-        enumeration of components)."""
+        enumeration of components).
+
+        Parameters
+        ----------
+        twist : array_like (6,)
+            The body twist V.
+        tol : float
+            Largest relative residual accepted (see :meth:`residual`).
+
+        Returns
+        -------
+        bool
+        """
         return all(x <= tol for x in self.residual(twist).values())
 
     def spans(self) -> list[Array]:
-        """(6, d) spans of the components (for Proposition 4.1)."""
+        """Spans of the components (for Proposition 4.1).
+
+        Returns
+        -------
+        list of ndarray (6, d)
+            One orthonormal basis per component.
+        """
         return [c.span for c in self.components]
 
     def to_json(self, n_samples: int = 3) -> dict[str, Any]:
+        """The result as a JSON-ready dict.
+
+        Parameters
+        ----------
+        n_samples : int
+            Sample twists per component.
+
+        Returns
+        -------
+        dict
+            ``inputs``, ``rank``, ``exact``, ``tolerance``, ``every_field_decoupling``,
+            ``drag_relevant_axes``, ``components`` and ``notes``.
+        """
         rng = np.random.default_rng(0)
         return {
             "inputs": self.inputs.label,
@@ -214,7 +298,7 @@ def _normalise_columns(d: Array) -> Array:
     return d / scale
 
 
-class SetupAlgebra(Protocol):
+class _SetupAlgebra(Protocol):
     """Linear algebra for the setup of the decoupling equations, numeric or exact.
 
     Matrices are numpy arrays (:class:`_NumericSetup`) or sympy Matrices
@@ -413,7 +497,7 @@ def decoupling_fields(
     directions = _normalise_columns(iset.directions)
     use_exact = choose_exact(exact, metric, d_q, d_l, directions)
     notes: list[str] = []
-    algebra: SetupAlgebra = _ExactSetup() if use_exact else _NumericSetup(tol)
+    algebra: _SetupAlgebra = _ExactSetup() if use_exact else _NumericSetup(tol)
     comps, relevant = _classify(algebra, metric, d_q, d_l, directions, tol)
     if relevant:
         notes.append("drag acts outside the input span on "
@@ -424,7 +508,7 @@ def decoupling_fields(
                             tuple(relevant), tuple(notes))
 
 
-def _classify(la: SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directions: Array,
+def _classify(la: _SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directions: Array,
               tol: float) -> tuple[list[DecouplingComponent], list[int]]:
     g, dl, dirs = la.matrix(metric), la.matrix(d_l), la.matrix(directions)
     dq = la.matrix(d_q[None, :])
@@ -499,7 +583,7 @@ def _classify(la: SetupAlgebra, metric: Array, d_q: Array, d_l: Array, direction
     return out, relevant
 
 
-def _form_matrix(la: SetupAlgebra, g: Any, nk: Any, cols: list[Any]) -> Any:
+def _form_matrix(la: _SetupAlgebra, g: Any, nk: Any, cols: list[Any]) -> Any:
     """Symmetric matrix of the quadratic form h ↦ n_k · σ(V), V = Σ h_a y_a, σ the
     ideal-fluid steady-motion wrench G∇_V V (:func:`steady_motion_wrench`)."""
     m = len(cols)
@@ -515,7 +599,7 @@ def _form_matrix(la: SetupAlgebra, g: Any, nk: Any, cols: list[Any]) -> Any:
     return np.array([[entries[min(i, j), max(i, j)] for j in range(m)] for i in range(m)])
 
 
-def _diag_form(la: SetupAlgebra, sub: Any, rows: list[int], coeffs: list[Any]) -> Any:
+def _diag_form(la: _SetupAlgebra, sub: Any, rows: list[int], coeffs: list[Any]) -> Any:
     """Σ_j c_j v_j² on V = sub · z as a symmetric matrix in z."""
     out = la.matrix(np.zeros((sub.shape[1], sub.shape[1])))
     for j, cj in zip(rows, coeffs, strict=True):

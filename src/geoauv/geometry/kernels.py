@@ -121,7 +121,17 @@ def _jac(w: Array, c1: float, c2: float, out: Array) -> None:  # pragma: no cove
 
 @jit()
 def exp_se3(xi: Array, rot: Array, pos: Array) -> None:  # pragma: no cover - compiled
-    """exp(ξ) → (rot (3, 3), pos (3,)) in place (se3.exp)."""
+    """exp(ξ) → (rot, pos) in place (compiled :func:`geoauv.geometry.se3.exp`).
+
+    Parameters
+    ----------
+    xi : ndarray (6,)
+        Twist (ν, Ω) (m, rad).
+    rot : ndarray (3, 3)
+        Output rotation.
+    pos : ndarray (3,)
+        Output position (m).
+    """
     om = xi[3:]
     th = np.sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
     _jac(om, _ca(th), _cb(th), rot)
@@ -140,7 +150,18 @@ def exp_se3(xi: Array, rot: Array, pos: Array) -> None:  # pragma: no cover - co
 
 @jit()
 def log_se3(rot: Array, pos: Array, out: Array) -> None:  # pragma: no cover - compiled
-    """log(rot, pos) → out (6,) (se3.log, principal branch, |Ω| ≤ π)."""
+    """log(rot, pos) → out in place (compiled :func:`geoauv.geometry.se3.log`,
+    principal branch, |Ω| ≤ π).
+
+    Parameters
+    ----------
+    rot : ndarray (3, 3)
+        Rotation.
+    pos : ndarray (3,)
+        Position (m).
+    out : ndarray (6,)
+        Output twist (ν, Ω) (m, rad).
+    """
     v0 = 0.5 * (rot[2, 1] - rot[1, 2])
     v1 = 0.5 * (rot[0, 2] - rot[2, 0])
     v2 = 0.5 * (rot[1, 0] - rot[0, 1])
@@ -200,7 +221,16 @@ def _q_block(nu: Array, om: Array, out: Array) -> None:  # pragma: no cover - co
 
 @jit()
 def jr_se3(xi: Array, out: Array) -> None:  # pragma: no cover - compiled
-    """Right Jacobian J_r(ξ) (6, 6) in place (se3.right_jacobian_se3)."""
+    """Right Jacobian J_r(ξ) in place (compiled
+    :func:`geoauv.geometry.se3.right_jacobian_se3`).
+
+    Parameters
+    ----------
+    xi : ndarray (6,)
+        Twist (ν, Ω) (m, rad).
+    out : ndarray (6, 6)
+        Output J_r(ξ).
+    """
     om = xi[3:]
     th = np.sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
     j = np.empty((3, 3))
@@ -215,7 +245,15 @@ def jr_se3(xi: Array, out: Array) -> None:  # pragma: no cover - compiled
 
 @jit()
 def jr_inv_se3(xi: Array, out: Array) -> None:  # pragma: no cover - compiled
-    """J_r(ξ)⁻¹ (6, 6) in place (se3.right_jacobian_inv_se3)."""
+    """J_r(ξ)⁻¹ in place (compiled :func:`geoauv.geometry.se3.right_jacobian_inv_se3`).
+
+    Parameters
+    ----------
+    xi : ndarray (6,)
+        Twist (ν, Ω) (m, rad), |Ω| < 2π.
+    out : ndarray (6, 6)
+        Output J_r(ξ)⁻¹.
+    """
     om = xi[3:]
     th = np.sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
     ji = np.empty((3, 3))
@@ -233,7 +271,23 @@ def chain_residual(xis: Array, r0: Array, b0: Array, rg: Array, bg: Array, want:
                    res: Array, blocks: Array) -> None:  # pragma: no cover - compiled
     """r = log(g_goal⁻¹ · g0 Π exp(ξ_i)) into ``res`` (6,); with ``want`` also the blocks
     J_r(r)⁻¹ Ad(S_i⁻¹) J_r(ξ_i) (k, 6, 6), S_i = exp(ξ_{i+1}) ⋯ exp(ξ_k) — the exact
-    Jacobian of r with respect to each ξ_i (planning.planner)."""
+    Jacobian of r with respect to each ξ_i (planning.planner).
+
+    Parameters
+    ----------
+    xis : ndarray (k, 6)
+        The chain's twists ξ_i.
+    r0, b0 : ndarray (3, 3), (3,)
+        Start pose.
+    rg, bg : ndarray (3, 3), (3,)
+        Goal pose.
+    want : bool
+        Also fill ``blocks``.
+    res : ndarray (6,)
+        Output residual r.
+    blocks : ndarray (k, 6, 6)
+        Output Jacobian blocks (written only when ``want``).
+    """
     k = xis.shape[0]
     er = np.empty((k, 3, 3))
     eb = np.empty((k, 3))
@@ -279,7 +333,21 @@ def chain_samples(r0: Array, b0: Array, xis: Array, fractions: Array, rots: Arra
                   poss: Array) -> None:  # pragma: no cover - compiled
     """Poses g0 Π_{j<i} exp(ξ_j) · exp(f ξ_i) for every chain v in ``xis`` (V, k, 6),
     segment i and fraction f of ``fractions`` (m,): rots (V, k·m, 3, 3), poss (V, k·m, 3).
-    The segment ends are exp(ξ_i) itself, not the last fraction."""
+    The segment ends are exp(ξ_i) itself, not the last fraction.
+
+    Parameters
+    ----------
+    r0, b0 : ndarray (3, 3), (3,)
+        Start pose.
+    xis : ndarray (V, k, 6)
+        The chains' twists.
+    fractions : ndarray (m,)
+        Fractions of each segment to sample.
+    rots : ndarray (V, k·m, 3, 3)
+        Output rotations.
+    poss : ndarray (V, k·m, 3)
+        Output positions (m).
+    """
     nv, k = xis.shape[0], xis.shape[1]
     m = fractions.size
     dr = np.empty((3, 3))

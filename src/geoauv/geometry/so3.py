@@ -270,6 +270,16 @@ def cross3(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
 
     Written out component-wise: ``numpy.cross`` moves axes and converts types on
     every call, which dominates the cost of the batch dynamics.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 3)
+        Vectors, broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        a × b.
     """
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -472,6 +482,16 @@ def rotation_angle(Ra: ArrayLike, Rb: ArrayLike) -> NDArray[np.float64]:
     """Angle (rad, in [0, π]) of the rotation Raᵀ Rb taking Ra to Rb, vectorised.
 
     The attitude error used by every report: ‖log(Raᵀ Rb)‖, robust near 0 and π.
+
+    Parameters
+    ----------
+    Ra, Rb : array_like, shape (..., 3, 3)
+        Rotations, broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The angle (rad).
     """
     Ra = np.asarray(Ra, dtype=float)
     Rb = np.asarray(Rb, dtype=float)

@@ -336,7 +336,22 @@ TABLE_4_ENTRIES: dict[tuple[int, int], tuple[str, int]] = {
 
 def eq_5_45_heave_control(t: float, d3: float = 115.0, m3: float = 196.0) -> float:
     """Seed Eq. 5.45 as printed: σ3(t) = D3 (τ′)² + m3 τ″ with τ(t) on [0, 8] s,
-    τ′ = 15 t (8 − t)/512, τ″ = 15 (4 − t)/256 (Mission 1, 2.5 m of heave)."""
+    τ′ = 15 t (8 − t)/512, τ″ = 15 (4 − t)/256 (Mission 1, 2.5 m of heave).
+
+    Parameters
+    ----------
+    t : float
+        Time (s), in [0, 8].
+    d3 : float
+        Heave drag coefficient D3 (the sign is the erratum's question).
+    m3 : float
+        Heave entry of the metric (kg).
+
+    Returns
+    -------
+    float
+        The heave force σ3 (N).
+    """
     tau1 = 15.0 * t * (8.0 - t) / 512.0
     tau2 = 15.0 * (4.0 - t) / 256.0
     return d3 * tau1 ** 2 + m3 * tau2

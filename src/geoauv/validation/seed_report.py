@@ -182,6 +182,13 @@ class IndependentCheck:
         return float(np.linalg.norm(self.wrench_out_of_span))
 
     def summary(self) -> str:
+        """One line of text with the check's numbers.
+
+        Returns
+        -------
+        str
+            Inputs, twist, out-of-span wrench and momentum, simulated pose errors.
+        """
         v = ", ".join(f"{x:.6g}" for x in self.twist)
         return (f"S = {self.inputs}, V = ({v}): |w_out| = {self.out_of_span_norm:.6g} "
                 f"(|w| = {np.linalg.norm(self.wrench):.6g}, relative "
@@ -198,8 +205,25 @@ def claims_for_metric(metric: ArrayLike, rtol: float = 1e-12) -> dict[tuple[int,
                                                                        SeedClaim]:
     """The seed's claims that apply to a metric: :data:`SEED_CLAIMS` for a kinetically
     unique diagonal metric (six distinct entries), :data:`SEED_CLAIMS_SYMMETRIC` for
-    diag(m, m, m, j, j, j).  Other metrics: the seed states nothing complete
-    (InputError)."""
+    diag(m, m, m, j, j, j).
+
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        A diagonal metric.
+    rtol : float
+        Relative tolerance deciding which diagonal entries are equal.
+
+    Returns
+    -------
+    dict of tuple of int to SeedClaim
+        The claims per input set (axes 1..6 as the seed numbers them).
+
+    Raises
+    ------
+    InputError
+        For other metrics: the seed states nothing complete about them.
+    """
     g = np.asarray(metric, dtype=float)
     if g.shape != (6, 6):
         raise InputError(f"metric: expected a (6, 6) matrix, found shape {g.shape}")
@@ -334,7 +358,21 @@ def vehicle_with_metric(metric: ArrayLike, drag: ArrayLike | None = None,
     """A vehicle whose kinetic-energy metric is ``metric``: CG = CB = O_B, W = B, no
     linear damping, quadratic drag ``drag`` (default none), no thrusters.  The rigid
     body takes half the smallest eigenvalue as mass and as principal inertias, the rest
-    is added mass (so M_RB + M_A = G exactly)."""
+    is added mass (so M_RB + M_A = G exactly).
+
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        Symmetric positive-definite kinetic-energy metric G.
+    drag : array_like (6,), optional
+        Quadratic drag coefficients.
+    name : str
+        The vehicle's name.
+
+    Returns
+    -------
+    Vehicle
+    """
     g = np.asarray(metric, dtype=float)
     if g.shape != (6, 6) or not np.allclose(g, g.T) or np.linalg.eigvalsh(g)[0] <= 0:
         raise InputError("metric: expected a symmetric positive-definite (6, 6) matrix")
@@ -378,6 +416,27 @@ def independent_check(
        in-span part of w(t) = inverse_dynamics(R(t), V ṡ, V s̈) for the rest-to-rest
        s(t) from 0 to ``distance`` (quintic), R(t) the planned attitude; the final and
        largest pose errors against exp(s V) are reported (tiny iff V is decoupling).
+
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        Kinetic-energy metric G.
+    twist : array_like (6,)
+        The body twist V (not zero).
+    inputs : sequence of int
+        Coordinate inputs, axes numbered 1..6 as in the seed.
+    duration : float
+        Simulated time (s).
+    distance : float
+        Length of the rest-to-rest motion along V (s from 0 to ``distance``).
+    dt : float
+        Integrator step (s).
+    tol : float
+        Relative out-of-span size below which V counts as decoupling.
+
+    Returns
+    -------
+    IndependentCheck
     """
     g = np.asarray(metric, dtype=float)
     v = np.asarray(twist, dtype=float)
@@ -435,6 +494,21 @@ def notation_checks(metric: ArrayLike, heave_drag: float = 115.0, t: float = 2.0
 
     Table 4's label: for a few entries, the printed value, ∇_{X_i}X_j and
     ∇_{I_i⁻¹}I_j⁻¹ with I_a⁻¹ = G⁻¹e_a (component on the entry's axis).
+
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        Kinetic-energy metric G (diagonal).
+    heave_drag : float
+        Heave drag coefficient D3.
+    t : float
+        Time (s) of the Eq. 5.45 comparison.
+
+    Returns
+    -------
+    dict
+        The numbers quoted in docs/thesis-errata.md (connection coefficient, Eq. 5.45
+        with ±D3, simulated final depths, the ``table_4`` rows).
     """
     import sympy
 
@@ -558,10 +632,21 @@ def render_markdown(
 ) -> str:
     """A side-by-side Markdown report.
 
-    comparisons_unique : one list of 63 comparisons per kinetically unique metric.
-    comparisons_odin : the 63 comparisons for the ODIN preset's (symmetric) metric.
-    metrics : (label, metric) for each list of ``comparisons_unique``, then ODIN's.
-    intro : text placed after the title.
+    Parameters
+    ----------
+    comparisons_unique : sequence of sequences of CaseComparison
+        One list of 63 comparisons per kinetically unique metric.
+    comparisons_odin : sequence of CaseComparison
+        The 63 comparisons for the ODIN preset's (symmetric) metric.
+    metrics : sequence of (str, array_like)
+        (label, metric) for each list of ``comparisons_unique``, then ODIN's.
+    intro : str
+        Text placed after the title.
+
+    Returns
+    -------
+    str
+        The Markdown text of docs/seed-comparison.md.
     """
     if len(metrics) != len(comparisons_unique) + 1:
         raise InputError("metrics: expected one (label, metric) per list of "
@@ -662,7 +747,20 @@ which reverses every difference j_a − j_b: the extra planes move from {{1,2,4,
 
 def main(argv: Sequence[str] | None = None, default_output: str | Path | None = None
          ) -> int:
-    """Write the comparison report (default docs/seed-comparison.md)."""
+    """Write the comparison report (default docs/seed-comparison.md).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments (``--output``, ``--samples``, ``--seed``).
+    default_output : str or Path, optional
+        Output file when ``--output`` is not given.
+
+    Returns
+    -------
+    int
+        The exit code (0).
+    """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else "")
     parser.add_argument("--output", "-o", type=Path,
                         default=Path(default_output or "docs/seed-comparison.md"))

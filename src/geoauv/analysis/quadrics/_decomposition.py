@@ -212,7 +212,20 @@ def _prune(comps: list[ConeComponent], rng: np.random.Generator,
 
 
 def ambient_dimension(forms: Sequence[Any], m: int | None) -> int:
-    """The number of variables: the size of the forms (checked against ``m``), or ``m``."""
+    """The number of variables: the size of the forms (checked against ``m``), or ``m``.
+
+    Parameters
+    ----------
+    forms : sequence of matrices (d, d)
+        Symmetric quadratic forms.
+    m : int or None
+        The number of variables given by the caller (needed when forms is empty).
+
+    Returns
+    -------
+    int
+        The number of variables.
+    """
     if forms:
         shape = np.shape(forms[0]) if not is_exact(forms[0]) else forms[0].shape
         if len(shape) != 2 or shape[0] != shape[1]:

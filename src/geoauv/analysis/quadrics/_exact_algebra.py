@@ -30,17 +30,56 @@ Rows = list[list[Any]]
 
 
 def identity_rows(domain: Any, size: int) -> Rows:
-    """The identity matrix of ``size`` over ``domain``."""
+    """The identity matrix of ``size`` over ``domain``.
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    size : int
+        The number of variables (rows and columns).
+
+    Returns
+    -------
+    list of rows
+        The identity.
+    """
     return [[domain.one if i == j else domain.zero for j in range(size)] for i in range(size)]
 
 
 def transposed(matrix: Rows) -> Rows:
-    """The transpose."""
+    """The transpose.
+
+    Parameters
+    ----------
+    matrix : matrix
+        A matrix of the back end's arithmetic.
+
+    Returns
+    -------
+    list of rows
+        The transpose.
+    """
     return [list(column) for column in zip(*matrix, strict=True)]
 
 
 def multiply(domain: Any, left: Rows, right: Rows) -> Rows:
-    """The product ``left · right`` (skipping zero entries)."""
+    """The product ``left · right`` (skipping zero entries).
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    left : matrix
+        Left factor.
+    right : matrix
+        Right factor.
+
+    Returns
+    -------
+    list of rows
+        left · right.
+    """
     cols = len(right[0])
     out = []
     for row in left:
@@ -57,12 +96,42 @@ def multiply(domain: Any, left: Rows, right: Rows) -> Rows:
 
 
 def restrict_form(domain: Any, form: Rows, subspace: Rows) -> Rows:
-    """Sᵀ F S: the form F restricted to the column span of S."""
+    """Sᵀ F S: the form F restricted to the column span of S.
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    form : matrix (d, d)
+        A symmetric quadratic form.
+    subspace : matrix (d, k)
+        Columns spanning a subspace.
+
+    Returns
+    -------
+    list of rows
+        Sᵀ F S.
+    """
     return multiply(domain, transposed(subspace), multiply(domain, form, subspace))
 
 
 def row_reduce(domain: Any, matrix: Rows, ncols: int) -> tuple[Rows, list[int]]:
-    """Reduced row echelon form (nonzero rows only) and its pivot columns."""
+    """Reduced row echelon form (nonzero rows only) and its pivot columns.
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    matrix : matrix
+        A matrix of the back end's arithmetic.
+    ncols : int
+        Number of columns.
+
+    Returns
+    -------
+    tuple (list of rows, list of int)
+        The nonzero rows of the reduced echelon form and its pivot columns.
+    """
     reduced = [list(row) for row in matrix]
     pivots: list[int] = []
     row = 0
@@ -87,7 +156,22 @@ def row_reduce(domain: Any, matrix: Rows, ncols: int) -> tuple[Rows, list[int]]:
 
 
 def null_space(domain: Any, matrix: Rows, ncols: int) -> Rows | None:
-    """Columns spanning {x : M x = 0} as an (ncols, k) matrix, None when k = 0."""
+    """Columns spanning {x : M x = 0} as an (ncols, k) matrix, None when k = 0.
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    matrix : matrix
+        A matrix of the back end's arithmetic.
+    ncols : int
+        Number of columns.
+
+    Returns
+    -------
+    list of rows or None
+        An (ncols, k) basis of {x : M x = 0}; None when k = 0.
+    """
     reduced, pivots = row_reduce(domain, matrix, ncols) if matrix else ([], [])
     free = [c for c in range(ncols) if c not in pivots]
     if not free:
@@ -102,7 +186,20 @@ def null_space(domain: Any, matrix: Rows, ncols: int) -> Rows | None:
 
 
 def inverse(domain: Any, matrix: Rows) -> Rows:
-    """The inverse of a square matrix (ZeroDivisionError when it is singular)."""
+    """The inverse of a square matrix (ZeroDivisionError when it is singular).
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    matrix : matrix
+        A matrix of the back end's arithmetic.
+
+    Returns
+    -------
+    list of rows
+        The inverse.
+    """
     size = len(matrix)
     augmented = [list(row) + unit
                  for row, unit in zip(matrix, identity_rows(domain, size), strict=True)]
@@ -113,7 +210,20 @@ def inverse(domain: Any, matrix: Rows) -> Rows:
 
 
 def determinant(domain: Any, matrix: Rows) -> Any:
-    """The determinant (Gaussian elimination)."""
+    """The determinant (Gaussian elimination).
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    matrix : matrix
+        A matrix of the back end's arithmetic.
+
+    Returns
+    -------
+    domain element
+        The determinant.
+    """
     work = [list(row) for row in matrix]
     size = len(work)
     det = domain.one
@@ -137,6 +247,18 @@ def congruence_diagonal(domain: Any, form: Rows) -> tuple[list[Any], Rows]:
     """Congruence diagonalisation: yᵀ F y = Σ_k D[k] (W[k]·y)², rows W[k] independent.
 
     Returns the diagonal entries D (nonzero, as many as the rank) and the rows W.
+
+    Parameters
+    ----------
+    domain : sympy domain or None
+        The number field of the data (QQ or QQ<α>); None in numeric mode.
+    form : matrix (d, d)
+        A symmetric quadratic form.
+
+    Returns
+    -------
+    tuple (list, list of rows)
+        The diagonal entries D and the rows W.
     """
     size = len(form)
     work = [list(row) for row in form]
@@ -175,12 +297,36 @@ def congruence_diagonal(domain: Any, form: Rows) -> tuple[list[Any], Rows]:
 
 
 def upper_pairs(size: int) -> list[tuple[int, int]]:
-    """Index pairs (i, j), i ≤ j, of the upper triangle of a size × size matrix."""
+    """Index pairs (i, j), i ≤ j, of the upper triangle of a size × size matrix.
+
+    Parameters
+    ----------
+    size : int
+        The number of variables (rows and columns).
+
+    Returns
+    -------
+    list of tuple of int
+        The pairs (i, j), i ≤ j.
+    """
     return [(i, j) for i in range(size) for j in range(i, size)]
 
 
 def determinant_3x3(matrix: Any, zero: Any) -> Any:
-    """Determinant of a 3×3 matrix of any ring (``zero`` its zero)."""
+    """Determinant of a 3×3 matrix of any ring (``zero`` its zero).
+
+    Parameters
+    ----------
+    matrix : matrix
+        A matrix of the back end's arithmetic.
+    zero : ring element
+        The zero of the entries' ring.
+
+    Returns
+    -------
+    ring element
+        The determinant.
+    """
     return (
         zero
         + matrix[0][0] * (matrix[1][1] * matrix[2][2] - matrix[1][2] * matrix[2][1])
@@ -191,7 +337,22 @@ def determinant_3x3(matrix: Any, zero: Any) -> Any:
 
 def pencil_cubic(first: Any, second: Any, zero: Any) -> list[Any]:
     """Coefficients c0..c3 of det(P + tQ) for 3×3 P = ``first``, Q = ``second``
-    (multilinear expansion; any ring, ``zero`` its zero)."""
+    (multilinear expansion; any ring, ``zero`` its zero).
+
+    Parameters
+    ----------
+    first : matrix (d, d)
+        First form of the pencil first + t·second.
+    second : matrix (d, d)
+        Second form of the pencil.
+    zero : ring element
+        The zero of the entries' ring.
+
+    Returns
+    -------
+    list of 4 ring elements
+        The coefficients c0, c1, c2, c3.
+    """
     coefficients = [zero, zero, zero, zero]
     for mask in range(8):
         mixed = [[(second if (mask >> j) & 1 else first)[i][j] for j in range(3)]

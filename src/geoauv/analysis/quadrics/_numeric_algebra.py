@@ -31,7 +31,20 @@ FloatArray = NDArray[np.float64]
 
 
 def orthonormal_null_space(rows: FloatArray, tol: float) -> FloatArray | None:
-    """Orthonormal basis (columns) of {x : rows @ x = 0}; None if only 0."""
+    """Orthonormal basis (columns) of {x : rows @ x = 0}; None if only 0.
+
+    Parameters
+    ----------
+    rows : matrix (r, n)
+        Linear forms, one per row.
+    tol : float
+        Singular values, eigenvalues or norms ≤ tol count as zero (numeric).
+
+    Returns
+    -------
+    ndarray (n, k) or None
+        Orthonormal columns; None when only 0.
+    """
     n = rows.shape[1]
     if rows.shape[0] == 0:
         return np.eye(n)
@@ -43,7 +56,22 @@ def orthonormal_null_space(rows: FloatArray, tol: float) -> FloatArray | None:
 
 
 def random_orthonormal(rng: np.random.Generator, size: int, count: int) -> FloatArray:
-    """``count`` random orthonormal columns in R^size."""
+    """``count`` random orthonormal columns in R^size.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Source of randomness.
+    size : int
+        The number of variables (rows and columns).
+    count : int
+        Number of columns.
+
+    Returns
+    -------
+    ndarray (size, count)
+        Orthonormal columns.
+    """
     q, _ = np.linalg.qr(rng.standard_normal((size, count)))
     return q
 
@@ -55,6 +83,20 @@ def definite_member_probe(first: FloatArray, second: FloatArray, tol: float
     Returns ("definite", t), ("psd", t) or None.  The inertia of A + tB is constant
     between consecutive real roots of det(A + tB), so one test point per interval
     decides whether a definite member exists (regular pencils).
+
+    Parameters
+    ----------
+    first : matrix (d, d)
+        First form of the pencil first + t·second.
+    second : matrix (d, d)
+        Second form of the pencil.
+    tol : float
+        Singular values, eigenvalues or norms ≤ tol count as zero (numeric).
+
+    Returns
+    -------
+    tuple (str, float) or None
+        ("definite", t), ("psd", t) for a singular semidefinite member, or None.
     """
     A, B = first, second
     d = A.shape[0]
@@ -99,7 +141,24 @@ def low_rank_parameters(first: Any, second: Any, projections: tuple[FloatArray, 
                         tol: float) -> list[complex]:
     """Values t (real first, then complex) with rank(A + tB) ≤ 2, A = ``first``,
     B = ``second``: roots of det(Uᵀ(A + tB)V) for the random (d, 3) ``projections``
-    (U, V), then checked on the full member."""
+    (U, V), then checked on the full member.
+
+    Parameters
+    ----------
+    first : matrix (d, d)
+        First form of the pencil first + t·second.
+    second : matrix (d, d)
+        Second form of the pencil.
+    projections : tuple of two ndarray (d, 3)
+        Fixed random frames U, V.
+    tol : float
+        Singular values, eigenvalues or norms ≤ tol count as zero (numeric).
+
+    Returns
+    -------
+    list of complex
+        The parameters t, real ones first.
+    """
     A, B = first, second
     U, V = projections
     P = U.T @ A @ V
@@ -135,7 +194,20 @@ def low_rank_parameters(first: Any, second: Any, projections: tuple[FloatArray, 
 
 
 def rank_two_zero_subspaces(form: Any, tol: float) -> list[FloatArray]:
-    """Real zero set of a (possibly complex) symmetric form of rank ≤ 2, as subspaces."""
+    """Real zero set of a (possibly complex) symmetric form of rank ≤ 2, as subspaces.
+
+    Parameters
+    ----------
+    form : matrix (d, d)
+        A symmetric quadratic form.
+    tol : float
+        Singular values, eigenvalues or norms ≤ tol count as zero (numeric).
+
+    Returns
+    -------
+    list of ndarray
+        Orthonormal bases of the real subspaces whose union is the zero set.
+    """
     M = np.asarray(form)
     M = M / np.linalg.norm(M)
     W, s, _ = np.linalg.svd(M)
@@ -170,7 +242,18 @@ def rank_two_zero_subspaces(form: Any, tol: float) -> list[FloatArray]:
 
 
 def distinct_rows(basis: FloatArray) -> list[FloatArray]:
-    """Unit rows of ``basis``, without zero rows and repeats up to sign."""
+    """Unit rows of ``basis``, without zero rows and repeats up to sign.
+
+    Parameters
+    ----------
+    basis : matrix (m, d)
+        Columns spanning the current subspace.
+
+    Returns
+    -------
+    list of ndarray
+        The unit rows.
+    """
     out: list[FloatArray] = []
     for row in basis:
         nrm = float(np.linalg.norm(row))
@@ -183,7 +266,20 @@ def distinct_rows(basis: FloatArray) -> list[FloatArray]:
 
 
 def monomials(size: int, degree: int) -> list[tuple[int, ...]]:
-    """Exponent vectors of the monomials of ``degree`` in ``size`` variables."""
+    """Exponent vectors of the monomials of ``degree`` in ``size`` variables.
+
+    Parameters
+    ----------
+    size : int
+        The number of variables (rows and columns).
+    degree : int
+        Degree of the monomials.
+
+    Returns
+    -------
+    list of tuple of int
+        Exponent vectors.
+    """
     out = []
     for combo in itertools.combinations_with_replacement(range(size), degree):
         e = [0] * size
@@ -202,6 +298,18 @@ def macaulay_saturation(
     degree D − 2), its rank decided relative to the largest singular value; the q
     are the null space of (1 − P_{I_D}) · (multiplication by z_last^k).  Only clear
     rank gaps are accepted (see lo, hi below), so noise never creates equations.
+
+    Parameters
+    ----------
+    forms : sequence of matrices (d, d)
+        Symmetric quadratic forms.
+    tol : float
+        Singular values, eigenvalues or norms ≤ tol count as zero (numeric).
+
+    Returns
+    -------
+    tuple (list of ndarray, list of ndarray)
+        Linear forms and unit-norm quadrics that belong to the saturation.
     """
     d = forms[0].shape[0]
     v = d - 1
@@ -267,7 +375,18 @@ def macaulay_saturation(
 
 
 def orthonormal_rows(vecs: Sequence[FloatArray]) -> list[FloatArray]:
-    """Orthonormal rows spanning the given vectors (singular values > 1e-6)."""
+    """Orthonormal rows spanning the given vectors (singular values > 1e-6).
+
+    Parameters
+    ----------
+    vecs : sequence of ndarray
+        The vectors.
+
+    Returns
+    -------
+    list of ndarray
+        Orthonormal rows.
+    """
     if not vecs:
         return []
     _, s, vh = np.linalg.svd(np.array(vecs), full_matrices=False)

@@ -25,7 +25,18 @@ __all__ = [
 
 
 def free_rows(basis: FloatArray) -> tuple[int, ...] | None:
-    """Rows of ``basis`` that form the identity (a reduced basis), or None."""
+    """Rows of ``basis`` that form the identity (a reduced basis), or None.
+
+    Parameters
+    ----------
+    basis : matrix (m, d)
+        Columns spanning the current subspace.
+
+    Returns
+    -------
+    tuple of int or None
+        The rows, or None when the basis is not reduced.
+    """
     m, d = basis.shape
     free = []
     for j in range(d):
@@ -39,7 +50,18 @@ def free_rows(basis: FloatArray) -> tuple[int, ...] | None:
 
 
 def reduce_basis(basis: FloatArray) -> tuple[FloatArray, FloatArray, tuple[int, ...]]:
-    """Reduced basis ``basis @ G`` (identity on the returned rows), G and those rows."""
+    """Reduced basis ``basis @ G`` (identity on the returned rows), G and those rows.
+
+    Parameters
+    ----------
+    basis : matrix (m, d)
+        Columns spanning the current subspace.
+
+    Returns
+    -------
+    tuple (ndarray, ndarray, tuple of int)
+        The reduced basis, G and the identity rows.
+    """
     m, d = basis.shape
     Q, _ = np.linalg.qr(basis)
     chosen: list[int] = []
@@ -64,6 +86,20 @@ def reduce_basis(basis: FloatArray) -> tuple[FloatArray, FloatArray, tuple[int, 
 
 
 def sample_quadric(form: FloatArray, rng: np.random.Generator) -> FloatArray:
+    """A random unit real point of the cone yᵀ F y = 0 (F indefinite).
+
+    Parameters
+    ----------
+    form : matrix (d, d)
+        A symmetric quadratic form.
+    rng : numpy.random.Generator
+        Source of randomness.
+
+    Returns
+    -------
+    ndarray (d,)
+        A unit real point of the cone.
+    """
     d = form.shape[0]
     for _ in range(10000):
         p = np.asarray(rng.standard_normal(d), dtype=float)
@@ -92,7 +128,20 @@ def sample_quadric(form: FloatArray, rng: np.random.Generator) -> FloatArray:
 
 def solve_on_sphere(forms: Sequence[FloatArray], z0: FloatArray) -> tuple[FloatArray, float]:
     """Least squares for yᵀ F y = 0 (all F in ``forms``), |y| = 1 from z0; returns (y,
-    max residual)."""
+    max residual).
+
+    Parameters
+    ----------
+    forms : sequence of matrices (d, d)
+        Symmetric quadratic forms.
+    z0 : ndarray (d,)
+        Starting point.
+
+    Returns
+    -------
+    tuple (ndarray, float)
+        The point y and its largest residual.
+    """
     n = z0.shape[0]
     nres = len(forms) + 1
     pad = max(0, n - nres)
@@ -118,6 +167,24 @@ def solve_on_sphere(forms: Sequence[FloatArray], z0: FloatArray) -> tuple[FloatA
 
 def sample_variety(forms: Sequence[FloatArray], dim: int, rng: np.random.Generator,
                     tries: int = 400) -> FloatArray:
+    """A random unit real point of {y : yᵀ F y = 0 for all F}, on random slices.
+
+    Parameters
+    ----------
+    forms : sequence of matrices (d, d)
+        Symmetric quadratic forms.
+    dim : int
+        Expected dimension (sets the size of the random slices).
+    rng : numpy.random.Generator
+        Source of randomness.
+    tries : int
+        Number of attempts.
+
+    Returns
+    -------
+    ndarray (d,)
+        A unit real point of the variety.
+    """
     d = forms[0].shape[0]
     k = max(1, min(dim, d))
     for attempt in range(tries):
@@ -136,6 +203,24 @@ def sample_variety(forms: Sequence[FloatArray], dim: int, rng: np.random.Generat
 
 def variety_points(forms: Sequence[FloatArray], rng: np.random.Generator,
                     want: int = 8, starts: int = 60) -> list[FloatArray]:
+    """Unit real points of {y : yᵀ F y = 0 for all F} from random starts.
+
+    Parameters
+    ----------
+    forms : sequence of matrices (d, d)
+        Symmetric quadratic forms.
+    rng : numpy.random.Generator
+        Source of randomness.
+    want : int
+        Number of points wanted.
+    starts : int
+        Number of random starts.
+
+    Returns
+    -------
+    list of ndarray
+        The unit real points found.
+    """
     d = forms[0].shape[0]
     pts: list[FloatArray] = []
     for _ in range(starts):
@@ -149,6 +234,20 @@ def variety_points(forms: Sequence[FloatArray], rng: np.random.Generator,
 
 
 def jacobian_dimension(forms: Sequence[FloatArray], pts: Sequence[FloatArray]) -> int:
+    """Local dimension of a variety at sample points.
+
+    Parameters
+    ----------
+    forms : sequence of matrices (d, d)
+        Symmetric quadratic forms.
+    pts : sequence of ndarray (d,)
+        Points of the variety.
+
+    Returns
+    -------
+    int
+        d minus the largest rank of the Jacobian at the points.
+    """
     d = forms[0].shape[0]
     best = 0
     for z in pts:

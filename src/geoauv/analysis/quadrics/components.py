@@ -98,7 +98,23 @@ class ConeComponent:
 
     # --- points --------------------------------------------------------------
     def sample(self, rng: np.random.Generator) -> FloatArray:
-        """A random nonzero real point h (m,) of the component, of unit norm."""
+        """A random nonzero real point of the component, of unit norm.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of randomness.
+
+        Returns
+        -------
+        ndarray (m,)
+            The point h.
+
+        Raises
+        ------
+        InfeasibleError
+            When no real point of a quadric or variety is found.
+        """
         Q = self._orthonormal
         d = Q.shape[1]
         z: FloatArray
@@ -112,7 +128,19 @@ class ConeComponent:
         return np.asarray(h / np.linalg.norm(h), dtype=float)
 
     def residual(self, h: Any) -> float:
-        """max(distance of h/|h| to L, |yᵀ F y| of the unit-normalised forms F)."""
+        """How far a point is from the component.
+
+        Parameters
+        ----------
+        h : array_like (m,)
+            The point.
+
+        Returns
+        -------
+        float
+            max(distance of h/|h| to L, |yᵀ F y| of the unit-normalised forms F);
+            0 for h = 0.
+        """
         h = np.asarray(h, dtype=float).reshape(-1)
         n = float(np.linalg.norm(h))
         if n == 0.0:
@@ -125,7 +153,19 @@ class ConeComponent:
         return res
 
     def contains(self, h: Any, tol: float = 1e-9) -> bool:
-        """True when h lies on the component, relative to |h| (h = 0 is contained)."""
+        """Whether a point lies on the component, relative to its norm.
+
+        Parameters
+        ----------
+        h : array_like (m,)
+            The point (h = 0 is contained).
+        tol : float
+            Largest :meth:`residual` accepted.
+
+        Returns
+        -------
+        bool
+        """
         return self.residual(h) <= tol
 
     # --- text ----------------------------------------------------------------
@@ -189,14 +229,35 @@ class ConeComponent:
         Linear equations of L come first (solved for the non-free variables), then
         the quadratic equations written in the free variables.  Exact mode prints
         rationals and square roots, numeric mode 6 significant digits.
+
+        Parameters
+        ----------
+        names : sequence of m str
+            Names of the original variables.
+
+        Returns
+        -------
+        list of str
+            Equations such as ``"h2 - 2*h1 = 0"``.
         """
         nm = self._symbols(names)
         eqs = self._linear_equations(nm)
         return eqs + self._quadratic_texts([nm[f] for f in self._free])
 
     def parametrization(self, names: Sequence[str]) -> str:
-        """E.g. ``"h = a*(1, 0, 0, 0) + b*(0, 0, 1, 0)"`` (with the quadratic
-        conditions on the parameters for quadric and variety components)."""
+        """A readable parametrisation of the component.
+
+        Parameters
+        ----------
+        names : sequence of m str
+            Names of the original variables.
+
+        Returns
+        -------
+        str
+            E.g. ``"(h1, h2) = a*(1, 0) + b*(0, 1)"``, with the quadratic conditions on
+            the parameters for quadric and variety components.
+        """
         nm = self._symbols(names)
         d = self.basis.shape[1]
         params = list(_PARAMS[:d]) if d <= len(_PARAMS) else [f"t{i + 1}" for i in range(d)]

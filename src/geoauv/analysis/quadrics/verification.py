@@ -73,6 +73,7 @@ class VerificationReport:
 
     @property
     def ok(self) -> bool:
+        """True when every solution is covered and every sample solves."""
         return self.n_uncovered == 0 and self.bad_samples == 0
 
 
@@ -99,9 +100,32 @@ def verify_components(
     of 1e-14 still allows solutions at distance 1e-4).  Then ``n_samples`` samples of every
     component must satisfy every equation (relative residual ≤ ``sample_tol``).
 
-    forms : the r symmetric (m, m) matrices (sympy or numpy), as for
-        :func:`real_cone_components`; components : its result (or any list to
-        check); rng : numpy Generator; m : number of variables if forms is empty.
+    Parameters
+    ----------
+    forms : sequence of (m, m) matrices
+        The r symmetric forms (sympy or numpy), as for :func:`real_cone_components`.
+    components : sequence of ConeComponent
+        Its result (or any list to check).
+    rng : numpy.random.Generator
+        Source of the random starts and samples.
+    n_starts : int
+        Number of random starts of the solver.
+    m : int, optional
+        Number of variables, needed only when ``forms`` is empty.
+    n_samples : int
+        Samples checked per component.
+    solution_tol : float
+        Largest relative residual of a point counted as a solution.
+    cover_tol : float
+        Largest ``component.residual`` of a covered solution.
+    sample_tol : float
+        Largest relative residual of a valid sample.
+
+    Returns
+    -------
+    VerificationReport
+        Counts of solutions, uncovered solutions and failed samples (``ok`` when both
+        are zero).
     """
     mm = ambient_dimension(forms, m)
     mats = []
