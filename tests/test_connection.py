@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from geoauv.dynamics import body_acceleration
+from geoauv.dynamics import body_acceleration, inverse_dynamics
 from geoauv.geometry.connection import (
     Metric,
     bracket,
@@ -15,6 +15,7 @@ from geoauv.geometry.connection import (
     covariant_derivative,
     geodesic_spray,
     modified_covariant_derivative,
+    steady_motion_wrench,
     symmetric_product,
 )
 
@@ -152,3 +153,60 @@ def test_geodesics_conserve_kinetic_energy_in_simulation(rng):
 def test_metric_wrapper_rejects_bad_shapes():
     with pytest.raises(ValueError, match="metric"):
         Metric(np.eye(5))
+
+
+def test_steady_motion_wrench_is_the_models_constant_twist_wrench(rng):
+    """One model: the wrench that holds a constant twist, from the connection, equals
+    the dynamics' inverse dynamics at zero acceleration (W = B, CG = CB, D_L = 0)."""
+    v = make_vehicle(added_mass=random_spd(rng, scale=0.3), cg=(0.02, 0.01, -0.03),
+                     cb=(0.02, 0.01, -0.03))
+    drag = np.array([5.0, 6.0, 7.0, 1.0, 2.0, 3.0])
+    for _ in range(10):
+        xi = rng.normal(size=6)
+        np.testing.assert_allclose(
+            steady_motion_wrench(v.metric, xi, drag=drag),
+            inverse_dynamics(v, np.eye(3), xi, np.zeros(6), drag_coefficients=drag),
+            atol=1e-10)
+        # the polarised form is symmetric, and its diagonal with the twist's own signs
+        # is the wrench itself
+        other = rng.normal(size=6)
+        np.testing.assert_allclose(steady_motion_wrench(v.metric, xi, other, drag=drag),
+                                   steady_motion_wrench(v.metric, other, xi, drag=drag),
+                                   atol=1e-12)
+        np.testing.assert_allclose(
+            steady_motion_wrench(v.metric, xi, xi, drag=drag, signs=np.sign(xi)),
+            steady_motion_wrench(v.metric, xi, drag=drag), atol=1e-12)
+
+
+def test_steady_motion_wrench_exact_equals_numeric(rng):
+    g = random_spd(rng)
+    gq = sympy.Matrix(6, 6, [sympy.Rational(str(round(v, 6))) for v in g.ravel()])
+    g = np.array(gq.tolist(), dtype=float)
+    a, b = rng.integers(-3, 4, size=6), rng.integers(-3, 4, size=6)
+    exact = steady_motion_wrench(gq, sympy.Matrix(a), sympy.Matrix(b))
+    np.testing.assert_allclose(np.array(exact, dtype=float).ravel(),
+                               steady_motion_wrench(g, a.astype(float), b.astype(float)),
+                               rtol=1e-10, atol=1e-12)
+
+
+def test_one_bracket_for_both_arithmetics(rng):
+    from geoauv.geometry import se3
+
+    assert bracket is se3.bracket
+    for _ in range(5):
+        a, b = rng.integers(-3, 4, size=6), rng.integers(-3, 4, size=6)
+        exact = se3.bracket(sympy.Matrix(a), sympy.Matrix(b))
+        np.testing.assert_array_equal(np.array(exact, dtype=float).ravel(),
+                                      se3.bracket(a, b))
+        exact = se3.coadjoint(sympy.Matrix(a), sympy.Matrix(b))
+        np.testing.assert_array_equal(np.array(exact, dtype=float).ravel(),
+                                      se3.coadjoint(a, b))
+
+
+def test_choose_exact_is_the_one_switch():
+    from geoauv.geometry.arithmetic import choose_exact
+
+    assert choose_exact(True, np.eye(2)) and not choose_exact(False, sympy.eye(2))
+    assert not choose_exact(None, np.eye(2)) and choose_exact(None, sympy.eye(2))
+    assert choose_exact("auto", np.array([196.0, 4.7467]))
+    assert not choose_exact("auto", np.array([1.0 / 3.0]))

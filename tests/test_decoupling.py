@@ -139,3 +139,19 @@ def test_bluerov2_without_vertical_thrusters_only_yaws(rng):
     best = min(minimize(g, rng.normal(size=y.shape[1]), method="Nelder-Mead").fun
                for _ in range(8))
     assert best > 1e-4
+
+
+def test_input_sets_store_zero_based_indices():
+    """One index base inside Python: the seed's I3, I4, I5 (``axes=[3, 4, 5]`` at the
+    boundary) are stored as 0-based axes, like the working thrusters."""
+    import geoauv
+
+    odin = geoauv.load_vehicle("odin")
+    iset = input_set(odin, axes=[3, 4, 5])
+    assert iset.axes == (2, 3, 4) and iset.coordinate_axes == (2, 3, 4)
+    assert iset.label == "axes {3,4,5}"
+    working = iset.working_thrusters(odin.thruster_matrix)
+    by_thrusters = input_set(odin, thrusters=[k + 1 for k in working])
+    assert by_thrusters.thrusters == working
+    assert by_thrusters.coordinate_axes == (2, 3, 4)
+    np.testing.assert_array_equal(iset.directions, np.eye(6)[:, [2, 3, 4]])
