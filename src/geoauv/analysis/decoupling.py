@@ -590,7 +590,7 @@ def _form_matrix(la: _SetupAlgebra, g: Any, nk: Any, cols: list[Any]) -> Any:
     entries: dict[tuple[int, int], Any] = {}
     for i in range(m):
         for j in range(i, m):
-            w = steady_motion_wrench(g, cols[i], cols[j])
+            w = steady_motion_wrench(g, cols[i], None if i == j else cols[j])
             entries[i, j] = (nk.T * w)[0] if la.exact else float(nk @ w)
     if la.exact:
         import sympy

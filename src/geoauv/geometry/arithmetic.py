@@ -172,6 +172,8 @@ def twist_components(x: Any) -> list[Any]:
     """
     if isinstance(x, np.ndarray):
         return [x[..., i] for i in range(6)]
+    if is_exact(x) and hasattr(x, "shape"):
+        return list(x)[:6]  # a sympy 6×1 / 1×6 Matrix, read in one pass
     return [x[i] for i in range(6)]
 
 

@@ -278,11 +278,18 @@ def steady_motion_wrench(metric: Any, twist: Any, other: Any = None, *, drag: An
             is_exact(v) for v in twist_components(drag))):
         import sympy
 
-        gm = sympy.Matrix(matrix)
-        vx = sympy.Matrix(twist_components(twist))
-        vy = vx if other is None else sympy.Matrix(twist_components(y))
-        half = sympy.Rational(1, 2)
-        out = -half * (coadjoint(vx, gm * vy) + coadjoint(vy, gm * vx))
+        def as_matrix(value: Any) -> Any:
+            if isinstance(value, sympy.MatrixBase):
+                return value
+            return sympy.Matrix(twist_components(value))
+
+        gm = matrix if isinstance(matrix, sympy.MatrixBase) else sympy.Matrix(matrix)
+        vx = as_matrix(twist)
+        vy = vx if other is None else as_matrix(y)
+        if other is None:
+            out = -coadjoint(vx, gm * vx)
+        else:
+            out = -sympy.Rational(1, 2) * (coadjoint(vx, gm * vy) + coadjoint(vy, gm * vx))
         if drag is not None:
             d = twist_components(drag)
             if signs is None and other is None:
