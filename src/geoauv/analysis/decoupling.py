@@ -76,6 +76,18 @@ class DecouplingComponent:
     _to_twist: Array | None = field(default=None, repr=False, compare=False)
 
     @property
+    def cone(self) -> ConeComponent:
+        """The component in the coordinates of the input fields (a quadric-solver piece)."""
+        assert self._cone is not None
+        return self._cone
+
+    @property
+    def to_twist(self) -> Array:
+        """(6, m) map from those coordinates to twists: V = to_twist @ h."""
+        assert self._to_twist is not None
+        return self._to_twist
+
+    @property
     def one_sided(self) -> bool:
         """True when some V is decoupling but −V is not (drag outside the inputs)."""
         if self.signs is None:

@@ -419,8 +419,7 @@ def component_parametrisations(result: DecouplingResult, rng: np.random.Generato
 
 
 def _parametrise(comp: DecouplingComponent, rng: np.random.Generator) -> list[Parametrised]:
-    cone, to_tw = comp._cone, comp._to_twist
-    assert cone is not None and to_tw is not None
+    cone, to_tw = comp.cone, comp.to_twist
     if comp.signs is not None and comp.kind not in ("linear", "quadric"):
         # one-sided curved piece: a few sampled rays, travelled forward only
         return [ray_family(f"{comp.name} ray {k + 1}", comp.sample(rng), 0.0) for k in range(3)]

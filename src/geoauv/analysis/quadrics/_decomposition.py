@@ -144,10 +144,10 @@ def _build(backend: QuadricBackend, raw: RawComponent, rng: np.random.Generator
     else:
         probe = ConeComponent("variety", basis, forms, d, backend.exact, basis_exact,
                               forms_exact)
-        pts = variety_points(probe._orthonormal_forms, rng) or variety_points(
-            probe._orthonormal_forms, rng, want=4, starts=200)
+        pts = variety_points(probe.orthonormal_forms, rng) or variety_points(
+            probe.orthonormal_forms, rng, want=4, starts=200)
         if pts:
-            dim = jacobian_dimension(probe._orthonormal_forms, pts)
+            dim = jacobian_dimension(probe.orthonormal_forms, pts)
         elif len(forms) == 2 and d >= 3:
             dim = d - 2  # real points exist (Calabi), the search just missed them
         else:
@@ -158,7 +158,7 @@ def _build(backend: QuadricBackend, raw: RawComponent, rng: np.random.Generator
 def _contained(c1: ConeComponent, c2: ConeComponent, rng: np.random.Generator,
                tol: float) -> bool:
     """Is c1 ⊆ c2 (as real sets)?"""
-    Q1, Q2 = c1._orthonormal, c2._orthonormal
+    Q1, Q2 = c1.orthonormal_basis, c2.orthonormal_basis
     if Q1.shape[1] > Q2.shape[1] and c2.kind == "linear":
         return False
     inside = np.linalg.norm(Q1 - Q2 @ (Q2.T @ Q1)) <= tol
@@ -166,13 +166,13 @@ def _contained(c1: ConeComponent, c2: ConeComponent, rng: np.random.Generator,
         if not inside:
             return False
         X = Q2.T @ Q1
-        for G in c2._orthonormal_forms:
+        for G in c2.orthonormal_forms:
             Gr = X.T @ G @ X
             if c1.kind == "linear":
                 if np.linalg.norm(Gr) > tol:
                     return False
             else:
-                F1 = c1._orthonormal_forms[0]
+                F1 = c1.orthonormal_forms[0]
                 if np.linalg.norm(Gr - (np.sum(Gr * F1)) * F1) > tol:
                     return False
         return True

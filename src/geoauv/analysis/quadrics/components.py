@@ -87,6 +87,17 @@ class ConeComponent:
         object.__setattr__(self, "_free", free)
 
     @property
+    def orthonormal_basis(self) -> FloatArray:
+        """(m, d) orthonormal basis Q of the component's subspace L."""
+        return self._orthonormal
+
+    @property
+    def orthonormal_forms(self) -> tuple[FloatArray, ...]:
+        """The forms in the coordinates of :attr:`orthonormal_basis`, unit Frobenius
+        norm."""
+        return self._orthonormal_forms
+
+    @property
     def ambient_dimension(self) -> int:
         """m, the number of original variables."""
         return int(self.basis.shape[0])

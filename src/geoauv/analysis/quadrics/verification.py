@@ -36,12 +36,12 @@ def _covered(h: FloatArray, components: Sequence[ConeComponent], mats: Sequence[
             break
         x = h
         for _ in range(60):
-            z = c._orthonormal.T @ x
+            z = c.orthonormal_basis.T @ x
             if c.kind != "linear":
-                z, zres = solve_on_sphere(c._orthonormal_forms, z / np.linalg.norm(z))
+                z, zres = solve_on_sphere(c.orthonormal_forms, z / np.linalg.norm(z))
                 if zres > 1e-11:
                     break
-            p = c._orthonormal @ z
+            p = c.orthonormal_basis @ z
             p = p / np.linalg.norm(p)
             target = (x + p) / 2
             x, xres = solve_on_sphere(mats, target / np.linalg.norm(target))
