@@ -64,7 +64,7 @@ treated as zero (rank, definiteness and vanishing decisions).
 Layout
 ------
 ``_backends.py`` holds the protocol ``QuadricBackend`` and its two implementations
-(``NumericBackend``, ``ExactBackend``); ``_decomposition.py`` the recursion written
+(numeric and exact, built by ``backend_for``); ``_decomposition.py`` the recursion written
 once against it (``Decomposition``) and :func:`real_cone_components`;
 :mod:`.components` the result type :class:`ConeComponent` with its text;
 :mod:`.verification` the independent check; ``_sampling.py``, ``_exact_algebra.py``

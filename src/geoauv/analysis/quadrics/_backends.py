@@ -1,8 +1,9 @@
 """The two arithmetic back ends of the quadric decomposition and their protocol.
 
-:class:`~geoauv.analysis.quadrics.decomposition.Decomposition` is written once against
-:class:`QuadricBackend`; :class:`NumericBackend` runs it in floating point (numpy
-arrays, orthonormal bases, decisions up to ``tol``), :class:`ExactBackend` in a real
+The recursive ``Decomposition`` is written once against :class:`QuadricBackend`
+(documented there, method by method); :func:`backend_for` returns one of its two
+implementations: ``_NumericBackend`` runs it in floating point (numpy
+arrays, orthonormal bases, decisions up to ``tol``), ``_ExactBackend`` in a real
 number field (sympy domain elements in lists of rows, exact zero tests, signs by
 high-precision evaluation).  A *domain* is the sympy domain of the exact back end
 (QQ or QQ<α>; None for the numeric one); a *matrix* is a numpy array or a list of
@@ -48,8 +49,7 @@ from ._numeric_algebra import (
 )
 from ._sampling import reduce_basis
 
-__all__ = ["ExactBackend", "NumericBackend", "QuadricBackend", "RawComponent",
-           "saturation_branches"]
+__all__ = ["QuadricBackend", "RawComponent", "backend_for", "saturation_branches"]
 
 #: Seed of the fixed pseudo-random projections (results are reproducible).
 PROJECTION_SEED = 0x5EED_C0DE
@@ -501,7 +501,7 @@ def saturation_branches(backend: QuadricBackend, domain: Any, size: int, hyperpl
     return branches
 
 
-class NumericBackend:
+class _NumericBackend:
     """Floating-point arithmetic; bases are orthonormal, decisions compare with tol.
 
     Parameters
@@ -517,18 +517,7 @@ class NumericBackend:
         self._projections: dict[int, tuple[FloatArray, FloatArray]] = {}
 
     def projections(self, size: int) -> tuple[FloatArray, FloatArray]:
-        """Two fixed pseudo-random (size, 3) orthonormal frames for rank tests.
-
-        Parameters
-        ----------
-        size : int
-            The number of variables (rows and columns).
-
-        Returns
-        -------
-        tuple of two matrices (size, 3)
-            Fixed pseudo-random frames U, V.
-        """
+        """Two fixed pseudo-random (size, 3) orthonormal frames for rank tests."""
         if size not in self._projections:
             rng = np.random.default_rng(PROJECTION_SEED + size)
             self._projections[size] = (random_orthonormal(rng, size, 3),
@@ -537,21 +526,7 @@ class NumericBackend:
 
     def read_forms(self, forms: Sequence[Any], size: int) -> tuple[Any, list[FloatArray]]:
         """The input forms as symmetric float arrays scaled to unit Frobenius norm
-        (forms whose norm is ≤ tol × the largest are dropped); no domain (None).
-
-        Parameters
-        ----------
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-        size : int
-            The number of variables (rows and columns).
-
-        Returns
-        -------
-        tuple (domain, list of matrices)
-            The domain of the entries (None in numeric mode) and the validated
-            symmetric forms.
-        """
+        (forms whose norm is ≤ tol × the largest are dropped); no domain (None)."""
         out = []
         for k, given in enumerate(forms):
             try:
@@ -572,41 +547,12 @@ class NumericBackend:
 
     def solution_space(self, domain: Any, rows: Any, size: int, tol: float) -> Any:
         """Orthonormal basis of {x : rows · x = 0} (singular values ≤ tol are zero),
-        None when only 0.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        rows : matrix (r, n)
-            Linear forms, one per row.
-        size : int
-            The number of variables (rows and columns).
-        tol : float
-            Singular values, eigenvalues or norms ≤ tol count as zero (numeric).
-
-        Returns
-        -------
-        matrix or None
-            Basis of {x : rows · x = 0}; None when only 0.
-        """
+        None when only 0."""
         return orthonormal_null_space(np.asarray(rows, dtype=float), tol)
 
     def canonical(self, raw: RawComponent) -> tuple[FloatArray, tuple[FloatArray, ...], Any,
                                                     tuple[Any, ...]]:
-        """Reduced float basis and forms (forms scaled to max-entry 1); no exact data.
-
-        Parameters
-        ----------
-        raw : RawComponent
-            A piece found by the decomposition.
-
-        Returns
-        -------
-        tuple
-            Reduced float basis (m, d), float forms, and the exact sympy basis and
-            forms (None and () in numeric mode).
-        """
+        """Reduced float basis and forms (forms scaled to max-entry 1); no exact data."""
         basis, change, _ = reduce_basis(np.asarray(raw.basis, dtype=float))
         forms = tuple(change.T @ form @ change for form in raw.forms)
         forms = tuple(form / np.max(np.abs(form)) for form in forms)
@@ -614,134 +560,26 @@ class NumericBackend:
 
     # --- structure -----------------------------------------------------------
     def column_count(self, domain: Any, basis: Any) -> int:
-        """The number of columns of a basis.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-
-        Returns
-        -------
-        int
-            Number of columns of ``basis``.
-        """
         return int(basis.shape[1])
 
     def product(self, domain: Any, left: Any, right: Any) -> Any:
-        """The matrix product.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        left : matrix
-            Left factor.
-        right : matrix
-            Right factor.
-
-        Returns
-        -------
-        matrix
-            left · right.
-        """
         return left @ right
 
     def restrict(self, domain: Any, form: Any, subspace: Any) -> Any:
-        """Sᵀ F S: a form restricted to the column span of ``subspace``.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-        subspace : matrix (d, k)
-            Columns spanning a subspace.
-
-        Returns
-        -------
-        matrix (k, k)
-            Sᵀ F S.
-        """
         R = subspace.T @ form @ subspace
         return (R + R.T) / 2
 
     def normalize_basis(self, domain: Any, basis: Any) -> tuple[Any, Any]:
-        """A canonical basis of the same span and the change of basis.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-
-        Returns
-        -------
-        tuple (matrix, matrix)
-            A canonical basis B' of the same span (orthonormal, or reduced echelon
-            in exact mode) and the change G with B' = B G.
-        """
         Q, R = np.linalg.qr(basis)
         return Q, np.linalg.inv(R)
 
     def identity(self, domain: Any, size: int) -> Any:
-        """The size × size identity.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        size : int
-            The number of variables (rows and columns).
-
-        Returns
-        -------
-        matrix (size, size)
-            The identity.
-        """
         return np.eye(size)
 
     def convert(self, domain: Any, wider: Any, matrix: Any) -> Any:
-        """A matrix over ``domain`` as one over ``wider``.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        wider : sympy domain or None
-            An extension of ``domain`` (``domain`` itself when nothing was
-            adjoined).
-        matrix : matrix
-            A matrix of the back end's arithmetic.
-
-        Returns
-        -------
-        matrix
-            The same entries as elements of ``wider``.
-        """
         return matrix
 
     def memo_key(self, domain: Any, basis: Any, forms: Sequence[Any]) -> Any:
-        """A hashable key of a branch for memoisation.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        hashable or None
-            Key of the branch; None (no memoisation) in numeric mode.
-        """
         return None
 
     def _upper_vector(self, form: Any) -> FloatArray:
@@ -751,20 +589,6 @@ class NumericBackend:
         return np.asarray(form[iu] * w, dtype=float)
 
     def independent_forms(self, domain: Any, forms: Sequence[Any]) -> list[Any]:
-        """A linearly independent subset of the forms (same span).
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        list of matrices
-            A linearly independent subset spanning the same space of forms.
-        """
         kept: list[Any] = []
         basis: list[FloatArray] = []
         for form in forms:
@@ -779,72 +603,16 @@ class NumericBackend:
         return kept
 
     def common_kernel(self, domain: Any, forms: Sequence[Any]) -> Any:
-        """The common kernel of the forms.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        matrix or None
-            Basis of the common kernel; None when it is 0.
-        """
         return orthonormal_null_space(np.vstack(forms), self.tol)
 
     def complement(self, domain: Any, subspace: Any) -> Any:
-        """A complement of a subspace.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        subspace : matrix (d, k)
-            Columns spanning a subspace.
-
-        Returns
-        -------
-        matrix or None
-            Basis of a complement of the column span of ``subspace``.
-        """
         return orthonormal_null_space(subspace.T, 1e-12)
 
     def inertia(self, domain: Any, form: Any) -> tuple[int, int]:
-        """The inertia of a form.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-
-        Returns
-        -------
-        tuple of int
-            The numbers of positive and of negative eigenvalues.
-        """
         w = np.linalg.eigvalsh(form)
         return int(np.sum(w > self.tol)), int(np.sum(w < -self.tol))
 
     def kernel(self, domain: Any, form: Any) -> Any:
-        """The kernel of a form.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-
-        Returns
-        -------
-        matrix or None
-            Basis of the kernel of ``form``; None when it is 0.
-        """
         w, v = np.linalg.eigh(form)
         keep = np.abs(w) <= self.tol
         if not np.any(keep):
@@ -852,21 +620,6 @@ class NumericBackend:
         return v[:, keep]
 
     def split_rank_two(self, domain: Any, form: Any) -> tuple[Any, list[Any]]:
-        """The two hyperplanes of an indefinite rank-2 form.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-
-        Returns
-        -------
-        tuple (domain, list of matrices)
-            The (possibly wider) domain and the bases of the two hyperplanes whose
-            union is the real zero set.
-        """
         w, v = np.linalg.eigh(form)
         a, b = math.sqrt(w[-1]), math.sqrt(-w[0])
         normals = [a * v[:, -1] - b * v[:, 0], a * v[:, -1] + b * v[:, 0]]
@@ -875,23 +628,6 @@ class NumericBackend:
 
     # --- pencils -------------------------------------------------------------
     def definite_pencil_member(self, domain: Any, first: Any, second: Any) -> Any:
-        """Search the pencil first + t·second for a definite or a singular semidefinite member.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        first : matrix (d, d)
-            First form of the pencil first + t·second.
-        second : matrix (d, d)
-            Second form of the pencil.
-
-        Returns
-        -------
-        "definite", tuple (domain, matrix) or None
-            "definite" when a definite member exists (only 0 solves), (domain, M)
-            for a singular semidefinite member M, None otherwise.
-        """
         res = definite_member_probe(first, second, self.tol)
         if res is None:
             return None
@@ -902,23 +638,6 @@ class NumericBackend:
         return (domain, member)
 
     def low_rank_pencil_split(self, domain: Any, first: Any, second: Any) -> Any:
-        """A member of rank ≤ 2 of the pencil, as the subspaces of its real zeros.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        first : matrix (d, d)
-            First form of the pencil first + t·second.
-        second : matrix (d, d)
-            Second form of the pencil.
-
-        Returns
-        -------
-        tuple (domain, list of matrices) or None
-            Subspaces whose union is the real zero set of a member of rank ≤ 2, or
-            None.
-        """
         for t in low_rank_parameters(first, second, self.projections(first.shape[0]),
                                      self.tol):
             subs = rank_two_zero_subspaces(first + t * second, self.tol)
@@ -934,21 +653,6 @@ class NumericBackend:
         SVD) belong to I : h_j^∞.  If they enlarge the ideal, the branch splits into
         {h_j = 0} and V(I + new) ⊇ closure(V \\ {h_j = 0}).  Any q found is a correct
         member of the saturation, so a low cap on k only makes the split coarser.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        "empty", list of (matrix, list of matrices) or None
-            "empty" when only 0 solves, branches (subspace, forms) covering every
-            solution, or None when saturation adds nothing.
         """
         d = basis.shape[1]
         if d < 2:
@@ -967,42 +671,12 @@ class NumericBackend:
 
     # --- output --------------------------------------------------------------
     def extend(self, raw: RawComponent, domain: Any, kernel_basis: Any) -> RawComponent:
-        """A piece of the quotient by a common kernel, lifted back (⊕ kernel).
-
-        Parameters
-        ----------
-        raw : RawComponent
-            A piece found by the decomposition.
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        kernel_basis : matrix (m, k)
-            Basis of the common kernel, in the original variables.
-
-        Returns
-        -------
-        RawComponent
-            The piece ⊕ the kernel, in the original variables.
-        """
         k = kernel_basis.shape[1]
         basis = np.hstack([raw.basis, kernel_basis])
         forms = tuple(sla.block_diag(form, np.zeros((k, k))) for form in raw.forms)
         return RawComponent(raw.kind, domain, basis, forms)
 
     def to_float(self, domain: Any, matrix: Any) -> FloatArray:
-        """The matrix as floats.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        matrix : matrix
-            A matrix of the back end's arithmetic.
-
-        Returns
-        -------
-        ndarray
-            The matrix as floats.
-        """
         return np.asarray(matrix, dtype=float)
 
 
@@ -1010,7 +684,7 @@ _GROEBNER_CACHE: dict[Any, Any] = {}
 _GROEBNER_CACHE_SIZE = 4096
 
 
-class ExactBackend:
+class _ExactBackend:
     """Exact arithmetic in a real number field (a sympy domain, QQ or QQ<α>).
 
     Raises
@@ -1028,7 +702,7 @@ class ExactBackend:
             raise MissingDependencyError("sympy", "exact quadric decomposition",
                                          "exact") from exc
         self.sympy = sympy
-        self.numeric = NumericBackend(1e-9)
+        self.numeric = _NumericBackend(1e-9)
         self._theta: dict[Any, float] = {}
         self._sqrt: dict[Any, tuple[Any, Any]] = {}
         self._projections: dict[tuple[Any, int], tuple[Any, Any]] = {}
@@ -1037,21 +711,7 @@ class ExactBackend:
 
     def read_forms(self, forms: Sequence[Any], size: int) -> tuple[Any, list[Rows]]:
         """The input forms over the smallest real number field holding their entries
-        (floats are read as the rationals they print as).
-
-        Parameters
-        ----------
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-        size : int
-            The number of variables (rows and columns).
-
-        Returns
-        -------
-        tuple (domain, list of matrices)
-            The domain of the entries (None in numeric mode) and the validated
-            symmetric forms.
-        """
+        (floats are read as the rationals they print as)."""
         m = size
         import sympy as sp
         from sympy.polys.constructor import construct_domain
@@ -1088,41 +748,12 @@ class ExactBackend:
         return domain, out
 
     def solution_space(self, domain: Any, rows: Any, size: int, tol: float) -> Any:
-        """Exact basis of {x : rows · x = 0} (``tol`` unused), None when only 0.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        rows : matrix (r, n)
-            Linear forms, one per row.
-        size : int
-            The number of variables (rows and columns).
-        tol : float
-            Singular values, eigenvalues or norms ≤ tol count as zero (numeric).
-
-        Returns
-        -------
-        matrix or None
-            Basis of {x : rows · x = 0}; None when only 0.
-        """
+        """Exact basis of {x : rows · x = 0} (``tol`` unused), None when only 0."""
         return null_space(domain, rows, size)
 
     def canonical(self, raw: RawComponent) -> tuple[FloatArray, tuple[FloatArray, ...], Any,
                                                     tuple[Any, ...]]:
-        """Reduced basis and forms as floats and as sympy matrices.
-
-        Parameters
-        ----------
-        raw : RawComponent
-            A piece found by the decomposition.
-
-        Returns
-        -------
-        tuple
-            Reduced float basis (m, d), float forms, and the exact sympy basis and
-            forms (None and () in numeric mode).
-        """
+        """Reduced basis and forms as floats and as sympy matrices."""
         domain = raw.domain
         reduced, change = self.normalize_basis(domain, raw.basis)
         forms = [self.restrict(domain, form, change) for form in raw.forms]
@@ -1133,37 +764,9 @@ class ExactBackend:
 
     # --- elements ------------------------------------------------------------
     def element_key(self, domain: Any, element: Any) -> Any:
-        """A hashable key of a domain element.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        element : domain element
-            An element of ``domain``.
-
-        Returns
-        -------
-        hashable
-            A key identifying the element.
-        """
         return element if domain.is_QQ else tuple(element.to_list())
 
     def element_float(self, domain: Any, element: Any) -> float:
-        """The float value of a domain element.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        element : domain element
-            An element of ``domain``.
-
-        Returns
-        -------
-        float
-            The element's value.
-        """
         if domain.is_QQ:
             return float(element)
         th = self._theta.get(domain)
@@ -1176,20 +779,6 @@ class ExactBackend:
         return v
 
     def sign(self, domain: Any, element: Any) -> int:
-        """The sign of a domain element (exact, by high-precision evaluation).
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        element : domain element
-            An element of ``domain``.
-
-        Returns
-        -------
-        int
-            −1, 0 or 1.
-        """
         if not element:
             return 0
         if domain.is_QQ:
@@ -1203,20 +792,7 @@ class ExactBackend:
             prec *= 2
 
     def square_root(self, domain: Any, value: Any) -> tuple[Any, Any]:
-        """(wider, s) with domain ⊆ wider and s = √value ∈ wider (value > 0).
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        value : domain element
-            A positive element of ``domain``.
-
-        Returns
-        -------
-        tuple (domain, element)
-            (wider, s) with domain ⊆ wider and s = √value ∈ wider.
-        """
+        """(wider, s) with domain ⊆ wider and s = √value ∈ wider (value > 0)."""
         key = (domain, self.element_key(domain, value))
         if key in self._sqrt:
             return self._sqrt[key]
@@ -1232,20 +808,7 @@ class ExactBackend:
         return res
 
     def projections(self, domain: Any, size: int) -> tuple[Any, Any]:
-        """Two fixed pseudo-random (size, 3) integer matrices for exact rank tests.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        size : int
-            The number of variables (rows and columns).
-
-        Returns
-        -------
-        tuple of two matrices (size, 3)
-            Fixed pseudo-random frames U, V.
-        """
+        """Two fixed pseudo-random (size, 3) integer matrices for exact rank tests."""
         key = (domain, size)
         if key not in self._projections:
             rng = np.random.default_rng(PROJECTION_SEED + 7 * size)
@@ -1258,115 +821,23 @@ class ExactBackend:
 
     # --- structure -----------------------------------------------------------
     def column_count(self, domain: Any, basis: Any) -> int:
-        """The number of columns of a basis.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-
-        Returns
-        -------
-        int
-            Number of columns of ``basis``.
-        """
         return len(basis[0])
 
     def product(self, domain: Any, left: Any, right: Any) -> Any:
-        """The matrix product.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        left : matrix
-            Left factor.
-        right : matrix
-            Right factor.
-
-        Returns
-        -------
-        matrix
-            left · right.
-        """
         return multiply(domain, left, right)
 
     def restrict(self, domain: Any, form: Any, subspace: Any) -> Any:
-        """Sᵀ F S: a form restricted to the column span of ``subspace``.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-        subspace : matrix (d, k)
-            Columns spanning a subspace.
-
-        Returns
-        -------
-        matrix (k, k)
-            Sᵀ F S.
-        """
         return restrict_form(domain, form, subspace)
 
     def normalize_basis(self, domain: Any, basis: Any) -> tuple[Any, Any]:
-        """A canonical basis of the same span and the change of basis.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-
-        Returns
-        -------
-        tuple (matrix, matrix)
-            A canonical basis B' of the same span (orthonormal, or reduced echelon
-            in exact mode) and the change G with B' = B G.
-        """
         R, piv = row_reduce(domain, transposed(basis), len(basis))
         G = inverse(domain, [basis[p] for p in piv])
         return transposed(R), G
 
     def identity(self, domain: Any, size: int) -> Any:
-        """The size × size identity.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        size : int
-            The number of variables (rows and columns).
-
-        Returns
-        -------
-        matrix (size, size)
-            The identity.
-        """
         return identity_rows(domain, size)
 
     def convert(self, domain: Any, wider: Any, matrix: Any) -> Any:
-        """A matrix over ``domain`` as one over ``wider``.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        wider : sympy domain or None
-            An extension of ``domain`` (``domain`` itself when nothing was
-            adjoined).
-        matrix : matrix
-            A matrix of the back end's arithmetic.
-
-        Returns
-        -------
-        matrix
-            The same entries as elements of ``wider``.
-        """
         if domain == wider:
             return matrix
         return [[wider.convert_from(a, domain) for a in row] for row in matrix]
@@ -1376,20 +847,6 @@ class ExactBackend:
         return [[form[i][j] for i, j in idx] for form in forms]
 
     def span_key(self, domain: Any, forms: Sequence[Any]) -> Any:
-        """A hashable key of the span of some forms.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        tuple
-            Hashable key of the span of the forms (their reduced echelon form).
-        """
         if not forms:
             return ()
         vecs = self._vecs(domain, forms)
@@ -1397,40 +854,10 @@ class ExactBackend:
         return tuple(tuple(self.element_key(domain, a) for a in row) for row in R)
 
     def memo_key(self, domain: Any, basis: Any, forms: Sequence[Any]) -> Any:
-        """A hashable key of a branch for memoisation.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        hashable or None
-            Key of the branch; None (no memoisation) in numeric mode.
-        """
         bkey = tuple(tuple(self.element_key(domain, a) for a in row) for row in basis)
         return (domain, bkey, self.span_key(domain, forms))
 
     def independent_forms(self, domain: Any, forms: Sequence[Any]) -> list[Any]:
-        """A linearly independent subset of the forms (same span).
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        list of matrices
-            A linearly independent subset spanning the same space of forms.
-        """
         kept: list[Any] = []
         echelon: list[tuple[int, list[Any]]] = []
         for form, v in zip(forms, self._vecs(domain, forms) if forms else [], strict=True):
@@ -1447,112 +874,27 @@ class ExactBackend:
         return kept
 
     def common_kernel(self, domain: Any, forms: Sequence[Any]) -> Any:
-        """The common kernel of the forms.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        matrix or None
-            Basis of the common kernel; None when it is 0.
-        """
         rows = [row for form in forms for row in form]
         return null_space(domain, rows, len(forms[0]))
 
     def complement(self, domain: Any, subspace: Any) -> Any:
-        """A complement of a subspace.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        subspace : matrix (d, k)
-            Columns spanning a subspace.
-
-        Returns
-        -------
-        matrix or None
-            Basis of a complement of the column span of ``subspace``.
-        """
         d = len(subspace)
         _, piv = row_reduce(domain, transposed(subspace), d)
         cols = [j for j in range(d) if j not in piv]
         return [[domain.one if j == c else domain.zero for c in cols] for j in range(d)]
 
     def inertia(self, domain: Any, form: Any) -> tuple[int, int]:
-        """The inertia of a form.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-
-        Returns
-        -------
-        tuple of int
-            The numbers of positive and of negative eigenvalues.
-        """
         D, _ = congruence_diagonal(domain, form)
         signs = [self.sign(domain, a) for a in D]
         return signs.count(1), signs.count(-1)
 
     def kernel(self, domain: Any, form: Any) -> Any:
-        """The kernel of a form.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-
-        Returns
-        -------
-        matrix or None
-            Basis of the kernel of ``form``; None when it is 0.
-        """
         return null_space(domain, form, len(form))
 
     def rank(self, domain: Any, form: Any) -> int:
-        """The rank of a form.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-
-        Returns
-        -------
-        int
-            Rank of ``form``.
-        """
         return len(row_reduce(domain, form, len(form[0]))[1])
 
     def split_rank_two(self, domain: Any, form: Any) -> tuple[Any, list[Any]]:
-        """The two hyperplanes of an indefinite rank-2 form.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        form : matrix (d, d)
-            A symmetric quadratic form.
-
-        Returns
-        -------
-        tuple (domain, list of matrices)
-            The (possibly wider) domain and the bases of the two hyperplanes whose
-            union is the real zero set.
-        """
         D, W = congruence_diagonal(domain, form)
         wider, s = self.square_root(domain, -D[1] / D[0])
         W = self.convert(domain, wider, W)
@@ -1566,57 +908,14 @@ class ExactBackend:
         return wider, subs
 
     def to_float(self, domain: Any, matrix: Any) -> FloatArray:
-        """The matrix as floats.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        matrix : matrix
-            A matrix of the back end's arithmetic.
-
-        Returns
-        -------
-        ndarray
-            The matrix as floats.
-        """
         return np.array([[self.element_float(domain, a) for a in row] for row in matrix],
                         dtype=float)
 
     def to_sympy(self, domain: Any, matrix: Any) -> Any:
-        """The matrix as a sympy Matrix.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        matrix : matrix
-            A matrix of the back end's arithmetic.
-
-        Returns
-        -------
-        sympy.Matrix
-            The matrix with sympy entries.
-        """
         return self.sympy.Matrix([[domain.to_sympy(a) for a in row] for row in matrix])
 
     # --- roots of polynomials over domain (linear and real quadratic factors) --------
     def real_roots(self, domain: Any, coeffs_low: Sequence[Any]) -> list[tuple[Any, Any]]:
-        """Real roots of a polynomial over ``domain`` (linear and real quadratic factors).
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        coeffs_low : sequence of domain elements
-            Polynomial coefficients, constant term first.
-
-        Returns
-        -------
-        list of (domain, element)
-            Real roots from the linear and real quadratic factors, each with the
-            domain holding it.
-        """
         coeffs = list(coeffs_low)
         while coeffs and not coeffs[-1]:
             coeffs.pop()
@@ -1644,27 +943,7 @@ class ExactBackend:
         return out
 
     def pencil_member(self, domain: Any, wider: Any, first: Any, second: Any, t: Any) -> Any:
-        """first + t·second over the extension ``wider``.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        wider : sympy domain or None
-            An extension of ``domain`` (``domain`` itself when nothing was
-            adjoined).
-        first : matrix (d, d)
-            First form of the pencil first + t·second.
-        second : matrix (d, d)
-            Second form of the pencil.
-        t : domain element
-            The pencil parameter.
-
-        Returns
-        -------
-        matrix
-            first + t·second over ``wider``.
-        """
+        """first + t·second over the extension ``wider``."""
         first_wide = self.convert(domain, wider, first)
         second_wide = self.convert(domain, wider, second)
         return [[a + t * b for a, b in zip(ra, rb, strict=True)]
@@ -1672,23 +951,6 @@ class ExactBackend:
 
     # --- pencils -------------------------------------------------------------
     def definite_pencil_member(self, domain: Any, first: Any, second: Any) -> Any:
-        """Search the pencil first + t·second for a definite or a singular semidefinite member.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        first : matrix (d, d)
-            First form of the pencil first + t·second.
-        second : matrix (d, d)
-            Second form of the pencil.
-
-        Returns
-        -------
-        "definite", tuple (domain, matrix) or None
-            "definite" when a definite member exists (only 0 solves), (domain, M)
-            for a singular semidefinite member M, None otherwise.
-        """
         first_float, second_float = self.to_float(domain, first), self.to_float(domain, second)
         scale = max(np.linalg.norm(first_float), np.linalg.norm(second_float))
         res = definite_member_probe(first_float / scale, second_float / scale, 1e-9)
@@ -1722,23 +984,6 @@ class ExactBackend:
         return None
 
     def low_rank_pencil_split(self, domain: Any, first: Any, second: Any) -> Any:
-        """A member of rank ≤ 2 of the pencil, as the subspaces of its real zeros.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        first : matrix (d, d)
-            First form of the pencil first + t·second.
-        second : matrix (d, d)
-            Second form of the pencil.
-
-        Returns
-        -------
-        tuple (domain, list of matrices) or None
-            Subspaces whose union is the real zero set of a member of rank ≤ 2, or
-            None.
-        """
         d = len(first)
         first_float, second_float = self.to_float(domain, first), self.to_float(domain, second)
         scale = max(np.linalg.norm(first_float), np.linalg.norm(second_float))
@@ -1766,40 +1011,12 @@ class ExactBackend:
 
     # --- Gröbner fallback ------------------------------------------------------
     def generators(self, size: int) -> tuple[Any, ...]:
-        """The polynomial variables y0 … y(size−1).
-
-        Parameters
-        ----------
-        size : int
-            The number of variables (rows and columns).
-
-        Returns
-        -------
-        tuple of sympy.Symbol
-            The variables y0 … y(size−1).
-        """
+        """The polynomial variables y0 … y(size−1)."""
         if size not in self._gens:
             self._gens[size] = tuple(self.sympy.symbols(f"y0:{size}"))
         return self._gens[size]
 
     def groebner_basis(self, domain: Any, forms: Sequence[Any], last: int) -> list[dict[Any, Any]]:
-        """Gröbner basis (grevlex, ``last`` ordered last) of the ideal of the forms.
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-        last : int
-            Index of the variable ordered last (Bayer's trick).
-
-        Returns
-        -------
-        list of dict
-            The basis polynomials as {'terms': {exponents: coefficient}, 'lead':
-            exponents} in the original variable order (cached).
-        """
         d = len(forms[0])
         key = (domain, self.span_key(domain, forms), last)
         hit = _GROEBNER_CACHE.get(key)
@@ -1842,23 +1059,6 @@ class ExactBackend:
         return out
 
     def saturation_split(self, domain: Any, basis: Any, forms: Sequence[Any]) -> Any:
-        """Saturation by an original coordinate h_j (restricted to L).
-
-        Parameters
-        ----------
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        basis : matrix (m, d)
-            Columns spanning the current subspace.
-        forms : sequence of matrices (d, d)
-            Symmetric quadratic forms.
-
-        Returns
-        -------
-        "empty", list of (matrix, list of matrices) or None
-            "empty" when only 0 solves, branches (subspace, forms) covering every
-            solution, or None when saturation adds nothing.
-        """
         d = len(forms[0])
         if d < 2:
             return None
@@ -1921,22 +1121,6 @@ class ExactBackend:
 
     # --- output --------------------------------------------------------------
     def extend(self, raw: RawComponent, domain: Any, kernel_basis: Any) -> RawComponent:
-        """A piece of the quotient by a common kernel, lifted back (⊕ kernel).
-
-        Parameters
-        ----------
-        raw : RawComponent
-            A piece found by the decomposition.
-        domain : sympy domain or None
-            The number field of the data (QQ or QQ<α>); None in numeric mode.
-        kernel_basis : matrix (m, k)
-            Basis of the common kernel, in the original variables.
-
-        Returns
-        -------
-        RawComponent
-            The piece ⊕ the kernel, in the original variables.
-        """
         wider = raw.domain
         kernel_basis = self.convert(domain, wider, kernel_basis)
         basis = [ra + rb for ra, rb in zip(raw.basis, kernel_basis, strict=True)]
@@ -1949,3 +1133,24 @@ class ExactBackend:
         return RawComponent(raw.kind, wider, basis, forms)
 
 
+def backend_for(exact: bool, tol: float) -> QuadricBackend:
+    """The arithmetic of a decomposition: the one place that builds a back end.
+
+    Parameters
+    ----------
+    exact : bool
+        Exact arithmetic in real number fields (needs sympy) or floating point.
+    tol : float
+        Numeric mode: eigenvalues, singular values and norms ≤ tol count as zero.
+
+    Returns
+    -------
+    QuadricBackend
+        A fresh back end (each keeps its own caches of projections and square roots).
+
+    Raises
+    ------
+    MissingDependencyError
+        For exact arithmetic without sympy.
+    """
+    return _ExactBackend() if exact else _NumericBackend(tol)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...errors import InfeasibleError, InputError
 from ...geometry.arithmetic import choose_exact, is_exact
-from ._backends import ExactBackend, NumericBackend, QuadricBackend, RawComponent
+from ._backends import QuadricBackend, RawComponent, backend_for
 from ._sampling import jacobian_dimension, variety_points
 from .components import ConeComponent
 
@@ -24,7 +24,7 @@ class Decomposition:
     Parameters
     ----------
     backend : QuadricBackend
-        The arithmetic (:class:`NumericBackend` or :class:`ExactBackend`).
+        The arithmetic (see :func:`~geoauv.analysis.quadrics._backends.backend_for`).
     """
 
     def __init__(self, backend: QuadricBackend) -> None:
@@ -270,7 +270,7 @@ def real_cone_components(
     mm = ambient_dimension(forms, m)
     exact = choose_exact(exact, *forms)
     rng = np.random.default_rng(seed)
-    backend: QuadricBackend = ExactBackend() if exact else NumericBackend(tol)
+    backend = backend_for(exact, tol)
     domain, start = backend.read_forms(forms, mm)
     raws = Decomposition(backend).solve(domain, backend.identity(domain, mm), start)
     comps = [c for c in (_build(backend, r, rng) for r in raws) if c is not None]
