@@ -37,14 +37,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("cli", ("cli", "__main__")),
 )
 
-#: Upward imports still being moved by the other helpers of issue 13 (the few-switch
-#: and simulation-driven schedule checks leaving actuation/, the seed-checking tools
-#: leaving analysis/ for validation/): (importing module, imported layer).
-#: The lead removes this set at merge, once those moves are in.
-PENDING = {
-    ("geoauv.analysis.seed_report", "simulation"),
-}
-
 FACADE = "geoauv"
 _RANK = {name: k for k, (layer, names) in enumerate(LAYERS) for name in (layer, *names)}
 _LAYER_OF = {name: layer for layer, names in LAYERS for name in names}
@@ -153,7 +145,7 @@ def test_imports_only_point_down():
             continue
         for line, target, in_function in imports(path):
             theirs = layer_of(target)
-            if theirs is None or (module, theirs) in PENDING:
+            if theirs is None:
                 continue
             if _RANK[theirs] > _RANK[own]:
                 where = " (inside a function)" if in_function else ""

@@ -14,7 +14,7 @@ from .._validate import as_array
 from ..actuation.min_effort import min_effort_scaling
 from ..actuation.path_dynamics import KinematicPath
 from ..actuation.zonotope import Zonotope
-from ..analysis.controllability import ControllabilityReport, controllability
+from ..analysis.controllable import ControllabilityReport, controllability
 from ..analysis.decoupling import DecouplingResult, decoupling_fields
 from ..analysis.inputs import InputSet, input_set
 from ..dynamics.equations import parameters_of

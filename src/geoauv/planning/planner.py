@@ -52,6 +52,7 @@ from ..dynamics.parameters import ModelParameters
 from ..dynamics.stability import attitude_margin, level_margin
 from ..errors import InputError
 from ..geometry import kernels
+from ..geometry.connection import steady_motion_wrench
 from ..geometry.se3 import (
     log_error,
 )
@@ -383,8 +384,6 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
     one-sided pieces, and solving with the condition directly lets each segment find its
     own orthant.
     """
-    from ..geometry.se3 import coadjoint
-
     g = result.metric
     n = result.inputs.annihilator
     if n.shape[1] == 0:
@@ -403,7 +402,7 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
 
     def constraint(p: Array) -> Array:
         v = y @ p
-        return (n.T @ (-coadjoint(v, g @ v) + drag * v * np.abs(v))) / scale
+        return (n.T @ steady_motion_wrench(g, v, drag=drag)) / scale
 
     return Parametrised("decoupling field (free, drag-aware)", y.shape[1], lambda p: y @ p,
                         lambda p: y, orthonormal_span(y.T), constraint=constraint,
@@ -424,8 +423,7 @@ def component_parametrisations(result: DecouplingResult, rng: np.random.Generato
 
 
 def _parametrise(comp: DecouplingComponent, rng: np.random.Generator) -> list[Parametrised]:
-    cone, to_tw = comp._cone, comp._to_twist
-    assert cone is not None and to_tw is not None
+    cone, to_tw = comp.cone, comp.to_twist
     if comp.signs is not None and comp.kind not in ("linear", "quadric"):
         # one-sided curved piece: a few sampled rays, travelled forward only
         return [ray_family(f"{comp.name} ray {k + 1}", comp.sample(rng), 0.0) for k in range(3)]

@@ -3,7 +3,7 @@
 For each of the 63 coordinate input sets S the complete set of decoupling fields is
 computed with :func:`geoauv.analysis.decoupling.decoupling_fields` (ideal fluid:
 Theorem 5.3 says coordinate drag changes nothing) and compared with the seed's claim
-(:mod:`geoauv.analysis.seed_claims`) by two independent sampling tests:
+(:mod:`geoauv.validation.seed_claims`) by two independent sampling tests:
 
 (a) *seed claims too much*: random points of each claimed coordinate subspace (random
     coefficients on its support) are tested with :meth:`DecouplingResult.is_decoupling`,
@@ -20,7 +20,7 @@ the wrench that holds a constant body twist V is computed by the dynamics model
 reported; then the vehicle is simulated (:func:`geoauv.simulation.simulate`) under the
 in-span part of the rest-to-rest wrench for g0·exp(s(t)V) and the pose error reported.
 
-``python -m geoauv.analysis.seed_report`` (or ``scripts/seed_report.py``) writes
+``python -m geoauv.validation.seed_report`` (or ``scripts/seed_report.py``) writes
 docs/seed-comparison.md.
 """
 
@@ -36,11 +36,25 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..analysis.decoupling import DecouplingComponent, DecouplingResult, decoupling_fields
+from ..dynamics import inverse_dynamics
 from ..errors import InputError
+from ..geometry import se3
+from ..geometry.connection import connection_table, modified_covariant_derivative
+from ..geometry.so3 import log_so3
 from ..io import write_text
+from ..simulation import simulate
+from ..vehicle import load_vehicle
 from ..vehicle.model import QuadraticDamping, Vehicle
-from .decoupling import DecouplingComponent, DecouplingResult, decoupling_fields
-from .seed_claims import ALL_INPUT_SETS, SEED_CLAIMS, SEED_CLAIMS_SYMMETRIC, SeedClaim
+from .seed_claims import (
+    ALL_INPUT_SETS,
+    DRAG_SIGN_EQ_2_85,
+    SEED_CLAIMS,
+    SEED_CLAIMS_SYMMETRIC,
+    TABLE_4_ENTRIES,
+    SeedClaim,
+    eq_5_45_heave_control,
+)
 
 __all__ = [
     "ComponentSummary",
@@ -169,6 +183,13 @@ class IndependentCheck:
         return float(np.linalg.norm(self.wrench_out_of_span))
 
     def summary(self) -> str:
+        """One line of text with the check's numbers.
+
+        Returns
+        -------
+        str
+            Inputs, twist, out-of-span wrench and momentum, simulated pose errors.
+        """
         v = ", ".join(f"{x:.6g}" for x in self.twist)
         return (f"S = {self.inputs}, V = ({v}): |w_out| = {self.out_of_span_norm:.6g} "
                 f"(|w| = {np.linalg.norm(self.wrench):.6g}, relative "
@@ -185,8 +206,25 @@ def claims_for_metric(metric: ArrayLike, rtol: float = 1e-12) -> dict[tuple[int,
                                                                        SeedClaim]:
     """The seed's claims that apply to a metric: :data:`SEED_CLAIMS` for a kinetically
     unique diagonal metric (six distinct entries), :data:`SEED_CLAIMS_SYMMETRIC` for
-    diag(m, m, m, j, j, j).  Other metrics: the seed states nothing complete
-    (InputError)."""
+    diag(m, m, m, j, j, j).
+
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        A diagonal metric.
+    rtol : float
+        Relative tolerance deciding which diagonal entries are equal.
+
+    Returns
+    -------
+    dict of tuple of int to SeedClaim
+        The claims per input set (axes 1..6 as the seed numbers them).
+
+    Raises
+    ------
+    InputError
+        For other metrics: the seed states nothing complete about them.
+    """
     g = np.asarray(metric, dtype=float)
     if g.shape != (6, 6):
         raise InputError(f"metric: expected a (6, 6) matrix, found shape {g.shape}")
@@ -321,7 +359,21 @@ def vehicle_with_metric(metric: ArrayLike, drag: ArrayLike | None = None,
     """A vehicle whose kinetic-energy metric is ``metric``: CG = CB = O_B, W = B, no
     linear damping, quadratic drag ``drag`` (default none), no thrusters.  The rigid
     body takes half the smallest eigenvalue as mass and as principal inertias, the rest
-    is added mass (so M_RB + M_A = G exactly)."""
+    is added mass (so M_RB + M_A = G exactly).
+
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        Symmetric positive-definite kinetic-energy metric G.
+    drag : array_like (6,), optional
+        Quadratic drag coefficients.
+    name : str
+        The vehicle's name.
+
+    Returns
+    -------
+    Vehicle
+    """
     g = np.asarray(metric, dtype=float)
     if g.shape != (6, 6) or not np.allclose(g, g.T) or np.linalg.eigvalsh(g)[0] <= 0:
         raise InputError("metric: expected a symmetric positive-definite (6, 6) matrix")
@@ -365,12 +417,28 @@ def independent_check(
        in-span part of w(t) = inverse_dynamics(R(t), V ṡ, V s̈) for the rest-to-rest
        s(t) from 0 to ``distance`` (quintic), R(t) the planned attitude; the final and
        largest pose errors against exp(s V) are reported (tiny iff V is decoupling).
-    """
-    from ..dynamics import inverse_dynamics
-    from ..geometry import se3
-    from ..geometry.so3 import log_so3
-    from ..simulation import simulate
 
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        Kinetic-energy metric G.
+    twist : array_like (6,)
+        The body twist V (not zero).
+    inputs : sequence of int
+        Coordinate inputs, axes numbered 1..6 as in the seed.
+    duration : float
+        Simulated time (s).
+    distance : float
+        Length of the rest-to-rest motion along V (s from 0 to ``distance``).
+    dt : float
+        Integrator step (s).
+    tol : float
+        Relative out-of-span size below which V counts as decoupling.
+
+    Returns
+    -------
+    IndependentCheck
+    """
     g = np.asarray(metric, dtype=float)
     v = np.asarray(twist, dtype=float)
     if v.shape != (6,) or not np.all(np.isfinite(v)) or not np.any(v):
@@ -427,13 +495,23 @@ def notation_checks(metric: ArrayLike, heave_drag: float = 115.0, t: float = 2.0
 
     Table 4's label: for a few entries, the printed value, ∇_{X_i}X_j and
     ∇_{I_i⁻¹}I_j⁻¹ with I_a⁻¹ = G⁻¹e_a (component on the entry's axis).
+
+    Parameters
+    ----------
+    metric : array_like (6, 6)
+        Kinetic-energy metric G (diagonal).
+    heave_drag : float
+        Heave drag coefficient D3.
+    t : float
+        Time (s) of the Eq. 5.45 comparison.
+
+    Returns
+    -------
+    dict
+        The numbers quoted in docs/thesis-errata.md (connection coefficient, Eq. 5.45
+        with ±D3, simulated final depths, the ``table_4`` rows).
     """
     import sympy
-
-    from ..dynamics import inverse_dynamics
-    from ..geometry.connection import connection_table, modified_covariant_derivative
-    from ..simulation import simulate
-    from .seed_claims import DRAG_SIGN_EQ_2_85, TABLE_4_ENTRIES, eq_5_45_heave_control
 
     g = np.asarray(metric, dtype=float)
     d = np.diag(g)
@@ -555,10 +633,21 @@ def render_markdown(
 ) -> str:
     """A side-by-side Markdown report.
 
-    comparisons_unique : one list of 63 comparisons per kinetically unique metric.
-    comparisons_odin : the 63 comparisons for the ODIN preset's (symmetric) metric.
-    metrics : (label, metric) for each list of ``comparisons_unique``, then ODIN's.
-    intro : text placed after the title.
+    Parameters
+    ----------
+    comparisons_unique : sequence of sequences of CaseComparison
+        One list of 63 comparisons per kinetically unique metric.
+    comparisons_odin : sequence of CaseComparison
+        The 63 comparisons for the ODIN preset's (symmetric) metric.
+    metrics : sequence of (str, array_like)
+        (label, metric) for each list of ``comparisons_unique``, then ODIN's.
+    intro : str
+        Text placed after the title.
+
+    Returns
+    -------
+    str
+        The Markdown text of docs/seed-comparison.md.
     """
     if len(metrics) != len(comparisons_unique) + 1:
         raise InputError("metrics: expected one (label, metric) per list of "
@@ -634,8 +723,8 @@ REPORT_METRICS: tuple[tuple[str, tuple[float, ...]], ...] = (
 )
 
 _INTRO = """\
-Generated by `python -m geoauv.analysis.seed_report` (also `scripts/seed_report.py`);
-the seed's statements are transcribed in `geoauv.analysis.seed_claims`, the
+Generated by `python -m geoauv.validation.seed_report` (also `scripts/seed_report.py`);
+the seed's statements are transcribed in `geoauv.validation.seed_claims`, the
 computation is `geoauv.analysis.decoupling.decoupling_fields` (ideal fluid; the seed's
 Theorem 5.3 says coordinate drag changes nothing).  A case *agrees* when (a) {n}
 random points of every claimed coordinate subspace pass the direct check
@@ -659,14 +748,26 @@ which reverses every difference j_a − j_b: the extra planes move from {{1,2,4,
 
 def main(argv: Sequence[str] | None = None, default_output: str | Path | None = None
          ) -> int:
-    """Write the comparison report (default docs/seed-comparison.md)."""
+    """Write the comparison report (default docs/seed-comparison.md).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments (``--output``, ``--samples``, ``--seed``).
+    default_output : str or Path, optional
+        Output file when ``--output`` is not given.
+
+    Returns
+    -------
+    int
+        The exit code (0).
+    """
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else "")
     parser.add_argument("--output", "-o", type=Path,
                         default=Path(default_output or "docs/seed-comparison.md"))
     parser.add_argument("--samples", type=int, default=200)
     parser.add_argument("--seed", type=int, default=2008)
     args = parser.parse_args(argv)
-    from ..vehicle import load_vehicle
 
     rng = np.random.default_rng(args.seed)
     decoupling_fields(np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), [1])  # warm-up (imports)
