@@ -161,6 +161,45 @@ def test_divergence_is_reported_not_returned_silently():
     assert list(b.status) == ["success", "diverged", "success"]
 
 
+
+def test_a_single_run_is_a_batch_of_one():
+    """simulate (rkmk4) and simulate_batch step through the same loop: a run equals the
+    one member of a batch of one, open loop and with state feedback."""
+    from geoauv.simulation import ControlInput
+
+    v = make_vehicle(added_mass=(5, 8, 12, 0.2, 0.4, 0.3), quadratic=(10, 12, 15, 1, 1, 1),
+                     cb=(0, 0, -0.02))
+    one = ModelParameters.from_vehicle(v).batched(1)
+    w = piecewise_constant([0.0, 0.7], [[1.0, 0, 2, 0, 0.1, 0], [0, 1, 0, 0.2, 0, 0]])
+    fb = ControlInput(w.wrench, w.breakpoints, feedback=lambda t, r, b, x: -2.0 * x)
+    for control in (w, fb):
+        single = simulate(v, 1.5, control, initial_twist=[0.2, 0, 0, 0, 0.1, 0], dt=0.01,
+                          record_dt=0.1)
+        batch = simulate_batch(one, 1.5, ControlInput(
+            w.wrench, w.breakpoints,
+            feedback=None if control is w else lambda t, r, b, x: -2.0 * x),
+            initial_twist=[0.2, 0, 0, 0, 0.1, 0], dt=0.01, record_dt=0.1)
+        member = batch.member(0)
+        for name in ("t", "positions", "rotations", "twists", "wrenches"):
+            assert np.array_equal(getattr(single, name), getattr(member, name)), name
+
+
+def test_a_closed_loop_batch_that_diverges_everywhere_records_frozen_states():
+    """Once every member has diverged the stepping stops; the records after that hold
+    each member's last good state (as while some are still alive)."""
+    from geoauv.simulation import ControlInput
+
+    batch = ModelParameters.from_vehicle(make_vehicle()).batched(2)
+    res = simulate_batch(batch, 2.0, ControlInput(lambda t: np.zeros(6), np.zeros(0),
+                                                  feedback=lambda t, r, b, x: 1e5 * (1 + t)
+                                                  * np.ones((2, 6))),
+                         dt=0.05, max_speed=50.0, record_dt=0.1)
+    assert list(res.status) == ["diverged", "diverged"]
+    assert np.all(np.isfinite(res.twists))
+    assert np.array_equal(res.twists[:, 1:], np.broadcast_to(res.twists[:, 1:2],
+                                                             res.twists[:, 1:].shape))
+    assert np.all(np.abs(res.twists) <= 50.0)
+
 def _zero_crossing_period(t, x):
     s = np.sign(x)
     idx = np.flatnonzero(s[:-1] * s[1:] < 0)

@@ -9,13 +9,14 @@ process) rather than fail at import.
 
 from __future__ import annotations
 
+import functools
 import types
 from collections.abc import Callable
 from typing import Any
 
 import numba
 
-__all__ = ["jit", "prange", "serial_and_parallel", "PARALLEL_FROM"]
+__all__ = ["jit", "prange", "serial_and_parallel", "batch_kernel", "PARALLEL_FROM"]
 
 #: Batches at least this large use the parallel kernels; below, starting Numba's thread
 #: pool costs more than it saves.
@@ -53,3 +54,33 @@ def serial_and_parallel(fn: Callable[..., Any]) -> tuple[Any, Any]:
     serial.__qualname__ = fn.__qualname__ + "_serial"
     serial.__doc__ = fn.__doc__
     return jit()(serial), jit(parallel=True)(fn)
+
+
+def batch_kernel(batch_arg: int) -> Callable[[Callable[..., Any]], Callable[..., None]]:
+    """Decorator for a loop over a batch written with ``prange``: compile it serial and
+    parallel (:func:`serial_and_parallel`) and return a function that runs the parallel
+    copy when the batch is large.
+
+    Parameters
+    ----------
+    batch_arg : int
+        Position of the argument whose leading axis is the batch; at least
+        :data:`PARALLEL_FROM` members run in parallel.
+
+    Returns
+    -------
+    Callable
+        The decorator; the decorated function takes the loop's arguments and returns
+        None (the loops write their results into output arrays).
+    """
+    def wrap(fn: Callable[..., Any]) -> Callable[..., None]:
+        serial, parallel = serial_and_parallel(fn)
+
+        @functools.wraps(fn)
+        def run(*args: Any) -> None:
+            n = args[batch_arg].shape[0]
+            (parallel if n >= PARALLEL_FROM else serial)(*args)
+
+        return run
+
+    return wrap

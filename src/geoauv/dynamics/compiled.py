@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._jit import PARALLEL_FROM, jit, prange, serial_and_parallel
+from .._jit import batch_kernel, jit, prange
 from ..geometry.so3 import _LIM_A, _LIM_B, _LIM_C, _SER_A, _SER_B, _SER_C
 
 Array = NDArray[np.float64]
@@ -280,7 +280,8 @@ def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Arr
     out[0], out[1], out[2], out[3], out[4], out[5] = a0, a1, a2, a3, a4, a5
 
 
-def _accel_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+@batch_kernel(batch_arg=7)
+def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                rot: Array, xi: Array, wrench: Array, dc: Array, use_dc: bool,
                out: Array) -> None:  # pragma: no cover - compiled
     """ξ̇ for n states (rot (n, 3, 3), xi (n, 6), wrench (n, 6) → out (n, 6)); member
@@ -296,16 +297,9 @@ def _accel_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, 
         o[0], o[1], o[2], o[3], o[4], o[5] = a0, a1, a2, a3, a4, a5
 
 
-_accel_many_serial, _accel_many_parallel = serial_and_parallel(_accel_many_loop)
 
-
-def accel_many(*args: Any) -> None:
-    """:func:`_accel_many_loop`, in parallel over the batch when it is large."""
-    n = args[7].shape[0]
-    (_accel_many_parallel if n >= PARALLEL_FROM else _accel_many_serial)(*args)
-
-
-def _inverse_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+@batch_kernel(batch_arg=7)
+def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                  rot: Array, xi: Array, acc: Array, dc: Array, use_dc: bool,
                  out: Array) -> None:  # pragma: no cover - compiled
     """w = G ξ̇ − rhs for n states: the exact inverse of :func:`accel_many`."""
@@ -321,16 +315,9 @@ def _inverse_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array
             out[k, i] = s - tmp[i]
 
 
-_inverse_many_serial, _inverse_many_parallel = serial_and_parallel(_inverse_many_loop)
 
-
-def inverse_many(*args: Any) -> None:
-    """:func:`_inverse_many_loop`, in parallel over the batch when it is large."""
-    n = args[7].shape[0]
-    (_inverse_many_parallel if n >= PARALLEL_FROM else _inverse_many_serial)(*args)
-
-
-def _restoring_many_loop(rows: Array, pidx: Array, flags: Array, rot: Array,
+@batch_kernel(batch_arg=3)
+def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
                    out: Array) -> None:  # pragma: no cover - compiled
     """:func:`_restoring` for n rotations (n, 3, 3) → out (n, 6)."""
     for k in prange(rot.shape[0]):
@@ -339,16 +326,9 @@ def _restoring_many_loop(rows: Array, pidx: Array, flags: Array, rot: Array,
         out[k, 3], out[k, 4], out[k, 5] = m0, m1, m2
 
 
-_restoring_many_serial, _restoring_many_parallel = serial_and_parallel(_restoring_many_loop)
 
-
-def restoring_many(*args: Any) -> None:
-    """:func:`_restoring_many_loop`, in parallel over the batch when it is large."""
-    n = args[3].shape[0]
-    (_restoring_many_parallel if n >= PARALLEL_FROM else _restoring_many_serial)(*args)
-
-
-def _damping_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel: Array,
+@batch_kernel(batch_arg=5)
+def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel: Array,
                  dc: Array, use_dc: bool, out: Array) -> None:  # pragma: no cover
     """D_L ξr + D_Q(ξr) for n relative twists (n, 6) → out (n, 6)."""
     for k in prange(rel.shape[0]):
@@ -357,30 +337,15 @@ def _damping_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array
                       use_dc, out[k])
 
 
-_damping_many_serial, _damping_many_parallel = serial_and_parallel(_damping_many_loop)
 
-
-def damping_many(*args: Any) -> None:
-    """:func:`_damping_many_loop`, in parallel over the batch when it is large."""
-    n = args[5].shape[0]
-    (_damping_many_parallel if n >= PARALLEL_FROM else _damping_many_serial)(*args)
-
-
-def _drag_many_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: Array,
+@batch_kernel(batch_arg=5)
+def drag_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: Array,
               out: Array) -> None:  # pragma: no cover - compiled
     """Quadratic drag coefficients (n, 6) at per-axis speeds (n, 6)."""
     for k in prange(speed.shape[0]):
         for i in range(6):
             out[k, i] = drag_coefficient(rows[pidx[k]], tx, ty, tn, i, speed[k, i])
 
-
-_drag_many_serial, _drag_many_parallel = serial_and_parallel(_drag_many_loop)
-
-
-def drag_many(*args: Any) -> None:
-    """:func:`_drag_many_loop`, in parallel over the batch when it is large."""
-    n = args[5].shape[0]
-    (_drag_many_parallel if n >= PARALLEL_FROM else _drag_many_serial)(*args)
 
 
 # ======================================================================================
@@ -542,7 +507,24 @@ def check(rot: Array, pos: Array, xi: Array, max_speed: float) -> int:  # pragma
     return TOO_FAST if fast else OK
 
 
-def _run_block_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+@jit(inline=True)
+def stage_scratch() -> tuple[Array, Array, Array, Array, Array, Array,
+                             Array]:  # pragma: no cover - compiled
+    """Work arrays of one vehicle's RKMK4 step, as :func:`stage_state` and
+    :func:`stage_slope` take them.
+
+    Returns
+    -------
+    tuple of ndarray
+        kt, kx (4, 6) the stage slopes; th (6,) the stage's θ; rs (3, 3), bs (3,),
+        xs (6,) the stage state; tmp (12,) scratch of :func:`stage_slope`.
+    """
+    return (np.empty((4, 6)), np.empty((4, 6)), np.empty(6), np.empty((3, 3)), np.empty(3),
+            np.empty(6), np.empty(12))
+
+
+@batch_kernel(batch_arg=8)
+def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
               rot: Array,
               pos: Array, xi: Array, code: Array, bad_step: Array, grid: Array, s0: int,
               wrench: Array, widx: Array, max_speed: float, rec_slot: Array, out_r: Array,
@@ -561,14 +543,8 @@ def _run_block_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, f
     for v in prange(n):
         p = rows[pidx[v]]
         wv = widx[v]
-        kt = np.empty((4, 6))
-        kx = np.empty((4, 6))
-        th = np.empty(6)
-        rs = np.empty((3, 3))
-        bs = np.empty(3)
-        xs = np.empty(6)
+        kt, kx, th, rs, bs, xs, tmp = stage_scratch()
         acc = np.empty(6)
-        tmp = np.empty(12)
         wb = np.empty(6)
         r_new = np.empty((3, 3))
         b_new = np.empty(3)
@@ -609,17 +585,10 @@ def _run_block_loop(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, f
                     out_x[v, k, i] = x_v[i]
 
 
-_run_block_serial, _run_block_parallel = serial_and_parallel(_run_block_loop)
-
-
-def run_block(*args: Any) -> None:
-    """:func:`_run_block_loop`, in parallel over the batch when it is large."""
-    n = args[8].shape[0]
-    (_run_block_parallel if n >= PARALLEL_FROM else _run_block_serial)(*args)
-
 
 # ------------------------------------------------- stage-wise batch (state feedback)
-def _stages_state_loop(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
+@batch_kernel(batch_arg=4)
+def stages_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
                  kx: Array, th: Array, rs: Array, bs: Array,
                  xs: Array) -> None:  # pragma: no cover - compiled
     """:func:`stage_state` for N vehicles (kt, kx (N, 4, 6); th, xs (N, 6); …)."""
@@ -627,16 +596,9 @@ def _stages_state_loop(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: 
         stage_state(s, h, rot[v], pos[v], xi[v], kt[v], kx[v], th[v], rs[v], bs[v], xs[v])
 
 
-_stages_state_serial, _stages_state_parallel = serial_and_parallel(_stages_state_loop)
 
-
-def stages_state(*args: Any) -> None:
-    """:func:`_stages_state_loop`, in parallel over the batch when it is large."""
-    n = args[4].shape[0]
-    (_stages_state_parallel if n >= PARALLEL_FROM else _stages_state_serial)(*args)
-
-
-def _stages_slope_loop(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array,
+@batch_kernel(batch_arg=9)
+def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array,
                  flags: Array,
                  th: Array, rs: Array, xs: Array, wrench: Array, kt: Array,
                  kx: Array) -> None:  # pragma: no cover - compiled
@@ -648,16 +610,9 @@ def _stages_slope_loop(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, t
         stage_slope(s, th[v], xs[v], acc, kt[v], kx[v], tmp)
 
 
-_stages_slope_serial, _stages_slope_parallel = serial_and_parallel(_stages_slope_loop)
 
-
-def stages_slope(*args: Any) -> None:
-    """:func:`_stages_slope_loop`, in parallel over the batch when it is large."""
-    n = args[9].shape[0]
-    (_stages_slope_parallel if n >= PARALLEL_FROM else _stages_slope_serial)(*args)
-
-
-def _stages_finish_loop(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
+@batch_kernel(batch_arg=3)
+def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
                   th: Array, code: Array, bad_step: Array, step: int,
                   max_speed: float) -> None:  # pragma: no cover - compiled
     """:func:`finish` and :func:`check` for N vehicles, in place; diverged ones freeze."""
@@ -677,14 +632,6 @@ def _stages_finish_loop(h: float, rot: Array, pos: Array, xi: Array, kt: Array, 
             pos[v] = b_new
             xi[v] = x_new
 
-
-_stages_finish_serial, _stages_finish_parallel = serial_and_parallel(_stages_finish_loop)
-
-
-def stages_finish(*args: Any) -> None:
-    """:func:`_stages_finish_loop`, in parallel over the batch when it is large."""
-    n = args[3].shape[0]
-    (_stages_finish_parallel if n >= PARALLEL_FROM else _stages_finish_serial)(*args)
 
 
 # ----------------------------------------------------------------- adaptive (solve_ivp)

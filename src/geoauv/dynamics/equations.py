@@ -78,18 +78,27 @@ def _apply(kernel: Any, params: ModelParameters, rotation: Array, twist: Array,
     """Run a compiled many-state kernel of :mod:`.compiled` with numpy broadcasting of
     the states, the parameters' batch axis and the drag coefficients."""
     rows, tx, ty, tn, flags = pack(params)
-    shapes = [rotation.shape[:-2], twist.shape[:-1], third.shape[:-1], params.batch_shape]
+    shape, dc, use_dc = _broadcast(params, drag_coefficients, rotation.shape[:-2],
+                                   twist.shape[:-1], third.shape[:-1])
+    out = np.empty((dc.shape[0], 6))
+    kernel(rows, members(params, shape), tx, ty, tn, flags, flat(rotation, shape, (3, 3)),
+           flat(twist, shape, (6,)), flat(third, shape, (6,)), dc, use_dc, out)
+    return out.reshape(shape + (6,))
+
+
+def _broadcast(params: ModelParameters, drag_coefficients: Array | None,
+               *state_shapes: tuple[int, ...]) -> tuple[tuple[int, ...], Array, bool]:
+    """The batch shape the states, the parameters and the drag coefficients broadcast
+    to; the drag coefficients flattened to it, (n, 6) (zeros when None); whether they
+    replace the drag tables."""
+    shapes = [*state_shapes, params.batch_shape]
     if drag_coefficients is not None:
         drag_coefficients = np.asarray(drag_coefficients, dtype=float)
         shapes.append(drag_coefficients.shape[:-1])
     shape = np.broadcast_shapes(*shapes)
     n = int(np.prod(shape, dtype=int))
     dc = np.zeros((n, 6)) if drag_coefficients is None else flat(drag_coefficients, shape, (6,))
-    out = np.empty((n, 6))
-    kernel(rows, members(params, shape), tx, ty, tn, flags, flat(rotation, shape, (3, 3)),
-           flat(twist, shape, (6,)), flat(third, shape, (6,)), dc,
-           drag_coefficients is not None, out)
-    return out.reshape(shape + (6,))
+    return shape, dc, drag_coefficients is not None
 
 
 def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
@@ -129,16 +138,10 @@ def damping_wrench(
     """
     rows, tx, ty, tn, _ = pack(params)
     rel = np.asarray(relative_twist, dtype=float)
-    shapes = [rel.shape[:-1], params.batch_shape]
-    if drag_coefficients is not None:
-        drag_coefficients = np.asarray(drag_coefficients, dtype=float)
-        shapes.append(drag_coefficients.shape[:-1])
-    shape = np.broadcast_shapes(*shapes)
-    n = int(np.prod(shape, dtype=int))
-    dc = np.zeros((n, 6)) if drag_coefficients is None else flat(drag_coefficients, shape, (6,))
-    out = np.empty((n, 6))
+    shape, dc, use_dc = _broadcast(params, drag_coefficients, rel.shape[:-1])
+    out = np.empty((dc.shape[0], 6))
     compiled.damping_many(rows, members(params, shape), tx, ty, tn, flat(rel, shape, (6,)),
-                          dc, drag_coefficients is not None, out)
+                          dc, use_dc, out)
     return out.reshape(shape + (6,))
 
 

@@ -43,13 +43,7 @@ def rkmk4_step(
     rot = np.ascontiguousarray(rotation, dtype=np.float64)
     pos = np.ascontiguousarray(position, dtype=np.float64)
     xi = np.ascontiguousarray(twist, dtype=np.float64)
-    kt = np.empty((4, 6))
-    kx = np.empty((4, 6))
-    th = np.empty(6)
-    rs = np.empty((3, 3))
-    bs = np.empty(3)
-    xs = np.empty(6)
-    tmp = np.empty(12)
+    kt, kx, th, rs, bs, xs, tmp = kernels.stage_scratch()
     for s in range(4):
         kernels.stage_state(s, h, rot, pos, xi, kt, kx, th, rs, bs, xs)
         acc = np.ascontiguousarray(f(t + _C[s] * h, rs.copy(), bs.copy(), xs.copy()),

@@ -9,6 +9,7 @@ never returned silently.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -178,10 +179,22 @@ def _initial_state(initial_pose: Any, initial_twist: Any, batch: tuple[int, ...]
     return rot, pos, xi
 
 
-def _check_times(duration: float, dt: float) -> tuple[float, float]:
+def _check_times(duration: float, dt: float, record_dt: float | None
+                 ) -> tuple[float, float, float]:
+    """Validated (duration, dt, record_dt), record_dt defaulting to dt."""
     duration = as_float(duration, "duration", minimum=0.0, strict_minimum=True)
     dt = as_float(dt, "dt", minimum=0.0, strict_minimum=True)
-    return duration, dt
+    record_dt = dt if record_dt is None else as_float(record_dt, "record_dt", minimum=0.0,
+                                                      strict_minimum=True)
+    return duration, dt, record_dt
+
+
+def _control_between(control: ControlInput | Any, t0: float, t1: float
+                     ) -> tuple[ControlInput, Array]:
+    """The control as a :class:`ControlInput` and its breakpoints strictly inside
+    (t0, t1)."""
+    ctl = as_control_input(control)
+    return ctl, ctl.breakpoints[(ctl.breakpoints > t0) & (ctl.breakpoints < t1)]
 
 
 def simulate(
@@ -229,25 +242,20 @@ def simulate(
     if params.batch_shape:
         raise InputError("vehicle: expected unbatched parameters, found a batch "
                          f"of {params.batch_shape[0]}; use simulate_batch")
-    duration, dt = _check_times(duration, dt)
-    record_dt = dt if record_dt is None else as_float(record_dt, "record_dt", minimum=0.0,
-                                                      strict_minimum=True)
+    duration, dt, record_dt = _check_times(duration, dt, record_dt)
     if not (isinstance(method, str) and (method == "rkmk4" or method in ADAPTIVE_METHODS)):
         raise InputError(f"method: expected 'rkmk4' or one of {', '.join(ADAPTIVE_METHODS)}, "
                          f"found {method!r}")
-    ctl = as_control_input(control)
     t1 = t0 + duration
-    inner_breaks = ctl.breakpoints[(ctl.breakpoints > t0) & (ctl.breakpoints < t1)]
+    ctl, inner_breaks = _control_between(control, t0, t1)
     records = time_grid(t0, t1, record_dt, inner_breaks)
-    rot, pos, xi = _initial_state(initial_pose, initial_twist, ())
-    fb = ctl.feedback
+    feedback = _as_batch_feedback(ctl.feedback)
     status, message = "success", f"integrated {duration:g} s"
 
     if method == "rkmk4":
-        grid = time_grid(t0, t1, dt, inner_breaks, records)
-        rec_index = _nearest_index(grid, records)
-        run = _rkmk4(params, ctl, grid, rec_index, rot[None], pos[None], xi[None], max_speed,
-                     single=True)
+        grid, rec_index, run = _fixed_step(params, ctl, feedback, 1, t0, t1, dt, records,
+                                           inner_breaks, initial_pose, initial_twist,
+                                           max_speed)
         out_r, out_b, out_x = run.rotations[0], run.positions[0], run.twists[0]
         last = records.size - 1
         if run.code[0] != kernels.OK:
@@ -256,6 +264,7 @@ def simulate(
             status, message = "diverged", f"{why} at t = {grid[i + 1]:.6g} s"
             last = int(np.searchsorted(rec_index, i, side="right")) - 1
     else:
+        rot, pos, xi = _initial_state(initial_pose, initial_twist, ())
         out_r, out_b, out_x, last, bad = _adaptive(
             params, ctl, method, records, inner_breaks, t0, t1, rot, pos, xi, rtol, atol,
             max_speed, min_step)
@@ -263,13 +272,58 @@ def simulate(
             status, message = "diverged", bad
     keep = slice(0, last + 1)
     t = records[keep]
-    wrenches = ctl.wrenches(t).reshape(t.size, 6)
-    if fb is not None:
-        wrenches = wrenches + np.array(
-            [fb(ti, out_r[i], out_b[i], out_x[i]) for i, ti in enumerate(t)]).reshape(t.size, 6)
+    wrenches = _recorded_wrenches(ctl, feedback, t, out_r[None, keep], out_b[None, keep],
+                                  out_x[None, keep])[0]
     thrusts = None if ctl.thrust is None else np.array([ctl.thrust(ti) for ti in t])
     return SimulationResult(t, out_b[keep], out_r[keep], out_x[keep], wrenches, thrusts,
                             status, message, method)
+
+
+Feedback = Callable[[float, Array, Array, Array], Any]
+
+
+def _as_batch_feedback(feedback: Feedback | None) -> Feedback | None:
+    """A one-vehicle state feedback ((3, 3), (3,), (6,) → (6,)) as the feedback of a
+    batch of one ((1, 3, 3), (1, 3), (1, 6) → (1, 6))."""
+    if feedback is None:
+        return None
+
+    def batch_of_one(t: float, rot: Array, pos: Array, xi: Array) -> Array:
+        return np.reshape(feedback(t, rot[0], pos[0], xi[0]), (1, 6))
+
+    return batch_of_one
+
+
+def _fixed_step(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None,
+                nb: int, t0: float, t1: float, dt: float, records: Array,
+                inner_breaks: Array, initial_pose: tuple[Any, Any] | None,
+                initial_twist: Any, max_speed: float
+                ) -> tuple[Array, NDArray[np.intp], _Run]:
+    """The fixed-step RKMK4 run of ``nb`` vehicles shared by :func:`simulate` (nb = 1)
+    and :func:`simulate_batch`: the step grid (every record time and breakpoint on it),
+    the grid index of each record, and the run."""
+    rot, pos, xi = _initial_state(initial_pose, initial_twist, (nb,))
+    grid = time_grid(t0, t1, dt, inner_breaks, records)
+    rec_index = _nearest_index(grid, records)
+    return grid, rec_index, _rkmk4(params, ctl, feedback, grid, rec_index, rot, pos, xi,
+                                   max_speed)
+
+
+def _recorded_wrenches(ctl: ControlInput, feedback: Feedback | None, t: Array, rot: Array,
+                       pos: Array, xi: Array) -> Array:
+    """The control wrench applied at the record times t (n,) to N recorded states
+    (rot (N, n, 3, 3), pos (N, n, 3), xi (N, n, 6)): ``ctl`` plus the state feedback,
+    (N, n, 6)."""
+    nb = rot.shape[0]
+    w_rec = ctl.wrenches(t).reshape(t.size, -1, 6)
+    if w_rec.shape[1] != nb:
+        w_rec = np.broadcast_to(w_rec, (t.size, nb, 6)).copy()
+    wrenches = np.swapaxes(w_rec, 0, 1)
+    if feedback is not None:
+        wrenches = wrenches + np.stack(
+            [np.broadcast_to(feedback(ti, rot[:, j], pos[:, j], xi[:, j]), (nb, 6))
+             for j, ti in enumerate(t)], axis=1)
+    return wrenches
 
 
 @dataclass
@@ -300,15 +354,16 @@ def _wrench_rows(w: Array, nb: int, where: str) -> Array:
     return w.reshape(-1, 6)
 
 
-def _rkmk4(params: ModelParameters, ctl: ControlInput, grid: Array, rec_index: NDArray[Any],
-           rot: Array, pos: Array, xi: Array, max_speed: float, single: bool) -> _Run:
+def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None, grid: Array,
+           rec_index: NDArray[Any], rot: Array, pos: Array, xi: Array, max_speed: float
+           ) -> _Run:
     """Fixed-step RKMK4 of N vehicles (rot (N, 3, 3), pos (N, 3), xi (N, 6), modified in
     place) over ``grid``, recording at grid indices ``rec_index``.
 
     Open loop: the compiled :func:`kernels.run_block` over blocks of steps, the inputs of
     a block evaluated first.  With state feedback: the same compiled stages, one step at
-    a time, the feedback called between them.  ``single``: the feedback takes and
-    returns one vehicle's arrays ((3, 3), (3,), (6,) → (6,)).
+    a time, the feedback (t, R (N, 3, 3), b (N, 3), ξ (N, 6)) → (N, 6) called between
+    them, until every vehicle has diverged (the later records keep the frozen states).
     """
     rows, tx, ty, tn, flags = pack(params)
     nb = rot.shape[0]
@@ -325,8 +380,7 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, grid: Array, rec_index: N
     code = np.zeros(nb, dtype=np.int64)
     bad_step = np.full(nb, -1, dtype=np.int64)
     stage_t = _stage_times(grid)
-    fb = ctl.feedback
-    if fb is None:
+    if feedback is None:
         first = _wrench_rows(ctl.wrench(float(stage_t[0, 0])), nb, "at the start")
         m = first.shape[0]
         widx = np.zeros(nb, dtype=np.int64) if m == 1 else np.arange(nb, dtype=np.int64)
@@ -354,17 +408,18 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, grid: Array, rec_index: N
         for st in range(4):
             kernels.stages_state(st, h, rot, pos, xi, kt, kx, th, rs, bs, xs)
             tc = float(stage_t[i, 0 if st == 0 else (1 if st < 3 else 2)])
-            if single:
-                w = np.asarray(ctl.wrench(tc), dtype=float) + fb(tc, rs[0], bs[0], xs[0])
-            else:
-                w = np.broadcast_to(ctl.wrench(tc), (nb, 6)) + fb(tc, rs, bs, xs)
+            w = np.broadcast_to(ctl.wrench(tc), (nb, 6)) + feedback(tc, rs, bs, xs)
             w = np.ascontiguousarray(np.broadcast_to(w, (nb, 6)), dtype=np.float64)
             kernels.stages_slope(st, rows, pidx, tx, ty, tn, flags, th, rs, xs, w, kt, kx)
         kernels.stages_finish(h, rot, pos, xi, kt, kx, th, code, bad_step, i, max_speed)
         k = rec_slot[i]
         if k >= 0:
             out_r[:, k], out_b[:, k], out_x[:, k] = rot, pos, xi
-        if single and code[0] != kernels.OK:
+        if not np.any(code == kernels.OK):
+            later = rec_slot[i + 1:]
+            later = later[later >= 0]
+            out_r[:, later], out_b[:, later], out_x[:, later] = (
+                rot[:, None], pos[:, None], xi[:, None])
             break
     return _Run(out_r, out_b, out_x, code, bad_step)
 
@@ -486,35 +541,23 @@ def simulate_batch(
         raise InputError("params: expected batched parameters (leading axis N), "
                          "found a single model; use simulate or params.batched(n)")
     nb = params.batch_shape[0]
-    duration, dt = _check_times(duration, dt)
+    duration, dt, record_dt = _check_times(duration, dt, record_dt)
     if record not in ("all", "final"):
         raise InputError(f"record: expected 'all' or 'final', found {record!r}")
-    record_dt = dt if record_dt is None else as_float(record_dt, "record_dt", minimum=0.0,
-                                                      strict_minimum=True)
-    ctl = as_control_input(control)
     t1 = t0 + duration
-    inner_breaks = ctl.breakpoints[(ctl.breakpoints > t0) & (ctl.breakpoints < t1)]
+    ctl, inner_breaks = _control_between(control, t0, t1)
     records = (np.array([t0, t1]) if record == "final"
                else time_grid(t0, t1, record_dt, inner_breaks))
-    rot, pos, xi = _initial_state(initial_pose, initial_twist, (nb,))
-    fb = ctl.feedback
-    grid = time_grid(t0, t1, dt, inner_breaks, records)
-    rec_index = _nearest_index(grid, records)
-    run = _rkmk4(params, ctl, grid, rec_index, rot, pos, xi, max_speed, single=False)
-    out_r, out_b, out_x = run.rotations, run.positions, run.twists
+    feedback = ctl.feedback
+    grid, _, run = _fixed_step(params, ctl, feedback, nb, t0, t1, dt, records, inner_breaks,
+                               initial_pose, initial_twist, max_speed)
     alive = run.code == kernels.OK
     status = np.where(alive, "success", "diverged")
     bad = int((~alive).sum())
     first = int(run.bad_step[~alive].min()) if bad else 0
     message = (f"integrated {duration:g} s for {nb} vehicles" if bad == 0 else
                f"{bad} of {nb} vehicles diverged (first at t = {grid[first + 1]:.6g} s)")
-    w_rec = ctl.wrenches(records).reshape(records.size, -1, 6)
-    if w_rec.shape[1] != nb:
-        w_rec = np.broadcast_to(w_rec, (records.size, nb, 6)).copy()
-    wrenches = np.swapaxes(w_rec, 0, 1)
-    if fb is not None:
-        wrenches = wrenches + np.stack(
-            [np.broadcast_to(fb(ti, out_r[:, j], out_b[:, j], out_x[:, j]), (nb, 6))
-             for j, ti in enumerate(records)], axis=1)
-    return BatchSimulationResult(records, out_b, out_r, out_x, wrenches, status, message,
-                                 "rkmk4")
+    wrenches = _recorded_wrenches(ctl, feedback, records, run.rotations, run.positions,
+                                  run.twists)
+    return BatchSimulationResult(records, run.positions, run.rotations, run.twists, wrenches,
+                                 status, message, "rkmk4")
