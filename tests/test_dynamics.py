@@ -126,3 +126,33 @@ def test_bad_shapes_name_the_field():
         body_acceleration(v, np.eye(3), np.zeros(5), np.zeros(6))
     with pytest.raises(InputError, match="wrench"):
         body_acceleration(v, np.eye(3), np.zeros(6), [np.nan] * 6)
+
+
+def test_derived_state_is_cached_without_writing_into_frozen_objects():
+    """The parameters of a vehicle are built once per live vehicle; the packed rows once
+    per parameters object; nothing is written into either frozen object."""
+    import dataclasses
+    import gc
+    import pickle
+
+    from geoauv.dynamics import equations, parameters_of
+    from geoauv.dynamics.compiled import pack
+
+    v = make_vehicle(cb=(0, 0, -0.02))
+    p = parameters_of(v)
+    assert parameters_of(v) is p
+    assert pack(p) is pack(p)
+    assert not any(isinstance(x, ModelParameters) for x in vars(v).values())
+    assert "_packed" not in vars(p)
+    # a changed copy derives its own state
+    q = dataclasses.replace(p, cb=np.zeros(3), current=np.array([0.1, 0.0, 0.0]))
+    assert q.has_current and not p.has_current
+    assert not np.array_equal(pack(q)[0], pack(p)[0])
+    # the cache entry goes with its vehicle
+    key = id(v)
+    del v
+    gc.collect()
+    assert key not in equations._PARAMETERS
+    # parameters survive a pickle round trip (worker processes), derived state included
+    r = pickle.loads(pickle.dumps(q))
+    assert r.has_current and np.array_equal(pack(r)[0], pack(q)[0])

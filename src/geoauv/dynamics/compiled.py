@@ -48,15 +48,42 @@ DCOEF = 203     # factor of the per-axis drag table: drag_scale_i, or quadratic_
 ROW = 209
 
 
-def pack(params: Any) -> tuple[Array, Array, Array, NDArray[np.int64], NDArray[np.int64]]:
-    """(rows (M, ROW), table speeds (6, L), table values (6, L), table sizes (6,),
-    flags (has_current, has_cg)) of a :class:`~geoauv.dynamics.ModelParameters`.
+#: (rows, table speeds, table values, table sizes, flags): see :func:`pack_rows`.
+Packed = tuple[Array, Array, Array, NDArray[np.int64], NDArray[np.int64]]
 
-    M = 1 for a single model, N for a batch (shared fields are repeated).  Cached on the
-    parameters object (they are frozen)."""
-    cached = params.__dict__.get("_packed")
-    if cached is not None:
-        return cached  # type: ignore[no-any-return]
+
+def pack(params: Any) -> Packed:
+    """The packed arrays of a :class:`~geoauv.dynamics.ModelParameters`, computed once per
+    parameters object (:attr:`~geoauv.dynamics.ModelParameters.packed`).
+
+    Parameters
+    ----------
+    params : ModelParameters
+        One model or a batch.
+
+    Returns
+    -------
+    tuple
+        (rows, table speeds, table values, table sizes, flags), see :func:`pack_rows`.
+    """
+    return params.packed  # type: ignore[no-any-return]
+
+
+def pack_rows(params: Any) -> Packed:
+    """Pack a :class:`~geoauv.dynamics.ModelParameters` for the compiled kernels.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        One model or a batch of N.
+
+    Returns
+    -------
+    tuple
+        rows (M, ROW), table speeds (6, L), table values (6, L), table sizes (6,), flags
+        (has_current, has_cg); M = 1 for a single model, N for a batch (shared fields
+        are repeated).
+    """
     shape = params.batch_shape
     n = int(shape[0]) if shape else 1
     rows = np.empty((n, ROW))
@@ -94,9 +121,7 @@ def pack(params: Any) -> tuple[Array, Array, Array, NDArray[np.int64], NDArray[n
         coef[:, axis] = np.broadcast_to(params.drag_scale, (n, 6))[:, axis]
     rows[:, DCOEF:DCOEF + 6] = coef
     flags = np.array([params.has_current, params.has_cg_offset], dtype=np.int64)
-    out = (np.ascontiguousarray(rows), tx, ty, tn, flags)
-    params.__dict__["_packed"] = out
-    return out
+    return np.ascontiguousarray(rows), tx, ty, tn, flags
 
 
 def flat(a: Array, shape: tuple[int, ...], tail: tuple[int, ...]) -> Array:

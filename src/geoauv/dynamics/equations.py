@@ -27,6 +27,7 @@ axis (…) on all its state arguments and on the parameters.
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
@@ -55,15 +56,38 @@ __all__ = [
 Array = NDArray[np.float64]
 
 
+#: id(vehicle) → (weak reference to the vehicle, its parameters): the parameters of
+#: every live vehicle, built once; an entry leaves when its vehicle is collected.
+_PARAMETERS: dict[int, tuple[weakref.ref[Vehicle], ModelParameters]] = {}
+
+
 def parameters_of(model: Vehicle | ModelParameters) -> ModelParameters:
-    """The array parameters of a vehicle (cached on the vehicle) or the parameters given."""
+    """The array parameters of a vehicle, or the parameters given.
+
+    Parameters
+    ----------
+    model : Vehicle or ModelParameters
+        A vehicle (its parameters are built once per vehicle object and kept while it
+        lives) or parameters (returned as they are).
+
+    Returns
+    -------
+    ModelParameters
+        The parameters the dynamics functions consume.
+    """
     if isinstance(model, ModelParameters):
         return model
-    cached = model.__dict__.get("_model_parameters")
-    if cached is None:
-        cached = ModelParameters.from_vehicle(model)
-        model.__dict__["_model_parameters"] = cached
-    return cached
+    key = id(model)
+    entry = _PARAMETERS.get(key)
+    if entry is not None and entry[0]() is model:
+        return entry[1]
+    params = ModelParameters.from_vehicle(model)
+
+    def forget(_: object, key: int = key) -> None:
+        _PARAMETERS.pop(key, None)
+
+    _PARAMETERS[key] = (weakref.ref(model, forget), params)
+    return params
 
 
 def _mv(matrix: Array, vector: Array) -> Array:

@@ -16,10 +16,28 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle.model import Vehicle
+from .compiled import Packed, drag_many, flat, members, pack_rows
 
 __all__ = ["ModelParameters"]
 
 Array = NDArray[np.float64]
+
+
+class _Derived:
+    """What a :class:`ModelParameters` derives from its arrays: the metric and two flags
+    (at construction) and the packed rows of the compiled model (on first use).
+
+    A mutable holder owned by the frozen parameters, so that nothing is ever written
+    into the frozen object; :func:`dataclasses.replace` builds a new, empty one.
+    """
+
+    __slots__ = ("metric", "has_current", "has_cg", "packed")
+
+    def __init__(self) -> None:
+        self.packed: Packed | None = None
+        self.metric: Array
+        self.has_current: bool
+        self.has_cg: bool
 
 
 @dataclass(frozen=True)
@@ -55,32 +73,44 @@ class ModelParameters:
     current: Array
     thruster_matrix: Array
     drag_tables: dict[int, tuple[Array, Array]] = field(default_factory=dict)
-    _has_current: bool = field(init=False, repr=False, compare=False, default=False)
-    _has_cg: bool = field(init=False, repr=False, compare=False, default=False)
-    _metric: Any = field(init=False, repr=False, compare=False, default=None)
+    _derived: _Derived = field(default_factory=_Derived, init=False, repr=False,
+                               compare=False)
+
+    def __post_init__(self) -> None:
+        derived = self._derived
+        derived.metric = self.rigid_metric + self.added_mass
+        derived.has_current = bool(np.any(self.current != 0.0))
+        derived.has_cg = bool(np.any(self.cg != 0.0))
 
     @property
     def metric(self) -> Array:
-        """G = M_RB + M_A."""
-        return self._metric
+        """G = M_RB + M_A, (6, 6) or (N, 6, 6)."""
+        return self._derived.metric
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
+        """() for one model, (N,) for a batch."""
         return self.weight.shape
 
     @property
     def has_current(self) -> bool:
-        return self._has_current
+        """Whether the water current is non-zero (for any batch member)."""
+        return self._derived.has_current
 
     @property
     def has_cg_offset(self) -> bool:
         """Whether the CG is away from the body origin (for any batch member)."""
-        return self._has_cg
+        return self._derived.has_cg
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_has_current", bool(np.any(self.current != 0.0)))
-        object.__setattr__(self, "_has_cg", bool(np.any(self.cg != 0.0)))
-        object.__setattr__(self, "_metric", self.rigid_metric + self.added_mass)
+    @property
+    def packed(self) -> Packed:
+        """The parameters as the compiled model reads them: (rows, table speeds, table
+        values, table sizes, flags), see :func:`geoauv.dynamics.compiled.pack_rows`;
+        computed on first use and kept."""
+        derived = self._derived
+        if derived.packed is None:
+            derived.packed = pack_rows(self)
+        return derived.packed
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle, current: Sequence[float] | Array | None = None
@@ -111,10 +141,8 @@ class ModelParameters:
         D_i = drag_scale_i · table_i(|v_i|) on an axis with a speed table (linear
         interpolation, clamped at the ends), else quadratic_i; evaluated by the compiled
         model (:func:`geoauv.dynamics.compiled.drag_coefficient`)."""
-        from .compiled import drag_many, flat, members, pack
-
         speed = np.asarray(speed, dtype=float)
-        rows, tx, ty, tn, _ = pack(self)
+        rows, tx, ty, tn, _ = self.packed
         shape = np.broadcast_shapes(speed.shape[:-1], self.batch_shape)
         out = np.empty((int(np.prod(shape, dtype=int)), 6))
         drag_many(rows, members(self, shape), tx, ty, tn, flat(speed, shape, (6,)), out)
