@@ -231,3 +231,16 @@ def test_odin_pitch_oscillation_period_matches_small_angle_formula():
                                                           np.zeros(3)), dt=0.005,
                    record_dt=0.005)
     assert _zero_crossing_period(res.t, res.euler[:, 1]) == pytest.approx(period, rel=1e-3)
+
+
+def test_simulate_is_a_function_and_its_module_has_its_own_name():
+    import importlib
+    import inspect
+
+    import geoauv
+    import geoauv.simulation
+
+    assert inspect.isfunction(geoauv.simulation.simulate)
+    assert geoauv.simulate is geoauv.simulation.simulate is simulate
+    module = importlib.import_module("geoauv.simulation.simulator")
+    assert module.simulate is simulate and module.simulate_batch is simulate_batch

@@ -118,8 +118,7 @@ from scipy.optimize import least_squares, minimize
 
 from ..errors import InputError
 from ..geometry.so3 import log_so3
-from ..simulation import simulate, thruster_input
-from ..simulation.simulate import SimulationResult
+from ..simulation import SimulationResult, simulate, thruster_input
 from ..vehicle.model import Vehicle
 from .path_dynamics import KinematicPath, PathDynamics
 from .zonotope import DEFAULT_TOL, Zonotope, _interval_from

@@ -20,8 +20,7 @@ from numpy.typing import NDArray
 from ..geometry.rotations import euler_from_rotation
 from ..geometry.so3 import rotation_angle
 from ..planning.api import Plan
-from ..simulation import simulate, thruster_input
-from ..simulation.simulate import SimulationResult
+from ..simulation import SimulationResult, simulate, thruster_input
 from .schedule import MissionSchedule, PlannedMotion, mission_schedule, planned_motion
 from .spec import Mission
 

@@ -38,7 +38,7 @@ from ..errors import InputError
 from ..geometry import kernels
 from ..geometry.se3 import log_error
 from ..simulation.inputs import ControlInput
-from ..simulation.simulate import time_grid
+from ..simulation.simulator import time_grid
 from .schedule import planned_motion
 
 __all__ = ["DEFAULT_BANDWIDTH", "Reference", "TrackingController", "tracking_gains",

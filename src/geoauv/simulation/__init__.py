@@ -8,7 +8,7 @@ from .inputs import (
     thruster_input,
     wrench_function,
 )
-from .simulate import BatchSimulationResult, SimulationResult, simulate, simulate_batch
+from .simulator import BatchSimulationResult, SimulationResult, simulate, simulate_batch
 
 __all__ = [
     "BatchSimulationResult",

@@ -117,8 +117,8 @@ def _produced(u: Array, gain: Array, deadband: Array, lo: Array, hi: Array) -> A
 
 
 def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
+    from ..simulation import simulate_batch
     from ..simulation.inputs import ControlInput
-    from ..simulation.simulate import simulate_batch
 
     n = batch.gain.shape[0]
     b_mat = job.thruster_matrix
