@@ -15,21 +15,39 @@ __version__ = "0.1.0"
 
 #: public name → module that defines it
 _EXPORTS = {
+    # vehicle and the one dynamics model
     "load_vehicle": "geoauv.vehicle",
     "Vehicle": "geoauv.vehicle",
     "body_acceleration": "geoauv.dynamics",
     "inverse_dynamics": "geoauv.dynamics",
     "ModelParameters": "geoauv.dynamics",
-    "simulate": "geoauv.simulation",
+    # geometry and analysis
+    "connection_table": "geoauv.geometry.connection",
     "decoupling_fields": "geoauv.analysis",
     "input_set": "geoauv.analysis",
     "controllability": "geoauv.analysis",
+    # actuation: allocation and time-optimal scaling
+    "allocate": "geoauv.actuation",
+    "Allocation": "geoauv.actuation",
+    "time_optimal": "geoauv.actuation",
+    "TimeOptimalResult": "geoauv.actuation",
+    # planning
     "plan": "geoauv.planning",
     "PlanOptions": "geoauv.planning",
+    # simulation
+    "simulate": "geoauv.simulation",
+    "simulate_batch": "geoauv.simulation",
+    "SimulationResult": "geoauv.simulation",
+    "BatchSimulationResult": "geoauv.simulation",
+    # missions and studies
+    "Mission": "geoauv.mission",
+    "MissionRun": "geoauv.mission",
     "load_mission": "geoauv.mission",
     "execute": "geoauv.mission",
     "plan_mission": "geoauv.mission",
-    "simulate_batch": "geoauv.simulation",
+    "run_montecarlo": "geoauv.study",
+    "MonteCarloResult": "geoauv.study",
+    # errors
     "GeoauvError": "geoauv.errors",
     "InputError": "geoauv.errors",
     "VehicleError": "geoauv.errors",
