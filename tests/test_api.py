@@ -43,3 +43,38 @@ def test_importing_geoauv_pulls_in_no_submodule_or_optional_dependency():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "[]"
+
+
+def test_results_share_one_status_vocabulary():
+    import numpy as np
+
+    from geoauv.errors import STATUSES
+    from geoauv.mission.refine import RefineReport
+    from geoauv.mission.verdict import Cause, Verdict, judge_infeasible
+    from geoauv.planning import PlanResult
+
+    from conftest import make_vehicle
+
+    v = make_vehicle()
+    good = geoauv.simulate(v, 0.2, [1.0, 0, 0, 0, 0, 0], dt=0.05)
+    bad = geoauv.simulate(v, 0.2, [1e9, 0, 0, 0, 0, 0], dt=0.05, max_speed=1.0)
+    assert (good.status, good.ok, good.success) == ("success", True, True)
+    assert (bad.status, bad.ok, bad.success) == ("diverged", False, False)
+    assert good.summary()["ok"] is True and bad.summary()["status"] == "diverged"
+    batch = geoauv.simulate_batch(geoauv.ModelParameters.from_vehicle(v).batched(2), 0.2,
+                                  np.array([[1.0, 0, 0, 0, 0, 0], [1e9, 0, 0, 0, 0, 0]]),
+                                  dt=0.05, max_speed=1.0)
+    assert list(batch.status) == ["success", "diverged"] and list(batch.ok) == [True, False]
+
+    none = PlanResult(False, "no chain", None, (), float("inf"), 0, 0.0, 6, "")
+    assert (none.status, none.ok) == ("infeasible", False)
+    refine = RefineReport(3, False, (), [], [], "budget")
+    assert (refine.status, refine.ok) == ("not_converged", False)
+    assert refine.to_json()["status"] == "not_converged"
+    assert judge_infeasible("no chain").status == "infeasible"
+    assert Verdict(False, (Cause("simulation", "diverged"),), "").status == "diverged"
+    assert Verdict(False, (Cause("position", "far"),), "").status == "missed"
+    ok = Verdict(True, (), "fine")
+    assert (ok.status, ok.to_json()["status"]) == ("success", "success")
+    for status in (good.status, bad.status, none.status, refine.status, ok.status):
+        assert status in STATUSES

@@ -17,7 +17,20 @@ __all__ = [
     "SimulationError",
     "InfeasibleError",
     "MissingDependencyError",
+    "STATUSES",
 ]
+
+#: The ``status`` of every result object (docs/conventions.md, "Results"): an outcome
+#: that is not an exception.  ``ok`` is ``status == "success"``.
+#:
+#: * "success" — the request was met;
+#: * "infeasible" — well-formed, but it cannot be met (no chain reaches the goal);
+#: * "diverged" — the simulated state left the finite, bounded region (NaN/inf, a twist
+#:   above ``max_speed``, an adaptive step-size collapse);
+#: * "not_converged" — an iteration stopped before its tolerance;
+#: * "missed" — a flown mission ended outside its tolerance (or saturated, surfaced,
+#:   or missed the expected miss).
+STATUSES = ("success", "infeasible", "diverged", "not_converged", "missed")
 
 
 class GeoauvError(Exception):

@@ -87,8 +87,20 @@ class Flight:
         return self.simulation.rotations[-1], self.simulation.positions[-1]
 
     @property
+    def status(self) -> str:
+        """The simulation's status: "success" or "diverged" (not a verdict, see
+        :class:`~geoauv.mission.verdict.Verdict`)."""
+        return self.simulation.status
+
+    @property
+    def ok(self) -> bool:
+        """Whether the flight was simulated to its end (status "success")."""
+        return self.simulation.ok
+
+    @property
     def ok_numerically(self) -> bool:
-        return self.simulation.status == "success"
+        """Alias of :attr:`ok`."""
+        return self.ok
 
     def surfaced(self, allowance: float = SURFACE_ALLOWANCE) -> bool:
         return self.min_depth < -allowance

@@ -58,7 +58,8 @@ class MissionRun:
     explicit segments) gave it.  plan : the plan flown (refined when the mission
     refines).  refinement : what the refinement did (None when off).
     schedule : the thruster schedule flown (None when infeasible).  flight : the
-    open-loop flight (None when infeasible).  verdict : ok and its causes.
+    open-loop flight (None when infeasible).  verdict : ok and its causes (``status``
+    and ``ok`` of the run are the verdict's).
     feedback : the flight with the tracking controller (None unless asked).
     """
 
@@ -73,7 +74,13 @@ class MissionRun:
     feedback_verdict: Verdict | None = None
 
     @property
+    def status(self) -> str:
+        """The verdict's status: "success", "infeasible", "diverged" or "missed"."""
+        return self.verdict.status
+
+    @property
     def ok(self) -> bool:
+        """Whether the mission met its verdict's rules."""
         return self.verdict.ok
 
 

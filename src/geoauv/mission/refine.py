@@ -55,7 +55,8 @@ Pose = tuple[Array, Array]
 class RefineReport:
     """What the refinement did.
 
-    iterations : flights made.  converged : the flown end met the refinement tolerance.
+    iterations : flights made.  converged : the flown end met the refinement tolerance
+    (``status`` "success", else "not_converged"; ``ok`` the same as ``converged``).
     history : ((final position error m, final attitude error degrees), …) per flight.
     kinematic_end : x, y, z (m), roll, pitch, yaw (degrees) where the refined chain
     ends in the planner's model (off the goal by the drift it absorbs).
@@ -69,8 +70,27 @@ class RefineReport:
     simulated_end: list[float]
     reason: str
 
+    @property
+    def status(self) -> str:
+        """"success" when the refinement met its tolerance, else "not_converged"."""
+        return "success" if self.converged else "not_converged"
+
+    @property
+    def ok(self) -> bool:
+        """Whether the refinement met its tolerance (:attr:`converged`)."""
+        return self.converged
+
     def to_json(self) -> dict[str, object]:
-        return {"iterations": self.iterations, "converged": self.converged,
+        """The report as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            status, iterations, converged (alias of ``status == "success"``), history,
+            kinematic_end, simulated_end, reason.
+        """
+        return {"status": self.status, "iterations": self.iterations,
+                "converged": self.converged,
                 "history": [{"final_position_error": a, "final_attitude_error_deg": b}
                             for a, b in self.history],
                 "kinematic_end": self.kinematic_end, "simulated_end": self.simulated_end,

@@ -62,6 +62,9 @@ class Cause:
 class Verdict:
     """ok, the causes (rules broken first, then explanations) and the one-line cause.
 
+    ``status`` (docs/conventions.md): "success" when ok; otherwise "infeasible" (no
+    plan to fly), "diverged" (the simulation did not reach its end) or "missed" (flown,
+    but a rule is broken), from the first cause.
     reproduction : None for ordinary missions; for missions with ``[expect]``, whether
     the flown miss lies in the expected range.
     """
@@ -70,6 +73,14 @@ class Verdict:
     causes: tuple[Cause, ...]
     summary: str
     reproduction: bool | None = None
+
+    @property
+    def status(self) -> str:
+        """"success", "infeasible", "diverged" or "missed" (see the class doc)."""
+        if self.ok:
+            return "success"
+        first = self.causes[0].kind if self.causes else ""
+        return {"infeasible": "infeasible", "simulation": "diverged"}.get(first, "missed")
 
     @property
     def cause(self) -> str:
@@ -82,7 +93,15 @@ class Verdict:
         return ("OK: " if self.ok else "NOT OK: ") + self.summary
 
     def to_json(self) -> dict[str, Any]:
-        return {"ok": self.ok, "cause": self.summary, "reproduction": self.reproduction,
+        """The verdict as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            status, ok, cause (the one-line summary), reproduction, causes.
+        """
+        return {"status": self.status, "ok": self.ok, "cause": self.summary,
+                "reproduction": self.reproduction,
                 "causes": [c.to_json() for c in self.causes]}
 
 

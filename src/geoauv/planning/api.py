@@ -67,7 +67,8 @@ def _as_pose(value: Any, field: str) -> tuple[Array, Array]:
 class Plan:
     """A planned motion.
 
-    feasible / reason : whether a chain reaches the goal, and why not.
+    feasible / reason : whether a chain reaches the goal, and why not; ``status`` is
+    "success" or "infeasible" and ``ok`` the same as ``feasible`` (docs/conventions.md).
     vehicle : the model planned with.  inputs : the input set.
     start, goal : (R, b) poses.  goal_values : the goal as given (x, y, z, roll, pitch,
     yaw in m and degrees).  trajectory : the chain (None when infeasible).
@@ -104,7 +105,18 @@ class Plan:
     alternative_chains: tuple[Chain, ...] = ()
 
     @property
+    def status(self) -> str:
+        """"success" when a chain reaches the goal, else "infeasible"."""
+        return "success" if self.feasible else "infeasible"
+
+    @property
+    def ok(self) -> bool:
+        """Whether a chain reaches the goal (:attr:`feasible`)."""
+        return self.feasible
+
+    @property
     def segments(self) -> tuple[Segment, ...]:
+        """The segments of the best chain (empty when infeasible)."""
         return self.trajectory.segments if self.trajectory is not None else ()
 
     def controls(self, *, sample_dt: float = 0.05, potential: str = "full",
@@ -120,6 +132,7 @@ class Plan:
     def to_json(self, *, sample_dt: float = 0.1, potential: str = "full",
                 drag: str = "mean") -> dict[str, Any]:
         out: dict[str, Any] = {
+            "status": self.status,
             "feasible": self.feasible,
             "vehicle": self.vehicle.name,
             "inputs": self.inputs.label,

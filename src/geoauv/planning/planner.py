@@ -698,7 +698,8 @@ class Chain:
 class PlanResult:
     """Outcome of :func:`search_chains`.
 
-    feasible : a chain reaching the goal was found.  reason : why not, otherwise.
+    feasible : a chain reaching the goal was found (``status`` "success", else
+    "infeasible"; ``ok`` the same as ``feasible``).  reason : why not, otherwise.
     trajectory : the best chain (None when infeasible).  alternatives : other chains,
     best first.  chains : the parametrised chains of trajectory and alternatives, same
     order.  final_pose_error : ‖log(g_f⁻¹ g_end)‖ of the best chain.
@@ -721,6 +722,16 @@ class PlanResult:
     costs: tuple[float, ...] = field(default_factory=tuple)
     chains: tuple[Chain, ...] = field(default_factory=tuple)
     cut_by_time: bool = False
+
+    @property
+    def status(self) -> str:
+        """"success" when a chain reaches the goal, else "infeasible"."""
+        return "success" if self.feasible else "infeasible"
+
+    @property
+    def ok(self) -> bool:
+        """Whether a chain reaches the goal (:attr:`feasible`)."""
+        return self.feasible
 
 
 def repeatable_family(family: Parametrised) -> bool:

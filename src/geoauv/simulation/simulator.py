@@ -58,8 +58,9 @@ class SimulationResult:
     t : (n,) s.  positions : (n, 3) earth frame (NED) m.  rotations : (n, 3, 3) body →
     earth.  twists : (n, 6) body (ν, Ω).  wrenches : (n, 6) control wrench applied at
     t (body, about O_B).  thrusts : (n, k) thruster forces, or None when the input was
-    a wrench.  status : "success", "diverged" or "failed"; message says what happened
-    and when.  method : "rkmk4" or the solve_ivp method name.
+    a wrench.  status : "success" or "diverged" (:data:`geoauv.errors.STATUSES`);
+    ``ok`` is status == "success" (``success`` is the same, kept as an alias); message
+    says what happened and when.  method : "rkmk4" or the solve_ivp method name.
     """
 
     t: Array
@@ -73,8 +74,14 @@ class SimulationResult:
     method: str
 
     @property
-    def success(self) -> bool:
+    def ok(self) -> bool:
+        """Whether the run reached its end (status "success")."""
         return self.status == "success"
+
+    @property
+    def success(self) -> bool:
+        """Alias of :attr:`ok`."""
+        return self.ok
 
     @property
     def euler(self) -> Array:
@@ -98,6 +105,7 @@ class SimulationResult:
         e = self.euler_deg[-1]
         return {
             "status": self.status,
+            "ok": self.ok,
             "message": self.message,
             "method": self.method,
             "duration": float(self.t[-1] - self.t[0]),
@@ -113,7 +121,8 @@ class SimulationResult:
 @dataclass(frozen=True)
 class BatchSimulationResult:
     """Trajectories of N vehicles: every array of :class:`SimulationResult` with a
-    leading axis N (t is shared, (n,)); ``status`` (N,) per vehicle."""
+    leading axis N (t is shared, (n,)); ``status`` (N,) per vehicle, "success" or
+    "diverged", and ``ok`` (N,) bool (``success`` its alias)."""
 
     t: Array
     positions: Array
@@ -125,8 +134,14 @@ class BatchSimulationResult:
     method: str
 
     @property
-    def success(self) -> NDArray[np.bool_]:
+    def ok(self) -> NDArray[np.bool_]:
+        """(N,) whether each vehicle's run reached its end."""
         return self.status == "success"
+
+    @property
+    def success(self) -> NDArray[np.bool_]:
+        """Alias of :attr:`ok`."""
+        return self.ok
 
     def member(self, i: int) -> SimulationResult:
         """The i-th vehicle's trajectory as a :class:`SimulationResult`."""
