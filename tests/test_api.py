@@ -78,3 +78,19 @@ def test_results_share_one_status_vocabulary():
     assert (ok.status, ok.to_json()["status"]) == ("success", "success")
     for status in (good.status, bad.status, none.status, refine.status, ok.status):
         assert status in STATUSES
+
+
+def test_no_bare_builtin_exception_is_raised_in_the_package():
+    """Errors raised by geoauv are geoauv.errors types (which subclass the built-ins),
+    never a bare ValueError or RuntimeError."""
+    import ast
+    from pathlib import Path
+
+    bare = []
+    for path in sorted(Path(geoauv.__file__).parent.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Raise) and node.exc is not None:
+                exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
+                if isinstance(exc, ast.Name) and exc.id in ("ValueError", "RuntimeError"):
+                    bare.append(f"{path.name}:{node.lineno}")
+    assert bare == []

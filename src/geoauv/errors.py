@@ -16,6 +16,8 @@ __all__ = [
     "ScheduleError",
     "SimulationError",
     "InfeasibleError",
+    "NumericalError",
+    "InternalError",
     "MissingDependencyError",
     "STATUSES",
 ]
@@ -59,6 +61,15 @@ class SimulationError(GeoauvError, RuntimeError):
 
 class InfeasibleError(GeoauvError, RuntimeError):
     """A request is well-formed but cannot be met (unreachable goal, unattainable wrench)."""
+
+
+class NumericalError(GeoauvError, RuntimeError):
+    """A numerical procedure found no answer where one should exist (e.g. no real point
+    of a cone sampled within its budget); the input was well-formed."""
+
+
+class InternalError(GeoauvError, RuntimeError):
+    """A check of geoauv's own data or invariants failed: a bug in geoauv, to report."""
 
 
 class MissingDependencyError(GeoauvError, ImportError):

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InputError
+from ..errors import InputError, NumericalError
 from ..geometry.connection import coadjoint
 from ..vehicle.model import AXIS_NAMES, Vehicle
 from .inputs import InputSet, input_set
@@ -90,7 +90,7 @@ class DecouplingComponent:
                 v = -v
             if self.signs is None or _pattern_allowed(v, self.signs):
                 return v / np.linalg.norm(v)
-        raise RuntimeError(f"could not sample the component {self.name!r}")
+        raise NumericalError(f"could not sample the component {self.name!r}")
 
     def contains(self, twist: Array, tol: float = 1e-8) -> bool:
         """Whether a twist lies on the component (relative tolerance)."""

@@ -92,7 +92,7 @@ from numpy.typing import NDArray
 from scipy import linalg as sla
 from scipy.optimize import least_squares
 
-from ..errors import InputError, MissingDependencyError
+from ..errors import InputError, MissingDependencyError, NumericalError
 
 __all__ = [
     "ConeComponent",
@@ -1434,7 +1434,7 @@ def _sample_quadric(F: FloatArray, rng: np.random.Generator) -> FloatArray:
         if gg > 0:
             z = z - (float(z @ F @ z) / gg) * g
         return np.asarray(z / np.linalg.norm(z), dtype=float)
-    raise RuntimeError("could not sample a real point of the quadric cone")
+    raise NumericalError("could not sample a real point of the quadric cone")
 
 
 def _solve_on_sphere(forms: Sequence[FloatArray], z0: FloatArray) -> tuple[FloatArray, float]:
@@ -1477,7 +1477,7 @@ def _sample_variety(forms: Sequence[FloatArray], dim: int, rng: np.random.Genera
         if res <= 1e-11:
             y = W @ z
             return np.asarray(y / np.linalg.norm(y), dtype=float)
-    raise RuntimeError("could not find a real point of the variety component")
+    raise NumericalError("could not find a real point of the variety component")
 
 
 def _variety_points(forms: Sequence[FloatArray], rng: np.random.Generator,

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InputError
 from ..vehicle.model import Vehicle
 from .compiled import Packed, drag_many, flat, members, pack_rows
 
@@ -163,7 +164,8 @@ class ModelParameters:
         Use :meth:`with_batched` to give a field per-member values.
         """
         if self.batch_shape:
-            raise ValueError("parameters are already batched")
+            raise InputError("batched: expected unbatched parameters, found a batch of "
+                             f"{self.batch_shape[0]}")
         return replace(self, weight=np.full(n, float(self.weight)),
                        buoyancy=np.full(n, float(self.buoyancy)))
 
@@ -189,7 +191,7 @@ class ModelParameters:
 
         Fields equal in every member stay shared (unbatched)."""
         if not items:
-            raise ValueError("stack needs at least one ModelParameters")
+            raise InputError("items: expected at least one ModelParameters, found none")
         first = items[0]
         kwargs: dict[str, Any] = {}
         for name in _ARRAY_FIELDS:

@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InputError
 from .parameters import ModelParameters
 
 __all__ = ["attitude_margin", "divergence_rate", "level_margin"]
@@ -39,7 +40,8 @@ Array = NDArray[np.float64]
 
 def _single(params: ModelParameters) -> ModelParameters:
     if params.batch_shape:
-        raise ValueError("attitude_margin: expected unbatched parameters")
+        raise InputError("params: expected unbatched parameters, found a batch of "
+                         f"{params.batch_shape[0]}")
     return params
 
 

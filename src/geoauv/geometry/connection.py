@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from . import se3
 
 __all__ = [
@@ -87,7 +88,7 @@ class Metric:
         else:
             self.matrix = np.asarray(matrix, dtype=float)
             if self.matrix.shape != (6, 6):
-                raise ValueError(f"metric: expected a (6, 6) matrix, found {self.matrix.shape}")
+                raise InputError(f"metric: expected a (6, 6) matrix, found {self.matrix.shape}")
             self._inverse = np.linalg.inv(self.matrix)
 
     def _mul(self, m: Any, v: Any) -> Any:

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._optional import require
+from ..errors import InputError
 
 __all__ = ["MIN_SPAN_ANGLE", "MIN_SPAN_FORCE", "MIN_SPAN_POSITION", "montecarlo_figure",
            "path3d_figure", "pose_figure", "thruster_figure", "thruster_layout_figure",
@@ -78,7 +79,7 @@ def _rows(values: Any, width: int | None, name: str) -> Array:
     if a.ndim == 1 and width is not None and a.shape[0] == width:
         a = a[None, :]
     if a.ndim != 2 or (width is not None and a.shape[1] != width):
-        raise ValueError(f"{name}: expected an array of shape (n, {width}), found {a.shape}")
+        raise InputError(f"{name}: expected an array of shape (n, {width}), found {a.shape}")
     return a
 
 
@@ -264,9 +265,9 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
     u = _rows(forces, None, "forces")
     n = u.shape[1]
     if len(names) != n:
-        raise ValueError(f"names: expected {n} names, found {len(names)}")
+        raise InputError(f"names: expected {n} names, found {len(names)}")
     if u.shape[0] != tt.shape[0]:
-        raise ValueError(f"forces: expected {tt.shape[0]} rows (one per time), found {u.shape[0]}")
+        raise InputError(f"forces: expected {tt.shape[0]} rows (one per time), found {u.shape[0]}")
     lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in limits)
     cmd = None if commands is None else _rows(commands, n, "commands")
     if t_end is not None and tt.size > 1 and t_end <= tt[-1]:
@@ -409,7 +410,7 @@ def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None
     if rotations is not None:
         rot = np.asarray(rotations, dtype=float)
         if rot.shape != (sp.shape[0], 3, 3):
-            raise ValueError(f"rotations: expected shape ({sp.shape[0]}, 3, 3), "
+            raise InputError(f"rotations: expected shape ({sp.shape[0]}, 3, 3), "
                              f"found {rot.shape}")
         step = max(1, int(every))
         idx = np.unique(np.append(np.arange(0, sp.shape[0], step), sp.shape[0] - 1))
@@ -448,7 +449,7 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
     d = _rows(directions, 3, "directions")
     n = p.shape[0]
     if d.shape[0] != n or len(names) != n:
-        raise ValueError(f"directions, names: expected {n} of each, found {d.shape[0]} "
+        raise InputError(f"directions, names: expected {n} of each, found {d.shape[0]} "
                          f"and {len(names)}")
     bad = {int(k) for k in failed}
     fig = _figure(10.0, 4.6)

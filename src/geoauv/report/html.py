@@ -31,6 +31,8 @@ from urllib.parse import quote, urlsplit
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InputError, InternalError
+
 __all__ = [
     "Cell",
     "Image",
@@ -279,7 +281,7 @@ def viewer_script() -> str:
     """The viewer's JavaScript source (package data ``geoauv/report/viewer.js``)."""
     text = resources.files("geoauv.report").joinpath("viewer.js").read_text(encoding="utf-8")
     if "</script" in text.lower() or "<!--" in text:
-        raise RuntimeError("viewer.js must not contain '</script' or '<!--'")
+        raise InternalError("viewer.js must not contain '</script' or '<!--'")
     return text
 
 
@@ -471,7 +473,7 @@ def _block(b: Any, viewer_html: str) -> str:
     if isinstance(b, Image):
         png = bytes(b.png)
         if not png.startswith(PNG_MAGIC):
-            raise ValueError(f"image {b.alt!r} is not PNG data")
+            raise InputError(f"image {b.alt!r} is not PNG data")
         uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
         cap = f"<figcaption>{_e(b.caption)}</figcaption>" if b.caption else ""
         return f'<figure><img src="{uri}" alt="{_e(b.alt)}">{cap}</figure>'
@@ -536,7 +538,7 @@ def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | 
 def _relative_href(href: str) -> str:
     parts = urlsplit(href)
     if parts.scheme or parts.netloc or href.startswith(("/", "\\")) or ":" in href.split("/")[0]:
-        raise ValueError(f"index links must be relative paths, got {href!r}")
+        raise InputError(f"index links must be relative paths, got {href!r}")
     return quote(href, safe="/#?=&.-_~%")
 
 
