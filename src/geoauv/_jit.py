@@ -26,12 +26,23 @@ prange = numba.prange
 
 
 def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
-    """``numba.njit(cache=True)`` (``parallel`` for the batch kernels), IEEE arithmetic
-    (no fastmath: results must equal the reference to rounding).
+    """``numba.njit(cache=True)`` (``parallel`` for the batch kernels), IEEE arithmetic (no
+    fastmath: results must equal the reference to rounding).
 
-    ``inline``: the building blocks of the kernels are inlined into their callers at
-    Numba's IR level; a call between compiled functions otherwise passes every array
-    with reference counting, which cost more than the arithmetic here."""
+    Parameters
+    ----------
+    parallel : bool
+        Compile with ``parallel=True`` (``prange`` loops run on threads).
+    inline : bool
+        Inline into compiled callers at Numba's IR level: a call between compiled
+        functions otherwise passes every array with reference counting, which cost more
+        than the arithmetic of the building blocks here.
+
+    Returns
+    -------
+    Callable
+        The decorator.
+    """
     options: dict[str, Any] = {"parallel": parallel, "error_model": "numpy"}
     if inline:
         options["inline"] = "always"
@@ -46,9 +57,20 @@ def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[...,
 
 
 def serial_and_parallel(fn: Callable[..., Any]) -> tuple[Any, Any]:
-    """Two compiled versions of a loop written with ``prange``: serial (for one vehicle
-    or a small batch) and parallel.  The serial copy gets its own name so that the two
-    are cached apart."""
+    """Two compiled versions of a loop written with ``prange``: serial (for one vehicle or a
+    small batch) and parallel.
+
+    Parameters
+    ----------
+    fn : Callable
+        The loop, as Python source.
+
+    Returns
+    -------
+    tuple
+        (serial, parallel) compiled functions; the serial copy gets its own name so that
+        the two are cached apart.
+    """
     serial = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
                                 fn.__defaults__, fn.__closure__)
     serial.__qualname__ = fn.__qualname__ + "_serial"

@@ -11,7 +11,27 @@ __all__ = ["require"]
 
 
 def require(package: str, feature: str, extra: str) -> Any:
-    """Import ``package`` or raise MissingDependencyError naming the pip extra."""
+    """Import an optional dependency.
+
+    Parameters
+    ----------
+    package : str
+        The module to import.
+    feature : str
+        What needs it, for the message.
+    extra : str
+        The pip extra that installs it.
+
+    Returns
+    -------
+    module
+        The imported module.
+
+    Raises
+    ------
+    MissingDependencyError
+        The package is not installed (the message says ``pip install 'geoauv[extra]'``).
+    """
     try:
         return importlib.import_module(package)
     except ImportError:

@@ -33,7 +33,18 @@ INTEGRATORS = ("rkmk4", "RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 def describe(value: Any) -> str:
-    """A short description of a value for an error message."""
+    """A short description of a value for an error message.
+
+    Parameters
+    ----------
+    value : object
+        The value found.
+
+    Returns
+    -------
+    str
+        Its repr (cut at 60 characters), or an array's shape (and values when small).
+    """
     if isinstance(value, np.ndarray):
         if value.size <= 8:
             return f"array of shape {value.shape} {np.array2string(value, precision=4)}"
@@ -43,7 +54,25 @@ def describe(value: Any) -> str:
 
 
 def fail(field: str, expected: str, found: Any, error: type[InputError] = InputError) -> None:
-    """Raise ``error`` with the standard one-line message."""
+    """Raise ``error`` with the standard one-line message.
+
+    Parameters
+    ----------
+    field : str
+        The name of the field, as the user wrote it.
+    expected : str
+        What was expected, in words.
+    found : object
+        What was found (a string is used as it is, anything else through
+        :func:`describe`).
+    error : type of InputError
+        The exception class raised.
+
+    Raises
+    ------
+    InputError
+        Always: "field: expected …, found …".
+    """
     found_text = found if isinstance(found, str) else describe(found)
     raise error(f"{field}: expected {expected}, found {found_text}")
 
@@ -58,7 +87,28 @@ def as_array(
 ) -> NDArray[np.float64]:
     """Convert ``value`` to a float array and check its shape and finiteness.
 
-    ``shape`` entries of ``None`` match any length; ``shape=None`` accepts any shape.
+    Parameters
+    ----------
+    value : array_like
+        The value given.
+    field : str
+        Its name, for the error message.
+    shape : sequence of int or None, optional
+        The expected shape; entries of None match any length; None accepts any shape.
+    finite : bool
+        Reject NaN and infinities.
+    error : type of InputError
+        The exception class raised.
+
+    Returns
+    -------
+    ndarray of float64
+        The value as an array.
+
+    Raises
+    ------
+    InputError
+        Not numeric, wrong shape or not finite.
     """
     try:
         arr = np.asarray(value, dtype=float)
@@ -90,7 +140,26 @@ def as_float(
     strict_minimum: bool = False,
     error: type[InputError] = InputError,
 ) -> float:
-    """Convert to a finite float and check its range."""
+    """Convert to a finite float and check its range.
+
+    Parameters
+    ----------
+    value : int or float
+        The value given (a bool is refused).
+    field : str
+        Its name, for the error message.
+    minimum, maximum : float, optional
+        Bounds (inclusive unless ``strict_minimum``).
+    strict_minimum : bool
+        Require value > minimum.
+    error : type of InputError
+        The exception class raised.
+
+    Returns
+    -------
+    float
+        The value.
+    """
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
         fail(field, "a number", value, error)
     try:
@@ -119,7 +188,24 @@ def as_int(
     maximum: int | None = None,
     error: type[InputError] = InputError,
 ) -> int:
-    """Convert to an int (no silent truncation of floats) and check its range."""
+    """Convert to an int (no silent truncation of floats) and check its range.
+
+    Parameters
+    ----------
+    value : int
+        The value given; an integral float is accepted, a bool is refused.
+    field : str
+        Its name, for the error message.
+    minimum, maximum : int, optional
+        Inclusive bounds.
+    error : type of InputError
+        The exception class raised.
+
+    Returns
+    -------
+    int
+        The value.
+    """
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
@@ -136,7 +222,22 @@ def as_int(
 def check_method(value: Any, field: str = "method",
                  error: type[InputError] = InputError) -> str:
     """An integrator name from :data:`INTEGRATORS` (checked when it is read, not when the
-    simulation starts)."""
+    simulation starts).
+
+    Parameters
+    ----------
+    value : str
+        The name given.
+    field : str
+        Its name, for the error message.
+    error : type of InputError
+        The exception class raised.
+
+    Returns
+    -------
+    str
+        The name.
+    """
     if not isinstance(value, str) or value not in INTEGRATORS:
         close = [m for m in INTEGRATORS if isinstance(value, str) and m.lower() == value.lower()]
         hint = f" (did you mean '{close[0]}'?)" if close else ""
@@ -145,7 +246,18 @@ def check_method(value: Any, field: str = "method",
 
 
 def size_text(n_bytes: float) -> str:
-    """A byte count for a message: ``"1.2 GiB"``."""
+    """A byte count for a message: ``"1.2 GiB"``.
+
+    Parameters
+    ----------
+    n_bytes : float
+        A number of bytes.
+
+    Returns
+    -------
+    str
+        Three significant digits and a binary unit.
+    """
     for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
         if n_bytes < 1024 or unit == "PiB":
             return f"{n_bytes:.3g} {unit}"

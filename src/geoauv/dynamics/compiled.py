@@ -125,13 +125,41 @@ def pack_rows(params: Any) -> Packed:
 
 
 def flat(a: Array, shape: tuple[int, ...], tail: tuple[int, ...]) -> Array:
-    """``a`` broadcast to shape + tail, as a contiguous (n, *tail) array."""
+    """``a`` broadcast to shape + tail, as a contiguous (n, *tail) array.
+
+    Parameters
+    ----------
+    a : array
+        Values broadcastable to shape + tail.
+    shape : tuple of int
+        The batch shape.
+    tail : tuple of int
+        The shape of one item.
+
+    Returns
+    -------
+    (n, *tail) ndarray of float64
+        n = prod(shape).
+    """
     return np.ascontiguousarray(np.broadcast_to(a, shape + tail), dtype=np.float64).reshape(
         (-1,) + tail)
 
 
 def members(params: Any, shape: tuple[int, ...]) -> NDArray[np.int64]:
-    """For every state of a batch of ``shape``, the row of the packed model it uses."""
+    """For every state of a batch of ``shape``, the row of the packed model it uses.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        One model or a batch broadcastable to ``shape``.
+    shape : tuple of int
+        The batch shape of the states.
+
+    Returns
+    -------
+    (prod(shape),) int64 ndarray
+        Row indices into :func:`pack_rows`' rows.
+    """
     nrows = int(np.prod(params.batch_shape, dtype=int)) if params.batch_shape else 1
     idx = np.arange(nrows, dtype=np.int64).reshape(params.batch_shape)
     return np.ascontiguousarray(np.broadcast_to(idx, shape)).reshape(-1)
@@ -139,8 +167,25 @@ def members(params: Any, shape: tuple[int, ...]) -> NDArray[np.int64]:
 
 @jit(inline=True)
 def interp(x: float, xs: Array, ys: Array, row: int, n: int) -> float:  # pragma: no cover
-    """numpy.interp at one point on table ``row`` (its first n entries): linear between
-    the table points, clamped at its ends (NaN gives NaN)."""
+    """numpy.interp at one point on table ``row`` (its first n entries): linear between the
+    table points, clamped at its ends (NaN gives NaN).
+
+    Parameters
+    ----------
+    x : float
+        Where.
+    xs, ys : (6, L) arrays
+        Table abscissae and values.
+    row : int
+        The table.
+    n : int
+        Its length.
+
+    Returns
+    -------
+    float
+        The interpolated value.
+    """
     if x != x:
         return x
     if x <= xs[row, 0]:
@@ -192,10 +237,28 @@ def _coad(n0: float, n1: float, n2: float, w0: float, w1: float, w2: float, m0: 
 @jit()
 def rhs_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array,
              xi: Array, dc: Array, use_dc: bool, out: Array) -> None:  # pragma: no cover
-    """All body-frame terms of G ξ̇ except the control wrench, into ``out`` (6).
+    """All body-frame terms of G ξ̇ except the control wrench, into ``out``.
 
-    p : packed row; rot (3, 3) body → earth; xi (6,) twist; dc (6,) quadratic drag
-    coefficients used instead of the tables when ``use_dc``.
+    Parameters
+    ----------
+    p : (ROW,) array
+        One packed model (a row of :func:`pack_rows`).
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    flags : (2,) int array
+        (has_current, has_cg).
+    rot : (3, 3) array
+        Body → earth rotation.
+    xi : (6,) array
+        Body twist.
+    dc : (6,) array
+        Quadratic drag coefficients used instead of the tables when ``use_dc``.
+    use_dc : bool
+        Whether ``dc`` applies.
+    out : (6,) array
+        Written: ad_ξᵀ M_RB ξ + ad_ξrᵀ M_A ξ_r − M_A (Ω × ν_c, 0) − D(ξ_r) + w_rest(R).
     """
     nu0, nu1, nu2, om0, om1, om2 = xi[0], xi[1], xi[2], xi[3], xi[4], xi[5]
     has_cur = flags[0] != 0
@@ -240,8 +303,27 @@ def rhs_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array
 @jit(inline=True)
 def drag_coefficient(p: Array, tx: Array, ty: Array, tn: Array, i: int,
                      speed: float) -> float:  # pragma: no cover - compiled
-    """Quadratic drag coefficient D_i at |speed|: drag_scale_i · table_i(|v|) on an axis
-    with a speed table, else the constant quadratic_i (see :func:`pack`)."""
+    """Quadratic drag coefficient D_i at |speed|: drag_scale_i · table_i(|v|) on an axis with
+    a speed table, else the constant quadratic_i (see :func:`pack_rows`).
+
+    Parameters
+    ----------
+    p : (ROW,) array
+        One packed model (a row of :func:`pack_rows`).
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    i : int
+        Axis 0..5.
+    speed : float
+        Speed along the axis (its sign is ignored).
+
+    Returns
+    -------
+    float
+        D_i.
+    """
     return p[DCOEF + i] * interp(abs(speed), tx, ty, i, tn[i])  # type: ignore
 
 
@@ -297,7 +379,29 @@ def _restoring(p: Array, flags: Array, rot: Array
 @jit()
 def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array,
                xi: Array, wrench: Array, dc: Array, out: Array) -> None:  # pragma: no cover
-    """Body acceleration ξ̇ = G⁻¹ (rhs + w) into ``out`` (6); ``dc`` is unused scratch (6)."""
+    """Body acceleration ξ̇ = G⁻¹ (rhs + w) into ``out``.
+
+    Parameters
+    ----------
+    p : (ROW,) array
+        One packed model (a row of :func:`pack_rows`).
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    flags : (2,) int array
+        (has_current, has_cg).
+    rot : (3, 3) array
+        Body → earth rotation.
+    xi : (6,) array
+        Body twist.
+    wrench : (6,) array
+        Control wrench.
+    dc : (12,) array
+        Scratch.
+    out : (6,) array
+        Written: ξ̇.
+    """
     rhs_into(p, tx, ty, tn, flags, rot, xi, dc, False, out)
     a0, a1, a2, a3, a4, a5 = _mv6(p, GINV, out[0] + wrench[0], out[1] + wrench[1],
                                   out[2] + wrench[2], out[3] + wrench[3],
@@ -309,9 +413,33 @@ def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Arr
 def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                rot: Array, xi: Array, wrench: Array, dc: Array, use_dc: bool,
                out: Array) -> None:  # pragma: no cover - compiled
-    """ξ̇ for n states (rot (n, 3, 3), xi (n, 6), wrench (n, 6) → out (n, 6)); member
-    ``pidx[k]`` of ``rows`` applies to state k; ``dc`` (n, 6) replaces the drag tables
-    when ``use_dc``."""
+    """ξ̇ for n states, state k using model ``pidx[k]`` of ``rows``.
+
+    Parameters
+    ----------
+    rows : (M, ROW) array
+        Packed models (:func:`pack_rows`).
+    pidx : (n,) int array
+        The row of each state.
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    flags : (2,) int array
+        (has_current, has_cg).
+    rot : (n, 3, 3) array
+        Rotations.
+    xi : (n, 6) array
+        Twists.
+    wrench : (n, 6) array
+        Control wrenches.
+    dc : (n, 6) array
+        Drag coefficients replacing the tables when ``use_dc``.
+    use_dc : bool
+        Whether ``dc`` applies.
+    out : (n, 6) array
+        Written: ξ̇.
+    """
     for k in prange(xi.shape[0]):
         p = rows[pidx[k]]
         o = out[k]
@@ -327,7 +455,33 @@ def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags:
 def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                  rot: Array, xi: Array, acc: Array, dc: Array, use_dc: bool,
                  out: Array) -> None:  # pragma: no cover - compiled
-    """w = G ξ̇ − rhs for n states: the exact inverse of :func:`accel_many`."""
+    """w = G ξ̇ − rhs for n states: the exact inverse of :func:`accel_many`.
+
+    Parameters
+    ----------
+    rows : (M, ROW) array
+        Packed models (:func:`pack_rows`).
+    pidx : (n,) int array
+        The row of each state.
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    flags : (2,) int array
+        (has_current, has_cg).
+    rot : (n, 3, 3) array
+        Rotations.
+    xi : (n, 6) array
+        Twists.
+    acc : (n, 6) array
+        Body accelerations.
+    dc : (n, 6) array
+        Drag coefficients replacing the tables when ``use_dc``.
+    use_dc : bool
+        Whether ``dc`` applies.
+    out : (n, 6) array
+        Written: the control wrenches.
+    """
     for k in prange(xi.shape[0]):
         tmp = np.empty(6)
         rhs_into(rows[pidx[k]], tx, ty, tn, flags, rot[k], xi[k], dc[k],
@@ -344,7 +498,21 @@ def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flag
 @batch_kernel(batch_arg=3)
 def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
                    out: Array) -> None:  # pragma: no cover - compiled
-    """:func:`_restoring` for n rotations (n, 3, 3) → out (n, 6)."""
+    """Gravity and buoyancy wrench (seed Eqs. 2.34–2.35) for n rotations.
+
+    Parameters
+    ----------
+    rows : (M, ROW) array
+        Packed models (:func:`pack_rows`).
+    pidx : (n,) int array
+        The row of each state.
+    flags : (2,) int array
+        (has_current, has_cg).
+    rot : (n, 3, 3) array
+        Rotations.
+    out : (n, 6) array
+        Written: the restoring wrenches.
+    """
     for k in prange(rot.shape[0]):
         f0, f1, f2, m0, m1, m2 = _restoring(rows[pidx[k]], flags, rot[k])
         out[k, 0], out[k, 1], out[k, 2] = f0, f1, f2
@@ -355,7 +523,27 @@ def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
 @batch_kernel(batch_arg=5)
 def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel: Array,
                  dc: Array, use_dc: bool, out: Array) -> None:  # pragma: no cover
-    """D_L ξr + D_Q(ξr) for n relative twists (n, 6) → out (n, 6)."""
+    """D_L ξr + D_Q(ξr) for n relative twists.
+
+    Parameters
+    ----------
+    rows : (M, ROW) array
+        Packed models (:func:`pack_rows`).
+    pidx : (n,) int array
+        The row of each state.
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    rel : (n, 6) array
+        Twists relative to the water.
+    dc : (n, 6) array
+        Drag coefficients replacing the tables when ``use_dc``.
+    use_dc : bool
+        Whether ``dc`` applies.
+    out : (n, 6) array
+        Written: the dissipative wrenches.
+    """
     for k in prange(rel.shape[0]):
         r = rel[k]
         _damping_into(rows[pidx[k]], tx, ty, tn, r[0], r[1], r[2], r[3], r[4], r[5], dc[k],
@@ -366,7 +554,23 @@ def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel:
 @batch_kernel(batch_arg=5)
 def drag_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: Array,
               out: Array) -> None:  # pragma: no cover - compiled
-    """Quadratic drag coefficients (n, 6) at per-axis speeds (n, 6)."""
+    """Quadratic drag coefficients at per-axis speeds.
+
+    Parameters
+    ----------
+    rows : (M, ROW) array
+        Packed models (:func:`pack_rows`).
+    pidx : (n,) int array
+        The row of each state.
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    speed : (n, 6) array
+        Speeds (signs ignored).
+    out : (n, 6) array
+        Written: the coefficients (:func:`drag_coefficient`).
+    """
     for k in prange(speed.shape[0]):
         for i in range(6):
             out[k, i] = drag_coefficient(rows[pidx[k]], tx, ty, tn, i, speed[k, i])
@@ -418,7 +622,21 @@ def _coeffs(theta: float) -> tuple[float, float, float]:  # pragma: no cover - c
 @jit()
 def advance(rot: Array, pos: Array, th: Array, rot_out: Array,
             pos_out: Array) -> None:  # pragma: no cover - compiled
-    """g · exp(θ) for g = (R, b): R exp_so3(Ω_θ), b + R J_l(Ω_θ) ν_θ (seed §2.2)."""
+    """g · exp(θ) for g = (R, b): R exp_so3(Ω_θ), b + R J_l(Ω_θ) ν_θ (seed §2.2).
+
+    Parameters
+    ----------
+    rot : (3, 3) array
+        R.
+    pos : (3,) array
+        b.
+    th : (6,) array
+        θ = (ν_θ, Ω_θ).
+    rot_out : (3, 3) array
+        Written: the new rotation.
+    pos_out : (3,) array
+        Written: the new position.
+    """
     n0, n1, n2, x, y, z = th[0], th[1], th[2], th[3], th[4], th[5]
     sq = x * x + y * y + z * z
     a, c1, c2 = _coeffs(np.sqrt(sq))
@@ -462,7 +680,25 @@ def _bracket(x0: float, x1: float, x2: float, x3: float, x4: float, x5: float, y
 @jit()
 def stage_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
                 th: Array, rs: Array, bs: Array, xs: Array) -> None:  # pragma: no cover
-    """State (rs, bs, xs) and Lie-algebra offset th of RKMK4 stage s (0..3)."""
+    """State (rs, bs, xs) and Lie-algebra offset th of RKMK4 stage s (0..3).
+
+    g_s = g · exp(c_s h k_{s−1}^θ), ξ_s = ξ + c_s h k_{s−1}^ξ with c = (0, ½, ½, 1).
+
+    Parameters
+    ----------
+    s : int
+        The stage.
+    h : float
+        Step, s.
+    rot, pos, xi : arrays
+        The state at the start of the step ((3, 3), (3,), (6,)).
+    kt, kx : (4, 6) arrays
+        The slopes of the earlier stages.
+    th : (6,) array
+        Written: the stage's θ.
+    rs, bs, xs : arrays
+        Written: the stage state.
+    """
     if s == 0:
         for i in range(6):
             th[i] = 0.0
@@ -482,8 +718,24 @@ def stage_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array, 
 @jit()
 def stage_slope(s: int, th: Array, xs: Array, acc: Array, kt: Array, kx: Array,
                 tmp: Array) -> None:  # pragma: no cover - compiled
-    """k_s^ξ = acc and k_s^θ = ξ_s + ½[θ, ξ_s] + 1/12 [θ, [θ, ξ_s]] (dexp⁻¹ to the
-    order RKMK4 needs; k_0^θ = ξ)."""
+    """k_s^ξ = acc and k_s^θ = ξ_s + ½[θ, ξ_s] + 1/12 [θ, [θ, ξ_s]] (dexp⁻¹ to the order
+    RKMK4 needs; k_0^θ = ξ).
+
+    Parameters
+    ----------
+    s : int
+        The stage.
+    th : (6,) array
+        The stage's θ (:func:`stage_state`).
+    xs : (6,) array
+        The stage twist.
+    acc : (6,) array
+        ξ̇ at the stage state.
+    kt, kx : (4, 6) arrays
+        Written: row s.
+    tmp : (12,) array
+        Scratch.
+    """
     for i in range(6):
         kx[s, i] = acc[i]
     if s == 0:
@@ -505,7 +757,26 @@ def stage_slope(s: int, th: Array, xs: Array, acc: Array, kt: Array, kx: Array,
 @jit()
 def finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array, th: Array,
            rot_out: Array, pos_out: Array, xi_out: Array) -> int:  # pragma: no cover
-    """The step's new state; returns a divergence code (0 ok, 1 non-finite)."""
+    """The step's new state: g · exp(h/6 Σ b_s k_s^θ), ξ + h/6 Σ b_s k_s^ξ (b = 1, 2, 2, 1).
+
+    Parameters
+    ----------
+    h : float
+        Step, s.
+    rot, pos, xi : arrays
+        The state at the start of the step.
+    kt, kx : (4, 6) arrays
+        The four stages' slopes.
+    th : (6,) array
+        Scratch (left holding the step's θ).
+    rot_out, pos_out, xi_out : arrays
+        Written: the new state.
+
+    Returns
+    -------
+    int
+        :data:`OK`; divergence is judged by :func:`check`.
+    """
     w = h / 6.0
     for i in range(6):
         th[i] = w * (kt[0, i] + 2.0 * kt[1, i] + 2.0 * kt[2, i] + kt[3, i])
@@ -516,7 +787,21 @@ def finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array, th
 
 @jit()
 def check(rot: Array, pos: Array, xi: Array, max_speed: float) -> int:  # pragma: no cover
-    """0 if the state is finite with every |ξ_i| ≤ max_speed, else 1 (NaN/inf) or 2."""
+    """Whether a state may be kept.
+
+    Parameters
+    ----------
+    rot, pos, xi : arrays
+        The state ((3, 3), (3,), (6,)).
+    max_speed : float
+        Bound on every |ξ_i|.
+
+    Returns
+    -------
+    int
+        :data:`OK` (0) if finite with every |ξ_i| ≤ max_speed, else :data:`NONFINITE` (1)
+        or :data:`TOO_FAST` (2).
+    """
     for i in range(3):
         if not np.isfinite(pos[i]):
             return NONFINITE
@@ -556,12 +841,40 @@ def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: 
               out_b: Array, out_x: Array) -> None:  # pragma: no cover - compiled
     """Advance N vehicles over the steps s0 … s0 + S − 1 of ``grid`` (in place).
 
-    rows packed models, vehicle v uses row pidx[v]; rot (N, 3, 3), pos (N, 3), xi (N, 6)
-    the state; wrench (S, 3, M, 6) the control at the step's start, middle and end (left
-    limit), vehicle v uses column widx[v]; code (N,) 0 while alive, else why it
-    diverged, at global step bad_step (N,): a diverged vehicle stays frozen at its last
-    good state.  After step s the state is
-    written to record rec_slot[s] of out_r (N, n, 3, 3), out_b, out_x unless it is −1.
+    A diverged vehicle stays frozen at its last good state.
+
+    Parameters
+    ----------
+    rows : (M, ROW) array
+        Packed models (:func:`pack_rows`).
+    pidx : (n,) int array
+        The row of each state.
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    flags : (2,) int array
+        (has_current, has_cg).
+    rot, pos, xi : arrays
+        The state (N, 3, 3), (N, 3), (N, 6); advanced in place.
+    code : (N,) int array
+        0 while alive, else why the vehicle diverged (:func:`check`); updated.
+    bad_step : (N,) int array
+        Global step at which each vehicle diverged; updated.
+    grid : (steps + 1,) array
+        Step times, s.
+    s0 : int
+        The block's first step.
+    wrench : (S, 3, M, 6) array
+        The control at each step's start, middle and end (left limit).
+    widx : (N,) int array
+        The column of ``wrench`` of each vehicle.
+    max_speed : float
+        Divergence bound of :func:`check`.
+    rec_slot : (S,) int array
+        After step s the state is written to record rec_slot[s] unless it is −1.
+    out_r, out_b, out_x : arrays
+        Records (N, n, 3, 3), (N, n, 3), (N, n, 6).
     """
     n = xi.shape[0]
     nsteps = wrench.shape[0]
@@ -616,7 +929,23 @@ def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: 
 def stages_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
                  kx: Array, th: Array, rs: Array, bs: Array,
                  xs: Array) -> None:  # pragma: no cover - compiled
-    """:func:`stage_state` for N vehicles (kt, kx (N, 4, 6); th, xs (N, 6); …)."""
+    """:func:`stage_state` for N vehicles.
+
+    Parameters
+    ----------
+    s : int
+        The stage.
+    h : float
+        Step, s.
+    rot, pos, xi : arrays
+        The states (N, 3, 3), (N, 3), (N, 6).
+    kt, kx : (N, 4, 6) arrays
+        The earlier stages' slopes.
+    th : (N, 6) array
+        Written: each stage θ.
+    rs, bs, xs : arrays
+        Written: the stage states.
+    """
     for v in prange(xi.shape[0]):
         stage_state(s, h, rot[v], pos[v], xi[v], kt[v], kx[v], th[v], rs[v], bs[v], xs[v])
 
@@ -627,7 +956,31 @@ def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Arr
                  flags: Array,
                  th: Array, rs: Array, xs: Array, wrench: Array, kt: Array,
                  kx: Array) -> None:  # pragma: no cover - compiled
-    """Dynamics and :func:`stage_slope` of stage s for N vehicles (wrench (N, 6))."""
+    """Dynamics and :func:`stage_slope` of stage s for N vehicles.
+
+    Parameters
+    ----------
+    s : int
+        The stage.
+    rows : (M, ROW) array
+        Packed models (:func:`pack_rows`).
+    pidx : (n,) int array
+        The row of each state.
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    flags : (2,) int array
+        (has_current, has_cg).
+    th : (N, 6) array
+        The stage θ.
+    rs, xs : arrays
+        The stage rotations (N, 3, 3) and twists (N, 6).
+    wrench : (N, 6) array
+        The control wrench at the stage.
+    kt, kx : (N, 4, 6) arrays
+        Written: row s.
+    """
     for v in prange(xs.shape[0]):
         tmp = np.empty(12)
         acc = np.empty(6)
@@ -640,7 +993,25 @@ def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Arr
 def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
                   th: Array, code: Array, bad_step: Array, step: int,
                   max_speed: float) -> None:  # pragma: no cover - compiled
-    """:func:`finish` and :func:`check` for N vehicles, in place; diverged ones freeze."""
+    """:func:`finish` and :func:`check` for N vehicles, in place; diverged ones freeze.
+
+    Parameters
+    ----------
+    h : float
+        Step, s.
+    rot, pos, xi : arrays
+        The states; advanced in place.
+    kt, kx : (N, 4, 6) arrays
+        The stages' slopes.
+    th : (N, 6) array
+        Scratch.
+    code, bad_step : (N,) int arrays
+        As in :func:`run_block`; updated.
+    step : int
+        The global step.
+    max_speed : float
+        Divergence bound of :func:`check`.
+    """
     for v in prange(xi.shape[0]):
         if code[v] != OK:
             continue
@@ -662,7 +1033,15 @@ def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Ar
 # ----------------------------------------------------------------- adaptive (solve_ivp)
 @jit()
 def quat_rotation(y: Array, rot: Array) -> None:  # pragma: no cover - compiled
-    """R(q) of the state y = (b, q, ξ), q normalised first (as rotation_from_quaternion)."""
+    """R(q) of the state y = (b, q, ξ), q normalised first (as rotation_from_quaternion).
+
+    Parameters
+    ----------
+    y : (13,) array
+        The state.
+    rot : (3, 3) array
+        Written: R(q).
+    """
     n = np.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])
     w, x, yy, z = y[3] / n, y[4] / n, y[5] / n, y[6] / n
     rot[0, 0] = 1.0 - 2.0 * (yy * yy + z * z)
@@ -681,7 +1060,30 @@ def quat_rhs(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, y: Array,
              wrench: Array, out: Array) -> bool:  # pragma: no cover - compiled
     """ẏ for y = (b (3), q (4), ξ (6)): ḃ = R(q) ν, q̇ = ½ q ⊗ (0, Ω), ξ̇ = the model.
 
-    q is normalised whenever it is read.  Returns False when y or ẏ is not finite."""
+    q is normalised whenever it is read.
+
+    Parameters
+    ----------
+    p : (ROW,) array
+        One packed model (a row of :func:`pack_rows`).
+    tx, ty : (6, L) arrays
+        Speeds and values of the per-axis drag tables.
+    tn : (6,) int array
+        Length of each table.
+    flags : (2,) int array
+        (has_current, has_cg).
+    y : (13,) array
+        The state.
+    wrench : (6,) array
+        The control wrench.
+    out : (13,) array
+        Written: ẏ.
+
+    Returns
+    -------
+    bool
+        False when y or ẏ is not finite.
+    """
     rot = np.empty((3, 3))
     quat_rotation(y, rot)
     n = np.sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6])

@@ -126,12 +126,23 @@ def _broadcast(params: ModelParameters, drag_coefficients: Array | None,
 
 
 def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
-    """Gravity and buoyancy wrench about O_B in the body frame, (…, 6), N and N·m.
+    """Gravity and buoyancy wrench about O_B in the body frame (seed Eqs. 2.34–2.35).
 
-    Seed Eqs. 2.34–2.35: the returned vector is −g(η), i.e. the force
-    (W − B) Rᵀe3 and the moment r_G × (W Rᵀe3) − r_B × (B Rᵀe3); rotation (…, 3, 3)
-    is body → earth (NED, z down).  Computed by the compiled model
-    (:func:`geoauv.dynamics.compiled._restoring`).
+    The returned vector is −g(η), i.e. the force (W − B) Rᵀe3 and the moment
+    r_G × (W Rᵀe3) − r_B × (B Rᵀe3), computed by the compiled model
+    (:func:`geoauv.dynamics.compiled.restoring_many`).
+
+    Parameters
+    ----------
+    params : ModelParameters
+        One model or a batch.
+    rotation : (…, 3, 3) array
+        Body → earth rotations (NED, z down).
+
+    Returns
+    -------
+    (…, 6) ndarray
+        N and N·m.
     """
     rows, _, _, _, flags = pack(params)
     rotation = np.asarray(rotation, dtype=float)
@@ -143,7 +154,22 @@ def restoring_wrench(params: ModelParameters, rotation: Array) -> Array:
 
 
 def fluid_twist(params: ModelParameters, rotation: Array, twist: Array) -> Array:
-    """Twist relative to the water, ξ_r = (ν − Rᵀ v_c, Ω), (…, 6)."""
+    """Twist relative to the water, ξ_r = (ν − Rᵀ v_c, Ω).
+
+    Parameters
+    ----------
+    params : ModelParameters
+        The model (its ``current`` v_c, earth frame).
+    rotation : (…, 3, 3) array
+        Body → earth rotations.
+    twist : (…, 6) array
+        Body twists.
+
+    Returns
+    -------
+    (…, 6) ndarray
+        ξ_r (``twist`` itself when there is no current).
+    """
     if not params.has_current:
         return twist
     nu_c = np.einsum("...ji,...j->...i", rotation, np.broadcast_to(params.current,
@@ -154,11 +180,25 @@ def fluid_twist(params: ModelParameters, rotation: Array, twist: Array) -> Array
 def damping_wrench(
     params: ModelParameters, relative_twist: Array, drag_coefficients: Array | None = None
 ) -> Array:
-    """Dissipative wrench D_L ξ_r + D_Q(ξ_r), (…, 6), to be subtracted (seed Eq. 2.76).
+    """Dissipative wrench D_L ξ_r + D_Q(ξ_r), to be subtracted (seed Eq. 2.76).
 
     D_Q(ξ)_i = D_i ξ_i |ξ_i|, D_i from the speed tables at |ξ_i| unless
-    ``drag_coefficients`` (…, 6) fixes them (e.g. at a segment's mean speed).  Computed
-    by the compiled model (:func:`geoauv.dynamics.compiled._damping_row`).
+    ``drag_coefficients`` fixes them (e.g. at a segment's mean speed).  Computed by the
+    compiled model (:func:`geoauv.dynamics.compiled.damping_many`).
+
+    Parameters
+    ----------
+    params : ModelParameters
+        One model or a batch.
+    relative_twist : (…, 6) array
+        ξ_r, the twist relative to the water.
+    drag_coefficients : (…, 6) array, optional
+        Quadratic drag coefficients replacing the tables.
+
+    Returns
+    -------
+    (…, 6) ndarray
+        N and N·m.
     """
     rows, tx, ty, tn, _ = pack(params)
     rel = np.asarray(relative_twist, dtype=float)
@@ -177,18 +217,33 @@ def body_acceleration(
     *,
     drag_coefficients: Array | None = None,
 ) -> Array:
-    """Body acceleration ξ̇ (…, 6) of the full nonlinear model.
-
-    Parameters
-    ----------
-    vehicle : Vehicle or ModelParameters (batched parameters give a batched result).
-    rotation : (…, 3, 3) body → earth rotation (NED).
-    twist : (…, 6) body twist (ν, Ω), m/s and rad/s.
-    wrench : (…, 6) control wrench (force N, moment N·m) in the body frame about O_B.
-    drag_coefficients : optional (…, 6) quadratic drag coefficients overriding the tables.
+    """Body acceleration ξ̇ of the full nonlinear model.
 
     The terms are those of :func:`geoauv.dynamics.compiled.rhs_into` (the one model),
     evaluated state by state in compiled code.
+
+    Parameters
+    ----------
+    vehicle : Vehicle or ModelParameters
+        The model (batched parameters give a batched result).
+    rotation : (…, 3, 3) array
+        Body → earth rotation (NED).
+    twist : (…, 6) array
+        Body twist (ν, Ω), m/s and rad/s.
+    wrench : (…, 6) array
+        Control wrench (force N, moment N·m) in the body frame about O_B.
+    drag_coefficients : (…, 6) array, optional
+        Quadratic drag coefficients overriding the tables.
+
+    Returns
+    -------
+    (…, 6) ndarray
+        ξ̇, m/s² and rad/s², the arguments broadcast together.
+
+    Raises
+    ------
+    InputError
+        An argument of the wrong shape or not finite.
     """
     params = parameters_of(vehicle)
     rotation = as_array(rotation, "rotation", (*([None] * (np.ndim(rotation) - 2)), 3, 3))
@@ -205,12 +260,30 @@ def inverse_dynamics(
     *,
     drag_coefficients: Array | None = None,
 ) -> Array:
-    """Control wrench (…, 6) that produces ``acceleration`` at this state.
+    """Control wrench that produces ``acceleration`` at this state.
 
     The exact inverse of :func:`body_acceleration` (same terms, one definition):
-    w = G ξ̇ − [ad_ξᵀ M_RB ξ + ad_ξrᵀ M_A ξ_r − … − D(ξ_r) + w_rest(R)].
-    Along a kinematic motion ξ = V ṡ, ξ̇ = V s̈ this is the dynamic control of seed
-    Eqs. 4.10 / 5.44 including the potential-force compensation of Eq. 5.46.
+    w = G ξ̇ − [ad_ξᵀ M_RB ξ + ad_ξrᵀ M_A ξ_r − … − D(ξ_r) + w_rest(R)].  Along a
+    kinematic motion ξ = V ṡ, ξ̇ = V s̈ this is the dynamic control of seed Eqs. 4.10 /
+    5.44 including the potential-force compensation of Eq. 5.46.
+
+    Parameters
+    ----------
+    vehicle : Vehicle or ModelParameters
+        The model (batched parameters give a batched result).
+    rotation : (…, 3, 3) array
+        Body → earth rotation.
+    twist : (…, 6) array
+        Body twist.
+    acceleration : (…, 6) array
+        Wanted body acceleration ξ̇.
+    drag_coefficients : (…, 6) array, optional
+        Quadratic drag coefficients overriding the tables.
+
+    Returns
+    -------
+    (…, 6) ndarray
+        The control wrench, N and N·m.
     """
     params = parameters_of(vehicle)
     rotation = np.asarray(rotation, dtype=float)
@@ -221,7 +294,20 @@ def inverse_dynamics(
 
 
 def kinetic_energy(vehicle: Vehicle | ModelParameters, twist: Any) -> Array:
-    """T = ½ ξᵀ G ξ (…,), J (seed Eq. 2.45)."""
+    """T = ½ ξᵀ G ξ (seed Eq. 2.45).
+
+    Parameters
+    ----------
+    vehicle : Vehicle or ModelParameters
+        The model (batched parameters give a batched result).
+    twist : (…, 6) array
+        Body twists.
+
+    Returns
+    -------
+    (…,) ndarray
+        J.
+    """
     params = parameters_of(vehicle)
     twist = np.asarray(twist, dtype=float)
     return 0.5 * np.einsum("...i,...i->...", twist, _mv(params.metric, twist))
@@ -229,9 +315,25 @@ def kinetic_energy(vehicle: Vehicle | ModelParameters, twist: Any) -> Array:
 
 def spatial_momentum(vehicle: Vehicle | ModelParameters, rotation: Any, position: Any,
                      twist: Any) -> Array:
-    """Momentum (p, π) in the earth frame, (…, 6): p = R P, π = R Π + b × p (seed §2.4.1).
+    """Momentum (p, π) in the earth frame: p = R P, π = R Π + b × p (seed §2.4.1).
 
     Conserved in the absence of external forces (no drag, W = B, CG = CB, no control).
+
+    Parameters
+    ----------
+    vehicle : Vehicle or ModelParameters
+        The model (batched parameters give a batched result).
+    rotation : (…, 3, 3) array
+        Body → earth rotations.
+    position : (…, 3) array
+        Positions of O_B, m.
+    twist : (…, 6) array
+        Body twists.
+
+    Returns
+    -------
+    (…, 6) ndarray
+        (p, π), N·s and N·m·s.
     """
     params = parameters_of(vehicle)
     rotation = np.asarray(rotation, dtype=float)

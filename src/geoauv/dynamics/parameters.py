@@ -116,7 +116,20 @@ class ModelParameters:
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle, current: Sequence[float] | Array | None = None
                      ) -> ModelParameters:
-        """Parameters of ``vehicle``; ``current`` (3,) earth frame m/s (default none)."""
+        """The parameters of a vehicle.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The vehicle (the single source of the numbers).
+        current : (3,) array, optional
+            Steady water current, earth frame, m/s (default none).
+
+        Returns
+        -------
+        ModelParameters
+            One model (no batch axis).
+        """
         g = vehicle.metric
         cur = np.zeros(3) if current is None else np.asarray(current, dtype=float)
         return cls(
@@ -137,11 +150,22 @@ class ModelParameters:
         )
 
     def drag_coefficients(self, speed: Array) -> Array:
-        """Quadratic drag coefficients (…, 6) at absolute per-axis speeds (…, 6).
+        """Quadratic drag coefficients at absolute per-axis speeds.
 
         D_i = drag_scale_i · table_i(|v_i|) on an axis with a speed table (linear
         interpolation, clamped at the ends), else quadratic_i; evaluated by the compiled
-        model (:func:`geoauv.dynamics.compiled.drag_coefficient`)."""
+        model (:func:`geoauv.dynamics.compiled.drag_coefficient`).
+
+        Parameters
+        ----------
+        speed : (…, 6) array
+            Per-axis speeds (signs ignored).
+
+        Returns
+        -------
+        (…, 6) ndarray
+            The coefficients, broadcast with the batch.
+        """
         speed = np.asarray(speed, dtype=float)
         rows, tx, ty, tn, _ = self.packed
         shape = np.broadcast_shapes(speed.shape[:-1], self.batch_shape)
@@ -150,9 +174,19 @@ class ModelParameters:
         return out.reshape(shape + (6,))
 
     def with_constant_drag(self, coefficients: Array) -> ModelParameters:
-        """A copy whose quadratic drag is the given (6,)/(N, 6) constants (tables dropped).
+        """A copy whose quadratic drag is the given constants (tables dropped).
 
         This is how a planner evaluates drag "at the segment's mean speed" (seed §5.5.1).
+
+        Parameters
+        ----------
+        coefficients : (6,) or (N, 6) array
+            The quadratic drag coefficients.
+
+        Returns
+        -------
+        ModelParameters
+            The copy.
         """
         return replace(self, quadratic=np.asarray(coefficients, dtype=float), drag_tables={})
 
@@ -160,8 +194,23 @@ class ModelParameters:
         """The same model repeated n times along a new leading axis.
 
         Only the scalar fields get the batch axis; vectors and matrices stay shared
-        (broadcast), which keeps the batch dynamics on fast unbatched matrix products.
-        Use :meth:`with_batched` to give a field per-member values.
+        (broadcast), which keeps the batch dynamics on fast unbatched matrix products.  Use
+        :meth:`with_batched` to give a field per-member values.
+
+        Parameters
+        ----------
+        n : int
+            The batch size.
+
+        Returns
+        -------
+        ModelParameters
+            A batch of n.
+
+        Raises
+        ------
+        InputError
+            The parameters are already batched.
         """
         if self.batch_shape:
             raise InputError("batched: expected unbatched parameters, found a batch of "
@@ -173,6 +222,16 @@ class ModelParameters:
         """A copy with some fields replaced by per-member arrays (leading axis N).
 
         Replacing ``rigid_metric`` or ``added_mass`` recomputes ``metric_inv``.
+
+        Parameters
+        ----------
+        **fields : arrays
+            Field name → per-member values.
+
+        Returns
+        -------
+        ModelParameters
+            The copy.
         """
         changes: dict[str, Any] = {k: np.asarray(v, dtype=float) for k, v in fields.items()}
         out = replace(self, **changes)
@@ -182,14 +241,41 @@ class ModelParameters:
         return out
 
     def is_shared(self, name: str) -> bool:
-        """Whether a field has no batch axis (one value for every member)."""
+        """Whether a field has no batch axis (one value for every member).
+
+        Parameters
+        ----------
+        name : str
+            A field name.
+
+        Returns
+        -------
+        bool
+            True when the field has its single-model shape.
+        """
         return np.ndim(getattr(self, name)) == _FIELD_NDIM[name]
 
     @staticmethod
     def stack(items: Sequence[ModelParameters]) -> ModelParameters:
         """Stack single models (sharing drag tables and thruster count) into a batch.
 
-        Fields equal in every member stay shared (unbatched)."""
+        Fields equal in every member stay shared (unbatched).
+
+        Parameters
+        ----------
+        items : sequence of ModelParameters
+            Single models, the first one's drag tables used for all.
+
+        Returns
+        -------
+        ModelParameters
+            A batch of len(items).
+
+        Raises
+        ------
+        InputError
+            No models given.
+        """
         if not items:
             raise InputError("items: expected at least one ModelParameters, found none")
         first = items[0]
@@ -202,7 +288,18 @@ class ModelParameters:
         return ModelParameters(**kwargs, drag_tables=first.drag_tables)
 
     def take(self, index: Any) -> ModelParameters:
-        """Select batch members (an index or slice on the leading axis)."""
+        """Select batch members.
+
+        Parameters
+        ----------
+        index : int, slice or array
+            An index on the leading axis.
+
+        Returns
+        -------
+        ModelParameters
+            The selected member(s); shared fields stay shared.
+        """
         changes: dict[str, Any] = {name: getattr(self, name)[index] for name in _ARRAY_FIELDS
                                    if not self.is_shared(name)}
         return replace(self, **changes)

@@ -50,14 +50,17 @@ def attitude_margin(params: ModelParameters, rotation: Array) -> Array:
 
     Parameters
     ----------
-    params : unbatched model parameters.
-    rotation : (…, 3, 3) body → earth rotations (NED).
+    params : ModelParameters
+        Unbatched model parameters.
+    rotation : (…, 3, 3) array
+        Body → earth rotations (NED).
 
     Returns
     -------
-    (…,) μ in 1/s²: positive where the restoring moment rights the vehicle, negative
-    where it tips it over (complex pairs count by their real part minus |imaginary
-    part|, so a flutter is never called stable).
+    (…,) ndarray
+        μ in 1/s²: positive where the restoring moment rights the vehicle, negative where
+        it tips it over (complex pairs count by their real part minus |imaginary part|,
+        so a flutter is never called stable).
     """
     p = _single(params)
     rot = np.asarray(rotation, dtype=float)
@@ -83,11 +86,35 @@ def attitude_margin(params: ModelParameters, rotation: Array) -> Array:
 
 
 def divergence_rate(params: ModelParameters, rotation: Array) -> Array:
-    """Growth rate √max(0, −μ) (1/s) of an attitude error held open loop at R."""
+    """Growth rate √max(0, −μ) (1/s) of an attitude error held open loop at R.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        Unbatched model parameters.
+    rotation : (…, 3, 3) array
+        Body → earth rotations (NED).
+
+    Returns
+    -------
+    (…,) ndarray
+        The rate in 1/s, 0 where the attitude is righting (:func:`attitude_margin` ≥ 0).
+    """
     mu = attitude_margin(params, rotation)
     return np.sqrt(np.maximum(0.0, -mu))
 
 
 def level_margin(params: ModelParameters) -> float:
-    """μ at the level attitude (R = I), 1/s²: the vehicle's righting stiffness at rest."""
+    """μ at the level attitude (R = I): the vehicle's righting stiffness at rest.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        Unbatched model parameters.
+
+    Returns
+    -------
+    float
+        :func:`attitude_margin` at R = I, 1/s².
+    """
     return float(attitude_margin(params, np.eye(3)))

@@ -18,8 +18,21 @@ TRAJECTORY_COLUMNS = [
 
 
 def trajectory_table(result: Any) -> tuple[list[str], NDArray[np.float64]]:
-    """(header, rows) of a SimulationResult: time, pose (Euler for reading, quaternion
-    for exactness), body twist and applied wrench, then thruster forces if any."""
+    """The table of a simulated run, as written to trajectory files.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+
+    Returns
+    -------
+    header : list of str
+        :data:`TRAJECTORY_COLUMNS`, then ``thrust1`` … when the run has thruster forces.
+    rows : (n, columns) ndarray
+        Time, pose (Euler angles in degrees for reading, the quaternion for exactness),
+        body twist and applied wrench, then the thruster forces if any.
+    """
     from ..geometry.rotations import quaternion_from_rotation
 
     cols = [result.t[:, None], result.positions, result.euler_deg,

@@ -49,7 +49,18 @@ class ControlInput:
     wrench_at_times: Callable[[Array], Array] | None = None
 
     def wrenches(self, times: Array) -> Array:
-        """``wrench`` at many times, (k, …, 6)."""
+        """``wrench`` at many times.
+
+        Parameters
+        ----------
+        times : (k,) array
+            Times, s.
+
+        Returns
+        -------
+        (k, …, 6) ndarray
+            The wrench at each time (``wrench_at_times`` when given, else one call per time).
+        """
         times = np.asarray(times, dtype=float)
         if self.wrench_at_times is not None:
             return np.asarray(self.wrench_at_times(times), dtype=float)
@@ -57,14 +68,36 @@ class ControlInput:
 
 
 def constant_wrench(wrench: Any) -> ControlInput:
-    """A constant body wrench (6,) or (N, 6)."""
+    """A constant body wrench.
+
+    Parameters
+    ----------
+    wrench : (6,) or (N, 6) array
+        Force (N) and moment (N·m), body frame, about O_B.
+
+    Returns
+    -------
+    ControlInput
+        The input (no breakpoints).
+    """
     w = as_array(wrench, "wrench", (*([None] * (np.ndim(wrench) - 1)), 6), error=ScheduleError)
     return ControlInput(lambda t: w, np.zeros(0), description="constant wrench",
                         wrench_at_times=lambda ts: np.broadcast_to(w, np.shape(ts) + w.shape))
 
 
 def wrench_function(fn: Callable[[float], Any]) -> ControlInput:
-    """A user function t → wrench (6,) or (N, 6); assumed smooth."""
+    """A user function of time as the control wrench; assumed smooth.
+
+    Parameters
+    ----------
+    fn : Callable
+        t → wrench (6,) or (N, 6).
+
+    Returns
+    -------
+    ControlInput
+        The input (no breakpoints).
+    """
 
     def call(t: float) -> Array:
         return np.asarray(fn(t), dtype=float)
@@ -114,8 +147,25 @@ def _check_schedule(times: Any, values: Any, width: int | None, name: str
 def piecewise_constant(times: Any, values: Any) -> ControlInput:
     """Piecewise-constant wrench: ``values[k]`` (…, 6) holds on [times[k], times[k+1]).
 
-    The last value holds after the last time (the seed's Tables 9 and 12 end with a
-    zero row).  Before ``times[0]`` the first value applies.
+    The last value holds after the last time (the seed's Tables 9 and 12 end with a zero
+    row).  Before ``times[0]`` the first value applies.
+
+    Parameters
+    ----------
+    times : (k,) array
+        Strictly increasing switching times, s.
+    values : (k, 6) or (k, N, 6) array
+        The wrench of each step.
+
+    Returns
+    -------
+    ControlInput
+        The input, its breakpoints the switching times after the first.
+
+    Raises
+    ------
+    ScheduleError
+        Shapes that do not match, non-finite values or times not increasing.
     """
     t, v = _check_schedule(times, values, 6, "schedule")
     return ControlInput(_hold(t, v), t[1:].copy(), description=f"schedule of {len(t)} steps",
@@ -131,9 +181,22 @@ def thruster_input(
 ) -> ControlInput:
     """Thruster forces mapped to a wrench through the thruster matrix B (6, n).
 
-    ``thrust`` is a constant (n,) / (N, n), a callable t → forces, or — with ``times`` —
-    a piecewise-constant schedule (k, n) / (k, N, n).  With ``limits`` (min, max) the
-    forces are clipped to what the thrusters can give (the simulator reports that).
+    Parameters
+    ----------
+    thruster_matrix : (6, n) or (N, 6, n) array
+        B, column k the wrench of a unit force of thruster k.
+    thrust : array or Callable
+        A constant (n,) / (N, n), a callable t → forces, or, with ``times``, a
+        piecewise-constant schedule (k, n) / (k, N, n).
+    times : (k,) array, optional
+        Switching times of a schedule, s.
+    limits : tuple of arrays, optional
+        (min, max) forces: the forces are clipped to what the thrusters can give.
+
+    Returns
+    -------
+    ControlInput
+        The input; its ``thrust`` gives the (clipped) forces.
     """
     b = np.asarray(thruster_matrix, dtype=float)
     n = b.shape[-1]
@@ -175,7 +238,19 @@ def thruster_input(
 
 
 def as_control_input(value: Any) -> ControlInput:
-    """Accept a ControlInput, a callable, a (6,)/(N, 6) constant or None (zero wrench)."""
+    """The control of a simulation as a :class:`ControlInput`.
+
+    Parameters
+    ----------
+    value : ControlInput, Callable, array or None
+        A ControlInput (returned as it is), a callable t → wrench, a (6,)/(N, 6) constant
+        wrench, or None (zero wrench).
+
+    Returns
+    -------
+    ControlInput
+        The input.
+    """
     if value is None:
         return constant_wrench(np.zeros(6))
     if isinstance(value, ControlInput):

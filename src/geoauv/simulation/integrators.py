@@ -36,10 +36,31 @@ _C = (0.0, 0.5, 0.5, 1.0)
 def rkmk4_step(
     f: Dynamics, t: float, h: float, rotation: Array, position: Array, twist: Array
 ) -> tuple[Array, Array, Array]:
-    """One RKMK4 step of size h for one state ((3, 3), (3,), (6,)).
+    """One RKMK4 step of size h for one state, with any Python right-hand side.
 
-    f(t, R, b, ξ) returns ξ̇ (6,).  The stages are the compiled ones of the simulators
-    (:func:`kernels.stage_state`, :func:`kernels.stage_slope`, :func:`kernels.finish`)."""
+    The stages are the compiled ones of the simulators (:func:`kernels.stage_state`,
+    :func:`kernels.stage_slope`, :func:`kernels.finish`).
+
+    Parameters
+    ----------
+    f : Callable
+        f(t, R, b, ξ) → ξ̇ (6,).
+    t : float
+        Time at the start of the step, s.
+    h : float
+        Step, s.
+    rotation : (3, 3) array
+        Body → earth rotation at t.
+    position : (3,) array
+        Position at t, m.
+    twist : (6,) array
+        Body twist at t.
+
+    Returns
+    -------
+    tuple of ndarray
+        (R, b, ξ) at t + h.
+    """
     rot = np.ascontiguousarray(rotation, dtype=np.float64)
     pos = np.ascontiguousarray(position, dtype=np.float64)
     xi = np.ascontiguousarray(twist, dtype=np.float64)

@@ -90,18 +90,28 @@ class SimulationResult:
 
     @property
     def euler_deg(self) -> Array:
+        """(n, 3) ZYX Euler angles (φ, θ, ψ) in degrees, for display only."""
         return np.degrees(self.euler)
 
     @property
     def final_rotation(self) -> Array:
+        """(3, 3) the last recorded rotation, body → earth."""
         return self.rotations[-1]
 
     @property
     def final_position(self) -> Array:
+        """(3,) the last recorded position, m (NED)."""
         return self.positions[-1]
 
     def summary(self) -> dict[str, Any]:
-        """A JSON-friendly summary of the run."""
+        """A JSON-friendly summary of the run.
+
+        Returns
+        -------
+        dict
+            status, ok, message, method, duration (s), samples, final_position (m),
+            final_euler_deg, final_twist, max_speed (m/s), max_angular_speed (rad/s).
+        """
         e = self.euler_deg[-1]
         return {
             "status": self.status,
@@ -144,14 +154,40 @@ class BatchSimulationResult:
         return self.ok
 
     def member(self, i: int) -> SimulationResult:
-        """The i-th vehicle's trajectory as a :class:`SimulationResult`."""
+        """One vehicle's trajectory.
+
+        Parameters
+        ----------
+        i : int
+            The member's index in the batch.
+
+        Returns
+        -------
+        SimulationResult
+            Its trajectory (``thrusts`` None).
+        """
         return SimulationResult(self.t, self.positions[i], self.rotations[i], self.twists[i],
                                 self.wrenches[i], None, str(self.status[i]), self.message,
                                 self.method)
 
 
 def time_grid(t0: float, t1: float, dt: float, *extra: Array) -> Array:
-    """Uniform steps of at most dt from t0 to t1 with every ``extra`` time inserted."""
+    """Uniform steps of at most dt from t0 to t1 with every ``extra`` time inserted.
+
+    Parameters
+    ----------
+    t0, t1 : float
+        Start and end, s.
+    dt : float
+        Largest step, s.
+    *extra : arrays
+        Times to put on the grid (those outside [t0, t1] are dropped).
+
+    Returns
+    -------
+    (n,) ndarray
+        Increasing times from t0 to t1 (points closer than 1e-12 · max(1, |t1|) merged).
+    """
     n = max(1, int(np.ceil((t1 - t0) / dt - 1e-9)))
     pts = [np.linspace(t0, t1, n + 1)]
     pts += [np.asarray(e, dtype=float) for e in extra]
@@ -232,26 +268,49 @@ def simulate(
 
     Parameters
     ----------
-    vehicle : Vehicle or single (unbatched) ModelParameters.
-    duration : s, > 0.
-    control : a ControlInput (see :mod:`geoauv.simulation.inputs`), a callable
-        t → wrench (6,), a constant wrench (6,), or None (no control).  A ControlInput's
-        optional ``feedback`` (t, R, b, ξ) → (6,) is added to its wrench at every
-        evaluation of the dynamics (state feedback, e.g. :mod:`geoauv.mission.tracking`).
-    initial_pose : (R (3, 3) body → earth, b (3,) m), default identity at the origin.
-    initial_twist : (6,) body twist, default rest.
-    method : "rkmk4" (fixed step dt, order 4 on SE(3)) or a ``solve_ivp`` method name
+    vehicle : Vehicle or ModelParameters
+        The vehicle, or single (unbatched) parameters.
+    duration : float
+        s, > 0.
+    control : ControlInput, Callable, array or None
+        A ControlInput (see :mod:`geoauv.simulation.inputs`), a callable t → wrench (6,),
+        a constant wrench (6,), or None (no control).  A ControlInput's optional
+        ``feedback`` (t, R, b, ξ) → (6,) is added to its wrench at every evaluation of the
+        dynamics (state feedback, e.g. :mod:`geoauv.mission.tracking`).
+    initial_pose : tuple, optional
+        (R (3, 3) body → earth, b (3,) m); default identity at the origin.
+    initial_twist : (6,) array, optional
+        Body twist; default rest.
+    method : str
+        "rkmk4" (fixed step dt, order 4 on SE(3)) or a ``solve_ivp`` method name
         ("RK45", "DOP853", "Radau", …) for adaptive integration with unit quaternions.
-    dt : fixed step, s (rkmk4); also the default recording interval.
-    record_dt : recording interval, s (default dt); inputs' breakpoints are recorded too.
-    rtol, atol : tolerances of the adaptive methods.
-    max_speed : a run whose twist exceeds this (m/s or rad/s) is reported "diverged".
-    min_step : adaptive methods only: an accepted step shorter than this (s) before the
-        end of a segment is a step-size collapse, reported "diverged".
+    dt : float
+        Fixed step, s (rkmk4); also the default recording interval.
+    record_dt : float, optional
+        Recording interval, s (default dt); the inputs' breakpoints are recorded too.
+    rtol, atol : float
+        Tolerances of the adaptive methods.
+    max_speed : float
+        A run whose twist exceeds this (m/s or rad/s) is reported "diverged".
+    t0 : float
+        Time at the start, s (the control is read from t0 to t0 + duration).
+    min_step : float
+        Adaptive methods only: an accepted step shorter than this (s) before the end of a
+        segment is a step-size collapse, reported "diverged".
 
-    Every method stops at the first non-finite state (or, adaptive, derivative), twist
-    above ``max_speed`` or step-size collapse, with status "diverged", a message saying
-    which and when, and the trajectory up to the last good record.
+    Returns
+    -------
+    SimulationResult
+        The recorded trajectory, status "success" or "diverged".  Every method stops at
+        the first non-finite state (or, adaptive, derivative), twist above ``max_speed``
+        or step-size collapse, with status "diverged", a message saying which and when,
+        and the trajectory up to the last good record.  The fixed-step method runs the
+        loop of :func:`simulate_batch` on a batch of one.
+
+    Raises
+    ------
+    InputError
+        Batched parameters, a bad time, method, pose or control.
     """
     params = parameters_of(vehicle)
     if params.batch_shape:
@@ -541,16 +600,41 @@ def simulate_batch(
 ) -> BatchSimulationResult:
     """Simulate N vehicles at once with the vectorised fixed-step RKMK4 scheme.
 
-    params : batched ModelParameters (leading axis N), e.g. from
-        ``ModelParameters.stack`` or ``ModelParameters.batched``.
-    control : ControlInput or callable t → (N, 6) or (6,) wrench (shared).  A
-        ControlInput's ``feedback`` (t, R (N, 3, 3), b (N, 3), ξ (N, 6)) → (N, 6) is added
-        at every stage (closed-loop batches).
-    initial_pose, initial_twist : as in :func:`simulate`, broadcast to (N, …).
-    record : "all" (every record_dt) or "final" (only the initial and final states —
-        what a Monte-Carlo study needs, with memory independent of the duration).
-    A vehicle that diverges is frozen at its last finite state and marked "diverged";
-    the others go on.
+    Parameters
+    ----------
+    params : ModelParameters
+        Batched parameters (leading axis N), e.g. from ``ModelParameters.stack`` or
+        ``ModelParameters.batched``.
+    duration : float
+        s, > 0.
+    control : ControlInput, Callable, array or None
+        ControlInput or callable t → (N, 6) or (6,) wrench (shared).  A ControlInput's
+        ``feedback`` (t, R (N, 3, 3), b (N, 3), ξ (N, 6)) → (N, 6) is added at every stage
+        (closed-loop batches).
+    initial_pose, initial_twist : optional
+        As in :func:`simulate`, broadcast to (N, …).
+    dt : float
+        Step, s; also the default recording interval.
+    record_dt : float, optional
+        Recording interval, s (default dt).
+    record : str
+        "all" (every record_dt) or "final" (only the initial and final states, what a
+        Monte-Carlo study needs, with memory independent of the duration).
+    max_speed : float
+        A vehicle whose twist exceeds this (m/s or rad/s) is "diverged".
+    t0 : float
+        Time at the start, s.
+
+    Returns
+    -------
+    BatchSimulationResult
+        The trajectories.  A vehicle that diverges is frozen at its last finite state and
+        marked "diverged"; the others go on.
+
+    Raises
+    ------
+    InputError
+        Unbatched parameters, a bad time, record mode, pose or control.
     """
     if not params.batch_shape:
         raise InputError("params: expected batched parameters (leading axis N), "
