@@ -53,7 +53,23 @@ _HIST_BINS = 30
 
 # ---------------------------------------------------------------------------- options
 def montecarlo_options(mission: Any) -> dict[str, Any]:
-    """The mission's validated ``[montecarlo]`` table (docs/montecarlo.md), {} if none."""
+    """The mission's validated ``[montecarlo]`` table (docs/montecarlo.md).
+
+    Parameters
+    ----------
+    mission : Mission
+        The mission.
+
+    Returns
+    -------
+    dict
+        The options, {} if the mission has no such table.
+
+    Raises
+    ------
+    InputError
+        An unknown key or a bad value in the table.
+    """
     raw = getattr(mission, "raw", {}) or {}
     table = raw.get("montecarlo", {})
     if not isinstance(table, dict):
@@ -226,8 +242,19 @@ def _stats(x: Array) -> dict[str, float | None]:
 
 
 def rankdata(x: Array) -> Array:
-    """Ranks 1..n of x, ties given their average rank (as scipy.stats.rankdata; written
-    here so that a study does not import scipy.stats, 2 s)."""
+    """Ranks 1..n of x, ties given their average rank (as scipy.stats.rankdata; written here
+    so that a study does not import scipy.stats, 2 s).
+
+    Parameters
+    ----------
+    x : (n,) array
+        Values.
+
+    Returns
+    -------
+    (n,) ndarray of float
+        Their ranks.
+    """
     x = np.asarray(x)
     order = np.argsort(x, kind="mergesort")
     xs = x[order]
@@ -284,22 +311,37 @@ class MonteCarloResult:
 
     @property
     def n_samples(self) -> int:
+        """The number of samples N (rows of the table)."""
         return int(self.table["sample"].size)
 
     @property
     def columns(self) -> list[str]:
+        """The table's column names, in order."""
         return list(self.table)
 
     @property
     def probability_of_saturation(self) -> float:
+        """Fraction of samples in which a thruster saturates."""
         return float(self.statistics["probability_of_saturation"])
 
     def to_json(self) -> dict[str, Any]:
-        """The statistics document written as ``montecarlo.json``."""
+        """The statistics document written as ``montecarlo.json``.
+
+        Returns
+        -------
+        dict
+            The run information, then the statistics.
+        """
         return {**self.info, **self.statistics}
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the table as CSV (floats with repr precision)."""
+        """Write the table as CSV (floats with repr precision).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file written.
+        """
         cols = self.columns
         with open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
@@ -309,7 +351,18 @@ class MonteCarloResult:
                 w.writerow([_cell(d[i]) for d in data])
 
     def to_parquet(self, path: str | Path) -> None:
-        """Write the table as Parquet (needs pyarrow)."""
+        """Write the table as Parquet (needs pyarrow).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file written.
+
+        Raises
+        ------
+        MissingDependencyError
+            pyarrow is not installed.
+        """
         pa = require("pyarrow", "Parquet output", "parquet")
         pq = require("pyarrow.parquet", "Parquet output", "parquet")
         pq.write_table(pa.table({c: np.asarray(v) for c, v in self.table.items()}), str(path))

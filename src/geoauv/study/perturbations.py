@@ -79,6 +79,20 @@ class Distribution:
     args: tuple[float, ...]
 
     def sample(self, rng: np.random.Generator, shape: tuple[int, ...]) -> Array:
+        """Draws of this law.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The generator drawn from.
+        shape : tuple of int
+            Shape of the result.
+
+        Returns
+        -------
+        ndarray
+            The draws.
+        """
         if self.kind == "normal":
             return rng.normal(self.args[0], self.args[1], size=shape)
         if self.kind == "uniform":
@@ -110,8 +124,26 @@ class Perturbation:
 
 
 def parse_distribution(text: Any, where: str = "distribution") -> Distribution:
-    """``"normal(0, 0.1)"``, ``"uniform(-0.2, 0.2)"``, ``"constant(0.1)"`` or a bare
-    number (constant) → :class:`Distribution`; InputError otherwise."""
+    """A distribution from its text.
+
+    Parameters
+    ----------
+    text : str or float
+        ``"normal(0, 0.1)"``, ``"uniform(-0.2, 0.2)"``, ``"constant(0.1)"`` or a bare
+        number (constant).
+    where : str
+        Names the field in error messages.
+
+    Returns
+    -------
+    Distribution
+        The law.
+
+    Raises
+    ------
+    InputError
+        Any other text.
+    """
     if isinstance(text, int | float) and not isinstance(text, bool):
         value = float(text)
         if not math.isfinite(value):
@@ -156,7 +188,18 @@ def _check_name(name: str, where: str) -> str:
 
 
 def parse_perturbation(text: str) -> Perturbation:
-    """``"NAME=DIST"`` (the CLI's ``--perturb``) → :class:`Perturbation`."""
+    """A perturbation from ``"NAME=DIST"`` (the CLI's ``--perturb``).
+
+    Parameters
+    ----------
+    text : str
+        NAME a key of :data:`PARAMETERS`, DIST as :func:`parse_distribution` reads it.
+
+    Returns
+    -------
+    Perturbation
+        The perturbation.
+    """
     if not isinstance(text, str) or "=" not in text:
         raise InputError(f"--perturb: expected NAME=DIST such as added_mass=normal(0,0.1), "
                          f"found {text!r}")
@@ -167,8 +210,21 @@ def parse_perturbation(text: str) -> Perturbation:
 
 def perturbations_from(table: Mapping[str, Any] | None = None,
                        overrides: Iterable[str | Perturbation] = ()) -> tuple[Perturbation, ...]:
-    """Perturbations of a ``[montecarlo.perturb]`` table, then ``NAME=DIST`` overrides
-    (a later entry for the same name wins), in the canonical order of PARAMETERS."""
+    """Perturbations of a ``[montecarlo.perturb]`` table, then ``NAME=DIST`` overrides (a
+    later entry for the same name wins), in the canonical order of PARAMETERS.
+
+    Parameters
+    ----------
+    table : mapping, optional
+        Name → distribution text.
+    overrides : iterable of str or Perturbation
+        Further perturbations.
+
+    Returns
+    -------
+    tuple of Perturbation
+        One per perturbed parameter.
+    """
     chosen: dict[str, Perturbation] = {}
     for name, value in (table or {}).items():
         key = _check_name(str(name), "montecarlo.perturb")
@@ -186,7 +242,22 @@ def _size(name: str, n_thrusters: int) -> int:
 
 def column_names(name: str, n_thrusters: int, thruster_names: Iterable[str] | None = None
                  ) -> list[str]:
-    """Table column(s) of a parameter: ``drag``; ``current_x`` …; ``thruster_gain_1`` …"""
+    """Table column(s) of a parameter: ``drag``; ``current_x`` …; ``thruster_gain_1`` …
+
+    Parameters
+    ----------
+    name : str
+        The parameter (a key of :data:`PARAMETERS`).
+    n_thrusters : int
+        The vehicle's thruster count (for per-thruster parameters).
+    thruster_names : iterable of str, optional
+        Labels of the thrusters (default their numbers from 1).
+
+    Returns
+    -------
+    list of str
+        The column names.
+    """
     size = _size(name, n_thrusters)
     if size == 1:
         return [name]
@@ -209,12 +280,34 @@ class Draws:
     values: dict[str, Array]
 
     def take(self, start: int, stop: int) -> Draws:
-        """Samples start … stop − 1 (a chunk)."""
+        """A chunk of the draws.
+
+        Parameters
+        ----------
+        start, stop : int
+            Samples start … stop − 1.
+
+        Returns
+        -------
+        Draws
+            Those samples.
+        """
         return replace(self, n_samples=stop - start,
                        values={k: v[start:stop] for k, v in self.values.items()})
 
     def columns(self, thruster_names: Iterable[str] | None = None) -> dict[str, Array]:
-        """One (N,) column per scalar draw, named by :func:`column_names`."""
+        """One (N,) column per scalar draw, named by :func:`column_names`.
+
+        Parameters
+        ----------
+        thruster_names : iterable of str, optional
+            Labels of the thrusters.
+
+        Returns
+        -------
+        dict
+            Column name → (N,) values.
+        """
         names = list(thruster_names) if thruster_names is not None else None
         out: dict[str, Array] = {}
         for name, v in self.values.items():
@@ -225,7 +318,24 @@ class Draws:
 
 def draw(perturbations: Iterable[Perturbation], n_samples: int, n_thrusters: int,
          seed: int = 0) -> Draws:
-    """All draws, up-front, in the canonical order (see the module docstring)."""
+    """All draws, up-front, in the canonical order (see the module docstring).
+
+    Parameters
+    ----------
+    perturbations : iterable of Perturbation
+        What is perturbed.
+    n_samples : int
+        N, ≥ 1.
+    n_thrusters : int
+        The vehicle's thruster count.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    Draws
+        The draws; a chunk of them does not depend on the chunking.
+    """
     if int(n_samples) < 1:
         raise InputError(f"samples: expected a positive integer, found {n_samples}")
     chosen = {p.name: p for p in perturbations}
@@ -255,15 +365,29 @@ class PerturbedBatch:
 
     @property
     def current(self) -> Array:
+        """(N, 3) water current of each member, earth frame, m/s."""
         return np.broadcast_to(self.params.current, (self.gain.shape[0], 3))
 
 
 def apply(params: ModelParameters, draws: Draws, start: tuple[Any, Any]) -> PerturbedBatch:
-    """Perturb the single (unbatched) model ``params`` with ``draws``.
+    """Perturb a single model with ``draws``.
 
-    start : the nominal initial pose (R (3, 3), b (3,)).  Parameters that are not
-    perturbed stay shared (unbatched) in the result, so an unperturbed batch runs the
-    nominal model exactly.
+    Parameters that are not perturbed stay shared (unbatched) in the result, so an
+    unperturbed batch runs the nominal model exactly.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        The nominal, unbatched model.
+    draws : Draws
+        The draws of the chunk.
+    start : tuple
+        The nominal initial pose (R (3, 3), b (3,)).
+
+    Returns
+    -------
+    PerturbedBatch
+        What the chunk simulates.
     """
     if params.batch_shape:
         raise InputError("params: expected a single (unbatched) model")

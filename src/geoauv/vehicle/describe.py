@@ -29,7 +29,15 @@ def vehicle_hull(v: Vehicle) -> tuple[str, tuple[float, ...]]:
     CG, J_x = m (b² + c²) / 12 and so on, i.e. a² = 6 (J_y + J_z − J_x) / m (BlueROV2
     Heavy: 0.39 × 0.42 × 0.23 m; the real frame is 0.46 × 0.58 × 0.25 m).
 
-    Returns ``("sphere", (radius,))`` or ``("box", (length x, width y, height z))``, m.
+    Parameters
+    ----------
+    v : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    tuple
+        ``("sphere", (radius,))`` or ``("box", (length x, width y, height z))``, m.
     """
     j = np.linalg.eigvalsh(np.asarray(v.inertia, dtype=float))
     diag = np.diag(np.asarray(v.inertia, dtype=float))
@@ -83,7 +91,19 @@ def _thruster_json(t: Thruster) -> dict[str, Any]:
 
 
 def vehicle_to_json(v: Vehicle) -> dict[str, Any]:
-    """Every parameter of ``v`` (SI units) as plain JSON-serialisable Python objects."""
+    """Every parameter of ``v`` (SI units) as plain JSON-serialisable Python objects.
+
+    Parameters
+    ----------
+    v : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    dict
+        Name, description, source file, environment, mass properties, the metric,
+        damping, thrusters and provenance.
+    """
     qd = v.quadratic_damping
     return {
         "name": v.name,
@@ -194,7 +214,18 @@ def _command_text(c: CommandMap) -> list[str]:
 
 def format_vehicle(v: Vehicle) -> str:
     """Every parameter of ``v`` with its unit and provenance, then the derived metric and
-    thruster matrix.  Estimates are marked ESTIMATED with the reasoning."""
+    thruster matrix.  Estimates are marked ESTIMATED with the reasoning.
+
+    Parameters
+    ----------
+    v : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    str
+        The text, one parameter a line.
+    """
     w = _Writer(v)
     title = f"Vehicle {v.name}"
     w.line(title)

@@ -44,6 +44,13 @@ class Provenance:
     how: str = ""
 
     def text(self) -> str:
+        """Where the value comes from, in one line.
+
+        Returns
+        -------
+        str
+            "ESTIMATED: how [source]", "derived: how [source]", or the source.
+        """
         if self.estimated:
             return f"ESTIMATED: {self.how}" + (f" [{self.source}]" if self.source else "")
         if self.derived:
@@ -112,7 +119,18 @@ class QuadraticDamping:
     )
 
     def at_speed(self, speed: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Coefficients at absolute per-axis speeds; ``speed`` (..., 6) → (..., 6)."""
+        """Coefficients at absolute per-axis speeds.
+
+        Parameters
+        ----------
+        speed : (…, 6) array
+            Speeds (signs ignored).
+
+        Returns
+        -------
+        (…, 6) ndarray
+            D_i from the speed table of axis i where there is one, else the constant.
+        """
         speed = np.abs(np.asarray(speed, dtype=float))
         out = np.broadcast_to(self.coefficients, speed.shape).copy()
         for axis, (s, d) in self.tables.items():
@@ -120,11 +138,18 @@ class QuadraticDamping:
         return out
 
     def at_zero_speed(self) -> NDArray[np.float64]:
-        """(6,) coefficients at zero speed (the table's first value where a table exists)."""
+        """The coefficients at zero speed.
+
+        Returns
+        -------
+        (6,) ndarray
+            The table's first value where a table exists, else the constant.
+        """
         return self.at_speed(np.zeros(6))
 
     @property
     def has_tables(self) -> bool:
+        """Whether any axis has a speed table."""
         return bool(self.tables)
 
 
@@ -184,6 +209,7 @@ class Vehicle:
 
     @cached_property
     def metric_inverse(self) -> NDArray[np.float64]:
+        """(6, 6) G⁻¹."""
         return np.asarray(np.linalg.inv(self.metric), dtype=np.float64)
 
     @cached_property
@@ -195,6 +221,7 @@ class Vehicle:
 
     @property
     def n_thrusters(self) -> int:
+        """The number of thrusters n."""
         return len(self.thrusters)
 
     @cached_property
@@ -210,7 +237,23 @@ class Vehicle:
         return self.buoyancy / (self.density * self.gravity)
 
     def thruster_index(self, name_or_number: str | int) -> int:
-        """0-based index of a thruster given its name or 1-based number."""
+        """0-based index of a thruster given its name or 1-based number.
+
+        Parameters
+        ----------
+        name_or_number : str or int
+            The thruster's name, or its number from 1 (as at the CLI and in files).
+
+        Returns
+        -------
+        int
+            The index from 0.
+
+        Raises
+        ------
+        InputError
+            No such thruster.
+        """
         if isinstance(name_or_number, int):
             if not 1 <= name_or_number <= self.n_thrusters:
                 from ..errors import InputError

@@ -297,7 +297,23 @@ def _preset_names() -> list[str]:
 
 
 def preset_path(name: str) -> Path:
-    """Path of the packaged preset file ``name`` (e.g. ``"odin"``)."""
+    """Path of a packaged preset file.
+
+    Parameters
+    ----------
+    name : str
+        The preset's name (e.g. ``"odin"``).
+
+    Returns
+    -------
+    Path
+        The TOML file.
+
+    Raises
+    ------
+    VehicleError
+        No such preset (the message suggests a close name).
+    """
     names = _preset_names()
     if name not in names:
         close = difflib.get_close_matches(name, names, n=1)
@@ -308,7 +324,13 @@ def preset_path(name: str) -> Path:
 
 
 def list_presets() -> list[dict[str, str]]:
-    """The packaged presets: ``[{"name", "description", "file"}, ...]``."""
+    """The packaged presets.
+
+    Returns
+    -------
+    list of dict
+        ``[{"name", "description", "file"}, ...]``.
+    """
     out = []
     for name in _preset_names():
         path = preset_path(name)
@@ -365,16 +387,49 @@ def _locate(name_or_path: str | os.PathLike[str], relative_to: Path | None) -> P
 
 
 def load_vehicle(name_or_path: str | os.PathLike[str]) -> Vehicle:
-    """Load a preset by name (``"odin"``, ``"bluerov2-heavy"``) or a vehicle .toml file."""
+    """Load a preset by name or a vehicle .toml file.
+
+    Parameters
+    ----------
+    name_or_path : str or path
+        A preset name (``"odin"``, ``"bluerov2-heavy"``) or the path of a file.
+
+    Returns
+    -------
+    Vehicle
+        The checked vehicle, with the provenance of every value.
+
+    Raises
+    ------
+    VehicleError
+        The file or a field of it is invalid (the message names the field).
+    """
     path = _locate(name_or_path, None)
     data = _read_toml(path)
     return _build(data, source=str(path), directory=path.parent, seen=(path.resolve(),))
 
 
 def vehicle_from_dict(data: dict[str, Any], *, source: str) -> Vehicle:
-    """Build a vehicle from the parsed TOML tables ``data``; ``source`` names it in errors.
+    """Build a vehicle from parsed TOML tables.
 
     A relative ``base`` path is resolved against the current directory.
+
+    Parameters
+    ----------
+    data : dict
+        The tables, as ``tomllib`` reads them.
+    source : str
+        Names the vehicle in error messages.
+
+    Returns
+    -------
+    Vehicle
+        The checked vehicle.
+
+    Raises
+    ------
+    VehicleError
+        A field is invalid (the message names it).
     """
     return _build(data, source=source, directory=None, seen=())
 
