@@ -37,11 +37,26 @@ _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 def pose_errors(goal: tuple[Array, Array], rotation: Array, position: Array
                 ) -> tuple[float, float, dict[str, float]]:
-    """(position error m, attitude error degrees, per-axis errors) of a final pose.
+    """The errors of a final pose against the goal.
 
-    The attitude error is the rotation angle of R_goalᵀ R (‖log‖, seed-independent);
-    per axis: x, y, z in m (earth frame, reached − goal) and roll, pitch, yaw in
-    degrees (ZYX Euler differences wrapped to (−180°, 180°], for display)."""
+    The attitude error is the rotation angle of R_goalᵀ R (‖log‖, seed-independent); per
+    axis: x, y, z in m (earth frame, reached − goal) and roll, pitch, yaw in degrees (ZYX
+    Euler differences wrapped to (−180°, 180°], for display).
+
+    Parameters
+    ----------
+    goal : tuple
+        (R (3, 3), b (3,)) the goal pose.
+    rotation : (3, 3) array
+        The reached rotation.
+    position : (3,) array
+        The reached position, m.
+
+    Returns
+    -------
+    tuple
+        (position error m, attitude error degrees, per-axis errors dict).
+    """
     goal_r, goal_b = goal
     pos = float(np.linalg.norm(np.asarray(position) - goal_b))
     att = float(np.degrees(rotation_angle(goal_r, rotation)))
@@ -103,13 +118,44 @@ class Flight:
         return self.ok
 
     def surfaced(self, allowance: float = SURFACE_ALLOWANCE) -> bool:
+        """Whether the flown path rises above the surface.
+
+        Parameters
+        ----------
+        allowance : float
+            m above z = 0 tolerated (rounding of a path that skims the surface).
+
+        Returns
+        -------
+        bool
+            True when the shallowest depth is above −allowance.
+        """
         return self.min_depth < -allowance
 
 
 def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
                  dt: float | None = None, controller: Any = None) -> Flight:
-    """Simulate ``schedule`` (or, with a tracking ``controller``, the controller around
-    it) on the full model from the plan's start; see the module doc."""
+    """Simulate ``schedule`` (or, with a tracking ``controller``, the controller around it)
+    on the full model from the plan's start; see the module doc.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    schedule : MissionSchedule
+        The thruster schedule.
+    dt : float, optional
+        Fixed step, s (default the mission's ``simulation.dt``).
+    controller : TrackingController, optional
+        Feedback around the schedule (None: open loop).
+
+    Returns
+    -------
+    Flight
+        The flight and its errors against the goal.
+    """
     v = mission.vehicle
     step = float(mission.simulation.dt if dt is None else dt)
     if controller is None:
@@ -136,6 +182,28 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
 
 def fly(mission: Mission, plan: Plan, *, dt: float | None = None,
         progress: Callable[[str], None] | None = None) -> Flight:
-    """Schedule and fly ``plan`` open loop (see the module doc)."""
+    """Schedule and fly ``plan`` open loop (see the module doc).
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    dt : float, optional
+        Fixed step, s (default the mission's ``simulation.dt``).
+    progress : Callable, optional
+        Called with one line of text per stage.
+
+    Returns
+    -------
+    Flight
+        The flight.
+
+    Raises
+    ------
+    InfeasibleError
+        The plan cannot be scheduled.
+    """
     schedule = mission_schedule(mission, plan, progress=progress)
     return fly_schedule(mission, plan, schedule, dt=dt)

@@ -38,7 +38,18 @@ def _say(progress: Progress, text: str) -> None:
 
 
 def kinematic_plan(mission: Mission) -> Plan:
-    """The mission's kinematic plan: its explicit segments, or the planner's chain."""
+    """The mission's kinematic plan: its explicit segments, or the planner's chain.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+
+    Returns
+    -------
+    Plan
+        The plan (``status`` "infeasible" when no chain reaches the goal).
+    """
     if mission.segments:
         return plan_segments(mission.vehicle, mission.start, list(mission.segments),
                              mission.inputs, goal=mission.goal)
@@ -86,7 +97,20 @@ class MissionRun:
 
 def plan_mission(mission: Mission, *, progress: Progress = None) -> Plan:
     """The plan a mission flies: the kinematic plan, refined against its flown execution
-    when the mission refines (``[refine]``, on for planner missions)."""
+    when the mission refines (``[refine]``, on for planner missions).
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    progress : Callable, optional
+        Called with one line of text per stage.
+
+    Returns
+    -------
+    Plan
+        The plan.
+    """
     p = kinematic_plan(mission)
     if mission.refine.enabled and p.feasible and p.chain is not None and p.segments:
         p, _, _ = refine_plan(mission, p, progress=progress)
@@ -95,7 +119,24 @@ def plan_mission(mission: Mission, *, progress: Progress = None) -> Plan:
 
 def execute(mission: Mission, *, feedback: bool = False, progress: Progress = None,
             bandwidth: float = DEFAULT_BANDWIDTH) -> MissionRun:
-    """Run the whole pipeline on a loaded mission (module doc)."""
+    """Run the whole pipeline on a loaded mission (module doc).
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    feedback : bool
+        Also fly the schedule with the tracking controller.
+    progress : Callable, optional
+        Called with one line of text per stage.
+    bandwidth : float
+        The tracking controller's bandwidth, rad/s.
+
+    Returns
+    -------
+    MissionRun
+        Everything the run computed; ``status`` and ``ok`` are its verdict's.
+    """
     _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
     kin = kinematic_plan(mission)
     if not kin.feasible or kin.trajectory is None or not kin.segments:

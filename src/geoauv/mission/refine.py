@@ -145,9 +145,26 @@ def _retarget(plan: Plan, chain: Chain, target: Pose, limits: PathLimits | None,
 def refine_plan(mission: Mission, plan: Plan, *,
                 progress: Callable[[str], None] | None = None, candidates: int = 3
                 ) -> tuple[Plan, Flight, RefineReport]:
-    """Refine ``plan`` until its flown execution ends at the goal (module doc); when its
-    best chain does not get there, its alternative chains are refined in turn (at most
-    ``candidates`` chains in all), and the one that flies closest is kept."""
+    """Refine ``plan`` until its flown execution ends at the goal (module doc); when its best
+    chain does not get there, its alternative chains are refined in turn (at most
+    ``candidates`` chains in all), and the one that flies closest is kept.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    progress : Callable, optional
+        Called with one line of text per stage.
+    candidates : int
+        Chains tried at most.
+
+    Returns
+    -------
+    tuple
+        (refined plan, its flight, :class:`RefineReport`).
+    """
     say = progress or (lambda text: None)
 
     def rank(result: tuple[Plan, Flight, RefineReport]) -> tuple[bool, float]:
@@ -190,10 +207,26 @@ DIVE_MARGIN = 0.3
 
 def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
     """The plan with a first motion straight down by at least ``depth`` m and its chain
-    re-solved from there to the goal; None when the vehicle cannot dive along a
-    decoupling field from its start attitude or the chain does not re-solve.  The dive
-    is a segment of the chain like the others (a one-sided ray, displacement ≥ depth),
-    so the refinement may lengthen it."""
+    re-solved from there to the goal.
+
+    The dive is a segment of the chain like the others (a one-sided ray, displacement
+    ≥ depth), so the refinement may lengthen it.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    depth : float
+        m.
+
+    Returns
+    -------
+    Plan or None
+        None when the vehicle cannot dive along a decoupling field from its start
+        attitude or the chain does not re-solve.
+    """
     if plan.chain is None or plan.options is None or not depth > 0:
         return None
     r0, b0 = (np.asarray(x, dtype=float) for x in plan.start)

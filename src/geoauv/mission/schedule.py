@@ -46,7 +46,20 @@ class PlannedMotion:
 
 
 def planned_motion(plan: Plan, t: Any) -> PlannedMotion:
-    """The plan sampled at times t (n,) s; after its end it rests at the final pose."""
+    """The plan sampled at times t; after its end it rests at the final pose.
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan.
+    t : (n,) array
+        Times, s.
+
+    Returns
+    -------
+    PlannedMotion
+        Poses and twists at t.
+    """
     assert plan.trajectory is not None
     tt = np.asarray(t, dtype=float)
     total = float(plan.total_time)
@@ -87,10 +100,24 @@ def mission_schedule(mission: Mission, plan: Plan, *, progress: Progress = None
 
     This is exactly the schedule ``geoauv run`` simulates and exports.
 
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    progress : Callable, optional
+        Called with one line of text per stage.
+
+    Returns
+    -------
+    MissionSchedule
+        The schedule.
+
     Raises
     ------
     InfeasibleError
-        when the plan has no trajectory or its controls cannot be computed.
+        The plan has no trajectory or its controls cannot be computed.
     """
     if plan.trajectory is None or not plan.segments:
         raise InfeasibleError(f"infeasible: {plan.reason or 'no trajectory'}")

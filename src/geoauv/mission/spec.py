@@ -206,7 +206,23 @@ def _pose(where: str, table: Any, path: str) -> tuple[tuple[Array, Array], list[
 
 
 def load_mission(path: str | os.PathLike[str]) -> Mission:
-    """Read and validate a mission TOML file (vehicle paths relative to the file)."""
+    """Read and validate a mission TOML file (vehicle paths relative to the file).
+
+    Parameters
+    ----------
+    path : str or path
+        The file.
+
+    Returns
+    -------
+    Mission
+        The validated mission.
+
+    Raises
+    ------
+    MissionError
+        A field is invalid (the message names it).
+    """
     p = Path(path)
     if not p.is_file():
         raise MissionError(f"mission: expected a TOML file, found no file at {p}")
@@ -219,7 +235,27 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
 
 def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
                       base_dir: Path | None = None) -> Mission:
-    """Validate a mission given as a dict (the parsed TOML)."""
+    """Validate a mission given as a dict (the parsed TOML).
+
+    Parameters
+    ----------
+    data : dict
+        The tables.
+    where : str
+        Names the mission in error messages.
+    base_dir : Path, optional
+        Directory that relative vehicle paths are read from (default the current one).
+
+    Returns
+    -------
+    Mission
+        The validated mission.
+
+    Raises
+    ------
+    MissionError
+        A field is invalid (the message names it).
+    """
     _keys(where, data, _TOP, "")
     m = _keys(where, data.get("mission", {}), _MISSION, "mission")
     name = str(m.get("name", where))

@@ -53,7 +53,20 @@ DEFAULT_BANDWIDTH = 0.5
 
 
 def tracking_gains(metric: Any, bandwidth: float = DEFAULT_BANDWIDTH) -> tuple[Array, Array]:
-    """(K_p, K_d) = (G ω², 2 G ω): critically damped second order, bandwidth ω, per axis."""
+    """(K_p, K_d) = (G ω², 2 G ω): critically damped second order, bandwidth ω, per axis.
+
+    Parameters
+    ----------
+    metric : (6, 6) array
+        G.
+    bandwidth : float
+        ω, rad/s, > 0.
+
+    Returns
+    -------
+    tuple of (6, 6) ndarray
+        (K_p, K_d).
+    """
     g = np.asarray(metric, dtype=float)
     w = float(bandwidth)
     if not w > 0:
@@ -62,7 +75,20 @@ def tracking_gains(metric: Any, bandwidth: float = DEFAULT_BANDWIDTH) -> tuple[A
 
 
 def hold_index(times: Array, t: float) -> int:
-    """Index of the sample-and-hold step active at t (value k holds on [t_k, t_k+1))."""
+    """Index of the sample-and-hold step active at t (value k holds on [t_k, t_k+1)).
+
+    Parameters
+    ----------
+    times : (k,) array
+        Step starts, s.
+    t : float
+        Time, s.
+
+    Returns
+    -------
+    int
+        k, clamped to 0 … len(times) − 1.
+    """
     k = int(np.searchsorted(times, t, side="right")) - 1
     return min(max(k, 0), len(times) - 1)
 
@@ -78,6 +104,18 @@ class Reference:
     twists: Array
 
     def at(self, t: float) -> tuple[Array, Array, Array]:
+        """The tabulated entry nearest to t (exact at the tabulated times).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        tuple
+            (R (3, 3), b (3,), ξ (6,)).
+        """
         i = int(np.searchsorted(self.times, t))
         if i >= self.times.size:
             i = self.times.size - 1
@@ -105,15 +143,42 @@ class _PlanReference:
 
 
 def plan_reference(plan: Any) -> Any:
-    """A reference computed from ``plan`` at any time (after its end: rest at the end)."""
+    """A reference computed from ``plan`` at any time (after its end: rest at the end).
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan.
+
+    Returns
+    -------
+    object
+        Has ``at(t)`` → (R, b, ξ), memoised by time.
+    """
     return _PlanReference(plan)
 
 
 def integrator_times(duration: float, dt: float, breakpoints: Array, t0: float = 0.0
                      ) -> tuple[Array, Array]:
-    """(grid, stage times): the fixed-step grid :func:`simulate_batch` (record "final")
-    uses for these breakpoints, and every time its RKMK4 stages evaluate (grid points and
-    step midpoints)."""
+    """The fixed-step grid :func:`simulate_batch` (record "final") uses for these breakpoints,
+    and every time its RKMK4 stages evaluate (grid points and step midpoints).
+
+    Parameters
+    ----------
+    duration : float
+        s.
+    dt : float
+        Step, s.
+    breakpoints : (k,) array
+        The input's breakpoints, s.
+    t0 : float
+        Start, s.
+
+    Returns
+    -------
+    tuple of ndarray
+        (grid, stage times).
+    """
     t1 = t0 + duration
     inner = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
     grid = time_grid(t0, t1, dt, inner, np.array([t0, t1]))
@@ -122,7 +187,20 @@ def integrator_times(duration: float, dt: float, breakpoints: Array, t0: float =
 
 
 def tabulated_reference(plan: Any, times: Array) -> Reference:
-    """The plan's reference at ``times`` (see :func:`integrator_times`)."""
+    """The plan's reference at ``times`` (see :func:`integrator_times`).
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan.
+    times : (m,) array
+        s.
+
+    Returns
+    -------
+    Reference
+        The table.
+    """
     m = planned_motion(plan, np.asarray(times, dtype=float))
     return Reference(np.asarray(times, dtype=float), m.rotations, m.positions, m.twists)
 
@@ -131,10 +209,29 @@ def flown_reference(mission: Any, plan: Any, schedule: Any, dt: float, times: Ar
                     ) -> Reference:
     """The reference of a plan whose chain was refined against its flown execution: the
     nominal open-loop flight of its schedule (which ends at the goal), not its kinematic
-    chain (which ends off the goal by the drift the refinement absorbs).  Flown once
-    with the fixed step ``dt``; ``times`` (see :func:`integrator_times`) between its
-    samples (the RKMK4 stage midpoints) are reached by a first-order step along the
-    recorded twist."""
+    chain (which ends off the goal by the drift the refinement absorbs).
+
+    Flown once with the fixed step ``dt``; ``times`` between its samples (the RKMK4 stage
+    midpoints) are reached by a first-order step along the recorded twist.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    schedule : MissionSchedule
+        The schedule flown.
+    dt : float
+        Fixed step, s.
+    times : (m,) array
+        s (see :func:`integrator_times`).
+
+    Returns
+    -------
+    Reference
+        The table.
+    """
     from ..geometry.so3 import exp_so3
     from ..simulation import simulate, thruster_input
 
@@ -177,8 +274,34 @@ class TrackingController:
     def build(cls, *, reference: Any, times: Array, forces: Array, thruster_matrix: Array,
               span_basis: Array, working: Any, limits: tuple[Array, Array], metric: Array,
               bandwidth: float = DEFAULT_BANDWIDTH) -> TrackingController:
-        """Controller for thrusters B (6, n), working indices (None: all), the input
-        span's orthonormal basis (6, m) and the metric G (6, 6)."""
+        """The controller from its parts.
+
+        Parameters
+        ----------
+        reference : object
+            Has ``at(t)`` → (R, b, ξ) (:class:`Reference` or :func:`plan_reference`).
+        times : (k,) array
+            Step starts of the feed-forward schedule, s.
+        forces : (k, n) array
+            Feed-forward thruster forces, N.
+        thruster_matrix : (6, n) array
+            B.
+        span_basis : (6, m) array
+            Orthonormal basis of the input span (the feedback wrench is projected on it).
+        working : sequence of int or None
+            Indices of the working thrusters (None: all).
+        limits : tuple of arrays
+            (min (n,), max (n,)) thrust, N.
+        metric : (6, 6) array
+            G, for the gains (:func:`tracking_gains`).
+        bandwidth : float
+            rad/s.
+
+        Returns
+        -------
+        TrackingController
+            The controller.
+        """
         b = np.asarray(thruster_matrix, dtype=float)
         n = b.shape[1]
         idx = list(range(n)) if working is None else [int(k) for k in working]
@@ -194,9 +317,26 @@ class TrackingController:
     @classmethod
     def for_mission(cls, mission: Any, schedule: Any, reference: Any,
                     bandwidth: float = DEFAULT_BANDWIDTH) -> TrackingController:
-        """Controller of a mission around its
-        :class:`~geoauv.mission.schedule.MissionSchedule`, on the thrusters the schedule
-        uses (for an axis-based input set, those whose wrench lies in its span)."""
+        """Controller of a mission around its :class:`~geoauv.mission.schedule.MissionSchedule`,
+        on the thrusters the schedule uses (for an axis-based input set, those whose wrench
+        lies in its span).
+
+        Parameters
+        ----------
+        mission : Mission
+            The loaded mission.
+        schedule : MissionSchedule
+            The feed-forward schedule.
+        reference : object
+            Has ``at(t)`` → (R, b, ξ).
+        bandwidth : float
+            rad/s.
+
+        Returns
+        -------
+        TrackingController
+            The controller.
+        """
         v = mission.vehicle
         return cls.build(reference=reference, times=schedule.t, forces=schedule.forces,
                          thruster_matrix=v.thruster_matrix, span_basis=mission.inputs.basis,
@@ -206,7 +346,24 @@ class TrackingController:
 
     def feedback_wrench(self, t: float, rotation: Array, position: Array, twist: Array
                         ) -> Array:
-        """w_fb = − K_p e − K_d (ξ − ξ_ref), (…, 6)."""
+        """w_fb = − K_p e − K_d (ξ − ξ_ref).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        rotation : (…, 3, 3) array
+            R.
+        position : (…, 3) array
+            b, m.
+        twist : (…, 6) array
+            ξ.
+
+        Returns
+        -------
+        (…, 6) ndarray
+            The feedback wrench, e the SE(3) log error against the reference.
+        """
         r_ref, b_ref, x_ref = self.reference.at(t)
         if np.ndim(rotation) == 2:
             # one vehicle (called at every integrator stage): the compiled log
@@ -218,7 +375,24 @@ class TrackingController:
         return -(e @ self.kp.T) - ((twist - x_ref) @ self.kd.T)
 
     def command(self, t: float, rotation: Array, position: Array, twist: Array) -> Array:
-        """Commanded thruster forces (…, n), within the limits."""
+        """Commanded thruster forces: feed-forward plus the allocated feedback wrench.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        rotation : (…, 3, 3) array
+            R.
+        position : (…, 3) array
+            b, m.
+        twist : (…, 6) array
+            ξ.
+
+        Returns
+        -------
+        (…, n) ndarray
+            Forces within the limits, N.
+        """
         u_ff = self.forces[hold_index(self.times, t)]
         w = self.feedback_wrench(t, rotation, position, twist)
         return np.clip(u_ff + w @ self.allocation.T, self.lower, self.upper)
@@ -227,7 +401,22 @@ class TrackingController:
 def feedback_input(controller: TrackingController, thruster_matrix: Array,
                    shape: tuple[int, ...] = ()) -> ControlInput:
     """ControlInput whose whole wrench comes from the controller: wrench(t) = 0 and
-    feedback(t, R, b, ξ) = B u(t, g, ξ).  ``shape`` is the batch shape (() for one)."""
+    feedback(t, R, b, ξ) = B u(t, g, ξ).
+
+    Parameters
+    ----------
+    controller : TrackingController
+        The controller.
+    thruster_matrix : (6, n) array
+        B.
+    shape : tuple of int
+        The batch shape (() for one vehicle).
+
+    Returns
+    -------
+    ControlInput
+        The input; its breakpoints are the feed-forward schedule's steps.
+    """
     b = np.asarray(thruster_matrix, dtype=float)
     zero = np.zeros(shape + (6,))
 

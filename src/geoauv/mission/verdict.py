@@ -55,6 +55,13 @@ class Cause:
     values: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
+        """The cause as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            kind, text and the cause's numbers.
+        """
         return {"kind": self.kind, "text": self.text, **self.values}
 
 
@@ -177,12 +184,39 @@ def _in_span_shortfall(flight: Flight, mission: Mission) -> list[Cause]:
 
 
 def judge_infeasible(reason: str) -> Verdict:
+    """The verdict of a mission with nothing to fly.
+
+    Parameters
+    ----------
+    reason : str
+        Why the plan is infeasible.
+
+    Returns
+    -------
+    Verdict
+        Not ok, status "infeasible".
+    """
     cause = Cause("infeasible", f"infeasible: {reason}")
     return Verdict(False, (cause,), cause.text)
 
 
 def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
-    """The verdict of a flown plan (module doc)."""
+    """The verdict of a flown plan (module doc).
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    flight : Flight
+        Its flight.
+
+    Returns
+    -------
+    Verdict
+        ok, the causes and the one-line summary.
+    """
     tol = mission.tolerance
     broken: list[Cause] = []
     sim = flight.simulation
