@@ -41,13 +41,37 @@ Array = NDArray[np.float64]
 
 
 def pose_from_values(values: Any, field: str = "pose") -> tuple[Array, Array]:
-    """(R, b) from x, y, z, roll, pitch, yaw (m, degrees) — the CLI's pose format."""
+    """(R, b) from x, y, z, roll, pitch, yaw (m, degrees), the CLI's pose format.
+
+    Parameters
+    ----------
+    values : (6,) array
+        x, y, z (m), roll, pitch, yaw (degrees).
+    field : str
+        Names the pose in error messages.
+
+    Returns
+    -------
+    tuple of ndarray
+        (R (3, 3) body → earth, b (3,) m).
+    """
     v = as_array(values, field, (6,))
     return rotation_from_euler(*np.radians(v[3:])), v[:3].copy()
 
 
 def pose_to_values(pose: tuple[Array, Array]) -> list[float]:
-    """x, y, z (m), roll, pitch, yaw (degrees)."""
+    """The six values of a pose.
+
+    Parameters
+    ----------
+    pose : tuple of arrays
+        (R (3, 3), b (3,)).
+
+    Returns
+    -------
+    list of float
+        x, y, z (m), roll, pitch, yaw (degrees).
+    """
     return [float(x) for x in pose[1]] + [float(x) for x in np.degrees(
         euler_from_rotation(pose[0]))]
 
@@ -122,7 +146,31 @@ class Plan:
     def controls(self, *, sample_dt: float = 0.05, potential: str = "full",
                  drag: str = "mean", on_unattainable: str = "report",
                  t: Any = None) -> Controls:
-        """Dynamic controls of the best chain (see :func:`dynamic_controls`)."""
+        """Dynamic controls of the best chain (see :func:`dynamic_controls`).
+
+        Parameters
+        ----------
+        sample_dt : float
+            Sampling step, s, when ``t`` is not given.
+        potential : str
+            One of :data:`POTENTIAL_POLICIES`.
+        drag : str
+            "mean" or "instantaneous".
+        on_unattainable : str
+            "report" or "fail".
+        t : (n,) array, optional
+            Sample times, s.
+
+        Returns
+        -------
+        Controls
+            The sampled control wrenches.
+
+        Raises
+        ------
+        InputError
+            The plan is infeasible (it has no chain).
+        """
         if self.trajectory is None:
             raise InputError("plan: expected a feasible plan, found an infeasible one")
         return dynamic_controls(self.vehicle, self.trajectory, self.inputs, t=t,
@@ -131,6 +179,24 @@ class Plan:
 
     def to_json(self, *, sample_dt: float = 0.1, potential: str = "full",
                 drag: str = "mean") -> dict[str, Any]:
+        """The plan as JSON-ready values (what ``geoauv plan --json`` prints).
+
+        Parameters
+        ----------
+        sample_dt : float
+            Sampling step of the controls, s.
+        potential : str
+            Potential policy of the controls.
+        drag : str
+            Drag mode of the controls.
+
+        Returns
+        -------
+        dict
+            status, feasible (alias of ``status == "success"``), vehicle, inputs, start,
+            goal, segments, total_time, final_pose_error, alternatives, controllability, and
+            when present reason, notes, search, assessment, controls and unattainable.
+        """
         out: dict[str, Any] = {
             "status": self.status,
             "feasible": self.feasible,
@@ -182,8 +248,23 @@ def _analysis_key(vehicle: Vehicle, inputs: InputSet) -> bytes:
 def analysis_of(vehicle: Vehicle, inputs: InputSet,
                 decoupling: DecouplingResult | None = None
                 ) -> tuple[DecouplingResult, ControllabilityReport]:
-    """The decoupling analysis and controllability verdicts of an input set, computed
-    once per model and input set (keyed by their numbers, not by object identity)."""
+    """The decoupling analysis and controllability verdicts of an input set, computed once
+    per model and input set (keyed by their numbers, not by object identity).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    inputs : InputSet
+        The input set.
+    decoupling : DecouplingResult, optional
+        A precomputed analysis (used, and remembered, as it is).
+
+    Returns
+    -------
+    tuple
+        (DecouplingResult, ControllabilityReport).
+    """
     key = _analysis_key(vehicle, inputs)
     hit = _ANALYSES.get(key)
     if hit is not None and (decoupling is None or hit[0] is decoupling):
@@ -208,10 +289,28 @@ def _inputs(vehicle: Vehicle, inputs: Any, axes: Any, thrusters: Any, failed: An
 
 def time_chain(vehicle: Vehicle, inputs: InputSet, start: tuple[Array, Array], chain: Chain,
                options: PlanOptions) -> tuple[Trajectory, tuple[str, ...]]:
-    """Time a chain the way :func:`plan` does: polynomial durations from the speed
-    limits, lengthened until the working thrusters can give the wrench
-    (``fit_to_limits``), then re-timed time-optimally when asked.  Returns the
-    trajectory and notes on what the timing did."""
+    """Time a chain the way :func:`plan` does: polynomial durations from the speed limits,
+    lengthened until the working thrusters can give the wrench (``fit_to_limits``), then
+    re-timed time-optimally when asked.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    inputs : InputSet
+        The input set.
+    start : tuple of arrays
+        (R, b) start pose.
+    chain : Chain
+        The parametrised chain.
+    options : PlanOptions
+        Scaling and limits.
+
+    Returns
+    -------
+    tuple
+        (Trajectory, notes on what the timing did).
+    """
     timeopt = options.scaling == "time-optimal"
     base = replace(options, scaling="cubic") if timeopt else options
     traj = build_trajectory(start, chain.steps(), base)
@@ -259,22 +358,34 @@ def plan(
 ) -> Plan:
     """Plan a chain of kinematic motions from ``start`` to ``goal``.
 
-    Parameters
-    ----------
-    vehicle : the vehicle (its metric, drag, restoring forces and thrusters).
-    start, goal : poses as (R (3, 3), b (3,)), as 6 values x, y, z, roll, pitch, yaw
-        (m, degrees), or as 7 values x, y, z, qw, qx, qy, qz.
-    inputs / axes / thrusters / failed : the available inputs (1-based axes or thruster
-        numbers); default all thrusters.
-    options : :class:`PlanOptions` (scaling, limits, search bounds, path limits).
-    decoupling : a precomputed decoupling analysis of these inputs (saves time).
-
     Every accepted chain stays statically stable open loop and below the surface
     (:class:`~geoauv.planning.planner.PathLimits`); the candidates are timed
-    (:func:`time_chain`) and ranked by duration (or effort) times
-    1 + predicted drift / :data:`DRIFT_SCALE` (:mod:`geoauv.planning.assessment`).
-    The plan is exact in the planner's model; :func:`geoauv.mission.fly_plan` says what
-    the vehicle does with it and :func:`geoauv.mission.refine_plan` makes it arrive.
+    (:func:`time_chain`) and ranked by duration (or effort) times 1 + predicted drift /
+    :data:`DRIFT_SCALE` (:mod:`geoauv.planning.assessment`).  The plan is exact in the
+    planner's model; :func:`geoauv.mission.fly` says what the vehicle does with it and
+    :func:`geoauv.mission.refine_plan` makes it arrive.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle (its metric, drag, restoring forces and thrusters).
+    start, goal : tuple or array
+        Poses as (R (3, 3), b (3,)), as 6 values x, y, z, roll, pitch, yaw (m, degrees),
+        or as 7 values x, y, z, qw, qx, qy, qz.
+    inputs : InputSet or sequence of int, optional
+        The available inputs (an input set, or axis numbers).
+    axes, thrusters, failed : sequences, optional
+        Or: axis numbers, the thrusters used, the failed thrusters (numbers or names);
+        default all thrusters.
+    options : PlanOptions, optional
+        Scaling, limits, search bounds, path limits.
+    decoupling : DecouplingResult, optional
+        A precomputed decoupling analysis of these inputs (saves time).
+
+    Returns
+    -------
+    Plan
+        The plan; ``status`` "infeasible" (and ``reason``) when no chain reaches the goal.
     """
     options = options or PlanOptions()
     iset = _inputs(vehicle, inputs, axes, thrusters, failed)
@@ -357,8 +468,19 @@ def plan(
 
 
 def segments_chain(trajectory: Trajectory) -> Chain:
-    """Explicit segments as a chain of rays: segment i's displacement S_i is parameter i
-    (its field stays fixed), so a refinement can re-solve the displacements."""
+    """Explicit segments as a chain of rays: segment i's displacement S_i is parameter i (its
+    field stays fixed), so a refinement can re-solve the displacements.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The segments.
+
+    Returns
+    -------
+    Chain
+        The chain.
+    """
     fams = [ray_family(seg.component or f"segment {k + 1}", seg.field, -np.inf)
             for k, seg in enumerate(trajectory.segments)]
     return Chain(tuple(fams), np.array([s.displacement for s in trajectory.segments]))
@@ -374,11 +496,36 @@ def plan_segments(
     check_decoupling: bool = True,
     tol: float = 1e-6,
 ) -> Plan:
-    """A plan from explicit segments, each ``{"field": (6,), "displacement": S,
-    "duration": T, "scaling": "cubic"|"quintic"}`` (the seed's hand-made missions).
+    """A plan from explicit segments (the seed's hand-made missions).
 
-    With ``check_decoupling`` every field must be decoupling for the inputs (else a
-    one-line InputError names the segment and the residual).
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    start : tuple or array
+        Start pose (as in :func:`plan`).
+    segments : sequence of dict
+        Each ``{"field": (6,), "displacement": S, "duration": T, "scaling":
+        "cubic"|"quintic"}``.
+    inputs : InputSet
+        The input set.
+    goal : tuple or array, optional
+        The goal (default where the segments end); the plan is infeasible when the
+        segments end elsewhere.
+    check_decoupling : bool
+        Every field must be decoupling for the inputs.
+    tol : float
+        Residual allowed in that check.
+
+    Returns
+    -------
+    Plan
+        The plan.
+
+    Raises
+    ------
+    InputError
+        A field that is not decoupling (the message names the segment and the residual).
     """
     start_pose = _as_pose(start, "start")
     dec, ctrl = analysis_of(vehicle, inputs)

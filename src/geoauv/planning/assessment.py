@@ -63,11 +63,24 @@ class PathAssessment:
     predicted_drift: float
 
     def worst_out_of_span_axis(self) -> tuple[str, float, float]:
-        """(axis name, peak, impulse) of the largest unattainable component."""
+        """The largest unattainable component.
+
+        Returns
+        -------
+        tuple
+            (axis name, peak N or N·m, impulse N·s or N·m·s).
+        """
         k = int(np.argmax(np.abs(self.out_of_span_peak)))
         return AXIS_NAMES[k], float(self.out_of_span_peak[k]), float(self.out_of_span_impulse[k])
 
     def to_json(self) -> dict[str, Any]:
+        """The assessment as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            The attributes, per-axis ones keyed by axis name.
+        """
         return {
             "min_attitude_margin_per_s2": float(self.min_margin),
             "max_divergence_rate_per_s": float(self.max_divergence_rate),
@@ -84,7 +97,20 @@ class PathAssessment:
 
 
 def unstable_intervals(t: Array, margin: Array) -> tuple[tuple[float, float, float, float], ...]:
-    """Stretches of t where margin < 0: (start, end, max rate 1/s, growth exp(∫rate dt))."""
+    """Stretches of t where the attitude margin is negative.
+
+    Parameters
+    ----------
+    t : (n,) array
+        Times, s.
+    margin : (n,) array
+        μ at those times, 1/s².
+
+    Returns
+    -------
+    tuple of tuple
+        (start, end, max rate 1/s, growth exp(∫rate dt)) per stretch.
+    """
     rate = np.sqrt(np.maximum(0.0, -np.asarray(margin, dtype=float)))
     bad = rate > 1e-9
     out = []
@@ -106,8 +132,25 @@ def unstable_intervals(t: Array, margin: Array) -> tuple[tuple[float, float, flo
 
 def assess_path(vehicle: Vehicle | ModelParameters, trajectory: Trajectory, inputs: InputSet,
                 *, dt: float = 0.1) -> PathAssessment:
-    """Measure a timed chain's open-loop stability, out-of-span potential wrench and
-    depth (module doc).  ``dt`` s is the sampling step (segment ends are included)."""
+    """Measure a timed chain's open-loop stability, out-of-span potential wrench and depth
+    (module doc).
+
+    Parameters
+    ----------
+    vehicle : Vehicle or ModelParameters
+        The model.
+    trajectory : Trajectory
+        The timed chain.
+    inputs : InputSet
+        The input set (its span decides what is out of span).
+    dt : float
+        Sampling step, s (segment ends are included).
+
+    Returns
+    -------
+    PathAssessment
+        The measures.
+    """
     params = parameters_of(vehicle)
     total = trajectory.duration
     n = max(2, int(np.ceil(total / dt)) + 1)

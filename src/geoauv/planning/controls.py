@@ -66,15 +66,24 @@ class Controls:
 
     @property
     def max_unattainable(self) -> float:
+        """Largest norm of the out-of-span wrench over the samples."""
         return float(np.max(np.linalg.norm(self.unattainable, axis=1))) if self.t.size else 0.0
 
     @property
     def max_dropped(self) -> float:
+        """Largest norm of the dropped compensation over the samples."""
         return float(np.max(np.linalg.norm(self.dropped, axis=1))) if self.t.size else 0.0
 
     def unattainable_summary(self) -> dict[str, Any]:
-        """Peak magnitude per axis of the out-of-span part (what the seed calls the
-        0.65 N of surge it cannot apply)."""
+        """Peak magnitude per axis of the out-of-span part (what the seed calls the 0.65 N of
+        surge it cannot apply).
+
+        Returns
+        -------
+        dict
+            ``max_norm``, ``peak_per_axis`` (axis name → N or N·m) and ``impulse`` (6,)
+            of the out-of-span part (the dropped part under the ``in-span`` policy).
+        """
         part = self.unattainable if self.potential != "in-span" else self.dropped
         peaks = np.max(np.abs(part), axis=0) if self.t.size else np.zeros(6)
         return {
@@ -85,12 +94,32 @@ class Controls:
         }
 
     def to_json(self) -> dict[str, Any]:
+        """The sampled wrench as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            ``t`` (n,) and ``wrench`` (n, 6).
+        """
         return {"t": [float(x) for x in self.t],
                 "wrench": [[float(x) for x in row] for row in self.wrench]}
 
 
 def control_grid(trajectory: Trajectory, dt: float) -> Array:
-    """Sample times 0, dt, 2 dt, … and the end time (s)."""
+    """Sample times 0, dt, 2 dt, … and the end time.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The chain.
+    dt : float
+        Step, s, > 0.
+
+    Returns
+    -------
+    (n,) ndarray
+        Times, s.
+    """
     if not dt > 0:
         raise InputError(f"sample_dt: expected a positive number, found {dt}")
     total = trajectory.duration
@@ -126,15 +155,38 @@ def dynamic_controls(
 
     Parameters
     ----------
-    vehicle : the model (Vehicle or unbatched ModelParameters).
-    trajectory : the chain of scaled kinematic motions.
-    inputs : the input set (its span W decides what is attainable).
-    t : sample times (n,), default every ``sample_dt`` with segment boundaries.
-    potential : one of :data:`POTENTIAL_POLICIES`.
-    drag : "mean" (table coefficients at each segment's mean speed, the seed's way) or
+    vehicle : Vehicle or ModelParameters
+        The model (unbatched).
+    trajectory : Trajectory
+        The chain of scaled kinematic motions.
+    inputs : InputSet
+        The input set (its span W decides what is attainable).
+    t : (n,) array, optional
+        Sample times, default every ``sample_dt`` with segment boundaries.
+    sample_dt : float
+        s.
+    potential : str
+        One of :data:`POTENTIAL_POLICIES`.
+    drag : str
+        "mean" (table coefficients at each segment's mean speed, the seed's way) or
         "instantaneous".
-    on_unattainable : "report" or "fail" (raise InfeasibleError when the plan asks for
-        a wrench outside W larger than ``tol`` (N, N·m)).
+    on_unattainable : str
+        "report", or "fail": raise InfeasibleError when the plan asks for a wrench
+        outside W larger than ``tol``.
+    tol : float
+        N, N·m.
+
+    Returns
+    -------
+    Controls
+        The sampled wrenches and their parts.
+
+    Raises
+    ------
+    InputError
+        An unknown policy or mode.
+    InfeasibleError
+        ``on_unattainable="fail"`` and an unattainable wrench.
     """
     if potential not in POTENTIAL_POLICIES:
         raise InputError(f"potential: expected one of {POTENTIAL_POLICIES}, found {potential!r}")

@@ -26,14 +26,46 @@ Array = NDArray[np.float64]
 
 
 def motion_pose(rotation: Array, position: Array, field: Array, s: Any) -> tuple[Array, Array]:
-    """g0 · exp(s V): the kinematic motion of field V (6,) from (R0, b0), vectorised in s."""
+    """g0 · exp(s V): the kinematic motion of a field from (R0, b0), vectorised in s.
+
+    Parameters
+    ----------
+    rotation : (3, 3) array
+        R0.
+    position : (3,) array
+        b0, m.
+    field : (6,) array
+        The body twist V.
+    s : float or (…,) array
+        Displacements along V.
+
+    Returns
+    -------
+    tuple of ndarray
+        (R (…, 3, 3), b (…, 3)).
+    """
     s = np.asarray(s, dtype=float)
     dr, db = se3_exp(s[..., None] * np.asarray(field, dtype=float))
     return compose(rotation, position, dr, db)
 
 
 def chain_pose(rotation: Array, position: Array, steps: Sequence[Array]) -> tuple[Array, Array]:
-    """g0 · exp(ξ_1) ⋯ exp(ξ_k) for body displacements ξ_i (6,)."""
+    """g0 · exp(ξ_1) ⋯ exp(ξ_k) for body displacements ξ_i.
+
+    Parameters
+    ----------
+    rotation : (3, 3) array
+        R0.
+    position : (3,) array
+        b0, m.
+    steps : sequence of (6,) arrays
+        The displacements ξ_i, in order.
+
+    Returns
+    -------
+    tuple of ndarray
+        (R (3, 3), b (3,)) at the end.
+    """
     r, b = np.asarray(rotation, dtype=float), np.asarray(position, dtype=float)
     for xi in steps:
         dr, db = se3_exp(np.asarray(xi, dtype=float))
@@ -61,10 +93,12 @@ class Segment:
 
     @property
     def duration(self) -> float:
+        """T, s: the scaling's duration."""
         return self.scaling.duration
 
     @property
     def end_time(self) -> float:
+        """s, when the segment ends in the trajectory."""
         return self.start_time + self.scaling.duration
 
     @property
@@ -73,10 +107,23 @@ class Segment:
         return self.displacement * self.field
 
     def mean_speeds(self) -> Array:
-        """(6,) mean absolute body speed per axis over the segment, |V_i| S / T."""
+        """Mean absolute body speed per axis over the segment, |V_i| S / T.
+
+        Returns
+        -------
+        (6,) ndarray
+            m/s and rad/s.
+        """
         return np.abs(self.field) * self.displacement / self.duration
 
     def to_json(self) -> dict[str, Any]:
+        """The segment as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            field, displacement, duration, start_time, scaling (its kind), component.
+        """
         return {
             "field": [float(x) for x in self.field],
             "displacement": float(self.displacement),
@@ -97,6 +144,7 @@ class Trajectory:
 
     @property
     def duration(self) -> float:
+        """s, the end time of the last segment (0 without segments)."""
         return self.segments[-1].end_time if self.segments else 0.0
 
     @property
@@ -107,6 +155,13 @@ class Trajectory:
         return np.array([s.start_time for s in self.segments] + [self.duration])
 
     def segment_start_poses(self) -> list[tuple[Array, Array]]:
+        """The pose at each segment boundary.
+
+        Returns
+        -------
+        list of tuple
+            (R, b) at the start of every segment, then at the end (k + 1 poses).
+        """
         poses = []
         r, b = self.start_rotation, self.start_position
         for seg in self.segments:
@@ -116,12 +171,30 @@ class Trajectory:
         return poses
 
     def end_pose(self) -> tuple[Array, Array]:
+        """Where the trajectory ends.
+
+        Returns
+        -------
+        tuple of ndarray
+            (R (3, 3), b (3,)).
+        """
         return self.segment_start_poses()[-1]
 
     def sample(self, t: Any) -> dict[str, Array]:
-        """Pose, twist and body acceleration at times t (n,): ``rotations`` (n, 3, 3),
-        ``positions`` (n, 3), ``twists`` (n, 6), ``accelerations`` (n, 6), ``segment``
-        (n,) index of the active segment (−1 before the start; the last one after)."""
+        """Pose, twist and body acceleration at times t.
+
+        Parameters
+        ----------
+        t : float or (n,) array
+            Times, s.
+
+        Returns
+        -------
+        dict
+            ``rotations`` (n, 3, 3), ``positions`` (n, 3), ``twists`` (n, 6),
+            ``accelerations`` (n, 6), ``segment`` (n,) index of the active segment (−1 before
+            the start; the last one after).
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         n = t.size
         rot = np.broadcast_to(self.start_rotation, (n, 3, 3)).copy()
