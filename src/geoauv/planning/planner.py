@@ -191,6 +191,22 @@ class PathLimits:
     @classmethod
     def for_plan(cls, params: ModelParameters, options: PlanOptions,
                  start: tuple[Array, Array], goal: tuple[Array, Array]) -> PathLimits:
+        """The limits of a plan from its options, lowered to what the start and goal need.
+
+        Parameters
+        ----------
+        params : ModelParameters
+            The model.
+        options : PlanOptions
+            ``stability_ratio`` (share of the level stiffness kept) and ``min_depth``.
+        start, goal : tuple of arrays
+            (R, b) poses.
+
+        Returns
+        -------
+        PathLimits
+            The limits (inactive when the options set none).
+        """
         mu0 = level_margin(params)
         min_margin = None
         if options.stability_ratio is not None and mu0 > 1e-9:
@@ -207,12 +223,26 @@ class PathLimits:
 
     @property
     def active(self) -> bool:
+        """Whether any limit applies (stability or depth)."""
         return self.min_margin is not None or self.min_depth is not None
 
     def accepts(self, start: tuple[Array, Array], xis: Sequence[Array]) -> bool:
-        """The acceptance check of a solved chain: ``check_samples`` poses per segment
-        (the search uses ``samples``), each hinge residual at most ``slack`` (a share of
-        the level stiffness; m of depth)."""
+        """The acceptance check of a solved chain: ``check_samples`` poses per segment (the
+        search uses ``samples``), each hinge residual at most ``slack`` (a share of the level
+        stiffness; m of depth).
+
+        Parameters
+        ----------
+        start : tuple of arrays
+            (R, b) start pose.
+        xis : sequence of (6,) arrays
+            The chain's displacement twists.
+
+        Returns
+        -------
+        bool
+            True when the chain respects the limits.
+        """
         if not self.active or not len(xis):
             return True
         fine = replace(self, samples=self.check_samples)
@@ -222,8 +252,18 @@ class PathLimits:
         """Hinge residuals at the sampled poses: max(0, μ_min − μ)/μ_ref (stability) and
         max(0, z_min − z) in m (depth); all zero when the path respects the limits.
 
-        ``xis`` (k, 6) displacement twists, or (V, k, 6) for V chains at once (then the
-        result is (V, r))."""
+        Parameters
+        ----------
+        start : tuple of arrays
+            (R, b) start pose.
+        xis : array
+            (k, 6) displacement twists, or (V, k, 6) for V chains at once.
+
+        Returns
+        -------
+        ndarray
+            (r,), or (V, r) for V chains.
+        """
         x = np.asarray(xis, dtype=float)
         single = x.ndim == 2
         if single:
@@ -244,11 +284,23 @@ class PathLimits:
 
 def path_samples(start: tuple[Array, Array], xis: Any, samples: int | Array
                  ) -> tuple[Array, Array]:
-    """Poses g0 Π_{j<i} exp(ξ_j) · exp(s ξ_i) at s = 1/m, 2/m, …, 1 of every segment i
-    (or at the given fractions s).
+    """Poses g0 Π_{j<i} exp(ξ_j) · exp(s ξ_i) at s = 1/m, 2/m, …, 1 of every segment i (or at
+    the given fractions s); compiled: :func:`geoauv.geometry.kernels.chain_samples`.
 
-    ``xis`` (…, k, 6); returns rotations (…, k·m, 3, 3) and positions (…, k·m, 3)
-    (compiled: :func:`geoauv.geometry.kernels.chain_samples`)."""
+    Parameters
+    ----------
+    start : tuple of arrays
+        (R0, b0).
+    xis : (…, k, 6) array
+        Displacement twists.
+    samples : int or array
+        m, or the fractions s.
+
+    Returns
+    -------
+    tuple of ndarray
+        Rotations (…, k·m, 3, 3) and positions (…, k·m, 3).
+    """
     x = np.asarray(xis, dtype=float)
     lead, k = x.shape[:-2], x.shape[-2]
     if np.ndim(samples) == 0:
@@ -288,7 +340,20 @@ class DriftModel:
     samples: int = 4
 
     def displacement(self, start: tuple[Array, Array], xis: Any) -> Array:
-        """D (…, 3) m for chains ``xis`` (…, k, 6)."""
+        """The drift D of chains.
+
+        Parameters
+        ----------
+        start : tuple of arrays
+            (R, b) start pose.
+        xis : (…, k, 6) array
+            The chains' displacement twists.
+
+        Returns
+        -------
+        (…, 3) ndarray
+            D, m.
+        """
         x = np.asarray(xis, dtype=float)
         lead, k = x.shape[:-2], x.shape[-2]
         m = self.samples
@@ -338,7 +403,22 @@ def _linear(name: str, basis: Array) -> Parametrised:
 
 
 def ray_family(name: str, direction: Array, lower: float) -> Parametrised:
-    """The motions p · direction (6,) with one coefficient p ≥ ``lower``."""
+    """The motions p · direction with one coefficient p ≥ ``lower``.
+
+    Parameters
+    ----------
+    name : str
+        The component's name.
+    direction : (6,) array
+        The twist.
+    lower : float
+        Bound on p (0 for a one-sided ray, −inf for a line).
+
+    Returns
+    -------
+    Parametrised
+        The family.
+    """
     d = np.asarray(direction, dtype=float)[:, None]
     return Parametrised(name, 1, lambda p: d[:, 0] * p[0], lambda p: d, d, lower)
 
@@ -378,6 +458,17 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
     Used when drag acts outside the inputs: the decoupling set is then a union of many
     one-sided pieces, and solving with the condition directly lets each segment find its
     own orthant.
+
+    Parameters
+    ----------
+    result : DecouplingResult
+        The decoupling analysis.
+
+    Returns
+    -------
+    Parametrised or None
+        The family, or None when the inputs span everything (no condition) or no
+        field of the distribution satisfies D_L V ∈ W.
     """
     from ..geometry.se3 import coadjoint
 
@@ -408,7 +499,20 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
 
 def component_parametrisations(result: DecouplingResult, rng: np.random.Generator
                                ) -> list[Parametrised]:
-    """Turn each decoupling component into a parametrised family of displacements."""
+    """Turn each decoupling component into a parametrised family of displacements.
+
+    Parameters
+    ----------
+    result : DecouplingResult
+        The decoupling analysis.
+    rng : numpy.random.Generator
+        For the sample points of curved components.
+
+    Returns
+    -------
+    list of Parametrised
+        One family per usable component.
+    """
     out: list[Parametrised] = []
     for comp in result.components:
         try:
@@ -444,7 +548,20 @@ def _splits(families: Sequence[Parametrised]) -> Array:
 
 
 def chain_twists(families: Sequence[Parametrised], p: Array) -> list[Array]:
-    """The displacement twists ξ_i(p) (6,) of a chain."""
+    """The displacement twists ξ_i(p) of a chain.
+
+    Parameters
+    ----------
+    families : sequence of Parametrised
+        The chain's families, in order.
+    p : array
+        All the chain's coefficients, family after family.
+
+    Returns
+    -------
+    list of (6,) ndarray
+        One twist per family.
+    """
     splits = _splits(families)
     return [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
 
@@ -454,8 +571,29 @@ def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
                            start: tuple[Array, Array],
                            limits: PathLimits | None = None, *, jacobian: bool = True
                            ) -> tuple[Array, Array]:
-    """All residuals at p and, unless ``jacobian`` is False (then an empty (0, n)
-    array), their Jacobian."""
+    """All residuals at p and their Jacobian.
+
+    Parameters
+    ----------
+    families : sequence of Parametrised
+        The chain's families, in order.
+    splits : sequence of int
+        Where each family's coefficients start in p (and the end).
+    p : array
+        The coefficients.
+    start, goal : tuple of arrays
+        (R, b) poses.
+    limits : PathLimits, optional
+        Path limits whose hinge residuals are appended (None: none).
+    jacobian : bool
+        Compute the Jacobian (else an empty (0, n) array).
+
+    Returns
+    -------
+    tuple of ndarray
+        (r, J): the pose error log(g_f⁻¹ · g_end), the families' constraints and the
+        path-limit hinges, and ∂r/∂p.
+    """
     start = (np.ascontiguousarray(start[0], dtype=float),
              np.ascontiguousarray(start[1], dtype=float))
     xis = [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
@@ -518,11 +656,30 @@ def solve_chain(
     max_iter: int = 60,
     limits: PathLimits | None = None,
 ) -> tuple[Array, float]:
-    """Levenberg–Marquardt on log(g_f⁻¹ · g0 Π exp(ξ_i(p))) = 0 from p0, with the
-    families' constraints and the path limits' hinge residuals appended.
+    """Levenberg–Marquardt on log(g_f⁻¹ · g0 Π exp(ξ_i(p))) = 0 from p0, with the families'
+    constraints and the path limits' hinge residuals appended.
 
-    Returns (p, ‖r‖) over all residuals.  Parameters with a lower bound are kept above
-    it by projection.  At most ``max_iter`` steps (a bound on work, not on time).
+    Parameters with a lower bound are kept above it by projection.
+
+    Parameters
+    ----------
+    families : sequence of Parametrised
+        The chain's families, in order.
+    start, goal : tuple of arrays
+        (R, b) poses.
+    p0 : array
+        Starting coefficients.
+    tol : float
+        Residual norm accepted.
+    max_iter : int
+        Steps at most (a bound on work, not on time).
+    limits : PathLimits, optional
+        Path limits whose hinge residuals are appended (None: none).
+
+    Returns
+    -------
+    tuple
+        (p, ‖r‖) over all residuals.
     """
     splits = _splits(families)
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
@@ -573,16 +730,37 @@ def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array]
                     drift: DriftModel | None = None) -> tuple[Array, float]:
     """Slide along the solution set toward a better chain.
 
-    A chain with more free coefficients than equations has a family of solutions.
-    Steps along the null space of the Jacobian, each followed by Gauss–Newton
-    corrections back onto r = 0, descend the objective
+    A chain with more free coefficients than equations has a family of solutions.  Steps
+    along the null space of the Jacobian, each followed by Gauss–Newton corrections back
+    onto r = 0, descend the objective
 
         f(p) = ‖D(p)‖² + 10⁻³ ‖p‖²   (with a drift model D, :class:`DriftModel`)
         f(p) = ½ ‖p‖²                  (without: the shortest chain)
 
-    — a chain whose unattainable potential wrench cancels out, and short.  A step is
-    kept only if it still meets ``tol`` on every residual (path limits included) and
-    lowers f.  At most ``iterations`` steps.
+    (a chain whose unattainable potential wrench cancels out, and short).  A step is kept
+    only if it still meets ``tol`` on every residual (path limits included) and lowers f.
+
+    Parameters
+    ----------
+    families : sequence of Parametrised
+        The chain's families, in order.
+    start, goal : tuple of arrays
+        (R, b) poses.
+    p : array
+        A solution.
+    tol : float
+        Residual norm every kept step meets.
+    iterations : int
+        Steps at most.
+    limits : PathLimits, optional
+        Path limits whose hinge residuals are appended (None: none).
+    drift : DriftModel, optional
+        The drift model (None: shortest chain).
+
+    Returns
+    -------
+    tuple
+        (p, ‖r‖) of the best chain found.
     """
     splits = _splits(families)
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
@@ -647,7 +825,22 @@ def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array]
 
 # ---------------------------------------------------------------------------
 def segment_duration(field: Array, displacement: float, options: PlanOptions) -> float:
-    """Duration of a polynomial-scaled segment from the peak-speed limits."""
+    """Duration of a polynomial-scaled segment from the peak-speed limits.
+
+    Parameters
+    ----------
+    field : (6,) array
+        The segment's unit twist.
+    displacement : float
+        S.
+    options : PlanOptions
+        The scaling and the speed limits.
+
+    Returns
+    -------
+    float
+        s.
+    """
     from .scaling import _PEAKS
 
     kind = options.scaling if isinstance(options.scaling, str) else "cubic"
@@ -660,7 +853,22 @@ def segment_duration(field: Array, displacement: float, options: PlanOptions) ->
 
 def build_trajectory(start: tuple[Array, Array], steps: Sequence[tuple[Array, str]],
                      options: PlanOptions) -> Trajectory:
-    """Segments from displacement twists (ξ_i, component name) with the options' scaling."""
+    """Segments from displacement twists with the options' scaling.
+
+    Parameters
+    ----------
+    start : tuple of arrays
+        (R, b) start pose.
+    steps : sequence of tuple
+        (ξ_i (6,), component name) per segment.
+    options : PlanOptions
+        The scaling and the speed limits.
+
+    Returns
+    -------
+    Trajectory
+        The timed chain.
+    """
     segments: list[Segment] = []
     t0 = 0.0
     for xi, name in steps:
@@ -688,9 +896,23 @@ class Chain:
     p: Array
 
     def twists(self) -> list[Array]:
+        """The chain's displacement twists.
+
+        Returns
+        -------
+        list of (6,) ndarray
+            ξ_i(p), one per family.
+        """
         return chain_twists(self.families, self.p)
 
     def steps(self) -> list[tuple[Array, str]]:
+        """The chain's segments as :func:`build_trajectory` takes them.
+
+        Returns
+        -------
+        list of tuple
+            (ξ_i, component name).
+        """
         return [(x, f.name) for x, f in zip(self.twists(), self.families, strict=True)]
 
 
@@ -735,9 +957,20 @@ class PlanResult:
 
 
 def repeatable_family(family: Parametrised) -> bool:
-    """Whether two consecutive segments of one family can do what one cannot: true for
-    the drag-aware free family and for families whose span does not commute (two
-    rotations in the roll–pitch plane make a yaw; two heaves are one heave)."""
+    """Whether two consecutive segments of one family can do what one cannot: true for the
+    drag-aware free family and for families whose span does not commute (two rotations in
+    the roll–pitch plane make a yaw; two heaves are one heave).
+
+    Parameters
+    ----------
+    family : Parametrised
+        The family.
+
+    Returns
+    -------
+    bool
+        True when it may follow itself in a chain.
+    """
     if family.repeatable:
         return True
     if family.dim < 2:
@@ -757,12 +990,32 @@ def search_chains(
 ) -> PlanResult:
     """Search chains of kinematic motions from ``start`` to ``goal`` (see module doc).
 
-    ``limits`` are the open-loop path limits (stability, depth) every accepted chain
-    meets; None accepts any path.  With a ``drift`` model each solution slides along
-    its solution set toward a chain whose dropped potential wrench cancels out
-    (:func:`refine_min_norm`).  The work is bounded by ``options.max_chains``,
-    ``n_seeds`` and ``max_iterations``; ``options.time_limit`` optionally caps the wall
-    time (then ``cut_by_time`` says whether it did).
+    The work is bounded by ``options.max_chains``, ``n_seeds`` and ``max_iterations``;
+    ``options.time_limit`` optionally caps the wall time (then ``cut_by_time`` says
+    whether it did).
+
+    Parameters
+    ----------
+    decoupling : DecouplingResult
+        The decoupling analysis of the inputs.
+    start, goal : tuple of arrays
+        (R, b) poses.
+    options : PlanOptions
+        Search bounds, scaling and limits.
+    cost : Callable, optional
+        Trajectory → ranking cost, used unless ``options.rank_by`` is "time"
+        (default the duration).
+    limits : PathLimits, optional
+        The open-loop path limits (stability, depth) every accepted chain meets; None
+        accepts any path.
+    drift : DriftModel, optional
+        With it each solution slides along its solution set toward a chain whose dropped
+        potential wrench cancels out (:func:`refine_min_norm`).
+
+    Returns
+    -------
+    PlanResult
+        The best chain and the alternatives, ``status`` "infeasible" when none is found.
     """
     t_start = time.perf_counter()
     deadline = None if options.time_limit is None else t_start + options.time_limit
