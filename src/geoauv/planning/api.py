@@ -25,6 +25,7 @@ from .motion import Segment, Trajectory
 from .planner import (
     Chain,
     DriftModel,
+    Feasibility,
     PathLimits,
     PlanOptions,
     PlanResult,
@@ -88,7 +89,7 @@ def _as_pose(value: Any, field: str) -> tuple[Array, Array]:
 
 
 @dataclass(frozen=True)
-class Plan:
+class Plan(Feasibility):
     """A planned motion.
 
     feasible / reason : whether a chain reaches the goal, and why not; ``status`` is
@@ -127,16 +128,6 @@ class Plan:
     assessment: PathAssessment | None = None
     options: PlanOptions | None = None
     alternative_chains: tuple[Chain, ...] = ()
-
-    @property
-    def status(self) -> str:
-        """"success" when a chain reaches the goal, else "infeasible"."""
-        return "success" if self.feasible else "infeasible"
-
-    @property
-    def ok(self) -> bool:
-        """Whether a chain reaches the goal (:attr:`feasible`)."""
-        return self.feasible
 
     @property
     def segments(self) -> tuple[Segment, ...]:

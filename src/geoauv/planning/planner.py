@@ -59,7 +59,8 @@ from ..vehicle.model import AXIS_NAMES
 from .motion import Segment, Trajectory
 from .scaling import TimeScaling, scaling_for
 
-__all__ = ["PlanOptions", "PlanResult", "PathLimits", "Chain", "DriftModel", "solve_chain",
+__all__ = ["Feasibility", "PlanOptions", "PlanResult", "PathLimits", "Chain", "DriftModel",
+           "solve_chain",
            "search_chains", "residual_and_jacobian",
            "Parametrised", "component_parametrisations", "segment_duration"]
 
@@ -916,8 +917,25 @@ class Chain:
         return [(x, f.name) for x, f in zip(self.twists(), self.families, strict=True)]
 
 
+class Feasibility:
+    """``status`` and ``ok`` (docs/conventions.md) of a result that says whether a chain
+    reaches the goal by its ``feasible`` flag."""
+
+    feasible: bool
+
+    @property
+    def status(self) -> str:
+        """"success" when a chain reaches the goal, else "infeasible"."""
+        return "success" if self.feasible else "infeasible"
+
+    @property
+    def ok(self) -> bool:
+        """Whether a chain reaches the goal (:attr:`feasible`)."""
+        return self.feasible
+
+
 @dataclass(frozen=True)
-class PlanResult:
+class PlanResult(Feasibility):
     """Outcome of :func:`search_chains`.
 
     feasible : a chain reaching the goal was found (``status`` "success", else
@@ -944,16 +962,6 @@ class PlanResult:
     costs: tuple[float, ...] = field(default_factory=tuple)
     chains: tuple[Chain, ...] = field(default_factory=tuple)
     cut_by_time: bool = False
-
-    @property
-    def status(self) -> str:
-        """"success" when a chain reaches the goal, else "infeasible"."""
-        return "success" if self.feasible else "infeasible"
-
-    @property
-    def ok(self) -> bool:
-        """Whether a chain reaches the goal (:attr:`feasible`)."""
-        return self.feasible
 
 
 def repeatable_family(family: Parametrised) -> bool:
