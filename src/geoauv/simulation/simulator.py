@@ -363,7 +363,7 @@ def _as_batch_feedback(feedback: Feedback | None) -> Feedback | None:
         return None
 
     def batch_of_one(t: float, rot: Array, pos: Array, xi: Array) -> Array:
-        return np.reshape(feedback(t, rot[0], pos[0], xi[0]), (1, 6))
+        return np.asarray(feedback(t, rot[0], pos[0], xi[0]), dtype=float).reshape(1, 6)
 
     return batch_of_one
 
@@ -394,9 +394,9 @@ def _recorded_wrenches(ctl: ControlInput, feedback: Feedback | None, t: Array, r
         w_rec = np.broadcast_to(w_rec, (t.size, nb, 6)).copy()
     wrenches = np.swapaxes(w_rec, 0, 1)
     if feedback is not None:
-        wrenches = wrenches + np.stack(
-            [np.broadcast_to(feedback(ti, rot[:, j], pos[:, j], xi[:, j]), (nb, 6))
-             for j, ti in enumerate(t)], axis=1)
+        fb = np.array([feedback(ti, rot[:, j], pos[:, j], xi[:, j]) for j, ti in enumerate(t)],
+                      dtype=float).reshape(t.size, -1, 6)
+        wrenches = wrenches + np.swapaxes(np.broadcast_to(fb, (t.size, nb, 6)), 0, 1)
     return wrenches
 
 
@@ -482,14 +482,14 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
         for st in range(4):
             kernels.stages_state(st, h, rot, pos, xi, kt, kx, th, rs, bs, xs)
             tc = float(stage_t[i, 0 if st == 0 else (1 if st < 3 else 2)])
-            w = np.broadcast_to(ctl.wrench(tc), (nb, 6)) + feedback(tc, rs, bs, xs)
+            w = np.asarray(ctl.wrench(tc), dtype=float) + feedback(tc, rs, bs, xs)
             w = np.ascontiguousarray(np.broadcast_to(w, (nb, 6)), dtype=np.float64)
             kernels.stages_slope(st, rows, pidx, tx, ty, tn, flags, th, rs, xs, w, kt, kx)
         kernels.stages_finish(h, rot, pos, xi, kt, kx, th, code, bad_step, i, max_speed)
         k = rec_slot[i]
         if k >= 0:
             out_r[:, k], out_b[:, k], out_x[:, k] = rot, pos, xi
-        if not np.any(code == kernels.OK):
+        if code[0] != kernels.OK and not np.any(code == kernels.OK):
             later = rec_slot[i + 1:]
             later = later[later >= 0]
             out_r[:, later], out_b[:, later], out_x[:, later] = (
