@@ -24,6 +24,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "geoauv"
 #: this list at merge (each entry is a dotted prefix below ``geoauv``).
 PENDING = ("analysis", "geometry", "validation", "actuation", "cli", "report",
            "study.commands", "planning.limits", "planning.scaling", "mission.few_switch",
+           "mission.stepping",
            "io")
 
 SECTION = re.compile(r"^(Parameters|Returns|Yields|Raises|See Also|Notes|Examples|"

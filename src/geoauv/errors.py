@@ -32,6 +32,9 @@ __all__ = [
 #: * "not_converged" — an iteration stopped before its tolerance;
 #: * "missed" — a flown mission ended outside its tolerance (or saturated, surfaced,
 #:   or missed the expected miss).
+#:
+#: The time-optimal solvers' results say "optimal" for success (their own pair,
+#: "optimal" / "infeasible").
 STATUSES = ("success", "infeasible", "diverged", "not_converged", "missed")
 
 
