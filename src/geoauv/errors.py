@@ -16,8 +16,26 @@ __all__ = [
     "ScheduleError",
     "SimulationError",
     "InfeasibleError",
+    "NumericalError",
+    "InternalError",
     "MissingDependencyError",
+    "STATUSES",
 ]
+
+#: The ``status`` of every result object (docs/conventions.md, "Results"): an outcome
+#: that is not an exception.  ``ok`` is ``status == "success"``.
+#:
+#: * "success" — the request was met;
+#: * "infeasible" — well-formed, but it cannot be met (no chain reaches the goal);
+#: * "diverged" — the simulated state left the finite, bounded region (NaN/inf, a twist
+#:   above ``max_speed``, an adaptive step-size collapse);
+#: * "not_converged" — an iteration stopped before its tolerance;
+#: * "missed" — a flown mission ended outside its tolerance (or saturated, surfaced,
+#:   or missed the expected miss).
+#:
+#: The time-optimal solvers' results say "optimal" for success (their own pair,
+#: "optimal" / "infeasible").
+STATUSES = ("success", "infeasible", "diverged", "not_converged", "missed")
 
 
 class GeoauvError(Exception):
@@ -46,6 +64,15 @@ class SimulationError(GeoauvError, RuntimeError):
 
 class InfeasibleError(GeoauvError, RuntimeError):
     """A request is well-formed but cannot be met (unreachable goal, unattainable wrench)."""
+
+
+class NumericalError(GeoauvError, RuntimeError):
+    """A numerical procedure found no answer where one should exist (e.g. no real point
+    of a cone sampled within its budget); the input was well-formed."""
+
+
+class InternalError(GeoauvError, RuntimeError):
+    """A check of geoauv's own data or invariants failed: a bug in geoauv, to report."""
 
 
 class MissingDependencyError(GeoauvError, ImportError):

@@ -431,10 +431,10 @@ def allow_replacing(*paths: str | os.PathLike[str]) -> Iterator[None]:
     ----------
     *paths : the folders allowed.
 
-    Returns
-    -------
-    contextmanager
-        A context in which the folders may be replaced.
+    Yields
+    ------
+    None
+        Inside the block the folders may be replaced.
     """
     token = _FORCED.set(_FORCED.get() | {Path(p).absolute() for p in paths})
     try:

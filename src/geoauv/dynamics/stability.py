@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._jit import jit
+from ..errors import InputError
 from .parameters import ModelParameters
 
 __all__ = ["attitude_margin", "divergence_rate", "level_margin"]
@@ -40,7 +41,8 @@ Array = NDArray[np.float64]
 
 def _single(params: ModelParameters) -> ModelParameters:
     if params.batch_shape:
-        raise ValueError("attitude_margin: expected unbatched parameters")
+        raise InputError("params: expected unbatched parameters, found a batch of "
+                         f"{params.batch_shape[0]}")
     return params
 
 
@@ -49,14 +51,17 @@ def attitude_margin(params: ModelParameters, rotation: Array) -> Array:
 
     Parameters
     ----------
-    params : unbatched model parameters.
-    rotation : (…, 3, 3) body → earth rotations (NED).
+    params : ModelParameters
+        Unbatched model parameters.
+    rotation : (…, 3, 3) array
+        Body → earth rotations (NED).
 
     Returns
     -------
-    (…,) μ in 1/s²: positive where the restoring moment rights the vehicle, negative
-    where it tips it over (complex pairs count by their real part minus |imaginary
-    part|, so a flutter is never called stable).
+    (…,) ndarray
+        μ in 1/s²: positive where the restoring moment rights the vehicle, negative where
+        it tips it over (complex pairs count by their real part minus |imaginary part|,
+        so a flutter is never called stable).
     """
     p = _single(params)
     rot = np.asarray(rotation, dtype=float)
@@ -100,11 +105,35 @@ def _margins(down: Array, c: Array, net: float, ginv: Array, out: Array) -> None
 
 
 def divergence_rate(params: ModelParameters, rotation: Array) -> Array:
-    """Growth rate √max(0, −μ) (1/s) of an attitude error held open loop at R."""
+    """Growth rate √max(0, −μ) (1/s) of an attitude error held open loop at R.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        Unbatched model parameters.
+    rotation : (…, 3, 3) array
+        Body → earth rotations (NED).
+
+    Returns
+    -------
+    (…,) ndarray
+        The rate in 1/s, 0 where the attitude is righting (:func:`attitude_margin` ≥ 0).
+    """
     mu = attitude_margin(params, rotation)
     return np.sqrt(np.maximum(0.0, -mu))
 
 
 def level_margin(params: ModelParameters) -> float:
-    """μ at the level attitude (R = I), 1/s²: the vehicle's righting stiffness at rest."""
+    """μ at the level attitude (R = I): the vehicle's righting stiffness at rest.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        Unbatched model parameters.
+
+    Returns
+    -------
+    float
+        :func:`attitude_margin` at R = I, 1/s².
+    """
     return float(attitude_margin(params, np.eye(3)))

@@ -29,8 +29,7 @@ from ..errors import InputError
 from ..geometry.so3 import log_so3, rotation_angle
 from ..io import finite_json
 from ..planning.motion import Trajectory, motion_pose
-from ..simulation import simulate, thruster_input
-from ..simulation.simulate import SimulationResult
+from ..simulation import SimulationResult, simulate, thruster_input
 from ..vehicle.model import Vehicle
 
 __all__ = ["FewSwitchResult", "few_switch", "few_switch_schedules"]

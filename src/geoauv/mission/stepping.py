@@ -27,8 +27,7 @@ from .._validate import as_array, as_float, fail
 from ..actuation.schedules import STEP_MODES, check_samples, discretise, interpolate_rows
 from ..errors import ScheduleError
 from ..geometry.so3 import rotation_angle
-from ..simulation import piecewise_constant, simulate, wrench_function
-from ..simulation.simulate import SimulationResult
+from ..simulation import SimulationResult, piecewise_constant, simulate, wrench_function
 from ..vehicle.model import Vehicle
 
 __all__ = [

@@ -55,6 +55,13 @@ class Cause:
     values: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
+        """The cause as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            kind, text and the cause's numbers.
+        """
         return {"kind": self.kind, "text": self.text, **self.values}
 
 
@@ -62,6 +69,9 @@ class Cause:
 class Verdict:
     """ok, the causes (rules broken first, then explanations) and the one-line cause.
 
+    ``status`` (docs/conventions.md): "success" when ok; otherwise "infeasible" (no
+    plan to fly), "diverged" (the simulation did not reach its end) or "missed" (flown,
+    but a rule is broken), from the first cause.
     reproduction : None for ordinary missions; for missions with ``[expect]``, whether
     the flown miss lies in the expected range.
     """
@@ -70,6 +80,14 @@ class Verdict:
     causes: tuple[Cause, ...]
     summary: str
     reproduction: bool | None = None
+
+    @property
+    def status(self) -> str:
+        """"success", "infeasible", "diverged" or "missed" (see the class doc)."""
+        if self.ok:
+            return "success"
+        first = self.causes[0].kind if self.causes else ""
+        return {"infeasible": "infeasible", "simulation": "diverged"}.get(first, "missed")
 
     @property
     def cause(self) -> str:
@@ -82,7 +100,15 @@ class Verdict:
         return ("OK: " if self.ok else "NOT OK: ") + self.summary
 
     def to_json(self) -> dict[str, Any]:
-        return {"ok": self.ok, "cause": self.summary, "reproduction": self.reproduction,
+        """The verdict as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            status, ok, cause (the one-line summary), reproduction, causes.
+        """
+        return {"status": self.status, "ok": self.ok, "cause": self.summary,
+                "reproduction": self.reproduction,
                 "causes": [c.to_json() for c in self.causes]}
 
 
@@ -158,12 +184,39 @@ def _in_span_shortfall(flight: Flight, mission: Mission) -> list[Cause]:
 
 
 def judge_infeasible(reason: str) -> Verdict:
+    """The verdict of a mission with nothing to fly.
+
+    Parameters
+    ----------
+    reason : str
+        Why the plan is infeasible.
+
+    Returns
+    -------
+    Verdict
+        Not ok, status "infeasible".
+    """
     cause = Cause("infeasible", f"infeasible: {reason}")
     return Verdict(False, (cause,), cause.text)
 
 
 def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
-    """The verdict of a flown plan (module doc)."""
+    """The verdict of a flown plan (module doc).
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    flight : Flight
+        Its flight.
+
+    Returns
+    -------
+    Verdict
+        ok, the causes and the one-line summary.
+    """
     tol = mission.tolerance
     broken: list[Cause] = []
     sim = flight.simulation

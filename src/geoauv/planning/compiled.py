@@ -179,13 +179,29 @@ def solve_linear_chain(bases: Array, dims: NDArray[np.int64], lower: Array, p0: 
                        margin_on: bool, min_margin: float, ref_margin: float, c: Array,
                        net: float, ginv: Array, depth_on: bool, min_depth: float,
                        tol: float, max_iter: int, p_out: Array) -> float:  # pragma: no cover
-    """Levenberg–Marquardt from ``p0`` (planner.solve_chain's algorithm); the solution
-    into ``p_out``, returns ‖r‖ over all residuals.
+    """Levenberg–Marquardt from ``p0``: planner.solve_chain's algorithm, compiled.
 
-    bases (k, 6, d_max) with d_i = dims[i] columns used; lower (n,) bounds (−inf for
-    none); r0, b0 the start, rg, bg the goal; fractions the samples per segment of the
-    hinge residuals; margin_on/min_margin/ref_margin/c/net/ginv the stability limit
-    (c = B r_B − W r_G, net = W − B); depth_on/min_depth the depth limit."""
+    Parameters
+    ----------
+    bases : (k, 6, d_max) segment bases; segment i uses its first ``dims[i]`` columns.
+    dims : (k,) free coefficients per segment.
+    lower : (n,) lower bounds of the coefficients (−inf for none).
+    p0 : (n,) the start.
+    r0, b0 : the chain's start pose.
+    rg, bg : the goal pose.
+    fractions : (m,) motion parameters per segment at which the path limits are sampled.
+    margin_on, min_margin, ref_margin : the stability limit (1/s²) and its scale.
+    c, net, ginv : B r_B − W r_G (N·m), W − B (N) and G⁻¹ of the model.
+    depth_on, min_depth : the depth limit (m).
+    tol : residual norm at which the chain is solved.
+    max_iter : at most this many steps.
+    p_out : (n,) receives the solution.
+
+    Returns
+    -------
+    float
+        ‖r‖ over all residuals at the solution.
+    """
     k = bases.shape[0]
     n = p0.size
     splits = np.zeros(k + 1, dtype=np.int64)
@@ -266,8 +282,15 @@ def solve_linear_chain(bases: Array, dims: NDArray[np.int64], lower: Array, p0: 
 @jit()
 def motion_samples(r0: Array, b0: Array, field: Array, s: Array, out_r: Array,
                    out_b: Array) -> None:  # pragma: no cover - compiled
-    """g0 · exp(s_j V) for every s_j of ``s`` (n,) into out_r (n, 3, 3), out_b (n, 3):
-    the kinematic motion of a field V (6,) (planning.motion.motion_pose)."""
+    """g0 · exp(s_j V): the kinematic motion of a field V (planning.motion.motion_pose).
+
+    Parameters
+    ----------
+    r0, b0 : the start pose g0.
+    field : (6,) body twist V.
+    s : (n,) motion parameters.
+    out_r, out_b : (n, 3, 3) and (n, 3), receive the poses.
+    """
     dr = np.empty((3, 3))
     db = np.empty(3)
     x = np.empty(6)

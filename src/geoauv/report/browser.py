@@ -81,6 +81,7 @@ class BrowserCheck:
 
     @property
     def redrawn_on_drag(self) -> bool:
+        """Whether the viewer drew new frames while the page was dragged."""
         return self.frames > self.frames_before_drag
 
 

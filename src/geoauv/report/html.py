@@ -30,7 +30,7 @@ from urllib.parse import quote, urlsplit
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import GeoauvError, InputError
+from ..errors import InputError, InternalError
 from ..io import finite_json, write_text
 
 __all__ = [
@@ -312,7 +312,7 @@ def viewer_script() -> str:
     """
     text = resources.files("geoauv.report").joinpath("viewer.js").read_text(encoding="utf-8")
     if "</script" in text.lower() or "<!--" in text:
-        raise GeoauvError("viewer.js must not contain '</script' or '<!--'")
+        raise InternalError("viewer.js must not contain '</script' or '<!--'")
     return text
 
 

@@ -1,7 +1,7 @@
 """Monte-Carlo robustness of a mission's exported thruster schedule.
 
 :func:`run_montecarlo` plans the mission once, takes the piecewise-constant thruster
-schedule that ``geoauv run`` exports (:func:`geoauv.report.run.mission_schedule`) and
+schedule that ``geoauv run`` exports (:func:`geoauv.mission.mission_schedule`) and
 simulates it on N perturbed vehicles (:mod:`geoauv.study.perturbations`) with the
 vectorised :func:`~geoauv.simulation.simulate_batch`, chunk by chunk.  Thruster k of
 sample i gives
@@ -54,7 +54,23 @@ _HIST_BINS = 30
 
 # ---------------------------------------------------------------------------- options
 def montecarlo_options(mission: Any) -> dict[str, Any]:
-    """The mission's validated ``[montecarlo]`` table (docs/montecarlo.md), {} if none."""
+    """The mission's validated ``[montecarlo]`` table (docs/montecarlo.md).
+
+    Parameters
+    ----------
+    mission : Mission
+        The mission.
+
+    Returns
+    -------
+    dict
+        The options, {} if the mission has no such table.
+
+    Raises
+    ------
+    InputError
+        An unknown key or a bad value in the table.
+    """
     raw = getattr(mission, "raw", {}) or {}
     table = raw.get("montecarlo", {})
     if not isinstance(table, dict):
@@ -118,8 +134,8 @@ def _produced(u: Array, gain: Array, deadband: Array, lo: Array, hi: Array) -> A
 
 
 def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
+    from ..simulation import simulate_batch
     from ..simulation.inputs import ControlInput
-    from ..simulation.simulate import simulate_batch
 
     n = batch.gain.shape[0]
     b_mat = job.thruster_matrix
@@ -227,8 +243,19 @@ def _stats(x: Array) -> dict[str, float | None]:
 
 
 def rankdata(x: Array) -> Array:
-    """Ranks 1..n of x, ties given their average rank (as scipy.stats.rankdata; written
-    here so that a study does not import scipy.stats, 2 s)."""
+    """Ranks 1..n of x, ties given their average rank (as scipy.stats.rankdata; written here
+    so that a study does not import scipy.stats, 2 s).
+
+    Parameters
+    ----------
+    x : (n,) array
+        Values.
+
+    Returns
+    -------
+    (n,) ndarray of float
+        Their ranks.
+    """
     x = np.asarray(x)
     order = np.argsort(x, kind="mergesort")
     xs = x[order]
@@ -285,22 +312,37 @@ class MonteCarloResult:
 
     @property
     def n_samples(self) -> int:
+        """The number of samples N (rows of the table)."""
         return int(self.table["sample"].size)
 
     @property
     def columns(self) -> list[str]:
+        """The table's column names, in order."""
         return list(self.table)
 
     @property
     def probability_of_saturation(self) -> float:
+        """Fraction of samples in which a thruster saturates."""
         return float(self.statistics["probability_of_saturation"])
 
     def to_json(self) -> dict[str, Any]:
-        """The statistics document written as ``montecarlo.json``."""
+        """The statistics document written as ``montecarlo.json``.
+
+        Returns
+        -------
+        dict
+            The run information, then the statistics.
+        """
         return {**self.info, **self.statistics}
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the table as CSV (floats with repr precision)."""
+        """Write the table as CSV (floats with repr precision).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file written.
+        """
         cols = self.columns
 
         def writer(tmp: Path) -> None:
@@ -314,7 +356,18 @@ class MonteCarloResult:
         write_atomically(path, writer)
 
     def to_parquet(self, path: str | Path) -> None:
-        """Write the table as Parquet (needs pyarrow)."""
+        """Write the table as Parquet (needs pyarrow).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file written.
+
+        Raises
+        ------
+        MissingDependencyError
+            pyarrow is not installed.
+        """
         pa = require("pyarrow", "Parquet output", "parquet")
         pq = require("pyarrow.parquet", "Parquet output", "parquet")
         table = pa.table({c: np.asarray(v) for c, v in self.table.items()})
