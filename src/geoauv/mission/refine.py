@@ -184,10 +184,12 @@ def refine_plan(mission: Mission, plan: Plan, *,
         tried += 1
         if rank(other) < rank(best):
             best = other
-    if rank(best)[0]:
+    if rank(best)[0] and _score(best[1], mission) <= DIVE_MAX_MISS:
         # the flown path rises above the surface (the potential wrench the inputs cannot
         # give lifts a buoyant vehicle while it is tilted): dive first by that much, then
-        # fly the chain re-solved from the deeper start
+        # fly the chain re-solved from the deeper start.  Not when the flight misses by
+        # far more than the tolerance: diving fixes surfacing, not a miss the refinement
+        # could not absorb (and re-planning from the deeper start is the costliest step)
         dived = dive_first(mission, plan, -best[1].min_depth + DIVE_MARGIN)
         if dived is not None:
             say(f"the flown path surfaces by {-best[1].min_depth:.3g} m: diving first")
@@ -203,6 +205,12 @@ def refine_plan(mission: Mission, plan: Plan, *,
 
 #: m: how much deeper than the observed rise a dive-first chain goes
 DIVE_MARGIN = 0.3
+
+#: the dive is tried when the best surfacing flight misses by at most this many
+#: refinement tolerances (0.5 m at the default 0.02 m; ODIN's surfacing flights miss by
+#: 0.1–0.2 m before their dive, the BlueROV2 goals whose attitude cannot be held at rest
+#: by 1–4 m)
+DIVE_MAX_MISS = 25.0
 
 
 def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
