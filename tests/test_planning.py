@@ -306,47 +306,79 @@ def test_json_controls_are_sampled_every_sample_dt(capsys):
     assert d["goal"] == [0, 0, 2.5, 0, 0, 0]
 
 
-def test_compiled_chain_solver_is_the_python_loop():
-    """solve_chain runs a compiled Levenberg–Marquardt for chains of linear families;
-    the Python loop (the same families without their basis) is the reference: same
-    convergence, same solution to solver precision, with the path limits active."""
-    from dataclasses import replace
+def _numpy_residual(families, p, start, goal, limits):
+    """The chain residuals written with the numpy maps: log(g_f⁻¹ g0 Π exp ξ_i), the
+    free family's decoupling condition through the one steady-motion wrench, the path
+    limits' hinges through PathLimits.residuals."""
+    from geoauv.geometry.se3 import compose, inverse
+    from geoauv.geometry.se3 import exp as se3_exp
+    from geoauv.geometry.se3 import log as se3_log
+    from geoauv.planning.planner import chain_twists
 
+    xis = chain_twists(families, p)
+    r, b = start
+    for x in xis:
+        r, b = compose(r, b, *se3_exp(x))
+    out = [se3_log(*compose(*inverse(*goal), r, b))]
+    out += [f.condition.residual(x) for f, x in zip(families, xis, strict=True)
+            if f.condition is not None]
+    if limits is not None and limits.active:
+        out.append(limits.residuals(start, np.array(xis)))
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("vehicle, inputs", [("odin", {"axes": [3, 4, 5]}),
+                                             ("bluerov2-heavy", {"failed": [1, 2]})])
+def test_compiled_chain_residuals_equal_the_numpy_maps(vehicle, inputs):
+    """The compiled residuals and Jacobian (geoauv.planning.compiled) against the numpy
+    maps and central differences of them, on linear, quadric and free (constrained)
+    families, with the path limits active."""
     from geoauv.dynamics import parameters_of
     from geoauv.planning.api import analysis_of
     from geoauv.planning.planner import (
         PathLimits,
         PlanOptions,
         component_parametrisations,
-        solve_chain,
+        free_field_family,
+        residual_and_jacobian,
     )
 
-    odin = load_vehicle("odin")
-    dec, _ = analysis_of(odin, input_set(odin, axes=[3, 4, 5]))
+    v = load_vehicle(vehicle)
+    dec, _ = analysis_of(v, input_set(v, **inputs))
     fams = component_parametrisations(dec, np.random.default_rng(0))
-    assert fams and all(f.basis is not None for f in fams)
-    by = {f.dim: f for f in fams}
-    rot, heave = by[2], by[1]
+    free = free_field_family(dec) if dec.drag_relevant else None
+    kinds = {f.linear for f in fams} | ({"free"} if free is not None else set())
+    if vehicle == "bluerov2-heavy":
+        assert False in kinds and "free" in kinds      # quadric and constrained covered
+        fams = [free, *fams]
     start = (np.eye(3), np.array([0.0, 0.0, 2.0]))
     goal = (rotation_from_euler(*np.radians([20.0, -10.0, 40.0])), np.array([1.0, 0.5, 3.0]))
-    limits = PathLimits.for_plan(parameters_of(odin), PlanOptions(), start, goal)
-    rng = np.random.default_rng(7)
-    seqs = [[rot, heave, rot, rot, heave, rot], [rot, rot, heave, rot, heave, rot, rot],
-            [rot, heave, rot, heave], [rot, rot, rot, heave, rot, rot, rot, heave]]
-    converged = 0
-    for seq in seqs:
-        ref_seq = [replace(f, basis=None) for f in seq]
-        for _ in range(6):
-            p0 = rng.normal(size=sum(f.dim for f in seq)) * 0.8
-            p, err = solve_chain(seq, start, goal, p0, tol=1e-7, limits=limits)
-            q, err_ref = solve_chain(ref_seq, start, goal, p0, tol=1e-7, limits=limits)
-            assert (err < 1e-7) == (err_ref < 1e-7)
-            if err_ref < 1e-7:
-                converged += 1
-                assert np.allclose(p, q, atol=1e-6)
-            else:
-                assert err == pytest.approx(err_ref, rel=1e-3, abs=1e-6) or err > 1e-4
-    assert converged >= 2           # the comparison covered solutions, not only failures
+    # a tight limit so that hinge residuals are active
+    limits = PathLimits.for_plan(parameters_of(v), PlanOptions(stability_ratio=0.9,
+                                                               min_depth=1.5), start, goal)
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        seq = [fams[i] for i in rng.integers(0, len(fams), size=4)]
+        p = rng.normal(size=sum(f.dim for f in seq)) * 0.7
+        res, jac = residual_and_jacobian(seq, None, p, goal, start, limits)
+        ref = _numpy_residual(seq, p, start, goal, limits)
+        assert res.shape == ref.shape
+        assert np.allclose(res, ref, atol=1e-12)
+        # the pose and condition rows against central differences; the hinge rows
+        # are forward differences by design (step 1e-7·max(1, ‖p‖)), checked as such
+        h = 1e-7
+        fd = np.column_stack([(_numpy_residual(seq, p + h * e, start, goal, limits)
+                               - _numpy_residual(seq, p - h * e, start, goal, limits)) / (2 * h)
+                              for e in np.eye(p.size)])
+        n_hinge = limits.residuals(start, np.zeros((len(seq), 6))).size
+        hf = 1e-7 * max(1.0, float(np.linalg.norm(p)))
+        fwd = np.column_stack([(_numpy_residual(seq, p + hf * e, start, goal, limits) - ref)
+                               / hf for e in np.eye(p.size)])
+        fd[-n_hinge:] = fwd[-n_hinge:]
+        smooth = np.abs(res) > 1e-3      # hinges at their kink have one-sided derivatives
+        smooth[:res.size - n_hinge] = True
+        bad = ~np.isclose(jac, fd, atol=1e-5, rtol=1e-4) & smooth[:, None]
+        assert not bad.any(), (np.argwhere(bad), jac[bad], fd[bad])
 
 
 def test_compiled_motion_samples_equal_the_numpy_maps():

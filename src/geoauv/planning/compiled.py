@@ -1,16 +1,22 @@
-"""The planner's Levenberg–Marquardt for chains of linear families, compiled (Numba).
+"""The planner's chain residuals and its Levenberg–Marquardt, compiled (Numba).
 
-Most decoupling components are linear: a segment's displacement twist is
-ξ_i = B_i p_i with a constant basis B_i (6, d_i) (a span of input fields, a ray, the
-free field of a drag-aware input set without its constraint).  For such chains
-:func:`geoauv.planning.planner.solve_chain` runs this kernel instead of its Python loop:
-the same residuals (the SE(3) log of the chain's miss, then the path limits' hinge
-residuals), the same exact Jacobian of the product of exponentials, the same forward
-differences for the hinge residuals, the same damping rule, projection onto the lower
-bounds and stall test — one algorithm written twice, the Python copy being the
-reference for the non-linear families and the tests pinning the two together
-(``tests/test_planning.py``).  The planner's search solves about a thousand chains for
-a hard goal; the Python loop's cost was its per-call overhead, not arithmetic.
+Every decoupling family the planner uses maps its free coefficients p = (a, b, z) to a
+displacement twist through one matrix M (6, d) in coefficient order:
+
+    ξ(p) = M_a a + (‖a‖/‖b‖) M_b b + M_z z,
+
+a linear family (a span of fields, a ray, the free field of the input distribution)
+being the case without b, a quadric cone {yᵀQy = 0} (signature split of Q, columns
+scaled by 1/√|λ|) the case with it (:func:`segment_twist`).  The free family of a
+drag-aware input set adds its decoupling condition as residuals,
+Nᵀ(G∇_V V + D∘V∘|V|)/scale with G∇_V V = −ad_Vᵀ G V (seed Eqs. 2.41–2.42, 4.10; the
+steady-motion wrench of :func:`geoauv.geometry.connection.steady_motion_wrench`, which
+the tests pin this copy to).  Residuals are the SE(3) log of the chain's miss, the
+constraints, then the path limits' hinge residuals; the Jacobian is exact for the
+product of exponentials and for linear families, central differences for the quadric
+map and the constraints, forward differences for the hinges.  The planner's search
+solves about a thousand chains for a hard goal; in Python the per-call overhead, not
+the arithmetic, was the cost.
 """
 
 from __future__ import annotations
@@ -22,21 +28,77 @@ from .._jit import jit
 from ..dynamics.stability import _margins
 from ..geometry.kernels import chain_residual, chain_samples, exp_se3
 
-__all__ = ["solve_linear_chain"]
+__all__ = ["evaluate_chain", "motion_samples", "segment_twist", "solve_chain_compiled"]
 
 Array = NDArray[np.float64]
 
 
 @jit()
-def _twists(bases: Array, dims: NDArray[np.int64], splits: NDArray[np.int64], p: Array,
-            out: Array) -> None:  # pragma: no cover - compiled
-    """ξ_i = B_i p_i for every segment into ``out`` (k, 6)."""
-    for i in range(bases.shape[0]):
+def segment_twist(m: Array, npos: int, nneg: int, p: Array, out: Array
+                  ) -> None:  # pragma: no cover - compiled
+    """ξ(p) = M_a a + (‖a‖/‖b‖) M_b b + M_z z into ``out`` (6,) (module doc).
+
+    Parameters
+    ----------
+    m : (6, d) the family's matrix in coefficient order.
+    npos, nneg : how many coefficients are a and b (nneg = 0: a linear family).
+    p : (d,) the coefficients.
+    out : (6,) receives ξ.
+    """
+    d = p.size
+    na = 0.0
+    nb = 0.0
+    for j in range(npos):
+        na += p[j] * p[j]
+    for j in range(npos, npos + nneg):
+        nb += p[j] * p[j]
+    na = np.sqrt(na)
+    nb = np.sqrt(nb)
+    f = na / nb if nb > 1e-300 else 0.0
+    for a in range(6):
+        acc = 0.0
+        for j in range(d):
+            w = p[j]
+            if npos <= j < npos + nneg:
+                w = f * p[j]
+            acc += m[a, j] * w
+        out[a] = acc
+
+
+@jit()
+def _twists(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64],
+            nneg: NDArray[np.int64], splits: NDArray[np.int64], p: Array, out: Array
+            ) -> None:  # pragma: no cover - compiled
+    """ξ_i of every segment into ``out`` (k, 6)."""
+    for i in range(mats.shape[0]):
+        segment_twist(mats[i, :, :dims[i]], npos[i], nneg[i],
+                      p[splits[i]:splits[i] + dims[i]], out[i])
+
+
+@jit()
+def _condition(v: Array, nt: Array, g: Array, drag: Array, scale: float, out: Array
+               ) -> None:  # pragma: no cover - compiled
+    """Nᵀ(−ad_vᵀ G v + D∘v∘|v|)/scale into ``out`` (nc,)."""
+    mu = g @ v
+    nu0, nu1, nu2 = v[0], v[1], v[2]
+    om0, om1, om2 = v[3], v[4], v[5]
+    p0, p1, p2 = mu[0], mu[1], mu[2]
+    q0, q1, q2 = mu[3], mu[4], mu[5]
+    sig = np.empty(6)
+    # ad_vᵀ μ = (P × Ω, P × ν + Π × Ω)
+    sig[0] = -(p1 * om2 - p2 * om1)
+    sig[1] = -(p2 * om0 - p0 * om2)
+    sig[2] = -(p0 * om1 - p1 * om0)
+    sig[3] = -((p1 * nu2 - p2 * nu1) + (q1 * om2 - q2 * om1))
+    sig[4] = -((p2 * nu0 - p0 * nu2) + (q2 * om0 - q0 * om2))
+    sig[5] = -((p0 * nu1 - p1 * nu0) + (q0 * om1 - q1 * om0))
+    for a in range(6):
+        sig[a] += drag[a] * v[a] * abs(v[a])
+    for r in range(nt.shape[0]):
+        acc = 0.0
         for a in range(6):
-            acc = 0.0
-            for j in range(dims[i]):
-                acc += bases[i, a, j] * p[splits[i] + j]
-            out[i, a] = acc
+            acc += nt[r, a] * sig[a]
+        out[r] = acc / scale
 
 
 @jit()
@@ -99,49 +161,115 @@ def _perturbed_samples(rots: Array, poss: Array, pre_r: Array, pre_b: Array, i: 
 
 
 @jit()
-def _evaluate(bases: Array, dims: NDArray[np.int64], splits: NDArray[np.int64], p: Array,
-              r0: Array, b0: Array, rg: Array, bg: Array, fractions: Array,
-              margin_on: bool, min_margin: float, ref_margin: float, c: Array, net: float,
-              ginv: Array, depth_on: bool, min_depth: float, want: bool, res: Array,
-              jac: Array) -> None:  # pragma: no cover - compiled
-    """Residuals (6 + r,) into ``res`` and, with ``want``, their Jacobian into ``jac``
-    (planner.residual_and_jacobian for linear families)."""
-    k = bases.shape[0]
+def evaluate_chain(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64],
+                   nneg: NDArray[np.int64], con: NDArray[np.bool_], nt: Array, g: Array,
+                   drag: Array, scale: float, p: Array, r0: Array, b0: Array, rg: Array,
+                   bg: Array, fractions: Array, margin_on: bool, min_margin: float,
+                   ref_margin: float, c: Array, net: float, ginv: Array, depth_on: bool,
+                   min_depth: float, want: bool, res: Array, jac: Array
+                   ) -> None:  # pragma: no cover - compiled
+    """All residuals of a chain at ``p`` and, with ``want``, their Jacobian (module doc).
+
+    Parameters
+    ----------
+    mats, dims, npos, nneg : the families (k, 6, d_max), (k,), (k,), (k,): segment i's
+        matrix is ``mats[i, :, :dims[i]]`` (:func:`segment_twist`).
+    con : (k,) whether segment i carries the decoupling condition.
+    nt, g, drag, scale : the condition's annihilator (nc, 6), metric, quadratic drag
+        and scale.
+    p : (n,) coefficients.
+    r0, b0 : the start pose.
+    rg, bg : the goal pose.
+    fractions : (m,) motion parameters per segment at which the path limits are sampled.
+    margin_on, min_margin, ref_margin : the stability limit (1/s²) and its scale.
+    c, net, ginv : B r_B − W r_G (N·m), W − B (N) and G⁻¹ of the model.
+    depth_on, min_depth : the depth limit (m).
+    want : also the Jacobian.
+    res : (6 + nc·Σcon + hinges,) receives the residuals.
+    jac : (len(res), n) receives the Jacobian when ``want``.
+    """
+    k = mats.shape[0]
     n = p.size
+    splits = np.zeros(k + 1, dtype=np.int64)
+    for i in range(k):
+        splits[i + 1] = splits[i] + dims[i]
     xis = np.empty((k, 6))
-    _twists(bases, dims, splits, p, xis)
+    _twists(mats, dims, npos, nneg, splits, p, xis)
     blocks = np.empty((k, 6, 6))
     r6 = np.empty(6)
     chain_residual(xis, r0, b0, rg, bg, want, r6, blocks)
     res[:6] = r6
-    nr = res.size - 6
+    nc = nt.shape[0]
+    row = 6
+    for i in range(k):
+        if con[i]:
+            _condition(xis[i], nt, g, drag, scale, res[row:row + nc])
+            row += nc
+    nh = res.size - row
     m = fractions.size
     rots = np.empty((1, k * m, 3, 3))
     poss = np.empty((1, k * m, 3))
-    if nr > 0:
+    if nh > 0:
         chain_samples(r0, b0, xis.reshape((1, k, 6)), fractions, rots, poss)
         _hinge_rows(rots[0], poss[0], margin_on, min_margin, ref_margin, c, net, ginv,
-                    depth_on, min_depth, res[6:])
+                    depth_on, min_depth, res[row:])
     if not want:
         return
     jac[:, :] = 0.0
+    xp = np.empty(6)
+    xm = np.empty(6)
+    cp = np.empty(nc)
+    cm = np.empty(nc)
+    crow = 6
     for i in range(k):
-        for j in range(dims[i]):
-            col = splits[i] + j
-            for a in range(6):
+        a0, d = splits[i], dims[i]
+        seg = p[a0:a0 + d]
+        mat = mats[i, :, :d]
+        norm = 0.0
+        for j in range(d):
+            norm += seg[j] * seg[j]
+        hs = 1e-7 * max(1.0, np.sqrt(norm))
+        tmp = seg.copy()
+        jseg = np.empty((6, d))
+        if nneg[i] == 0:
+            jseg[:, :] = mat
+        else:                           # the quadric map: central differences
+            for j in range(d):
+                tmp[j] = seg[j] + hs
+                segment_twist(mat, npos[i], nneg[i], tmp, xp)
+                tmp[j] = seg[j] - hs
+                segment_twist(mat, npos[i], nneg[i], tmp, xm)
+                tmp[j] = seg[j]
+                for a in range(6):
+                    jseg[a, j] = (xp[a] - xm[a]) / (2.0 * hs)
+        for a in range(6):
+            for j in range(d):
                 acc = 0.0
                 for q in range(6):
-                    acc += blocks[i, a, q] * bases[i, q, j]
-                jac[a, col] = acc
-    if nr == 0:
+                    acc += blocks[i, a, q] * jseg[q, j]
+                jac[a, a0 + j] = acc
+        if con[i]:                      # the decoupling condition: central differences
+            for j in range(d):
+                tmp[j] = seg[j] + hs
+                segment_twist(mat, npos[i], nneg[i], tmp, xp)
+                _condition(xp, nt, g, drag, scale, cp)
+                tmp[j] = seg[j] - hs
+                segment_twist(mat, npos[i], nneg[i], tmp, xm)
+                _condition(xm, nt, g, drag, scale, cm)
+                tmp[j] = seg[j]
+                for q in range(nc):
+                    jac[crow + q, a0 + j] = (cp[q] - cm[q]) / (2.0 * hs)
+            crow += nc
+    if nh == 0:
         return
     active = False
-    for s in range(nr):
-        if res[6 + s] > 0.0:
+    for s in range(row, res.size):
+        if res[s] > 0.0:
             active = True
     if not active:
         return
-    # forward differences of the hinge residuals, one coefficient at a time
+    # forward differences of the hinge residuals, one coefficient at a time; a
+    # coefficient moves only its own segment's samples and, rigidly, the later ones
     norm = 0.0
     for j in range(n):
         norm += p[j] * p[j]
@@ -158,41 +286,43 @@ def _evaluate(bases: Array, dims: NDArray[np.int64], splits: NDArray[np.int64], 
         pre_r[i + 1] = pre_r[i] @ dr
     out_r = np.empty((k * m, 3, 3))
     out_b = np.empty((k * m, 3))
-    row = np.empty(nr)
-    x = np.empty(6)
+    hinge = np.empty(nh)
     for i in range(k):
-        for j in range(dims[i]):
-            for a in range(6):
-                x[a] = xis[i, a] + h * bases[i, a, j]
-            _perturbed_samples(rots[0], poss[0], pre_r, pre_b, i, x, fractions, out_r,
+        a0, d = splits[i], dims[i]
+        tmp = p[a0:a0 + d].copy()
+        for j in range(d):
+            tmp[j] += h
+            segment_twist(mats[i, :, :d], npos[i], nneg[i], tmp, xp)
+            tmp[j] = p[a0 + j]
+            _perturbed_samples(rots[0], poss[0], pre_r, pre_b, i, xp, fractions, out_r,
                                out_b)
             _hinge_rows(out_r, out_b, margin_on, min_margin, ref_margin, c, net, ginv,
-                        depth_on, min_depth, row)
-            col = splits[i] + j
-            for s in range(nr):
-                jac[6 + s, col] = (row[s] - res[6 + s]) / h
+                        depth_on, min_depth, hinge)
+            for s in range(nh):
+                jac[row + s, a0 + j] = (hinge[s] - res[row + s]) / h
 
 
 @jit()
-def solve_linear_chain(bases: Array, dims: NDArray[np.int64], lower: Array, p0: Array,
-                       r0: Array, b0: Array, rg: Array, bg: Array, fractions: Array,
-                       margin_on: bool, min_margin: float, ref_margin: float, c: Array,
-                       net: float, ginv: Array, depth_on: bool, min_depth: float,
-                       tol: float, max_iter: int, p_out: Array) -> float:  # pragma: no cover
-    """Levenberg–Marquardt from ``p0``: planner.solve_chain's algorithm, compiled.
+def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64],
+                         nneg: NDArray[np.int64], con: NDArray[np.bool_], nt: Array,
+                         g: Array, drag: Array, scale: float, lower: Array, p0: Array,
+                         r0: Array, b0: Array, rg: Array, bg: Array, fractions: Array,
+                         margin_on: bool, min_margin: float, ref_margin: float, c: Array,
+                         net: float, ginv: Array, depth_on: bool, min_depth: float,
+                         n_res: int, tol: float, max_iter: int, p_out: Array
+                         ) -> float:  # pragma: no cover - compiled
+    """Levenberg–Marquardt on the chain's residuals from ``p0`` (planner.solve_chain).
 
     Parameters
     ----------
-    bases : (k, 6, d_max) segment bases; segment i uses its first ``dims[i]`` columns.
-    dims : (k,) free coefficients per segment.
-    lower : (n,) lower bounds of the coefficients (−inf for none).
+    mats, dims, npos, nneg, con, nt, g, drag, scale : the families (:func:`evaluate_chain`).
+    lower : (n,) lower bounds of the coefficients (−inf for none), kept by projection.
     p0 : (n,) the start.
     r0, b0 : the chain's start pose.
     rg, bg : the goal pose.
-    fractions : (m,) motion parameters per segment at which the path limits are sampled.
-    margin_on, min_margin, ref_margin : the stability limit (1/s²) and its scale.
-    c, net, ginv : B r_B − W r_G (N·m), W − B (N) and G⁻¹ of the model.
-    depth_on, min_depth : the depth limit (m).
+    fractions, margin_on, min_margin, ref_margin, c, net, ginv, depth_on, min_depth :
+        the path limits (:func:`evaluate_chain`).
+    n_res : the number of residuals.
     tol : residual norm at which the chain is solved.
     max_iter : at most this many steps.
     p_out : (n,) receives the solution.
@@ -202,20 +332,16 @@ def solve_linear_chain(bases: Array, dims: NDArray[np.int64], lower: Array, p0: 
     float
         ‖r‖ over all residuals at the solution.
     """
-    k = bases.shape[0]
     n = p0.size
-    splits = np.zeros(k + 1, dtype=np.int64)
-    for i in range(k):
-        splits[i + 1] = splits[i] + dims[i]
-    m = fractions.size
-    nr = 6 + (k * m if margin_on else 0) + (k * m if depth_on else 0)
+    nr = n_res
     p = np.empty(n)
     for j in range(n):
         p[j] = max(p0[j], lower[j])
     r = np.empty(nr)
     jac = np.empty((nr, n))
-    _evaluate(bases, dims, splits, p, r0, b0, rg, bg, fractions, margin_on, min_margin,
-              ref_margin, c, net, ginv, depth_on, min_depth, True, r, jac)
+    evaluate_chain(mats, dims, npos, nneg, con, nt, g, drag, scale, p, r0, b0, rg, bg,
+                   fractions, margin_on, min_margin, ref_margin, c, net, ginv, depth_on,
+                   min_depth, True, r, jac)
     cost = 0.0
     for s in range(nr):
         cost += r[s] * r[s]
@@ -242,11 +368,11 @@ def solve_linear_chain(bases: Array, dims: NDArray[np.int64], lower: Array, p0: 
         if not (np.all(np.isfinite(jac)) and np.all(np.isfinite(r))):
             break
         jtj = jac.T @ jac
-        g = jac.T @ r
+        grad = jac.T @ r
         improved = False
         for _ in range(8):
             try:
-                step = -np.linalg.solve(jtj + mu * eye, g)
+                step = -np.linalg.solve(jtj + mu * eye, grad)
             except Exception:  # singular to machine precision: damp harder
                 mu *= 8.0
                 continue
@@ -255,18 +381,18 @@ def solve_linear_chain(bases: Array, dims: NDArray[np.int64], lower: Array, p0: 
                 continue
             for j in range(n):
                 trial[j] = max(p[j] + step[j], lower[j])
-            _evaluate(bases, dims, splits, trial, r0, b0, rg, bg, fractions, margin_on,
-                      min_margin, ref_margin, c, net, ginv, depth_on, min_depth, False, r_t,
-                      dummy)
+            evaluate_chain(mats, dims, npos, nneg, con, nt, g, drag, scale, trial, r0, b0,
+                           rg, bg, fractions, margin_on, min_margin, ref_margin, c, net,
+                           ginv, depth_on, min_depth, False, r_t, dummy)
             c_t = 0.0
             for s in range(nr):
                 c_t += r_t[s] * r_t[s]
             if np.isfinite(c_t) and c_t < cost:
                 p[:] = trial
                 cost = c_t
-                _evaluate(bases, dims, splits, p, r0, b0, rg, bg, fractions, margin_on,
-                          min_margin, ref_margin, c, net, ginv, depth_on, min_depth, True,
-                          r, jac)
+                evaluate_chain(mats, dims, npos, nneg, con, nt, g, drag, scale, p, r0, b0,
+                               rg, bg, fractions, margin_on, min_margin, ref_margin, c,
+                               net, ginv, depth_on, min_depth, True, r, jac)
                 mu = max(mu / 5.0, 1e-15)
                 improved = True
                 break

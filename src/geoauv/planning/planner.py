@@ -57,7 +57,7 @@ from ..geometry.se3 import (
     log_error,
 )
 from ..vehicle.model import AXIS_NAMES
-from .compiled import solve_linear_chain
+from .compiled import evaluate_chain, segment_twist, solve_chain_compiled
 from .motion import Segment, Trajectory
 from .scaling import TimeScaling, scaling_for
 
@@ -380,32 +380,129 @@ class DriftModel:
 
 
 @dataclass(frozen=True)
+class Condition:
+    """The decoupling condition of a free field V of the input distribution as
+    residuals, Nᵀ(G∇_V V + D∘V∘|V|)/scale = 0 (Corollary 4.1 with drag, Eq. 2.85).
+
+    annihilator_t : (nc, 6) Nᵀ, the wrench directions the inputs cannot give.
+    metric : (6, 6) G.  drag : (6,) quadratic drag D.  scale : residual scale."""
+
+    annihilator_t: Array
+    metric: Array
+    drag: Array
+    scale: float
+
+    def residual(self, v: Array) -> Array:
+        """The condition at a twist (the one steady-motion wrench; the compiled solver's
+        copy is pinned to it).
+
+        Parameters
+        ----------
+        v : (6,) body twist.
+
+        Returns
+        -------
+        (nc,) ndarray
+            Nᵀ σ(v) / scale.
+        """
+        return np.asarray(self.annihilator_t @ steady_motion_wrench(self.metric, v,
+                                                                    drag=self.drag)
+                          / self.scale, dtype=float)
+
+
+@dataclass(frozen=True)
 class Parametrised:
     """A decoupling component as a smooth map p ↦ ξ(p) of free coefficients.
 
-    ``dim`` free parameters; ``xi(p)`` (6,) displacement twist; ``jac(p)`` (6, dim);
-    ``lower`` bound on the parameters (0 for one-sided rays, −inf otherwise).
-    ``constraint(p)`` optional residuals that must vanish (the decoupling condition of a
-    free field of the input distribution); ``repeatable`` families may follow
-    themselves in a chain (their members differ from segment to segment).  ``basis``
-    (6, dim): set when the family is linear, ξ(p) = basis · p (the solver then perturbs
-    all coefficients at once instead of calling ``xi`` per coefficient).
+    ``matrix`` (6, dim) in coefficient order p = (a, b, z): ξ(p) = M_a a +
+    (‖a‖/‖b‖) M_b b + M_z z (:func:`geoauv.planning.compiled.segment_twist`) with
+    ``n_a`` coefficients a and ``n_b`` coefficients b — a linear family has none of b
+    (then ξ = M p), a quadric cone its negative directions.  ``lower`` bounds the
+    coefficients (0 for one-sided rays, −inf otherwise).  ``condition``: residuals that
+    must vanish (the decoupling condition of a free field of the input distribution);
+    ``repeatable`` families may follow themselves in a chain (their members differ from
+    segment to segment).  ``span`` orthonormal basis of the twists the family reaches.
     """
 
     name: str
-    dim: int
-    xi: Callable[[Array], Array]
-    jac: Callable[[Array], Array]
+    matrix: Array
     span: Array
     lower: float = -np.inf
-    constraint: Callable[[Array], Array] | None = None
+    n_a: int = -1
+    n_b: int = 0
+    condition: Condition | None = None
     repeatable: bool = False
-    basis: Array | None = None
+
+    def __post_init__(self) -> None:
+        m = np.ascontiguousarray(self.matrix, dtype=float)
+        object.__setattr__(self, "matrix", m)         # normalise the field (dataclass idiom)
+        if self.n_a < 0:
+            object.__setattr__(self, "n_a", m.shape[1] - self.n_b)
+
+    @property
+    def dim(self) -> int:
+        """Free coefficients."""
+        return int(self.matrix.shape[1])
+
+    @property
+    def linear(self) -> bool:
+        """ξ = M p."""
+        return self.n_b == 0
+
+    def xi(self, p: Array) -> Array:
+        """The displacement twist (6,) of coefficients ``p`` (dim,).
+
+        Parameters
+        ----------
+        p : (dim,) coefficients.
+
+        Returns
+        -------
+        (6,) ndarray
+            ξ(p).
+        """
+        out = np.empty(6)
+        segment_twist(self.matrix, self.n_a, self.n_b, np.ascontiguousarray(p, dtype=float),
+                      out)
+        return out
+
+    def jac(self, p: Array) -> Array:
+        """∂ξ/∂p (6, dim): M for a linear family, central differences otherwise.
+
+        Parameters
+        ----------
+        p : (dim,) coefficients.
+
+        Returns
+        -------
+        (6, dim) ndarray
+            The Jacobian.
+        """
+        if self.linear:
+            return self.matrix
+        p = np.asarray(p, dtype=float)
+        h = 1e-7 * max(1.0, float(np.linalg.norm(p)))
+        return np.column_stack([(self.xi(p + h * e) - self.xi(p - h * e)) / (2 * h)
+                                for e in np.eye(p.size)])
+
+    def constraint(self, p: Array) -> Array | None:
+        """The condition's residuals at ``p`` (None for a family without one).
+
+        Parameters
+        ----------
+        p : (dim,) coefficients.
+
+        Returns
+        -------
+        (nc,) ndarray or None
+            The residuals.
+        """
+        return None if self.condition is None else self.condition.residual(self.xi(p))
 
 
 def _linear(name: str, basis: Array) -> Parametrised:
     b = np.array(basis, dtype=float)
-    return Parametrised(name, b.shape[1], lambda p: b @ p, lambda p: b, b, basis=b)
+    return Parametrised(name, b, b)
 
 
 def ray_family(name: str, direction: Array, lower: float) -> Parametrised:
@@ -426,35 +523,22 @@ def ray_family(name: str, direction: Array, lower: float) -> Parametrised:
         The family.
     """
     d = np.asarray(direction, dtype=float)[:, None]
-    return Parametrised(name, 1, lambda p: d[:, 0] * p[0], lambda p: d, d, lower, basis=d)
+    return Parametrised(name, d, d, lower)
 
 
 def _quadric(name: str, to_twist: Array, form: Array) -> Parametrised:
-    """y ↦ to_twist @ y on {yᵀ Q y = 0}, parametrised by the signature split of Q."""
+    """y ↦ to_twist @ y on {yᵀ Q y = 0}, parametrised by the signature split of Q:
+    y = U c with c_pos = a/√λ, c_neg = (‖a‖/‖b‖) b/√−λ, c_zero = z."""
     lam, u = np.linalg.eigh(0.5 * (form + form.T))
     scale = np.abs(lam).max()
     pos = np.flatnonzero(lam > 1e-9 * scale)
     neg = np.flatnonzero(lam < -1e-9 * scale)
     zer = np.flatnonzero(np.abs(lam) <= 1e-9 * scale)
-    sp, sn = np.sqrt(lam[pos]), np.sqrt(-lam[neg])
-    npos, nneg = pos.size, neg.size
-
-    def xi(p: Array) -> Array:
-        a, b, z = p[:npos], p[npos:npos + nneg], p[npos + nneg:]
-        nb = np.linalg.norm(b)
-        coef = np.zeros(lam.size)
-        coef[pos] = a / sp
-        coef[neg] = (np.linalg.norm(a) / nb) * b / sn if nb > 1e-300 else 0.0
-        coef[zer] = z
-        return to_twist @ (u @ coef)
-
-    def jac(p: Array) -> Array:
-        h = 1e-7 * max(1.0, float(np.linalg.norm(p)))
-        cols = [(xi(p + h * e) - xi(p - h * e)) / (2 * h) for e in np.eye(p.size)]
-        return np.column_stack(cols)
-
+    m = np.asarray(to_twist, dtype=float) @ u
+    matrix = np.hstack([m[:, pos] / np.sqrt(lam[pos]), m[:, neg] / np.sqrt(-lam[neg]),
+                        m[:, zer]])
     span = orthonormal_span(to_twist.T)
-    return Parametrised(name, lam.size, xi, jac, span)
+    return Parametrised(name, matrix, span, n_a=pos.size, n_b=neg.size)
 
 
 def free_field_family(result: DecouplingResult) -> Parametrised | None:
@@ -489,16 +573,10 @@ def free_field_family(result: DecouplingResult) -> Parametrised | None:
     if y.shape[1] == 0:
         return None
     y = y / np.linalg.norm(y, axis=0)
-    drag = result.drag
-    scale = float(np.abs(g).max())
-
-    def constraint(p: Array) -> Array:
-        v = y @ p
-        return (n.T @ steady_motion_wrench(g, v, drag=drag)) / scale
-
-    return Parametrised("decoupling field (free, drag-aware)", y.shape[1], lambda p: y @ p,
-                        lambda p: y, orthonormal_span(y.T), constraint=constraint,
-                        repeatable=True, basis=y)
+    condition = Condition(np.ascontiguousarray(n.T, dtype=float), np.asarray(g, dtype=float),
+                          np.asarray(result.drag, dtype=float), float(np.abs(g).max()))
+    return Parametrised("decoupling field (free, drag-aware)", y, orthonormal_span(y.T),
+                        condition=condition, repeatable=True)
 
 
 def component_parametrisations(result: DecouplingResult, rng: np.random.Generator
@@ -597,64 +675,73 @@ def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
         (r, J): the pose error log(g_f⁻¹ · g_end), the families' constraints and the
         path-limit hinges, and ∂r/∂p.
     """
-    start = (np.ascontiguousarray(start[0], dtype=float),
-             np.ascontiguousarray(start[1], dtype=float))
-    xis = [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
-    x_all = np.ascontiguousarray(xis, dtype=float)
+    del splits                          # the packing knows where each family starts
+    packed = _pack(families, limits)
+    n_res = packed.n_res
+    res = np.empty(n_res)
+    jac = np.empty((n_res, p.size)) if jacobian else np.empty((0, p.size))
+    evaluate_chain(*packed.families, np.ascontiguousarray(p, dtype=float),
+                   *_pose_args(start, goal), *packed.limits, jacobian, res,
+                   jac if jacobian else np.empty((n_res, p.size)))
+    return res, jac
+
+
+@dataclass(frozen=True)
+class _Packed:
+    """A chain's families and path limits as the compiled kernels take them."""
+
+    families: tuple[Any, ...]
+    limits: tuple[Any, ...]
+    n_res: int
+
+
+def _pose_args(start: tuple[Array, Array], goal: tuple[Array, Array]) -> tuple[Array, ...]:
+    return tuple(np.ascontiguousarray(x, dtype=float) for x in (*start, *goal))
+
+
+def _pack(families: Sequence[Parametrised], limits: PathLimits | None) -> _Packed:
     k = len(families)
-    r = np.empty(6)
-    blocks = np.empty((k, 6, 6))
-    # the product of exponentials, its log and the exact blocks
-    # J_r(r)⁻¹ Ad(S_i⁻¹) J_r(ξ_i), S_i = exp(ξ_{i+1}) ⋯ exp(ξ_k), compiled
-    kernels.chain_residual(x_all, start[0], start[1], goal[0], goal[1], jacobian, r, blocks)
-    if not jacobian:
-        extra = [f.constraint(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:],
-                                                         strict=True) if f.constraint is not None]
-        if limits is not None and limits.active:
-            extra.append(limits.residuals(start, x_all))
-        return (np.concatenate([r, *extra]) if extra else r), np.zeros((0, p.size))
-    jac = np.hstack([blocks[i] @ f.jac(p[a:b]) for i, (f, a, b) in enumerate(
-        zip(families, splits[:-1], splits[1:], strict=True))])
-    extra_r, extra_j = [], []
-    for f, a, b in zip(families, splits[:-1], splits[1:], strict=True):
-        if f.constraint is None:
-            continue
-        c0 = f.constraint(p[a:b])
-        rows = np.zeros((c0.size, p.size))
-        h = 1e-7 * max(1.0, float(np.linalg.norm(p[a:b])))
-        for j in range(a, b):
-            e = np.zeros(b - a)
-            e[j - a] = h
-            rows[:, j] = (f.constraint(p[a:b] + e) - f.constraint(p[a:b] - e)) / (2 * h)
-        extra_r.append(c0)
-        extra_j.append(rows)
-    if limits is not None and limits.active:
-        # hinge residuals of the path limits; their Jacobian (forward differences, all
-        # perturbed chains in one vectorised evaluation) is needed only where one is active
-        c0 = limits.residuals(start, x_all)
-        rows = np.zeros((c0.size, p.size))
-        if np.any(c0 > 0):
-            h = 1e-7 * max(1.0, float(np.linalg.norm(p)))
-            if all(f.basis is not None for f in families):
-                # linear families: coefficient j moves only its own segment, by h·basis_j
-                variants = np.repeat(x_all[None], p.size, axis=0)
-                for i, (f, a, b) in enumerate(zip(families, splits[:-1], splits[1:],
-                                                  strict=True)):
-                    assert f.basis is not None
-                    variants[a:b, i, :] = x_all[i] + h * f.basis.T
-            else:
-                variants = np.empty((p.size, len(families), 6))
-                for j in range(p.size):
-                    q = p.copy()
-                    q[j] += h
-                    variants[j] = [f.xi(q[a:b]) for f, a, b in zip(families, splits[:-1],
-                                                                 splits[1:], strict=True)]
-            rows = ((limits.residuals(start, variants) - c0[None, :]) / h).T
-        extra_r.append(c0)
-        extra_j.append(rows)
-    if extra_r:
-        return np.concatenate([r, *extra_r]), np.vstack([jac, *extra_j])
-    return r, jac
+    dmax = max([f.dim for f in families], default=1)
+    mats = np.zeros((k, 6, dmax))
+    for i, f in enumerate(families):
+        mats[i, :, :f.dim] = f.matrix
+    dims = np.array([f.dim for f in families], dtype=np.int64)
+    n_a = np.array([f.n_a for f in families], dtype=np.int64)
+    n_b = np.array([f.n_b for f in families], dtype=np.int64)
+    con = np.array([f.condition is not None for f in families], dtype=np.bool_)
+    cond = next((f.condition for f in families if f.condition is not None), None)
+    if cond is None:
+        nt, g, drag, scale = np.zeros((0, 6)), np.eye(6), np.zeros(6), 1.0
+    else:
+        nt, g, drag, scale = cond.annihilator_t, cond.metric, cond.drag, cond.scale
+    on = limits is not None and limits.active
+    margin_on = bool(on and limits is not None and limits.min_margin is not None)
+    depth_on = bool(on and limits is not None and limits.min_depth is not None)
+    samples = limits.samples if limits is not None else 1
+    fractions = np.arange(1, samples + 1, dtype=float) / samples
+    c, net, ginv = np.zeros(3), 0.0, np.eye(6)
+    min_margin = min_depth = 0.0
+    if margin_on:
+        assert limits is not None and limits.params is not None
+        assert limits.min_margin is not None
+        prm = limits.params
+        c = (float(prm.buoyancy) * np.asarray(prm.cb, dtype=float)
+             - float(prm.weight) * np.asarray(prm.cg, dtype=float))
+        net = float(prm.weight) - float(prm.buoyancy)
+        ginv = np.ascontiguousarray(prm.metric_inv, dtype=float)
+        min_margin = float(limits.min_margin)
+    if depth_on:
+        assert limits is not None and limits.min_depth is not None
+        min_depth = float(limits.min_depth)
+    ref = float(limits.reference_margin) if limits is not None else 1.0
+    n_res = (6 + int(con.sum()) * nt.shape[0] + (k * samples if margin_on else 0)
+             + (k * samples if depth_on else 0))
+    return _Packed((mats, dims, n_a, n_b, con, np.ascontiguousarray(nt, dtype=float),
+                    np.ascontiguousarray(g, dtype=float), np.ascontiguousarray(drag,
+                                                                               dtype=float),
+                    float(scale)),
+                   (fractions, margin_on, min_margin, ref, c, net, ginv, depth_on, min_depth),
+                   n_res)
 
 
 def solve_chain(
@@ -692,86 +779,13 @@ def solve_chain(
     tuple
         (p, ‖r‖) over all residuals.
     """
-    splits = _splits(families)
-    lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
-    goal_c = (np.ascontiguousarray(goal[0], dtype=float),
-              np.ascontiguousarray(goal[1], dtype=float))
-    if families and all(f.basis is not None and f.constraint is None for f in families):
-        return _solve_linear(families, start, goal_c, np.asarray(p0, dtype=float), lower,
-                             tol, max_iter, limits)
-    p = np.maximum(np.asarray(p0, dtype=float), lower)
-    r, jac = residual_and_jacobian(families, splits, p, goal_c, start, limits)
-    cost = float(r @ r)
-    mu = 1e-3 * max(1.0, float(np.max(np.sum(jac * jac, axis=0))))
-    history = [cost]
-    for it in range(max_iter):
-        if np.sqrt(cost) < tol:
-            break
-        # give up on a stalled start: a solvable chain converges quadratically
-        if it >= 8 and cost > 1e-6 and cost > 0.5 * history[-6]:
-            break
-        if not (np.all(np.isfinite(jac)) and np.all(np.isfinite(r))):
-            break
-        jtj = jac.T @ jac
-        g = jac.T @ r
-        improved = False
-        for _ in range(8):
-            try:
-                step = -np.linalg.solve(jtj + mu * np.eye(p.size), g)
-            except np.linalg.LinAlgError:
-                mu *= 8.0
-                continue
-            trial = np.maximum(p + step, lower)
-            r_t, _ = residual_and_jacobian(families, splits, trial, goal_c, start,
-                                            limits, jacobian=False)
-            c_t = float(r_t @ r_t)
-            if np.isfinite(c_t) and c_t < cost:
-                p, cost = trial, c_t
-                r, jac = residual_and_jacobian(families, splits, p, goal_c, start, limits)
-                mu = max(mu / 5.0, 1e-15)
-                improved = True
-                break
-            mu *= 8.0
-        history.append(cost)
-        if not improved:
-            break
-    return p, float(np.sqrt(cost))
-
-
-def _solve_linear(families: Sequence[Parametrised], start: tuple[Array, Array],
-                  goal: tuple[Array, Array], p0: Array, lower: Array, tol: float,
-                  max_iter: int, limits: PathLimits | None) -> tuple[Array, float]:
-    """:func:`solve_chain` for chains of linear families without constraints: the same
-    algorithm, compiled (:mod:`geoauv.planning.compiled`)."""
-    k = len(families)
-    dmax = max(f.dim for f in families)
-    bases = np.zeros((k, 6, dmax))
-    for i, f in enumerate(families):
-        assert f.basis is not None
-        bases[i, :, :f.dim] = f.basis
-    dims = np.array([f.dim for f in families], dtype=np.int64)
-    on = limits is not None and limits.active
-    margin_on = on and limits is not None and limits.min_margin is not None
-    depth_on = on and limits is not None and limits.min_depth is not None
-    samples = limits.samples if limits is not None else 1
-    fractions = np.arange(1, samples + 1, dtype=float) / samples
-    c, net, ginv = np.zeros(3), 0.0, np.eye(6)
-    if margin_on:
-        assert limits is not None and limits.params is not None
-        prm = limits.params
-        c = (float(prm.buoyancy) * np.asarray(prm.cb, dtype=float)
-             - float(prm.weight) * np.asarray(prm.cg, dtype=float))
-        net = float(prm.weight) - float(prm.buoyancy)
-        ginv = np.ascontiguousarray(prm.metric_inv, dtype=float)
-    p = np.empty(p0.size)
-    err = solve_linear_chain(
-        bases, dims, lower, np.ascontiguousarray(p0), np.ascontiguousarray(start[0], float),
-        np.ascontiguousarray(start[1], float), goal[0], goal[1], fractions, margin_on,
-        float(limits.min_margin) if margin_on and limits is not None
-        and limits.min_margin is not None else 0.0,
-        float(limits.reference_margin) if limits is not None else 1.0, c, net, ginv,
-        depth_on, float(limits.min_depth) if depth_on and limits is not None
-        and limits.min_depth is not None else 0.0, float(tol), int(max_iter), p)
+    lower = np.concatenate([np.full(f.dim, f.lower) for f in families]) if families \
+        else np.zeros(0)
+    packed = _pack(families, limits)
+    p = np.empty(lower.size)
+    err = solve_chain_compiled(*packed.families, lower,
+                               np.ascontiguousarray(p0, dtype=float), *_pose_args(start, goal),
+                               *packed.limits, packed.n_res, float(tol), int(max_iter), p)
     return p, float(err)
 
 
