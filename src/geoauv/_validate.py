@@ -5,7 +5,9 @@ Messages follow one pattern: ``<field>: expected <what>, found <what>``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import difflib
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -14,7 +16,8 @@ from numpy.typing import NDArray
 from .errors import InputError
 
 __all__ = ["MAX_MAGNITUDE", "MAX_RECORDS", "MAX_STEPS", "MIN_STEP", "INTEGRATORS", "as_array",
-           "as_float", "as_int", "check_method", "describe", "fail", "size_text"]
+           "as_float", "as_int", "check_keys", "check_method", "describe", "did_you_mean", "fail",
+           "numbers_from_text", "size_text"]
 
 #: Largest magnitude of a number in an input file (SI units: m, s, kg, N, rad ...); larger
 #: values are unit mistakes and overflow the model's products.
@@ -138,10 +141,97 @@ def check_method(value: Any, field: str = "method",
     """An integrator name from :data:`INTEGRATORS` (checked when it is read, not when the
     simulation starts)."""
     if not isinstance(value, str) or value not in INTEGRATORS:
-        close = [m for m in INTEGRATORS if isinstance(value, str) and m.lower() == value.lower()]
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
-        fail(field, f"one of {', '.join(INTEGRATORS)}{hint}", value, error)
+        fail(field, f"one of {', '.join(INTEGRATORS)}{did_you_mean(value, INTEGRATORS)}", value,
+             error)
     return str(value)
+
+
+def numbers_from_text(text: str, n: int | None, field: str, *,
+                      bounded: bool = False) -> list[float]:
+    """Comma-separated finite numbers (a command-line value such as ``"1.25,0,2.2"``).
+
+    Parameters
+    ----------
+    text : the text, numbers separated by commas (spaces ignored).
+    n : how many numbers are expected (None: any number).
+    field : the field's name, for the error message.
+    bounded : also require magnitudes of at most :data:`MAX_MAGNITUDE`.
+
+    Returns
+    -------
+    list of float
+        The numbers.
+
+    Raises
+    ------
+    InputError
+        naming ``field``, for text that is not such a list.
+    """
+    try:
+        values = [float(x) for x in text.replace(" ", "").split(",") if x != ""]
+    except ValueError:
+        raise InputError(f"{field}: expected comma-separated numbers, found {text!r}") from None
+    if n is not None and len(values) != n:
+        raise InputError(f"{field}: expected {n} comma-separated numbers, found {len(values)}")
+    if not all(math.isfinite(x) for x in values):
+        raise InputError(f"{field}: expected finite numbers, found {text!r}")
+    if bounded and any(abs(v) > MAX_MAGNITUDE for v in values):
+        raise InputError(f"{field}: expected numbers of magnitude at most {MAX_MAGNITUDE:g}, "
+                         f"found {text!r}")
+    return values
+
+
+def did_you_mean(name: Any, choices: Iterable[str]) -> str:
+    """The hint `` (did you mean 'x'?)`` for the choice closest to ``name``, or "".
+
+    Parameters
+    ----------
+    name : what was given (a non-string gets no hint).
+    choices : the accepted names.
+
+    Returns
+    -------
+    str
+        The hint, with a leading space, or the empty string when nothing is close: a
+        choice equal to ``name`` but for case, else the closest by
+        :func:`difflib.get_close_matches` (its default cutoff 0.6).
+    """
+    if not isinstance(name, str):
+        return ""
+    options = list(choices)
+    close = ([c for c in options if c.lower() == name.lower()]
+             or difflib.get_close_matches(name, options, n=1))
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def check_keys(table: Mapping[Any, Any], allowed: Sequence[str], path: str, *,
+               expected: str | None = None,
+               fail_with: Callable[[str, str, str], Any] | None = None) -> None:
+    """Reject the first key of a TOML table that is not in ``allowed``.
+
+    Parameters
+    ----------
+    table : the table read from the file.
+    allowed : the known keys.
+    path : the table's dotted path ("" for the top level); the bad key's field is
+        ``path.key``.
+    expected : what the message says was expected (default "one of <allowed>"); a
+        "did you mean" hint for the closest known key is appended.
+    fail_with : called as ``fail_with(field, expected, found)`` to raise; it must not
+        return (default :func:`fail`, raising :class:`InputError`).
+
+    Raises
+    ------
+    InputError
+        (or what ``fail_with`` raises) naming the unknown key.
+    """
+    raise_ = fail if fail_with is None else fail_with
+    for key in table:
+        if key not in allowed:
+            what = expected if expected is not None else "one of " + ", ".join(allowed)
+            raise_(f"{path}.{key}" if path else str(key), what + did_you_mean(str(key), allowed),
+                   f"unknown key '{key}'")
+            raise AssertionError(f"fail_with returned for the unknown key {key!r}")
 
 
 def size_text(n_bytes: float) -> str:
