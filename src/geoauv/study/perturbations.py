@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._validate import did_you_mean
 from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
 from ..geometry.rotations import rotation_from_euler
@@ -146,12 +147,8 @@ def parse_distribution(text: Any, where: str = "distribution") -> Distribution:
 def _check_name(name: str, where: str) -> str:
     name = name.strip()
     if name not in PARAMETERS:
-        import difflib
-
-        close = difflib.get_close_matches(name, PARAMETERS, n=1)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
         raise InputError(f"{where}: expected a parameter among {', '.join(PARAMETERS)}, "
-                         f"found {name!r}{hint}")
+                         f"found {name!r}{did_you_mean(name, PARAMETERS)}")
     return name
 
 

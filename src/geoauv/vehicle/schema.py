@@ -14,7 +14,6 @@ Every problem raises :class:`~geoauv.errors.VehicleError` with a one-line messag
 from __future__ import annotations
 
 import copy
-import difflib
 import os
 import re
 import tomllib
@@ -26,7 +25,7 @@ from typing import Any, NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import MAX_MAGNITUDE, as_array, as_float, fail
+from .._validate import MAX_MAGNITUDE, as_array, as_float, check_keys, did_you_mean, fail
 from ..errors import VehicleError
 from .model import AXIS_NAMES, CommandMap, Provenance, QuadraticDamping, Thruster, Vehicle
 
@@ -130,13 +129,8 @@ class _Ctx:
         return value
 
     def keys(self, table: Mapping[str, Any], path: str, allowed: Sequence[str]) -> None:
-        for key in table:
-            if key not in allowed:
-                close = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.6)
-                hint = f" (did you mean '{close[0]}'?)" if close else ""
-                where = f"[{path}]" if path else "the top level"
-                self.fail(_join(path, str(key)), f"a known key of {where}{hint}",
-                          f"unknown key '{key}'")
+        where = f"[{path}]" if path else "the top level"
+        check_keys(table, allowed, path, expected=f"a known key of {where}", fail_with=self.fail)
 
     def missing(self, path: str, what: str) -> NoReturn:
         self.fail(path, f"{what} (required)", "nothing")
@@ -300,8 +294,7 @@ def preset_path(name: str) -> Path:
     """Path of the packaged preset file ``name`` (e.g. ``"odin"``)."""
     names = _preset_names()
     if name not in names:
-        close = difflib.get_close_matches(name, names, n=1)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        hint = did_you_mean(name, names)
         fail("vehicle", f"a preset name ({', '.join(names)}){hint} or a path to a .toml file",
              repr(name), VehicleError)
     return Path(str(_presets_dir().joinpath(f"{name}.toml")))
@@ -443,8 +436,7 @@ def _resolve_base(
     if not _looks_like_path(base):
         names = _preset_names()
         if base not in names:
-            close = difflib.get_close_matches(base, names, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            hint = did_you_mean(base, names)
             ctx.fail("vehicle.base",
                      f"a preset name ({', '.join(names)}){hint} or a path to a .toml file",
                      repr(base))
