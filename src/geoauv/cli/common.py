@@ -8,23 +8,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import re
 import sys
 import textwrap
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from .._validate import MAX_MAGNITUDE
+from .._validate import numbers_from_text
 from ..errors import InputError
 from ..io import finite_json
 
-if TYPE_CHECKING:  # numpy is imported by the commands that need it, not by --help
-    import numpy as np
-
 __all__ = ["EXAMPLES", "EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK",
            "EXIT_OK", "Parser", "add_input_flags", "floats", "input_set_from", "ints",
-           "joined_negative_values", "number", "pose_from_text", "print_json",
+           "joined_negative_values", "number", "print_json",
            "progress_printer", "thruster_names", "wrap", "yes"]
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
@@ -141,18 +137,7 @@ def floats(text: str, n: int | None, field: str, *, bounded: bool = False) -> li
     InputError
         naming ``field``, for text that is not such a list.
     """
-    try:
-        values = [float(x) for x in text.replace(" ", "").split(",") if x != ""]
-    except ValueError:
-        raise InputError(f"{field}: expected comma-separated numbers, found {text!r}") from None
-    if n is not None and len(values) != n:
-        raise InputError(f"{field}: expected {n} comma-separated numbers, found {len(values)}")
-    if not all(math.isfinite(x) for x in values):
-        raise InputError(f"{field}: expected finite numbers, found {text!r}")
-    if bounded and any(abs(v) > MAX_MAGNITUDE for v in values):
-        raise InputError(f"{field}: expected numbers of magnitude at most {MAX_MAGNITUDE:g}, "
-                         f"found {text!r}")
-    return values
+    return numbers_from_text(text, n, field, bounded=bounded)
 
 
 def ints(text: str, field: str) -> list[int]:
@@ -172,24 +157,6 @@ def ints(text: str, field: str) -> list[int]:
         return [int(x) for x in text.replace(" ", "").split(",") if x != ""]
     except ValueError:
         raise InputError(f"{field}: expected comma-separated integers, found {text!r}") from None
-
-
-def pose_from_text(text: str, field: str) -> tuple[np.ndarray, np.ndarray]:
-    """A pose ``x,y,z,roll,pitch,yaw`` (m, degrees) as (rotation, position).
-
-    Parameters
-    ----------
-    text : six comma-separated numbers.
-    field : the option's name, for the error message.
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        The rotation matrix (3, 3) and the position (3,).
-    """
-    from ..planning.api import pose_from_values
-
-    return pose_from_values(floats(text, 6, field, bounded=True), field)
 
 
 def number(x: Any, unit: str = "", digits: int = 4) -> str:

@@ -75,8 +75,9 @@ def command(args: argparse.Namespace) -> int:
     """
     import numpy as np
 
+    from ..geometry.pose import Pose
     from ..mission import kinematic_plan, load_mission, refine_plan
-    from ..planning import PlanOptions, plan, pose_to_values
+    from ..planning import PlanOptions, plan
     from ..vehicle import load_vehicle
 
     flown = None
@@ -125,7 +126,7 @@ def command(args: argparse.Namespace) -> int:
         data["flown"] = {"final_pose": flown.final_pose,
                          "final_position_error": flown.final_position_error,
                          "final_attitude_error_deg": flown.final_attitude_error_deg,
-                         "kinematic_end": pose_to_values(result.trajectory.end_pose())
+                         "kinematic_end": Pose(*result.trajectory.end_pose()).to_values()
                          if result.trajectory is not None else None}
     if args.scaling == "few-switch" and result.trajectory is not None:
         from ..mission.few_switch import few_switch_schedules

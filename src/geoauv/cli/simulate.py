@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 from .._validate import INTEGRATORS, MAX_RECORDS, MAX_STEPS, check_method, size_text
 from ..errors import InputError
 from ..io import check_output_file, finite_json, write_csv, write_text
-from .common import EXAMPLES, EXIT_INFEASIBLE, EXIT_OK, floats, number, pose_from_text, print_json
+from .common import EXAMPLES, EXIT_INFEASIBLE, EXIT_OK, floats, number, print_json
 
 if TYPE_CHECKING:
     import numpy as np
@@ -133,6 +133,7 @@ def command(args: argparse.Namespace) -> int:
     """
     import numpy as np
 
+    from ..geometry.pose import Pose
     from ..simulation import piecewise_constant, simulate, thruster_input
     from ..simulation.export import TRAJECTORY_COLUMNS
     from ..simulation.inputs import constant_wrench
@@ -163,7 +164,7 @@ def command(args: argparse.Namespace) -> int:
                                   limits=vehicle.thrust_limits))
     else:
         control = constant_wrench(floats(args.wrench or "0,0,0,0,0,0", 6, "--wrench"))
-    pose = pose_from_text(args.start, "--start")
+    pose = Pose.from_values(args.start, "--start").pair
     twist = floats(args.twist, 6, "--twist")
     result = simulate(vehicle, args.duration, control, initial_pose=pose, initial_twist=twist,
                       method=args.method, dt=args.dt, record_dt=args.record_dt)

@@ -6,7 +6,7 @@ for what the model does not know (:mod:`geoauv.mission.tracking`).  The layer si
 top of planning, actuation and simulation; reports and studies sit on top of it.
 """
 
-from .flight import Flight, fly, fly_schedule, pose_errors
+from .flight import Flight, fly, fly_schedule
 from .pipeline import MissionRun, execute, kinematic_plan, plan_mission
 from .refine import RefineReport, refine_plan
 from .schedule import MissionSchedule, PlannedMotion, mission_schedule, planned_motion
@@ -30,5 +30,5 @@ __all__ = [
     "RefineReport", "SimulationOptions", "Tolerance", "TrackingController", "Verdict",
     "execute", "feedback_input", "fly", "fly_schedule", "judge", "kinematic_plan",
     "load_mission", "mission_from_dict", "mission_schedule", "plan_mission",
-    "plan_reference", "planned_motion", "pose_errors", "refine_plan",
+    "plan_reference", "planned_motion", "refine_plan",
 ]

@@ -26,9 +26,10 @@ from ..actuation.timeopt import time_optimal
 from ..actuation.zonotope import Zonotope
 from ..analysis.inputs import InputSet
 from ..errors import InputError
-from ..geometry.so3 import log_so3, rotation_angle
+from ..geometry.pose import Pose
+from ..geometry.so3 import log_so3
 from ..io import finite_json
-from ..planning.motion import Trajectory, motion_pose
+from ..planning.motion import Trajectory
 from ..simulation import simulate, thruster_input
 from ..simulation.simulate import SimulationResult
 from ..vehicle.model import Vehicle
@@ -153,15 +154,13 @@ def _final_errors(path: KinematicPath, run: SimulationResult) -> tuple[float, fl
     """(position error m, attitude error deg — the angle every report uses,
     :func:`~geoauv.geometry.so3.rotation_angle` —, speed m/s, angular speed rad/s, and
     the final-state error vector (Δb, log(R_gᵀ R), ν, Ω) (12,) the tuning drives to 0)."""
-    rg, bg = path.goal
-    pos = run.positions[-1] - bg
-    att = log_so3(rg.T @ run.rotations[-1])
+    goal, end = Pose(*path.goal), Pose(run.rotations[-1], run.positions[-1])
     nu = run.twists[-1, :3]
     om = run.twists[-1, 3:]
-    return (float(np.linalg.norm(pos)),
-            float(np.degrees(rotation_angle(rg, run.rotations[-1]))),
+    return (goal.position_error(end), goal.attitude_error_deg(end),
             float(np.linalg.norm(nu)), float(np.linalg.norm(om)),
-            np.concatenate([pos, att, nu, om]))
+            np.concatenate([end.position - goal.position,
+                            log_so3(goal.rotation.T @ end.rotation), nu, om]))
 
 
 def few_switch(
@@ -334,11 +333,9 @@ def few_switch_schedules(vehicle: Vehicle, trajectory: Trajectory, inputs: Input
     """
     zon = Zonotope.from_inputs(vehicle, inputs)
     out: list[FewSwitchResult] = []
-    r, b = trajectory.start_rotation, trajectory.start_position
-    for seg in trajectory.segments:
+    for seg, (r, b) in zip(trajectory.segments, trajectory.segment_start_poses(), strict=False):
         path = KinematicPath(vehicle, seg.field, seg.displacement, start_rotation=r,
                              start_position=b, compensate_potential=potential != "off")
         opt = time_optimal(path, zon, drop_unattainable_potential=potential != "full")
         out.append(few_switch(path, zon, vehicle, k, t_optimal=opt))
-        r, b = motion_pose(r, b, seg.field, seg.displacement)
     return tuple(out)

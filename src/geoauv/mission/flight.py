@@ -17,41 +17,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..geometry.rotations import euler_from_rotation
-from ..geometry.so3 import rotation_angle
+from ..geometry.pose import Pose
 from ..planning.api import Plan
 from ..simulation import simulate, thruster_input
 from ..simulation.simulate import SimulationResult
 from .schedule import MissionSchedule, PlannedMotion, mission_schedule, planned_motion
 from .spec import Mission
 
-__all__ = ["Flight", "fly", "fly_schedule", "pose_errors", "SURFACE_ALLOWANCE"]
+__all__ = ["Flight", "fly", "fly_schedule", "SURFACE_ALLOWANCE"]
 
 Array = NDArray[np.float64]
 
 #: m: how far above the surface (NED z < 0) the vehicle's origin may rise before a run
 #: counts as surfacing (numerical noise of a path that starts at z = 0).
 SURFACE_ALLOWANCE = 0.01
-
-_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
-
-
-def pose_errors(goal: tuple[Array, Array], rotation: Array, position: Array
-                ) -> tuple[float, float, dict[str, float]]:
-    """(position error m, attitude error degrees, per-axis errors) of a final pose.
-
-    The attitude error is the rotation angle of R_goalᵀ R (‖log‖, seed-independent);
-    per axis: x, y, z in m (earth frame, reached − goal) and roll, pitch, yaw in
-    degrees (ZYX Euler differences wrapped to (−180°, 180°], for display)."""
-    goal_r, goal_b = goal
-    pos = float(np.linalg.norm(np.asarray(position) - goal_b))
-    att = float(np.degrees(rotation_angle(goal_r, rotation)))
-    d_e = np.degrees(euler_from_rotation(rotation) - euler_from_rotation(goal_r))
-    d_e = (d_e + 180.0) % 360.0 - 180.0
-    per = {a: float(x) for a, x in zip(_AXES, np.concatenate(
-        [np.asarray(position) - goal_b, d_e]), strict=True)}
-    return pos, att, per
-
 
 @dataclass(frozen=True)
 class Flight:
@@ -112,14 +91,13 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
                    method=mission.simulation.method)
     planned = planned_motion(plan, sim.t)
     dev = np.linalg.norm(planned.positions - sim.positions, axis=1)
-    goal = plan.goal
-    pos_err, att_err, per = pose_errors(goal, sim.rotations[-1], sim.positions[-1])
+    goal, reached = Pose(*plan.goal), Pose(sim.rotations[-1], sim.positions[-1])
     lo, hi = v.thrust_limits
     k_min = int(np.argmin(sim.positions[:, 2]))
-    final = [float(x) for x in sim.positions[-1]] + [
-        float(x) for x in np.degrees(euler_from_rotation(sim.rotations[-1]))]
-    return Flight(schedule, sim, planned, np.clip(schedule.forces, lo, hi), pos_err, att_err,
-                  per, final, float(sim.positions[k_min, 2]), float(sim.t[k_min]),
+    return Flight(schedule, sim, planned, np.clip(schedule.forces, lo, hi),
+                  goal.position_error(reached), goal.attitude_error_deg(reached),
+                  goal.axis_errors(reached), reached.to_values(), float(sim.positions[k_min, 2]),
+                  float(sim.t[k_min]),
                   float(dev.max()), float(sim.t[int(np.argmax(dev))]), controller)
 
 

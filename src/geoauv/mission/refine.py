@@ -33,10 +33,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..dynamics.equations import parameters_of
+from ..geometry.pose import Pose
 from ..geometry.se3 import compose, inverse
 from ..geometry.se3 import exp as se3_exp
 from ..geometry.se3 import log as se3_log
-from ..planning.api import Plan, pose_to_values, time_chain
+from ..planning.api import Plan, time_chain
 from ..planning.api import plan as plan_from
 from ..planning.assessment import assess_path
 from ..planning.motion import Segment, Trajectory
@@ -48,7 +49,6 @@ from .spec import Mission
 __all__ = ["RefineReport", "refine_plan"]
 
 Array = NDArray[np.float64]
-Pose = tuple[Array, Array]
 
 
 @dataclass(frozen=True)
@@ -113,7 +113,7 @@ def _with(plan: Plan, chain: Chain, traj: Trajectory) -> Plan:
                    final_pose_error=err, alternatives=(), alternative_chains=())
 
 
-def _retarget(plan: Plan, chain: Chain, target: Pose, limits: PathLimits | None,
+def _retarget(plan: Plan, chain: Chain, target: tuple[Array, Array], limits: PathLimits | None,
               options: PlanOptions) -> Chain:
     """The chain re-solved to end at ``target``, warm-started from ``chain`` (the
     planner's Levenberg–Marquardt with the same path limits)."""
@@ -216,7 +216,7 @@ def _refine_one(mission: Mission, plan: Plan, *,
     ref = mission.refine
     if plan.chain is None or plan.trajectory is None or not plan.segments:
         flight = fly(mission, plan)
-        end = pose_to_values((flight.end[0], flight.end[1]))
+        end = Pose(*flight.end).to_values()
         return plan, flight, RefineReport(1, False, ((flight.final_position_error,
                                                       flight.final_attitude_error_deg),),
                                           end, end, "the plan has no chain to refine")
@@ -286,6 +286,6 @@ def _refine_one(mission: Mission, plan: Plan, *,
                              f"{flight.final_attitude_error_deg:.3g}° from the goal"))
     assert refined.trajectory is not None
     report = RefineReport(iterations, best[0] <= 1.0, tuple(history),
-                          pose_to_values(refined.trajectory.end_pose()),
-                          pose_to_values((flight.end[0], flight.end[1])), reason)
+                          Pose(*refined.trajectory.end_pose()).to_values(),
+                          Pose(*flight.end).to_values(), reason)
     return refined, flight, report

@@ -5,7 +5,6 @@ show.  Schema: docs/mission-format.md.  Every table becomes a typed, frozen obje
 
 from __future__ import annotations
 
-import difflib
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -15,10 +14,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, MIN_STEP, check_method
+from .._validate import MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, MIN_STEP, check_keys, check_method
 from ..analysis.inputs import InputSet, input_set
 from ..errors import MissionError, VehicleError
-from ..geometry.rotations import rotation_from_euler, rotation_from_quaternion
+from ..geometry.pose import Pose
+from ..geometry.rotations import rotation_from_quaternion
 from ..planning.controls import DRAG_MODES, POTENTIAL_POLICIES
 from ..planning.planner import PlanOptions
 from ..vehicle import load_vehicle
@@ -153,12 +153,7 @@ def _fail(where: str, field_: str, expected: str, found: Any) -> None:
 def _keys(where: str, table: Any, allowed: tuple[str, ...], path: str) -> dict[str, Any]:
     if not isinstance(table, dict):
         _fail(where, path, "a table", type(table).__name__)
-    for k in table:
-        if k not in allowed:
-            close = difflib.get_close_matches(k, allowed, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            _fail(where, f"{path}.{k}" if path else k, "one of " + ", ".join(allowed) + hint,
-                  f"unknown key '{k}'")
+    check_keys(table, allowed, path, fail_with=lambda f, e, x: _fail(where, f, e, x))
     return table
 
 
@@ -193,16 +188,14 @@ def _pose(where: str, table: Any, path: str) -> tuple[tuple[Array, Array], list[
         q = _number_list(where, table["quaternion"], 4, f"{path}.quaternion", {"1": 1.0}, "1")
         if np.linalg.norm(q) < 1e-12:
             _fail(where, f"{path}.quaternion", "a nonzero quaternion", q)
-        r = rotation_from_quaternion(np.asarray(q))
-        from ..geometry.rotations import euler_from_rotation
-
-        values = pos + list(np.degrees(euler_from_rotation(r)))
+        pose = Pose(rotation_from_quaternion(np.asarray(q)), np.asarray(pos, dtype=float))
+        values = pose.to_values()
     else:
         e = _number_list(where, table.get("euler_deg", [0.0, 0.0, 0.0]), 3,
                          f"{path}.euler_deg", _ANGLE_UNITS, "deg")
-        r = rotation_from_euler(*np.radians(e))
         values = pos + e
-    return (r, np.asarray(pos)), values
+        pose = Pose.from_values(values, path)
+    return pose.pair, values
 
 
 def load_mission(path: str | os.PathLike[str]) -> Mission:

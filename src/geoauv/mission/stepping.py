@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from .._validate import as_array, as_float, fail
 from ..actuation.schedules import STEP_MODES, check_samples, discretise, interpolate_rows
 from ..errors import ScheduleError
-from ..geometry.so3 import rotation_angle
+from ..geometry.pose import Pose
 from ..simulation import piecewise_constant, simulate, wrench_function
 from ..simulation.simulate import SimulationResult
 from ..vehicle.model import Vehicle
@@ -193,11 +193,6 @@ class DiscretisationError:
         return out
 
 
-def _angle_deg(ra: Array, rb: Array) -> float:
-    """Rotation angle (deg) of raᵀ rb."""
-    return float(np.degrees(rotation_angle(ra, rb)))
-
-
 def _check_mode(mode: str) -> str:
     if mode not in STEP_MODES:
         fail("mode", "'mean' or 'hold'", mode, ScheduleError)
@@ -210,17 +205,19 @@ def _compare(flight: SampledFlight, step: float, mode: str, continuous: Simulati
     stepped = flight.fly_stepped(grid, values)
     inf = float("inf")
     if continuous.success and stepped.success:
-        pos = float(np.linalg.norm(stepped.positions[-1] - continuous.positions[-1]))
-        att = _angle_deg(continuous.rotations[-1], stepped.rotations[-1])
+        ref = Pose(continuous.rotations[-1], continuous.positions[-1])
+        end = Pose(stepped.rotations[-1], stepped.positions[-1])
+        pos, att = ref.position_error(end), ref.attitude_error_deg(end)
     else:
         pos, att = inf, inf
     gp: tuple[float, float] | None = None
     ga: tuple[float, float] | None = None
     if flight.goal is not None:
-        rg, bg = flight.goal
-        runs = (continuous, stepped)
-        p = [float(np.linalg.norm(r.positions[-1] - bg)) if r.success else inf for r in runs]
-        a = [_angle_deg(rg, r.rotations[-1]) if r.success else inf for r in runs]
+        goal = Pose(*flight.goal)
+        ends = [Pose(r.rotations[-1], r.positions[-1]) if r.success else None
+                for r in (continuous, stepped)]
+        p = [inf if e is None else goal.position_error(e) for e in ends]
+        a = [inf if e is None else goal.attitude_error_deg(e) for e in ends]
         gp, ga = (p[0], p[1]), (a[0], a[1])
     return DiscretisationError(step, mode, pos, att, gp, ga, grid, values, continuous, stepped)
 

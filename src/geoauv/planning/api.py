@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import as_array
+from .._validate import as_array, numbers_from_text
 from ..actuation.min_effort import min_effort_scaling
 from ..actuation.path_dynamics import KinematicPath
 from ..actuation.zonotope import Zonotope
@@ -19,8 +19,7 @@ from ..analysis.decoupling import DecouplingResult, decoupling_fields
 from ..analysis.inputs import InputSet, input_set
 from ..dynamics.equations import parameters_of
 from ..errors import InputError
-from ..geometry.rotations import euler_from_rotation, rotation_from_euler, rotation_from_quaternion
-from ..geometry.se3 import log_error
+from ..geometry.pose import Pose
 from ..vehicle.model import Vehicle
 from .assessment import PathAssessment, assess_path
 from .controls import Controls, dynamic_controls
@@ -38,33 +37,19 @@ from .planner import (
 )
 from .scaling import TimeScaling, scaling_for
 
-__all__ = ["Plan", "plan", "pose_from_values", "pose_to_values", "plan_segments", "time_chain",
-           "analysis_of", "segments_chain"]
+__all__ = ["Plan", "plan", "plan_segments", "time_chain", "analysis_of", "segments_chain"]
 
 Array = NDArray[np.float64]
 
 
-def pose_from_values(values: Any, field: str = "pose") -> tuple[Array, Array]:
-    """(R, b) from x, y, z, roll, pitch, yaw (m, degrees) — the CLI's pose format."""
-    v = as_array(values, field, (6,))
-    return rotation_from_euler(*np.radians(v[3:])), v[:3].copy()
-
-
-def pose_to_values(pose: tuple[Array, Array]) -> list[float]:
-    """x, y, z (m), roll, pitch, yaw (degrees)."""
-    return [float(x) for x in pose[1]] + [float(x) for x in np.degrees(
-        euler_from_rotation(pose[0]))]
-
-
-def _as_pose(value: Any, field: str) -> tuple[Array, Array]:
-    if isinstance(value, tuple) and len(value) == 2:
-        r = as_array(value[0], f"{field}.rotation", (3, 3))
-        b = as_array(value[1], f"{field}.position", (3,))
-        return r, b
-    arr = np.asarray(value, dtype=float)
-    if arr.shape == (7,):
-        return rotation_from_quaternion(arr[3:]), arr[:3].copy()
-    return pose_from_values(value, field)
+def _given_values(value: Any, pose: Pose) -> list[float]:
+    """The numbers a pose was given as (six or seven), or the six values of a Pose /
+    (R, b) tuple (x, y, z in m, roll, pitch, yaw in degrees)."""
+    if isinstance(value, tuple | Pose):
+        return pose.to_values()
+    if isinstance(value, str):
+        return numbers_from_text(value, 6, "goal", bounded=True)
+    return [float(x) for x in np.asarray(value, dtype=float)]
 
 
 @dataclass(frozen=True)
@@ -127,7 +112,7 @@ class Plan:
             "feasible": self.feasible,
             "vehicle": self.vehicle.name,
             "inputs": self.inputs.label,
-            "start": pose_to_values(self.start),
+            "start": Pose(*self.start).to_values(),
             "goal": [float(x) for x in self.goal_values],
             "segments": [s.to_json() for s in self.segments],
             "total_time": float(self.total_time),
@@ -265,10 +250,10 @@ def plan(
     """
     options = options or PlanOptions()
     iset = _inputs(vehicle, inputs, axes, thrusters, failed)
-    start_pose = _as_pose(start, "start")
-    goal_pose = _as_pose(goal, "goal")
-    goal_values = (list(np.asarray(goal, dtype=float)) if not isinstance(goal, tuple)
-                   else pose_to_values(goal_pose))
+    start_pose = Pose.of(start, "start").pair
+    target = Pose.of(goal, "goal")
+    goal_pose = target.pair
+    goal_values = _given_values(goal, target)
     dec, ctrl = analysis_of(vehicle, iset, decoupling)
     params = parameters_of(vehicle)
     notes: list[str] = []
@@ -336,8 +321,7 @@ def plan(
         alternatives = tuple(x[2] for x in ranked[1:])
         alternative_chains = tuple(x[4] for x in ranked[1:])
         notes += list(tnotes)
-        end = traj.end_pose()
-        err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
+        err = float(np.linalg.norm(target.log_error(Pose(*traj.end_pose()))))
     return Plan(res.feasible, res.reason, vehicle, iset, start_pose, goal_pose, goal_values,
                 traj, alternatives, traj.duration if traj is not None else 0.0, err, dec,
                 ctrl, res, tuple(notes), chain, assessment, used, alternative_chains)
@@ -367,7 +351,7 @@ def plan_segments(
     With ``check_decoupling`` every field must be decoupling for the inputs (else a
     one-line InputError names the segment and the residual).
     """
-    start_pose = _as_pose(start, "start")
+    start_pose = Pose.of(start, "start").pair
     dec, ctrl = analysis_of(vehicle, inputs)
     segs: list[Segment] = []
     t0 = 0.0
@@ -394,11 +378,11 @@ def plan_segments(
         segs.append(Segment(v, disp, sc, t0, spec.get("name", f"segment {k + 1}")))
         t0 += sc.duration
     traj = Trajectory(start_pose[0], start_pose[1], tuple(segs))
-    end = traj.end_pose()
-    goal_pose = _as_pose(goal, "goal") if goal is not None else end
-    err = float(np.linalg.norm(log_error(goal_pose[0], goal_pose[1], end[0], end[1])))
-    goal_values = (list(np.asarray(goal, dtype=float)) if goal is not None and not
-                   isinstance(goal, tuple) else pose_to_values(goal_pose))
+    end = Pose(*traj.end_pose())
+    target = Pose.of(goal, "goal") if goal is not None else end
+    goal_pose = target.pair
+    err = float(np.linalg.norm(target.log_error(end)))
+    goal_values = _given_values(goal, target) if goal is not None else end.to_values()
     feasible = err < 1e-6 or goal is None
     reason = "" if feasible else f"the segments end {err:.3g} (SE(3) log norm) from the goal"
     assessment = assess_path(vehicle, traj, inputs) if segs else None

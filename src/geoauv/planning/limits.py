@@ -25,7 +25,7 @@ from ..actuation.zonotope import Zonotope
 from ..analysis.inputs import InputSet
 from ..vehicle.model import Vehicle
 from .controls import dynamic_controls
-from .motion import Segment, Trajectory, motion_pose
+from .motion import Segment, Trajectory
 from .scaling import TimeScaling, scaling_for
 
 __all__ = ["DurationFit", "fit_durations", "segment_attainable", "time_optimal_trajectory"]
@@ -101,8 +101,9 @@ def fit_durations(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, *,
     segs: list[Segment] = []
     before, after, bad = [], [], []
     t0 = 0.0
-    r, b = trajectory.start_rotation, trajectory.start_position
+    starts = trajectory.segment_start_poses()
     for k, seg in enumerate(trajectory.segments):
+        r, b = starts[k]
         before.append(seg.duration)
         kind = seg.scaling.kind
         fitted = seg
@@ -132,7 +133,6 @@ def fit_durations(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, *,
         segs.append(fitted)
         after.append(fitted.duration)
         t0 += fitted.duration
-        r, b = motion_pose(r, b, seg.field, seg.displacement)
     traj = Trajectory(trajectory.start_rotation, trajectory.start_position, tuple(segs))
     return DurationFit(traj, tuple(before), tuple(after), tuple(bad))
 
@@ -163,8 +163,9 @@ def time_optimal_trajectory(vehicle: Vehicle, trajectory: Trajectory, inputs: In
     segs: list[Segment] = []
     notes: list[str] = []
     t0 = 0.0
-    r, b = trajectory.start_rotation, trajectory.start_position
+    starts = trajectory.segment_start_poses()
     for k, seg in enumerate(trajectory.segments):
+        r, b = starts[k]
         path = KinematicPath(vehicle, seg.field, seg.displacement, start_rotation=r,
                              start_position=b, compensate_potential=potential != "off")
         res = time_optimal(path, zon, drop_unattainable_potential=potential != "full")
@@ -178,5 +179,4 @@ def time_optimal_trajectory(vehicle: Vehicle, trajectory: Trajectory, inputs: In
                          f"kept {seg.scaling.kind}")
         segs.append(replace(seg, start_time=t0))
         t0 += seg.duration
-        r, b = motion_pose(r, b, seg.field, seg.displacement)
     return Trajectory(trajectory.start_rotation, trajectory.start_position, tuple(segs)), notes

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import GeoauvError, InputError
+from ..geometry.pose import Pose
 from ..io import finite_json, write_text
 
 __all__ = [
@@ -353,7 +354,12 @@ def _trajectory(traj: Any, max_samples: int | None = None) -> dict[str, Any] | N
 def _pose(p: Any) -> dict[str, Any] | None:
     if p is None:
         return None
-    if isinstance(p, Mapping):
+    pos: Any
+    rot: Any
+    quat: Any
+    if isinstance(p, Pose):
+        pos, rot, quat = p.position, p.rotation, None
+    elif isinstance(p, Mapping):
         pos, rot, quat = p["position"], p.get("rotation"), p.get("quaternion")
     else:
         pos, rot = p
@@ -380,9 +386,10 @@ def viewer_data(*, planned: Any = None, simulated: Any = None, start: Any = None
 
     A trajectory is ``(t, positions, rotations)`` (shapes (n,), (n, 3), (n, 3, 3)), a
     mapping with ``t``, ``positions`` and ``rotations`` or ``quaternions``, or an
-    object with attributes ``t``, ``positions``, ``rotations``. A pose is
-    ``(position, rotation)`` or a mapping with ``position`` and ``rotation`` or
-    ``quaternion``. Rotations are body → earth (docs/conventions.md).
+    object with attributes ``t``, ``positions``, ``rotations``. A pose is a
+    :class:`~geoauv.geometry.pose.Pose`, ``(position, rotation)`` or a mapping with
+    ``position`` and ``rotation`` or ``quaternion``.
+    Rotations are body → earth (docs/conventions.md).
 
     Parameters
     ----------

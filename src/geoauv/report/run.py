@@ -42,6 +42,7 @@ from ..actuation import (
     command_schedule,
     thrust_squared_integral,
 )
+from ..geometry.pose import Pose
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
 from ..io import (
     build_then_replace,
@@ -177,7 +178,7 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         "segments": [s.to_json() for s in plan.segments],
         "total_time": float(plan.total_time),
         "extra_time": float(sim_opts.extra_time),
-        "start": [float(x) for x in _pose_values(plan.start)],
+        "start": Pose(*plan.start).to_values(),
         "goal": [float(x) for x in plan.goal_values],
         "tolerance": {"position": tol.position, "attitude_deg": tol.attitude_deg,
                       "allow_surface": tol.allow_surface},
@@ -267,9 +268,6 @@ def _energy(v: Any, tg: Array, produced: Array, duration: float, tot: float, per
     return out
 
 
-def _pose_values(pose: tuple[Array, Array]) -> list[float]:
-    r, b = pose
-    return list(np.asarray(b, dtype=float)) + list(np.degrees(euler_from_rotation(r)))
 
 # ---------------------------------------------------------------------------- files
 #: at most about this many rows in planned.csv / simulated.csv (every k-th sample, the
@@ -748,8 +746,7 @@ def _report_html(run: MissionRun, s: dict[str, Any], images: dict[str, bytes]) -
 
         kind, dims = vehicle_hull(v)
         vdata = viewer_data(planned=(planned.t, planned.positions, planned.rotations),
-                            simulated=sim, start=(plan.start[1], plan.start[0]),
-                            goal=(plan.goal[1], plan.goal[0]),
+                            simulated=sim, start=Pose(*plan.start), goal=Pose(*plan.goal),
                             vehicle_name=v.name,
                             vehicle_size=(2 * dims[0],) * 3 if kind == "sphere" else dims,
                             max_samples=VIEWER_MAX_SAMPLES)

@@ -41,7 +41,7 @@ from ..dynamics import inverse_dynamics
 from ..errors import InputError
 from ..geometry import se3
 from ..geometry.connection import connection_table, modified_covariant_derivative
-from ..geometry.so3 import log_so3
+from ..geometry.pose import Pose
 from ..io import write_text
 from ..simulation import simulate
 from ..vehicle import load_vehicle
@@ -471,9 +471,9 @@ def independent_check(
     sim = simulate(vehicle, duration, control, dt=dt, record_dt=duration / 100)
     pos_err, rot_err = [], []
     for t, r, b in zip(sim.t, sim.rotations, sim.positions, strict=True):
-        r_ref, b_ref = planned(float(t))
-        pos_err.append(float(np.linalg.norm(b - b_ref)))
-        rot_err.append(float(np.linalg.norm(log_so3(r_ref.T @ r))))
+        ref, reached = Pose(*planned(float(t))), Pose(r, b)
+        pos_err.append(ref.position_error(reached))
+        rot_err.append(ref.attitude_error(reached))
     return IndependentCheck(
         inputs=tuple(axes), twist=v, wrench=w, wrench_out_of_span=w_out,
         momentum_out_of_span=gv_out, relative_out_of_span=rel, decoupling=rel <= tol,
