@@ -117,27 +117,9 @@ def wrap(text: str) -> str:
     return "\n\n".join(textwrap.fill(par, 78) for par in text.split("\n\n"))
 
 
-def floats(text: str, n: int | None, field: str, *, bounded: bool = False) -> list[float]:
-    """Comma-separated finite numbers.
-
-    Parameters
-    ----------
-    text : the option's value, e.g. ``"1.25,0,2.2,0,0,90"``.
-    n : how many numbers are expected (None: any number).
-    field : the option's name, for the error message.
-    bounded : also require magnitudes of at most ``MAX_MAGNITUDE``.
-
-    Returns
-    -------
-    list of float
-        The numbers.
-
-    Raises
-    ------
-    InputError
-        naming ``field``, for text that is not such a list.
-    """
-    return numbers_from_text(text, n, field, bounded=bounded)
+#: comma-separated finite numbers of an option's value (one parser for the CLI and
+#: :class:`~geoauv.geometry.pose.Pose`: ``floats(text, n, field, bounded=False)``)
+floats = numbers_from_text
 
 
 def ints(text: str, field: str) -> list[int]:

@@ -227,7 +227,7 @@ class Pose:
         float
             degrees, in [0, 180].
         """
-        return float(np.degrees(rotation_angle(self.rotation, other.rotation)))
+        return float(np.degrees(self.attitude_error(other)))
 
     def axis_errors(self, other: Pose) -> dict[str, float]:
         """Per-axis errors of ``other`` against this pose, for display.
