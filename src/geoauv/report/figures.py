@@ -145,6 +145,27 @@ def _style(ax: Any) -> None:
     ax.tick_params(labelsize=8)
 
 
+def _six_panels() -> tuple[Any, Any]:
+    """A 10 × 7 in figure with a 3 × 2 grid of axes sharing t (x, y, z | φ, θ, ψ or
+    σ1..σ3 | σ4..σ6 down the columns)."""
+    fig = _figure(10.0, 7.0)
+    fig.subplots_adjust(left=0.085, right=0.985, top=0.87, bottom=0.075, hspace=0.22,
+                        wspace=0.24)
+    return fig, fig.subplots(3, 2, sharex=True)
+
+
+def _finish_six_panels(fig: Any, axes: Any, handles: dict[str, Any],
+                       segments: Sequence[float] | None, title: str) -> bytes:
+    """Motion boundaries, t labels on the bottom row, one legend and the title; the PNG."""
+    _segments(axes.ravel(), segments, axes[0])
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)", fontsize=8)
+    fig.legend(list(handles.values()), list(handles), loc="upper center", ncol=3, fontsize=8,
+               bbox_to_anchor=(0.5, 0.955), frameon=False)
+    fig.suptitle(title, fontsize=11, y=0.995)
+    return _png(fig)
+
+
 def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None, *,
                   t_applied: Any = None, unattainable: Any = None,
                   segments: Sequence[float] | None = None, title: str | None = None) -> bytes:
@@ -170,10 +191,7 @@ def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None
     tt = np.asarray(t, dtype=float)
     wp = _rows(planned_wrench, 6, "planned_wrench")
     un = None if unattainable is None else _rows(unattainable, 6, "unattainable")
-    fig = _figure(10.0, 7.0)
-    fig.subplots_adjust(left=0.085, right=0.985, top=0.87, bottom=0.075, hspace=0.22,
-                        wspace=0.24)
-    axes = fig.subplots(3, 2, sharex=True)
+    fig, axes = _six_panels()
     wa = ta = None
     if applied_wrench is not None:
         wa = _rows(applied_wrench, 6, "applied_wrench")
@@ -196,14 +214,9 @@ def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None
         _fix_span(ax, vals, MIN_SPAN_FORCE)
         ax.set_ylabel(_WRENCH_LABELS[i], fontsize=8)
         _style(ax)
-    _segments(axes.ravel(), segments, axes[0])
-    for ax in axes[-1]:
-        ax.set_xlabel("t (s)", fontsize=8)
-    fig.legend(list(handles.values()), list(handles), loc="upper center", ncol=3, fontsize=8,
-               bbox_to_anchor=(0.5, 0.955), frameon=False)
-    fig.suptitle(title or "Control wrench (body frame); dotted lines: motion boundaries",
-                 fontsize=11, y=0.995)
-    return _png(fig)
+    return _finish_six_panels(
+        fig, axes, handles, segments,
+        title or "Control wrench (body frame); dotted lines: motion boundaries")
 
 
 def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
@@ -236,10 +249,7 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
     sp[:, 3:] = unwrap_degrees(sp[:, 3:])
     tp, pp = _thin(tp, pp)
     ts, sp = _thin(ts, sp)
-    fig = _figure(10.0, 7.0)
-    fig.subplots_adjust(left=0.085, right=0.985, top=0.87, bottom=0.075, hspace=0.22,
-                        wspace=0.24)
-    axes = fig.subplots(3, 2, sharex=True)
+    fig, axes = _six_panels()
     t_end = float(max(tp[-1] if tp.size else 0.0, ts[-1] if ts.size else 0.0))
     handles: dict[str, Any] = {}
     for i in range(6):
@@ -257,14 +267,9 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
         _fix_span(ax, vals, MIN_SPAN_POSITION if i < 3 else MIN_SPAN_ANGLE)
         ax.set_ylabel(_POSE_LABELS[i], fontsize=8)
         _style(ax)
-    _segments(axes.ravel(), segments, axes[0])
-    for ax in axes[-1]:
-        ax.set_xlabel("t (s)", fontsize=8)
-    fig.legend(list(handles.values()), list(handles), loc="upper center", ncol=3, fontsize=8,
-               bbox_to_anchor=(0.5, 0.955), frameon=False)
-    fig.suptitle(title or "Pose (NED, ZYX Euler angles); dotted lines: motion boundaries",
-                 fontsize=11, y=0.995)
-    return _png(fig)
+    return _finish_six_panels(
+        fig, axes, handles, segments,
+        title or "Pose (NED, ZYX Euler angles); dotted lines: motion boundaries")
 
 
 def _signed_use(u: Array, lo: Array, hi: Array) -> Array:
