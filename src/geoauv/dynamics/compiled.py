@@ -376,6 +376,15 @@ def _restoring(p: Array, flags: Array, rot: Array
         m2 += cg0 * wd1 - cg1 * wd0
     return (w - b) * d0, (w - b) * d1, (w - b) * d2, m0, m1, m2
 
+@jit(inline=True)
+def _solve_into(p: Array, wrench: Array, out: Array) -> None:  # pragma: no cover - compiled
+    """ξ̇ = G⁻¹ (rhs + w) into out (6), which holds rhs on entry (the model above)."""
+    a0, a1, a2, a3, a4, a5 = _mv6(p, GINV, out[0] + wrench[0], out[1] + wrench[1],
+                                  out[2] + wrench[2], out[3] + wrench[3],
+                                  out[4] + wrench[4], out[5] + wrench[5])
+    out[0], out[1], out[2], out[3], out[4], out[5] = a0, a1, a2, a3, a4, a5
+
+
 @jit()
 def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array,
                xi: Array, wrench: Array, dc: Array, out: Array) -> None:  # pragma: no cover
@@ -403,10 +412,7 @@ def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Arr
         Written: ξ̇.
     """
     rhs_into(p, tx, ty, tn, flags, rot, xi, dc, False, out)
-    a0, a1, a2, a3, a4, a5 = _mv6(p, GINV, out[0] + wrench[0], out[1] + wrench[1],
-                                  out[2] + wrench[2], out[3] + wrench[3],
-                                  out[4] + wrench[4], out[5] + wrench[5])
-    out[0], out[1], out[2], out[3], out[4], out[5] = a0, a1, a2, a3, a4, a5
+    _solve_into(p, wrench, out)
 
 
 @batch_kernel(batch_arg=7)
@@ -444,10 +450,7 @@ def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags:
         p = rows[pidx[k]]
         o = out[k]
         rhs_into(p, tx, ty, tn, flags, rot[k], xi[k], dc[k], use_dc, o)
-        a0, a1, a2, a3, a4, a5 = _mv6(p, GINV, o[0] + wrench[k, 0], o[1] + wrench[k, 1],
-                                      o[2] + wrench[k, 2], o[3] + wrench[k, 3],
-                                      o[4] + wrench[k, 4], o[5] + wrench[k, 5])
-        o[0], o[1], o[2], o[3], o[4], o[5] = a0, a1, a2, a3, a4, a5
+        _solve_into(p, wrench[k], o)
 
 
 
