@@ -141,6 +141,22 @@ class _Ctx:
     def missing(self, path: str, what: str) -> NoReturn:
         self.fail(path, f"{what} (required)", "nothing")
 
+    def required(self, table: Mapping[str, Any], path: str, what: str) -> Any:
+        """``table``'s value at the last key of ``path``; refused, naming ``what``, if
+        absent."""
+        key = path.rsplit(".", 1)[-1]
+        if key not in table:
+            self.missing(path, what)
+        return table[key]
+
+    def section(self, data: Mapping[str, Any], name: str, allowed: Sequence[str],
+                what: str) -> dict[str, Any]:
+        """The required table ``[name]`` of ``data``, its keys checked against
+        ``allowed``."""
+        tab = self.table(self.required(data, name, what), name)
+        self.keys(tab, name, allowed)
+        return tab
+
     def string(self, value: Any, path: str, *, nonempty: bool = True) -> str:
         if not isinstance(value, str):
             self.fail(path, "a string", value)
@@ -607,13 +623,9 @@ def _parse(ctx: _Ctx, data: dict[str, Any]) -> Vehicle:
     ctx.keys(data, "", _TOP_KEYS)
 
     # [vehicle]
-    if "vehicle" not in data:
-        ctx.missing("vehicle", "a [vehicle] table with a name")
-    vtab = ctx.table(data["vehicle"], "vehicle")
-    ctx.keys(vtab, "vehicle", _VEHICLE_KEYS)
-    if "name" not in vtab:
-        ctx.missing("vehicle.name", "a vehicle name")
-    name = ctx.string(vtab["name"], "vehicle.name").strip()
+    vtab = ctx.section(data, "vehicle", _VEHICLE_KEYS, "a [vehicle] table with a name")
+    name = ctx.string(ctx.required(vtab, "vehicle.name", "a vehicle name"),
+                      "vehicle.name").strip()
     description = ctx.string(vtab.get("description", ""), "vehicle.description",
                              nonempty=False).strip()
 
@@ -636,24 +648,18 @@ def _parse(ctx: _Ctx, data: dict[str, Any]) -> Vehicle:
         ctx.note_default("environment.gravity", "standard value 9.81 m/s^2")
 
     # [rigid_body]
-    if "rigid_body" not in data:
-        ctx.missing("rigid_body", "a [rigid_body] table")
-    rb = ctx.table(data["rigid_body"], "rigid_body")
-    ctx.keys(rb, "rigid_body", _RIGID_KEYS)
-    if "mass" not in rb:
-        ctx.missing("rigid_body.mass", "the mass in kg")
-    mass = ctx.number(rb["mass"], "rigid_body.mass", "mass", minimum=0.0, strict_minimum=True)
-    if "inertia" not in rb:
-        ctx.missing("rigid_body.inertia", "the inertia about the CG in kg m^2")
-    inertia = _inertia(ctx, rb["inertia"])
+    rb = ctx.section(data, "rigid_body", _RIGID_KEYS, "a [rigid_body] table")
+    mass = ctx.number(ctx.required(rb, "rigid_body.mass", "the mass in kg"), "rigid_body.mass",
+                      "mass", minimum=0.0, strict_minimum=True)
+    inertia = _inertia(ctx, ctx.required(rb, "rigid_body.inertia",
+                                         "the inertia about the CG in kg m^2"))
     if "cg" in rb:
         cg = ctx.array(rb["cg"], "rigid_body.cg", "length", [(3,)])
     else:
         cg = np.zeros(3)
         ctx.note_default("rigid_body.cg", "CG at the body origin, (0, 0, 0) m")
-    if "cb" not in rb:
-        ctx.missing("rigid_body.cb", "the centre of buoyancy in m")
-    cb = ctx.array(rb["cb"], "rigid_body.cb", "length", [(3,)])
+    cb = ctx.array(ctx.required(rb, "rigid_body.cb", "the centre of buoyancy in m"),
+                   "rigid_body.cb", "length", [(3,)])
 
     if "weight" in rb:
         weight = ctx.number(rb["weight"], "rigid_body.weight", "force",
