@@ -253,17 +253,23 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
     except Exception as err:  # noqa: BLE001 - report, never raise
         problems.append(f"{type(err).__name__}: {err}")
     finally:
-        if driver is not None:
-            try:
-                driver.quit()
-            except Exception:  # noqa: BLE001
-                pass
-        shutil.rmtree(profile, ignore_errors=True)
+        _close(driver, profile)
 
     result.ok = not problems
     result.message = "; ".join(problems) if problems else (
         f"ok: {result.frames} frames, canvas ink {result.canvas_ink:.1%}")
     return result
+
+
+def _close(driver: Any, profile: str | Path) -> None:
+    """Quit ``driver`` (when one was started; a failing quit is ignored) and delete its
+    profile folder."""
+    if driver is not None:
+        try:
+            driver.quit()
+        except Exception:  # noqa: BLE001
+            pass
+    shutil.rmtree(profile, ignore_errors=True)
 
 
 @dataclass
@@ -377,12 +383,7 @@ def screenshot_pages(paths: list[str | os.PathLike[str]], timeout: float = 30, *
         shots += [PageShot(str(p), None, 0, 0.0, [], f"browser error: {err}") for p in paths
                   if str(Path(p).resolve()) not in done]
     finally:
-        if driver is not None:
-            try:
-                driver.quit()
-            except Exception:  # noqa: BLE001
-                pass
-        shutil.rmtree(profile, ignore_errors=True)
+        _close(driver, profile)
     return shots
 
 
