@@ -13,19 +13,20 @@ import re
 import sys
 import textwrap
 from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager
 from typing import TYPE_CHECKING, Any
 
 from .._validate import MAX_MAGNITUDE
 from ..errors import InputError
-from ..io import finite_json
+from ..io import allow_replacing, check_output_dir, finite_json
 
 if TYPE_CHECKING:  # numpy is imported by the commands that need it, not by --help
     import numpy as np
 
 __all__ = ["EXAMPLES", "EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK",
-           "EXIT_OK", "Parser", "add_input_flags", "floats", "input_set_from", "ints",
-           "joined_negative_values", "number", "pose_from_text", "print_json",
-           "progress_printer", "thruster_names", "wrap", "yes"]
+           "EXIT_OK", "Parser", "add_input_flags", "add_output_dir_flags", "floats",
+           "input_set_from", "ints", "joined_negative_values", "number", "output_dir",
+           "pose_from_text", "print_json", "progress_printer", "thruster_names", "wrap", "yes"]
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: a run or study that is not ok exits like an infeasible plan
@@ -320,3 +321,44 @@ def input_set_from(vehicle: Any, args: argparse.Namespace) -> Any:
     if args.failed is not None:
         return input_set(vehicle, failed=ints(args.failed, "--failed"))
     return input_set(vehicle, thrusters=list(range(1, vehicle.n_thrusters + 1)))
+
+
+def add_output_dir_flags(parser: argparse.ArgumentParser, help: str, *,
+                         default: str | None = None, required: bool = False) -> None:
+    """Add ``--out DIR`` and ``--force`` (replace a DIR geoauv did not write) to ``parser``.
+
+    Parameters
+    ----------
+    parser : a command's parser.
+    help : the help text of ``--out``.
+    default : the folder when ``--out`` is not given.
+    required : whether ``--out`` must be given.
+    """
+    parser.add_argument("--out", metavar="DIR", default=default, required=required, help=help)
+    parser.add_argument("--force", action="store_true",
+                        help="replace an existing DIR even if geoauv did not write it")
+
+
+def output_dir(out: str, args: argparse.Namespace) -> AbstractContextManager[None]:
+    """Check the output folder ``out`` now, before any work; the command writes it inside
+    the returned context (which lets ``--force`` replace a folder geoauv did not write).
+
+    Parameters
+    ----------
+    out : the ``--out`` folder.
+    args : the parsed arguments (``force`` read from them).
+
+    Returns
+    -------
+    context manager
+        :func:`geoauv.io.allow_replacing` for the folder with ``--force``, for none
+        without.
+
+    Raises
+    ------
+    InputError
+        When ``out`` may not be written (see :func:`geoauv.io.check_output_dir`).
+    """
+    force = bool(getattr(args, "force", False))
+    out_dir = check_output_dir(out, force=force)
+    return allow_replacing(*([out_dir] if force else []))

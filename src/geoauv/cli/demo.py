@@ -9,8 +9,17 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..io import OUT_RULE, allow_replacing, check_output_dir
-from .common import EXAMPLES, EXIT_NOT_OK, EXIT_OK, print_json, progress_printer, wrap
+from ..io import OUT_RULE
+from .common import (
+    EXAMPLES,
+    EXIT_NOT_OK,
+    EXIT_OK,
+    add_output_dir_flags,
+    output_dir,
+    print_json,
+    progress_printer,
+    wrap,
+)
 from .run import text_summary
 
 __all__ = ["add_parser", "command"]
@@ -34,10 +43,8 @@ def add_parser(sub: Any) -> None:
                          "ok; 1 some mission infeasible or outside its limits (the reports "
                          "say why); 2 bad input."),
         epilog="Examples:\n  geoauv demo\n  geoauv demo --out /tmp/geoauv-demo")
-    p.add_argument("--out", metavar="DIR", default="geoauv-demo",
-                   help="output folder: new, or one geoauv wrote (default: geoauv-demo)")
-    p.add_argument("--force", action="store_true",
-                   help="replace an existing DIR even if geoauv did not write it")
+    add_output_dir_flags(p, "output folder: new, or one geoauv wrote (default: geoauv-demo)",
+                         default="geoauv-demo")
     p.add_argument("--json", action="store_true", help="print the summaries as JSON on stdout")
     p.set_defaults(func=command)
 
@@ -58,9 +65,7 @@ def command(args: argparse.Namespace) -> int:
 
     out = getattr(args, "out", None)
     out = "geoauv-demo" if out is None else out
-    force = bool(getattr(args, "force", False))
-    out_dir = check_output_dir(out, force=force)           # before any work
-    with allow_replacing(*([out_dir] if force else [])):
+    with output_dir(out, args):                            # checked before any work
         result = run_demo(out, progress=progress_printer(args))
     if getattr(args, "json", False):
         print_json(result)

@@ -15,9 +15,17 @@ from typing import Any
 
 from .._validate import MIN_STEP, size_text
 from ..errors import InputError
-from ..io import OUT_RULE, allow_replacing, check_output_dir
+from ..io import OUT_RULE
 from ..report.montecarlo import REPORT_FILE, STATS_FILE, TABLE_FILE, write_study
-from .common import EXAMPLES, EXIT_NOT_OK, EXIT_OK, print_json, wrap
+from .common import (
+    EXAMPLES,
+    EXIT_NOT_OK,
+    EXIT_OK,
+    add_output_dir_flags,
+    output_dir,
+    print_json,
+    wrap,
+)
 
 __all__ = ["DEFAULT_TOLERANCE", "MAX_SAMPLES", "add_parser", "command", "judge_study"]
 
@@ -118,11 +126,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--tolerance", metavar="METRES", type=float, default=None,
                    help="p95 final position error allowed for exit code 0 "
                         "(default montecarlo.tolerance, else 0.1)")
-    p.add_argument("--out", metavar="DIR",
-                   help=f"write {TABLE_FILE} (one row per sample), {STATS_FILE} and "
-                        f"{REPORT_FILE} into DIR: new, or one geoauv wrote")
-    p.add_argument("--force", action="store_true",
-                   help="replace an existing DIR even if geoauv did not write it")
+    add_output_dir_flags(p, f"write {TABLE_FILE} (one row per sample), {STATS_FILE} and "
+                            f"{REPORT_FILE} into DIR: new, or one geoauv wrote")
     p.add_argument("--json", action="store_true", help="print the statistics as JSON")
     p.set_defaults(func=command)
 
@@ -197,9 +202,8 @@ def command(args: argparse.Namespace) -> int:
 
     quiet = bool(getattr(args, "quiet", False))
     out = getattr(args, "out", None)
-    force = bool(getattr(args, "force", False))
     if out is not None:
-        out_dir = check_output_dir(out, force=force)       # before any work
+        writing = output_dir(out, args)                    # checked before any work
     mission = load_mission(Path(args.mission))
     opts = montecarlo_options(mission)
     tol = getattr(args, "tolerance", None)
@@ -228,7 +232,7 @@ def command(args: argparse.Namespace) -> int:
     doc = result.to_json()
     doc.update(judge_study(doc, tol))
     if out is not None:
-        with allow_replacing(*([out_dir] if force else [])):
+        with writing:
             files = write_study(out, result, doc)
         doc["out_dir"] = str(out)
         doc["files"] = files

@@ -13,8 +13,17 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..io import OUT_RULE, allow_replacing, check_output_dir
-from .common import EXAMPLES, EXIT_NOT_OK, EXIT_OK, print_json, progress_printer, wrap
+from ..io import OUT_RULE
+from .common import (
+    EXAMPLES,
+    EXIT_NOT_OK,
+    EXIT_OK,
+    add_output_dir_flags,
+    output_dir,
+    print_json,
+    progress_printer,
+    wrap,
+)
 
 __all__ = ["add_parser", "command", "text_summary"]
 
@@ -45,10 +54,7 @@ def add_parser(sub: Any) -> None:
                "--json\n"
                "  geoauv run my-mission.toml --out out --check-browser")
     p.add_argument("mission", metavar="MISSION", help="mission TOML file")
-    p.add_argument("--out", metavar="DIR", required=True,
-                   help="output folder: new, or one geoauv wrote")
-    p.add_argument("--force", action="store_true",
-                   help="replace an existing DIR even if geoauv did not write it")
+    add_output_dir_flags(p, "output folder: new, or one geoauv wrote", required=True)
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     p.add_argument("--check-browser", action="store_true",
                    help="load report.html in headless Chromium and check the 3D view")
@@ -111,9 +117,7 @@ def command(args: argparse.Namespace) -> int:
     from ..report.run import run_mission
 
     say = progress_printer(args)
-    force = bool(getattr(args, "force", False))
-    out_dir = check_output_dir(args.out, force=force)      # before any work
-    with allow_replacing(*([out_dir] if force else [])):
+    with output_dir(args.out, args):                       # checked before any work
         summary = run_mission(args.mission, args.out, progress=say,
                               feedback=bool(getattr(args, "feedback", False)))
     code = EXIT_OK if summary["ok"] else EXIT_NOT_OK
