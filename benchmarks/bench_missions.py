@@ -11,8 +11,8 @@ model (the allocated, discretised thruster schedule ``geoauv run`` flies) throug
 :func:`geoauv.mission.execute`.  Reported: how many were planned, how many runs are ok
 (final position ≤ 0.1 m, attitude ≤ 2°, no saturation, below the surface), how many
 surfaced, the worst flown errors, and the planning time including refinement (median
-and max; the baseline measured in the same run is one kinematic chain solve of the
-seed's pitch–heave sequence).
+and max; the baseline measured in the same run is the best of three warm kinematic plans of
+the seed's pitch–heave mission).
 
 Determinism: one mission is planned twice, the second time while two busy processes
 load both cores; the plan JSON must be identical byte for byte.
@@ -105,9 +105,13 @@ def _baseline() -> float:
     from geoauv.planning import plan
 
     odin = load_vehicle("odin")
-    t0 = time.perf_counter()
-    plan(odin, [0, 0, 1.5, 0, 0, 0], [1.25, 0, 3.665, 0, 0, 0], axes=[3, 4, 5])
-    return time.perf_counter() - t0
+    plan(odin, [0, 0, 1.5, 0, 0, 0], [1.25, 0, 3.665, 0, 0, 0], axes=[3, 4, 5])  # warm
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        plan(odin, [0, 0, 1.5, 0, 0, 0], [1.25, 0, 3.665, 0, 0, 0], axes=[3, 4, 5])
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def run(n_goals: int = 20) -> dict[str, Any]:
@@ -174,8 +178,8 @@ def markdown(result: dict[str, Any]) -> list[str]:
         f"model (integrator step {DT} s) through `geoauv.mission.execute`. *ok* is the "
         "run's verdict (final position ≤ 0.1 m, attitude ≤ 2°, no saturation, below the "
         "surface). Times include planning, refinement and the final flight; the baseline "
-        "is one kinematic chain search of the seed's pitch–heave sequence in the same run "
-        f"({result['baseline_chain_solve_s']:.3f} s).",
+        "is the best of three warm kinematic plans of the seed's pitch–heave mission in "
+        f"the same run ({result['baseline_chain_solve_s']:.3f} s).",
         "",
         "| case | planned | ok | surfaced | median s | max s | worst flown error m / ° |",
         "|---|---|---|---|---|---|---|",

@@ -184,12 +184,10 @@ def refine_plan(mission: Mission, plan: Plan, *,
         tried += 1
         if rank(other) < rank(best):
             best = other
-    if rank(best)[0] and _score(best[1], mission) <= DIVE_MAX_MISS:
+    if rank(best)[0]:
         # the flown path rises above the surface (the potential wrench the inputs cannot
         # give lifts a buoyant vehicle while it is tilted): dive first by that much, then
-        # fly the chain re-solved from the deeper start.  Not when the flight misses by
-        # far more than the tolerance: diving fixes surfacing, not a miss the refinement
-        # could not absorb (and re-planning from the deeper start is the costliest step)
+        # fly the chain re-solved from the deeper start
         dived = dive_first(mission, plan, -best[1].min_depth + DIVE_MARGIN)
         if dived is not None:
             say(f"the flown path surfaces by {-best[1].min_depth:.3g} m: diving first")
@@ -205,12 +203,6 @@ def refine_plan(mission: Mission, plan: Plan, *,
 
 #: m: how much deeper than the observed rise a dive-first chain goes
 DIVE_MARGIN = 0.3
-
-#: the dive is tried when the best surfacing flight misses by at most this many
-#: refinement tolerances (0.5 m at the default 0.02 m; ODIN's surfacing flights miss by
-#: 0.1–0.2 m before their dive, the BlueROV2 goals whose attitude cannot be held at rest
-#: by 1–4 m)
-DIVE_MAX_MISS = 25.0
 
 
 def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
@@ -251,8 +243,9 @@ def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
     families, coeffs = plan.chain.families, p
     if not err < options.tol:
         # the chain does not bend that far: plan afresh from the deeper start
-        again = plan_from(mission.vehicle, deeper, plan.goal, mission.inputs, options=options,
-                          decoupling=plan.decoupling)
+        # one chain is enough here: the alternatives were refined already
+        again = plan_from(mission.vehicle, deeper, plan.goal, mission.inputs,
+                          options=replace(options, n_solutions=1), decoupling=plan.decoupling)
         if again.chain is None or not again.feasible:
             return None
         families, coeffs = again.chain.families, again.chain.p
