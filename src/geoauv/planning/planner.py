@@ -466,39 +466,6 @@ class Parametrised:
                       out)
         return out
 
-    def jac(self, p: Array) -> Array:
-        """∂ξ/∂p (6, dim): M for a linear family, central differences otherwise.
-
-        Parameters
-        ----------
-        p : (dim,) coefficients.
-
-        Returns
-        -------
-        (6, dim) ndarray
-            The Jacobian.
-        """
-        if self.linear:
-            return self.matrix
-        p = np.asarray(p, dtype=float)
-        h = 1e-7 * max(1.0, float(np.linalg.norm(p)))
-        return np.column_stack([(self.xi(p + h * e) - self.xi(p - h * e)) / (2 * h)
-                                for e in np.eye(p.size)])
-
-    def constraint(self, p: Array) -> Array | None:
-        """The condition's residuals at ``p`` (None for a family without one).
-
-        Parameters
-        ----------
-        p : (dim,) coefficients.
-
-        Returns
-        -------
-        (nc,) ndarray or None
-            The residuals.
-        """
-        return None if self.condition is None else self.condition.residual(self.xi(p))
-
 
 def _linear(name: str, basis: Array) -> Parametrised:
     b = np.array(basis, dtype=float)
