@@ -113,7 +113,8 @@ def main(argv: list[str]) -> int:
             res = mod.run(**(small if quick else full))
         except TypeError:
             res = mod.run()
-        results[name] = {"figures": res, "wall_s": time.perf_counter() - t0}
+        results[name] = {"figures": res, "wall_s": time.perf_counter() - t0,
+                         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
         flat: dict[str, float] = {}
         _flatten("", res, flat)
         print(f"\n## {name} ({results[name]['wall_s']:.1f} s)")
@@ -153,8 +154,12 @@ def _write_doc(meta: dict, results: dict) -> None:
         "the same run). Timing figures depend on the machine and its load; the ratios are",
         "what to compare.",
         "",
-        f"Last full run: {meta['date']}, Python {meta['python']}, {meta['machine']}, "
-        f"{meta['cores']} cores.",
+        f"Last run: {meta['date']}, Python {meta['python']}, {meta['machine']}, "
+        f"{meta['cores']} cores. A run may update only some benchmarks (`--only`); when "
+        "each was measured:",
+        "",
+        *[f"- {name}: {res.get('date', 'before dates were recorded')}"
+          for name, res in results.items()],
         "",
     ]
     allflat: dict[str, float] = {}
