@@ -360,7 +360,7 @@ def test_compiled_chain_residuals_equal_the_numpy_maps(vehicle, inputs):
     for _ in range(6):
         seq = [fams[i] for i in rng.integers(0, len(fams), size=4)]
         p = rng.normal(size=sum(f.dim for f in seq)) * 0.7
-        res, jac = residual_and_jacobian(seq, None, p, goal, start, limits)
+        res, jac = residual_and_jacobian(seq, p, goal, start, limits)
         ref = _numpy_residual(seq, p, start, goal, limits)
         assert res.shape == ref.shape
         assert np.allclose(res, ref, atol=1e-12)

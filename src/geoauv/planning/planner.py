@@ -614,7 +614,7 @@ def chain_twists(families: Sequence[Parametrised], p: Array) -> list[Array]:
     return [f.xi(p[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:], strict=True)]
 
 
-def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
+def residual_and_jacobian(families: Sequence[Parametrised],
                            p: Array, goal: tuple[Array, Array],
                            start: tuple[Array, Array],
                            limits: PathLimits | None = None, *, jacobian: bool = True
@@ -624,9 +624,7 @@ def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
     Parameters
     ----------
     families : sequence of Parametrised
-        The chain's families, in order.
-    splits : sequence of int
-        Where each family's coefficients start in p (and the end).
+        The chain's families, in order (their coefficients follow each other in p).
     p : array
         The coefficients.
     start, goal : tuple of arrays
@@ -642,7 +640,6 @@ def residual_and_jacobian(families: Sequence[Parametrised], splits: Any,
         (r, J): the pose error log(g_f⁻¹ · g_end), the families' constraints and the
         path-limit hinges, and ∂r/∂p.
     """
-    del splits                          # the packing knows where each family starts
     packed = _pack(families, limits)
     n_res = packed.n_res
     res = np.empty(n_res)
@@ -794,14 +791,12 @@ def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array]
     tuple
         (p, ‖r‖) of the best chain found.
     """
-    splits = _splits(families)
     lower = np.concatenate([np.full(f.dim, f.lower) for f in families])
     goal_c = (np.ascontiguousarray(goal[0], dtype=float),
               np.ascontiguousarray(goal[1], dtype=float))
 
     def twists(q: Array) -> Array:
-        return np.array([f.xi(q[a:b]) for f, a, b in zip(families, splits[:-1], splits[1:],
-                                                        strict=True)])
+        return np.array(chain_twists(families, q))
 
     def objective(qs: Array) -> Array:
         """f at each row of qs (V, n)."""
@@ -819,16 +814,16 @@ def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array]
         return (f[1:] - f[0]) / h
 
     def correct(q: Array) -> tuple[Array, float, Array, Array]:
-        r, jac = residual_and_jacobian(families, splits, q, goal_c, start, limits)
+        r, jac = residual_and_jacobian(families, q, goal_c, start, limits)
         for _ in range(4):
             if float(np.linalg.norm(r)) < tol:
                 break
             q = np.maximum(q - np.linalg.lstsq(jac, r, rcond=None)[0], lower)
-            r, jac = residual_and_jacobian(families, splits, q, goal_c, start, limits)
+            r, jac = residual_and_jacobian(families, q, goal_c, start, limits)
         return q, float(np.linalg.norm(r)), r, jac
 
     best = np.asarray(p, dtype=float)
-    r, jac = residual_and_jacobian(families, splits, best, goal_c, start, limits)
+    r, jac = residual_and_jacobian(families, best, goal_c, start, limits)
     best_err = float(np.linalg.norm(r))
     best_f = float(objective(best[None])[0])
     for _ in range(iterations):
