@@ -183,6 +183,12 @@ def _in_span_shortfall(flight: Flight, mission: Mission) -> list[Cause]:
     return out
 
 
+def _shown(value: float) -> str:
+    """A final error for a sentence, 3 significant digits; below 1e-9 (m or degrees) it
+    is rounding, not a miss, and reads 0 (so the same run reads the same everywhere)."""
+    return "0" if abs(value) < 1e-9 else f"{value:.3g}"
+
+
 def judge_infeasible(reason: str) -> Verdict:
     """The verdict of a mission with nothing to fly.
 
@@ -269,12 +275,12 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
     ok = not broken
     if ok:
         if expect is not None:
-            summary = (f"reproduces the expected miss — final position {pos:.3g} m, "
-                       f"attitude {att:.3g}° from the goal")
+            summary = (f"reproduces the expected miss — final position {_shown(pos)} m, "
+                       f"attitude {_shown(att)}° from the goal")
             if why:
                 summary += f"; {why[0].text}"
         else:
-            summary = (f"ends {pos:.3g} m and {att:.3g}° from the goal (tolerance "
+            summary = (f"ends {_shown(pos)} m and {_shown(att)}° from the goal (tolerance "
                        f"{tol.position:g} m, {tol.attitude_deg:g}°), no saturation, "
                        "below the surface")
         return Verdict(True, tuple(why), summary, reproduction)
