@@ -309,8 +309,8 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
                          r0: Array, b0: Array, rg: Array, bg: Array, fractions: Array,
                          margin_on: bool, min_margin: float, ref_margin: float, c: Array,
                          net: float, ginv: Array, depth_on: bool, min_depth: float,
-                         n_res: int, tol: float, max_iter: int, p_out: Array
-                         ) -> float:  # pragma: no cover - compiled
+                         n_res: int, tol: float, max_iter: int, p_out: Array,
+                         r_out: Array, jac_out: Array) -> float:  # pragma: no cover - compiled
     """Levenberg–Marquardt on the chain's residuals from ``p0`` (planner.solve_chain).
 
     Parameters
@@ -324,8 +324,10 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
         the path limits (:func:`evaluate_chain`).
     n_res : the number of residuals.
     tol : residual norm at which the chain is solved.
-    max_iter : at most this many steps.
+    max_iter : at most this many steps (0: only evaluate at ``p0`` projected).
     p_out : (n,) receives the solution.
+    r_out, jac_out : (n_res,) and (n_res, n) receive the residuals and their Jacobian
+        there (one kernel serves solving and evaluating, so it is compiled once).
 
     Returns
     -------
@@ -402,6 +404,8 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
         if not improved:
             break
     p_out[:] = p
+    r_out[:] = r
+    jac_out[:, :] = jac
     return np.sqrt(cost)
 
 

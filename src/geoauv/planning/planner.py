@@ -57,7 +57,7 @@ from ..geometry.se3 import (
     log_error,
 )
 from ..vehicle.model import AXIS_NAMES
-from .compiled import evaluate_chain, segment_twist, solve_chain_compiled
+from .compiled import segment_twist, solve_chain_compiled
 from .motion import Segment, Trajectory
 from .scaling import TimeScaling, scaling_for
 
@@ -641,13 +641,14 @@ def residual_and_jacobian(families: Sequence[Parametrised],
         path-limit hinges, and ∂r/∂p.
     """
     packed = _pack(families, limits)
-    n_res = packed.n_res
-    res = np.empty(n_res)
-    jac = np.empty((n_res, p.size)) if jacobian else np.empty((0, p.size))
-    evaluate_chain(*packed.families, np.ascontiguousarray(p, dtype=float),
-                   *_pose_args(start, goal), *packed.limits, jacobian, res,
-                   jac if jacobian else np.empty((n_res, p.size)))
-    return res, jac
+    p = np.ascontiguousarray(p, dtype=float)
+    res = np.empty(packed.n_res)
+    jac = np.empty((packed.n_res, p.size))
+    # the solver's kernel with no step and no bounds evaluates at p itself
+    solve_chain_compiled(*packed.families, np.full(p.size, -np.inf), p,
+                         *_pose_args(start, goal), *packed.limits, packed.n_res, 0.0, 0,
+                         np.empty(p.size), res, jac)
+    return res, (jac if jacobian else np.empty((0, p.size)))
 
 
 @dataclass(frozen=True)
@@ -749,7 +750,8 @@ def solve_chain(
     p = np.empty(lower.size)
     err = solve_chain_compiled(*packed.families, lower,
                                np.ascontiguousarray(p0, dtype=float), *_pose_args(start, goal),
-                               *packed.limits, packed.n_res, float(tol), int(max_iter), p)
+                               *packed.limits, packed.n_res, float(tol), int(max_iter), p,
+                               np.empty(packed.n_res), np.empty((packed.n_res, lower.size)))
     return p, float(err)
 
 
