@@ -362,7 +362,6 @@ class DriftModel:
         m = self.samples
         u = (np.arange(m, dtype=float) + 0.5) / m
         frac = 3 * u * u - 2 * u ** 3                        # cubic s(t)/S
-        disp = np.linalg.norm(x, axis=-1)                    # (…, k)
         lin = np.linalg.norm(x[..., :3], axis=-1)
         ang = np.linalg.norm(x[..., 3:], axis=-1)
         dur = np.maximum(1.5 * np.maximum(lin / self.max_speed, ang / self.max_angular_speed),
@@ -375,7 +374,6 @@ class DriftModel:
         acc = np.einsum("...ij,...j->...i", rots, acc_body)  # earth frame
         t = t_start[..., :, None] + u[None, :] * dur[..., :, None]
         weight = (total[..., None, None] - t) * (dur[..., :, None] / m)
-        del disp
         return np.einsum("...km,...kmi->...i", weight, acc)
 
 

@@ -63,10 +63,7 @@ class ControlInput:
         """
         if self.thrust is None:
             return None
-        times = np.asarray(times, dtype=float)
-        if self.thrust_at_times is not None:
-            return np.asarray(self.thrust_at_times(times), dtype=float)
-        return np.array([np.asarray(self.thrust(float(t)), dtype=float) for t in times])
+        return _at_times(self.thrust, self.thrust_at_times, times)
 
     def wrenches(self, times: Array) -> Array:
         """``wrench`` at many times.
@@ -81,10 +78,16 @@ class ControlInput:
         (k, …, 6) ndarray
             The wrench at each time (``wrench_at_times`` when given, else one call per time).
         """
-        times = np.asarray(times, dtype=float)
-        if self.wrench_at_times is not None:
-            return np.asarray(self.wrench_at_times(times), dtype=float)
-        return np.array([np.asarray(self.wrench(float(t)), dtype=float) for t in times])
+        return _at_times(self.wrench, self.wrench_at_times, times)
+
+
+def _at_times(one: Callable[[float], Array], many: Callable[[Array], Array] | None,
+              times: Array) -> Array:
+    """``many(times)`` when given, else ``one`` at each time, stacked (k, …)."""
+    times = np.asarray(times, dtype=float)
+    if many is not None:
+        return np.asarray(many(times), dtype=float)
+    return np.array([np.asarray(one(float(t)), dtype=float) for t in times])
 
 
 def constant_wrench(wrench: Any) -> ControlInput:
