@@ -495,3 +495,24 @@ def test_command_schedule_export_csv_and_json(tmp_path):
     header = write_command_csv(tmp_path / "odin.csv", odin).read_text().splitlines()[0]
     assert header.split(",")[:3] == ["t", "T1_thrust_N", "T1_command_V"]
     assert "pwm" not in header
+
+
+def test_discretise_restarts_its_steps_at_breaks():
+    """A control that jumps at t_b: with the samples and the steps restarting at t_b the
+    held value after the break is the right-hand one, and the schedule moves
+    continuously with t_b (docs/planning.md)."""
+    def schedule(tb):
+        t = np.unique(np.concatenate([np.arange(0.0, tb, 0.05), [tb],
+                                      tb + np.arange(0.05, 1.0 - tb, 0.05), [1.0]]))
+        v = np.where(t < tb, 1.0, -1.0)
+        return discretise(t, v, 0.05, "hold", breaks=[tb])
+    grid, held = schedule(0.5 + 1e-6)
+    k = int(np.flatnonzero(np.isclose(grid, 0.5 + 1e-6))[0])
+    assert held[k] == -1.0 and held[k - 1] == 1.0
+    assert grid[k] - grid[k - 1] == pytest.approx(0.05 + 1e-6)
+    # the impulse of the schedule is continuous in the break time
+    def impulse(tb):
+        g, h = schedule(tb)
+        return float(np.sum(h * np.diff(np.append(g, 1.0))))
+    for tb in (0.5 - 1e-6, 0.5, 0.5 + 1e-6, 0.37, 0.37 + 1e-7):
+        assert impulse(tb) == pytest.approx(tb - (1.0 - tb), abs=1e-9)

@@ -7,7 +7,7 @@ import pytest
 
 from geoauv import load_vehicle
 from geoauv.analysis import decoupling_fields, input_set
-from geoauv.dynamics import inverse_dynamics
+from geoauv.dynamics import inverse_dynamics, restoring_wrench
 from geoauv.planning import cubic
 
 from conftest import make_vehicle
@@ -155,3 +155,57 @@ def test_input_sets_store_zero_based_indices():
     assert by_thrusters.thrusters == working
     assert by_thrusters.coordinate_axes == (2, 3, 4)
     np.testing.assert_array_equal(iset.directions, np.eye(6)[:, [2, 3, 4]])
+
+
+# ---------------------------------------------------------------------------
+# the part of a wrench the inputs cannot give (docs/planning.md)
+# ---------------------------------------------------------------------------
+def _metric(vehicle):
+    from geoauv.dynamics import parameters_of
+    return np.asarray(parameters_of(vehicle).metric, dtype=float)
+
+
+@pytest.mark.parametrize("failed", [[1, 3], [1, 2], [2, 4], [5, 6], [5, 8], [2], []])
+def test_unattainable_projector_leaves_the_fixed_component_and_vanishes_on_the_span(failed):
+    rov = load_vehicle("bluerov2-heavy")
+    inputs = input_set(rov, failed=failed) if failed else input_set(axes=[1, 2, 3, 4, 5, 6])
+    p = inputs.unattainable_projector(_metric(rov))
+    n = inputs.annihilator
+    rng = np.random.default_rng(len(failed))
+    for w in rng.normal(size=(20, 6)):
+        out = p @ w
+        # what is left differs from w by a wrench the inputs give ...
+        np.testing.assert_allclose(n.T @ out, n.T @ w, atol=1e-12)
+        # ... and nothing is left of a wrench they give
+    np.testing.assert_allclose(p @ inputs.basis, 0.0, atol=1e-12)
+    np.testing.assert_allclose(p @ p, p, atol=1e-12)
+
+
+def test_unattainable_projector_is_the_euclidean_one_for_the_seeds_coordinate_sets():
+    odin = load_vehicle("odin")
+    for axes in ([3, 4, 5], [3, 4], [1, 3, 5], [6]):
+        inputs = input_set(odin, axes=axes)
+        n = inputs.annihilator
+        np.testing.assert_allclose(inputs.unattainable_projector(_metric(odin)), n @ n.T,
+                                   atol=1e-12)
+
+
+def test_a_dropped_surge_is_not_turned_into_yaw():
+    """BlueROV2 Heavy without T1 and T3 at 18° roll, 26° pitch: the Euclidean projection
+    leaves 0.108 N·m of yaw (0.18 rad/s²); the chosen part is the 0.43 N of surge
+    (0.022 m/s²) and (almost) no yaw."""
+    from geoauv.dynamics import parameters_of
+    from geoauv.geometry.rotations import euler_deg_to_rotation
+    rov = load_vehicle("bluerov2-heavy")
+    params = parameters_of(rov)
+    inputs = input_set(rov, failed=[1, 3])
+    comp = -restoring_wrench(params, euler_deg_to_rotation([18.0, 26.1, 123.2])[None])[0]
+    g_inv = np.linalg.inv(_metric(rov))
+    n = inputs.annihilator
+    euclid = g_inv @ (n @ n.T @ comp)
+    chosen = g_inv @ (inputs.unattainable_projector(_metric(rov)) @ comp)
+    assert abs(euclid[5]) == pytest.approx(0.181, abs=2e-3)
+    assert abs(chosen[5]) < 1e-3
+    assert abs(chosen[0]) == pytest.approx(0.0216, abs=5e-4)
+    assert np.abs(inputs.unattainable_projector(_metric(rov)) @ comp)[0] == pytest.approx(
+        abs(comp[0]), rel=1e-2)

@@ -394,3 +394,19 @@ def test_compiled_motion_samples_equal_the_numpy_maps():
         r, b = motion_pose(r0, b0, v, s)
         rr, bb = compose(r0, b0, *se3_exp(s[:, None] * v))
         assert np.abs(r - rr).max() < 1e-14 and np.abs(b - bb).max() < 1e-14
+
+
+def test_control_grid_restarts_at_every_segment_boundary():
+    from geoauv.planning.controls import control_grid
+    from geoauv.planning.motion import Segment, Trajectory
+    segs, t0 = [], 0.0
+    for dur in (1.03, 0.52, 0.7):
+        segs.append(Segment(np.array([1.0, 0, 0, 0, 0, 0]), 0.5, cubic(0.5, dur), t0, "x"))
+        t0 += dur
+    traj = Trajectory(np.eye(3), np.zeros(3), tuple(segs))
+    grid = control_grid(traj, 0.25)
+    for b in traj.boundaries:
+        assert np.min(np.abs(grid - b)) == 0.0
+    # each segment's samples are its start + k · dt
+    np.testing.assert_allclose(grid[(grid > 1.03) & (grid < 1.55)], 1.03 + 0.25 * np.arange(1, 3))
+    assert np.all(np.diff(grid) > 0)

@@ -106,8 +106,8 @@ def interpolate_rows(t: Array, v: Array, x: Array) -> Array:
     return np.column_stack([np.interp(x, t, v[:, c]) for c in range(v.shape[1])])
 
 
-def discretise(times: Any, values: Any, step: float, mode: str = "mean"
-               ) -> tuple[Array, Array]:
+def discretise(times: Any, values: Any, step: float, mode: str = "mean",
+               breaks: Any = None) -> tuple[Array, Array]:
     """Piecewise-constant steps of sampled values.
 
     Parameters
@@ -120,10 +120,15 @@ def discretise(times: Any, values: Any, step: float, mode: str = "mean"
         interval (exact integral of the interpolant / interval length), so the impulse
         ∫ w dt is preserved on every interval; "hold" — sample-and-hold of the value at
         each interval's start.
+    breaks : (b,) s, optional
+        Times where a step must start (e.g. segment boundaries, where the control jumps):
+        the grid restarts at every break, so each stretch between breaks has its own
+        steps, the last one possibly shorter (one shorter than 10⁻⁹ step is merged
+        into the next), as :func:`geoauv.planning.controls.control_grid` samples.
 
     Returns
     -------
-    grid_times : (m,) s, the interval starts (m = ⌈(t_end − t_0)/step⌉).
+    grid_times : (m,) s, the interval starts (m = ⌈(t_end − t_0)/step⌉ without breaks).
     step_values : (m,) or (m, k), the value on each interval (same units as values).
     """
     t, v = check_samples(times, values)
@@ -133,6 +138,14 @@ def discretise(times: Any, values: Any, step: float, mode: str = "mean"
     flat = v.ndim == 1
     v2 = v[:, None] if flat else v
     edges = _grid(float(t[0]), float(t[-1]), step)
+    if breaks is not None:
+        b = np.asarray(breaks, dtype=float).ravel()
+        cuts = np.unique(np.concatenate([[t[0]], b[(b > t[0]) & (b < t[-1])], [t[-1]]]))
+        edges = np.unique(np.concatenate([_grid(float(a), float(c), step)
+                                          for a, c in zip(cuts[:-1], cuts[1:], strict=True)]))
+        keep = np.concatenate([np.diff(edges) > 1e-9 * step, [True]])
+        keep[0] = True
+        edges = edges[keep]
     if mode == "hold":
         out = interpolate_rows(t, v2, edges[:-1])
     else:

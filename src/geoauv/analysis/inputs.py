@@ -26,12 +26,18 @@ from numpy.typing import NDArray
 from ..errors import InputError
 from ..vehicle.model import AXIS_NAMES, Vehicle
 
-__all__ = ["InputSet", "input_set", "coordinate_input_sets", "RANK_TOL"]
+__all__ = ["InputSet", "input_set", "coordinate_input_sets", "RANK_TOL", "ATTITUDE_LEVER"]
 
 Array = NDArray[np.float64]
 
 #: Relative singular-value threshold for the rank of a set of wrench directions.
 RANK_TOL = 1e-9
+
+#: m per rad: how an angular acceleration is weighed against a linear one when the part
+#: of a wrench the inputs cannot give is chosen (:meth:`InputSet.unattainable_projector`):
+#: the default verdict tolerances' ratio, 0.1 m per 2°, so that one unit of miss in
+#: position weighs as much as one in attitude.
+ATTITUDE_LEVER = 0.1 / float(np.radians(2.0))
 
 
 @dataclass(frozen=True)
@@ -155,6 +161,44 @@ class InputSet:
         """
         n = self.annihilator
         return np.einsum("ij,...j->...i", n @ n.T, wrench)
+
+    def unattainable_projector(self, metric: Array, lever: float = ATTITUDE_LEVER) -> Array:
+        """The map P taking a wrench w to the part of it the inputs cannot give.
+
+        Which part that is, is a choice: any w − B u (u an input) is left over when B u
+        is given, and only its component along W⊥ is fixed.  The Euclidean projection
+        onto W⊥ (:meth:`residual`) adds newtons to newton-metres; on a BlueROV2 Heavy
+        without two horizontal thrusters it puts a dropped 0.43 N of surge into 0.11
+        N·m of yaw, which spins the light vehicle at 0.18 rad/s² where the surge would
+        have pushed it at 0.02 m/s².  Here the part left over is the one whose
+        acceleration G⁻¹ w_out is smallest, an angular acceleration weighed by
+        ``lever`` (m per rad) against a linear one:
+
+            P = I − B (S G⁻¹ B)⁺ S G⁻¹,   S = diag(1, 1, 1, ℓ, ℓ, ℓ)
+
+        (B an orthonormal basis of W).  P w − w lies in W, P vanishes on W, and P is
+        the Euclidean projection onto W⊥ whenever G is diagonal and W is spanned by
+        coordinate axes (the seed's cases, e.g. ODIN's I3, I4, I5, Eq. 5.46).
+
+        Parameters
+        ----------
+        metric : ndarray (6, 6)
+            Kinetic-energy metric G.
+        lever : float
+            ℓ, m per rad (default :data:`ATTITUDE_LEVER`).
+
+        Returns
+        -------
+        ndarray (6, 6)
+            P, applied as ``P @ w`` (or ``w @ P.T`` to rows).
+        """
+        basis = self.basis
+        if basis.shape[1] == 0:
+            return np.eye(6)
+        weighted = np.diag([1.0, 1.0, 1.0, lever, lever, lever]) @ np.linalg.inv(
+            np.asarray(metric, dtype=float))
+        return np.asarray(np.eye(6) - basis @ np.linalg.pinv(weighted @ basis, rcond=1e-10)
+                          @ weighted, dtype=np.float64)
 
     def contains(self, wrench: Array, tol: float = 1e-9) -> bool:
         """Whether a wrench lies in W.

@@ -141,7 +141,10 @@ def mission_schedule(mission: Mission, plan: Plan, *, progress: Progress = None
                              bound_attitude_deg=act.step_bound_attitude_deg, mode=mode)
         step = choice.step if choice.step is not None else float(ct.sample_dt)
         _say(progress, f"schedule step chosen: {step:g} s")
-    tg, fg = discretise(controls.t, alloc.forces, float(step), mode)
+    # steps restart at every segment boundary, where the control jumps: the flown
+    # schedule then moves continuously with the segments' durations
+    tg, fg = discretise(controls.t, alloc.forces, float(step), mode,
+                        breaks=plan.trajectory.boundaries)
     step_used: float | None = float(step)
     mode_used = str(mode)
     total = float(plan.total_time)

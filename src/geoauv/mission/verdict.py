@@ -119,8 +119,7 @@ def _explanations(plan: Plan, flight: Flight | None, assessment: PathAssessment 
     # held at rest: the vehicle must leave it once the plan ends
     params = parameters_of(plan.vehicle)
     hold = -restoring_wrench(params, np.asarray(plan.goal[0], dtype=float))
-    ann = plan.inputs.annihilator
-    off = hold @ (ann @ ann.T).T
+    off = hold @ plan.inputs.unattainable_projector(params.metric).T
     if float(np.abs(off).max()) > 1e-3:
         k = int(np.argmax(np.abs(off)))
         unit = _UNIT[AXIS_NAMES[k]]

@@ -368,7 +368,8 @@ def plan(
                       else options)
     # among the chains that reach the goal, prefer those whose unattainable potential
     # wrench cancels itself out (none to cancel when the inputs span every axis)
-    drift = (DriftModel(params, iset.annihilator, options.max_speed, options.max_angular_speed)
+    drift = (DriftModel(params, iset.unattainable_projector(params.metric), options.max_speed,
+                        options.max_angular_speed)
              if iset.annihilator.shape[1] else None)
     res = search_chains(dec, start_pose, goal_pose, search_options, cost=cost, limits=limits,
                         drift=drift)

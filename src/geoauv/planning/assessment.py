@@ -160,7 +160,7 @@ def assess_path(vehicle: Vehicle | ModelParameters, trajectory: Trajectory, inpu
     mu = attitude_margin(params, rots)
     tilt = np.degrees(np.arccos(np.clip(rots[:, 2, 2], -1.0, 1.0)))
     comp = -restoring_wrench(params, rots)
-    out = comp @ (inputs.annihilator @ inputs.annihilator.T).T
+    out = comp @ inputs.unattainable_projector(params.metric).T
     peak = out[np.argmax(np.abs(out), axis=0), np.arange(6)]
     impulse = np.trapezoid(out, t, axis=0) if t.size > 1 else np.zeros(6)
     # what the dropped part would do to a free body: G ẍ = −w_out (the compensation is

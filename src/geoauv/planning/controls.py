@@ -106,7 +106,15 @@ class Controls:
 
 
 def control_grid(trajectory: Trajectory, dt: float) -> Array:
-    """Sample times 0, dt, 2 dt, … and the end time.
+    """Sample times start, start + dt, … of every segment, and the end time.
+
+    The grid restarts at every segment boundary, where a rest-to-rest control jumps (a
+    cubic's acceleration is ±6S/T² at its ends).  The thruster schedule uses the same
+    steps (:func:`geoauv.actuation.schedules.discretise` with the boundaries as
+    breaks), so its sample-and-hold values are these samples themselves, never an
+    interpolation across a jump, and the flown schedule moves continuously with the
+    segments' durations.  A sample closer than 10⁻⁹ dt to the next boundary is merged
+    into it.
 
     Parameters
     ----------
@@ -122,12 +130,18 @@ def control_grid(trajectory: Trajectory, dt: float) -> Array:
     """
     if not dt > 0:
         raise InputError(f"sample_dt: expected a positive number, found {dt}")
-    total = trajectory.duration
-    n = int(np.floor(total / dt + 1e-9))
-    grid = np.asarray(dt * np.arange(n + 1), dtype=np.float64)
-    if total - grid[-1] > 1e-9 * max(1.0, total):
-        grid = np.append(grid, total)
-    return grid
+    bounds = trajectory.boundaries
+    parts = [np.zeros(1)]
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        n = max(1, int(np.ceil((b - a) / dt - 1e-9)))
+        parts.append(a + dt * np.arange(1, n + 1))
+        parts[-1][-1] = b
+    grid = np.unique(np.concatenate(parts))
+    keep = np.concatenate([np.diff(grid) > 1e-9 * dt, [True]])
+    keep[-1] = True
+    grid = grid[keep]
+    grid[-1] = bounds[-1]
+    return np.asarray(grid, dtype=np.float64)
 
 
 def _segment_drag(params: ModelParameters, trajectory: Trajectory, idx: Array, mode: str
@@ -204,7 +218,9 @@ def dynamic_controls(
     comp = -restoring_wrench(params, st["rotations"])
     dyn = total - comp
     proj_out = inputs.annihilator @ inputs.annihilator.T
-    comp_out = comp @ proj_out.T
+    # the dropped part: the one that accelerates the vehicle least (attitude weighed
+    # against position by the verdict tolerances), not the Euclidean projection
+    comp_out = comp @ inputs.unattainable_projector(params.metric).T
     dropped = np.zeros_like(comp)
     if potential == "full":
         wrench = total

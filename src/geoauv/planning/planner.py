@@ -326,8 +326,11 @@ class DriftModel:
     wrench cancels itself out).
 
     Along segment i (duration T_i from the speed limits, cubic time law) the part of the
-    gravity/buoyancy compensation outside the input span, w_out(R), is missing; on a
-    free body it accelerates the vehicle by a = R (−G⁻¹ w_out)_ν (earth frame).  The
+    gravity/buoyancy compensation the inputs cannot give, w_out(R) = P w(R) (``projector``
+    P, :meth:`geoauv.analysis.inputs.InputSet.unattainable_projector`: the part that
+    turns the vehicle least, so that the force part below is most of its effect), is
+    missing; on a free body it accelerates the vehicle by a = R (−G⁻¹ w_out)_ν (earth
+    frame).  The
     displacement this causes by the end of the chain is
 
         D = ∫₀^T (T − t) a(t) dt,
@@ -337,7 +340,7 @@ class DriftModel:
     """
 
     params: ModelParameters
-    annihilator: Array
+    projector: Array
     max_speed: float
     max_angular_speed: float
     samples: int = 4
@@ -369,7 +372,7 @@ class DriftModel:
         t_start = np.cumsum(dur, axis=-1) - dur
         total = dur.sum(axis=-1)
         rots = path_samples(start, x, frac)[0].reshape(lead + (k, m, 3, 3))
-        out = -restoring_wrench(self.params, rots) @ (self.annihilator @ self.annihilator.T).T
+        out = -restoring_wrench(self.params, rots) @ self.projector.T
         acc_body = -(out @ np.asarray(self.params.metric_inv, dtype=float).T)[..., :3]
         acc = np.einsum("...ij,...j->...i", rots, acc_body)  # earth frame
         t = t_start[..., :, None] + u[None, :] * dur[..., :, None]
