@@ -16,11 +16,16 @@ times a drift, g_sim(p) = g_kin(p) · Δ(p).  Solving g_kin(p′) = goal · Δ(p
 with the planner's Levenberg–Marquardt from p (warm start, the same path limits) and
 flying again is a Newton iteration with the kinematic Jacobian standing in for the
 flown one.  Since the drift itself changes with the chain, the iteration works on the
-target offset τ (target = goal · exp τ) and learns ∂miss/∂τ by Broyden updates from
-the flights it makes (starting from the identity, the fixed-point step above); a step
-that flies worse is halved (at most twice).  The iteration stops when the flown end is within the
-refinement tolerance, or after ``max_iterations`` flights — a bound on work, never on
-time — and keeps the best chain flown.  The durations follow the displacements by the
+target offset τ (target = goal · exp τ), in units of the refinement tolerance (W), and
+takes Gauss–Newton steps on ‖W miss‖.  ∂miss/∂τ starts as the identity (the
+fixed-point step above) and learns from every flight by Broyden updates; when a step
+flies worse, it is measured by finite differences (six flights, a quarter of the
+tolerance each, from chains that re-solve to within 1 % of the tolerance) and the step
+taken again.  Steps stay inside a trust region (Levenberg–Marquardt damping) that halves
+on a worse flight and grows on a better one.  The iteration stops when the flown end is
+within the refinement tolerance, when the region has shrunk below 0.05 tolerances, or
+after ``max_iterations`` flights — a bound on work, never on time — and keeps the best
+chain flown.  The durations follow the displacements by the
 plan's own timing rule (:func:`geoauv.planning.api.time_chain`).
 """
 
@@ -134,12 +139,26 @@ def _with(plan: Plan, chain: Chain, traj: Trajectory) -> Plan:
 
 
 def _retarget(plan: Plan, chain: Chain, target: tuple[Array, Array], limits: PathLimits | None,
-              options: PlanOptions) -> Chain:
+              options: PlanOptions) -> tuple[Chain, float]:
     """The chain re-solved to end at ``target``, warm-started from ``chain`` (the
-    planner's Levenberg–Marquardt with the same path limits)."""
-    p, _ = solve_chain(list(chain.families), plan.start, target, chain.p, tol=options.tol,
-                       max_iter=options.max_iterations, limits=limits)
-    return Chain(chain.families, p)
+    planner's Levenberg–Marquardt with the same path limits), and how far from the target
+    it ends (‖log‖, m and rad)."""
+    p, err = solve_chain(list(chain.families), plan.start, target, chain.p, tol=options.tol,
+                         max_iter=options.max_iterations, limits=limits)
+    return Chain(chain.families, p), float(err)
+
+
+def _trust_step(jac: Array, residual: Array, radius: float) -> Array:
+    """The Levenberg–Marquardt step −(JᵀJ + λI)⁻¹ Jᵀr with the smallest λ ≥ 0 (from a
+    geometric ladder) whose length is within ``radius`` (Moré's trust-region rule: near-
+    singular directions of the flown map get no more than the region allows)."""
+    jtj, jtr = jac.T @ jac, jac.T @ residual
+    step = -np.linalg.lstsq(jtj, jtr, rcond=1e-12)[0]
+    lam = 1e-6 * max(float(np.trace(jtj)) / jtj.shape[0], 1e-300)
+    while float(np.linalg.norm(step)) > radius and lam < 1e12 * float(np.trace(jtj) + 1.0):
+        step = -np.linalg.solve(jtj + lam * np.eye(jtj.shape[0]), jtr)
+        lam *= 4.0
+    return np.asarray(step, dtype=float)
 
 
 def refine_plan(mission: Mission, plan: Plan, *,
@@ -285,51 +304,81 @@ def _refine_one(mission: Mission, plan: Plan, *,
         """log(goal⁻¹ · flown end), body twist (m, rad)."""
         return np.asarray(se3_log(*compose(*goal_inv, *f.end)), dtype=float)
 
+    # the miss in units of the refinement tolerance: Gauss–Newton on ‖W e‖
+    weight = np.concatenate([np.full(3, 1.0 / ref.position),
+                             np.full(3, 1.0 / np.radians(ref.attitude_deg))])
+    budget = ref.max_iterations + 1   # flights in all, the first one included
+
+    work = [0]                        # flights made, bounded by budget
+    # a re-solved chain that ends this far from its target (1 % of the tolerance) is a
+    # function of the target alone: only such chains measure the Jacobian
+    accept = 0.01 * min(ref.position, float(np.radians(ref.attitude_deg)))
+
+    def attempt(tau: Array, strict: bool) -> tuple[Plan, Chain, Flight, Array, bool] | None:
+        """The chain re-solved for target goal · exp τ, re-timed and flown; with
+        ``strict``, None (and no flight) when it does not get within ``accept``."""
+        new_chain, err = _retarget(current, chain, compose(*goal, *se3_exp(tau)), limits,
+                                   options)
+        if strict and err > accept:
+            return None
+        work[0] += 1
+        candidate = _with(plan, new_chain, _retimed(mission, plan, new_chain))
+        cand_flight = fly(mission, candidate)
+        history.append((cand_flight.final_position_error,
+                        cand_flight.final_attitude_error_deg))
+        return candidate, new_chain, cand_flight, miss(cand_flight), err <= accept
+
     chain = plan.chain
     current = plan
     flight = fly(mission, current)
     history = [(flight.final_position_error, flight.final_attitude_error_deg)]
-    best = (_score(flight, mission), current, flight)
     tau = np.zeros(6)                 # target = goal · exp(τ)
     e = miss(flight)
-    jac = np.eye(6)                   # Broyden estimate of ∂(miss)/∂τ
+    best = (_score(flight, mission), current, flight)
+    jac = np.eye(6)                   # ∂(miss)/∂τ: the fixed-point guess, then learnt
+    fresh = False                     # jac was measured at τ
+    exact = True                      # the current chain ends at its target
+    radius = 2.0 * max(1.0, float(np.linalg.norm(weight * e)))   # trust region, ‖W δτ‖
     reason = "the flown end met the refinement tolerance"
-    iterations = 1
     while best[0] > 1.0:
-        if iterations > ref.max_iterations:
+        if work[0] + 1 >= budget:
             reason = f"stopped after {ref.max_iterations} refinement flights"
             break
-        say(f"refinement {iterations}: flown end {flight.final_position_error:.3g} m, "
+        say(f"refinement {len(history)}: flown end {flight.final_position_error:.3g} m, "
             f"{flight.final_attitude_error_deg:.3g}° from the goal")
-        step = -np.linalg.solve(jac, e)
-        improved = False
-        share = 1.0
-        while iterations <= ref.max_iterations:
-            tau_try = tau + share * step
-            target = compose(*goal, *se3_exp(tau_try))
-            new_chain = _retarget(current, chain, target, limits, options)
-            traj = _retimed(mission, plan, new_chain)
-            candidate = _with(plan, new_chain, traj)
-            cand_flight = fly(mission, candidate)
-            iterations += 1
-            history.append((cand_flight.final_position_error,
-                            cand_flight.final_attitude_error_deg))
-            e_try = miss(cand_flight)
-            d_tau, d_e = tau_try - tau, e_try - e
-            jac = jac + np.outer(d_e - jac @ d_tau, d_tau) / float(d_tau @ d_tau)
+        # in tolerance units on both sides: W J W⁻¹ (W δτ) ≈ −W e
+        step = _trust_step(weight[:, None] * jac / weight[None, :], weight * e, radius) / weight
+        tried = attempt(tau + step, strict=False)
+        assert tried is not None
+        candidate, new_chain, cand_flight, e_try, hit = tried
+        # Broyden: the flights teach the Jacobian along the step taken
+        jac = jac + np.outer(e_try - e - jac @ step, step) / float(step @ step)
+        if np.linalg.norm(weight * e_try) < np.linalg.norm(weight * e):
+            current, flight, chain, tau, e = candidate, cand_flight, new_chain, tau + step, e_try
             score = _score(cand_flight, mission)
             if score < best[0]:
                 best = (score, candidate, cand_flight)
-                current, flight, chain, tau, e = (candidate, cand_flight, new_chain,
-                                                  tau_try, e_try)
-                improved = True
-                break
-            share *= 0.5
-            if share < 0.2:
-                break
-        if not improved:
+            fresh, exact = False, hit
+            radius = max(radius, 2.0 * float(np.linalg.norm(weight * step)))
+            continue
+        if not fresh and exact and work[0] + 7 < budget:
+            # the learnt Jacobian misled: measure it at τ (one flight per direction,
+            # the steps a quarter of the tolerance; a direction whose chain does not
+            # re-solve keeps its learnt column) and take the Gauss–Newton step again
+            h = 0.25 / weight
+            for k in range(6):
+                d = np.zeros(6)
+                d[k] = h[k]
+                probe = attempt(tau + d, strict=True)
+                if probe is not None:
+                    jac[:, k] = (probe[3] - e) / h[k]
+            fresh = True
+            continue
+        radius = 0.5 * float(np.linalg.norm(weight * step))
+        if radius < 0.05:
             reason = "the flown miss stopped decreasing"
             break
+    iterations = work[0] + 1
     _, refined, flight = best
     assert refined.trajectory is not None
     refined = replace(refined, assessment=assess_path(params, refined.trajectory,

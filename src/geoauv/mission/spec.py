@@ -114,7 +114,7 @@ class RefineOptions:
     missions, off for explicit segments (the seed's own controls)."""
 
     enabled: bool = True
-    max_iterations: int = 8
+    max_iterations: int = 40
     position: float = 0.02
     attitude_deg: float = 0.5
 
@@ -391,7 +391,7 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
                                             "expect.final_attitude_error_deg"),
             note=str(exp_table.get("note", "")))
     ref_table = _keys(where, data.get("refine", {}), _REFINE, "refine")
-    max_it = ref_table.get("max_iterations", 8)
+    max_it = ref_table.get("max_iterations", 40)
     if isinstance(max_it, bool) or not isinstance(max_it, int) or not 0 <= max_it <= 100:
         _fail(where, "refine.max_iterations", "an integer in 0..100", max_it)
     refine = RefineOptions(
