@@ -191,7 +191,14 @@ def refine_plan(mission: Mission, plan: Plan, *,
         surfaced = result[1].surfaced() and not mission.tolerance.allow_surface
         return surfaced, _score(result[1], mission)
 
-    best = _refine_one(mission, plan, progress=progress)
+    rise = [0.0]                      # m: the most any flight rose above the surface
+
+    def refine(p: Plan) -> tuple[Plan, Flight, RefineReport]:
+        result, flights_rise = _refine_one(mission, p, progress=progress)
+        rise[0] = max(rise[0], flights_rise)
+        return result
+
+    best = refine(plan)
     tried = 1
     for chain, traj in zip(plan.alternative_chains, plan.alternatives, strict=False):
         if (best[2].converged and not rank(best)[0]) or tried >= candidates:
@@ -199,21 +206,31 @@ def refine_plan(mission: Mission, plan: Plan, *,
         say(f"refining alternative chain {tried + 1}")
         alt = replace(plan, chain=chain, trajectory=traj, total_time=traj.duration,
                       alternatives=(), alternative_chains=())
-        other = _refine_one(mission, alt, progress=progress)
+        other = refine(alt)
         tried += 1
         if rank(other) < rank(best):
             best = other
-    if rank(best)[0]:
-        # the flown path rises above the surface (the potential wrench the inputs cannot
-        # give lifts a buoyant vehicle while it is tilted): dive first by that much, then
-        # fly the chain re-solved from the deeper start
-        dived = dive_first(mission, plan, -best[1].min_depth + DIVE_MARGIN)
-        if dived is not None:
-            say(f"the flown path surfaces by {-best[1].min_depth:.3g} m: diving first")
-            other = _refine_one(mission, dived, progress=progress)
-            tried += 1
-            if rank(other) < rank(best):
-                best = other
+    depth = 0.0
+    for _ in range(DIVES):
+        if not ((rank(best)[0] or not best[2].converged) and rise[0] > 0
+                and not mission.tolerance.allow_surface):
+            break
+        # a flown path rose above the surface (the potential wrench the inputs cannot
+        # give lifts a buoyant vehicle while it is tilted; a refinement that steers clear
+        # of the surface may stall short of the goal): dive first by that much, then fly
+        # the chain re-solved from the deeper start; a dived chain that still surfaces
+        # dives deeper by its own rise
+        depth += rise[0] + DIVE_MARGIN
+        dived = dive_first(mission, plan, depth)
+        if dived is None:
+            break
+        say(f"a flown path surfaces: diving {depth:.3g} m first")
+        other = refine(dived)
+        # the next dive goes deeper by what the best flight of this one still rose
+        rise[0] = max(0.0, -other[1].min_depth)
+        tried += 1
+        if rank(other) < rank(best):
+            best = other
     refined, flight, report = best
     if tried > 1:
         report = replace(report, reason=f"{report.reason} ({tried} candidate chains refined)")
@@ -222,6 +239,10 @@ def refine_plan(mission: Mission, plan: Plan, *,
 
 #: m: how much deeper than the observed rise a dive-first chain goes
 DIVE_MARGIN = 0.3
+#: finite-difference steps of the measured Jacobian, in refinement tolerances
+PROBE = 1.0
+#: dive-first attempts at most, each deeper by the rise the previous one still showed
+DIVES = 2
 
 
 def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
@@ -277,22 +298,24 @@ def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
 
 
 def _refine_one(mission: Mission, plan: Plan, *,
-                progress: Callable[[str], None] | None = None) -> tuple[Plan, Flight,
-                                                                      RefineReport]:
+                progress: Callable[[str], None] | None = None
+                ) -> tuple[tuple[Plan, Flight, RefineReport], float]:
     """Refine ``plan`` until its flown execution ends at the goal (module doc).
 
     Returns the refined plan (its chain, trajectory and assessment), its open-loop
-    flight at the mission's integrator step and what the refinement did.  A plan
-    without a chain is flown once and returned as it is.
+    flight at the mission's integrator step and what the refinement did, and how far
+    any of its flights rose above the surface (m, 0 if none).  A plan without a chain is
+    flown once and returned as it is.
     """
     say = progress or (lambda text: None)
     ref = mission.refine
     if plan.chain is None or plan.trajectory is None or not plan.segments:
         flight = fly(mission, plan)
         end = Pose(*flight.end).to_values()
-        return plan, flight, RefineReport(1, False, ((flight.final_position_error,
-                                                      flight.final_attitude_error_deg),),
-                                          end, end, "the plan has no chain to refine")
+        return (plan, flight, RefineReport(1, False, ((flight.final_position_error,
+                                                       flight.final_attitude_error_deg),),
+                                           end, end, "the plan has no chain to refine")), \
+            max(0.0, -flight.min_depth)
     options = plan.options or PlanOptions()
     params = parameters_of(mission.vehicle)
     limits = PathLimits.for_plan(params, options, plan.start, plan.goal) \
@@ -324,6 +347,7 @@ def _refine_one(mission: Mission, plan: Plan, *,
         work[0] += 1
         candidate = _with(plan, new_chain, _retimed(mission, plan, new_chain))
         cand_flight = fly(mission, candidate)
+        rise[0] = max(rise[0], -cand_flight.min_depth)
         history.append((cand_flight.final_position_error,
                         cand_flight.final_attitude_error_deg))
         return candidate, new_chain, cand_flight, miss(cand_flight), err <= accept
@@ -332,6 +356,7 @@ def _refine_one(mission: Mission, plan: Plan, *,
     current = plan
     flight = fly(mission, current)
     history = [(flight.final_position_error, flight.final_attitude_error_deg)]
+    rise = [max(0.0, -flight.min_depth)]
     tau = np.zeros(6)                 # target = goal · exp(τ)
     e = miss(flight)
     best = (_score(flight, mission), current, flight)
@@ -339,6 +364,9 @@ def _refine_one(mission: Mission, plan: Plan, *,
     fresh = False                     # jac was measured at τ
     exact = True                      # the current chain ends at its target
     radius = 2.0 * max(1.0, float(np.linalg.norm(weight * e)))   # trust region, ‖W δτ‖
+    failures = 0                      # worse flights since the last better one
+    share = 1.0                       # of the learnt step, before any is measured
+    measured = False                  # Gauss–Newton with measured Jacobians from now on
     reason = "the flown end met the refinement tolerance"
     while best[0] > 1.0:
         if work[0] + 1 >= budget:
@@ -346,8 +374,12 @@ def _refine_one(mission: Mission, plan: Plan, *,
             break
         say(f"refinement {len(history)}: flown end {flight.final_position_error:.3g} m, "
             f"{flight.final_attitude_error_deg:.3g}° from the goal")
-        # in tolerance units on both sides: W J W⁻¹ (W δτ) ≈ −W e
-        step = _trust_step(weight[:, None] * jac / weight[None, :], weight * e, radius) / weight
+        if measured:
+            # in tolerance units on both sides: W J W⁻¹ (W δτ) ≈ −W e
+            step = _trust_step(weight[:, None] * jac / weight[None, :], weight * e,
+                               radius) / weight
+        else:
+            step = -share * np.linalg.lstsq(jac, e, rcond=1e-12)[0]
         tried = attempt(tau + step, strict=False)
         assert tried is not None
         candidate, new_chain, cand_flight, e_try, hit = tried
@@ -358,21 +390,29 @@ def _refine_one(mission: Mission, plan: Plan, *,
             score = _score(cand_flight, mission)
             if score < best[0]:
                 best = (score, candidate, cand_flight)
-            fresh, exact = False, hit
+            fresh, exact, failures, share = False, hit, 0, 1.0
             radius = max(radius, 2.0 * float(np.linalg.norm(weight * step)))
             continue
-        if not fresh and exact and work[0] + 7 < budget:
+        failures += 1
+        if not measured:
+            # first the learnt (fixed-point) iteration, a worse step halved at most twice
+            share *= 0.5
+            if share >= 0.2:
+                continue
+            measured, failures = True, 2
+            radius = float(np.linalg.norm(weight * step))
+        if failures >= 2 and not fresh and exact and work[0] + 7 < budget:
             # the learnt Jacobian misled: measure it at τ (one flight per direction,
             # the steps a quarter of the tolerance; a direction whose chain does not
             # re-solve keeps its learnt column) and take the Gauss–Newton step again
-            h = 0.25 / weight
+            h = PROBE / weight
             for k in range(6):
                 d = np.zeros(6)
                 d[k] = h[k]
                 probe = attempt(tau + d, strict=True)
                 if probe is not None:
                     jac[:, k] = (probe[3] - e) / h[k]
-            fresh = True
+            fresh, failures = True, 0
             continue
         radius = 0.5 * float(np.linalg.norm(weight * step))
         if radius < 0.05:
@@ -391,4 +431,4 @@ def _refine_one(mission: Mission, plan: Plan, *,
     report = RefineReport(iterations, best[0] <= 1.0, tuple(history),
                           Pose(*refined.trajectory.end_pose()).to_values(),
                           Pose(*flight.end).to_values(), reason)
-    return refined, flight, report
+    return (refined, flight, report), rise[0]
