@@ -191,11 +191,14 @@ def markdown(result: dict[str, Any]) -> list[str]:
                  if r["max_position_error"] is not None else "–")
         lines.append(f"| {label} | {r['planned']}/{r['goals']} | {r['ok']} | {r['surfaced']} "
                      f"| {r['median_s']:.2f} | {r['max_s']:.2f} | {worst} |")
-    lines += ["", "Not ok, with the verdict's cause:", ""]
-    for name in ("odin_345", "rov_failures"):
-        for bad in result[name]["not_ok"]:
-            goal = ", ".join(f"{x:.3g}" for x in bad["goal"])
-            lines.append(f"- {bad['inputs']}, goal ({goal}): {bad['cause']}")
+    bads = [bad for name in ("odin_345", "rov_failures") for bad in result[name]["not_ok"]]
+    if bads:
+        lines += ["", "Not ok, with the verdict's cause:", ""]
+    else:
+        lines += ["", "Every run is ok."]
+    for bad in bads:
+        goal = ", ".join(f"{x:.3g}" for x in bad["goal"])
+        lines.append(f"- {bad['inputs']}, goal ({goal}): {bad['cause']}")
     det = result["determinism"]
     lines += ["", f"Determinism: the first ODIN mission planned twice, the second time with "
               f"both cores loaded by other processes: plan JSON identical = "

@@ -507,9 +507,9 @@ def test_discretise_restarts_its_steps_at_breaks():
         v = np.where(t < tb, 1.0, -1.0)
         return discretise(t, v, 0.05, "hold", breaks=[tb])
     grid, held = schedule(0.5 + 1e-6)
-    k = int(np.flatnonzero(np.isclose(grid, 0.5 + 1e-6))[0])
+    k = int(np.flatnonzero(np.abs(grid - (0.5 + 1e-6)) < 1e-12)[0])
     assert held[k] == -1.0 and held[k - 1] == 1.0
-    assert grid[k] - grid[k - 1] == pytest.approx(0.05 + 1e-6)
+    assert grid[k] - grid[k - 1] == pytest.approx(1e-6)   # the short step before it
     # the impulse of the schedule is continuous in the break time
     def impulse(tb):
         g, h = schedule(tb)

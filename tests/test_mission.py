@@ -304,3 +304,30 @@ def test_dive_first_prepends_a_heave_down_and_still_reaches_the_goal():
     np.testing.assert_allclose(end[1], [0.6, 0.0, 3.4], atol=1e-6)
     for seg in d.segments:
         assert d.decoupling.is_decoupling(seg.field, tol=1e-7)
+
+
+def test_a_chain_flown_faster_keeps_its_motions_and_its_thrusters_within_limits():
+    """The refinement's last resort (docs/planning.md): the same chain timed with higher
+    speed limits, shorter, and still lengthened where a thruster would saturate."""
+    from geoauv.mission import kinematic_plan
+    from geoauv.mission.refine import faster
+    from geoauv.planning.limits import segment_attainable
+    m = mission_from_dict({
+        "mission": {"name": "fast", "vehicle": "bluerov2-heavy"},
+        "inputs": {"failed": [2, 4]},
+        "start": {"position": [0.0, 0.0, 2.0]},
+        "goal": {"position": [1.0, 0.5, 2.5], "euler_deg": [0.0, 0.0, 30.0]},
+    }, where="t")
+    plan = kinematic_plan(m)
+    quick = faster(m, plan, 5.0 / 3.0)
+    assert quick is not None and quick.total_time < plan.total_time
+    np.testing.assert_allclose(quick.chain.p, plan.chain.p)
+    np.testing.assert_allclose(quick.options.max_speed, 5.0 / 3.0 * plan.options.max_speed)
+    for a, b in zip(quick.trajectory.segments, plan.trajectory.segments, strict=True):
+        np.testing.assert_allclose(a.field, b.field)
+        assert a.displacement == pytest.approx(b.displacement)
+        assert a.duration <= b.duration + 1e-12
+    starts = quick.trajectory.segment_start_poses()
+    assert all(segment_attainable(m.vehicle, seg, pose, m.inputs)
+               for seg, pose in zip(quick.trajectory.segments, starts[:-1], strict=True))
+    assert faster(m, plan, 1.0) is None

@@ -200,6 +200,7 @@ def refine_plan(mission: Mission, plan: Plan, *,
 
     best = refine(plan)
     tried = 1
+    pool = [plan]                     # the chains refined, for the faster attempt
     for chain, traj in zip(plan.alternative_chains, plan.alternatives, strict=False):
         if (best[2].converged and not rank(best)[0]) or tried >= candidates:
             break
@@ -207,6 +208,7 @@ def refine_plan(mission: Mission, plan: Plan, *,
         alt = replace(plan, chain=chain, trajectory=traj, total_time=traj.duration,
                       alternatives=(), alternative_chains=())
         other = refine(alt)
+        pool.append(alt)
         tried += 1
         if rank(other) < rank(best):
             best = other
@@ -231,11 +233,62 @@ def refine_plan(mission: Mission, plan: Plan, *,
         tried += 1
         if rank(other) < rank(best):
             best = other
+    for chain_plan in pool:
+        if best[2].converged and not rank(best)[0]:
+            break
+        # the dropped wrench acts for as long as the vehicle is tilted: on a free body its
+        # drift grows with the square of that time, and a long chain drifts too far for
+        # the refinement (a BlueROV2 without T2 and T4 pitched 57°: 68° off after 34 s).
+        # Fly the chains faster — the same motions, shorter durations, still lengthened
+        # wherever a thruster would exceed its limits — and refine again.
+        sped = faster(mission, chain_plan, FASTER)
+        if sped is not None:
+            say(f"flying a chain faster ({chain_plan.total_time:.3g} s → "
+                f"{sped.total_time:.3g} s)")
+            other = refine(sped)
+            tried += 1
+            if rank(other) < rank(best):
+                best = other
     refined, flight, report = best
     if tried > 1:
         report = replace(report, reason=f"{report.reason} ({tried} candidate chains refined)")
     return refined, flight, report
 
+
+#: how much faster than the plan's speed limits a chain that does not refine is flown
+FASTER = 5.0 / 3.0
+
+
+def faster(mission: Mission, plan: Plan, factor: float) -> Plan | None:
+    """``plan``'s chain timed with speed limits ``factor`` times the plan's (still
+    lengthened wherever a thruster would exceed its limits, :func:`time_chain`).
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The plan.
+    factor : float
+        > 1.
+
+    Returns
+    -------
+    Plan or None
+        None when the plan has no chain or options, or is not made shorter.
+    """
+    if plan.chain is None or plan.options is None:
+        return None
+    opts = plan.options
+    quick = replace(opts, max_speed=factor * opts.max_speed,
+                    max_angular_speed=factor * opts.max_angular_speed)
+    traj, _ = time_chain(mission.vehicle, mission.inputs, plan.start, plan.chain, quick)
+    if not traj.duration < plan.total_time - 1e-9:
+        return None
+    return replace(plan, trajectory=traj, total_time=traj.duration, options=quick,
+                   alternatives=(), alternative_chains=(),
+                   notes=(*plan.notes, f"flown with speed limits {factor:.3g}× the plan's so "
+                          "that the dropped wrench has less time to push it off"))
 
 #: m: how much deeper than the observed rise a dive-first chain goes
 DIVE_MARGIN = 0.3
