@@ -209,3 +209,19 @@ def test_a_dropped_surge_is_not_turned_into_yaw():
     assert abs(chosen[0]) == pytest.approx(0.0216, abs=5e-4)
     assert np.abs(inputs.unattainable_projector(_metric(rov)) @ comp)[0] == pytest.approx(
         abs(comp[0]), rel=1e-2)
+
+
+def test_the_time_optimal_profile_drops_what_the_controls_drop():
+    """One rule for the dropped potential wrench: the zonotope the time-optimal and
+    few-switch schedules are built on drops the same part as the controls (a BlueROV2
+    time-optimal plan without T2 and T4 asked 30.41 N of a 30.4 N thruster when the
+    profile dropped the Euclidean part instead)."""
+    from geoauv.actuation import Zonotope
+    rov = load_vehicle("bluerov2-heavy")
+    inputs = input_set(rov, failed=[2, 4])
+    zon = Zonotope.from_inputs(rov, inputs)
+    w = np.random.default_rng(3).normal(size=(5, 6))
+    np.testing.assert_allclose(zon.dropped_part(w),
+                               w @ inputs.unattainable_projector(_metric(rov)).T, atol=1e-12)
+    bare = Zonotope(zon.generators, zon.lo, zon.hi)
+    np.testing.assert_allclose(bare.dropped_part(w), bare.out_of_span(w), atol=1e-12)

@@ -217,7 +217,7 @@ class TimeOptimalResult:
         aa, r = path.affine(s, v)
         if self.drop_potential:
             _, r0 = path.affine(s, np.zeros_like(v))
-            r = r - zon.out_of_span(r0)
+            r = r - zon.dropped_part(r0)
         return np.asarray(aa * a[..., None] + r, dtype=np.float64)
 
     def thrusts_at(self, t: Any) -> Array:
@@ -524,5 +524,5 @@ def potential_shift(path: PathDynamics, zon: Zonotope, drop: bool) -> Callable[[
         if not drop:
             return np.zeros(np.shape(s) + (6,))
         _, r0 = path.affine(s, np.zeros_like(s))
-        return zon.out_of_span(r0)
+        return zon.dropped_part(r0)
     return shift

@@ -615,14 +615,18 @@ def _adapted_grid(s: Array, z: Array, labels: list[str], n: int, lo: Array,
     ds = np.diff(s)
     acc = (z[1:] - z[:-1]) / (2.0 * ds)
     var = np.zeros(acc.size)
+    def jump(a: float, b: float) -> float:
+        """|b − a|, 0 where a bound is infinite (no constraint active there)."""
+        return abs(b - a) if np.isfinite(a) and np.isfinite(b) else 0.0
+
     for kk, kind in enumerate(labels):
         if kind == ACCELERATE:
-            var[kk] = abs(hi[kk + 1] - hi[kk])
+            var[kk] = jump(hi[kk], hi[kk + 1])
         elif kind == BRAKE:
-            var[kk] = abs(lo[kk + 1] - lo[kk])
+            var[kk] = jump(lo[kk], lo[kk + 1])
         else:
-            var[kk] = 0.5 * (abs(acc[kk] - acc[kk - 1]) if kk > 0 else 0.0) + 0.5 * (
-                abs(acc[kk + 1] - acc[kk]) if kk + 1 < acc.size else 0.0)
+            var[kk] = 0.5 * (jump(acc[kk - 1], acc[kk]) if kk > 0 else 0.0) + 0.5 * (
+                jump(acc[kk], acc[kk + 1]) if kk + 1 < acc.size else 0.0)
     var = np.where(np.isfinite(var), var, 0.0)
     tv = float(np.sum(var))
     length = float(s[-1] - s[0])

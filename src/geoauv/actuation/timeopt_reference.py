@@ -90,7 +90,7 @@ def brute_force_time_optimal(
                                drop_unattainable_potential, s_nodes)
     if why:
         return infeasible(why)
-    shift = perp if drop_unattainable_potential else np.zeros_like(perp)
+    shift = profile.potential_shift(path, zonotope, drop_unattainable_potential)(s_nodes)
 
     def interval(idx: Any, x: Any) -> tuple[Array, Array]:
         flat_i = np.asarray(idx).ravel()

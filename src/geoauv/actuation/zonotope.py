@@ -111,6 +111,10 @@ class Zonotope:
         that an allocation on the zonotope (:func:`geoauv.actuation.allocate`) gives
         forces for all n thrusters of the vehicle.
     n_total : number of thrusters of the vehicle (default k).
+    dropping : optional (6, 6) map P from a wrench to the part of it that is dropped when
+        only its attainable part is asked for
+        (:meth:`geoauv.analysis.inputs.InputSet.unattainable_projector`, the one rule the
+        controls use); None: the Euclidean projection onto span(B)⊥.
 
     Geometry only: thruster forces for a wrench come from the one allocator,
     ``allocate(zonotope, w)``.
@@ -126,6 +130,7 @@ class Zonotope:
     hi: Array
     thrusters: NDArray[np.intp] | None = None
     n_total: int | None = None
+    dropping: Array | None = None
 
     def __post_init__(self) -> None:
         g = as_array(self.generators, "generators", (6, None))
@@ -186,9 +191,14 @@ class Zonotope:
         -------
         Zonotope
         """
+        from ..dynamics.equations import parameters_of
+
         working = set(inputs.working_thrusters(vehicle.thruster_matrix))
-        return cls.from_vehicle(vehicle, failed=[k for k in range(vehicle.n_thrusters)
-                                                 if k not in working])
+        zon = cls.from_vehicle(vehicle, failed=[k for k in range(vehicle.n_thrusters)
+                                                if k not in working])
+        object.__setattr__(zon, "dropping", inputs.unattainable_projector(
+            parameters_of(vehicle).metric))
+        return zon
 
     # ---- geometry ---------------------------------------------------------------
     @cached_property
@@ -304,6 +314,23 @@ class Zonotope:
         w = np.asarray(w, dtype=float)
         q = self.basis
         return np.asarray(w - (w @ q) @ q.T, dtype=np.float64)
+
+    def dropped_part(self, w: Any) -> Array:
+        """The part of w that is dropped when only what the thrusters can give is asked
+        for: ``dropping`` applied to w (the controls' rule), else :meth:`out_of_span`.
+
+        Parameters
+        ----------
+        w : (…, 6) wrenches, N and N·m.
+
+        Returns
+        -------
+        (…, 6) array
+        """
+        if self.dropping is None:
+            return self.out_of_span(w)
+        return np.asarray(np.asarray(w, dtype=float) @ np.asarray(self.dropping).T,
+                          dtype=np.float64)
 
     def contains(self, w: Any, tol: float | None = None) -> NDArray[np.bool_]:
         """Whether each wrench lies in Z.

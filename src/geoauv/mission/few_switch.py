@@ -139,7 +139,7 @@ def _arc_forces(result: TimeOptimalResult, arcs: list[tuple[float, float, str]])
     a, r = path.affine(s0, x0)
     if result.drop_potential:
         _, rs = path.affine(s0, np.zeros_like(s0))
-        r = r - zon.out_of_span(rs)
+        r = r - zon.dropped_part(rs)
     lo, hi = zon.interval(a, r)
     mid = np.array([sc.dds(min(ta + 1e-9 * max(tb - ta, 0.0), tb)) for ta, tb, _ in arcs])
     acc = np.where([k == ACCELERATE for _, _, k in arcs], hi,
