@@ -312,3 +312,39 @@ def test_run_with_feedback_reports_both(heave):
     assert fb["closed_loop"]["status"] == "success"
     assert fb["final_position_error"] < fb["open_loop"]["final_position_error"]
     assert "feedback" not in summarise(execute(m))
+
+
+ROBUSTNESS = ROOT / "examples" / "missions" / "odin-pitch-heave-robustness.toml"
+
+
+def test_lqr_feedback_corrects_the_surge_no_input_pushes_on():
+    """Issue 10 item 5: ODIN with vertical thrusters only cannot push in surge; the
+    finite-horizon LQR corrects a surge error by heaving while pitched, constant PD gains
+    on the input span never do.  The robustness example's p95 final position error with
+    feedback: within its 0.1 m tolerance with LQR (0.057 m at 1000 samples), not with PD
+    (0.28 m)."""
+    lqr = run_montecarlo(ROBUSTNESS, 64, seed=5, feedback=True, feedback_law="lqr")
+    pd = run_montecarlo(ROBUSTNESS, 64, seed=5, feedback=True, feedback_law="pd")
+    p95 = {name: r.statistics["closed_loop"]["position_error"]["p95"]
+           for name, r in (("lqr", lqr), ("pd", pd))}
+    assert p95["lqr"] < 0.1 < p95["pd"]
+    assert lqr.statistics["closed_loop"]["probability_of_saturation"] == 0.0
+    assert lqr.info["feedback_law"] == "lqr" and lqr.info["bandwidth"] is None
+    with pytest.raises(InputError, match="feedback_law"):
+        run_montecarlo(ROBUSTNESS, 4, feedback=True, feedback_law="bang-bang")
+
+
+def test_lqr_gains_lie_in_the_input_span_and_follow_the_grid(heave):
+    from geoauv.mission.lqr import schedule_gains
+    from geoauv.mission.tracking import flown_reference, integrator_times
+    m, plan, s = heave
+    grid, stages = integrator_times(s.duration, DT, s.t[1:])
+    ref = flown_reference(m, plan, s, DT, stages)
+    times, kp, kd = schedule_gains(m, s, ref, DT)
+    np.testing.assert_allclose(times, grid[:-1])
+    proj = m.inputs.basis @ m.inputs.basis.T
+    for k in (kp, kd):
+        assert k.shape == (times.size, 6, 6)
+        np.testing.assert_allclose(np.einsum("ij,kjl->kil", proj, k), k, atol=1e-9)
+    # the final pose error is weighed hardest: the position gain grows toward the end
+    assert np.abs(kp[-1]).max() > np.abs(kp[0]).max()

@@ -122,7 +122,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--dt", metavar="SECONDS", type=float, default=None,
                    help="integration step (default montecarlo.dt, else simulation.dt)")
     p.add_argument("--feedback", action="store_true", default=None,
-                   help="also run feed-forward + SE(3) PD feedback on every sample")
+                   help="also run feed-forward + feedback (finite-horizon LQR along the "
+                        "plan; [montecarlo] feedback_law = \"pd\" for constant PD gains) "
+                        "on every sample")
     p.add_argument("--tolerance", metavar="METRES", type=float, default=None,
                    help="p95 final position error allowed for exit code 0 "
                         "(default montecarlo.tolerance, else 0.1)")

@@ -59,8 +59,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--check-browser", action="store_true",
                    help="load report.html in headless Chromium and check the 3D view")
     p.add_argument("--feedback", action="store_true",
-                   help="also simulate with SE(3) PD feedback around the plan (bandwidth "
-                        "0.5 rad/s); summary.json reports both errors under 'feedback'")
+                   help="also simulate with feedback around the plan (finite-horizon LQR "
+                        "on the working inputs); summary.json reports both errors under "
+                        "'feedback'")
     p.set_defaults(func=command)
 
 

@@ -1,8 +1,8 @@
 """Missions: the typed mission file and the pipeline that flies it.
 
 plan → refine against the flown execution → allocate → discretise → simulate the full
-model → verdict (:mod:`geoauv.mission.pipeline`), with feed-forward + SE(3) PD tracking
-for what the model does not know (:mod:`geoauv.mission.tracking`).  The layer sits on
+model → verdict (:mod:`geoauv.mission.pipeline`), with feed-forward + SE(3) tracking (LQR
+or PD gains) for what the model does not know (:mod:`geoauv.mission.tracking`).  The layer sits on
 top of planning, actuation and simulation; reports and studies sit on top of it.
 """
 

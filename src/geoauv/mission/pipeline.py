@@ -118,7 +118,7 @@ def plan_mission(mission: Mission, *, progress: Progress = None) -> Plan:
 
 
 def execute(mission: Mission, *, feedback: bool = False, progress: Progress = None,
-            bandwidth: float = DEFAULT_BANDWIDTH) -> MissionRun:
+            bandwidth: float = DEFAULT_BANDWIDTH, feedback_law: str = "lqr") -> MissionRun:
     """Run the whole pipeline on a loaded mission (module doc).
 
     Parameters
@@ -130,7 +130,9 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     progress : Callable, optional
         Called with one line of text per stage.
     bandwidth : float
-        The tracking controller's bandwidth, rad/s.
+        The tracking controller's bandwidth, rad/s (feedback law "pd").
+    feedback_law : str
+        "lqr" (finite-horizon LQR along the plan, :mod:`geoauv.mission.lqr`) or "pd".
 
     Returns
     -------
@@ -161,7 +163,9 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     verdict = judge(mission, flown, flight)
     fb = fb_verdict = None
     if feedback:
-        _say(progress, f"simulating with feedback (bandwidth {bandwidth:g} rad/s)")
+        _say(progress, "simulating with feedback (" + (
+            f"PD, bandwidth {bandwidth:g} rad/s)" if feedback_law == "pd"
+            else "finite-horizon LQR along the plan)"))
         # the reference tabulated once at every time the fixed-step integrator visits:
         # a refined plan's nominal flight (its kinematic chain ends off the goal by the
         # drift it absorbs), else the plan itself; an adaptive integrator samples the
@@ -174,9 +178,11 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
                          if refinement is not None else tabulated_reference(flown, stages))
         else:
             reference = plan_reference(flown)
-        ctl = TrackingController.for_mission(mission, schedule, reference, bandwidth)
+        ctl = TrackingController.for_mission(mission, schedule, reference, bandwidth,
+                                             law=feedback_law)
         fb = fly_schedule(mission, flown, schedule, controller=ctl)
-        fb_verdict = judge(mission, flown, fb)
+        # against the tolerance even for a seed reproduction: feedback is geoauv's own
+        fb_verdict = judge(mission, flown, fb, reproduction=False)
     return MissionRun(mission, kin, flown, refinement, schedule, flight, verdict, fb,
                       fb_verdict)
 

@@ -1,8 +1,8 @@
-"""Feed-forward + PD feedback tracking of a planned motion on SE(3).
+"""Feed-forward + feedback tracking of a planned motion on SE(3) (LQR or PD gains).
 
 The plan gives a reference pose g_ref(t) = (R_ref, b_ref), body twist ξ_ref(t) and the
 feed-forward thruster forces u_ff(t) (the exported sample-and-hold schedule).  The
-controller adds PD feedback on the pose error with velocity feedback:
+controller adds feedback on the pose error and the velocity error:
 
     e  = log(g_ref⁻¹ g)                       (body frame, m and rad; se3.log_error)
     w_fb = − K_p e − K_d (ξ − ξ_ref)
@@ -14,10 +14,14 @@ allocation on the working thrusters (zero on the others).  Since u_ff is itself 
 (minimum-norm, when nothing saturates) allocation of the planned wrench w_ff, u is the
 minimum-norm allocation of the projected total w_ff + Π_W w_fb, clipped to the limits.
 
-Gains: every axis a critically damped second-order system of bandwidth ω (rad/s) with the
-vehicle's metric G = M_RB + M_A as inertia, K_p = G ω², K_d = 2 G ω (default ω = 0.5
-rad/s).  Everything is vectorised over a batch (R (N, 3, 3), b (N, 3), ξ (N, 6)) and also
-works for one vehicle (R (3, 3), b (3,), ξ (6,)).
+Gains, by default: the finite-horizon LQR along the reference (:mod:`geoauv.mission.lqr`),
+K_p(t) and K_d(t) held on the integrator's steps — they weigh the final pose error and so
+correct, through the plan's geometry, errors no input pushes on directly (ODIN's surge,
+corrected by heave while it is pitched).  Law "pd": every axis a critically damped
+second-order system of bandwidth ω (rad/s) with the vehicle's metric G = M_RB + M_A as
+inertia, K_p = G ω², K_d = 2 G ω (default ω = 0.5 rad/s).  Everything is vectorised
+over a batch (R (N, 3, 3), b (N, 3), ξ (N, 6)) and also works for one vehicle (R (3, 3),
+b (3,), ξ (6,)).
 
 The reference is either computed on demand from the plan (:func:`plan_reference`, exact at
 any time, memoised — for single runs with any integrator) or tabulated once at the times
@@ -28,7 +32,7 @@ Monte-Carlo chunks sent to other processes).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -42,7 +46,8 @@ from ..simulation.inputs import ControlInput
 from ..simulation.simulator import time_grid
 from .schedule import planned_motion
 
-__all__ = ["DEFAULT_BANDWIDTH", "Reference", "TrackingController", "tracking_gains",
+__all__ = ["DEFAULT_BANDWIDTH", "FEEDBACK_LAWS", "Reference", "TrackingController",
+           "tracking_gains",
            "plan_reference", "tabulated_reference", "flown_reference", "integrator_times",
            "hold_index",
            "feedback_input"]
@@ -51,6 +56,9 @@ Array = NDArray[np.float64]
 
 #: rad/s: default closed-loop bandwidth of every axis.
 DEFAULT_BANDWIDTH = 0.5
+
+#: The feedback laws of :meth:`TrackingController.for_mission`.
+FEEDBACK_LAWS = ("lqr", "pd")
 
 
 def tracking_gains(metric: Any, bandwidth: float = DEFAULT_BANDWIDTH) -> tuple[Array, Array]:
@@ -258,7 +266,9 @@ class TrackingController:
 
     reference : object with ``at(t) → (R_ref, b_ref, ξ_ref)``.  times, forces : the
     feed-forward schedule (k,), (k, n).  allocation : (n, 6) matrix A Π_W.  kp, kd :
-    (6, 6).  lower, upper : (n,) limits.  bandwidth : rad/s (for reports).
+    (6, 6), or (K, 6, 6) held on the steps of ``gain_times`` (K,) (time-varying gains,
+    :mod:`geoauv.mission.lqr`).  lower, upper : (n,) limits.  bandwidth : rad/s (for
+    reports).
     """
 
     reference: Any
@@ -270,6 +280,7 @@ class TrackingController:
     lower: Array
     upper: Array
     bandwidth: float = DEFAULT_BANDWIDTH
+    gain_times: Array | None = None
 
     @classmethod
     def build(cls, *, reference: Any, times: Array, forces: Array, thruster_matrix: Array,
@@ -316,10 +327,17 @@ class TrackingController:
 
     @classmethod
     def for_mission(cls, mission: Any, schedule: Any, reference: Any,
-                    bandwidth: float = DEFAULT_BANDWIDTH) -> TrackingController:
+                    bandwidth: float = DEFAULT_BANDWIDTH, *, law: str = "lqr",
+                    dt: float | None = None) -> TrackingController:
         """Controller of a mission around its :class:`~geoauv.mission.schedule.MissionSchedule`,
         on the thrusters the schedule uses (for an axis-based input set, those whose wrench
         lies in its span).
+
+        ``law`` "lqr" (default): the finite-horizon LQR gains along the reference
+        (:mod:`geoauv.mission.lqr`; they correct what the inputs reach only through the
+        plan's geometry, such as ODIN's surge while pitched), computed on the fixed-step
+        grid of ``dt`` (default the mission's ``simulation.dt``); "pd": constant PD gains
+        of ``bandwidth`` on every axis (:func:`tracking_gains`).
 
         Parameters
         ----------
@@ -330,19 +348,42 @@ class TrackingController:
         reference : object
             Has ``at(t)`` → (R, b, ξ).
         bandwidth : float
-            rad/s.
+            rad/s (law "pd").
+        law : str
+            "lqr" or "pd".
+        dt : float, optional
+            s, the grid of the LQR gains.
 
         Returns
         -------
         TrackingController
             The controller.
+
+        Raises
+        ------
+        InputError
+            An unknown law.
         """
+        if law not in FEEDBACK_LAWS:
+            raise InputError(f"feedback law: expected one of {FEEDBACK_LAWS}, found {law!r}")
         v = mission.vehicle
-        return cls.build(reference=reference, times=schedule.t, forces=schedule.forces,
-                         thruster_matrix=v.thruster_matrix, span_basis=mission.inputs.basis,
-                         working=mission.inputs.working_thrusters(v.thruster_matrix),
-                         limits=v.thrust_limits,
-                         metric=v.metric, bandwidth=bandwidth)
+        ctl = cls.build(reference=reference, times=schedule.t, forces=schedule.forces,
+                        thruster_matrix=v.thruster_matrix, span_basis=mission.inputs.basis,
+                        working=mission.inputs.working_thrusters(v.thruster_matrix),
+                        limits=v.thrust_limits,
+                        metric=v.metric, bandwidth=bandwidth)
+        if law == "pd":
+            return ctl
+        from .lqr import schedule_gains
+
+        step = float(mission.simulation.dt if dt is None else dt)
+        times, kp, kd = schedule_gains(mission, schedule, reference, step)
+        return replace(ctl, kp=kp, kd=kd, gain_times=times)
+
+    @property
+    def law(self) -> str:
+        """"lqr" when the gains vary in time (:mod:`geoauv.mission.lqr`), else "pd"."""
+        return "lqr" if self.gain_times is not None else "pd"
 
     def feedback_wrench(self, t: float, rotation: Array, position: Array, twist: Array
                         ) -> Array:
@@ -372,7 +413,11 @@ class TrackingController:
                             np.ascontiguousarray(r_ref.T @ (position - b_ref)), e)
         else:
             e = log_error(r_ref, b_ref, rotation, position)
-        return -(e @ self.kp.T) - ((twist - x_ref) @ self.kd.T)
+        kp, kd = self.kp, self.kd
+        if self.gain_times is not None:
+            j = hold_index(self.gain_times, t)
+            kp, kd = kp[j], kd[j]
+        return -(e @ kp.T) - ((twist - x_ref) @ kd.T)
 
     def command(self, t: float, rotation: Array, position: Array, twist: Array) -> Array:
         """Commanded thruster forces: feed-forward plus the allocated feedback wrench.
@@ -425,4 +470,5 @@ def feedback_input(controller: TrackingController, thruster_matrix: Array,
 
     nothing: Callable[[float], Array] = lambda t: zero  # noqa: E731
     return ControlInput(nothing, controller.times[1:].copy(),
-                        description="feed-forward + SE(3) PD feedback", feedback=fb)
+                        description=f"feed-forward + SE(3) {controller.law.upper()} feedback",
+                        feedback=fb)

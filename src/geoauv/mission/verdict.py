@@ -205,7 +205,8 @@ def judge_infeasible(reason: str) -> Verdict:
     return Verdict(False, (cause,), cause.text)
 
 
-def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
+def judge(mission: Mission, plan: Plan, flight: Flight, *, reproduction: bool = True
+          ) -> Verdict:
     """The verdict of a flown plan (module doc).
 
     Parameters
@@ -216,6 +217,10 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
         The plan.
     flight : Flight
         Its flight.
+    reproduction : bool
+        Judge a mission with ``[expect]`` against its stated expectation (the open-loop
+        reproduction of a seed experiment); False judges it against the tolerance, as a
+        feedback flight is (it reproduces nothing the seed flew).
 
     Returns
     -------
@@ -231,10 +236,10 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
         broken.append(Cause("simulation", f"simulation {sim.status}: {sim.message}",
                             {"status": sim.status}))
     pos, att = flight.final_position_error, flight.final_attitude_error_deg
-    expect = mission.expect
-    reproduction: bool | None = None
+    expect = mission.expect if reproduction else None
+    reproduced: bool | None = None
     if expect is not None:
-        reproduction = True
+        reproduced = True
         for label, value, unit, key, wanted in (
                 ("position", pos, " m", "final_position_error", expect.final_position_error),
                 ("attitude", att, "°", "final_attitude_error_deg",
@@ -243,7 +248,7 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
                 continue
             lo, hi = wanted
             if not lo <= value <= hi:
-                reproduction = False
+                reproduced = False
                 broken.append(Cause(
                     "expectation", f"final {label} {value:.3g}{unit} from the goal, expected "
                     f"{lo:g}–{hi:g}{unit}", {key: value, "expected": [lo, hi]}))
@@ -282,9 +287,9 @@ def judge(mission: Mission, plan: Plan, flight: Flight) -> Verdict:
             summary = (f"ends {_shown(pos)} m and {_shown(att)}° from the goal (tolerance "
                        f"{tol.position:g} m, {tol.attitude_deg:g}°), no saturation, "
                        "below the surface")
-        return Verdict(True, tuple(why), summary, reproduction)
+        return Verdict(True, tuple(why), summary, reproduced)
     first = broken[0].text
     if why and broken[0].kind in ("position", "attitude", "surfacing", "expectation"):
         first += f": {why[0].text}"
     more = f" (+{len(broken) - 1} more)" if len(broken) > 1 else ""
-    return Verdict(False, tuple(broken + why), f"{first}{more}", reproduction)
+    return Verdict(False, tuple(broken + why), f"{first}{more}", reproduced)

@@ -100,7 +100,7 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     mission_path : a mission TOML file (docs/mission-format.md).
     out_dir : the output folder (created, or replaced as a whole at the end).
     progress : optional callable receiving one short line per stage.
-    feedback : also fly the plan with feed-forward + SE(3) PD tracking
+    feedback : also fly the plan with feed-forward + feedback tracking (LQR by default)
         (:mod:`geoauv.mission.tracking`) and report it beside the open loop under
         ``summary["feedback"]`` (``ok`` stays the open-loop verdict; the files show the
         open-loop run).
@@ -237,9 +237,11 @@ def summarise(run: MissionRun) -> dict[str, Any]:
     if run.feedback is not None and run.feedback_verdict is not None:
         fb = run.feedback
         summary["feedback"] = {
-            "controller": "feed-forward + SE(3) PD, Kp = G w^2, Kd = 2 G w",
-            "bandwidth": float(fb.controller.bandwidth) if fb.controller is not None
-            else None,
+            "controller": ("feed-forward + finite-horizon LQR along the plan"
+                           if fb.controller is not None and fb.controller.law == "lqr"
+                           else "feed-forward + SE(3) PD, Kp = G w^2, Kd = 2 G w"),
+            "bandwidth": float(fb.controller.bandwidth)
+            if fb.controller is not None and fb.controller.law == "pd" else None,
             "open_loop": _flight_errors(flight),
             "closed_loop": _flight_errors(fb),
             "final_position_error": fb.final_position_error,
@@ -612,7 +614,8 @@ def _report_html(run: MissionRun, s: dict[str, Any], images: dict[str, bytes]) -
               _with_unit(ol["final_attitude_error"], "°"),
               _with_unit(ol["max_tracking_deviation"], "m"),
               "OK" if s["ok"] else "NOT OK"],
-             [f"feedback ({fb['controller']}, {fb['bandwidth']:g} rad/s)",
+             [f"feedback ({fb['controller']}" + (f", {fb['bandwidth']:g} rad/s)"
+                                                  if fb["bandwidth"] is not None else ")"),
               _with_unit(cl["final_position_error"], "m"),
               _with_unit(cl["final_attitude_error"], "°"),
               _with_unit(cl["max_tracking_deviation"], "m"),

@@ -9,8 +9,8 @@ sample i gives
     f_ik(t) = clip(deadband_ik(gain_ik · u_k(t)), limits_k),   deadband: |x| < d → 0,
 
 so the body wrench is B f_i(t) (N, 6).  With ``feedback=True`` every sample is also run
-with feed-forward + SE(3) PD feedback (:mod:`geoauv.mission.tracking`) through the same
-perturbed thrusters.
+with feed-forward + SE(3) feedback (LQR by default, :mod:`geoauv.mission.tracking`)
+through the same perturbed thrusters.
 
 Chunks run in this process by default (Dask is not imported), or as one task each on a
 dask.distributed cluster (``scheduler=ADDRESS`` or ``workers=K``).  The draws are made
@@ -38,7 +38,7 @@ from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
 from ..geometry.so3 import rotation_angle
 from ..io import write_atomically
-from ..mission.tracking import DEFAULT_BANDWIDTH, Reference, hold_index
+from ..mission.tracking import DEFAULT_BANDWIDTH, FEEDBACK_LAWS, Reference, hold_index
 from .perturbations import Draws, Perturbation, apply, draw, perturbations_from
 
 __all__ = ["MonteCarloResult", "run_montecarlo", "montecarlo_options", "STATISTICS"]
@@ -48,7 +48,7 @@ Array = NDArray[np.float64]
 #: The statistics reported for every error column.
 STATISTICS = ("mean", "p50", "p90", "p95", "p99", "max")
 _MC_KEYS = ("samples", "seed", "chunk_size", "dt", "tolerance", "feedback", "bandwidth",
-            "perturb")
+            "feedback_law", "perturb")
 _HIST_BINS = 30
 
 
@@ -94,6 +94,9 @@ def montecarlo_options(mission: Any) -> dict[str, Any]:
                     or not math.isfinite(v):
                 raise InputError(f"montecarlo.{key}: expected a positive number, found {v!r}")
             out[key] = float(v)
+    if "feedback_law" in out and out["feedback_law"] not in FEEDBACK_LAWS:
+        raise InputError(f"montecarlo.feedback_law: expected one of "
+                         f"{', '.join(FEEDBACK_LAWS)}, found {out['feedback_law']!r}")
     if "feedback" in out and not isinstance(out["feedback"], bool):
         raise InputError(f"montecarlo.feedback: expected true or false, found "
                          f"{out['feedback']!r}")
@@ -440,8 +443,8 @@ class _Progress:
 
 
 # ---------------------------------------------------------------------------- the study
-def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float
-             ) -> tuple[_Job, Any]:
+def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float,
+             law: str = "lqr") -> tuple[_Job, Any]:
     from ..mission import mission_schedule, plan_mission
     from ..mission.tracking import (
         TrackingController,
@@ -461,7 +464,8 @@ def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float
     # the drift the refinement absorbs)
     reference = (flown_reference(mission, plan, sched, step, stages)
                  if mission.refine.enabled else tabulated_reference(plan, stages))
-    controller = (TrackingController.for_mission(mission, sched, reference, bandwidth)
+    controller = (TrackingController.for_mission(mission, sched, reference, bandwidth,
+                                                 law=law, dt=step)
                   if feedback else None)
     lo, hi = (np.asarray(x, dtype=float) for x in v.thrust_limits)
     r0, b0 = plan.start
@@ -497,6 +501,7 @@ def run_montecarlo(
     progress: Any = None,
     dt: float | None = None,
     bandwidth: float | None = None,
+    feedback_law: str | None = None,
 ) -> MonteCarloResult:
     """Simulate a mission's exported thruster schedule on perturbed vehicles.
 
@@ -514,13 +519,16 @@ def run_montecarlo(
         ``distributed.Client``); each chunk becomes one task.
     workers : start a ``LocalCluster(n_workers=workers, threads_per_worker=1)`` for the
         call instead.
-    feedback : also run feed-forward + SE(3) PD feedback on every sample (default
+    feedback : also run feed-forward + feedback on every sample (default
         ``montecarlo.feedback``, else False).
     progress : True for a tqdm bar (or one line per chunk) on stderr, a callable
         (done, total), or None / False for none.
     dt : fixed integration step, s (default ``montecarlo.dt``, else the mission's
         ``simulation.dt``).
-    bandwidth : feedback bandwidth, rad/s (default ``montecarlo.bandwidth``, else 0.5).
+    bandwidth : feedback bandwidth, rad/s, of the "pd" law (default
+        ``montecarlo.bandwidth``, else 0.5).
+    feedback_law : "lqr" (finite-horizon LQR along the plan, :mod:`geoauv.mission.lqr`)
+        or "pd" (default ``montecarlo.feedback_law``, else "lqr").
 
     Returns
     -------
@@ -543,6 +551,10 @@ def run_montecarlo(
     feedback = bool(opts.get("feedback", False) if feedback is None else feedback)
     bandwidth = float(opts.get("bandwidth", DEFAULT_BANDWIDTH) if bandwidth is None
                       else bandwidth)
+    law = str(opts.get("feedback_law", "lqr") if feedback_law is None else feedback_law)
+    if law not in FEEDBACK_LAWS:
+        raise InputError(f"feedback_law: expected one of {', '.join(FEEDBACK_LAWS)}, "
+                         f"found {law!r}")
     dt = opts.get("dt") if dt is None else dt
     if scheduler is not None and workers is not None:
         raise InputError("scheduler and workers: give one or the other, not both")
@@ -551,7 +563,7 @@ def run_montecarlo(
     perts = perturbations_from(opts.get("perturb"), perturbations or ())
 
     started = time.perf_counter()
-    job, sched = _prepare(mission, dt, feedback, bandwidth)
+    job, sched = _prepare(mission, dt, feedback, bandwidth, law)
     v = mission.vehicle
     nt = job.thruster_matrix.shape[1]
     draws = draw(perts, n, nt, seed)
@@ -595,7 +607,8 @@ def run_montecarlo(
         "schedule_steps": int(sched.t.size),
         "perturbations": {p.name: str(p.distribution) for p in draws.perturbations},
         "feedback": feedback,
-        "bandwidth": bandwidth if feedback else None,
+        "bandwidth": bandwidth if feedback and law == "pd" else None,
+        "feedback_law": law if feedback else None,
         "executed": where,
         "wall_time": elapsed,
         "vehicle_seconds": n * job.duration * (2 if feedback else 1),

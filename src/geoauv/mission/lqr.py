@@ -1,0 +1,195 @@
+"""Time-varying LQR gains for tracking a plan with the inputs it has.
+
+A PD law on the input span (:mod:`geoauv.mission.tracking`) corrects only the errors the
+inputs push on directly.  ODIN with its vertical thrusters cannot push in surge at all;
+it moves in surge by heaving while pitched (the seed's pitch–heave mission), so a surge
+error can be corrected only while the vehicle is tilted, through heave.  A PD law with
+constant gains never does that; a finite-horizon LQR along the plan does, because it
+weighs the *final* pose error and sees when each input moves which error.
+
+The error state is x = (e, ν): e = log(g_ref⁻¹ g) (body, m and rad) and ν = ξ − ξ_ref
+(m/s, rad/s), along the nominal flight of the schedule (the reference the controller
+tracks).  On the integrator's grid t_k the one-step map x_k ↦ x_{k+1} of the full model
+(the same fixed-step RKMK4 the flights use, feed-forward held) is linearised by finite
+differences, batched over every step and direction:
+
+    x_{k+1} ≈ Φ_k x_k + Γ_k δu_k,   δw = Q δu   (Q an orthonormal basis of the span W),
+
+and the discrete Riccati recursion, from the terminal weight S_N = Q_f,
+
+    K_k = (R_k + Γ_kᵀ S_{k+1} Γ_k)⁻¹ Γ_kᵀ S_{k+1} Φ_k,
+    S_k = Q_k + Φ_kᵀ S_{k+1} (Φ_k − Γ_k K_k),
+
+gives the feedback δw_k = −Q K_k x_k, i.e. the PD form w_fb = −K_p(t) e − K_d(t) ν of
+:class:`geoauv.mission.tracking.TrackingController` with K_p = Q K_k[:, :6] and
+K_d = Q K_k[:, 6:] held on [t_k, t_{k+1}).
+
+Weights (units chosen so that each is "one tolerance"): the final pose error in units of
+``final_position`` (m) and ``final_attitude_deg``, the final velocity in ``final_speed``
+(m/s, rad/s); along the way the pose in ``path_position`` / ``path_attitude_deg`` and the
+velocity in ``path_speed``, per second of the plan; the feedback wrench in ``effort`` (N,
+N·m), per second.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..dynamics.parameters import ModelParameters
+from ..geometry.se3 import compose, log_error
+from ..geometry.se3 import exp as se3_exp
+from ..simulation import simulate_batch, thruster_input
+
+__all__ = ["LqrWeights", "lqr_gains", "schedule_gains"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LqrWeights:
+    """What one unit of cost is (module doc): final_position m, final_attitude_deg deg,
+    final_speed m/s and rad/s; path_position m, path_attitude_deg deg, path_speed m/s and
+    rad/s (per second); effort N and N·m (per second)."""
+
+    final_position: float = 0.02
+    final_attitude_deg: float = 0.5
+    final_speed: float = 0.05
+    path_position: float = 0.5
+    path_attitude_deg: float = 10.0
+    path_speed: float = 0.5
+    effort: float = 2.0
+
+
+def _flows(params: ModelParameters, rot: Array, pos: Array, twist: Array, wrench: Array,
+           h: float) -> tuple[Array, Array, Array]:
+    """One fixed step h of the full model from each state with its wrench held."""
+    n = rot.shape[0]
+    control = thruster_input(np.eye(6), wrench)
+    sim = simulate_batch(params.batched(n), h, control, initial_pose=(rot, pos),
+                         initial_twist=twist, dt=h, record="final")
+    return sim.rotations[:, -1], sim.positions[:, -1], sim.twists[:, -1]
+
+
+def lqr_gains(params: ModelParameters, reference: Any, grid: Array, wrench_ff: Array,
+              span_basis: Array, weights: LqrWeights = LqrWeights(),
+              eps_state: float = 1e-5, eps_input: float = 1e-3
+              ) -> tuple[Array, Array, Array]:
+    """K_p(t), K_d(t) of the finite-horizon LQR along ``reference`` (module doc).
+
+    Parameters
+    ----------
+    params : ModelParameters
+        The nominal model (one vehicle).
+    reference : object
+        Has ``at(t)`` → (R (3, 3), b (3,), ξ (6,)) exact at the grid times.
+    grid : (K + 1,) array
+        Integrator grid, s, increasing.
+    wrench_ff : (K, 6) array
+        The feed-forward wrench held on [t_k, t_{k+1}), N and N·m.
+    span_basis : (6, m) array
+        Orthonormal basis Q of the input span.
+    weights : LqrWeights
+        The cost (module doc).
+    eps_state, eps_input : float
+        Finite-difference steps (state units; N and N·m).
+
+    Returns
+    -------
+    tuple of ndarray
+        (times (K,), K_p (K, 6, 6), K_d (K, 6, 6)).
+    """
+    t = np.asarray(grid, dtype=float)
+    k_n = t.size - 1
+    basis = np.asarray(span_basis, dtype=float)
+    m = basis.shape[1]
+    refs = [reference.at(float(x)) for x in t]
+    r_ref = np.stack([r[0] for r in refs])
+    b_ref = np.stack([r[1] for r in refs])
+    x_ref = np.stack([r[2] for r in refs])
+    h = np.diff(t)
+    # every step k, perturbed along each state direction (12) and each input (m), and
+    # unperturbed (1), in one batch per distinct step length
+    n_dir = 1 + 12 + m
+    d_state = np.zeros((n_dir, 12))
+    d_state[1:13] = eps_state * np.eye(12)
+    d_input = np.zeros((n_dir, m))
+    d_input[13:] = eps_input * np.eye(m)
+    phi = np.empty((k_n, 12, 12))
+    gam = np.empty((k_n, 12, m))
+    for step in np.unique(np.round(h, 12)):
+        ks = np.flatnonzero(np.abs(h - step) <= 1e-12)
+        rr = np.repeat(r_ref[ks], n_dir, axis=0)
+        bb = np.repeat(b_ref[ks], n_dir, axis=0)
+        de = np.tile(d_state[:, :6], (ks.size, 1))
+        dr, db = se3_exp(de)
+        r0, b0 = compose(rr, bb, dr, db)
+        xi0 = np.repeat(x_ref[ks], n_dir, axis=0) + np.tile(d_state[:, 6:], (ks.size, 1))
+        w0 = np.repeat(wrench_ff[ks], n_dir, axis=0) + np.tile(d_input @ basis.T,
+                                                               (ks.size, 1))
+        r1, b1, xi1 = _flows(params, r0, b0, xi0, w0, float(step))
+        ks1 = np.repeat(ks + 1, n_dir)
+        e1 = log_error(r_ref[ks1], b_ref[ks1], r1, b1)
+        x1 = np.concatenate([e1, xi1 - x_ref[ks1]], axis=1).reshape(ks.size, n_dir, 12)
+        base = x1[:, :1, :]
+        phi[ks] = np.swapaxes((x1[:, 1:13, :] - base) / eps_state, 1, 2)
+        gam[ks] = np.swapaxes((x1[:, 13:, :] - base) / eps_input, 1, 2)
+    att = np.radians
+    wf = weights
+    qf = np.diag(np.concatenate([np.full(3, wf.final_position ** -2.0),
+                                 np.full(3, att(wf.final_attitude_deg) ** -2.0),
+                                 np.full(6, wf.final_speed ** -2.0)]))
+    q_rate = np.diag(np.concatenate([np.full(3, wf.path_position ** -2.0),
+                                     np.full(3, att(wf.path_attitude_deg) ** -2.0),
+                                     np.full(6, wf.path_speed ** -2.0)]))
+    r_rate = np.eye(m) * wf.effort ** -2.0
+    s_next = qf
+    gains = np.empty((k_n, m, 12))
+    for k in range(k_n - 1, -1, -1):
+        a, b = phi[k], gam[k]
+        bs = b.T @ s_next
+        gain = np.linalg.solve(r_rate * h[k] + bs @ b, bs @ a)
+        s_next = q_rate * h[k] + a.T @ s_next @ (a - b @ gain)
+        s_next = 0.5 * (s_next + s_next.T)
+        gains[k] = gain
+    kp = np.einsum("ij,kjl->kil", basis, gains[:, :, :6])
+    kd = np.einsum("ij,kjl->kil", basis, gains[:, :, 6:])
+    return t[:-1].copy(), kp, kd
+
+
+def schedule_gains(mission: Any, schedule: Any, reference: Any, dt: float,
+                   weights: LqrWeights = LqrWeights()) -> tuple[Array, Array, Array]:
+    """The LQR gains of a mission's schedule on the fixed-step grid the flights use.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    schedule : MissionSchedule
+        The feed-forward schedule (forces held on its steps).
+    reference : object
+        Has ``at(t)`` → (R, b, ξ) at the grid times
+        (:func:`geoauv.mission.tracking.flown_reference` of a refined plan).
+    dt : float
+        The integrator step, s.
+    weights : LqrWeights
+        The cost.
+
+    Returns
+    -------
+    tuple of ndarray
+        (times (K,), K_p (K, 6, 6), K_d (K, 6, 6)), as :func:`lqr_gains`.
+    """
+    from .tracking import hold_index, integrator_times
+
+    v = mission.vehicle
+    grid, _ = integrator_times(schedule.duration, dt, schedule.t[1:])
+    lo, hi = (np.asarray(x, dtype=float) for x in v.thrust_limits)
+    held = np.stack([np.clip(schedule.forces[hold_index(schedule.t, float(tk))], lo, hi)
+                     for tk in grid[:-1]])
+    ff = held @ np.asarray(v.thruster_matrix, dtype=float).T
+    return lqr_gains(ModelParameters.from_vehicle(v), reference, grid, ff,
+                     mission.inputs.basis, weights)
