@@ -12,6 +12,10 @@ Rows:
   workers=K — ``run_montecarlo(workers=K)``: a LocalCluster of K processes started for the
               call (the start-up is included in the time)
 
+Feedback (issue 10): the same mission, 500 samples, each sample also flown with
+feed-forward + feedback, once with the default finite-horizon LQR and once with the
+constant PD gains of the mission's bandwidth; the p95 final position errors.
+
 Run: python benchmarks/bench_montecarlo.py [--json] [--samples N] [--workers K]
      [--baseline-samples M] [--no-dask]
 """
@@ -114,11 +118,26 @@ def run(samples: int = 10_000, workers: int = 2, baseline_samples: int = 20,
     base_tp = rows[0]["throughput"]
     for r in rows:
         r["speedup_vs_baseline"] = r["throughput"] / base_tp
+    # issue 10 item 5: the robustness example with its own [montecarlo] table, tracked
+    # with each feedback law (the p95 final position error; aim: within 0.1 m)
+    robust = load_mission(MISSION)
+    n_fb = 100 if quick else 500
+    feedback = {}
+    for law in ("lqr", "pd"):
+        t0 = time.perf_counter()
+        r = run_montecarlo(robust, n_fb, seed=0, feedback=True, feedback_law=law, dt=DT)
+        cl = r.statistics["closed_loop"]
+        feedback[law] = {"samples": n_fb, "p95_position_error": cl["position_error"]["p95"],
+                         "p95_attitude_error_deg": cl["attitude_error"]["p95"],
+                         "probability_of_saturation": cl["probability_of_saturation"],
+                         "open_loop_p95_position_error": r.statistics["position_error"]["p95"],
+                         "wall_time": time.perf_counter() - t0}
     doc = {"mission": "odin-pitch-heave", "samples": n, "dt": DT,
            "simulated_duration": duration, "chunk_size": args.chunk_size,
            "integrator": "rkmk4 fixed step", "record": "final", "perturbations": PERTURB,
            "baseline_vs_batch_max_abs_difference_m": agree,
-           "p95_position_error": local.statistics["position_error"]["p95"], "rows": rows}
+           "p95_position_error": local.statistics["position_error"]["p95"], "rows": rows,
+           "robustness_feedback": feedback}
     return doc
 
 

@@ -53,6 +53,9 @@ AIMS = [
     ("time-optimal scaling < 50 ms per motion (median)", "timeopt[", "<", 0.0),
     ("issue 11: 10,000-sample Monte-Carlo of the pitch–heave robustness example < 5 s "
      "(in-process)", "montecarlo.rows[local (in-process)].wall_time", "<", 5.0),
+    ("issue 10: the robustness example's Monte-Carlo p95 final position error with "
+     "feedback (LQR) within its 0.1 m tolerance (m)",
+     "montecarlo.robustness_feedback.lqr.p95_position_error", "<", 0.1),
     ("issue 10: 20 random ODIN {3,4,5} goals all ok open loop (count)",
      "missions.odin_345.ok", ">=", 20.0),
     ("issue 10: 20 random BlueROV2 single/double-failure goals all ok open loop (count)",
