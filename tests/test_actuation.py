@@ -516,3 +516,22 @@ def test_discretise_restarts_its_steps_at_breaks():
         return float(np.sum(h * np.diff(np.append(g, 1.0))))
     for tb in (0.5 - 1e-6, 0.5, 0.5 + 1e-6, 0.37, 0.37 + 1e-7):
         assert impulse(tb) == pytest.approx(tb - (1.0 - tb), abs=1e-9)
+
+
+def test_an_out_of_span_wrench_within_the_bounds_keeps_its_minimum_norm_forces():
+    """Step 1's shortcut outside the span: when B_w⁺ w is within the bounds it is the
+    least-norm force of the best unweighted fit, exactly what the bounded solver gives
+    (the refinement flies such wrenches by the thousand)."""
+    from geoauv.actuation.allocation import _Solver
+    rov = load_vehicle("bluerov2-heavy")
+    working = [1, 3, 4, 5, 6, 7]                    # T1 and T3 failed: rank 5
+    rng = np.random.default_rng(4)
+    w = rng.normal(scale=2.0, size=(40, 6))
+    fast = allocate(rov, w, working=working, times=np.arange(40.0))
+    b = rov.thruster_matrix[:, working]
+    lo, hi = (np.asarray(x)[working] for x in rov.thrust_limits)
+    solver = _Solver(b, lo, hi, None)
+    for i in range(40):
+        slow = solver.solve(w[i], 1e-9)
+        np.testing.assert_allclose(fast.forces[i][working], slow, atol=1e-9)
+    assert np.abs(np.asarray(fast.forces)[:, [0, 2]]).max() == 0.0

@@ -6,7 +6,9 @@ docs/conventions.md.  Failed thrusters (not in ``working``) get zero force.
 Allocation of one sample, in order:
 
 1. **Minimum-norm** ``u = B_w⁺ w`` on the working columns (pseudo-inverse).  When it
-   lies within every thruster's [min, max] and reproduces the wrench it is the answer.
+   lies within every thruster's [min, max] it is the answer: it reproduces the wrench,
+   or — a wrench outside the span, no weights — it is already step 3's answer (the
+   unconstrained least-squares fit is attainable, and B_w⁺ w is its least-norm force).
 2. Otherwise, when the wrench lies in the span of the working columns, the
    **minimum-norm solution within the bounds**: minimise ‖u‖² subject to B u = w and
    lo ≤ u ≤ hi.  With u = u_p + N z (u_p the pseudo-inverse solution, N an orthonormal
@@ -476,7 +478,10 @@ def _method_auto(solver: _Solver, wrenches: Array, minimum_norm: Array, tol: flo
     res0 = wrenches - forces @ solver.b.T if solver.n else wrenches.copy()
     scale = np.maximum(1.0, np.linalg.norm(wrenches, axis=1))
     ok = np.linalg.norm(res0, axis=1) <= tol * scale
-    for i in np.flatnonzero(~ok | outside):
+    # outside the span but within the bounds, B_w⁺ w is already the least-norm force of
+    # the best (unweighted) fit: only a weighted fit or a bound needs the solver
+    redo = outside if solver.weights is None else (~ok | outside)
+    for i in np.flatnonzero(redo):
         forces[i] = solver.solve(wrenches[i], tol)
     return forces
 
