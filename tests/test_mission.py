@@ -331,3 +331,24 @@ def test_a_chain_flown_faster_keeps_its_motions_and_its_thrusters_within_limits(
     assert all(segment_attainable(m.vehicle, seg, pose, m.inputs)
                for seg, pose in zip(quick.trajectory.segments, starts[:-1], strict=True))
     assert faster(m, plan, 1.0) is None
+
+
+def test_a_motion_that_is_not_exactly_decoupling_is_named_in_the_verdict():
+    """A refined chain whose free field the solver left short of its decoupling
+    condition asks a wrench outside the inputs; the verdict says so (the thrusters give
+    the rest, and the flight shows the effect)."""
+    from dataclasses import replace as dc_replace
+
+    from geoauv.mission import judge
+    m = load_mission(MISSIONS / "odin-pitch.toml")
+    run = execute(m)
+    assert not any(c.kind == "not-decoupling" for c in run.verdict.causes)
+    c = run.flight.schedule.controls
+    leak = np.zeros_like(c.unattainable)
+    leak[:, 0] = 0.02                                    # 0.02 N of surge
+    controls = dc_replace(c, unattainable=leak)
+    flight = dc_replace(run.flight, schedule=dc_replace(run.flight.schedule,
+                                                         controls=controls))
+    v = judge(m, run.plan, flight)
+    kinds = {c.kind: c for c in v.causes}
+    assert "not-decoupling" in kinds and "surge 0.02 N" in kinds["not-decoupling"].text

@@ -149,6 +149,20 @@ def _explanations(plan: Plan, flight: Flight | None, assessment: PathAssessment 
                     {"axis": AXIS_NAMES[k], "peak": float(peaks[k]),
                      "impulse": float(impulse[k]), "unit": unit,
                      "policy": c.potential}))
+        if c.potential != "full" and c.t.size > 1:
+            # the motion's own wrench outside the inputs: a refined chain whose free field
+            # the solver left short of its decoupling condition (the allocator gives the
+            # rest; the flight shows what that does)
+            peaks = np.max(np.abs(c.unattainable), axis=0)
+            k = int(np.argmax(peaks))
+            if peaks[k] > 1e-3:
+                unit = _UNIT[AXIS_NAMES[k]]
+                out.append(Cause(
+                    "not-decoupling",
+                    f"the motion itself asks {AXIS_NAMES[k]} {peaks[k]:.3g} {unit} (peak) "
+                    "outside the inputs (a segment not exactly a decoupling motion); the "
+                    "thrusters give the rest",
+                    {"axis": AXIS_NAMES[k], "peak": float(peaks[k]), "unit": unit}))
     if assessment is not None:
         for t0, t1, rate, growth in assessment.unstable:
             out.append(Cause(
