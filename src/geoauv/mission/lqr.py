@@ -183,13 +183,12 @@ def schedule_gains(mission: Any, schedule: Any, reference: Any, dt: float,
     tuple of ndarray
         (times (K,), K_p (K, 6, 6), K_d (K, 6, 6)), as :func:`lqr_gains`.
     """
-    from .tracking import hold_index, integrator_times
+    from .tracking import integrator_times
 
     v = mission.vehicle
     grid, _ = integrator_times(schedule.duration, dt, schedule.t[1:])
-    lo, hi = (np.asarray(x, dtype=float) for x in v.thrust_limits)
-    held = np.stack([np.clip(schedule.forces[hold_index(schedule.t, float(tk))], lo, hi)
-                     for tk in grid[:-1]])
-    ff = held @ np.asarray(v.thruster_matrix, dtype=float).T
+    # the feed-forward wrench exactly as the flights apply it (held, clipped)
+    ff = thruster_input(v.thruster_matrix, schedule.forces, schedule.t,
+                        limits=v.thrust_limits).wrenches(grid[:-1])
     return lqr_gains(ModelParameters.from_vehicle(v), reference, grid, ff,
                      mission.inputs.basis, weights)

@@ -18,15 +18,15 @@ flying again is a Newton iteration with the kinematic Jacobian standing in for t
 flown one.  Since the drift itself changes with the chain, the iteration works on the
 target offset τ (target = goal · exp τ), in units of the refinement tolerance (W), and
 takes Gauss–Newton steps on ‖W miss‖.  ∂miss/∂τ starts as the identity (the
-fixed-point step above) and learns from every flight by Broyden updates; when a step
-flies worse, it is measured by finite differences (six flights, a quarter of the
-tolerance each, from chains that re-solve to within 1 % of the tolerance) and the step
-taken again.  Steps stay inside a trust region (Levenberg–Marquardt damping) that halves
-on a worse flight and grows on a better one.  The iteration stops when the flown end is
-within the refinement tolerance, when the region has shrunk below 0.05 tolerances, or
-after ``max_iterations`` flights — a bound on work, never on time — and keeps the best
-chain flown.  The durations follow the displacements by the
-plan's own timing rule (:func:`geoauv.planning.api.time_chain`).
+fixed-point step above) and learns from every flight by Broyden updates; when that
+iteration stalls (a worse step halved twice), it is measured by finite differences (six
+flights, ``PROBE`` tolerances each, from chains that re-solve to within 1 % of the
+tolerance) and the step taken again.  Steps then stay inside a trust region
+(Levenberg–Marquardt damping) that halves on a worse flight and grows on a better one.
+The iteration stops when the flown end is within the refinement tolerance, when the
+region has shrunk below 0.05 tolerances, or after ``max_iterations`` flights — a bound
+on work, never on time — and keeps the best chain flown.  The durations follow the
+displacements by the plan's own timing rule (:func:`geoauv.planning.api.time_chain`).
 """
 
 from __future__ import annotations
@@ -166,7 +166,9 @@ def refine_plan(mission: Mission, plan: Plan, *,
                 ) -> tuple[Plan, Flight, RefineReport]:
     """Refine ``plan`` until its flown execution ends at the goal (module doc); when its best
     chain does not get there, its alternative chains are refined in turn (at most
-    ``candidates`` chains in all), and the one that flies closest is kept.
+    ``candidates`` of the plan's chains), then — while none has arrived — a dived
+    version when a flight surfaced (at most ``DIVES``, :func:`dive_first`) and each of
+    those chains flown faster (:func:`faster`); the one that flies closest is kept.
 
     Parameters
     ----------
@@ -177,7 +179,7 @@ def refine_plan(mission: Mission, plan: Plan, *,
     progress : Callable, optional
         Called with one line of text per stage.
     candidates : int
-        Chains tried at most.
+        The plan's chains refined at most (dived and faster versions come on top).
 
     Returns
     -------
@@ -285,10 +287,11 @@ def faster(mission: Mission, plan: Plan, factor: float) -> Plan | None:
     traj, _ = time_chain(mission.vehicle, mission.inputs, plan.start, plan.chain, quick)
     if not traj.duration < plan.total_time - 1e-9:
         return None
-    return replace(plan, trajectory=traj, total_time=traj.duration, options=quick,
-                   alternatives=(), alternative_chains=(),
-                   notes=(*plan.notes, f"flown with speed limits {factor:.3g}× the plan's so "
-                          "that the dropped wrench has less time to push it off"))
+    return _with(replace(plan, options=quick,
+                         notes=(*plan.notes, f"flown with speed limits {factor:.3g}× the "
+                                "plan's so that the dropped wrench has less time to push it "
+                                "off")), plan.chain, traj)
+
 
 #: m: how much deeper than the observed rise a dive-first chain goes
 DIVE_MARGIN = 0.3
@@ -456,8 +459,8 @@ def _refine_one(mission: Mission, plan: Plan, *,
             radius = float(np.linalg.norm(weight * step))
         if failures >= 2 and not fresh and exact and work[0] + 7 < budget:
             # the learnt Jacobian misled: measure it at τ (one flight per direction,
-            # the steps a quarter of the tolerance; a direction whose chain does not
-            # re-solve keeps its learnt column) and take the Gauss–Newton step again
+            # PROBE tolerances each; a direction whose chain does not re-solve keeps
+            # its learnt column) and take the Gauss–Newton step again
             h = PROBE / weight
             for k in range(6):
                 d = np.zeros(6)
