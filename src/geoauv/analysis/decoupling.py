@@ -33,8 +33,9 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from .._optional import require
 from ..errors import InfeasibleError, InputError
-from ..geometry.arithmetic import choose_exact, rational_matrix
+from ..geometry.arithmetic import exact_matrix, exact_representable
 from ..geometry.connection import steady_motion_wrench
 from ..vehicle.model import AXIS_NAMES, Vehicle
 from .inputs import InputSet, input_set
@@ -301,7 +302,7 @@ class DecouplingResult:
 
 
 # ---------------------------------------------------------------------------
-# the setup's linear algebra in either arithmetic (chosen once, by choose_exact)
+# the setup's linear algebra in either arithmetic (chosen once, by _choose_setup)
 # ---------------------------------------------------------------------------
 def _normalise_columns(d: Array) -> Array:
     d = np.asarray(d, dtype=float)
@@ -402,12 +403,23 @@ class _NumericSetup:
 
 
 class _ExactSetup:
-    """Exact rational linear algebra (sympy) for the setup of the equations."""
+    """Exact linear algebra (sympy) for the setup of the equations.
+
+    Float data are read as the simple exact numbers they are the rounding of
+    (:func:`~geoauv.geometry.arithmetic.exact_matrix`: short decimals, and for a forced
+    exact mode also fractions and multiples of √2, √3, √6).  Bases are chosen by largest
+    pivot (the pivots of a column-pivoted QR of the float matrix), so that their float
+    versions are as well conditioned as the numeric setup's.
+    """
 
     exact = True
 
-    def matrix(self, values: Array) -> Any:
-        return rational_matrix(values)
+    def __init__(self, kinds: str = "decimal") -> None:
+        self.kinds = kinds
+
+    def matrix(self, values: Array, name: str = "data",
+               labels: Sequence[str] | None = None) -> Any:
+        return exact_matrix(values, name, self.kinds, labels)
 
     def inverse(self, a: Any) -> Any:
         return a.inv()
@@ -423,24 +435,48 @@ class _ExactSetup:
 
         cols = directions.columnspace()
         span = sympy.Matrix.hstack(*cols) if cols else sympy.zeros(6, 0)
-        null = directions.T.nullspace()
-        ann = sympy.Matrix.hstack(*null) if null else sympy.zeros(6, 0)
-        return span, ann
+        return span, self.null(directions.T)
 
     def echelon(self, t: Any) -> tuple[Any, list[int]]:
+        from scipy.linalg import qr
+
         if t.shape[1] == 0:
             return t, []
-        rref, pivots = t.T.rref()
-        basis = rref[: len(pivots), :].T
-        return basis, list(pivots)
+        _, _, piv = qr(self.to_float(t).T, pivoting=True)
+        p = sorted(int(i) for i in piv[: t.shape[1]])
+        square = t[p, :]
+        if square.rank() < t.shape[1]:  # float pivots failed on an exact tie: in order
+            rref, p = t.T.rref()
+            p = list(p)
+            square = t[p, :]
+        return t * square.inv(), p
 
     def null(self, c: Any) -> Any:
+        """Null-space basis N with N[free, :] = I, the pivot columns chosen by size."""
         import sympy
+        from scipy.linalg import qr
 
+        n = c.shape[1]
         if c.shape[0] == 0 or c.is_zero_matrix:
-            return sympy.eye(c.shape[1])
-        ns = c.nullspace()
-        return sympy.Matrix.hstack(*ns) if ns else sympy.zeros(c.shape[1], 0)
+            return sympy.eye(n)
+        rows = c.T.columnspace()
+        r_mat = sympy.Matrix.hstack(*rows).T  # independent rows of c
+        r = r_mat.rows
+        if r == n:
+            return sympy.zeros(n, 0)
+        _, _, piv = qr(self.to_float(r_mat), pivoting=True)
+        pivots = sorted(int(i) for i in piv[:r])
+        if r_mat[:, pivots].rank() < r:
+            pivots = list(r_mat.rref()[1])
+        free = [j for j in range(n) if j not in pivots]
+        solved = -r_mat[:, pivots].inv() * r_mat[:, free]
+        out = sympy.zeros(n, len(free))
+        for k, j in enumerate(free):
+            out[j, k] = 1
+        for i, j in enumerate(pivots):
+            for k in range(len(free)):
+                out[j, k] = solved[i, k]
+        return out
 
     def rows(self, a: Any, rows: list[int]) -> Any:
         return a[rows, :]
@@ -449,7 +485,9 @@ class _ExactSetup:
         return bool(form.is_zero_matrix)
 
     def to_float(self, a: Any) -> Array:
-        return np.array(a.tolist(), dtype=float) if a.shape[1] else np.zeros((a.shape[0], 0))
+        if not a.shape[1]:
+            return np.zeros((a.shape[0], 0))
+        return np.array(a.tolist(), dtype=float)
 
 
 # ---------------------------------------------------------------------------
@@ -507,9 +545,15 @@ def decoupling_fields(
     if d_q.shape != (6,) or np.any(d_q < 0):
         raise InputError(f"drag: expected 6 non-negative numbers, found {d_q}")
     directions = _normalise_columns(iset.directions)
-    use_exact = choose_exact(exact, metric, d_q, d_l, directions)
+    labels = None
+    if iset.thrusters is not None:
+        names = ([t.name for t in vehicle.thrusters] if isinstance(vehicle, Vehicle)
+                 else [f"T{k + 1}" for k in range(max(iset.thrusters) + 1)])
+        labels = [f"the wrench of {names[k]}" for k in iset.thrusters]
+    algebra = _choose_setup(exact, {"metric": metric, "drag": d_q, "linear damping": d_l,
+                                    "input wrench directions": directions}, labels, tol)
+    use_exact = algebra.exact
     notes: list[str] = []
-    algebra: _SetupAlgebra = _ExactSetup() if use_exact else _NumericSetup(tol)
     comps, relevant = _classify(algebra, metric, d_q, d_l, directions, tol)
     if relevant:
         notes.append("drag acts outside the input span on "
@@ -518,6 +562,79 @@ def decoupling_fields(
                         "while its reverse is not)")
     return DecouplingResult(iset, metric, d_q, d_l, tuple(comps), use_exact, tol,
                             tuple(relevant), tuple(notes))
+
+
+def _choose_setup(exact: bool | str, data: dict[str, Array], labels: list[str] | None,
+                  tol: float) -> _SetupAlgebra:
+    """The arithmetic of the setup: exact only on exact data.
+
+    "auto" is exact when sympy is installed, every number is (the rounding of) a short
+    decimal and the exact structure is the numeric one; True reads the floats as the
+    simple numbers they are the rounding of (:func:`exact_matrix`) and refuses
+    (InputError) data that are not, or whose exact structure differs from the numeric
+    one (:func:`_structure_mismatch`); False is floating point.
+    """
+    numeric = _NumericSetup(tol)
+    if isinstance(exact, str) and exact == "auto":
+        if not exact_representable(*data.values()):
+            return numeric
+        forced = False
+    elif isinstance(exact, bool | np.bool_):
+        if not exact:
+            return numeric
+        forced = True
+        require("sympy", "exact decoupling analysis", "exact")
+    else:
+        raise InputError(f"exact: expected True, False or 'auto', found {exact!r}")
+    la = _ExactSetup("algebraic" if forced else "decimal")
+    try:
+        exact_data = {name: la.matrix(values, name,
+                                      labels if name == "input wrench directions" else None)
+                      for name, values in data.items()}
+    except InputError:
+        if forced:
+            raise
+        return numeric
+    problem = _structure_mismatch(la, exact_data, numeric, data)
+    if problem is None:
+        return la
+    if forced:
+        raise InputError(f"exact: {problem}; exact arithmetic would solve a different "
+                         "problem (use floating point)")
+    return numeric
+
+
+def _structure_mismatch(la: _ExactSetup, exact_data: dict[str, Any], numeric: _NumericSetup,
+                        data: dict[str, Array]) -> str | None:
+    """How the exact data's structure differs from the numeric decisions, or None.
+
+    Compares the rank and the annihilator W⊥ of the input wrench directions, and the
+    number of input fields D_L keeps inside W, between the two arithmetics.
+    """
+    dirs_f = data["input wrench directions"]
+    _, ann_f = numeric.span_and_annihilator(dirs_f)
+    _, ann_e = la.span_and_annihilator(exact_data["input wrench directions"])
+    if ann_e.shape[1] != ann_f.shape[1]:
+        return (f"the input wrench directions have rank {6 - ann_e.shape[1]} exactly but "
+                f"{6 - ann_f.shape[1]} numerically")
+    if ann_f.shape[1]:
+        q, _ = np.linalg.qr(la.to_float(ann_e))
+        gap = float(np.linalg.norm(q - ann_f @ (ann_f.T @ q), 2))
+        if gap > 1e-6:
+            return (f"the exact annihilator of the input wrench directions is {gap:.1e} "
+                    "away from the numeric one")
+    dims = []
+    for alg, values in ((numeric, data), (la, exact_data)):
+        g = alg.matrix(values["metric"]) if alg is numeric else values["metric"]
+        dl = alg.matrix(values["linear damping"]) if alg is numeric else values["linear damping"]
+        dirs = values["input wrench directions"]
+        w_span, ann = alg.span_and_annihilator(dirs)
+        y, _ = alg.echelon(alg.product(alg.inverse(g), w_span))
+        dims.append(alg.null(alg.product(alg.transpose(ann), dl, y)).shape[1])
+    if dims[0] != dims[1]:
+        return (f"linear damping keeps {dims[1]} input fields in the input span exactly but "
+                f"{dims[0]} numerically")
+    return None
 
 
 def _classify(la: _SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directions: Array,

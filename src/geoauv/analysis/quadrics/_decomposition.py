@@ -11,7 +11,8 @@ import numpy as np
 from ...errors import InfeasibleError, InputError
 from ...geometry.arithmetic import choose_exact, is_exact
 from ._backends import QuadricBackend, RawComponent, backend_for
-from ._sampling import jacobian_dimension, variety_points
+from ._orbits import split_lines
+from ._sampling import jacobian_dimension, reduce_basis, variety_points
 from .components import ConeComponent
 
 __all__ = ["Decomposition", "ambient_dimension", "real_cone_components"]
@@ -133,8 +134,9 @@ class Decomposition:
 
 
 def _build(backend: QuadricBackend, raw: RawComponent, rng: np.random.Generator
-           ) -> ConeComponent | None:
-    """The canonical ConeComponent of a raw piece (None: a variety without real points)."""
+           ) -> list[ConeComponent]:
+    """The canonical ConeComponents of a raw piece ([]: a variety without real points;
+    several: the real lines of a finite set of lines, split in exact mode)."""
     basis, forms, basis_exact, forms_exact = backend.canonical(raw)
     d = basis.shape[1]
     if raw.kind == "linear":
@@ -151,8 +153,15 @@ def _build(backend: QuadricBackend, raw: RawComponent, rng: np.random.Generator
         elif len(forms) == 2 and d >= 3:
             dim = d - 2  # real points exist (Calabi), the search just missed them
         else:
-            return None
-    return ConeComponent(raw.kind, basis, forms, dim, backend.exact, basis_exact, forms_exact)
+            return []
+        if backend.exact and dim == 1:
+            split = split_lines(basis_exact, forms_exact, basis)
+            if split is not None:
+                orbit, lines = split
+                return [ConeComponent("linear", reduce_basis(line[:, None])[0], (), 1, True,
+                                      orbit=orbit) for line in lines]
+    return [ConeComponent(raw.kind, basis, forms, dim, backend.exact, basis_exact,
+                          forms_exact)]
 
 
 def _contained(c1: ConeComponent, c2: ConeComponent, rng: np.random.Generator,
@@ -273,7 +282,7 @@ def real_cone_components(
     backend = backend_for(exact, tol)
     domain, start = backend.read_forms(forms, mm)
     raws = Decomposition(backend).solve(domain, backend.identity(domain, mm), start)
-    comps = [c for c in (_build(backend, r, rng) for r in raws) if c is not None]
+    comps = [c for r in raws for c in _build(backend, r, rng)]
     cont_tol = 1e-8 if exact else max(1e-8, 10.0 * tol)
     return _prune(comps, rng, cont_tol)
 

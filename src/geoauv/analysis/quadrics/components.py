@@ -56,6 +56,10 @@ class ConeComponent:
         d − rank of the Jacobian at sample points for a variety).
     exact : True when computed in exact arithmetic; then ``basis_exact`` (sympy
         Matrix (m, d)) and ``forms_exact`` (sympy Matrices (d, d)) hold the exact data.
+    orbit : for a real line split off a finite set of lines conjugate over a number
+        field (exact mode), the set's exact description
+        (:class:`~geoauv.analysis.quadrics._orbits.LineOrbit`; ``basis_exact`` is then
+        None); else None.
     """
 
     kind: str
@@ -65,6 +69,7 @@ class ConeComponent:
     exact: bool
     basis_exact: Any = None
     forms_exact: tuple[Any, ...] = ()
+    orbit: Any = None
     _orthonormal: FloatArray = field(init=False, repr=False, compare=False)
     _orthonormal_forms: tuple[FloatArray, ...] = field(init=False, repr=False, compare=False)
     _free: tuple[int, ...] = field(init=False, repr=False, compare=False)
