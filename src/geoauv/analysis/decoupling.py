@@ -510,10 +510,15 @@ def decoupling_fields(
         e.g. [3, 4, 5]) or a (6, m) array of wrench directions.
     drag : (6,) quadratic drag coefficients D_i, overriding the vehicle's.
     linear_damping : (6, 6) D_L, overriding the vehicle's.
-    exact : True (sympy, rational arithmetic: the data's decimal values are taken as
-        exact), False (floating point with tolerance ``tol``) or "auto" (exact when sympy
-        is installed and every number is a short decimal, as in the presets'
-        coordinate cases).
+    exact : True (sympy: every float is read as the simple number it is the rounding
+        of — a short decimal, a fraction with denominator ≤ 10⁴ or such a multiple of
+        √2, √3, √6 (:func:`~geoauv.geometry.arithmetic.exact_number`) — and InputError
+        when a number is none of these or the exact structure (rank and annihilator of
+        the input directions, the fields kept by linear damping) differs from the
+        numeric one: exact arithmetic would solve a different problem), False
+        (floating point with tolerance ``tol``) or "auto" (exact when sympy is
+        installed, every number is, or is the rounding of, a short decimal and the
+        exact structure is the numeric one, as in the presets' coordinate cases).
     tol : numeric tolerance (relative) for rank and zero decisions.
 
     Returns

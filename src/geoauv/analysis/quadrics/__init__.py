@@ -68,7 +68,9 @@ Layout
 once against it (``Decomposition``) and :func:`real_cone_components`;
 :mod:`.components` the result type :class:`ConeComponent` with its text;
 :mod:`.verification` the independent check; ``_sampling.py``, ``_exact_algebra.py``
-and ``_numeric_algebra.py`` the points, reduced bases and linear algebra underneath.
+and ``_numeric_algebra.py`` the points, reduced bases and linear algebra underneath;
+``_ideals.py`` exact polynomial ideals (Gröbner bases, saturation, eliminants) for
+``_orbits.py`` and the certificate (:mod:`geoauv.analysis.certify`).
 
 Completeness and limitations
 ----------------------------
@@ -80,9 +82,14 @@ Calabi's theorem once no definite member was found, so it is never dropped), and
 variety is declared redundant when many random samples of it lie on other
 components.  Irreducibility is guaranteed for ``"linear"`` and ``"quadric"``
 components; a ``"variety"`` is only "not split further": it may still be reducible,
-e.g. a finite set of lines conjugate over a cubic field in exact mode, where only
-square roots are adjoined (numeric mode returns the separate lines), or pieces that
-lie in no coordinate hyperplane and are not cut out by a rank-2 pencil member.
+e.g. pieces that lie in no coordinate hyperplane and are not cut out by a rank-2 pencil
+member.  Exact mode adjoins only square roots, so a finite set of lines conjugate over
+a cubic (or higher) field would stay one variety; such a variety of dimension 1 is
+split into its real lines from the exact ideal (``_orbits.py``: a rational univariate
+description in shape position proves that the lines are the roots of an eliminant,
+whose real roots are isolated exactly), each a ``"linear"`` component carrying that
+description (:attr:`ConeComponent.orbit`), so that exact and numeric mode name the same
+lines.
 Exact mode never uses complex pencil members, so a split that needs them is left to
 the Gröbner step.
 """
