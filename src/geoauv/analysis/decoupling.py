@@ -855,22 +855,28 @@ def _readable_exact(cone: ConeComponent, sub_exact: Any) -> tuple[list[str], str
     import sympy
 
     v = sympy.symbols(" ".join(TWIST_NAMES))
-    tw = sub_exact * cone.basis_exact
+    # in the number field of the entries (sympy DomainMatrix): fast, and every entry
+    # comes out in the canonical form a + b·√k rather than as nested fractions
+    left, right = sub_exact.to_DM(extension=True).unify(cone.basis_exact.to_DM(extension=True))
+    tw_dm = left * right
+    tw = tw_dm.to_Matrix()
     eqs = []
-    ann = tw.T.nullspace()
-    if ann:
-        a = sympy.Matrix.hstack(*ann).T.rref()[0]
+    ann = tw_dm.transpose().nullspace()
+    if ann.shape[0]:
+        a = ann.rref()[0].to_Matrix()
         for row in range(a.rows):
             if any(x != 0 for x in a[row, :]):
                 expr = sum(a[row, i] * v[i] for i in range(6))
                 eqs.append(f"{sympy.sstr(sympy.expand(expr))} = 0")
     if cone.forms_exact:
-        _, pivots = tw.T.rref()
+        _, pivots = tw_dm.transpose().rref()
         q = list(pivots)
-        minv = tw[q, :].inv()
+        minv = tw_dm.extract(q, list(range(tw.cols))).inv()
         y = sympy.Matrix([v[i] for i in q])
         for f in cone.forms_exact:
-            expr = sympy.expand((y.T * minv.T * f * minv * y)[0])
+            f_dm, m_dm = f.to_DM(extension=True).unify(minv)
+            reduced = (m_dm.transpose() * f_dm * m_dm).to_Matrix()
+            expr = sympy.expand((y.T * reduced * y)[0])
             expr = sympy.factor_terms(expr)
             eqs.append(f"{sympy.sstr(_primitive(expr))} = 0")
     params = "V = " + " + ".join(
