@@ -858,7 +858,7 @@ def _readable_exact(cone: ConeComponent, sub_exact: Any) -> tuple[list[str], str
     # in the number field of the entries (sympy DomainMatrix): fast, and every entry
     # comes out in the canonical form a + b·√k rather than as nested fractions
     left, right = sub_exact.to_DM(extension=True).unify(cone.basis_exact.to_DM(extension=True))
-    tw_dm = left * right
+    tw_dm = (left * right).to_field()
     tw = tw_dm.to_Matrix()
     eqs = []
     ann = tw_dm.transpose().nullspace()
