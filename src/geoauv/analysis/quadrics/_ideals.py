@@ -165,15 +165,18 @@ def only_trivial_zero(basis: Sequence[Poly], n: int) -> bool:
     -------
     bool
     """
-    if is_unit(basis):
-        return True
-    pure = set()
+    return is_unit(basis) or len(_pure_powers(basis)) == n
+
+
+def _pure_powers(basis: Sequence[Poly]) -> dict[int, int]:
+    """Variable index → the lowest power of it that is a leading monomial."""
+    pure: dict[int, int] = {}
     for p in basis:
         lead = p.LM
-        nonzero = [i for i, e in enumerate(lead) if e]
-        if len(nonzero) == 1:
-            pure.add(nonzero[0])
-    return len(pure) == n
+        nz = [i for i, e in enumerate(lead) if e]
+        if len(nz) == 1:
+            pure[nz[0]] = min(pure.get(nz[0], lead[nz[0]]), lead[nz[0]])
+    return pure
 
 
 def change_coordinates(polys: Sequence[Poly], r: Ring, m: Any, target: Ring) -> list[Poly]:
@@ -331,14 +334,10 @@ def standard_monomials(basis: Sequence[Poly], n: int) -> list[tuple[int, ...]] |
     -------
     list of exponent tuples or None
     """
-    leads = [p.LM for p in basis]
     if is_unit(basis):
         return []
-    pure: dict[int, int] = {}
-    for lead in leads:
-        nz = [i for i, e in enumerate(lead) if e]
-        if len(nz) == 1:
-            pure[nz[0]] = min(pure.get(nz[0], lead[nz[0]]), lead[nz[0]])
+    leads = [p.LM for p in basis]
+    pure = _pure_powers(basis)
     if len(pure) < n:
         return None
     out = []
