@@ -244,3 +244,49 @@ def test_simulate_is_a_function_and_its_module_has_its_own_name():
     assert geoauv.simulate is geoauv.simulation.simulate is simulate
     module = importlib.import_module("geoauv.simulation.simulator")
     assert module.simulate is simulate and module.simulate_batch is simulate_batch
+
+
+@pytest.mark.parametrize("offset", [1e-13, -1e-13])
+def test_thrust_switches_off_the_grid_are_exact_step_boundaries(offset):
+    """Issue 19 item 5: a schedule switch a hair (1e-13 s) off a grid point is a step
+    boundary of its own (the step is split there, not the switch moved onto the grid
+    point), so the fixed-step flight agrees with scipy's solve_ivp integrating each
+    constant-thrust segment to 1e-9 m (a switch moved onto the grid point makes the
+    first stage of the next step read the old thrust: 1.3e-4 m off)."""
+    from scipy.integrate import solve_ivp
+
+    from geoauv import load_vehicle
+    from geoauv.dynamics.compiled import pack
+    from geoauv.geometry.rotations import quaternion_from_rotation, rotation_from_quaternion
+    from geoauv.simulation import kernels, thruster_input
+
+    v = load_vehicle("bluerov2-heavy")
+    rng = np.random.default_rng(5)
+    switches = np.arange(0.25, 3.0, 0.25) + offset
+    times = np.concatenate([[0.0], switches])
+    lo, hi = v.thrust_limits
+    forces = rng.uniform(0.4 * lo, 0.4 * hi, size=(times.size, v.n_thrusters))
+    ctl = thruster_input(v.thruster_matrix, forces, times, limits=v.thrust_limits)
+    dt, duration = 0.001, 3.0      # fine enough that RKMK4's own error is ~1e-10 m
+    grid_pts = np.linspace(0.0, duration, 3001)
+    assert np.min(np.abs(switches[:, None] - grid_pts[None, :])) < 2e-13
+    sim = simulate(v, duration, ctl, dt=dt, record_dt=duration)
+    # the reference: each segment of constant thrust with solve_ivp (DOP853), the
+    # state (b, q, ξ) and its right-hand side the model's compiled quat_rhs
+    rows, tx, ty, tn, flags = pack(ModelParameters.from_vehicle(v))
+    y = np.concatenate([np.zeros(3), quaternion_from_rotation(np.eye(3)), np.zeros(6)])
+    edges = np.concatenate([times, [duration]])
+    for k in range(times.size):
+        w = np.ascontiguousarray(np.clip(forces[k], lo, hi) @ v.thruster_matrix.T)
+
+        def rhs(t, yy, w=w):
+            out = np.empty(13)
+            kernels.quat_rhs(rows[0], tx, ty, tn, flags, np.ascontiguousarray(yy), w, out)
+            return out
+
+        sol = solve_ivp(rhs, (edges[k], edges[k + 1]), y, method="DOP853", rtol=1e-13,
+                        atol=1e-15)
+        y = sol.y[:, -1]
+    assert np.linalg.norm(sim.positions[-1] - y[:3]) < 1e-9
+    r_ref = rotation_from_quaternion(y[3:7] / np.linalg.norm(y[3:7]))
+    assert np.abs(sim.rotations[-1] - r_ref).max() < 1e-9

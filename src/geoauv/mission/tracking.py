@@ -190,7 +190,7 @@ def integrator_times(duration: float, dt: float, breakpoints: Array, t0: float =
     """
     t1 = t0 + duration
     inner = breakpoints[(breakpoints > t0) & (breakpoints < t1)]
-    grid = time_grid(t0, t1, dt, inner, np.array([t0, t1]))
+    grid = time_grid(t0, t1, dt, breaks=inner)
     mid = 0.5 * (grid[:-1] + grid[1:])
     return grid, np.unique(np.concatenate([grid, mid]))
 

@@ -171,8 +171,10 @@ class BatchSimulationResult:
                                 self.method)
 
 
-def time_grid(t0: float, t1: float, dt: float, *extra: Array) -> Array:
-    """Uniform steps of at most dt from t0 to t1 with every ``extra`` time inserted.
+def time_grid(t0: float, t1: float, dt: float, *extra: Array,
+              breaks: Array | None = None) -> Array:
+    """Uniform steps of at most dt from t0 to t1 with every ``extra`` time inserted and
+    every ``breaks`` time kept exactly.
 
     Parameters
     ----------
@@ -181,22 +183,36 @@ def time_grid(t0: float, t1: float, dt: float, *extra: Array) -> Array:
     dt : float
         Largest step, s.
     *extra : arrays
-        Times to put on the grid (those outside [t0, t1] are dropped).
+        Times to put on the grid (those outside [t0, t1] are dropped); a time closer
+        than 1e-12 · max(1, |t1|) to another grid point is merged with it.
+    breaks : array, optional
+        Switching times of the input (those strictly inside (t0, t1) are used): each is a
+        grid point exactly, never merged or moved by a rounding rule (a uniform or
+        ``extra`` point closer than the tolerance to one gives way to it), so that a
+        step never straddles a switch.
 
     Returns
     -------
     (n,) ndarray
-        Increasing times from t0 to t1 (points closer than 1e-12 · max(1, |t1|) merged).
+        Increasing times from t0 to t1.
     """
     n = max(1, int(np.ceil((t1 - t0) / dt - 1e-9)))
+    tol = 1e-12 * max(1.0, abs(t1))
     pts = [np.linspace(t0, t1, n + 1)]
-    pts += [np.asarray(e, dtype=float) for e in extra]
-    grid = np.unique(np.concatenate(pts))
-    grid = grid[(grid >= t0) & (grid <= t1)]
-    keep = np.concatenate([[True], np.diff(grid) > 1e-12 * max(1.0, abs(t1))])
-    grid = grid[keep]
-    grid[-1] = t1
-    return grid
+    pts += [np.asarray(e, dtype=float).reshape(-1) for e in extra]
+    soft = np.unique(np.concatenate(pts))
+    soft = soft[(soft > t0) & (soft < t1)]
+    hard = np.zeros(0) if breaks is None else np.asarray(breaks, dtype=float).reshape(-1)
+    hard = np.unique(np.concatenate([[t0, t1], hard[(hard > t0) & (hard < t1)]]))
+    if soft.size:
+        # soft points near a hard one give way to it ...
+        i = np.clip(np.searchsorted(hard, soft), 1, hard.size - 1)
+        near = np.minimum(np.abs(soft - hard[i - 1]), np.abs(hard[i] - soft))
+        soft = soft[near > tol]
+    if soft.size > 1:
+        # ... and near each other are merged (the first kept)
+        soft = soft[np.concatenate([[True], np.diff(soft) > tol])]
+    return np.unique(np.concatenate([hard, soft]))
 
 
 def _nearest_index(grid: Array, times: Array) -> NDArray[np.intp]:
@@ -322,7 +338,7 @@ def simulate(
                          f"found {method!r}")
     t1 = t0 + duration
     ctl, inner_breaks = _control_between(control, t0, t1)
-    records = time_grid(t0, t1, record_dt, inner_breaks)
+    records = time_grid(t0, t1, record_dt, breaks=inner_breaks)
     feedback = _as_batch_feedback(ctl.feedback)
     status, message = "success", f"integrated {duration:g} s"
 
@@ -377,7 +393,7 @@ def _fixed_step(params: ModelParameters, ctl: ControlInput, feedback: Feedback |
     and :func:`simulate_batch`: the step grid (every record time and breakpoint on it),
     the grid index of each record, and the run."""
     rot, pos, xi = _initial_state(initial_pose, initial_twist, (nb,))
-    grid = time_grid(t0, t1, dt, inner_breaks, records)
+    grid = time_grid(t0, t1, dt, records, breaks=inner_breaks)
     rec_index = _nearest_index(grid, records)
     return grid, rec_index, _rkmk4(params, ctl, feedback, grid, rec_index, rot, pos, xi,
                                    max_speed)
@@ -646,7 +662,7 @@ def simulate_batch(
     t1 = t0 + duration
     ctl, inner_breaks = _control_between(control, t0, t1)
     records = (np.array([t0, t1]) if record == "final"
-               else time_grid(t0, t1, record_dt, inner_breaks))
+               else time_grid(t0, t1, record_dt, breaks=inner_breaks))
     feedback = ctl.feedback
     grid, _, run = _fixed_step(params, ctl, feedback, nb, t0, t1, dt, records, inner_breaks,
                                initial_pose, initial_twist, max_speed)
