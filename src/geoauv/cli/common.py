@@ -21,7 +21,7 @@ from ..io import allow_replacing, check_output_dir, finite_json
 
 __all__ = ["EXAMPLES", "EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK",
            "EXIT_OK", "Parser", "add_input_flags", "add_output_dir_flags", "floats",
-           "input_set_from", "ints", "joined_negative_values", "number", "output_dir",
+           "input_set_from", "integer", "ints", "joined_negative_values", "number", "output_dir",
            "print_json", "progress_printer", "thruster_names", "wrap", "yes"]
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
@@ -311,3 +311,38 @@ def output_dir(out: str, args: argparse.Namespace) -> AbstractContextManager[Non
     force = bool(getattr(args, "force", False))
     out_dir = check_output_dir(out, force=force)
     return allow_replacing(*([out_dir] if force else []))
+
+
+def integer(text: str, minimum: int) -> int:
+    """An integer option's value (``argparse`` type): "12", or "1e3" and "12.0" when they
+    are whole, at least ``minimum``.
+
+    Parameters
+    ----------
+    text : the option's value.
+    minimum : the least value allowed.
+
+    Returns
+    -------
+    int
+        The integer.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not an integer, or below ``minimum`` (argparse names the option).
+    """
+    try:
+        v = int(text)
+    except ValueError:
+        try:
+            x = float(text)
+        except ValueError:
+            x = float("nan")
+        if not (x == x and abs(x) < 1e300 and x.is_integer()):
+            raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
+        v = int(x)
+    if v < minimum:
+        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+        raise argparse.ArgumentTypeError(f"expected {what}, found {text!r}")
+    return v

@@ -22,6 +22,7 @@ from .common import (
     EXIT_NOT_OK,
     EXIT_OK,
     add_output_dir_flags,
+    integer,
     output_dir,
     print_json,
     wrap,
@@ -65,29 +66,12 @@ _EPILOG = (
     "  geoauv montecarlo mission.toml --scheduler tcp://10.0.0.5:8786 --samples 100000")
 
 
-def _integer(text: str, minimum: int) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        try:
-            x = float(text)
-        except ValueError:
-            x = float("nan")
-        if not (x == x and abs(x) < 1e300 and x.is_integer()):
-            raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
-        v = int(x)
-    if v < minimum:
-        what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
-        raise argparse.ArgumentTypeError(f"expected {what}, found {text!r}")
-    return v
-
-
 def _positive_int(text: str) -> int:
-    return _integer(text, 1)
+    return integer(text, 1)
 
 
 def _seed(text: str) -> int:
-    v = _integer(text, 0)
+    v = integer(text, 0)
     if v >= 2 ** 128:
         raise argparse.ArgumentTypeError(f"expected an integer below 2**128, found {text!r}")
     return v

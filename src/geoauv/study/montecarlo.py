@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import csv
 import math
-import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -39,6 +38,7 @@ from ..errors import InputError
 from ..geometry.so3 import rotation_angle
 from ..io import write_atomically
 from ..mission.tracking import DEFAULT_BANDWIDTH, FEEDBACK_LAWS, Reference, hold_index
+from .parallel import Progress, executed_text, run_tasks
 from .perturbations import Draws, Perturbation, apply, draw, perturbations_from
 
 __all__ = ["MonteCarloResult", "run_montecarlo", "montecarlo_options", "STATISTICS"]
@@ -225,13 +225,35 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
 
 
 def _run_chunk(job: _Job, draws: Draws, feedback: bool) -> dict[str, Array]:
-    """Simulate one chunk (a module-level function so that Dask can ship it)."""
+    """Simulate one chunk."""
     batch = apply(job.params, draws, job.start)
     out = _sim_chunk(job, batch, closed=False)
     if feedback:
         for k, v in _sim_chunk(job, batch, closed=True).items():
             out[f"feedback_{k}"] = v
     return out
+
+
+class _Chunks(Sequence[Draws]):
+    """The chunks' draws, each taken only when its task starts (in-process, one chunk's
+    copy at a time)."""
+
+    def __init__(self, draws: Draws, bounds: list[tuple[int, int]]) -> None:
+        self.draws, self.bounds = draws, bounds
+
+    def __len__(self) -> int:
+        return len(self.bounds)
+
+    def __getitem__(self, i: Any) -> Any:
+        a, b = self.bounds[i]
+        return self.draws.take(a, b)
+
+
+def _run_chunk_of(shared: tuple[_Job, bool], draws: Draws) -> dict[str, Array]:
+    """One task of :func:`~geoauv.study.parallel.run_tasks`: the chunk of ``draws`` (a
+    module-level function, so that Dask can ship it)."""
+    job, feedback = shared
+    return _run_chunk(job, draws, feedback)
 
 
 # ---------------------------------------------------------------------------- result
@@ -412,36 +434,6 @@ def _summarise(table: dict[str, Array], draw_columns: list[str], feedback: bool
     return out
 
 
-# ---------------------------------------------------------------------------- progress
-class _Progress:
-    def __init__(self, mode: Any, total: int, label: str) -> None:
-        self.mode, self.total, self.done, self.bar = mode, total, 0, None
-        self.label = label
-        if mode is True:
-            try:
-                from tqdm import tqdm
-            except ImportError:
-                self.bar = None
-            else:
-                self.bar = tqdm(total=total, desc=label, unit="sample", file=sys.stderr)
-
-    def update(self, n: int) -> None:
-        self.done += n
-        if self.mode is None or self.mode is False:
-            return
-        if callable(self.mode) and self.mode is not True:
-            self.mode(self.done, self.total)
-        elif self.bar is not None:
-            self.bar.update(n)
-        else:
-            sys.stderr.write(f"geoauv: {self.label}: {self.done}/{self.total} samples\n")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 # ---------------------------------------------------------------------------- the study
 def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float,
              law: str = "lqr") -> tuple[_Job, Any]:
@@ -572,20 +564,14 @@ def run_montecarlo(
         # depend on the chunking)
         size = max(1, min(size, -(-n // (TASKS_PER_WORKER * int(workers)))))
     chunks = _chunks(n, size)
-    bar = _Progress(progress, n, f"montecarlo {mission.name}")
+    bar = Progress(progress, n, f"montecarlo {mission.name}", unit="sample")
     try:
-        if scheduler is None and workers is None:
-            parts = []
-            for a, b in chunks:
-                parts.append(_run_chunk(job, draws.take(a, b), feedback))
-                bar.update(b - a)
-            where = "local"
-        else:
-            parts = _run_dask(job, draws, chunks, feedback, scheduler, workers, bar)
-            where = ("dask (scheduler)" if scheduler is not None
-                     else f"dask (LocalCluster of {workers} workers)")
+        parts = run_tasks(_run_chunk_of, (job, feedback), _Chunks(draws, chunks),
+                          scheduler=scheduler, cluster_workers=workers, progress=bar,
+                          weights=[b - a for a, b in chunks], key="geoauv-mc")
     finally:
         bar.close()
+    where = executed_text(scheduler=scheduler, cluster_workers=workers)
     elapsed = time.perf_counter() - started
 
     draw_cols = draws.columns()              # per-thruster columns numbered 1..n
@@ -616,37 +602,3 @@ def run_montecarlo(
         else None,
     }
     return MonteCarloResult(table, list(draw_cols), stats, info)
-
-
-def _run_dask(job: _Job, draws: Draws, chunks: list[tuple[int, int]], feedback: bool,
-              scheduler: Any, workers: int | None, bar: _Progress) -> list[dict[str, Array]]:
-    distributed = require("distributed", "distributed Monte-Carlo runs", "dask")
-    cluster = None
-    own_client = True
-    if scheduler is not None and isinstance(scheduler, distributed.Client):
-        client, own_client = scheduler, False
-    elif scheduler is not None:
-        client = distributed.Client(scheduler)
-    else:
-        cluster = distributed.LocalCluster(n_workers=int(workers or 1), threads_per_worker=1,
-                                           dashboard_address=None)
-        client = distributed.Client(cluster)
-    try:
-        shared = client.scatter(job, broadcast=True)
-        futures = [client.submit(_run_chunk, shared, draws.take(a, b), feedback,
-                                 key=f"geoauv-mc-{a}-{b}-{id(draws)}", pure=False)
-                   for a, b in chunks]
-        index = {f.key: i for i, f in enumerate(futures)}
-        parts: list[dict[str, Array] | None] = [None] * len(futures)
-        for fut in distributed.as_completed(futures):
-            i = index[fut.key]
-            parts[i] = fut.result()
-            a, b = chunks[i]
-            bar.update(b - a)
-        return [p for p in parts if p is not None]
-    finally:
-        if own_client:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-
