@@ -67,6 +67,7 @@ VEHICLE_COMMANDS = {
     "plan-mission": lambda v, m: ["plan", m],
     "run": lambda v, m: ["run", m, "--out", "results"],
     "montecarlo": lambda v, m: ["montecarlo", m, "--samples", "2"],
+    "atlas": lambda v, m: ["atlas", v, "--out", "results", "--case", "none", "--workers", "1"],
 }
 
 
@@ -223,7 +224,7 @@ def test_montecarlo_without_spread_reports_it(tmp_path, capsys, monkeypatch):
 
 
 def test_help_of_every_writing_command_states_the_out_rule(capsys):
-    for command in ("run", "demo", "montecarlo", "simulate"):
+    for command in ("run", "demo", "montecarlo", "simulate", "atlas"):
         assert main([command, "--help"]) == 0
         text = " ".join(capsys.readouterr().out.split())
         assert "--force" in text and "geoauv wrote" in text, command

@@ -48,6 +48,8 @@ _EXPORTS = {
     "plan_mission": "geoauv.mission",
     "run_montecarlo": "geoauv.study",
     "MonteCarloResult": "geoauv.study",
+    "run_atlas": "geoauv.study",
+    "AtlasResult": "geoauv.study",
     # errors
     "GeoauvError": "geoauv.errors",
     "InputError": "geoauv.errors",

@@ -11,13 +11,14 @@ from collections.abc import Sequence
 
 from .._version import __version__
 from ..errors import GeoauvError, InfeasibleError, MissingDependencyError
-from . import analyze, connection, demo, montecarlo, plan, run, show, simulate, vehicles
+from . import analyze, atlas, connection, demo, montecarlo, plan, run, show, simulate, vehicles
 from .common import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL, EXIT_OK, Parser
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: the command modules, in the order of ``geoauv --help``
-COMMANDS = (vehicles, show, simulate, connection, analyze, plan, run, demo, montecarlo)
+COMMANDS = (vehicles, show, simulate, connection, analyze, plan, run, demo, montecarlo,
+            atlas)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
                "  geoauv plan --vehicle odin --axes 3,4,5 --goal 1.25,0,2.2,0,0,90\n"
                "  geoauv run examples/missions/odin-pitch-heave.toml --out out\n"
                "  geoauv montecarlo examples/missions/odin-heave.toml --samples 1000\n"
+               "  geoauv atlas bluerov2-heavy --out atlas\n"
                "  geoauv simulate odin --start 0,0,0,0,10,0 --duration 20\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -227,7 +227,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
 
 
 def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
-                      base_dir: Path | None = None) -> Mission:
+                      base_dir: Path | None = None, vehicle: Vehicle | None = None) -> Mission:
     """Validate a mission given as a dict (the parsed TOML).
 
     Parameters
@@ -238,6 +238,9 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
         Names the mission in error messages.
     base_dir : Path, optional
         Directory that relative vehicle paths are read from (default the current one).
+    vehicle : Vehicle, optional
+        A loaded vehicle to fly instead of ``mission.vehicle`` (which may then be left
+        out), e.g. one vehicle shared by many missions.
 
     Returns
     -------
@@ -252,16 +255,8 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     _keys(where, data, _TOP, "")
     m = _keys(where, data.get("mission", {}), _MISSION, "mission")
     name = str(m.get("name", where))
-    vref = m.get("vehicle")
-    if not isinstance(vref, str) or not vref:
-        _fail(where, "mission.vehicle", "a preset name or a vehicle file", vref)
-    assert isinstance(vref, str)
-    candidate = (base_dir / vref) if base_dir is not None else Path(vref)
-    try:
-        is_path = candidate.suffix.lower() == ".toml" or "/" in vref or os.sep in vref
-        vehicle = load_vehicle(candidate if is_path else vref)
-    except VehicleError as exc:
-        raise MissionError(f"{where}: mission.vehicle: {exc}") from None
+    if vehicle is None:
+        vehicle = _vehicle(where, m.get("vehicle"), base_dir)
     inp = _keys(where, data.get("inputs", {}), _INPUTS, "inputs")
     given = [k for k in _INPUTS if k in inp]
     if len(given) > 1:
@@ -410,6 +405,19 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
                    goal_values, tuple(segments), options, controls, simulation, actuation,
                    raw=data, path=where, switches=switches, tolerance=tolerance,
                    expect=expect, refine=refine)
+
+
+def _vehicle(where: str, vref: Any, base_dir: Path | None) -> Vehicle:
+    """The vehicle ``mission.vehicle`` names: a preset, or a file (relative to base_dir)."""
+    if not isinstance(vref, str) or not vref:
+        _fail(where, "mission.vehicle", "a preset name or a vehicle file", vref)
+    assert isinstance(vref, str)
+    candidate = (base_dir / vref) if base_dir is not None else Path(vref)
+    try:
+        is_path = candidate.suffix.lower() == ".toml" or "/" in vref or os.sep in vref
+        return load_vehicle(candidate if is_path else vref)
+    except VehicleError as exc:
+        raise MissionError(f"{where}: mission.vehicle: {exc}") from None
 
 
 def _positive(where: str, value: Any, path: str) -> float:

@@ -38,6 +38,8 @@ __all__ = [
     "Cell",
     "Image",
     "KeyValue",
+    "Link",
+    "Mark",
     "Notes",
     "Paragraph",
     "Preformatted",
@@ -140,7 +142,28 @@ class Cell:
     title: str | None = None
 
 
-Block = Paragraph | KeyValue | Table | Preformatted | Image | Viewer | Verdict | Notes
+@dataclass(frozen=True)
+class Link:
+    """A table cell (or a paragraph, as a block) holding a link to a relative ``href``
+    (another page of the same folder), with an optional hover text."""
+
+    text: str
+    href: str
+    title: str | None = None
+
+
+@dataclass(frozen=True)
+class Mark:
+    """A table cell read at a glance: green when ``ok`` is True, red when False, grey when
+    None; ``title`` is shown on hover, ``href`` (relative) makes the cell a link."""
+
+    text: str
+    ok: bool | None = None
+    title: str | None = None
+    href: str | None = None
+
+
+Block = Paragraph | KeyValue | Table | Preformatted | Image | Viewer | Verdict | Notes | Link
 
 
 @dataclass
@@ -470,6 +493,12 @@ p.verdict.ok { background: #e8f5ec; color: #14633a; }
 p.verdict.fail { background: #fdecee; color: #8c0018; }
 ol.notes { font-size: .8rem; color: var(--muted); padding-left: 1.6rem; }
 td.src { color: var(--muted); white-space: nowrap; cursor: help; }
+td.mark { text-align: center; font-weight: 600; white-space: nowrap; cursor: help;
+  min-width: 2.6em; border: 1px solid #fff; }
+td.mark.ok { background: #cdebd6; color: #14633a; }
+td.mark.fail { background: #f6c9cf; color: #8c0018; }
+td.mark.none { background: var(--soft); color: var(--muted); }
+td.mark a { color: inherit; text-decoration: none; display: block; }
 .status.ok::before { content: "\\2714  "; color: #1a9850; }
 .status.fail::before { content: "\\2718  "; color: #b00020; }
 @media print { .geoauv-controls, nav.toc { display: none; } }
@@ -484,7 +513,18 @@ def _caption(c: str | None) -> str:
     return f"<caption>{_e(c)}</caption>" if c else ""
 
 
+def _link(text: str, href: str | None) -> str:
+    return _e(text) if href is None else f'<a href="{_e(_relative_href(href))}">{_e(text)}</a>'
+
+
 def _cell(v: Any, tag: str = "td") -> str:
+    if isinstance(v, Mark):
+        cls = "mark " + ("none" if v.ok is None else "ok" if v.ok else "fail")
+        title = f' title="{_e(v.title)}"' if v.title else ""
+        return f'<{tag} class="{cls}"{title}>{_link(v.text, v.href)}</{tag}>'
+    if isinstance(v, Link):
+        title = f' title="{_e(v.title)}"' if v.title else ""
+        return f"<{tag}{title}>{_link(v.text, v.href)}</{tag}>"
     if isinstance(v, Cell):
         title = f' title="{_e(v.title)}"' if v.title else ""
         return f"<{tag} class=\"src\"{title}>{_e(fmt(v.value))}</{tag}>"
@@ -497,6 +537,9 @@ def _block(b: Any, viewer_html: str) -> str:
         b = Paragraph(b)
     if isinstance(b, Paragraph):
         return f"<p>{_e(b.text)}</p>"
+    if isinstance(b, Link):
+        title = f' title="{_e(b.title)}"' if b.title else ""
+        return f"<p{title}>{_link(b.text, b.href)}</p>"
     if isinstance(b, Verdict):
         return f'<p class="verdict {"ok" if b.ok else "fail"}">{_e(b.text)}</p>'
     if isinstance(b, Notes):

@@ -56,7 +56,7 @@ from ..mission import Flight, MissionRun, MissionSchedule, execute, load_mission
 from ..simulation.export import TRAJECTORY_COLUMNS
 from ..vehicle.model import WRENCH_UNITS
 
-__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "summarise"]
+__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "summarise", "write_run_files"]
 
 Array = NDArray[np.float64]
 Progress = Callable[[str], None] | None
@@ -328,6 +328,26 @@ def _write_compact_json(path: Path, doc: Any, digits: int = 10) -> None:
     items = [f" {json.dumps(key)}: {json.dumps(value, separators=(',', ':'), allow_nan=False)}"
              for key, value in doc.items()]
     write_text(path, "{\n" + ",\n".join(items) + ("\n" if items else "") + "}\n")
+
+
+def write_run_files(folder: str | os.PathLike[str], run: MissionRun, *,
+                    progress: Progress = None) -> dict[str, Any]:
+    """Write the files of a run already computed (:data:`RUN_FILES`, as ``geoauv run``
+    writes them) into ``folder``, an existing folder of the caller's (e.g. one being
+    built aside); returns the summary.
+
+    Parameters
+    ----------
+    folder : the folder the files go into.
+    run : the pipeline's result (:func:`geoauv.mission.execute`).
+    progress : optional callable receiving one short line per stage.
+
+    Returns
+    -------
+    dict
+        The content of ``summary.json`` (:func:`run_mission`).
+    """
+    return _write_outputs(Path(folder), run, summarise(run), progress, time.perf_counter())
 
 
 def _write_outputs(tmp: Path, run: MissionRun, summary: dict[str, Any],
