@@ -32,6 +32,7 @@ BENCHMARKS = {
     "montecarlo": ("bench_montecarlo.py", {}, {"quick": True}),
     "direct": ("bench_direct.py", {"n_goals": 20}, {"quick": True}),
     "missions": ("bench_missions.py", {"n_goals": 20}, {"n_goals": 4}),
+    "atlas": ("bench_atlas.py", {}, {"quick": True}),
 }
 
 
@@ -70,6 +71,11 @@ AIMS = [
      "missions.rov_failures.max_s", "<", 10.0),
     ("issue 10: the same mission planned twice, once under load: identical JSON",
      "missions.determinism.identical", ">=", 1.0),
+    ("issue 19: atlas goals reached in the kinematically controllable cases, share "
+     "(the lower of BlueROV2 Heavy and ODIN, aim 95 %)",
+     "atlas.vehicles[*].controllable_reached_share", ">=", 0.95),
+    ("issue 19: the atlas on a 2-worker Dask cluster is the local atlas (1 = yes)",
+     "atlas.vehicles[*].dask_identical_to_local", ">=", 1.0),
 ]
 
 
@@ -170,7 +176,8 @@ def _write_doc(meta: dict, results: dict) -> None:
         _flatten(name, res["figures"], allflat)
     lines += ["## Aims", "", "| aim (from the issues) | measured | met |", "|---|---|---|"]
     for label, key, op, target in AIMS:
-        vals = [v for k, v in allflat.items() if k.startswith(key)]
+        pre, _, suf = key.partition("*")       # "a[*].b": every a[…].b
+        vals = [v for k, v in allflat.items() if k.startswith(pre) and k.endswith(suf)]
         if key == "timeopt[":
             vals = [v for k, v in allflat.items() if k.startswith(key) and
                     k.endswith("ms_median")]
