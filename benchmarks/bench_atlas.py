@@ -33,20 +33,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+from geoauv.study.atlas import comparable
+
 VEHICLES = ("bluerov2-heavy", "odin")
 WORKERS = 2
 QUICK_CASES = ("none", "1", "5,6")
-
-
-def _stable(doc: Any) -> Any:
-    """The atlas without what depends on the machine (times, where and how it ran)."""
-    if isinstance(doc, dict):
-        return {k: _stable(v) for k, v in doc.items()
-                if not k.endswith("_time") and k not in ("executed", "workers",
-                                                          "cpu_time_this_process")}
-    if isinstance(doc, list):
-        return [_stable(v) for v in doc]
-    return doc
 
 
 def _atlas(vehicle: str, out: Path, where: list[str], cases: tuple[str, ...] | None,
@@ -120,7 +111,7 @@ def run(vehicles: tuple[str, ...] = VEHICLES, quick: bool = False, no_dask: bool
                                               cases, root / f"{v}-dask.log")
                 row.update({"dask_wall_s": wall_dask, "dask_cpu_s": remote["atlas"]["cpu_time"],
                             "dask_vs_local_wall": wall_dask / wall_local,
-                            "dask_identical_to_local": _stable(remote) == _stable(local)})
+                            "dask_identical_to_local": comparable(remote) == comparable(local)})
             rows.append(row)
     finally:
         if cluster is not None:

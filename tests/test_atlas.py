@@ -25,6 +25,7 @@ from geoauv.study.atlas import (
     case_count,
     case_from_text,
     choose_cases,
+    comparable,
     failure_cases,
     goals_from_dict,
     run_atlas,
@@ -46,17 +47,6 @@ GOALS = {"goals": [
 def _goals(names=("heave-1m", "yaw-tight")):
     doc = {"goals": [g for g in GOALS["goals"] if g["name"] in names]}
     return goals_from_dict(doc, ODIN, where="test goals")
-
-
-def _stable(doc):
-    """The atlas document without what depends on the machine (times, where it ran)."""
-    if isinstance(doc, dict):
-        return {k: _stable(v) for k, v in doc.items()
-                if not k.endswith("_time") and k not in ("executed", "workers",
-                                                          "cpu_time_this_process")}
-    if isinstance(doc, list):
-        return [_stable(v) for v in doc]
-    return doc
 
 
 # ---------------------------------------------------------------------------- cases
@@ -214,6 +204,20 @@ def test_a_case_whose_analysis_raises_is_recorded_and_the_atlas_goes_on(monkeypa
     assert not res.complete and res.summary()["analysis_errors"] == 1
 
 
+def test_a_component_without_parametrisation_is_an_analysis_error_but_is_flown(monkeypatch):
+    from geoauv.analysis.decoupling import DecouplingResult
+
+    def to_json(self):
+        raise RuntimeError("could not sample the component 'test'")
+
+    monkeypatch.setattr(DecouplingResult, "to_json", to_json)
+    res = run_atlas(ODIN, goals=_goals(["heave-1m"]), cases=["none"], workers=1)
+    (case,) = res.cases
+    assert case.analysis_error == "RuntimeError: could not sample the component 'test'"
+    assert case.controllable is True and case.families          # what the planner has
+    assert case.goals[0].reached and not res.complete
+
+
 def test_a_run_that_raises_is_recorded(monkeypatch):
     import geoauv.mission.pipeline as pipeline
 
@@ -237,7 +241,7 @@ def test_atlas_on_a_dask_cluster_is_the_local_atlas():
         remote = run_atlas(ODIN, goals=goals, cases=["none", "3"],
                            scheduler=cluster.scheduler_address)
     assert remote.info["executed"] == "dask (scheduler)"
-    assert _stable(remote.to_json()) == _stable(local.to_json())
+    assert comparable(remote.to_json()) == comparable(local.to_json())
     assert [c.failed for c in remote.cases] == [[], [3]]
 
 

@@ -92,8 +92,8 @@ def add_parser(sub: Any) -> None:
 
 
 def text_table(doc: dict[str, Any]) -> list[str]:
-    """The atlas as text: one line per case (✔ reached, ✘ not, ⚠ raised), then the goals
-    not reached with their causes.
+    """The atlas as text: one line per case (✔ reached, ✘ not, ⚠ raised), then the cases
+    whose analysis raised and the goals not reached (flown or raised) with their causes.
 
     Parameters
     ----------
@@ -114,13 +114,19 @@ def text_table(doc: dict[str, Any]) -> list[str]:
              "  " + "case".ljust(width) + "  ctrl  fam  " + "  ".join(
                  g.ljust(w) for g, w in zip(goals, cols, strict=True))]
     for c in doc["cases"]:
-        ctrl = {True: "yes", False: "no", None: "?"}[c["controllable"]]
+        ctrl = ("⚠" if c["analysis_error"] else "") + {True: "yes", False: "no",
+                                                        None: "?"}[c["controllable"]]
         fam = "?" if c["families"] is None else str(len(c["families"]))
         marks = ["✔" if g["reached"] else "⚠" if g["status"] in ("error", "not run")
                  else "✘" for g in c["goals"]]
         lines.append("  " + c["name"].ljust(width) + f"  {ctrl:<4}  {fam:<3}  " + "  ".join(
             m.ljust(w) for m, w in zip(marks, cols, strict=True)))
-    missed = [(c["name"], g) for c in doc["cases"] for g in c["goals"] if not g["reached"]]
+    broken = [c for c in doc["cases"] if c["analysis_error"]]
+    if broken:
+        lines.append("  analysis raised (⚠):")
+        lines += [f"    {c['name']}: {c['analysis_error']}" for c in broken]
+    missed = [(c["name"], g) for c in doc["cases"] for g in c["goals"] if not g["reached"]
+              and g["status"] != "not run"]
     if missed:
         lines.append("  not reached:")
         lines += [f"    {name} {g['goal']}: {g['cause']}" for name, g in missed]

@@ -149,10 +149,13 @@ def atlas_page(result: AtlasResult, *, reports: str = "failed") -> str:
         href = f"{CASES_DIR}/{case.slug}/index.html"
         row: list[Any] = [
             Link(_case_label(case), href, title=case.inputs),
-            Mark(_controllable_text(case), case.controllable,
-                 title=(case.analysis_error or
-                        f"kinematically controllable: {_controllable_text(case)}; "
-                        f"accessible: {case.accessible}; STLCC: {case.stlcc}")),
+            Mark(_controllable_text(case) if case.analysis_error is None
+                 else f"⚠ {_controllable_text(case)}",
+                 case.controllable if case.analysis_error is None else False,
+                 title=(f"kinematically controllable: {_controllable_text(case)}; "
+                        f"accessible: {case.accessible}; STLCC: {case.stlcc}"
+                        + (f"; the analysis raised {case.analysis_error}"
+                           if case.analysis_error else ""))),
             Mark("—" if case.families is None else str(len(case.families)), None,
                  title=_families_text(case)),
         ]
@@ -173,7 +176,8 @@ def atlas_page(result: AtlasResult, *, reports: str = "failed") -> str:
             Paragraph("One row per case (the intact vehicle, then each set of failed "
                       "thrusters), one column per goal: ✔ reached (flown open loop on the "
                       "full model, within the goal's tolerance, no saturation, below the "
-                      "surface), ✘ not reached, ⚠ the run or the case's analysis raised. "
+                      "surface), ✘ not reached, ⚠ the run or the case's analysis raised "
+                      "(in the controllable column: the analysis raised; hover for it). "
                       "Hover a cell for its final errors and cause; click it for its run "
                       "report (" + ("written for every goal" if reports == "all" else
                                     "written for the goals not reached" if reports == "failed"
@@ -261,7 +265,10 @@ def case_page(result: AtlasResult, case: AtlasCase) -> str:
                                       f"{_num(case.cpu_time, 's')}"),
     ])]
     if case.analysis_error:
-        analysis.insert(0, Verdict(f"The analysis raised {case.analysis_error}", ok=False))
+        analysis.insert(0, Verdict(f"The analysis raised {case.analysis_error}"
+                                   + ("" if case.families is None else
+                                      " (parametrising a component; the goals were flown on "
+                                      "the components the planner can use)"), ok=False))
     if case.error:
         analysis.insert(0, Verdict(case.error, ok=False))
     sections = [

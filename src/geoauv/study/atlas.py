@@ -15,9 +15,11 @@
   verdict's cause when it is not.
 
 A case whose analysis raises, or a run that raises, does not stop the atlas: the case
-records the error (its type and text) and the atlas goes on.  When the analysis of a
-case raises, its goals are not flown (every run would plan on that analysis); each says
-so in its cause.
+records the error (its type and text) and the atlas goes on.  When the decoupling analysis
+of a case raises, its goals are not flown (every run would plan on that analysis); each
+says so in its cause.  When only a component's parametrisation raises (the analysis as
+``geoauv analyze`` prints it), the case records the error and its goals are flown on the
+components the planner can use.
 
 Cases are independent tasks (:mod:`geoauv.study.parallel`): on local worker processes by
 default, in this process with ``workers=1``, or on a Dask cluster (``scheduler``).  Each
@@ -46,7 +48,8 @@ from ..vehicle.model import Vehicle
 from .parallel import Progress, TaskFailure, executed_text, run_tasks
 
 __all__ = ["MAX_GOALS", "MAX_RUNS", "STANDARD_GOALS", "AtlasCase", "AtlasGoal", "AtlasResult",
-           "GoalOutcome", "case_count", "case_from_text", "choose_cases", "failure_cases",
+           "GoalOutcome", "case_count", "case_from_text", "choose_cases", "comparable",
+           "failure_cases",
            "goal_set", "goals_from_dict", "load_goals", "run_atlas"]
 
 #: At most this many goals in a goal set.
@@ -460,7 +463,10 @@ class AtlasCase:
     verdict (text), None when they could not be computed.  families : the names of the
     decoupling families (as ``geoauv analyze`` prints them), family_dimensions : their
     dimensions; None when the analysis raised.  analysis_error : the analysis's error
-    ("Type: text"), else None.  error : the task itself failed (its worker was lost).
+    ("Type: text"), else None: either the decoupling analysis raised (then controllable
+    and families are None and the goals are not flown) or a component's parametrisation,
+    as ``geoauv analyze`` prints it, raised (then they are known and the goals are flown
+    on what the planner can use).  error : the task itself failed (its worker was lost).
     goals : one :class:`GoalOutcome` per goal.  analysis_time, wall_time, cpu_time : s.
     """
 
@@ -562,6 +568,29 @@ class AtlasResult:
                 "cases": [c.to_json() for c in self.cases]}
 
 
+def comparable(doc: Any) -> Any:
+    """An atlas document (:meth:`AtlasResult.to_json`) without what depends on the
+    machine: every ``*_time`` and where it ran (``executed``, ``workers``).  Two atlases of
+    the same vehicle, goals and cases give equal results wherever they ran.
+
+    Parameters
+    ----------
+    doc : the document, or any part of it.
+
+    Returns
+    -------
+    Any
+        The same data less those keys.
+    """
+    if isinstance(doc, dict):
+        return {k: comparable(v) for k, v in doc.items()
+                if not k.endswith("_time") and k not in ("executed", "workers",
+                                                          "cpu_time_this_process")}
+    if isinstance(doc, list):
+        return [comparable(v) for v in doc]
+    return doc
+
+
 # ---------------------------------------------------------------------------- one case
 @dataclass(frozen=True)
 class _Job:
@@ -636,6 +665,13 @@ def _run_case(job: _Job, failed: tuple[int, ...]) -> AtlasCase:
         case.accessible, case.stlcc = bool(ctrl.accessible), ctrl.stlcc_verdict
         case.families = [c.name for c in dec.components]
         case.family_dimensions = [int(c.dimension) for c in dec.components]
+        try:
+            # every component's parametrisation, as `geoauv analyze` (and a run report)
+            # prints it: a component that cannot be parametrised is an analysis that
+            # failed, even though the planner flies the components it can use
+            dec.to_json()
+        except Exception as exc:
+            case.analysis_error = _error_text(exc)
         case.analysis_time = time.perf_counter() - t0
         case.goals = [_fly(job, g, inputs, case.name) for g in job.goals]
     case.wall_time = time.perf_counter() - t0
