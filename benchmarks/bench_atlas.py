@@ -74,7 +74,7 @@ def run(vehicles: tuple[str, ...] = VEHICLES, quick: bool = False, no_dask: bool
     cases = QUICK_CASES if quick else None
     root = Path(keep) if keep else Path(tempfile.mkdtemp(prefix="geoauv-bench-atlas-"))
     root.mkdir(parents=True, exist_ok=True)
-    cluster = None
+    cluster, cluster_start = None, 0.0
     if not no_dask:
         try:
             import distributed
@@ -82,8 +82,10 @@ def run(vehicles: tuple[str, ...] = VEHICLES, quick: bool = False, no_dask: bool
             sys.stderr.write("dask.distributed not installed: skipping the dask rows\n")
             no_dask = True
         else:
+            t0 = time.perf_counter()
             cluster = distributed.LocalCluster(n_workers=WORKERS, threads_per_worker=1,
                                                dashboard_address=None)
+            cluster_start = time.perf_counter() - t0
     rows = []
     try:
         for v in vehicles:
@@ -109,7 +111,8 @@ def run(vehicles: tuple[str, ...] = VEHICLES, quick: bool = False, no_dask: bool
                 remote, wall_dask, _ = _atlas(v, root / f"{v}-dask",
                                               ["--scheduler", cluster.scheduler_address],
                                               cases, root / f"{v}-dask.log")
-                row.update({"dask_wall_s": wall_dask, "dask_cpu_s": remote["atlas"]["cpu_time"],
+                row.update({"dask_wall_s": wall_dask, "dask_cluster_start_s": cluster_start,
+                            "dask_cpu_s": remote["atlas"]["cpu_time"],
                             "dask_vs_local_wall": wall_dask / wall_local,
                             "dask_identical_to_local": comparable(remote) == comparable(local)})
             rows.append(row)
@@ -130,7 +133,11 @@ def markdown(res: dict[str, Any]) -> list[str]:
         f"the standard goals ({', '.join(res['goals'])}; docs/atlas.md), open loop on the "
         "full model, reached = the run's verdict is ok (0.1 m, 2°, no saturation, below "
         f"the surface). Local: {res['workers']} worker processes; Dask: a LocalCluster of "
-        f"{res['workers']} worker processes started beforehand. The machine (2 cores) was "
+        f"{res['workers']} worker processes started beforehand (its start-up, "
+        + ", ".join(f"{r['dask_cluster_start_s']:.0f} s" for r in res["vehicles"][:1]
+                    if "dask_cluster_start_s" in r)
+        + ", is not in its wall time; the local atlas starts its workers inside its own). "
+        "The machine (2 cores) was "
         "shared with other jobs: wall times are inflated by the load; the cases' CPU time "
         "is the work itself. " + ("Quick run: cases " + ", ".join(res["cases_given"]) + "."
                                   if res["quick"] else ""),
@@ -160,7 +167,9 @@ def markdown(res: dict[str, Any]) -> list[str]:
             fam = "?" if c["families"] is None else str(c["families"])
             why = "; ".join(f"{g}: {_short(t)}" for g, t in c["missed"].items())
             if c["analysis_error"]:
-                why = f"analysis raised {_short(c['analysis_error'])}"
+                ctrl = "⚠ " + ctrl
+                why = f"⚠ analysis raised {_short(c['analysis_error'])}" + (
+                    f"; {why}" if why else "")
             lines.append(f"| {c['case']} | {ctrl} | {fam} | {c['reached']}/{c['goals']} | "
                          f"{why.replace('|', '/')} |")
     return lines
