@@ -92,6 +92,8 @@ def _hover(g: GoalOutcome, goal: AtlasGoal | None) -> str:
                      f"{_num(g.final_attitude_error, '°')}")
     if g.cause:
         parts.append(g.cause)
+    if g.attach_error:
+        parts.append(f"no run report: it raised {g.attach_error}")
     return " — ".join(parts)
 
 
@@ -166,7 +168,9 @@ def atlas_page(result: AtlasResult, *, reports: str = "failed") -> str:
         row.append(f"{case.reached}/{len(case.goals)}")
         rows.append(row)
     missed = [[Link(case.name, f"{CASES_DIR}/{case.slug}/index.html"),
-               Link(g.goal, g.report) if g.report else g.goal, g.status,
+               Link(g.goal, g.report) if g.report else
+               g.goal + (f" (no report: it raised {g.attach_error})" if g.attach_error else ""),
+               g.status,
                _num(g.final_position_error, "m"), _num(g.final_attitude_error, "°"),
                g.cause or ""]
               for case in result.cases for g in case.goals if not g.reached]
