@@ -184,6 +184,26 @@ def test_bad_mission_raises_and_leaves_the_folder_untouched(tmp_path, case):
 
 
 def test_failure_while_writing_leaves_the_folder_untouched(tmp_path, monkeypatch):
+    """A failure of the writing itself (the disk, not a stage of the report) leaves the
+    previous folder as it was and nothing beside it."""
+    from geoauv.report import run as report_run
+
+    path = fast_copy(example_missions()[0], tmp_path, dt=0.1)
+    out = previous_results(tmp_path / "out", "old")
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(report_run, "write_bytes", broken)
+    with pytest.raises(OSError, match="No space left"):
+        run_mission(path, out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, "out"])
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "marker.txt"]
+
+
+def test_a_figure_failing_keeps_the_rest_of_the_run(tmp_path, monkeypatch):
+    """issue 19 item 3: a stage failing late (a figure) is named by the verdict and the
+    rest of the run is written; the previous results give way to it."""
     path = fast_copy(example_missions()[0], tmp_path, dt=0.1)
     out = previous_results(tmp_path / "out", "old")
 
@@ -191,10 +211,13 @@ def test_failure_while_writing_leaves_the_folder_untouched(tmp_path, monkeypatch
         raise RuntimeError("figure failed")
 
     monkeypatch.setattr(figures, "pose_figure", broken)
-    with pytest.raises(RuntimeError, match="figure failed"):
-        run_mission(path, out)
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, "out"])
-    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "marker.txt"]
+    summary = run_mission(path, out)
+    assert summary["ok"] is False and summary["verdict"]["status"] == "incomplete"
+    assert "the figure pose.png failed (RuntimeError: figure failed)" in \
+        summary["verdict"]["cause"]
+    assert not (out / "pose.png").exists() and (out / "wrench.png").is_file()
+    assert json.loads((out / "summary.json").read_text())["failures"] == summary["failures"]
+    assert (out / "marker.txt").read_text() == "old"     # not geoauv's (no file list): kept
 
 
 def test_rerun_replaces_old_content(tmp_path):
@@ -202,9 +225,13 @@ def test_rerun_replaces_old_content(tmp_path):
     path = fast_copy(src, tmp_path, dt=0.1)
     out = tmp_path / "out"
     run_mission(path, out)
-    (out / "stale.txt").write_text("old")       # a folder geoauv wrote is replaced whole
+    (out / "mine.txt").write_text("mine")       # not geoauv's: kept
+    (out / "stale.png").write_text("old")       # listed as geoauv's: replaced
+    doc = json.loads((out / MANIFEST).read_text())
+    (out / MANIFEST).write_text(json.dumps({**doc, "files": [*doc["files"], "stale.png"]}))
     run_mission(path, out)
-    assert not (out / "stale.txt").exists() and (out / "summary.json").is_file()
+    assert not (out / "stale.png").exists() and (out / "summary.json").is_file()
+    assert (out / "mine.txt").read_text() == "mine"
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, "out"])
 
 

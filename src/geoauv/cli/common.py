@@ -11,17 +11,26 @@ import json
 import re
 import sys
 import textwrap
-from collections.abc import Callable, Sequence
-from contextlib import AbstractContextManager
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 from .._validate import numbers_from_text
 from ..errors import InputError
-from ..io import allow_replacing, check_output_dir, finite_json
+from ..io import (
+    allow_replacing,
+    check_output_dir,
+    finite_json,
+    output_lock,
+    output_notices,
+    restore_interrupted,
+)
 
 __all__ = ["EXAMPLES", "EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK",
-           "EXIT_OK", "Parser", "add_input_flags", "add_output_dir_flags", "floats",
-           "input_set_from", "integer", "ints", "joined_negative_values", "number", "output_dir",
+           "EXIT_OK", "Parser", "add_input_flags", "add_output_dir_flags", "check_input_flags",
+           "floats", "input_set_from", "integer", "ints", "joined_negative_values", "note",
+           "number", "output_dir",
            "print_json", "progress_printer", "thruster_names", "wrap", "yes"]
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
@@ -233,6 +242,18 @@ def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
     return say
 
 
+def note(text: str) -> None:
+    """Say ``text`` on stderr as a ``geoauv: note: …`` line (also with ``--quiet``: what
+    it says changed the user's files or the work asked for).
+
+    Parameters
+    ----------
+    text : one sentence.
+    """
+    sys.stderr.write(f"geoauv: note: {text}\n")
+    sys.stderr.flush()
+
+
 def add_input_flags(parser: argparse.ArgumentParser) -> None:
     """Add ``--axes``, ``--thrusters`` and ``--failed`` (1-based numbers) to ``parser``.
 
@@ -243,6 +264,28 @@ def add_input_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--axes", help="available body axes, 1-based, e.g. 3,4,5")
     parser.add_argument("--thrusters", help="working thrusters, 1-based numbers")
     parser.add_argument("--failed", help="failed thrusters, 1-based numbers")
+
+
+def check_input_flags(args: argparse.Namespace) -> None:
+    """Check the flags of :func:`add_input_flags` before the vehicle is loaded: at most
+    one of them, comma-separated integers (their range needs the vehicle:
+    :func:`input_set_from`).
+
+    Parameters
+    ----------
+    args : the parsed arguments.
+
+    Raises
+    ------
+    InputError
+        Two flags, or a value that is not a list of integers.
+    """
+    given = [x is not None for x in (args.axes, args.thrusters, args.failed)]
+    if sum(given) > 1:
+        raise InputError("inputs: expected one of --axes, --thrusters, --failed")
+    for flag in ("axes", "thrusters", "failed"):
+        if getattr(args, flag) is not None:
+            ints(getattr(args, flag), f"--{flag}")
 
 
 def input_set_from(vehicle: Any, args: argparse.Namespace) -> Any:
@@ -285,32 +328,51 @@ def add_output_dir_flags(parser: argparse.ArgumentParser, help: str, *,
     """
     parser.add_argument("--out", metavar="DIR", default=default, required=required, help=help)
     parser.add_argument("--force", action="store_true",
-                        help="replace an existing DIR even if geoauv did not write it")
+                        help="write into an existing DIR even if geoauv did not write it, "
+                             "replacing its files that have the names of new results (its "
+                             "other files are kept)")
 
 
-def output_dir(out: str, args: argparse.Namespace) -> AbstractContextManager[None]:
-    """Check the output folder ``out`` now, before any work; the command writes it inside
-    the returned context (which lets ``--force`` replace a folder geoauv did not write).
+@contextmanager
+def output_dir(out: str, args: argparse.Namespace, *, expected: Sequence[str] = (),
+               size: float | None = None, command: str | None = None) -> Iterator[Path]:
+    """The output folder ``out`` of a command, checked now, before any work, and held for
+    the block: the command writes it inside (:func:`geoauv.io.build_then_replace`).
+
+    On entry the folder is checked (:func:`geoauv.io.check_output_dir`: the ``--out``
+    rule, a writable place with room for ``size`` bytes, no file of the user's with the
+    name of one of ``expected``), its one-writer lock is taken (a second geoauv writing
+    the same folder is refused), and results a killed run left aside are restored; with
+    ``--force`` the block may write into a folder geoauv did not write.  What the folder
+    rules do besides writing (a restored folder, a kept leftover) is said on stderr.
 
     Parameters
     ----------
     out : the ``--out`` folder.
-    args : the parsed arguments (``force`` read from them).
+    args : the parsed arguments (``force``, ``quiet`` and ``command`` read from them).
+    expected : the relative paths of the files the command writes.
+    size : their estimated size, bytes.
+    command : the command named in the lock file (default ``args.command``).
 
-    Returns
-    -------
-    context manager
-        :func:`geoauv.io.allow_replacing` for the folder with ``--force``, for none
-        without.
+    Yields
+    ------
+    Path
+        The absolute folder.
 
     Raises
     ------
     InputError
-        When ``out`` may not be written (see :func:`geoauv.io.check_output_dir`).
+        When ``out`` may not be written (see :func:`geoauv.io.check_output_dir`), or
+        another geoauv is writing it.
     """
     force = bool(getattr(args, "force", False))
-    out_dir = check_output_dir(out, force=force)
-    return allow_replacing(*([out_dir] if force else []))
+    check_output_dir(out, force=force, expected=expected, size=size)
+    name = command or str(getattr(args, "command", None) or "geoauv")
+    with output_notices(note), output_lock(out, command=name) as path, \
+            allow_replacing(*([path] if force else [])):
+        check_output_dir(path, force=force, expected=expected, size=size)   # under the lock
+        restore_interrupted(path)
+        yield path
 
 
 def integer(text: str, minimum: int) -> int:

@@ -61,11 +61,15 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code: 0 every mission ok, 1 otherwise.
     """
-    from ..report.demo import run_demo
+    from ..report.contents import MISSION_BYTES, demo_files, example_missions
 
     out = getattr(args, "out", None)
     out = "geoauv-demo" if out is None else out
-    with output_dir(out, args):                            # checked before any work
+    missions = example_missions()
+    with output_dir(out, args, expected=demo_files(missions),      # before any work
+                    size=MISSION_BYTES * len(missions)):
+        from ..report.demo import run_demo
+
         result = run_demo(out, progress=progress_printer(args))
     if getattr(args, "json", False):
         print_json(result)

@@ -12,27 +12,14 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Sequence
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from ..io import build_then_replace
+from .contents import MISSION_BYTES, demo_files, example_missions
 from .run import run_mission
 
 __all__ = ["example_missions", "run_demo"]
-
-
-def example_missions() -> list[Path]:
-    """The mission files shipped with the package, sorted by name.
-
-    Returns
-    -------
-    list of Path
-        The ``geoauv/report/missions/*.toml`` files.
-    """
-    folder = resources.files("geoauv.report") / "missions"
-    with resources.as_file(folder) as path:
-        return sorted(Path(path).glob("*.toml"))
 
 
 def _status(summary: dict[str, Any]) -> str:
@@ -98,6 +85,7 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
                      "model"))
         return summaries
 
-    summaries = build_then_replace(out, build, command="demo")
+    summaries = build_then_replace(out, build, command="demo", expected=demo_files(paths),
+                                   size=MISSION_BYTES * len(paths))
     return {"out_dir": str(out), "index": str(out / "index.html"),
             "ok": all(s["ok"] for s in summaries), "missions": summaries}
