@@ -33,6 +33,7 @@ BENCHMARKS = {
     "direct": ("bench_direct.py", {"n_goals": 20}, {"quick": True}),
     "missions": ("bench_missions.py", {"n_goals": 20}, {"n_goals": 4}),
     "atlas": ("bench_atlas.py", {}, {"quick": True}),
+    "bad_arguments": ("bench_bad_arguments.py", {"rounds": 5}, {"rounds": 1}),
 }
 
 
@@ -76,6 +77,8 @@ AIMS = [
      "atlas.vehicles[*].controllable_reached_share", ">=", 0.95),
     ("issue 19: the atlas on a 2-worker Dask cluster is the local atlas (1 = yes)",
      "atlas.vehicles[*].dask_identical_to_local", ">=", 1.0),
+    ("issue 21: a bad argument answered in under 0.3 CPU-s (the slowest of 10 invocations, "
+     "median of its rounds)", "bad_arguments.max_cpu_s", "<", 0.3),
 ]
 
 

@@ -37,10 +37,12 @@ def test_unknown_name_is_an_attribute_error():
 
 
 def test_importing_geoauv_pulls_in_no_submodule_or_optional_dependency():
-    # geoauv._version (one string, read for geoauv.__version__) is the only exception
+    # geoauv._version (one string, read for geoauv.__version__) and geoauv._console (the
+    # Ctrl-C handler of the geoauv command, installed before any other import; os, sys and
+    # _signal only) are the exceptions
     code = ("import sys, geoauv; "
-            "print(sorted(m for m in sys.modules if (m.startswith('geoauv.') and m != "
-            "'geoauv._version') or m in "
+            "print(sorted(m for m in sys.modules if (m.startswith('geoauv.') and m not in "
+            "('geoauv._version', 'geoauv._console')) or m in "
             "('numba', 'sympy', 'dask', 'matplotlib', 'scipy', 'casadi')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()

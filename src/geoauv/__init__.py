@@ -9,10 +9,15 @@ never pulls in optional dependencies); see docs/ for the conventions.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+# isort: off
+# the geoauv command: Ctrl-C is answered from here on, before any other import
+from . import _console  # noqa: F401
+# isort: on
 
-from ._version import __version__
+import importlib  # noqa: E402
+from typing import Any  # noqa: E402
+
+from ._version import __version__  # noqa: E402
 
 #: public name → module that defines it
 _EXPORTS = {

@@ -1,23 +1,28 @@
 """The one input-checking helper used at every public boundary.
 
-Messages follow one pattern: ``<field>: expected <what>, found <what>``.
+Messages follow one pattern: ``<field>: expected <what>, found <what>``.  Importing it
+does not import numpy (the command line checks its arguments with it before any heavy
+import); the helpers that need numpy import it when called.
 """
 
 from __future__ import annotations
 
 import difflib
 import math
+import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import Any
-
-import numpy as np
-from numpy.typing import NDArray
+from typing import TYPE_CHECKING, Any
 
 from .errors import InputError
 
-__all__ = ["MAX_MAGNITUDE", "MAX_RECORDS", "MAX_STEPS", "MIN_STEP", "INTEGRATORS", "as_array",
-           "as_float", "as_int", "check_keys", "check_method", "describe", "did_you_mean", "fail",
-           "numbers_from_text", "size_text"]
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+__all__ = ["MAX_MAGNITUDE", "MAX_RECORDS", "MAX_STEPS", "MAX_WORKERS_PER_CORE", "MIN_STEP",
+           "INTEGRATORS", "SCHEDULER_SCHEMES", "as_array", "as_float", "as_int", "check_keys",
+           "check_method", "check_scheduler", "check_workers", "describe", "did_you_mean",
+           "fail", "max_workers", "numbers_from_text", "size_text"]
 
 #: Largest magnitude of a number in an input file (SI units: m, s, kg, N, rad ...); larger
 #: values are unit mistakes and overflow the model's products.
@@ -29,6 +34,13 @@ MAX_STEPS = 100_000_000
 #: Smallest time step (s) of a mission's simulation and controls (its duration is only
 #: known once planned, so the step itself is bounded).
 MIN_STEP = 1e-4
+
+#: At most this many local Dask workers per core (more is refused; more than the samples
+#: of a study is cut to their number: a worker without a sample does nothing).
+MAX_WORKERS_PER_CORE = 64
+#: The address schemes of a dask.distributed scheduler (an address without a scheme is
+#: TCP, e.g. ``10.0.0.5:8786``).
+SCHEDULER_SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
 
 #: Integrator names accepted by the simulator: the fixed-step Lie-group method, then the
 #: adaptive ``scipy.integrate.solve_ivp`` methods (names as scipy spells them).
@@ -48,7 +60,9 @@ def describe(value: Any) -> str:
     str
         Its repr (cut at 60 characters), or an array's shape (and values when small).
     """
-    if isinstance(value, np.ndarray):
+    if type(value).__module__ == "numpy" and type(value).__name__ == "ndarray":
+        import numpy as np
+
         if value.size <= 8:
             return f"array of shape {value.shape} {np.array2string(value, precision=4)}"
         return f"array of shape {value.shape}"
@@ -113,6 +127,8 @@ def as_array(
     InputError
         Not numeric, wrong shape or not finite.
     """
+    import numpy as np
+
     try:
         arr = np.asarray(value, dtype=float)
     except OverflowError:
@@ -163,7 +179,7 @@ def as_float(
     float
         The value.
     """
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+    if isinstance(value, bool) or not (isinstance(value, int | float) or _numpy_number(value)):
         fail(field, "a number", value, error)
     try:
         x = float(value)
@@ -171,7 +187,7 @@ def as_float(
         digits = int(int(value).bit_length() * 0.30103) + 1
         fail(field, "a finite number", f"an integer of about {digits} digits", error)
         raise AssertionError from None  # unreachable, for type checkers
-    if not np.isfinite(x):
+    if not math.isfinite(x):
         fail(field, "a finite number", value, error)
     if minimum is not None:
         if strict_minimum and not x > minimum:
@@ -209,7 +225,8 @@ def as_int(
     int
         The value.
     """
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+    if isinstance(value, bool) or not (isinstance(value, int)
+                                       or _numpy_number(value, integer=True)):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         else:
@@ -220,6 +237,16 @@ def as_int(
     if maximum is not None and n > maximum:
         fail(field, f"an integer <= {maximum}", value, error)
     return n
+
+
+def _numpy_number(value: Any, *, integer: bool = False) -> bool:
+    """Whether ``value`` is a numpy scalar number (an integer one with ``integer``),
+    without importing numpy when the value cannot be one."""
+    if not type(value).__module__.startswith("numpy"):
+        return False
+    import numpy as np
+
+    return isinstance(value, np.integer if integer else np.integer | np.floating)
 
 
 def check_method(value: Any, field: str = "method",
@@ -353,6 +380,73 @@ def size_text(n_bytes: float) -> str:
             return f"{n_bytes:.3g} {unit}"
         n_bytes /= 1024
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def max_workers() -> int:
+    """The most local Dask workers a study starts on this machine.
+
+    Returns
+    -------
+    int
+        :data:`MAX_WORKERS_PER_CORE` per core.
+    """
+    return MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)
+
+
+def check_workers(workers: Any, field: str = "workers") -> int:
+    """A local cluster's number of workers: a positive integer of at most
+    :func:`max_workers`.
+
+    Parameters
+    ----------
+    workers : the number asked for.
+    field : the field named in the message.
+
+    Returns
+    -------
+    int
+        ``workers``.
+
+    Raises
+    ------
+    InputError
+        Not a positive integer, or more than :func:`max_workers`.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"{field}: expected a positive integer, found {workers!r}")
+    cap = max_workers()
+    if workers > cap:
+        raise InputError(f"{field}: expected at most {cap:,} local workers "
+                         f"({MAX_WORKERS_PER_CORE} per core, {os.cpu_count() or 1} core(s) "
+                         f"here), found {workers:,}; use a Dask cluster (--scheduler) for more")
+    return workers
+
+
+def check_scheduler(address: Any, field: str = "scheduler") -> None:
+    """Refuse a scheduler address no Dask client can connect to (an unknown scheme, no
+    host), before any work.
+
+    Parameters
+    ----------
+    address : ``tcp://HOST:PORT``, ``HOST:PORT`` or another dask.distributed address (a
+        ``distributed.Client`` is accepted as it is).
+    field : the field named in the message.
+
+    Raises
+    ------
+    InputError
+        A malformed address.
+    """
+    if not isinstance(address, str):
+        return
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme not in SCHEDULER_SCHEMES or not rest or any(c.isspace() for c in rest):
+        raise InputError(f"{field}: expected a Dask scheduler address such as "
+                         f"tcp://10.0.0.5:8786 (schemes: {', '.join(SCHEDULER_SCHEMES)}), "
+                         f"found {address!r}")
 
 
 def _shape_text(shape: Sequence[int | None]) -> str:

@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from .._files import check_vehicle_argument
 from .common import (
     EXAMPLES,
     EXIT_OK,
     add_input_flags,
+    check_input_flags,
     floats,
     input_set_from,
     number,
@@ -56,6 +58,11 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code (0).
     """
+    check_input_flags(args)                     # before the heavy imports
+    if args.check is not None:
+        floats(args.check, 6, "--check")
+    check_vehicle_argument(args.vehicle)
+
     import numpy as np
 
     from ..analysis import controllability, decoupling_fields

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import warnings
 from collections.abc import Sequence
 
+from .._console import EXIT_INTERRUPTED, MESSAGE, SafeText, end, exit_now, is_early
 from .._version import __version__
 from ..errors import GeoauvError, InfeasibleError, MissingDependencyError
 from . import analyze, atlas, connection, demo, montecarlo, plan, run, show, simulate, vehicles
@@ -57,7 +59,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Python warnings (numpy's floating-point RuntimeWarnings and the like) never reach
     stderr: a problem they point at shows up as a result or an error of its own.  With
-    ``-v`` they are shown.
+    ``-v`` they are shown.  Control characters in what is printed (an ANSI escape in a
+    vehicle's name) are shown escaped, never sent raw to the terminal.  Ctrl-C ends any
+    command with "geoauv: interrupted" and exit code 130.
 
     Parameters
     ----------
@@ -69,9 +73,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 ok, 1 infeasible or not ok, 2 bad input (one line on stderr), 3 internal
         error, 130 interrupted.
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return _main(argv)
+    early = is_early()
+    if early:                  # from here on Ctrl-C unwinds, so the output rules clean up
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    out, err = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = SafeText(out), SafeText(err)
+    code = EXIT_INTERRUPTED
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            code = _main(argv)
+    except KeyboardInterrupt:            # one arriving while an error was being reported
+        sys.stderr.write(MESSAGE)
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        sys.stdout, sys.stderr = out, err
+        if early:              # a second Ctrl-C while Python shuts down: no traceback
+            signal.signal(signal.SIGINT, exit_now)
+    if early and code == EXIT_INTERRUPTED:
+        end(EXIT_INTERRUPTED)            # cleaned up: Python's own exit would say SIGINT
+    return code
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -86,10 +111,7 @@ def _main(argv: Sequence[str] | None) -> int:
             parser.print_help(sys.stderr)
             sys.stderr.write("geoauv: error: expected a COMMAND (see the list above)\n")
             return EXIT_BAD_INPUT
-        import numpy as np  # only once a command runs: `geoauv --help` stays fast
-
-        with np.errstate(all="warn" if verbose >= 1 else "ignore"):
-            return int(args.func(args))
+        return int(args.func(args))
     except SystemExit as exc:  # --help / --version
         return int(exc.code or 0)
     except InfeasibleError as exc:
@@ -100,7 +122,7 @@ def _main(argv: Sequence[str] | None) -> int:
         try:
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
-        except OSError:
+        except (OSError, ValueError):
             pass
         return EXIT_OK
     except MissingDependencyError as exc:
@@ -110,8 +132,8 @@ def _main(argv: Sequence[str] | None) -> int:
         _one_line(exc)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        sys.stderr.write("geoauv: interrupted\n")
-        return 130
+        sys.stderr.write(MESSAGE)
+        return EXIT_INTERRUPTED
     except MemoryError:
         if verbose >= 2:
             raise

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from .._files import check_vehicle_argument
 from .common import EXAMPLES, EXIT_OK, print_json
 
 __all__ = ["add_parser", "command", "grid"]
@@ -94,6 +95,8 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code (0).
     """
+    if args.vehicle != "symbolic":
+        check_vehicle_argument(args.vehicle)    # before the heavy imports
     exact = args.vehicle == "symbolic" or args.symbolic
     label, rows = _exact_rows(args) if exact else _numeric_rows(args)
     if args.json:

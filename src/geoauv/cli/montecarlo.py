@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
-from .._validate import MIN_STEP, size_text
+from .._files import check_mission_argument
+from .._validate import MIN_STEP, check_scheduler, check_workers, size_text
 from ..errors import InputError
 from ..io import OUT_RULE
+from ..report.contents import STUDY_FILES, study_bytes
 from ..report.montecarlo import REPORT_FILE, STATS_FILE, TABLE_FILE, write_study
 from .common import (
     EXAMPLES,
@@ -23,6 +26,7 @@ from .common import (
     EXIT_OK,
     add_output_dir_flags,
     integer,
+    note,
     output_dir,
     print_json,
     wrap,
@@ -100,7 +104,8 @@ def add_parser(sub: Any) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run the chunks on this dask.distributed scheduler")
     where.add_argument("--workers", metavar="K", type=_positive_int,
-                       help="start a local Dask cluster of K worker processes")
+                       help="start a local Dask cluster of K worker processes (at most 64 "
+                            "per core; more than the samples are cut to their number)")
     p.add_argument("--chunk-size", metavar="M", type=_positive_int, default=None,
                    help="samples per vectorised batch / task (default 2000)")
     p.add_argument("--dt", metavar="SECONDS", type=float, default=None,
@@ -171,25 +176,11 @@ def judge_study(doc: dict[str, Any], tolerance: float) -> dict[str, Any]:
             "ok": not problems, "problems": problems}
 
 
-def command(args: argparse.Namespace) -> int:
-    """Run the study, judge it, optionally write ``--out``, print the statistics.
-
-    Parameters
-    ----------
-    args : the parsed arguments.
-
-    Returns
-    -------
-    int
-        The exit code: 0 ok, 1 not ok.
-    """
+def _study(args: argparse.Namespace, quiet: bool, out: str | None) -> dict[str, Any]:
+    """Run, judge and (with ``--out``) write the study; returns its document."""
     from ..mission import load_mission
     from ..study.montecarlo import montecarlo_options, run_montecarlo
 
-    quiet = bool(getattr(args, "quiet", False))
-    out = getattr(args, "out", None)
-    if out is not None:
-        writing = output_dir(out, args)                    # checked before any work
     mission = load_mission(Path(args.mission))
     opts = montecarlo_options(mission)
     tol = getattr(args, "tolerance", None)
@@ -208,23 +199,60 @@ def command(args: argparse.Namespace) -> int:
         raise InputError(f"{field}: expected at most {MAX_SAMPLES:,} samples, found {n:,} "
                          f"(about {size_text(n * _BYTES_PER_SAMPLE)} of memory); run "
                          "several smaller studies with different seeds")
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers > n:
+        note(f"--workers {workers:,} is more than the {n:,} samples; starting {n:,} "
+             "worker(s)")
+        workers = n
     result = run_montecarlo(
         mission, getattr(args, "samples", None), seed=getattr(args, "seed", None),
         perturbations=list(getattr(args, "perturb", None) or []),
         chunk_size=getattr(args, "chunk_size", None),
-        scheduler=getattr(args, "scheduler", None), workers=getattr(args, "workers", None),
+        scheduler=getattr(args, "scheduler", None), workers=workers,
         feedback=getattr(args, "feedback", None), dt=getattr(args, "dt", None),
         progress=None if quiet else True)
     doc = result.to_json()
     doc.update(judge_study(doc, tol))
     if out is not None:
-        with writing:
-            files = write_study(out, result, doc)
+        files = write_study(out, result, doc)
         doc["out_dir"] = str(out)
         doc["files"] = files
         if not quiet:
             sys.stderr.write(f"geoauv: wrote {Path(out) / TABLE_FILE} and "
                              f"{Path(out) / STATS_FILE}\n")
+    return doc
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run the study, judge it, optionally write ``--out``, print the statistics.
+
+    Parameters
+    ----------
+    args : the parsed arguments.
+
+    Returns
+    -------
+    int
+        The exit code: 0 ok, 1 not ok.
+    """
+    quiet = bool(getattr(args, "quiet", False))
+    out = getattr(args, "out", None)
+    check_mission_argument(args.mission)            # before the heavy imports
+    tol = getattr(args, "tolerance", None)
+    if tol is not None and not (tol > 0 and tol < float("inf")):
+        raise InputError(f"--tolerance: expected a positive finite number (m), found {tol}")
+    if args.dt is not None and not (MIN_STEP <= args.dt < float("inf")):
+        raise InputError(f"--dt: expected a finite step of at least {MIN_STEP:g} s, found "
+                         f"{args.dt}")
+    if args.workers is not None:
+        check_workers(args.workers, "--workers")
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler, "--scheduler")
+    samples = getattr(args, "samples", None)
+    size = study_bytes(samples if samples is not None else 1000)
+    with (output_dir(out, args, expected=STUDY_FILES, size=size) if out is not None
+          else nullcontext()):
+        doc = _study(args, quiet, out)               # the folder checked before any work
     if getattr(args, "json", False):
         print_json(doc)
     else:

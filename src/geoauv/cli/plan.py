@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
+from .._files import check_mission_argument, check_vehicle_argument
 from .._validate import MAX_RECORDS, size_text
 from ..errors import InputError
 from .common import (
@@ -12,6 +14,7 @@ from .common import (
     EXIT_INFEASIBLE,
     EXIT_OK,
     add_input_flags,
+    check_input_flags,
     floats,
     input_set_from,
     number,
@@ -73,7 +76,22 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code: 0 feasible, 1 infeasible.
     """
-    import numpy as np
+    # the arguments and files first: a mistake is answered before the heavy imports
+    if args.sample_dt is not None and not (math.isfinite(args.sample_dt)
+                                           and args.sample_dt > 0):
+        raise InputError(f"--sample-dt: expected a positive finite number (s), "
+                         f"found {args.sample_dt:g}")
+    if args.mission:
+        if args.vehicle or args.goal:
+            raise InputError("plan: give a MISSION file or --vehicle/--goal flags, not both")
+        check_mission_argument(args.mission)
+    else:
+        if not args.vehicle or not args.goal:
+            raise InputError("plan: expected a MISSION file, or --vehicle and --goal")
+        check_input_flags(args)
+        floats(args.start, 6, "--start", bounded=True)
+        floats(args.goal, 6, "--goal", bounded=True)
+        check_vehicle_argument(args.vehicle)
 
     from ..geometry.pose import Pose
     from ..mission import kinematic_plan, load_mission, refine_plan
@@ -81,12 +99,7 @@ def command(args: argparse.Namespace) -> int:
     from ..vehicle import load_vehicle
 
     flown = None
-    if args.sample_dt is not None and not (np.isfinite(args.sample_dt) and args.sample_dt > 0):
-        raise InputError(f"--sample-dt: expected a positive finite number (s), "
-                         f"found {args.sample_dt:g}")
     if args.mission:
-        if args.vehicle or args.goal:
-            raise InputError("plan: give a MISSION file or --vehicle/--goal flags, not both")
         mission = load_mission(args.mission)
         result = kinematic_plan(mission)
         if mission.refine.enabled and result.feasible and result.chain is not None:
@@ -102,8 +115,6 @@ def command(args: argparse.Namespace) -> int:
         if mission.switches is not None:
             args.scaling, args.switches = "few-switch", mission.switches
     else:
-        if not args.vehicle or not args.goal:
-            raise InputError("plan: expected a MISSION file, or --vehicle and --goal")
         vehicle = load_vehicle(args.vehicle)
         inputs = input_set_from(vehicle, args)
         start = floats(args.start, 6, "--start", bounded=True)

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .._files import check_mission_argument
 from ..io import OUT_RULE
 from .common import (
     EXAMPLES,
@@ -43,8 +44,8 @@ def add_parser(sub: Any) -> None:
                          "simulate the full nonlinear model driven by the thrusters, and "
                          "compare planned and simulated motion. Writes summary.json, "
                          "planned.csv, simulated.csv, thrusters.csv/.json, figures and a "
-                         "self-contained report.html into DIR (replaced as a whole; left "
-                         "untouched when the run fails). " + OUT_RULE
+                         "self-contained report.html into DIR (swapped in at the end; the "
+                         "previous results are left untouched when the run fails). " + OUT_RULE
                          + "\n\nExit codes: 0 ok; 1 infeasible, "
                          "a thruster saturates or the simulated final position misses the "
                          "goal by more than 0.1 m; 2 bad input."),
@@ -115,10 +116,13 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code: 0 ok, 1 not ok (or the browser check failed).
     """
-    from ..report.run import run_mission
+    from ..report.contents import RUN_BYTES, RUN_FILES
 
     say = progress_printer(args)
-    with output_dir(args.out, args):                       # checked before any work
+    check_mission_argument(args.mission)            # before the heavy imports
+    with output_dir(args.out, args, expected=RUN_FILES, size=RUN_BYTES):   # before any work
+        from ..report.run import run_mission
+
         summary = run_mission(args.mission, args.out, progress=say,
                               feedback=bool(getattr(args, "feedback", False)))
     code = EXIT_OK if summary["ok"] else EXIT_NOT_OK

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from .._files import check_vehicle_argument
 from .common import EXAMPLES, EXIT_OK, print_json
 
 __all__ = ["add_parser", "command"]
@@ -39,6 +40,8 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code (0).
     """
+    check_vehicle_argument(args.vehicle)        # before the heavy imports
+
     from ..vehicle import format_vehicle, load_vehicle, vehicle_to_json
 
     vehicle = load_vehicle(args.vehicle)

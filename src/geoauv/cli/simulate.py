@@ -4,18 +4,26 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._files import check_vehicle_argument
 from .._validate import INTEGRATORS, MAX_RECORDS, MAX_STEPS, check_method, size_text
 from ..errors import InputError
-from ..io import check_output_file, finite_json, write_csv, write_text
+from ..io import check_output_file, finite_json, record_output_file, write_csv, write_text
 from .common import EXAMPLES, EXIT_INFEASIBLE, EXIT_OK, floats, number, print_json
 
 if TYPE_CHECKING:
     import numpy as np
 
 __all__ = ["add_parser", "command"]
+
+#: columns of a trajectory file (t, pose, quaternion, twist, wrench and up to 64 thrusts;
+#: :data:`geoauv.simulation.export.TRAJECTORY_COLUMNS` plus the thrusts)
+_TRAJECTORY_WIDTH = 90
+#: bytes per number in a trajectory file (10 significant digits, sign, exponent, comma)
+_BYTES_PER_NUMBER = 18
 
 
 def add_parser(sub: Any) -> None:
@@ -29,9 +37,10 @@ def add_parser(sub: Any) -> None:
         "simulate", help="simulate a vehicle under a constant or scheduled input",
         description="Simulate the full nonlinear model under a constant body wrench, "
                     "constant thruster forces, or a piecewise-constant CSV schedule.\n\n"
-                    "--out FILE: an existing FILE is overwritten only if geoauv wrote it (a "
-                    "trajectory CSV/JSON);\nanything else is refused (exit 2) unless "
-                    "--force is given, and a folder never is.",
+                    "--out FILE: an existing FILE is overwritten only if geoauv wrote it and "
+                    "it is unchanged since (a hidden .FILE.geoauv-output.json beside it "
+                    "records it);\nanything else is refused (exit 2) unless --force is "
+                    "given, and a folder never is.",
         epilog="Examples:\n  geoauv simulate odin --start 0,0,0,0,10,0 --duration 20\n"
                "  geoauv simulate odin --wrench 0,0,20,0,0,0 --duration 10 --json\n"
                "  geoauv simulate bluerov2-heavy --thrust 10,10,-10,-10,0,0,0,0 "
@@ -99,11 +108,9 @@ def _first_line_numeric(p: Path) -> bool:
 
 def _check_simulation_size(args: argparse.Namespace) -> None:
     """Refuse, before any work, a simulation too large to record or to finish."""
-    import numpy as np
-
     duration, dt, record_dt = args.duration, args.dt, args.record_dt
     for name, v in (("--duration", duration), ("--dt", dt), ("--record-dt", record_dt)):
-        if not np.isfinite(v) or not v > 0:
+        if not math.isfinite(v) or not v > 0:
             raise InputError(f"{name}: expected a positive finite number (s), found {v:g}")
     records = duration / record_dt + 1
     if records > MAX_RECORDS:
@@ -131,27 +138,37 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code: 0 when the simulation succeeded, 1 when it diverged or failed.
     """
-    import numpy as np
-
-    from ..geometry.pose import Pose
-    from ..simulation import piecewise_constant, simulate, thruster_input
-    from ..simulation.export import TRAJECTORY_COLUMNS
-    from ..simulation.inputs import constant_wrench
-    from ..vehicle import load_vehicle
-
+    # the arguments and files first: a mistake is answered before the heavy imports
     check_method(args.method, "--method")
     _check_simulation_size(args)
     if args.out is not None:
         suffix = Path(args.out).suffix.lower()
         if suffix not in (".csv", ".json"):
             raise InputError(f"--out: expected a .csv or .json file name, found {args.out!r}")
-        signature = (",".join(TRAJECTORY_COLUMNS) if suffix == ".csv"
-                     else '{"summary": {"vehicle": ').encode()
-        check_output_file(args.out, signature=signature, force=args.force)
-    vehicle = load_vehicle(args.vehicle)
+        rows = args.duration / args.record_dt + 1
+        check_output_file(args.out, force=args.force,
+                          size=rows * _TRAJECTORY_WIDTH * _BYTES_PER_NUMBER)
     given = [x is not None for x in (args.wrench, args.thrust, args.schedule)]
     if sum(given) > 1:
         raise InputError("simulate: expected at most one of --wrench, --thrust, --schedule")
+    start = floats(args.start, 6, "--start", bounded=True)
+    twist = floats(args.twist, 6, "--twist")
+    if args.wrench is not None:
+        floats(args.wrench, 6, "--wrench")
+    if args.thrust is not None:
+        floats(args.thrust, None, "--thrust")
+    if args.schedule is not None and not Path(args.schedule).is_file():
+        raise InputError(f"--schedule: expected a CSV file, found no file at {args.schedule}")
+    check_vehicle_argument(args.vehicle)
+
+    import numpy as np
+
+    from ..geometry.pose import Pose
+    from ..simulation import piecewise_constant, simulate, thruster_input
+    from ..simulation.inputs import constant_wrench
+    from ..vehicle import load_vehicle
+
+    vehicle = load_vehicle(args.vehicle)
     if args.thrust is not None:
         control = thruster_input(vehicle.thruster_matrix,
                                  floats(args.thrust, vehicle.n_thrusters, "--thrust"),
@@ -165,18 +182,17 @@ def command(args: argparse.Namespace) -> int:
     else:
         control = constant_wrench(floats(args.wrench or "0,0,0,0,0,0", 6, "--wrench"))
     pose = Pose.from_values(args.start, "--start").pair
-    twist = floats(args.twist, 6, "--twist")
     result = simulate(vehicle, args.duration, control, initial_pose=pose, initial_twist=twist,
                       method=args.method, dt=args.dt, record_dt=args.record_dt)
-    summary = {"vehicle": vehicle.name, "start_pose": floats(args.start, 6, "--start"),
+    summary = {"vehicle": vehicle.name, "start_pose": start,
                **result.summary()}
     if args.out is not None:
         _write_trajectory(Path(args.out), result, summary)
+        record_output_file(args.out, "simulate")
         summary["output"] = str(args.out)
     if args.json:
         print_json(summary)
     else:
-        start = floats(args.start, 6, "--start")
         fp, fe, tw = summary["final_position"], summary["final_euler_deg"], summary["final_twist"]
         n = number
         print(f"vehicle {vehicle.name}: {result.status} ({result.message}), "

@@ -370,6 +370,13 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
         act["step"] = _scalar(where, act["step"], "actuation.step")
         if act["step"] <= 0:
             _fail(where, "actuation.step", "a positive number (s) or 'auto'", act["step"])
+        if act["step"] < MIN_STEP:
+            _fail(where, "actuation.step", f"a step of at least {MIN_STEP:g} s or 'auto'",
+                  act["step"])
+        if total / act["step"] > MAX_RECORDS:
+            _fail(where, "actuation.step", f"at most {MAX_RECORDS:,} steps over the "
+                  f"{total:g} s of the segments", f"{total / act['step']:.3g} steps of "
+                  f"{act['step']:g} s")
     if act["step_mode"] not in ("hold", "mean"):
         _fail(where, "actuation.step_mode", "'hold' or 'mean'", act["step_mode"])
     for key in ("step_bound_position", "step_bound_attitude_deg"):

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._optional import require
+from .._validate import check_scheduler, check_workers
 from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
 from ..geometry.so3 import rotation_angle
@@ -314,13 +315,31 @@ def _sensitivity(table: dict[str, Array], draw_columns: Sequence[str], target: s
             "most_influential": top}
 
 
-def _histogram(x: Array) -> dict[str, list[float]]:
+#: Below these spreads (m, degrees) the errors of a study have no spread: they differ by
+#: round-off only, and their histogram is one bin saying so.
+SPREAD_RESOLUTION = {"position_error": 1e-9, "attitude_error": 1e-6}
+
+
+def _histogram(x: Array, resolution: float) -> dict[str, Any]:
+    """Histogram of the finite errors ``x``: ``edges`` and ``counts`` of
+    :data:`_HIST_BINS` bins, or, when the errors spread less than ``resolution``, one bin
+    with ``no_spread`` true (a histogram of round-off would be noise, and numpy refuses
+    bins narrower than the floats can tell apart)."""
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
     if x.size == 0:
-        return {"edges": [], "counts": []}
-    counts, edges = np.histogram(x, bins=_HIST_BINS)
-    return {"edges": [float(e) for e in edges], "counts": [int(c) for c in counts]}
+        return {"edges": [], "counts": [], "no_spread": False}
+    lo, hi = float(x.min()), float(x.max())
+    flat = {"edges": [lo, hi], "counts": [int(x.size)], "no_spread": True,
+            "resolution": resolution}
+    if not hi - lo >= resolution:
+        return flat
+    try:
+        counts, edges = np.histogram(x, bins=_HIST_BINS)
+    except ValueError:                  # bins narrower than the floats around them
+        return flat
+    return {"edges": [float(e) for e in edges], "counts": [int(c) for c in counts],
+            "no_spread": False}
 
 
 @dataclass
@@ -423,8 +442,8 @@ def _summarise(table: dict[str, Array], draw_columns: list[str], feedback: bool
             "probability_of_saturation": float(np.mean(table[f"{prefix}saturated"])),
             "diverged": int(np.sum(table[f"{prefix}status"] != "success")),
             "sensitivity": _sensitivity(table, draw_columns, f"{prefix}position_error"),
-            "histograms": {"position_error": _histogram(table[f"{prefix}position_error"]),
-                           "attitude_error": _histogram(table[f"{prefix}attitude_error"])},
+            "histograms": {key: _histogram(table[f"{prefix}{key}"], res)
+                           for key, res in SPREAD_RESOLUTION.items()},
         }
 
     out = {"units": {"position_error": "m", "attitude_error": "deg",
@@ -510,7 +529,9 @@ def run_montecarlo(
     scheduler : the address of a running dask.distributed scheduler (or a
         ``distributed.Client``); each chunk becomes one task.
     workers : start a ``LocalCluster(n_workers=workers, threads_per_worker=1)`` for the
-        call instead.
+        call instead (at most :func:`geoauv._validate.max_workers`; more workers than
+        samples are cut to the number of samples).  Its workers keep their scratch files
+        in a temporary folder of their own, removed when the study ends.
     feedback : also run feed-forward + feedback on every sample (default
         ``montecarlo.feedback``, else False).
     progress : True for a tqdm bar (or one line per chunk) on stderr, a callable
@@ -550,8 +571,10 @@ def run_montecarlo(
     dt = opts.get("dt") if dt is None else dt
     if scheduler is not None and workers is not None:
         raise InputError("scheduler and workers: give one or the other, not both")
-    if workers is not None and int(workers) < 1:
-        raise InputError(f"workers: expected a positive integer, found {workers}")
+    if workers is not None:
+        workers = min(check_workers(workers), n)
+    if scheduler is not None:
+        check_scheduler(scheduler)
     perts = perturbations_from(opts.get("perturb"), perturbations or ())
 
     started = time.perf_counter()

@@ -8,8 +8,11 @@ of the items, wherever they ran:
 * on ``processes=K`` local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`,
   started with "spawn", so a worker never inherits a half-held lock of the parent);
 * on a dask.distributed cluster: ``scheduler=ADDRESS`` (or a ``distributed.Client``), or a
-  ``LocalCluster`` of ``cluster_workers=K`` processes started for the call.  ``shared``
-  is scattered to every worker once; each item becomes one task.
+  ``LocalCluster`` of ``cluster_workers=K`` processes started for the call, whose
+  scheduler and workers keep their scratch files in a temporary folder of their own,
+  removed at the end.  ``shared`` is scattered to every worker once; each item becomes
+  one task.  A malformed or unreachable scheduler address is an InputError; K is at most
+  64 per core (:func:`geoauv._validate.check_workers`).
 
 A task's result depends only on ``shared`` and its item, so the results are the same
 wherever the tasks ran.  A worker process runs each task with the caller's warning
@@ -24,7 +27,9 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import shutil
 import sys
+import tempfile
 import time
 import uuid
 import warnings
@@ -32,6 +37,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from .._optional import require
+from .._validate import check_scheduler, check_workers
 from ..errors import InputError
 
 __all__ = ["Progress", "TaskFailure", "executed_text", "run_tasks"]
@@ -221,8 +227,8 @@ def run_tasks(func: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any]
     if len(given) > 1:
         raise InputError(f"{' and '.join(given)}: give one of them, not several")
     for name, count in (("workers", cluster_workers), ("processes", processes)):
-        if count is not None and int(count) < 1:
-            raise InputError(f"{name}: expected a positive integer, found {count}")
+        if count is not None:
+            check_workers(count, name)
     n = len(items)
     sequence = list(range(n)) if order is None else [int(i) for i in order]
     if sorted(sequence) != list(range(n)):
@@ -287,15 +293,35 @@ def _on_dask(func: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any],
              finish: Callable[[int, Any], None], capture_errors: bool, key: str) -> None:
     distributed = require("distributed", "running a study on Dask", "dask")
     cluster = None
+    scratch: str | None = None
     own_client = True
     if scheduler is not None and isinstance(scheduler, distributed.Client):
         client, own_client = scheduler, False
     elif scheduler is not None:
-        client = distributed.Client(scheduler)
+        check_scheduler(scheduler)
+        try:
+            client = distributed.Client(scheduler)
+        except (OSError, ValueError, TypeError, TimeoutError) as exc:
+            raise InputError(f"scheduler: expected a running Dask scheduler at {scheduler}, "
+                             f"found none ({' '.join(str(exc).split()) or type(exc).__name__})"
+                             ) from None
     else:
-        cluster = distributed.LocalCluster(n_workers=int(cluster_workers or 1),
-                                           threads_per_worker=1, dashboard_address=None)
-        client = distributed.Client(cluster)
+        # the scheduler and the workers keep their scratch files in one folder of ours,
+        # removed at the end: nothing is left in TMPDIR
+        dask = require("dask", "running a study on Dask", "dask")
+        scratch = tempfile.mkdtemp(prefix="geoauv-dask-")
+        try:
+            with dask.config.set({"temporary-directory": scratch}):
+                cluster = distributed.LocalCluster(n_workers=int(cluster_workers or 1),
+                                                   threads_per_worker=1,
+                                                   dashboard_address=None,
+                                                   local_directory=scratch)
+            client = distributed.Client(cluster)
+        except BaseException:
+            if cluster is not None:
+                cluster.close()
+            shutil.rmtree(scratch, ignore_errors=True)
+            raise
     try:
         env = _environment()
         remote = client.scatter(shared, broadcast=True)
@@ -317,3 +343,5 @@ def _on_dask(func: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any],
             client.close()
         if cluster is not None:
             cluster.close()
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)

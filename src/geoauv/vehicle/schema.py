@@ -18,13 +18,13 @@ import os
 import re
 import tomllib
 from collections.abc import Mapping, Sequence
-from importlib import resources
 from pathlib import Path
 from typing import Any, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .._files import locate_vehicle, looks_like_path, preset_file, preset_names, resolved
 from .._validate import MAX_MAGNITUDE, as_array, as_float, check_keys, did_you_mean, fail
 from ..errors import VehicleError
 from .model import AXIS_NAMES, CommandMap, Provenance, QuadraticDamping, Thruster, Vehicle
@@ -293,21 +293,8 @@ def _shape_text(shape: Sequence[int]) -> str:
 # --------------------------------------------------------------------------------------
 # presets and files
 # --------------------------------------------------------------------------------------
-def _presets_dir() -> Any:
-    return resources.files("geoauv.vehicle").joinpath("presets")
-
-
-def _preset_names() -> list[str]:
-    names = [
-        entry.name[: -len(".toml")]
-        for entry in _presets_dir().iterdir()
-        if entry.name.endswith(".toml")
-    ]
-    return sorted(names)
-
-
 def preset_path(name: str) -> Path:
-    """Path of a packaged preset file.
+    """Path of a packaged preset file (:func:`geoauv._files.preset_file`).
 
     Parameters
     ----------
@@ -324,12 +311,7 @@ def preset_path(name: str) -> Path:
     VehicleError
         No such preset (the message suggests a close name).
     """
-    names = _preset_names()
-    if name not in names:
-        hint = did_you_mean(name, names)
-        fail("vehicle", f"a preset name ({', '.join(names)}){hint} or a path to a .toml file",
-             repr(name), VehicleError)
-    return Path(str(_presets_dir().joinpath(f"{name}.toml")))
+    return preset_file(name)
 
 
 def list_presets() -> list[dict[str, str]]:
@@ -341,7 +323,7 @@ def list_presets() -> list[dict[str, str]]:
         ``[{"name", "description", "file"}, ...]``.
     """
     out = []
-    for name in _preset_names():
+    for name in preset_names():
         path = preset_path(name)
         data = _read_toml(path)
         vehicle = data.get("vehicle", {}) if isinstance(data.get("vehicle"), dict) else {}
@@ -382,19 +364,6 @@ def _read_toml(path: Path) -> dict[str, Any]:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _looks_like_path(text: str) -> bool:
-    return text.endswith(".toml") or os.sep in text or "/" in text
-
-
-def _locate(name_or_path: str | os.PathLike[str], relative_to: Path | None) -> Path:
-    if isinstance(name_or_path, os.PathLike) or _looks_like_path(str(name_or_path)):
-        path = Path(name_or_path)
-        if relative_to is not None and not path.is_absolute():
-            path = relative_to / path
-        return path
-    return preset_path(str(name_or_path))
-
-
 def load_vehicle(name_or_path: str | os.PathLike[str]) -> Vehicle:
     """Load a preset by name or a vehicle .toml file.
 
@@ -413,9 +382,10 @@ def load_vehicle(name_or_path: str | os.PathLike[str]) -> Vehicle:
     VehicleError
         The file or a field of it is invalid (the message names the field).
     """
-    path = _locate(name_or_path, None)
+    path = locate_vehicle(name_or_path, None)
     data = _read_toml(path)
-    return _build(data, source=str(path), directory=path.parent, seen=(path.resolve(),))
+    return _build(data, source=str(path), directory=path.parent,
+                  seen=(resolved(path, "vehicle"),))
 
 
 def vehicle_from_dict(data: dict[str, Any], *, source: str) -> Vehicle:
@@ -504,23 +474,23 @@ def _resolve_base(
     if not isinstance(vehicle, dict) or "base" not in vehicle:
         return data
     base = ctx.string(vehicle["base"], "vehicle.base")
-    if not _looks_like_path(base):
-        names = _preset_names()
+    if not looks_like_path(base):
+        names = preset_names()
         if base not in names:
             hint = did_you_mean(base, names)
             ctx.fail("vehicle.base",
                      f"a preset name ({', '.join(names)}){hint} or a path to a .toml file",
                      repr(base))
-    path = _locate(base, directory)
-    resolved = path.resolve()
-    if resolved in seen:
+    path = locate_vehicle(base, directory)
+    real = resolved(path, f"{ctx.source}: vehicle.base")
+    if real in seen:
         ctx.fail("vehicle.base", "a chain of base files without a cycle", str(path))
     if not path.exists():
         ctx.fail("vehicle.base", "a preset name or an existing .toml file", repr(base))
     base_data = _read_toml(path)
     base_ctx = _Ctx(str(path))
     base_top = base_ctx.table(base_data, "vehicle file")
-    base_merged = _resolve_base(base_ctx, base_top, path.parent, (*seen, resolved))
+    base_merged = _resolve_base(base_ctx, base_top, path.parent, (*seen, real))
     return _merge_files(ctx, base_merged, data)
 
 
