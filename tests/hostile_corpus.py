@@ -77,6 +77,7 @@ def vehicle_files() -> dict[str, bytes]:
         "not-toml": "this is not TOML = = =\n",
         "base-missing": '[vehicle]\nname = "x"\nbase = "./nowhere.toml"\n',
         "base-self": '[vehicle]\nname = "x"\nbase = "./base-self.toml"\n',
+        "base-symlink-loop": '[vehicle]\nname = "x"\nbase = "./loop-a.toml"\n',
         "500-thrusters": '[vehicle]\nname = "many"\n[rigid_body]\nmass = 100.0\n'
                          'inertia = [5.0, 5.0, 5.0]\ncb = [0.0, 0.0, -0.01]\n'
                          'buoyancy = 990.0\n' + _thrusters(500),
@@ -102,6 +103,7 @@ def mission_files() -> dict[str, bytes]:
         "dt-zero": "[simulation]\ndt = 0.0\n",
         "dt-tiny": "[simulation]\ndt = 1e-9\n",
         "sample-dt-tiny": "[controls]\nsample_dt = 1e-9\n",
+        "actuation-step-tiny": "[actuation]\nstep = 1e-9\n",
         "goal-1e308": "[start]\nposition = [0.0, 0.0, 1e308]\n",
         "samples-1e12": "[montecarlo]\nsamples = 1000000000000\n",
         "seed-negative": "[montecarlo]\nseed = -1\n",
@@ -193,6 +195,17 @@ def argument_cases(d: Path) -> list[tuple[str, list[str]]]:
         ("montecarlo-out-regular-file", ["montecarlo", mission, "--out", regular,
                                          "--samples", "2"]),
         ("montecarlo-out-empty", ["montecarlo", mission, "--out", "", "--samples", "2"]),
+        ("simulate-out-lookalike-csv", ["simulate", good, "--duration", "0.1", "--out",
+                                        str(d / "lookalike.csv")]),
+        ("montecarlo-workers-1e6", ["montecarlo", mission, "--workers", "1000000",
+                                    "--samples", "4"]),
+        ("montecarlo-scheduler-bogus", ["montecarlo", mission, "--scheduler", "bogus://x",
+                                        "--samples", "4"]),
+        ("montecarlo-scheduler-empty", ["montecarlo", mission, "--scheduler", "tcp://",
+                                        "--samples", "4"]),
+        ("show-symlink-loop", ["show", str(d / "loop-a.toml")]),
+        ("run-out-corpus-force", ["run", mission, "--out", str(d), "--force"]),
+        ("run-out-under-a-file", ["run", mission, "--out", str(d / "user-file.txt" / "o")]),
         ("unknown-command", ["fly", "odin"]),
         ("unknown-option", ["show", "odin", "--colour"]),
     ]
@@ -235,6 +248,13 @@ def build(d: Path) -> dict[str, list[tuple[str, list[str]]]]:
     (d / "user-folder.csv" / "keep.txt").write_text("mine\n")
     (d / "user-file.txt").write_text("my notes\n")
     (d / "user-data.csv").write_text("a,b\n1,2\n")
+    # a user's table that starts like a trajectory geoauv writes (issue 23)
+    (d / "lookalike.csv").write_text("t,x,y,z,roll_deg,pitch_deg,yaw_deg,qw,qx,qy,qz,nu1,nu2,"
+                                     "nu3,omega1,omega2,omega3,f1,f2,f3,m1,m2,m3\nmy data\n")
+    # a vehicle whose base is a loop of symbolic links (issue 23)
+    for a, b in (("loop-a.toml", "loop-b.toml"), ("loop-b.toml", "loop-a.toml")):
+        if not (d / a).is_symlink():
+            (d / a).symlink_to(d / b)
     cases = {
         "vehicles": vehicles,
         "missions": missions,

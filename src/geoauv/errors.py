@@ -31,11 +31,14 @@ __all__ = [
 #:   above ``max_speed``, an adaptive step-size collapse);
 #: * "not_converged" — an iteration stopped before its tolerance;
 #: * "missed" — a flown mission ended outside its tolerance (or saturated, surfaced,
-#:   or missed the expected miss).
+#:   or missed the expected miss);
+#: * "incomplete" — a run whose later stages failed (a figure, the report, or the
+#:   planning itself raised): what was computed is written, and the verdict names
+#:   what failed.
 #:
 #: The time-optimal solvers' results say "optimal" for success (their own pair,
 #: "optimal" / "infeasible").
-STATUSES = ("success", "infeasible", "diverged", "not_converged", "missed")
+STATUSES = ("success", "infeasible", "diverged", "not_converged", "missed", "incomplete")
 
 
 class GeoauvError(Exception):

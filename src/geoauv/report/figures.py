@@ -20,7 +20,8 @@ shared by the time plots:
 from __future__ import annotations
 
 import io
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -30,8 +31,8 @@ from .._optional import require
 from ..errors import InputError
 
 __all__ = ["MIN_SPAN_ANGLE", "MIN_SPAN_FORCE", "MIN_SPAN_POSITION", "montecarlo_figure",
-           "path3d_figure", "pose_figure", "thruster_figure", "thruster_layout_figure",
-           "unwrap_degrees", "wrench_figure"]
+           "path3d_figure", "plain_text", "pose_figure", "thruster_figure",
+           "thruster_layout_figure", "unwrap_degrees", "wrench_figure"]
 
 Array = NDArray[np.float64]
 
@@ -48,6 +49,24 @@ _PLAN_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.4}
 _SIM_STYLE = {"color": "tab:orange", "linestyle": "-", "linewidth": 1.2}
 _SEG_STYLE = {"color": "0.45", "linestyle": ":", "linewidth": 0.9, "zorder": 0}
 _MAX_POINTS = 1500       # lines are thinned to about this many points (PNG size, speed)
+
+
+@contextmanager
+def plain_text() -> Iterator[None]:
+    """Within this block the figures draw every text as it is written: a ``$`` in a
+    vehicle's or a thruster's name is a dollar sign, never the start of a formula
+    (matplotlib's mathtext refuses ``$x^$`` when the figure is drawn).
+
+    Yields
+    ------
+    None
+        Inside the block, text is not parsed as mathtext.
+    """
+    require("matplotlib", "report figures", "report")
+    import matplotlib
+
+    with matplotlib.rc_context({"text.parse_math": False}):
+        yield
 
 
 def _figure(width: float, height: float) -> Any:

@@ -11,15 +11,13 @@ from pathlib import Path
 from typing import Any
 
 from ..io import build_then_replace, write_json, write_text
+from .contents import STUDY_FILES, study_bytes
 
 __all__ = ["REPORT_FILE", "STATS_FILE", "STUDY_FILES", "TABLE_FILE", "study_page",
            "write_study"]
 
-#: Files written into the study's folder.
-TABLE_FILE = "samples.csv"
-STATS_FILE = "montecarlo.json"
-REPORT_FILE = "report.html"
-STUDY_FILES = (TABLE_FILE, STATS_FILE, REPORT_FILE)
+#: Files written into the study's folder (:data:`geoauv.report.contents.STUDY_FILES`).
+TABLE_FILE, STATS_FILE, REPORT_FILE = STUDY_FILES
 
 
 def study_page(result: Any, doc: dict[str, Any]) -> str:
@@ -36,7 +34,7 @@ def study_page(result: Any, doc: dict[str, Any]) -> str:
     str
         The HTML page.
     """
-    from .figures import montecarlo_figure
+    from .figures import montecarlo_figure, plain_text
     from .html import Image, KeyValue, Section, Table, render_report
 
     def row(label: str, stats: dict[str, Any], key: str, unit: str) -> list[str]:
@@ -51,7 +49,8 @@ def study_page(result: Any, doc: dict[str, Any]) -> str:
         rows += [row("feedback", doc["closed_loop"], "position_error", "m"),
                  row("feedback", doc["closed_loop"], "attitude_error", "deg")]
     sens = doc.get("sensitivity", {})
-    png = montecarlo_figure(result.table, doc, feedback=bool(doc.get("feedback")))
+    with plain_text():
+        png = montecarlo_figure(result.table, doc, feedback=bool(doc.get("feedback")))
     sections = [
         Section("Study", [KeyValue([
             ("mission", doc["mission"]), ("vehicle", doc["vehicle"]),
@@ -93,5 +92,6 @@ def write_study(out_dir: str | os.PathLike[str], result: Any, doc: dict[str, Any
         write_json(tmp / STATS_FILE, doc, indent=1)
         write_text(tmp / REPORT_FILE, study_page(result, doc))
 
-    build_then_replace(out_dir, build, command="montecarlo")
+    build_then_replace(out_dir, build, command="montecarlo", expected=STUDY_FILES,
+                       size=study_bytes(len(result.table.get("sample", ()))))
     return list(STUDY_FILES)

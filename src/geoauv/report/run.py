@@ -42,10 +42,12 @@ from ..actuation import (
     command_schedule,
     thrust_squared_integral,
 )
+from ..errors import InputError
 from ..geometry.pose import Pose
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
 from ..io import (
     build_then_replace,
+    display_path,
     finite_json,
     write_bytes,
     write_csv,
@@ -55,8 +57,10 @@ from ..io import (
 from ..mission import Flight, MissionRun, MissionSchedule, execute, load_mission
 from ..simulation.export import TRAJECTORY_COLUMNS
 from ..vehicle.model import WRENCH_UNITS
+from .contents import RUN_BYTES, RUN_FILES
 
-__all__ = ["POSITION_TOLERANCE", "RUN_FILES", "run_mission", "summarise", "write_run_files"]
+__all__ = ["POSITION_TOLERANCE", "RUN_BYTES", "RUN_FILES", "run_mission", "summarise",
+           "write_run_files"]
 
 Array = NDArray[np.float64]
 Progress = Callable[[str], None] | None
@@ -64,11 +68,6 @@ Progress = Callable[[str], None] | None
 #: m: the default tolerance of the final position (a mission's [tolerance] may set its own).
 POSITION_TOLERANCE = 0.1
 
-#: The files a feasible run writes (an infeasible one without a trajectory writes the
-#: first two only).
-RUN_FILES = ("summary.json", "report.html", "planned.csv", "simulated.csv", "thrusters.csv",
-             "thrusters.json", "allocation.json", "wrench.png", "pose.png", "thrusters.png",
-             "path3d.png", "layout.png")
 
 #: the columns of planned.csv / simulated.csv: the pose and twist columns of the one
 #: trajectory table format (:data:`geoauv.simulation.export.TRAJECTORY_COLUMNS`, which
@@ -98,7 +97,8 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     Parameters
     ----------
     mission_path : a mission TOML file (docs/mission-format.md).
-    out_dir : the output folder (created, or replaced as a whole at the end).
+    out_dir : the output folder (created, or its geoauv files replaced at the end; the
+        ``--out`` rule of :mod:`geoauv.io`).
     progress : optional callable receiving one short line per stage.
     feedback : also fly the plan with feed-forward + feedback tracking (LQR by default)
         (:mod:`geoauv.mission.tracking`) and report it beside the open loop under
@@ -128,17 +128,102 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     path = Path(mission_path)
     _say(progress, f"loading mission {path}")
     mission = load_mission(path)
-    run = execute(mission, feedback=feedback, progress=progress)
-    summary = summarise(run)
+    failures: list[dict[str, str]] = []
+    run: MissionRun | None
+    try:
+        run = execute(mission, feedback=feedback, progress=progress)
+    except (InputError, MemoryError):
+        raise                                   # bad input (exit 2): nothing to keep
+    except Exception as exc:  # noqa: BLE001 - a late failure: keep what is known
+        run = None
+        failures.append(_failure("planning and flight", exc))
+    summary = _summary_of(mission, run, failures)
     summary["mission_file"] = str(path)
 
     def build(tmp: Path) -> dict[str, Any]:
         _say(progress, "writing results")
-        return _write_outputs(tmp, run, summary, progress, started)
+        return _write_outputs(tmp, run, summary, progress, started, failures)
 
-    summary = build_then_replace(out_dir, build, command="run")
-    _say(progress, f"done: {Path(out_dir)} ({'ok' if summary['ok'] else 'not ok'})")
+    summary = build_then_replace(out_dir, build, command="run", expected=RUN_FILES,
+                                 size=RUN_BYTES)
+    _say(progress, f"done: {display_path(out_dir)} ({'ok' if summary['ok'] else 'not ok'})")
     return summary
+
+
+def _failure(stage: str, exc: BaseException) -> dict[str, str]:
+    """What failed late, for the summary and the verdict."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return {"stage": stage, "error": f"{type(exc).__name__}: {text}"}
+
+
+def _summary_of(mission: Any, run: MissionRun | None, failures: list[dict[str, str]]
+                ) -> dict[str, Any]:
+    """The run's summary (:func:`summarise`); if that fails (recorded in ``failures``), or
+    there is no run, what the mission alone tells."""
+    if run is None:
+        return _mission_summary(mission, None)
+    try:
+        return summarise(run)
+    except Exception as exc:  # noqa: BLE001 - a late failure: keep what is known
+        failures.append(_failure("the summary of the run", exc))
+        return _mission_summary(mission, run)
+
+
+def _mission_summary(mission: Any, run: MissionRun | None) -> dict[str, Any]:
+    """The part of a summary known from the mission (and the run's verdict) alone: what
+    summary.json holds when the full summary could not be made."""
+    out: dict[str, Any] = {
+        "mission": mission.name, "description": mission.description,
+        "vehicle": mission.vehicle.name, "inputs": mission.inputs.label,
+        "feasible": False, "reason": "", "segments": [], "total_time": 0.0,
+        "extra_time": float(mission.simulation.extra_time),
+        "start": Pose(*mission.start).to_values(),
+        "goal": None if mission.goal_values is None else [float(x) for x in
+                                                          mission.goal_values],
+        "tolerance": {"position": mission.tolerance.position,
+                      "attitude_deg": mission.tolerance.attitude_deg,
+                      "allow_surface": mission.tolerance.allow_surface},
+        "final_position_error": None, "final_attitude_error": None,
+        "max_tracking_deviation": None, "saturations": [], "unattainable": None,
+        "thrust_squared_integral": None, "planner_final_pose_error": None,
+        "problems": [], "ok": False,
+        "verdict": {"status": "incomplete", "ok": False, "cause": "", "reproduction": None,
+                    "causes": []},
+    }
+    if run is not None:
+        try:
+            out["verdict"] = run.verdict.to_json()
+            out["ok"] = bool(run.verdict.ok)
+            out["feasible"] = bool(run.plan.feasible and run.schedule is not None)
+        except Exception:  # noqa: BLE001 - the summary of a summary: keep the minimum
+            pass
+    return out
+
+
+def _incomplete(summary: dict[str, Any], failures: list[dict[str, str]]) -> None:
+    """Mark ``summary`` as a run that is not ok because stages failed late: the verdict
+    leads with what failed, then the flight's own causes; ``flight_verdict`` keeps the
+    flight's verdict and ``flight_ok`` whether it was ok (None: nothing flew)."""
+    if not failures:
+        return
+    verdict = summary.setdefault("flight_verdict", dict(summary.get("verdict") or {}))
+    flown = "planning and flight" not in [f["stage"] for f in failures]
+    summary["flight_ok"] = bool(verdict.get("ok", False)) if flown else None
+    first = failures[0]
+    more = f" (and {len(failures) - 1} more stage(s): " + ", ".join(
+        f["stage"] for f in failures[1:]) + ")" if len(failures) > 1 else ""
+    cause = f"the run is incomplete: {first['stage']} failed ({first['error']}){more}"
+    if summary["flight_ok"]:
+        cause += "; the flight itself: OK" + (": " + verdict["cause"] if verdict.get("cause")
+                                               else "")
+    causes = [{"kind": "incomplete", "text": f"{f['stage']} failed ({f['error']})",
+               "stage": f["stage"], "error": f["error"]} for f in failures]
+    summary["verdict"] = {"status": "incomplete", "ok": False, "cause": cause,
+                          "reproduction": verdict.get("reproduction"),
+                          "causes": causes + list(verdict.get("causes") or [])}
+    summary["ok"] = False
+    summary["failures"] = list(failures)
+    summary["problems"] = [c["text"] for c in causes] + list(summary.get("problems") or [])
 
 
 def _flight_errors(flight: Flight) -> dict[str, Any]:
@@ -334,7 +419,8 @@ def write_run_files(folder: str | os.PathLike[str], run: MissionRun, *,
                     progress: Progress = None) -> dict[str, Any]:
     """Write the files of a run already computed (:data:`RUN_FILES`, as ``geoauv run``
     writes them) into ``folder``, an existing folder of the caller's (e.g. one being
-    built aside); returns the summary.
+    built aside); returns the summary.  A stage that fails late is named by the verdict
+    and the rest is written, as in :func:`run_mission`.
 
     Parameters
     ----------
@@ -347,46 +433,130 @@ def write_run_files(folder: str | os.PathLike[str], run: MissionRun, *,
     dict
         The content of ``summary.json`` (:func:`run_mission`).
     """
-    return _write_outputs(Path(folder), run, summarise(run), progress, time.perf_counter())
+    failures: list[dict[str, str]] = []
+    return _write_outputs(Path(folder), run, _summary_of(run.mission, run, failures),
+                          progress, time.perf_counter(), failures)
 
 
-def _write_outputs(tmp: Path, run: MissionRun, summary: dict[str, Any],
-                   progress: Progress, started: float) -> dict[str, Any]:
+def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
+                   progress: Progress, started: float,
+                   failures: list[dict[str, str]]) -> dict[str, Any]:
+    """Every file of the run; a stage that fails is recorded in ``failures`` (and the
+    verdict) and the others are still written: summary.json always is."""
     from ..actuation import write_command_csv, write_command_json
-    from .html import write_html
 
     images: dict[str, bytes] = {}
     files = ["summary.json", "report.html"]
-    flight, sched = run.flight, run.schedule
-    if flight is not None and sched is not None:
+    flight = None if run is None else run.flight
+    sched = None if run is None else run.schedule
+    if run is not None and flight is not None and sched is not None:
         sim, planned = flight.simulation, flight.planned
-        deviation = np.linalg.norm(planned.positions - sim.positions, axis=1)
-        rows = _csv_rows(sim.t.size, [int(np.argmax(deviation))])
-        _write_pose_csv(tmp / "planned.csv", planned.t, planned.positions,
-                        planned.rotations, planned.twists, rows)
-        _write_pose_csv(tmp / "simulated.csv", sim.t, sim.positions, sim.rotations,
-                        sim.twists, rows)
-        commands = command_schedule(run.mission.vehicle, sched.t, sched.forces)
-        write_command_csv(tmp / "thrusters.csv", commands)
-        write_command_json(tmp / "thrusters.json", commands)
-        # thrusters.json as written by the exporter, without its one-number-a-line indent
-        _write_compact_json(tmp / "thrusters.json",
-                            json.loads((tmp / "thrusters.json").read_text(encoding="utf-8")),
-                            digits=10)
-        _write_compact_json(tmp / "allocation.json", sched.allocation.to_json(arrays=True),
-                            digits=6)
+        commands = None
+
+        def tables() -> None:
+            deviation = np.linalg.norm(planned.positions - sim.positions, axis=1)
+            rows = _csv_rows(sim.t.size, [int(np.argmax(deviation))])
+            _write_pose_csv(tmp / "planned.csv", planned.t, planned.positions,
+                            planned.rotations, planned.twists, rows)
+            _write_pose_csv(tmp / "simulated.csv", sim.t, sim.positions, sim.rotations,
+                            sim.twists, rows)
+
+        def thrusters() -> None:
+            nonlocal commands
+            commands = command_schedule(run.mission.vehicle, sched.t, sched.forces)
+            write_command_csv(tmp / "thrusters.csv", commands)
+            write_command_json(tmp / "thrusters.json", commands)
+            # thrusters.json as written by the exporter, without its one-number-a-line indent
+            _write_compact_json(tmp / "thrusters.json",
+                                json.loads((tmp / "thrusters.json").read_text(encoding="utf-8")),
+                                digits=10)
+
+        def allocation() -> None:
+            _write_compact_json(tmp / "allocation.json", sched.allocation.to_json(arrays=True),
+                                digits=6)
+
+        for stage, step in (("the trajectory tables", tables),
+                            ("the thruster commands", thrusters),
+                            ("the allocation table", allocation)):
+            _guarded(stage, step, failures)
         _say(progress, "figures")
-        images = _figures(run, flight, sched, commands)
+        images = _figures(run, flight, sched, commands, failures)
         for name, png in images.items():
             write_bytes(tmp / name, png)
-        files = list(RUN_FILES)
+        files = [f for f in RUN_FILES if f in ("summary.json", "report.html")
+                 or (tmp / f).is_file()]
     summary["files"] = files
+    _incomplete(summary, failures)
     _say(progress, "report")
-    text = _report_html(run, summary, images)
-    write_html(tmp / "report.html", text)
+    text = None
+    if run is not None:
+        try:
+            text = _report_html(run, summary, images)
+        except Exception as exc:  # noqa: BLE001 - the report fails late: keep the rest
+            failures.append(_failure("the report page", exc))
+            _incomplete(summary, failures)
+    _write_report(tmp / "report.html", text, summary)
     summary["run_time"] = time.perf_counter() - started
-    write_json(tmp / "summary.json", summary)
+    try:
+        write_json(tmp / "summary.json", summary)
+    except (TypeError, ValueError):             # a value JSON cannot hold: as text
+        write_text(tmp / "summary.json", json.dumps(finite_json(summary), indent=1,
+                                                    default=str, allow_nan=False) + "\n")
     return summary
+
+
+def _guarded(stage: str, step: Callable[[], None], failures: list[dict[str, str]]) -> bool:
+    """Run one stage of writing; a failure is recorded, not raised."""
+    try:
+        step()
+    except (KeyboardInterrupt, MemoryError):
+        raise
+    except Exception as exc:  # noqa: BLE001 - one stage failing must not lose the others
+        failures.append(_failure(stage, exc))
+        return False
+    return True
+
+
+def _write_report(path: Path, text: str | None, summary: dict[str, Any]) -> None:
+    """report.html: the full report, or (when it could not be made) a short page with the
+    verdict, what failed and the files written."""
+    from .html import write_html
+
+    if text is None:
+        text = _short_report(summary)
+    write_html(path, text)
+
+
+def _short_report(summary: dict[str, Any]) -> str:
+    """A page that needs nothing but the summary: the verdict and what failed."""
+    from .html import KeyValue, Paragraph, Section, Verdict, render_report
+
+    verdict = summary.get("verdict") or {}
+    try:
+        kv = [("mission", summary.get("mission")), ("vehicle", summary.get("vehicle")),
+              ("inputs", summary.get("inputs")),
+              ("final position error", summary.get("final_position_error"), "m"),
+              ("final attitude error", summary.get("final_attitude_error"), "°")]
+        blocks: list[Any] = [Verdict(("OK: " if verdict.get("ok") else "NOT OK: ")
+                                     + str(verdict.get("cause") or ""),
+                                     ok=bool(verdict.get("ok"))),
+                             KeyValue(kv, caption="Run")]
+        blocks += [Paragraph(f"{f['stage']} failed: {f['error']}")
+                   for f in summary.get("failures", [])]
+        blocks.append(Paragraph("Written next to this page: "
+                                + ", ".join(summary.get("files", [])) + "."))
+        return render_report([Section("Outcome", blocks)], None,
+                             title=f"Mission {summary.get('mission')}",
+                             subtitle="NOT OK (incomplete)")
+    except Exception:  # noqa: BLE001 - the last resort: plain, escaped text
+        import html
+
+        lines = [str(verdict.get("cause") or "NOT OK")] + [
+            f"{f['stage']} failed: {f['error']}" for f in summary.get("failures", [])]
+        body = "".join(f"<p>{html.escape(x)}</p>" for x in lines)
+        return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
+                f"{html.escape(str(summary.get('mission')))}</title></head>"
+                f"<body>{body}</body></html>\n")
 
 
 def _failed(mission: Any) -> list[int]:
@@ -404,7 +574,10 @@ def _segment_bounds(plan: Any) -> list[float]:
 
 
 def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
-             schedule: CommandSchedule) -> dict[str, bytes]:
+             schedule: CommandSchedule | None, failures: list[dict[str, str]]
+             ) -> dict[str, bytes]:
+    """The run's figures; one that fails is recorded in ``failures`` and left out.  Names
+    are drawn as plain text (a ``$`` in a thruster's name is no formula)."""
     from ..vehicle.describe import vehicle_hull
     from . import figures
 
@@ -419,7 +592,7 @@ def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
         t_app, w_app = tg[:-1], w_app[:-1]
     if t_app[-1] < duration:                   # hold the last step to the end
         t_app, w_app = np.append(t_app, duration), np.vstack([w_app, w_app[-1]])
-    units = {u for u in schedule.units if u}
+    units = {u for u in schedule.units if u} if schedule is not None else set()
     every = max(1, sim.t.size // 12)
     bounds = _segment_bounds(plan)
     failed = _failed(mission)
@@ -430,27 +603,40 @@ def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
     # the "in-span" potential policy the compensation left out (as unattainable_summary)
     unatt = (getattr(controls, "dropped", None) if getattr(controls, "potential", "") ==
              "in-span" else getattr(controls, "unattainable", None))
-    return {
-        "wrench.png": figures.wrench_figure(controls.t, controls.wrench, w_app, t_applied=t_app,
-                                            unattainable=unatt, segments=bounds),
-        "pose.png": figures.pose_figure(planned.t,
-                                        _pose6(planned.positions, planned.rotations),
-                                        sim.t, _pose6(sim.positions, sim.rotations),
-                                        segments=bounds, goal=goal),
-        "thrusters.png": figures.thruster_figure(
-            tg, sched.forces, v.thrust_limits, schedule.names, commands=schedule.command,
-            command_unit=units.pop() if len(units) == 1 else "command",
-            command_ranges=schedule.command_ranges, failed=failed, segments=bounds,
-            t_end=duration),
-        "path3d.png": figures.path3d_figure(planned.positions, sim.positions,
-                                            sim.rotations, every, goal=goal[:3],
-                                            axis_length=0.6 * size),
-        "layout.png": _layout_png(
+    draw: dict[str, Callable[[], bytes]] = {
+        "wrench.png": lambda: figures.wrench_figure(
+            controls.t, controls.wrench, w_app, t_applied=t_app, unattainable=unatt,
+            segments=bounds),
+        "pose.png": lambda: figures.pose_figure(
+            planned.t, _pose6(planned.positions, planned.rotations), sim.t,
+            _pose6(sim.positions, sim.rotations), segments=bounds, goal=goal),
+        "path3d.png": lambda: figures.path3d_figure(
+            planned.positions, sim.positions, sim.rotations, every, goal=goal[:3],
+            axis_length=0.6 * size),
+        "layout.png": lambda: _layout_png(
             v.name, tuple(tuple(float(x) for x in th.position) for th in v.thrusters),
             tuple(tuple(float(x) for x in th.direction) for th in v.thrusters),
             tuple(th.name for th in v.thrusters), tuple(failed),
             (hull[0], tuple(hull[1]))),
     }
+    if schedule is not None:
+        draw["thrusters.png"] = lambda: figures.thruster_figure(
+            tg, sched.forces, v.thrust_limits, schedule.names, commands=schedule.command,
+            command_unit=units.pop() if len(units) == 1 else "command",
+            command_ranges=schedule.command_ranges, failed=failed, segments=bounds,
+            t_end=duration)
+    images: dict[str, bytes] = {}
+
+    def drawn(name: str) -> Callable[[], None]:
+        def step() -> None:
+            images[name] = draw[name]()
+        return step
+
+    with figures.plain_text():
+        for name in ("wrench.png", "pose.png", "thrusters.png", "path3d.png", "layout.png"):
+            if name in draw:
+                _guarded(f"the figure {name}", drawn(name), failures)
+    return images
 
 
 @functools.lru_cache(maxsize=16)
