@@ -101,10 +101,12 @@ def markdown(res: dict) -> list[str]:
     """
     start = res["baselines"][0]["median_cpu_s"]
     lines = ["## Issue 21: a bad argument answered before the heavy imports", "",
-             f"CPU seconds (user + system) of a fresh `python -m geoauv …` process, median of "
-             f"{res['rounds']} interleaved rounds on the shared 2-core machine (loaded by other",
-             "jobs: absolute times are inflated, the ratio to Python's own start-up is what to",
-             "compare); every case exits 2 with one line on stderr.", "",
+             "CPU seconds (user + system) of a fresh `python -m geoauv …` process, median of",
+             f"{res['rounds']} interleaved rounds on the shared 2-core machine (loaded by other "
+             "jobs:",
+             "absolute times are inflated, the ratio to Python's own start-up is what to",
+             "compare); every case exits 2 with one line on stderr, before numpy is imported",
+             "(tests/test_hostile.py checks that).", "",
              "| invocation | CPU s (median) | CPU s (max) | × Python's start-up |",
              "|---|---|---|---|"]
     for c in res["cases"]:
