@@ -104,6 +104,8 @@ def mission_files() -> dict[str, bytes]:
         "dt-tiny": "[simulation]\ndt = 1e-9\n",
         "sample-dt-tiny": "[controls]\nsample_dt = 1e-9\n",
         "actuation-step-tiny": "[actuation]\nstep = 1e-9\n",
+        "extra-time-9e5": "[simulation]\nextra_time = 9.0e5\n",
+        "max-speed-tiny": "[planner]\nmax_speed = 1e-6\nmax_angular_speed = 1e-6\n",
         "goal-1e308": "[start]\nposition = [0.0, 0.0, 1e308]\n",
         "samples-1e12": "[montecarlo]\nsamples = 1000000000000\n",
         "seed-negative": "[montecarlo]\nseed = -1\n",
@@ -116,6 +118,9 @@ def mission_files() -> dict[str, bytes]:
         if extra.startswith("[simulation]\n"):
             text = text.replace("dt = 0.1\n", "dt = 0.1\n" + extra.split("\n", 1)[1]
                                 if "dt =" not in extra else extra.split("\n", 1)[1])
+        elif extra.startswith("[planner]\n"):
+            text = text.replace("time_budget = 1.0\n",
+                                "time_budget = 1.0\n" + extra.split("\n", 1)[1])
         else:
             text += extra
         out[name] = text.encode()
@@ -126,6 +131,13 @@ def mission_files() -> dict[str, bytes]:
     out["vehicle-bad-file"] = GOOD_MISSION.format(vehicle="mass-1e308.toml", extra="").encode()
     out["vehicle-latin-1"] = GOOD_MISSION.format(vehicle="latin-1.toml", extra="").encode()
     out["vehicle-missing"] = GOOD_MISSION.format(vehicle="sub/none", extra="").encode()
+    # a flight of 1e6 s: 1e7 steps of 0.1 s, beyond the memory of one flight
+    out["segment-1e6-s"] = (GOOD_MISSION.format(vehicle=good, extra="")
+                            .replace("[planner]\ntime_budget = 1.0\n", "")
+                            .replace("[controls]", "[ignored]")
+                            + "[controls]\nsample_dt = 0.5\n[[segments]]\n"
+                              "field = [0, 0, 1, 0, 0, 0]\ndisplacement = 0.5\n"
+                              "duration = 1e6\n").encode()
     return out
 
 
@@ -141,6 +153,7 @@ def argument_cases(d: Path) -> list[tuple[str, list[str]]]:
         ("simulate-record-dt-1e-12", ["simulate", good, "--duration", "1",
                                       "--record-dt", "1e-12"]),
         ("simulate-dt-1e-12", ["simulate", good, "--duration", "100", "--dt", "1e-12"]),
+        ("simulate-memory-1e6-s", ["simulate", good, "--duration", "1e6", "--record-dt", "1"]),
         ("simulate-duration-nan", ["simulate", good, "--duration", "nan"]),
         ("simulate-duration-negative", ["simulate", good, "--duration=-1"]),
         ("simulate-duration-word", ["simulate", good, "--duration", "ten"]),

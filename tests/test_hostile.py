@@ -753,3 +753,50 @@ def test_a_study_without_spread_says_so(tmp_path, capsys, monkeypatch):
     hist = json.loads(out)["histograms"]["attitude_error"]
     assert hist["no_spread"] is True and hist["counts"] == [8]
     assert (tmp_path / "mc" / "report.html").is_file()
+
+
+# ---------------------------------------------------------------------------- long work
+def test_long_work_is_announced_with_its_size_and_progress(tmp_path, capsys, monkeypatch):
+    """issue 23 item 3: work estimated at more than a few seconds is said before it starts
+    (its size and time), and a long simulation says how far it has got.  The rates are
+    made 1e5 times slower here so that a short run counts as long."""
+    from geoauv.cli import simulate as cli_simulate
+    from geoauv.mission import flight
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(cli_simulate, "STEPS_PER_SECOND", 4.0)
+    code = main(["simulate", "odin", "--duration", "2", "--dt", "0.01"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    lines = err.splitlines()
+    assert lines[0] == ("geoauv: simulating 2 s in 200 steps of 0.01 s: about 50 s on this "
+                        "machine"), lines
+    shares = [x for x in lines if x.startswith("geoauv: simulating odin: ")]
+    assert shares[-1].startswith("geoauv: simulating odin: 100 %"), lines
+    monkeypatch.setattr(flight, "FLIGHT_STEPS_PER_SECOND", 1.0)
+    mission = str(mission_in(tmp_path / "in"))
+    code = main(["plan", mission])
+    err = capsys.readouterr().err
+    assert code in (0, 1), err
+    said = [x for x in err.splitlines() if "the refinement flies at most" in x]
+    assert len(said) == 1 and "each flight:" in said[0] and "steps (about" in said[0], err
+    assert "geoauv: refining the chain against the flown execution" in err.splitlines()
+
+
+def test_memory_is_bounded_before_the_work(tmp_path, capsys, monkeypatch):
+    """The same up-front estimate bounds memory: a flight, a simulation or a chain beyond
+    it is refused with its size, before anything is simulated."""
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli(["simulate", "odin", "--duration", "1e6", "--record-dt", "1"],
+                           capsys)
+    assert_refused(code, err, "simulate")
+    assert "2 GiB of memory" in err and "GiB)" in err
+    mission = mission_in(tmp_path / "in", extra="[[segments]]\nfield = [0, 0, 1, 0, 0, 0]\n"
+                                                "displacement = 0.5\nduration = 1e6\n")
+    text = mission.read_text().replace("[planner]\ntime_budget = 1.0\n", "")
+    mission.write_text(text.replace("[simulation]\ndt = 0.1\n",
+                                    "[simulation]\ndt = 0.1\n[controls]\nsample_dt = 1.0\n"))
+    code, _, err = run_cli(["run", str(mission), "--out", "res"], capsys)
+    assert_refused(code, err, "flight")
+    assert "simulation.dt" in err and "a flight of 1e+06 s" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]

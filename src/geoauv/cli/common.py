@@ -30,8 +30,8 @@ from ..io import (
 __all__ = ["EXAMPLES", "EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK",
            "EXIT_OK", "Parser", "add_input_flags", "add_output_dir_flags", "check_input_flags",
            "floats", "input_set_from", "integer", "ints", "joined_negative_values", "note",
-           "number", "output_dir",
-           "print_json", "progress_printer", "thruster_names", "wrap", "yes"]
+           "number", "output_dir", "print_json", "progress_printer", "share_printer",
+           "thruster_names", "wrap", "yes"]
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: a run or study that is not ok exits like an infeasible plan
@@ -240,6 +240,37 @@ def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
         sys.stderr.flush()
 
     return say
+
+
+def share_printer(args: argparse.Namespace, label: str, total: float, unit: str = "s"
+                  ) -> Callable[[float], None] | None:
+    """The progress callback of a long loop: a ``geoauv: LABEL: 40 % (…)`` line on stderr
+    each time another tenth of ``total`` is done.
+
+    Parameters
+    ----------
+    args : the parsed arguments (``quiet`` silences progress).
+    label : what is being done.
+    total : the amount the loop reaches at its end.
+    unit : the amount's unit.
+
+    Returns
+    -------
+    callable or None
+        ``callback(done)``; None with ``--quiet``.
+    """
+    say = progress_printer(args)
+    if say is None or not total > 0:
+        return None
+    shown = [0]
+
+    def callback(done: float) -> None:
+        tenth = min(10, int(10 * done / total))
+        if tenth > shown[0]:
+            shown[0] = tenth
+            say(f"{label}: {10 * tenth} % ({done:.4g} of {total:.4g} {unit})")
+
+    return callback
 
 
 def note(text: str) -> None:

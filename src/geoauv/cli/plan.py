@@ -19,6 +19,7 @@ from .common import (
     input_set_from,
     number,
     print_json,
+    progress_printer,
 )
 
 __all__ = ["add_parser", "command"]
@@ -94,21 +95,26 @@ def command(args: argparse.Namespace) -> int:
         check_vehicle_argument(args.vehicle)
 
     from ..geometry.pose import Pose
-    from ..mission import kinematic_plan, load_mission, refine_plan
+    from ..mission import kinematic_plan, load_mission, prepare_flights, refine_plan
     from ..planning import PlanOptions, plan
     from ..vehicle import load_vehicle
 
     flown = None
     if args.mission:
         mission = load_mission(args.mission)
+        say = progress_printer(args)
         result = kinematic_plan(mission)
+        if result.feasible and result.segments:
+            prepare_flights(mission, result, say)   # too large: refused before any flight
         if mission.refine.enabled and result.feasible and result.chain is not None:
             # the plan a mission flies: refined against its simulated execution
-            result, flown, refinement = refine_plan(mission, result)
+            if say:
+                say("refining the chain against the flown execution")
+            result, flown, refinement = refine_plan(mission, result, progress=say)
         elif result.feasible and result.segments:
             from ..mission import fly
 
-            flown = fly(mission, result)
+            flown = fly(mission, result, progress=say)
         potential, drag = mission.controls.potential, mission.controls.drag
         if args.sample_dt is None:
             args.sample_dt = mission.controls.sample_dt

@@ -10,9 +10,26 @@ from typing import TYPE_CHECKING, Any
 
 from .._files import check_vehicle_argument
 from .._validate import INTEGRATORS, MAX_RECORDS, MAX_STEPS, check_method, size_text
+from .._work import (
+    ADAPTIVE_RECORDS_PER_SECOND,
+    ANNOUNCE_AFTER,
+    STEPS_PER_SECOND,
+    announce,
+    check_memory,
+    simulation_bytes,
+)
 from ..errors import InputError
 from ..io import check_output_file, finite_json, record_output_file, write_csv, write_text
-from .common import EXAMPLES, EXIT_INFEASIBLE, EXIT_OK, floats, number, print_json
+from .common import (
+    EXAMPLES,
+    EXIT_INFEASIBLE,
+    EXIT_OK,
+    floats,
+    number,
+    print_json,
+    progress_printer,
+    share_printer,
+)
 
 if TYPE_CHECKING:
     import numpy as np
@@ -182,8 +199,26 @@ def command(args: argparse.Namespace) -> int:
     else:
         control = constant_wrench(floats(args.wrench or "0,0,0,0,0,0", 6, "--wrench"))
     pose = Pose.from_values(args.start, "--start").pair
+    # the work, known before it starts: its memory bounded, its time said when long
+    steps = args.duration / args.dt if args.method == "rkmk4" else 0.0
+    records = args.duration / args.record_dt + 1
+    check_memory(simulation_bytes(steps, records, vehicle.n_thrusters),
+                 "--record-dt" if records > steps else "--dt",
+                 f"{steps:.3g} steps and {records:.3g} recorded samples",
+                 "raise --record-dt or --dt, or shorten --duration")
+    if args.method == "rkmk4":
+        seconds = steps / STEPS_PER_SECOND
+        what = f"simulating {args.duration:g} s in {steps:.3g} steps of {args.dt:g} s"
+    else:
+        seconds = records / ADAPTIVE_RECORDS_PER_SECOND
+        what = (f"simulating {args.duration:g} s with {args.method} ({records:.3g} recorded "
+                "samples; its steps are chosen as it goes)")
+    announce(progress_printer(args), what, seconds)
+    progress = (share_printer(args, f"simulating {vehicle.name}", args.duration)
+                if seconds > ANNOUNCE_AFTER else None)
     result = simulate(vehicle, args.duration, control, initial_pose=pose, initial_twist=twist,
-                      method=args.method, dt=args.dt, record_dt=args.record_dt)
+                      method=args.method, dt=args.dt, record_dt=args.record_dt,
+                      progress=progress)
     summary = {"vehicle": vehicle.name, "start_pose": start,
                **result.summary()}
     if args.out is not None:

@@ -6,9 +6,9 @@ or PD gains) for what the model does not know (:mod:`geoauv.mission.tracking`). 
 top of planning, actuation and simulation; reports and studies sit on top of it.
 """
 
-from .flight import Flight, fly, fly_schedule
-from .pipeline import MissionRun, execute, kinematic_plan, plan_mission
-from .refine import RefineReport, refine_plan
+from .flight import Flight, check_flight, fly, fly_schedule
+from .pipeline import MissionRun, execute, kinematic_plan, plan_mission, prepare_flights
+from .refine import RefineReport, max_flights, refine_plan
 from .schedule import MissionSchedule, PlannedMotion, mission_schedule, planned_motion
 from .spec import (
     ActuationOptions,
@@ -28,7 +28,7 @@ __all__ = [
     "ActuationOptions", "Cause", "ControlOptions", "DEFAULT_BANDWIDTH", "Expectation",
     "Flight", "Mission", "MissionRun", "MissionSchedule", "PlannedMotion", "RefineOptions",
     "RefineReport", "SimulationOptions", "Tolerance", "TrackingController", "Verdict",
-    "execute", "feedback_input", "fly", "fly_schedule", "judge", "kinematic_plan",
-    "load_mission", "mission_from_dict", "mission_schedule", "plan_mission",
-    "plan_reference", "planned_motion", "refine_plan",
+    "check_flight", "execute", "feedback_input", "fly", "fly_schedule", "judge",
+    "kinematic_plan", "load_mission", "max_flights", "mission_from_dict", "mission_schedule",
+    "plan_mission", "plan_reference", "planned_motion", "prepare_flights", "refine_plan",
 ]

@@ -17,13 +17,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._work import FLIGHT_STEPS_PER_SECOND, check_memory, flight_bytes
+from ..errors import MissionError
 from ..geometry.pose import Pose
 from ..planning.api import Plan
 from ..simulation import SimulationResult, simulate, thruster_input
 from .schedule import MissionSchedule, PlannedMotion, mission_schedule, planned_motion
 from .spec import Mission
 
-__all__ = ["Flight", "fly", "fly_schedule", "SURFACE_ALLOWANCE"]
+__all__ = ["Flight", "check_flight", "fly", "fly_schedule", "flight_size", "SURFACE_ALLOWANCE"]
 
 Array = NDArray[np.float64]
 
@@ -97,6 +99,64 @@ class Flight:
         return self.min_depth < -allowance
 
 
+def flight_size(mission: Mission, duration: float, dt: float | None = None
+                ) -> tuple[float, float, float]:
+    """What one flight of ``duration`` seconds costs, known before it is flown.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    duration : float
+        s: the plan's duration and the mission's extra time.
+    dt : float, optional
+        Fixed step, s (default the mission's ``simulation.dt``).
+
+    Returns
+    -------
+    tuple
+        (integration steps, estimated bytes, estimated seconds on this machine:
+        :data:`geoauv._work.FLIGHT_STEPS_PER_SECOND`).
+    """
+    step = float(mission.simulation.dt if dt is None else dt)
+    steps = float(duration) / step
+    return steps, flight_bytes(steps, mission.vehicle.n_thrusters), \
+        steps / FLIGHT_STEPS_PER_SECOND
+
+
+def check_flight(mission: Mission, duration: float, dt: float | None = None) -> float:
+    """Refuse, before it is flown, a flight whose memory estimate exceeds
+    :data:`geoauv._work.MAX_MEMORY` (a plan that lasts 1e6 s, an extra time of 9e5 s);
+    returns its estimated time.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    duration : float
+        s: the plan's duration and the mission's extra time.
+    dt : float, optional
+        Fixed step, s (default the mission's ``simulation.dt``).
+
+    Returns
+    -------
+    float
+        The flight's estimated time, s.
+
+    Raises
+    ------
+    MissionError
+        Naming ``simulation.dt`` with the flight's size and memory.
+    """
+    steps, size, seconds = flight_size(mission, duration, dt)
+    step = float(mission.simulation.dt if dt is None else dt)
+    check_memory(size, f"{mission.path or mission.name}: simulation.dt",
+                 f"a flight of {duration:g} s in {steps:.3g} steps of {step:g} s",
+                 "raise simulation.dt, or shorten the flight (simulation.extra_time, the "
+                 "segments' durations, [planner] max_speed)", MissionError)
+    return seconds
+
+
 def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
                  dt: float | None = None, controller: Any = None) -> Flight:
     """Simulate ``schedule`` (or, with a tracking ``controller``, the controller around it)
@@ -122,6 +182,7 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
     """
     v = mission.vehicle
     step = float(mission.simulation.dt if dt is None else dt)
+    check_flight(mission, schedule.duration, step)
     if controller is None:
         control = thruster_input(v.thruster_matrix, schedule.forces, schedule.t,
                                  limits=v.thrust_limits)

@@ -11,10 +11,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
+from .._work import announce, duration_text
 from ..errors import InfeasibleError
 from ..planning.api import Plan, plan, plan_segments
-from .flight import Flight, fly_schedule
-from .refine import RefineReport, refine_plan
+from .flight import Flight, check_flight, fly_schedule
+from .refine import RefineReport, max_flights, refine_plan
 from .schedule import MissionSchedule, mission_schedule
 from .spec import Mission
 from .tracking import (
@@ -27,7 +28,7 @@ from .tracking import (
 )
 from .verdict import Verdict, judge, judge_infeasible
 
-__all__ = ["MissionRun", "execute", "kinematic_plan", "plan_mission"]
+__all__ = ["MissionRun", "execute", "kinematic_plan", "plan_mission", "prepare_flights"]
 
 Progress = Callable[[str], None] | None
 
@@ -95,6 +96,38 @@ class MissionRun:
         return self.verdict.ok
 
 
+def prepare_flights(mission: Mission, plan: Plan, progress: Progress = None) -> None:
+    """Before the first flight of ``plan``: refuse one too large for memory
+    (:func:`~geoauv.mission.flight.check_flight`) and say how long the flights take when
+    that is more than a few seconds (for a refined plan, the refinement's bound on its
+    flights, :func:`~geoauv.mission.refine.max_flights`).
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    plan : Plan
+        The kinematic plan about to be flown (or refined).
+    progress : Callable, optional
+        Called with the announcement.
+
+    Raises
+    ------
+    MissionError
+        A flight beyond the memory bound (the message gives its size).
+    """
+    duration = float(plan.total_time) + float(mission.simulation.extra_time)
+    seconds = check_flight(mission, duration)
+    steps = duration / float(mission.simulation.dt)
+    what = f"each flight: {duration:g} s in {steps:.3g} steps ({duration_text(seconds)})"
+    if mission.refine.enabled and plan.chain is not None:
+        n = max_flights(mission)
+        announce(progress, f"{what}; the refinement flies at most {n} of them", n * seconds)
+    else:
+        announce(progress, f"flying {duration:g} s in {steps:.3g} steps of "
+                           f"{mission.simulation.dt:g} s", seconds)
+
+
 def plan_mission(mission: Mission, *, progress: Progress = None) -> Plan:
     """The plan a mission flies: the kinematic plan, refined against its flown execution
     when the mission refines (``[refine]``, on for planner missions).
@@ -112,6 +145,8 @@ def plan_mission(mission: Mission, *, progress: Progress = None) -> Plan:
         The plan.
     """
     p = kinematic_plan(mission)
+    if p.feasible and p.segments:
+        prepare_flights(mission, p, progress)
     if mission.refine.enabled and p.feasible and p.chain is not None and p.segments:
         p, _, _ = refine_plan(mission, p, progress=progress)
     return p
@@ -146,6 +181,7 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
                           judge_infeasible(kin.reason or "no trajectory"))
     refinement = None
     flown = kin
+    prepare_flights(mission, kin, progress)        # too large: refused before any flight
     try:
         if mission.refine.enabled and kin.chain is not None:
             _say(progress, "refining the chain against the flown execution")

@@ -51,7 +51,7 @@ from ..planning.scaling import scaling_for
 from .flight import Flight, fly
 from .spec import Mission
 
-__all__ = ["RefineReport", "refine_plan"]
+__all__ = ["RefineReport", "max_flights", "refine_plan"]
 
 Array = NDArray[np.float64]
 
@@ -159,6 +159,27 @@ def _trust_step(jac: Array, residual: Array, radius: float) -> Array:
         step = -np.linalg.solve(jtj + lam * np.eye(jtj.shape[0]), jtr)
         lam *= 4.0
     return np.asarray(step, dtype=float)
+
+
+def max_flights(mission: Mission, candidates: int = 3) -> int:
+    """The most flights :func:`refine_plan` makes (a bound by work, known before it
+    starts): at most ``refine.max_iterations + 1`` per chain refined (the Jacobian probes
+    included), and at most ``candidates`` of the plan's chains, :data:`DIVES` dived ones
+    and each of the first flown faster.
+
+    Parameters
+    ----------
+    mission : Mission
+        The loaded mission.
+    candidates : int
+        As for :func:`refine_plan`.
+
+    Returns
+    -------
+    int
+        The bound.
+    """
+    return (mission.refine.max_iterations + 1) * (2 * candidates + DIVES)
 
 
 def refine_plan(mission: Mission, plan: Plan, *,

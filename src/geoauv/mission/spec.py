@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._validate import MAX_MAGNITUDE, MAX_RECORDS, MAX_STEPS, MIN_STEP, check_keys, check_method
+from .._work import check_memory, flight_bytes
 from ..analysis.inputs import InputSet, input_set
 from ..errors import MissionError, VehicleError
 from ..geometry.pose import Pose
@@ -359,8 +360,15 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     for key, step, most in (("controls.sample_dt", ct["sample_dt"], MAX_RECORDS),
                             ("simulation.dt", sim["dt"], MAX_STEPS)):
         if total / step > most:
-            _fail(where, key, f"at most {most:,} steps over the {total:g} s of the segments",
-                  f"{total / step:.3g} steps of {step:g} s")
+            _fail(where, key, f"at most {most:,} steps over the {total:g} s of the segments "
+                  "and simulation.extra_time", f"{total / step:.3g} steps of {step:g} s")
+    # the flight the file already fixes (its segments and extra time; a planned chain
+    # adds its own duration, checked once planned): within the memory of one flight
+    check_memory(flight_bytes(total / sim["dt"], vehicle.n_thrusters),
+                 f"{where}: simulation.dt",
+                 f"a flight of {total:g} s in {total / sim['dt']:.3g} steps of {sim['dt']:g} s",
+                 "raise simulation.dt, or shorten the flight (simulation.extra_time, the "
+                 "segments' durations)", MissionError)
     act = dict(_keys(where, data.get("actuation", {}), _ACTUATION, "actuation"))
     act.setdefault("step", ct["sample_dt"])
     act.setdefault("step_mode", "hold")
@@ -375,8 +383,8 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
                   act["step"])
         if total / act["step"] > MAX_RECORDS:
             _fail(where, "actuation.step", f"at most {MAX_RECORDS:,} steps over the "
-                  f"{total:g} s of the segments", f"{total / act['step']:.3g} steps of "
-                  f"{act['step']:g} s")
+                  f"{total:g} s of the segments and simulation.extra_time",
+                  f"{total / act['step']:.3g} steps of {act['step']:g} s")
     if act["step_mode"] not in ("hold", "mean"):
         _fail(where, "actuation.step_mode", "'hold' or 'mean'", act["step_mode"])
     for key in ("step_bound_position", "step_bound_attitude_deg"):

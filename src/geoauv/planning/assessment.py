@@ -30,10 +30,11 @@ from ..analysis.inputs import InputSet
 from ..dynamics.equations import parameters_of, restoring_wrench
 from ..dynamics.parameters import ModelParameters
 from ..dynamics.stability import attitude_margin
+from ..errors import InputError
 from ..vehicle.model import AXIS_NAMES, Vehicle
 from .motion import Trajectory
 
-__all__ = ["PathAssessment", "assess_path", "unstable_intervals"]
+__all__ = ["MAX_PATH_SAMPLES", "PathAssessment", "assess_path", "unstable_intervals"]
 
 Array = NDArray[np.float64]
 
@@ -130,6 +131,11 @@ def unstable_intervals(t: Array, margin: Array) -> tuple[tuple[float, float, flo
     return tuple(out)
 
 
+#: The most samples of one path check (at its 0.1 s: a chain of 1e5 s, 28 h; its flight
+#: could not be recorded either): a longer chain is refused before it is sampled.
+MAX_PATH_SAMPLES = 1_000_000
+
+
 def assess_path(vehicle: Vehicle | ModelParameters, trajectory: Trajectory, inputs: InputSet,
                 *, dt: float = 0.1) -> PathAssessment:
     """Measure a timed chain's open-loop stability, out-of-span potential wrench and depth
@@ -150,9 +156,19 @@ def assess_path(vehicle: Vehicle | ModelParameters, trajectory: Trajectory, inpu
     -------
     PathAssessment
         The measures.
+
+    Raises
+    ------
+    InputError
+        A chain longer than :data:`MAX_PATH_SAMPLES` samples (a tiny speed limit).
     """
     params = parameters_of(vehicle)
     total = trajectory.duration
+    if not total / dt <= MAX_PATH_SAMPLES:
+        raise InputError(f"plan: expected a chain of at most {MAX_PATH_SAMPLES * dt:g} s (its "
+                         f"path is checked every {dt:g} s, at most {MAX_PATH_SAMPLES:,} "
+                         f"samples), found one of {total:.3g} s; raise [planner] max_speed "
+                         "or max_angular_speed, or shorten the segments")
     n = max(2, int(np.ceil(total / dt)) + 1)
     t = np.unique(np.concatenate([np.linspace(0.0, total, n), trajectory.boundaries]))
     st = trajectory.sample(t)

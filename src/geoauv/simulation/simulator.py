@@ -279,6 +279,7 @@ def simulate(
     max_speed: float = DEFAULT_MAX_SPEED,
     t0: float = 0.0,
     min_step: float = DEFAULT_MIN_STEP,
+    progress: Callable[[float], None] | None = None,
 ) -> SimulationResult:
     """Simulate one vehicle for ``duration`` seconds.
 
@@ -313,6 +314,10 @@ def simulate(
     min_step : float
         Adaptive methods only: an accepted step shorter than this (s) before the end of a
         segment is a step-size collapse, reported "diverged".
+    progress : callable, optional
+        Called with the simulated time reached (s, from ``t0``) as the run goes: after
+        every block of fixed steps (open loop) or accepted adaptive step; it never
+        changes the result.
 
     Returns
     -------
@@ -345,7 +350,7 @@ def simulate(
     if method == "rkmk4":
         grid, rec_index, run = _fixed_step(params, ctl, feedback, 1, t0, t1, dt, records,
                                            inner_breaks, initial_pose, initial_twist,
-                                           max_speed)
+                                           max_speed, progress)
         out_r, out_b, out_x = run.rotations[0], run.positions[0], run.twists[0]
         last = records.size - 1
         if run.code[0] != kernels.OK:
@@ -357,7 +362,7 @@ def simulate(
         rot, pos, xi = _initial_state(initial_pose, initial_twist, ())
         out_r, out_b, out_x, last, bad = _adaptive(
             params, ctl, method, records, inner_breaks, t0, t1, rot, pos, xi, rtol, atol,
-            max_speed, min_step)
+            max_speed, min_step, progress)
         if bad:
             status, message = "diverged", bad
     keep = slice(0, last + 1)
@@ -387,7 +392,8 @@ def _as_batch_feedback(feedback: Feedback | None) -> Feedback | None:
 def _fixed_step(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None,
                 nb: int, t0: float, t1: float, dt: float, records: Array,
                 inner_breaks: Array, initial_pose: tuple[Any, Any] | None,
-                initial_twist: Any, max_speed: float
+                initial_twist: Any, max_speed: float,
+                progress: Callable[[float], None] | None = None
                 ) -> tuple[Array, NDArray[np.intp], _Run]:
     """The fixed-step RKMK4 run of ``nb`` vehicles shared by :func:`simulate` (nb = 1)
     and :func:`simulate_batch`: the step grid (every record time and breakpoint on it),
@@ -396,7 +402,7 @@ def _fixed_step(params: ModelParameters, ctl: ControlInput, feedback: Feedback |
     grid = time_grid(t0, t1, dt, records, breaks=inner_breaks)
     rec_index = _nearest_index(grid, records)
     return grid, rec_index, _rkmk4(params, ctl, feedback, grid, rec_index, rot, pos, xi,
-                                   max_speed)
+                                   max_speed, progress)
 
 
 def _recorded_wrenches(ctl: ControlInput, feedback: Feedback | None, t: Array, rot: Array,
@@ -445,8 +451,8 @@ def _wrench_rows(w: Array, nb: int, where: str) -> Array:
 
 
 def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None, grid: Array,
-           rec_index: NDArray[Any], rot: Array, pos: Array, xi: Array, max_speed: float
-           ) -> _Run:
+           rec_index: NDArray[Any], rot: Array, pos: Array, xi: Array, max_speed: float,
+           progress: Callable[[float], None] | None = None) -> _Run:
     """Fixed-step RKMK4 of N vehicles (rot (N, 3, 3), pos (N, 3), xi (N, 6), modified in
     place) over ``grid``, recording at grid indices ``rec_index``.
 
@@ -486,6 +492,8 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
             kernels.run_block(rows, pidx, tx, ty, tn, flags, rot, pos, xi, code, bad_step,
                               grid, s0, w, widx, max_speed, rec_slot[s0:s0 + block], out_r,
                               out_b, out_x)
+            if progress is not None:
+                progress(float(grid[min(s0 + block, steps)] - grid[0]))
         return _Run(out_r, out_b, out_x, code, bad_step)
     kt = np.empty((nb, 4, 6))
     kx = np.empty((nb, 4, 6))
@@ -520,7 +528,8 @@ class _Diverged(Exception):
 
 def _adaptive(params: ModelParameters, ctl: ControlInput, method: str, records: Array,
               inner_breaks: Array, t0: float, t1: float, rot: Array, pos: Array, xi: Array,
-              rtol: float, atol: float, max_speed: float, min_step: float
+              rtol: float, atol: float, max_speed: float, min_step: float,
+              progress: Callable[[float], None] | None = None
               ) -> tuple[Array, Array, Array, int, str]:
     """One vehicle with a scipy ``OdeSolver`` on (b, q, ξ), segment by segment between
     the inputs' breakpoints, the right-hand side compiled (:func:`kernels.quat_rhs`).
@@ -585,6 +594,8 @@ def _adaptive(params: ModelParameters, ctl: ControlInput, method: str, records: 
                             and b_ - solver.t > min_step):
                         raise _Diverged(f"step size collapsed to {solver.step_size:.3g} s "
                                         f"at t = {solver.t:.6g} s")
+                    if progress is not None:
+                        progress(float(solver.t) - t0)
                     upto = int(np.searchsorted(want, solver.t, side="right"))
                     if upto > done:
                         ys = np.atleast_2d(solver.dense_output()(want[done:upto]).T)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import math
+import sys
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -34,6 +35,7 @@ from numpy.typing import NDArray
 
 from .._optional import require
 from .._validate import check_scheduler, check_workers
+from .._work import BATCH_STEPS_PER_SECOND, announce
 from ..dynamics.parameters import ModelParameters
 from ..errors import InputError
 from ..geometry.so3 import rotation_angle
@@ -453,6 +455,11 @@ def _summarise(table: dict[str, Array], draw_columns: list[str], feedback: bool
     return out
 
 
+def _stderr_line(text: str) -> None:
+    sys.stderr.write(f"geoauv: {text}\n")
+    sys.stderr.flush()
+
+
 # ---------------------------------------------------------------------------- the study
 def _prepare(mission: Any, dt: float | None, feedback: bool, bandwidth: float,
              law: str = "lqr") -> tuple[_Job, Any]:
@@ -587,6 +594,13 @@ def run_montecarlo(
         # depend on the chunking)
         size = max(1, min(size, -(-n // (TASKS_PER_WORKER * int(workers)))))
     chunks = _chunks(n, size)
+    if progress is True:
+        # the work, known before it starts: samples x steps (twice with feedback)
+        vehicle_steps = n * (job.duration / job.dt) * (2 if feedback else 1)
+        announce(_stderr_line, f"montecarlo {mission.name}: {n:,} samples x "
+                               f"{job.duration / job.dt:.3g} steps"
+                               + (" (open loop and feedback)" if feedback else ""),
+                 vehicle_steps / BATCH_STEPS_PER_SECOND)
     bar = Progress(progress, n, f"montecarlo {mission.name}", unit="sample")
     try:
         parts = run_tasks(_run_chunk_of, (job, feedback), _Chunks(draws, chunks),
