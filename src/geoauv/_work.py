@@ -19,7 +19,8 @@ from .errors import InputError
 
 __all__ = ["ADAPTIVE_RECORDS_PER_SECOND", "ANNOUNCE_AFTER", "BATCH_STEPS_PER_SECOND",
            "FLIGHT_STEPS_PER_SECOND", "MAX_MEMORY", "STEPS_PER_SECOND", "announce",
-           "check_memory", "duration_text", "flight_bytes", "simulation_bytes"]
+           "check_memory", "duration_text", "flight_bytes", "share_printer",
+           "simulation_bytes"]
 
 #: bytes: the most memory one simulation, flight or study may be estimated to need
 #: (2 GiB; more is refused before the work, with the estimate).
@@ -128,3 +129,33 @@ def announce(say: Callable[[str], None] | None, what: str, seconds: float) -> No
     """
     if say is not None and seconds > ANNOUNCE_AFTER:
         say(f"{what}: {duration_text(seconds)} on this machine")
+
+
+def share_printer(say: Callable[[str], None] | None, label: str, total: float,
+                  unit: str = "s") -> Callable[[float], None] | None:
+    """The progress callback of a long loop: ``say("LABEL: 40 % (…)")`` each time another
+    tenth of ``total`` is done.
+
+    Parameters
+    ----------
+    say : the line printer (None: no progress).
+    label : what is being done.
+    total : the amount the loop reaches at its end.
+    unit : the amount's unit.
+
+    Returns
+    -------
+    callable or None
+        ``callback(done)``; None without ``say``.
+    """
+    if say is None or not total > 0:
+        return None
+    shown = [0]
+
+    def callback(done: float) -> None:
+        tenth = min(10, int(10 * done / total))
+        if tenth > shown[0]:
+            shown[0] = tenth
+            say(f"{label}: {10 * tenth} % ({done:.4g} of {total:.4g} {unit})")
+
+    return callback

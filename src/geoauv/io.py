@@ -1071,9 +1071,9 @@ def build_then_replace(out_dir: str | os.PathLike[str], build: Callable[[Path], 
                        expected: Iterable[str] = (), size: float | None = None) -> T:
     """Build an output folder aside and swap it in, keeping every file of the user's.
 
-    Under the folder's one-writer lock (:func:`output_lock`): ``out_dir`` is checked
-    (:func:`check_output_dir`), results a killed run left aside are restored
-    (:func:`restore_interrupted`), then a fresh hidden sibling ``.NAME.new-*`` gets a
+    Under the folder's one-writer lock (:func:`output_lock`): results a killed run left
+    aside are restored (:func:`restore_interrupted`), ``out_dir`` is checked
+    (:func:`check_output_dir`), then a fresh hidden sibling ``.NAME.new-*`` gets a
     manifest naming ``command`` (first, so that a leftover of a killed run is
     recognisable) and ``build(tmp)`` fills it.  When ``build`` returns, the manifest
     lists every file it wrote, the files of the existing ``out_dir`` that geoauv did not
@@ -1102,8 +1102,8 @@ def build_then_replace(out_dir: str | os.PathLike[str], build: Callable[[Path], 
     """
     with output_lock(out_dir, command=command) as out:
         forced = _forced(out, force)
-        check_output_dir(out, force=forced, expected=expected, size=size)
         restore_interrupted(out)
+        check_output_dir(out, force=forced, expected=expected, size=size)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
         token = _BUILDING.set((*_BUILDING.get(), (tmp, out)))
         keep = False

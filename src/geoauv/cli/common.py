@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from .._validate import numbers_from_text
+from .._work import share_printer as shares
 from ..errors import InputError
 from ..io import (
     allow_replacing,
@@ -245,7 +246,7 @@ def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
 def share_printer(args: argparse.Namespace, label: str, total: float, unit: str = "s"
                   ) -> Callable[[float], None] | None:
     """The progress callback of a long loop: a ``geoauv: LABEL: 40 % (…)`` line on stderr
-    each time another tenth of ``total`` is done.
+    each time another tenth of ``total`` is done (:func:`geoauv._work.share_printer`).
 
     Parameters
     ----------
@@ -259,18 +260,7 @@ def share_printer(args: argparse.Namespace, label: str, total: float, unit: str 
     callable or None
         ``callback(done)``; None with ``--quiet``.
     """
-    say = progress_printer(args)
-    if say is None or not total > 0:
-        return None
-    shown = [0]
-
-    def callback(done: float) -> None:
-        tenth = min(10, int(10 * done / total))
-        if tenth > shown[0]:
-            shown[0] = tenth
-            say(f"{label}: {10 * tenth} % ({done:.4g} of {total:.4g} {unit})")
-
-    return callback
+    return shares(progress_printer(args), label, total, unit)
 
 
 def note(text: str) -> None:
@@ -401,8 +391,8 @@ def output_dir(out: str, args: argparse.Namespace, *, expected: Sequence[str] = 
     name = command or str(getattr(args, "command", None) or "geoauv")
     with output_notices(note), output_lock(out, command=name) as path, \
             allow_replacing(*([path] if force else [])):
+        restore_interrupted(path)               # a killed swap's results, back first
         check_output_dir(path, force=force, expected=expected, size=size)   # under the lock
-        restore_interrupted(path)
         yield path
 
 

@@ -17,7 +17,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._work import FLIGHT_STEPS_PER_SECOND, check_memory, flight_bytes
+from .._work import (
+    ANNOUNCE_AFTER,
+    FLIGHT_STEPS_PER_SECOND,
+    check_memory,
+    flight_bytes,
+    share_printer,
+)
 from ..errors import MissionError
 from ..geometry.pose import Pose
 from ..planning.api import Plan
@@ -158,7 +164,8 @@ def check_flight(mission: Mission, duration: float, dt: float | None = None) -> 
 
 
 def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
-                 dt: float | None = None, controller: Any = None) -> Flight:
+                 dt: float | None = None, controller: Any = None,
+                 progress: Callable[[str], None] | None = None) -> Flight:
     """Simulate ``schedule`` (or, with a tracking ``controller``, the controller around it)
     on the full model from the plan's start; see the module doc.
 
@@ -174,6 +181,9 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
         Fixed step, s (default the mission's ``simulation.dt``).
     controller : TrackingController, optional
         Feedback around the schedule (None: open loop).
+    progress : Callable, optional
+        Called with a line each tenth of a flight estimated to take more than a few
+        seconds.
 
     Returns
     -------
@@ -182,7 +192,9 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
     """
     v = mission.vehicle
     step = float(mission.simulation.dt if dt is None else dt)
-    check_flight(mission, schedule.duration, step)
+    seconds = check_flight(mission, schedule.duration, step)
+    shares = (share_printer(progress, "flying", schedule.duration)
+              if seconds > ANNOUNCE_AFTER else None)
     if controller is None:
         control = thruster_input(v.thruster_matrix, schedule.forces, schedule.t,
                                  limits=v.thrust_limits)
@@ -191,7 +203,7 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
 
         control = feedback_input(controller, v.thruster_matrix)
     sim = simulate(v, schedule.duration, control, initial_pose=plan.start, dt=step,
-                   method=mission.simulation.method)
+                   method=mission.simulation.method, progress=shares)
     planned = planned_motion(plan, sim.t)
     dev = np.linalg.norm(planned.positions - sim.positions, axis=1)
     goal, reached = Pose(*plan.goal), Pose(sim.rotations[-1], sim.positions[-1])

@@ -194,7 +194,7 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
                           judge_infeasible(str(exc)))
     _say(progress, f"simulating {schedule.duration:g} s (dt {mission.simulation.dt:g} s, "
                    f"{mission.simulation.method})")
-    flight = fly_schedule(mission, flown, schedule)
+    flight = fly_schedule(mission, flown, schedule, progress=progress)
     _say(progress, f"simulation {flight.simulation.status}: {flight.simulation.message}")
     verdict = judge(mission, flown, flight)
     fb = fb_verdict = None
@@ -216,7 +216,7 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
             reference = plan_reference(flown)
         ctl = TrackingController.for_mission(mission, schedule, reference, bandwidth,
                                              law=feedback_law)
-        fb = fly_schedule(mission, flown, schedule, controller=ctl)
+        fb = fly_schedule(mission, flown, schedule, controller=ctl, progress=progress)
         # against the tolerance even for a seed reproduction: feedback is geoauv's own
         fb_verdict = judge(mission, flown, fb, reproduction=False)
     return MissionRun(mission, kin, flown, refinement, schedule, flight, verdict, fb,

@@ -316,8 +316,8 @@ def simulate(
         segment is a step-size collapse, reported "diverged".
     progress : callable, optional
         Called with the simulated time reached (s, from ``t0``) as the run goes: after
-        every block of fixed steps (open loop) or accepted adaptive step; it never
-        changes the result.
+        every block of fixed steps (open loop), every hundredth of the steps (with state
+        feedback) or every accepted adaptive step; it never changes the result.
 
     Returns
     -------
@@ -501,6 +501,7 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
     rs = np.empty((nb, 3, 3))
     bs = np.empty((nb, 3))
     xs = np.empty((nb, 6))
+    every = max(1, steps // 100)            # progress a hundred times at most
     for i in range(steps):
         h = grid[i + 1] - grid[i]
         for st in range(4):
@@ -510,6 +511,8 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
             w = np.ascontiguousarray(np.broadcast_to(w, (nb, 6)), dtype=np.float64)
             kernels.stages_slope(st, rows, pidx, tx, ty, tn, flags, th, rs, xs, w, kt, kx)
         kernels.stages_finish(h, rot, pos, xi, kt, kx, th, code, bad_step, i, max_speed)
+        if progress is not None and (i + 1) % every == 0:
+            progress(float(grid[i + 1] - grid[0]))
         k = rec_slot[i]
         if k >= 0:
             out_r[:, k], out_b[:, k], out_x[:, k] = rot, pos, xi
