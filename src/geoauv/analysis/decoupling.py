@@ -34,12 +34,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._optional import require
-from ..errors import InfeasibleError, InputError
+from ..errors import InputError
 from ..geometry.arithmetic import exact_matrix, exact_representable
 from ..geometry.connection import steady_motion_wrench
 from ..vehicle.model import AXIS_NAMES, Vehicle
 from .inputs import InputSet, input_set
 from .quadrics import ConeComponent, real_cone_components
+from .quadrics.regions import CAUSES, SignRegion, has_interior, sign_region
 
 __all__ = ["DecouplingComponent", "DecouplingResult", "decoupling_fields", "TWIST_NAMES"]
 
@@ -75,6 +76,7 @@ class DecouplingComponent:
     signs: tuple[dict[int, int], ...] | None = None
     _cone: ConeComponent | None = field(default=None, repr=False, compare=False)
     _to_twist: Array | None = field(default=None, repr=False, compare=False)
+    _regions: tuple[SignRegion, ...] = field(default=(), repr=False, compare=False)
 
     @property
     def cone(self) -> ConeComponent:
@@ -96,8 +98,27 @@ class DecouplingComponent:
         pats = {tuple(sorted(p.items())) for p in self.signs}
         return any(tuple(sorted((k, -v) for k, v in p)) not in pats for p in pats)
 
+    def _twist_of(self, z: Array) -> Array:
+        assert self._cone is not None and self._to_twist is not None
+        v = self._to_twist @ (self._cone.orthonormal_basis @ z)
+        return np.asarray(v / np.linalg.norm(v), dtype=float)
+
+    @property
+    def witness(self) -> Array:
+        """A unit twist of the component (with an allowed sign pattern), found by a
+        deterministic construction (:mod:`geoauv.analysis.quadrics.regions`)."""
+        z = self._regions[0].witness
+        assert z is not None
+        return self._twist_of(z)
+
     def sample(self, rng: np.random.Generator) -> Array:
         """A random unit twist of the component.
+
+        Points are drawn by construction, never by rejection: a random point of the
+        sign region (hit-and-run) joined to a stored point of the opposite sign of the
+        quadric, and the root of the quadric on that segment
+        (:class:`geoauv.analysis.quadrics.regions.SignRegion`).  A pattern is chosen at
+        random among the allowed ones.
 
         Parameters
         ----------
@@ -108,20 +129,10 @@ class DecouplingComponent:
         -------
         ndarray (6,)
             A unit twist on the component (respecting its sign patterns).
-
-        Raises
-        ------
-        InfeasibleError
-            When no point with an allowed sign pattern is found.
         """
-        assert self._cone is not None and self._to_twist is not None
-        for _ in range(2000):
-            v = self._to_twist @ self._cone.sample(rng)
-            if rng.random() < 0.5:
-                v = -v
-            if self.signs is None or _pattern_allowed(v, self.signs):
-                return v / np.linalg.norm(v)
-        raise InfeasibleError(f"could not sample the component {self.name!r}")
+        region = self._regions[int(rng.integers(len(self._regions)))]
+        v = self._twist_of(region.sample(rng))
+        return v if self.signs is not None or rng.random() < 0.5 else -v
 
     def contains(self, twist: Array, tol: float = 1e-8) -> bool:
         """Whether a twist lies on the component.
@@ -559,7 +570,11 @@ def decoupling_fields(
                                     "input wrench directions": directions}, labels, tol)
     use_exact = algebra.exact
     notes: list[str] = []
-    comps, relevant = _classify(algebra, metric, d_q, d_l, directions, tol)
+    comps, relevant, empty = _classify(algebra, metric, d_q, d_l, directions, tol)
+    if empty:
+        notes.append(f"{sum(empty.values())} sign pattern(s) or piece(s) of one hold no "
+                     "decoupling field beyond 0 and are left out: " + "; ".join(
+                         f"{n} where {CAUSES[cause]}" for cause, n in sorted(empty.items())))
     if relevant:
         notes.append("drag acts outside the input span on "
                       + ", ".join(AXIS_NAMES[k] for k in relevant)
@@ -643,7 +658,7 @@ def _structure_mismatch(la: _ExactSetup, exact_data: dict[str, Any], numeric: _N
 
 
 def _classify(la: _SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directions: Array,
-              tol: float) -> tuple[list[DecouplingComponent], list[int]]:
+              tol: float) -> tuple[list[DecouplingComponent], list[int], dict[str, int]]:
     g, dl, dirs = la.matrix(metric), la.matrix(d_l), la.matrix(directions)
     dq = la.matrix(d_q[None, :])
     dq_list = [dq[0, j] for j in range(6)]
@@ -656,7 +671,7 @@ def _classify(la: _SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directio
     yk_f = la.to_float(yk)
     m = yk_f.shape[1]
     if m == 0:
-        return [], []
+        return [], [], {}
     n_dirs = ann.shape[1]
     # quadratic forms of the ideal-fluid part: A_k(u, v) = n_k · σ(u, v), σ the
     # steady-motion wrench polarised (G∇_V V = −ad_Vᵀ G V on the diagonal)
@@ -677,9 +692,12 @@ def _classify(la: _SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directio
     if not relevant:
         cones = real_cone_components(clean(base_forms), exact=la.exact, tol=tol, m=m)
         return [_component(cone, yk_f, yk if la.exact else None, None, m)
-                for cone in cones], []
-    # drag outside the input span: one system per sign pattern of the relevant axes
-    pieces: dict[Any, tuple[ConeComponent, Any, list[dict[int, int]]]] = {}
+                for cone in cones], [], {}
+    # drag outside the input span: one system per sign pattern of the relevant axes;
+    # a piece with no point of its pattern's strict signs is dropped, its reason counted
+    pieces: dict[Any, tuple[ConeComponent, Any, list[dict[int, int]],
+                            list[SignRegion]]] = {}
+    empty: dict[str, int] = {}
     for pattern in itertools.product((-1, 0, 1), repeat=len(relevant)):
         zero_rows = [j for j, s in zip(relevant, pattern, strict=True) if s == 0]
         kz = la.null(la.rows(yk, zero_rows)) if zero_rows else None
@@ -687,6 +705,10 @@ def _classify(la: _SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directio
         sub_f = la.to_float(sub)
         if sub_f.shape[1] == 0:
             continue
+        strict = [(j, s) for j, s in zip(relevant, pattern, strict=True) if s != 0]
+        if strict and not has_interior(np.array([s * sub_f[j, :] for j, s in strict])):
+            empty["no-signs"] = empty.get("no-signs", 0) + 1
+            continue                  # no twist of this subspace has the strict signs
         forms = []
         for kk in range(n_dirs):
             nk = ann[:, kk]
@@ -703,18 +725,22 @@ def _classify(la: _SetupAlgebra, metric: Array, d_q: Array, d_l: Array, directio
         pat = dict(zip(relevant, pattern, strict=True))
         for cone in cones:
             comp_tw = sub_f @ cone.basis
-            if not _orthant_reachable(cone, sub_f, pat):
+            region = _sign_region(cone, sub_f, pat)
+            if region.empty:
+                empty[region.cause] = empty.get(region.cause, 0) + 1
                 continue
             key = _span_key(comp_tw, cone, sub_f)
             if key in pieces:
                 pieces[key][2].append(pat)
+                pieces[key][3].append(region)
             else:
-                pieces[key] = (cone, sub, [pat])
+                pieces[key] = (cone, sub, [pat], [region])
     out = []
-    for cone, sub, pats in pieces.values():
+    for cone, sub, pats, regions in pieces.values():
         sub_f = la.to_float(sub)
-        out.append(_component(cone, sub_f, sub if la.exact else None, pats, m))
-    return out, relevant
+        out.append(_component(cone, sub_f, sub if la.exact else None, pats, m,
+                              tuple(regions)))
+    return out, relevant, empty
 
 
 def _form_matrix(la: _SetupAlgebra, g: Any, nk: Any, cols: list[Any]) -> Any:
@@ -742,28 +768,15 @@ def _diag_form(la: _SetupAlgebra, sub: Any, rows: list[int], coeffs: list[Any]) 
     return out
 
 
-def _orthant_reachable(cone: ConeComponent, sub_f: Array, pattern: dict[int, int]) -> bool:
-    """Whether the cone has points with the required strict signs (LP for subspaces,
-    sampling for curved components)."""
-    strict = {j: s for j, s in pattern.items() if s != 0}
-    if not strict:
-        return True
-    tw = sub_f @ cone.basis
-    if cone.kind == "linear":
-        from scipy.optimize import linprog
-
-        rows = list(strict)
-        a_ub = -np.array([strict[j] * tw[j, :] for j in rows])
-        res = linprog(np.zeros(tw.shape[1]), A_ub=a_ub, b_ub=-np.ones(len(rows)),
-                      bounds=[(None, None)] * tw.shape[1], method="highs")
-        return bool(res.status == 0)
-    rng = np.random.default_rng(7)
-    for _ in range(2000):
-        v = sub_f @ cone.sample(rng)
-        for sign in (1.0, -1.0):
-            if _pattern_allowed(sign * v, [pattern]):
-                return True
-    return False
+def _sign_region(cone: ConeComponent, sub_f: Array, pattern: dict[int, int] | None
+                 ) -> SignRegion:
+    """The cone's points with the pattern's strict signs, decided and prepared without
+    sampling (:func:`geoauv.analysis.quadrics.regions.sign_region`)."""
+    strict = {} if pattern is None else {j: s for j, s in pattern.items() if s != 0}
+    tw = sub_f @ cone.orthonormal_basis
+    rows = np.array([strict[j] * tw[j, :] for j in strict]).reshape(len(strict),
+                                                                    tw.shape[1])
+    return sign_region(cone.kind, cone.orthonormal_forms, rows, dimension=cone.dimension)
 
 
 def _span_key(comp_tw: Array, cone: ConeComponent, sub_f: Array) -> Any:
@@ -774,18 +787,23 @@ def _span_key(comp_tw: Array, cone: ConeComponent, sub_f: Array) -> Any:
 
 
 def _component(cone: ConeComponent, sub_f: Array, sub_exact: Any,
-               patterns: list[dict[int, int]] | None, m_total: int) -> DecouplingComponent:
+               patterns: list[dict[int, int]] | None, m_total: int,
+               regions: tuple[SignRegion, ...] = ()) -> DecouplingComponent:
     tw = sub_f @ cone.basis
     q, _ = np.linalg.qr(tw)
     span = q[:, : tw.shape[1]]
     if patterns is not None and all(all(v == 0 for v in p.values()) for p in patterns):
         patterns = None  # the component lies where the drag-relevant speeds vanish
+        regions = ()
+    if not regions:
+        regions = (_sign_region(cone, sub_f, None),)
     eqs, param = _readable(cone, sub_f, sub_exact)
     name = _name(cone, tw, m_total)
     return DecouplingComponent(
         kind=cone.kind, dimension=cone.dimension, name=name, span=span,
         equations=tuple(eqs), parametrization=param,
-        signs=None if patterns is None else tuple(patterns), _cone=cone, _to_twist=sub_f)
+        signs=None if patterns is None else tuple(patterns), _cone=cone, _to_twist=sub_f,
+        _regions=regions)
 
 
 def _support(tw: Array) -> list[int]:
