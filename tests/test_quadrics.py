@@ -419,3 +419,68 @@ def test_random_points_of_components_solve_the_system(forms, seed):
             if a is not b:
                 assert not all(b.contains(a.sample(rng), tol=1e-9) for _ in range(5))
     assert verify_components(forms, comps, rng, n_starts=20).ok
+
+
+# --- sign regions (geoauv.analysis.quadrics.regions): pieces of a cone with strict signs
+
+
+def test_a_thin_wedge_of_a_cone_is_found_without_sampling():
+    from geoauv.analysis.quadrics.regions import sign_region
+
+    form = np.diag([1.0, -1.0, 0.0])
+    form[2, 2] = -0.5
+    # a wedge of angular width 1e-4 around the x-axis: |y| < 1e-4 x, and z > 0
+    rows = np.array([[1e-4, 1.0, 0.0], [1e-4, -1.0, 0.0], [0.0, 0.0, 1.0]])
+    reg = sign_region("quadric", [form / np.linalg.norm(form)], rows)
+    assert not reg.empty
+    rng = np.random.default_rng(3)
+    for z in [reg.witness] + [reg.sample(rng) for _ in range(50)]:
+        assert reg.contains(z, tol=1e-12)
+
+
+def test_a_definite_region_is_empty_and_says_why():
+    from geoauv.analysis.quadrics.regions import sign_region
+
+    form = np.diag([1.0, 1.0, -1.0]) / np.sqrt(3)
+    # x² + y² = z² has no point with z tiny against x: |z| < 0.5 x region
+    rows = np.array([[0.5, 0.0, 1.0], [0.5, 0.0, -1.0]])
+    reg = sign_region("quadric", [form], rows)
+    assert reg.empty and reg.cause == "definite"
+    assert "positive definite" in reg.reason
+
+
+def test_kernel_points_inside_the_region_count():
+    from geoauv.analysis.quadrics.regions import sign_region
+
+    # q = x² − y² is positive on |y| < x and vanishes on its boundary |y| = x only
+    form = np.diag([1.0, -1.0, 0.0]) / np.sqrt(2)
+    reg = sign_region("quadric", [form], np.array([[1.0, -1.0, 0.0], [1.0, 1.0, 0.0]]))
+    assert reg.empty and reg.cause == "boundary"
+    reg = sign_region("quadric", [form], np.array([[0.0, 0.0, 1.0]]))  # z > 0: q has both signs
+    assert not reg.empty and reg.contains(reg.sample(np.random.default_rng(0)))
+    semi = np.diag([1.0, 0.0, 0.0])                 # q = x² vanishes on its kernel x = 0
+    reg = sign_region("quadric", [semi], np.array([[0.0, 1.0, 0.0]]))
+    assert not reg.empty and abs(reg.witness[0]) < 1e-12 and reg.witness[1] > 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 5), st.integers(0, 5))
+def test_sign_region_verdicts_agree_with_dense_sampling(seed, d, k):
+    """Independent check: a region called empty has no sign change of q among thousands
+    of its points; a non-empty one has a witness on the cone strictly inside."""
+    from geoauv.analysis.quadrics.regions import sign_region
+
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(d, d))
+    form = (a + a.T) / 2
+    form /= np.linalg.norm(form)
+    rows = rng.normal(size=(k, d))
+    reg = sign_region("quadric", [form], rows)
+    if not reg.empty:
+        assert reg.contains(reg.witness, tol=1e-9)
+        assert reg.contains(reg.sample(rng), tol=1e-9)
+        return
+    pts = rng.normal(size=(20000, d))
+    inside = pts[np.all(pts @ rows.T > 0, axis=1)] if k else pts
+    q = np.einsum("ni,ij,nj->n", inside, form, inside)
+    assert q.size == 0 or np.all(q >= -1e-12) or np.all(q <= 1e-12), reg.reason
