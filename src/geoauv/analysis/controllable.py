@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import combinations_with_replacement, product
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -128,26 +129,34 @@ def _input_basis(inputs: InputSet, metric: Array) -> tuple[list[Array], list[str
 
 
 def _products(metric: Array, fields: list[Array], names: list[str], max_degree: int):
-    """Iterated symmetric products up to ``max_degree`` with their input multiplicities."""
+    """Iterated symmetric products up to ``max_degree`` with their input multiplicities
+    (each degree's products in one batched call of :func:`symmetric_product`)."""
     k = len(fields)
     by_degree: dict[int, list[tuple[Array, tuple[int, ...], str]]] = {
         1: [(fields[a], tuple(int(a == i) for i in range(k)), names[a]) for a in range(k)]
     }
     for d in range(2, max_degree + 1):
-        out = []
-        seen: set[tuple[int, ...]] = set()
+        pairs = []
         for d1 in range(1, d // 2 + 1):
-            d2 = d - d1
-            for (va, ca, na), (vb, cb, nb) in product(by_degree[d1], by_degree[d2]):
-                if d1 == d2 and na > nb:
+            for a, b in product(by_degree[d1], by_degree[d - d1]):
+                if d1 == d - d1 and a[2] > b[2]:
                     continue
-                counts = tuple(x + y for x, y in zip(ca, cb, strict=True))
-                v = symmetric_product(metric, va, vb)
-                key = counts + tuple(np.round(v, 10))
-                if key in seen:
-                    continue
-                seen.add(key)
-                out.append((v, counts, f"<{na} : {nb}>"))
+                pairs.append((a, b))
+        if not pairs:
+            by_degree[d] = []
+            continue
+        values = symmetric_product(metric, np.array([a[0] for a, _ in pairs]),
+                                   np.array([b[0] for _, b in pairs]))
+        rounded = np.round(values, 10)
+        out = []
+        seen: set[tuple[Any, ...]] = set()
+        for (a, b), v, r in zip(pairs, values, rounded, strict=True):
+            counts = tuple(x + y for x, y in zip(a[1], b[1], strict=True))
+            key = counts + tuple(r)
+            if key in seen:
+                continue
+            seen.add(key)
+            out.append((v, counts, f"<{a[2]} : {b[2]}>"))
         by_degree[d] = out
     return by_degree
 
@@ -170,18 +179,27 @@ def _second_order_definite(metric: Array, fields: list[Array], inputs: InputSet)
         forms.append(a)
     forms_arr = np.array(forms)
     scale = max(1e-300, float(np.abs(forms_arr).max()))
+    if len(forms) == 1:                 # one form: definite iff A or −A is
+        lam = np.linalg.eigvalsh(forms_arr[0])
+        return bool(max(lam[0], -lam[-1]) / scale > 1e-9)
+    # f(λ) = λ_min(Σ λ_k A_k) is concave and positively homogeneous: a definite member
+    # exists iff max f over the unit sphere is > 0.  Evaluate it on a fixed set of
+    # directions (one batched eigenvalue call), then climb from the best of them (a
+    # concave function has no other local maximum); the work is fixed, not timed.
+    rng = np.random.default_rng(0)
+    dirs = rng.normal(size=(128 * len(forms), len(forms)))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    values = np.linalg.eigvalsh(np.tensordot(dirs, forms_arr, 1))[:, 0] / scale
+    if float(values.max()) > 1e-9:
+        return True
 
     def neg_min_eig(lam: Array) -> float:
-        lam = lam / max(1.0, float(np.linalg.norm(lam)))
+        lam = lam / max(1e-300, float(np.linalg.norm(lam)))
         return -float(np.linalg.eigvalsh(np.tensordot(lam, forms_arr, 1))[0]) / scale
 
-    rng = np.random.default_rng(0)
-    best = np.inf
-    for _ in range(8):
-        res = minimize(neg_min_eig, rng.normal(size=len(forms)), method="Nelder-Mead",
-                       options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 2000})
-        best = min(best, float(res.fun))
-    return bool(best < -1e-9)
+    res = minimize(neg_min_eig, dirs[int(np.argmax(values))], method="Nelder-Mead",
+                   options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 400 * len(forms)})
+    return bool(float(res.fun) < -1e-9)
 
 
 def controllability(metric: Array, inputs: InputSet, decoupling_spans: list[Array] | None = None

@@ -224,12 +224,14 @@ def exact_representable(*arrays: ArrayLike) -> bool:
         True when sympy is installed and every number is a short decimal, or the
         rounding of one (:func:`exact_number` with ``kinds="decimal"``).
     """
+    if not all(_decimal_text(float(x)) is not None
+               for a in arrays for x in np.ravel(np.asarray(a, dtype=float))):
+        return False                  # checked first: no sympy import for float data
     try:
         import sympy  # noqa: F401
     except ImportError:
         return False
-    return all(_decimal_text(float(x)) is not None
-               for a in arrays for x in np.ravel(np.asarray(a, dtype=float)))
+    return True
 
 
 def choose_exact(exact: bool | str | None, *data: Any) -> bool:
