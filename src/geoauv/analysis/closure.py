@@ -78,11 +78,16 @@ def span_contains(basis: Array, v: Array, tol: float = 1e-8) -> bool:
 
 def _close(basis: Array, op: Callable[[Array, Array], Array], include_self: bool = True
            ) -> Array:
+    """Grow span(basis) by op(a, b) of every pair of its vectors until nothing new comes
+    (every pair of a round in one batched call of ``op``)."""
     current = basis
     while True:
-        vecs = [current[:, i] for i in range(current.shape[1])]
-        new = [op(a, b) for i, a in enumerate(vecs) for b in vecs[(i if include_self else i + 1):]]
-        grown = orthonormal_span(vecs + new)
+        k = current.shape[1]
+        if k == 0:
+            return current
+        i, j = np.triu_indices(k, 0 if include_self else 1)
+        new = op(current[:, i].T, current[:, j].T) if i.size else np.zeros((0, 6))
+        grown = orthonormal_span(np.hstack([current, np.asarray(new).reshape(-1, 6).T]))
         if grown.shape[1] == current.shape[1] or grown.shape[1] == 6:
             return grown
         current = grown

@@ -26,7 +26,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize
 
 from ..geometry.connection import symmetric_product
 from ..vehicle.model import AXIS_NAMES
@@ -196,6 +195,8 @@ def _second_order_definite(metric: Array, fields: list[Array], inputs: InputSet)
     def neg_min_eig(lam: Array) -> float:
         lam = lam / max(1e-300, float(np.linalg.norm(lam)))
         return -float(np.linalg.eigvalsh(np.tensordot(lam, forms_arr, 1))[0]) / scale
+
+    from scipy.optimize import minimize  # only here: scipy.optimize is slow to import
 
     res = minimize(neg_min_eig, dirs[int(np.argmax(values))], method="Nelder-Mead",
                    options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 400 * len(forms)})

@@ -27,6 +27,8 @@ chain (:mod:`geoauv.planning.planner`); verdicts report where a flown path was u
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -34,7 +36,7 @@ from .._jit import jit
 from ..errors import InputError
 from .parameters import ModelParameters
 
-__all__ = ["attitude_margin", "divergence_rate", "level_margin"]
+__all__ = ["attitude_margin", "divergence_rate", "level_margin", "margin_lipschitz"]
 
 Array = NDArray[np.float64]
 
@@ -137,3 +139,57 @@ def level_margin(params: ModelParameters) -> float:
         :func:`attitude_margin` at R = I, 1/s².
     """
     return float(attitude_margin(params, np.eye(3)))
+
+
+def margin_lipschitz(params: ModelParameters) -> float:
+    """How fast μ can change as the attitude turns: max |dμ/dθ| (1/s² per rad) over
+    every direction of "down" in body coordinates and every direction of turning.
+
+    μ depends on the attitude only through a = Rᵀe3, and a turns by at most the angle
+    the body turns, so between two poses of a path a rotation θ apart μ changes by at
+    most this constant times θ: the bound the planner's path check uses between its
+    samples (:class:`geoauv.planning.planner.PathLimits`).  Estimated by central
+    differences (step 10⁻⁴ rad, two tangent directions) at 4,096 points spread evenly
+    over the sphere (a Fibonacci lattice), then raised by a quarter to cover the space
+    between them.
+
+    Parameters
+    ----------
+    params : ModelParameters
+        Unbatched model parameters.
+
+    Returns
+    -------
+    float
+        The constant, 1/s² per rad.
+    """
+    p = _single(params)
+    w, b = float(p.weight), float(p.buoyancy)
+    c = b * np.asarray(p.cb, dtype=float) - w * np.asarray(p.cg, dtype=float)
+    ginv = np.ascontiguousarray(p.metric_inv, dtype=float)
+    return _lipschitz(tuple(c), w - b, tuple(ginv.ravel()))
+
+
+@functools.lru_cache(maxsize=64)
+def _lipschitz(c: tuple[float, ...], net: float, ginv_flat: tuple[float, ...]) -> float:
+    n = 4096
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    phi = np.pi * (1.0 + 5.0 ** 0.5) * k
+    r = np.sqrt(1.0 - z * z)
+    a = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    helper = np.where(np.abs(a[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    t1 = np.cross(a, helper)
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(a, t1)
+    h = 1e-4
+    cc, ginv = np.array(c), np.array(ginv_flat).reshape(6, 6)
+    best = 0.0
+    for t in (t1, t2):
+        plus = a * np.cos(h) + t * np.sin(h)
+        minus = a * np.cos(h) - t * np.sin(h)
+        mp, mm = np.empty(n), np.empty(n)
+        _margins(np.ascontiguousarray(plus), cc, net, ginv, mp)
+        _margins(np.ascontiguousarray(minus), cc, net, ginv, mm)
+        best = max(best, float(np.max(np.abs(mp - mm))) / (2 * h))
+    return 1.25 * best

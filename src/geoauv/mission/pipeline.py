@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 from .._work import announce, duration_text
 from ..errors import InfeasibleError
 from ..planning.api import Plan, plan, plan_segments
+from .attribution import attribute_miss
 from .flight import Flight, check_flight, fly_schedule
 from .refine import RefineReport, max_flights, refine_plan
 from .schedule import MissionSchedule, mission_schedule
@@ -26,7 +27,7 @@ from .tracking import (
     plan_reference,
     tabulated_reference,
 )
-from .verdict import Verdict, judge, judge_infeasible
+from .verdict import Verdict, judge, judge_infeasible, rank_causes
 
 __all__ = ["MissionRun", "execute", "kinematic_plan", "plan_mission", "prepare_flights"]
 
@@ -197,6 +198,10 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     flight = fly_schedule(mission, flown, schedule, progress=progress)
     _say(progress, f"simulation {flight.simulation.status}: {flight.simulation.message}")
     verdict = judge(mission, flown, flight)
+    if not verdict.ok and flight.simulation.status == "success" and mission.expect is None:
+        _say(progress, "measuring what did most to the miss (a flight per candidate cause)")
+        verdict = rank_causes(verdict, attribute_miss(mission, flown, flight),
+                              step=schedule.step)
     fb = fb_verdict = None
     if feedback:
         _say(progress, "simulating with feedback (" + (

@@ -37,6 +37,7 @@ _INPUTS = ("axes", "thrusters", "failed")
 _POSE = ("position", "euler_deg", "quaternion")
 _SEGMENT = ("field", "displacement", "displacement_deg", "duration", "scaling", "name")
 _PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_segments", "time_budget",
+            "max_segment_rotation_deg",
             "time_limit", "max_chains", "max_iterations", "n_seeds", "n_solutions", "rank_by",
             "seed", "switches", "fit_to_limits", "stability_ratio", "min_depth")
 _TOLERANCE = ("position", "attitude_deg", "allow_surface")

@@ -34,7 +34,7 @@ from ..vehicle.model import AXIS_NAMES, WRENCH_UNITS
 from .flight import SURFACE_ALLOWANCE, Flight
 from .spec import Mission
 
-__all__ = ["Cause", "Verdict", "judge", "judge_infeasible"]
+__all__ = ["Cause", "Verdict", "judge", "judge_infeasible", "rank_causes"]
 
 _UNIT = WRENCH_UNITS
 _IMPULSE_UNIT = {"N": "N·s", "N·m": "N·m·s"}
@@ -74,12 +74,15 @@ class Verdict:
     but a rule is broken), from the first cause.
     reproduction : None for ordinary missions; for missions with ``[expect]``, whether
     the flown miss lies in the expected range.
+    shares : the counterfactual flights of a miss, largest share first
+    (:class:`geoauv.mission.attribution.Share`; empty until :func:`rank_causes`).
     """
 
     ok: bool
     causes: tuple[Cause, ...]
     summary: str
     reproduction: bool | None = None
+    shares: tuple[Any, ...] = ()
 
     @property
     def status(self) -> str:
@@ -105,11 +108,13 @@ class Verdict:
         Returns
         -------
         dict
-            status, ok, cause (the one-line summary), reproduction, causes.
+            status, ok, cause (the one-line summary), reproduction, causes and
+            attribution (the counterfactual flights of a miss, largest share first).
         """
         return {"status": self.status, "ok": self.ok, "cause": self.summary,
                 "reproduction": self.reproduction,
-                "causes": [c.to_json() for c in self.causes]}
+                "causes": [c.to_json() for c in self.causes],
+                "attribution": [s.to_json() for s in self.shares]}
 
 
 def _explanations(plan: Plan, flight: Flight | None, assessment: PathAssessment | None
@@ -185,14 +190,20 @@ def _in_span_shortfall(flight: Flight, mission: Mission) -> list[Cause]:
     for sat in alloc.saturations:
         window = (alloc.t >= sat.start - 1e-12) & (alloc.t <= sat.end + 1e-12)
         if np.any(bad & window):
+            force = float(np.linalg.norm(resid[window][:, :3], axis=1).max())
+            moment = float(np.linalg.norm(resid[window][:, 3:], axis=1).max())
+            missing = " and ".join(f"{x:.3g} {u}" for x, u in ((force, "N of force"),
+                                                              (moment, "N·m of moment"))
+                                   if x > 1e-9) or "a negligible part"
             out.append(Cause(
                 "saturation",
                 f"thruster {sat.thruster + 1} ({sat.name}) saturates from {sat.start:.2f} s to "
                 f"{sat.end:.2f} s: {sat.requested:.3g} N asked of a {sat.limit:.3g} N limit, "
-                f"{float(short[window].max()):.3g} N/N·m of the wrench not given",
+                f"{missing} not given",
                 {"thruster": sat.thruster + 1, "name": sat.name, "start": sat.start,
                  "end": sat.end, "requested": sat.requested, "limit": sat.limit,
-                 "shortfall": float(short[window].max())}))
+                 "shortfall": float(short[window].max()), "shortfall_force": force,
+                 "shortfall_moment": moment}))
     return out
 
 
@@ -307,3 +318,86 @@ def judge(mission: Mission, plan: Plan, flight: Flight, *, reproduction: bool = 
         first += f": {why[0].text}"
     more = f" (+{len(broken) - 1} more)" if len(broken) > 1 else ""
     return Verdict(False, tuple(broken + why), f"{first}{more}", reproduced)
+
+
+#: which causes a counterfactual flight removes (attribution kind → cause kinds)
+_REMOVES = {"saturation": ("saturation",), "missing-potential": ("unattainable", "unholdable"),
+            "not-decoupling": ("not-decoupling",), "discretisation": ("discretisation",)}
+#: a share below this (in tolerance units) does not lead a verdict
+LEADING_SHARE = 0.05
+
+
+def rank_causes(verdict: Verdict, shares: Any, mission: Mission | None = None,
+                step: float | None = None) -> Verdict:
+    """The verdict of a miss with its causes ranked by what they did to the flight.
+
+    Each share is a counterfactual flight with one cause removed
+    (:func:`geoauv.mission.attribution.attribute_miss`).  The headline keeps the rule the
+    run broke and leads with the cause of the largest positive share, with what the
+    flight would have done without it; the other explanations follow, ranked by share
+    (those no counterfactual measures keep their place after them).
+
+    Parameters
+    ----------
+    verdict : Verdict
+        The verdict of :func:`judge` (not ok).
+    shares : sequence of Share
+        The counterfactual flights, any order.
+    mission : Mission, optional
+        The mission (unused; kept for symmetry with :func:`judge`).
+    step : float, optional
+        The schedule step, s (names the discretisation cause).
+
+    Returns
+    -------
+    Verdict
+        The same rules and explanations, reordered, with ``shares`` set.
+    """
+    ranked = sorted(shares, key=lambda x: -x.share)
+    if verdict.ok or not ranked:
+        return Verdict(verdict.ok, verdict.causes, verdict.summary, verdict.reproduction,
+                       tuple(ranked))
+    rules = [c for c in verdict.causes if c.kind in _RULES]
+    why = [c for c in verdict.causes if c.kind not in _RULES]
+    order: list[Cause] = []
+    lead: tuple[Cause, Any] | None = None
+    for share in ranked:
+        kinds = _REMOVES[share.kind]
+        matched = [c for c in rules + why if c.kind in kinds and c not in order]
+        if not matched and share.kind == "discretisation" and share.share >= LEADING_SHARE:
+            matched = [Cause("discretisation",
+                             "the thrust is held in steps" + (f" of {step:g} s" if step else "")
+                             + " between the control samples",
+                             {"step": step})]
+        if matched and lead is None and share.share >= LEADING_SHARE:
+            lead = (matched[0], share)
+        order += matched
+    rest_why = [c for c in why if c not in order]
+    causes = tuple(rules + [c for c in order if c not in rules] + rest_why)
+    first = rules[0] if rules else verdict.causes[0]
+    if lead is not None:
+        cause, share = lead
+        text = cause.text
+        sats = [c for c in rules if c.kind == "saturation"]
+        if cause.kind == "saturation" and len(sats) > 1:
+            others = sorted({int(c.values["thruster"]) for c in sats} - {
+                int(cause.values["thruster"])})
+            text += (f", and {len(sats) - 1} more saturation interval(s)"
+                     + (" on thruster(s) " + ", ".join(map(str, others)) if others else ""))
+        head = first.text if cause is first else f"{first.text}: {text}"
+        summary = f"{head} ({share.text})"
+        told = {id(first), id(cause)} | ({id(c) for c in sats} if cause.kind == "saturation"
+                                         else set())
+        more = sum(1 for c in rules if id(c) not in told)
+        if more:
+            summary += f" (+{more} more)"
+    else:
+        summary = verdict.summary
+        if ranked and ranked[0].share < LEADING_SHARE and first.kind in ("position", "attitude"):
+            summary += ("; no single cause removed brings it closer ("
+                        + ", ".join(s.kind for s in ranked) + " tried)")
+    return Verdict(False, causes, summary, verdict.reproduction, tuple(ranked))
+
+
+_RULES = ("infeasible", "simulation", "position", "attitude", "saturation", "surfacing",
+          "expectation")

@@ -39,7 +39,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -49,7 +49,7 @@ from ..analysis.closure import complement_text, lie_closure, orthonormal_span, s
 from ..analysis.decoupling import DecouplingComponent, DecouplingResult
 from ..dynamics.equations import restoring_wrench
 from ..dynamics.parameters import ModelParameters
-from ..dynamics.stability import attitude_margin, level_margin
+from ..dynamics.stability import attitude_margin, level_margin, margin_lipschitz
 from ..errors import InputError
 from ..geometry import kernels
 from ..geometry.connection import steady_motion_wrench
@@ -67,6 +67,13 @@ __all__ = ["Feasibility", "PlanOptions", "PlanResult", "PathLimits", "Chain", "D
            "Parametrised", "component_parametrisations", "segment_duration"]
 
 Array = NDArray[np.float64]
+
+#: rad: the path check samples every segment at least this finely in rotation
+SAMPLE_ROTATION = float(np.radians(2.0))
+#: m: … and in travel
+SAMPLE_TRAVEL = 0.02
+#: degrees: by default no segment of a chain turns the vehicle more than this
+MAX_SEGMENT_ROTATION_DEG = 360.0
 
 #: s: no planned segment is shorter (a tiny displacement flown in microseconds would ask
 #: the thrusters for an unbounded wrench)
@@ -107,6 +114,9 @@ class PlanOptions:
     min_depth : m (NED z, down positive): the chain stays at least this deep, or as
         deep as its start and goal if either is shallower; None switches it off (a
         mission that may surface).
+    max_segment_rotation_deg : no segment turns the vehicle by more than this (degrees;
+        default one full turn): a chain that tumbles the vehicle round and round is
+        refused, whatever its sampled poses look like.
     """
 
     scaling: str | Callable[[Array, float], TimeScaling] = "cubic"
@@ -127,6 +137,7 @@ class PlanOptions:
     potential_check: str = "in-span"
     stability_ratio: float | None = 0.5
     min_depth: float | None = 0.0
+    max_segment_rotation_deg: float = MAX_SEGMENT_ROTATION_DEG
 
     def __post_init__(self) -> None:
         if not isinstance(self.scaling, str | type(None)) and not callable(self.scaling):
@@ -162,6 +173,10 @@ class PlanOptions:
                                                and np.isfinite(self.min_depth)):
             raise InputError(f"min_depth: expected a number of metres or none, "
                              f"found {self.min_depth!r}")
+        if not (_is_number(self.max_segment_rotation_deg)
+                and 0 < self.max_segment_rotation_deg <= 3600):
+            raise InputError("max_segment_rotation_deg: expected a number of degrees in "
+                             f"(0, 3600], found {self.max_segment_rotation_deg!r}")
 
 
 def _is_number(v: Any) -> bool:
@@ -230,9 +245,18 @@ class PathLimits:
         return self.min_margin is not None or self.min_depth is not None
 
     def accepts(self, start: tuple[Array, Array], xis: Sequence[Array]) -> bool:
-        """The acceptance check of a solved chain: ``check_samples`` poses per segment (the
-        search uses ``samples``), each hinge residual at most ``slack`` (a share of the level
-        stiffness; m of depth).
+        """The acceptance check of a solved chain, with nothing left between its samples.
+
+        Every segment is sampled at the same fractions s = 0, 1/m, …, 1 with m at least
+        ``check_samples`` and enough that no segment turns more than
+        :data:`SAMPLE_ROTATION` or travels more than :data:`SAMPLE_TRAVEL` between two
+        samples.  Along a segment ξ = (v, ω) the origin moves at the constant speed
+        ‖v‖ (d b/ds = R v) and "down" in body coordinates turns at ‖ω‖, so a quantity q
+        with |dq/ds| ≤ c cannot fall below (q_k + q_{k+1} − c/m)/2 between two samples
+        q_k, q_{k+1}: depth with c = ‖v‖, the attitude margin with c = L‖ω‖
+        (L = :func:`margin_lipschitz`).  Those bounds, not the sampled values, must meet
+        the limits, each hinge within ``slack`` (a share of the level stiffness; m of
+        depth).
 
         Parameters
         ----------
@@ -244,12 +268,35 @@ class PathLimits:
         Returns
         -------
         bool
-            True when the chain respects the limits.
+            True when the chain respects the limits everywhere along its path.
         """
         if not self.active or not len(xis):
             return True
-        fine = replace(self, samples=self.check_samples)
-        return bool(np.all(fine.residuals(start, np.array(xis)) <= self.slack))
+        x = np.array(xis, dtype=float)
+        turn = np.linalg.norm(x[:, 3:], axis=1)
+        travel = np.linalg.norm(x[:, :3], axis=1)
+        m = max(self.check_samples, int(np.ceil(turn.max() / SAMPLE_ROTATION)),
+                int(np.ceil(travel.max() / SAMPLE_TRAVEL)))
+        rots, pos = path_samples(start, x, np.arange(m + 1, dtype=float) / m)
+        k = x.shape[0]
+
+        def lowest(q: Array, rate: Array) -> Array:
+            """(k, m) lower bounds of q between consecutive samples of each segment."""
+            q = q.reshape(k, m + 1)
+            return 0.5 * (q[:, :-1] + q[:, 1:] - (rate / m)[:, None])
+
+        if self.min_margin is not None:
+            assert self.params is not None
+            lip = margin_lipschitz(self.params)
+            bound = lowest(attitude_margin(self.params, rots), lip * turn)
+            if np.any(np.maximum(0.0, self.min_margin - bound) / self.reference_margin
+                      > self.slack):
+                return False
+        if self.min_depth is not None:
+            bound = lowest(pos[:, 2], travel)
+            if np.any(np.maximum(0.0, self.min_depth - bound) > self.slack):
+                return False
+        return True
 
     def residuals(self, start: tuple[Array, Array], xis: Any) -> Array:
         """Hinge residuals at the sampled poses: max(0, μ_min − μ)/μ_ref (stability) and
@@ -1113,6 +1160,7 @@ def search_chains(
         return closures[idx]
 
     solutions: list[tuple[float, Trajectory, float, Chain]] = []
+    max_turn = float(np.radians(options.max_segment_rotation_deg))
     seen: set[tuple[float, ...]] = set()
     tried = 0
     best_err = float("inf")
@@ -1122,13 +1170,23 @@ def search_chains(
     for length in range(1, options.max_segments + 1):
         if found_at is not None and (length > found_at + 1 or len(solutions) >= 2):
             break
-        seqs = [seq for seq in itertools.product(range(len(families)), repeat=length)
-                if not any(a == b and not repeat[a] for a, b in zip(seq[:-1], seq[1:],
-                                                                    strict=False))
-                and span_contains(subset_closure(frozenset(seq)), delta, tol=1e-7)]
-        if tried + len(seqs) > options.max_chains:
-            seqs = seqs[: options.max_chains - tried]
-            exhausted = True
+        # the sequences of this length, in order, generated only as far as the work bound
+        # reaches (the rest would be cut anyway); closures are computed per subset, once
+        room = options.max_chains - tried
+        seqs: list[tuple[int, ...]] = []
+        closure_ok: dict[frozenset[int], bool] = {}
+        for seq in itertools.product(range(len(families)), repeat=length):
+            if any(a == b and not repeat[a] for a, b in zip(seq[:-1], seq[1:], strict=False)):
+                continue
+            members = frozenset(seq)
+            if members not in closure_ok:
+                closure_ok[members] = span_contains(subset_closure(members), delta, tol=1e-7)
+            if not closure_ok[members]:
+                continue
+            if len(seqs) == room:
+                exhausted = True
+                break
+            seqs.append(seq)
         tried += len(seqs)
         n_seeds = [options.n_seeds if sum(families[i].dim for i in seq)
                    >= subset_closure(frozenset(seq)).shape[1] else 2 for seq in seqs]
@@ -1157,6 +1215,7 @@ def search_chains(
                     path within its limits between the search's samples too."""
                     return (all(np.linalg.norm(x) < 1e-12 or decoupling.is_decoupling(
                         x / np.linalg.norm(x), tol=1e-7) for x in ch.twists())
+                        and all(np.linalg.norm(x[3:]) <= max_turn for x in ch.twists())
                         and (limits is None or limits.accepts(start, ch.twists())))
 
                 chain = Chain(tuple(fams), p)

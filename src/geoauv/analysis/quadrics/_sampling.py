@@ -8,7 +8,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from scipy import linalg as sla
-from scipy.optimize import least_squares
 
 from ...errors import InfeasibleError
 from ._numeric_algebra import FloatArray, random_orthonormal
@@ -153,6 +152,8 @@ def solve_on_sphere(forms: Sequence[FloatArray], z0: FloatArray) -> tuple[FloatA
     def jac(z: FloatArray) -> FloatArray:
         rows = [2.0 * form @ z for form in forms] + [2.0 * z] + [np.zeros(n)] * pad
         return np.array(rows)
+
+    from scipy.optimize import least_squares  # here: slow to import
 
     sol = least_squares(fun, z0, jac=jac, method="lm", xtol=1e-15, ftol=1e-15,
                         gtol=1e-15, max_nfev=30 * (n + 1))

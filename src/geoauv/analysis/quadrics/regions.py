@@ -43,7 +43,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog, nnls
 
 from ...errors import InfeasibleError
 from ._numeric_algebra import FloatArray
@@ -92,6 +91,8 @@ def _interior(rows: FloatArray, basis: FloatArray | None = None
     norms = np.linalg.norm(rows, axis=1)
     if np.any(np.linalg.norm(m, axis=1) <= _ZERO_ROW * max(1.0, float(norms.max()))):
         return None                  # a coordinate that vanishes here cannot be strict
+    from scipy.optimize import linprog, nnls  # here: scipy.optimize is slow to import
+
     scaled = m / norms[:, None]
     weight = 1e3
     lam, _ = nnls(np.vstack([scaled.T, np.full((1, m.shape[0]), weight)]),
