@@ -572,8 +572,9 @@ def decoupling_fields(
     notes: list[str] = []
     comps, relevant, empty = _classify(algebra, metric, d_q, d_l, directions, tol)
     if empty:
-        notes.append(f"{sum(empty.values())} sign pattern(s) or piece(s) of one hold no "
-                     "decoupling field beyond 0 and are left out: " + "; ".join(
+        notes.append(f"of the 3^{len(relevant)} sign patterns of the drag-relevant speeds, "
+                     f"{sum(empty.values())} (or pieces of them) hold no decoupling field "
+                     "beyond 0 and are left out: " + "; ".join(
                          f"{n} where {CAUSES[cause]}" for cause, n in sorted(empty.items())))
     if relevant:
         notes.append("drag acts outside the input span on "

@@ -46,7 +46,14 @@ from ..planning.api import Plan, time_chain
 from ..planning.api import plan as plan_from
 from ..planning.assessment import assess_path
 from ..planning.motion import Segment, Trajectory
-from ..planning.planner import Chain, PathLimits, PlanOptions, ray_family, solve_chain
+from ..planning.planner import (
+    Chain,
+    PathLimits,
+    PlanOptions,
+    end_map_rank,
+    ray_family,
+    solve_chain,
+)
 from ..planning.scaling import scaling_for
 from .flight import Flight, fly
 from .spec import Mission
@@ -107,6 +114,18 @@ def _score(flight: Flight, mission: Mission) -> float:
     ref = mission.refine
     return max(flight.final_position_error / ref.position,
                flight.final_attitude_error_deg / ref.attitude_deg)
+
+
+def _tolerance_units(errors: tuple[float, float], mission: Mission) -> float:
+    """A (position m, attitude degrees) miss in units of the refinement tolerance."""
+    ref = mission.refine
+    return max(errors[0] / ref.position, errors[1] / ref.attitude_deg)
+
+
+#: a chain's refinement stops when its best miss has not fallen by 1/STALL_GAIN over the
+#: last STALL_WINDOW flights (the budget then goes to other chains)
+STALL_WINDOW = 12
+STALL_GAIN = 0.7
 
 
 def _segment_trajectory(plan: Plan, chain: Chain) -> Trajectory:
@@ -185,11 +204,17 @@ def max_flights(mission: Mission, candidates: int = 3) -> int:
 def refine_plan(mission: Mission, plan: Plan, *,
                 progress: Callable[[str], None] | None = None, candidates: int = 3
                 ) -> tuple[Plan, Flight, RefineReport]:
-    """Refine ``plan`` until its flown execution ends at the goal (module doc); when its best
-    chain does not get there, its alternative chains are refined in turn (at most
-    ``candidates`` of the plan's chains), then — while none has arrived — a dived
-    version when a flight surfaced (at most ``DIVES``, :func:`dive_first`) and each of
-    those chains flown faster (:func:`faster`); the one that flies closest is kept.
+    """Refine ``plan`` until its flown execution ends at the goal (module doc).
+
+    When its best chain does not get there, other chains are refined in turn, while none
+    has arrived: chains whose end moves in all six directions (``full_rank``: the
+    planner's chains can often absorb a drift only in three or four, and a drift outside
+    those is beyond any re-aiming), the plan's alternative chains (at most
+    ``candidates`` of the plan's chains in all), a dived version when a flight surfaced
+    (at most ``DIVES``, :func:`dive_first`) and each of those chains flown faster
+    (:func:`faster`).  Every chain stops when its flown miss stops decreasing, and all of
+    them share one budget of ``FLIGHT_BUDGET`` × ``[refine] max_iterations`` flights (a
+    bound on work, never on time); the chain that flies closest is kept.
 
     Parameters
     ----------
@@ -200,7 +225,8 @@ def refine_plan(mission: Mission, plan: Plan, *,
     progress : Callable, optional
         Called with one line of text per stage.
     candidates : int
-        The plan's chains refined at most (dived and faster versions come on top).
+        The plan's chains refined at most (full-rank, dived and faster versions come on
+        top).
 
     Returns
     -------
@@ -214,31 +240,85 @@ def refine_plan(mission: Mission, plan: Plan, *,
         surfaced = result[1].surfaced() and not mission.tolerance.allow_surface
         return surfaced, _score(result[1], mission)
 
+    params = parameters_of(mission.vehicle)
     rise = [0.0]                      # m: the most any flight rose above the surface
+    left = [FLIGHT_BUDGET * mission.refine.max_iterations]   # flights, every chain's
 
     def refine(p: Plan) -> tuple[Plan, Flight, RefineReport]:
-        result, flights_rise = _refine_one(mission, p, progress=progress)
+        result, flights_rise = _refine_one(mission, p, progress=progress,
+                                           flights=min(mission.refine.max_iterations,
+                                                       max(0, left[0] - 1)))
+        left[0] -= result[2].iterations
         rise[0] = max(rise[0], flights_rise)
         return result
 
+    def done() -> bool:
+        """The best flight arrived — within the refinement tolerance, or well inside the
+        mission's own (half of it) — or the flight budget is spent."""
+        tol = mission.tolerance
+        inside = (best[1].final_position_error <= 0.5 * tol.position
+                  and best[1].final_attitude_error_deg <= 0.5 * tol.attitude_deg)
+        return ((best[2].converged or inside) and not rank(best)[0]) or left[0] <= 1
+
     best = refine(plan)
     tried = 1
-    pool = [plan]                     # the chains refined, for the faster attempt
-    for chain, traj in zip(plan.alternative_chains, plan.alternatives, strict=False):
-        if (best[2].converged and not rank(best)[0]) or tried >= candidates:
-            break
-        say(f"refining alternative chain {tried + 1}")
-        alt = replace(plan, chain=chain, trajectory=traj, total_time=traj.duration,
-                      alternatives=(), alternative_chains=())
-        other = refine(alt)
-        pool.append(alt)
+    pool = [plan]                     # the chains refined, for the faster attempts
+
+    def consider(p: Plan | None, text: str) -> None:
+        nonlocal best, tried
+        if p is None or done():
+            return
+        say(text)
+        other = refine(p)
         tried += 1
         if rank(other) < rank(best):
             best = other
+
+    def sped_up(p: Plan) -> None:
+        # the dropped wrench acts for as long as the vehicle is tilted: on a free body its
+        # drift grows with the square of that time, and a long chain drifts too far for
+        # the refinement (a BlueROV2 without T2 and T4 pitched 57°: 68° off after 34 s;
+        # without T1 and T2, rolled 60° to sway: 154° of yaw after 31 s, 0.04 m at 3×).
+        # Fly the chain faster — the same motions, shorter durations, still lengthened
+        # wherever a thruster would exceed its limits — and refine again.
+        # the timings in order of the drift they predict (a faster chain drifts less, but
+        # the thrust limits may lengthen it again): the likeliest to refine first
+        timed = [(assess_path(params, q.trajectory, mission.inputs).predicted_drift, k, q)
+                 for k, q in enumerate(faster(mission, p, factor) for factor in FASTER)
+                 if q is not None and q.trajectory is not None]
+        for _, _, sped in sorted(timed, key=lambda x: x[:2]):
+            consider(sped, f"flying a chain faster ({p.total_time:.3g} s → "
+                           f"{sped.total_time:.3g} s)")
+
+    sped_up(plan)
+    if not done() and plan.chain is not None and plan.options is not None and \
+            end_map_rank(plan.chain, plan.start, plan.goal) < 6:
+        # the chain's end moves in fewer than six directions: a drift outside them is
+        # beyond any re-aiming of it
+        say("planning chains whose end moves in all six directions")
+        wide = plan_from(mission.vehicle, plan.start, plan.goal, mission.inputs,
+                         options=replace(plan.options, full_rank=True, n_solutions=2),
+                         decoupling=plan.decoupling)
+        for chain, traj in zip((wide.chain, *wide.alternative_chains),
+                               (wide.trajectory, *wide.alternatives), strict=False):
+            if done() or chain is None or traj is None:
+                break
+            alt = replace(wide, chain=chain, trajectory=traj, total_time=traj.duration,
+                          alternatives=(), alternative_chains=())
+            pool.append(alt)
+            consider(alt, f"refining a six-direction chain ({len(chain.families)} motions)")
+            sped_up(alt)
+    for chain, traj in zip(plan.alternative_chains, plan.alternatives, strict=False):
+        if done() or tried >= candidates + len(pool):
+            break
+        alt = replace(plan, chain=chain, trajectory=traj, total_time=traj.duration,
+                      alternatives=(), alternative_chains=())
+        pool.append(alt)
+        consider(alt, f"refining alternative chain {len(pool)}")
     depth = 0.0
     for _ in range(DIVES):
-        if not ((rank(best)[0] or not best[2].converged) and rise[0] > 0
-                and not mission.tolerance.allow_surface):
+        if left[0] <= 1 or not ((rank(best)[0] or not best[2].converged) and rise[0] > 0
+                                and not mission.tolerance.allow_surface):
             break
         # a flown path rose above the surface (the potential wrench the inputs cannot
         # give lifts a buoyant vehicle while it is tilted; a refinement that steers clear
@@ -249,37 +329,27 @@ def refine_plan(mission: Mission, plan: Plan, *,
         dived = dive_first(mission, plan, depth)
         if dived is None:
             break
-        say(f"a flown path surfaces: diving {depth:.3g} m first")
-        other = refine(dived)
+        consider(dived, f"a flown path surfaces: diving {depth:.3g} m first")
         # the next dive goes deeper by what the best flight of this one still rose
-        rise[0] = max(0.0, -other[1].min_depth)
-        tried += 1
-        if rank(other) < rank(best):
-            best = other
-    for chain_plan in pool:
-        if best[2].converged and not rank(best)[0]:
-            break
-        # the dropped wrench acts for as long as the vehicle is tilted: on a free body its
-        # drift grows with the square of that time, and a long chain drifts too far for
-        # the refinement (a BlueROV2 without T2 and T4 pitched 57°: 68° off after 34 s).
-        # Fly the chains faster — the same motions, shorter durations, still lengthened
-        # wherever a thruster would exceed its limits — and refine again.
-        sped = faster(mission, chain_plan, FASTER)
-        if sped is not None:
-            say(f"flying a chain faster ({chain_plan.total_time:.3g} s → "
-                f"{sped.total_time:.3g} s)")
-            other = refine(sped)
-            tried += 1
-            if rank(other) < rank(best):
-                best = other
+        rise[0] = max(0.0, -best[1].min_depth)
     refined, flight, report = best
+    spent = FLIGHT_BUDGET * mission.refine.max_iterations - left[0]
     if tried > 1:
-        report = replace(report, reason=f"{report.reason} ({tried} candidate chains refined)")
+        report = replace(report, reason=f"{report.reason} ({tried} candidate chains refined, "
+                                        f"{spent} flights in all)")
+    if not report.converged and left[0] <= 1:
+        report = replace(report, reason=f"{report.reason}; the refinement used its whole "
+                                        f"budget of {spent} flights")
     return refined, flight, report
 
 
-#: how much faster than the plan's speed limits a chain that does not refine is flown
-FASTER = 5.0 / 3.0
+#: every chain of one refinement shares this many times ``[refine] max_iterations`` flights
+FLIGHT_BUDGET = 2
+
+
+#: how much faster than the plan's speed limits a chain that does not refine is flown, in
+#: turn (each still lengthened wherever a thruster would exceed its limits)
+FASTER = (5.0 / 3.0, 3.0, 5.0)
 
 
 def faster(mission: Mission, plan: Plan, factor: float) -> Plan | None:
@@ -375,9 +445,10 @@ def dive_first(mission: Mission, plan: Plan, depth: float) -> Plan | None:
 
 
 def _refine_one(mission: Mission, plan: Plan, *,
-                progress: Callable[[str], None] | None = None
+                progress: Callable[[str], None] | None = None, flights: int | None = None
                 ) -> tuple[tuple[Plan, Flight, RefineReport], float]:
-    """Refine ``plan`` until its flown execution ends at the goal (module doc).
+    """Refine ``plan`` until its flown execution ends at the goal (module doc), with at
+    most ``flights`` refinement flights after the first (default ``max_iterations``).
 
     Returns the refined plan (its chain, trajectory and assessment), its open-loop
     flight at the mission's integrator step and what the refinement did, and how far
@@ -407,7 +478,8 @@ def _refine_one(mission: Mission, plan: Plan, *,
     # the miss in units of the refinement tolerance: Gauss–Newton on ‖W e‖
     weight = np.concatenate([np.full(3, 1.0 / ref.position),
                              np.full(3, 1.0 / np.radians(ref.attitude_deg))])
-    budget = ref.max_iterations + 1   # flights in all, the first one included
+    limit = ref.max_iterations if flights is None else flights
+    budget = limit + 1                # flights in all, the first one included
 
     work = [0]                        # flights made, bounded by budget
     # a re-solved chain that ends this far from its target (1 % of the tolerance) is a
@@ -447,7 +519,7 @@ def _refine_one(mission: Mission, plan: Plan, *,
     reason = "the flown end met the refinement tolerance"
     while best[0] > 1.0:
         if work[0] + 1 >= budget:
-            reason = f"stopped after {ref.max_iterations} refinement flights"
+            reason = f"stopped after {limit} refinement flights"
             break
         say(f"refinement {len(history)}: flown end {flight.final_position_error:.3g} m, "
             f"{flight.final_attitude_error_deg:.3g}° from the goal")
@@ -494,6 +566,11 @@ def _refine_one(mission: Mission, plan: Plan, *,
         radius = 0.5 * float(np.linalg.norm(weight * step))
         if radius < 0.05:
             reason = "the flown miss stopped decreasing"
+            break
+        if len(history) > STALL_WINDOW and best[0] > STALL_GAIN * min(
+                _tolerance_units(h, mission) for h in history[:-STALL_WINDOW]):
+            reason = (f"the flown miss fell by less than a factor {1 / STALL_GAIN:g} over the "
+                      f"last {STALL_WINDOW} flights")
             break
     iterations = work[0] + 1
     _, refined, flight = best

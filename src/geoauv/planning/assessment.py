@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..analysis.inputs import InputSet
+from ..analysis.inputs import ATTITUDE_LEVER, InputSet
 from ..dynamics.equations import parameters_of, restoring_wrench
 from ..dynamics.parameters import ModelParameters
 from ..dynamics.stability import attitude_margin
@@ -50,8 +50,9 @@ class PathAssessment:
     min_depth : m, shallowest NED z of the path.
     out_of_span_peak : (6,) N and N·m, peak per axis of the potential wrench outside the
         input span.  out_of_span_impulse : (6,) N·s and N·m·s, its time integral.
-    predicted_drift : m, ‖∫₀^T (T − t) R G⁻¹ w_out dt‖ (its force part) — how far the
-        dropped wrench would push a free body (no drag) by the end of the chain.
+    predicted_drift : m, ‖(D, ℓΘ)‖ with D, Θ = ∫₀^T (T − t) R (G⁻¹ w_out)_{ν, Ω} dt — how
+        far the dropped wrench would push and turn a free body (no drag) by the end of
+        the chain, the rotation weighed by ℓ = ``ATTITUDE_LEVER`` (0.1 m per 2°).
     """
 
     min_margin: float
@@ -181,11 +182,15 @@ def assess_path(vehicle: Vehicle | ModelParameters, trajectory: Trajectory, inpu
     impulse = np.trapezoid(out, t, axis=0) if t.size > 1 else np.zeros(6)
     # what the dropped part would do to a free body: G ẍ = −w_out (the compensation is
     # missing, so the body feels the restoring wrench's out-of-span part), in the earth
-    # frame, twice integrated: D = ∫ (T − t) a(t) dt (as planning.planner.DriftModel)
-    acc_body = -(out @ np.asarray(params.metric_inv, dtype=float).T)[:, :3]
-    acc = np.einsum("nij,nj->ni", rots, acc_body)
-    disp = np.trapezoid((total - t)[:, None] * acc, t, axis=0) if t.size > 1 else np.zeros(3)
-    drift = float(np.linalg.norm(disp))
+    # frame, twice integrated: D = ∫ (T − t) a(t) dt and Θ likewise for the rotation (as
+    # planning.planner.DriftModel), one length with Θ weighed by ATTITUDE_LEVER
+    body = -(out @ np.asarray(params.metric_inv, dtype=float).T)
+    acc = np.einsum("nij,nj->ni", rots, body[:, :3])
+    alpha = np.einsum("nij,nj->ni", rots, body[:, 3:])
+    w = (total - t)[:, None]
+    disp = np.trapezoid(w * acc, t, axis=0) if t.size > 1 else np.zeros(3)
+    turn = np.trapezoid(w * alpha, t, axis=0) if t.size > 1 else np.zeros(3)
+    drift = float(np.linalg.norm(np.concatenate([disp, ATTITUDE_LEVER * turn])))
     return PathAssessment(float(mu.min()), float(np.sqrt(max(0.0, -mu.min()))),
                           unstable_intervals(t, mu), float(tilt.max()), float(pos[:, 2].min()),
                           np.asarray(peak, dtype=float), np.asarray(impulse, dtype=float),

@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 
 from ..analysis.closure import complement_text, lie_closure, orthonormal_span, span_contains
 from ..analysis.decoupling import DecouplingComponent, DecouplingResult
+from ..analysis.inputs import ATTITUDE_LEVER
 from ..dynamics.equations import restoring_wrench
 from ..dynamics.parameters import ModelParameters
 from ..dynamics.stability import attitude_margin, level_margin, margin_lipschitz
@@ -117,6 +118,10 @@ class PlanOptions:
     max_segment_rotation_deg : no segment turns the vehicle by more than this (degrees;
         default one full turn): a chain that tumbles the vehicle round and round is
         refused, whatever its sampled poses look like.
+    full_rank : accept only chains whose end pose moves in all six directions with
+        their coefficients (the end map's Jacobian has rank 6): such a chain can be
+        re-aimed at any nearby target, which is what the refinement needs to absorb a
+        drift in any direction (:mod:`geoauv.mission.refine`).
     """
 
     scaling: str | Callable[[Array, float], TimeScaling] = "cubic"
@@ -138,6 +143,7 @@ class PlanOptions:
     stability_ratio: float | None = 0.5
     min_depth: float | None = 0.0
     max_segment_rotation_deg: float = MAX_SEGMENT_ROTATION_DEG
+    full_rank: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.scaling, str | type(None)) and not callable(self.scaling):
@@ -376,14 +382,18 @@ class DriftModel:
     gravity/buoyancy compensation the inputs cannot give, w_out(R) = P w(R) (``projector``
     P, :meth:`geoauv.analysis.inputs.InputSet.unattainable_projector`: the part that
     turns the vehicle least, so that the force part below is most of its effect), is
-    missing; on a free body it accelerates the vehicle by a = R (−G⁻¹ w_out)_ν (earth
-    frame).  The
-    displacement this causes by the end of the chain is
+    missing; on a free body it accelerates the vehicle by a = R (−G⁻¹ w_out)_ν and turns
+    it at α = R (−G⁻¹ w_out)_Ω (earth frame).  The displacement and the rotation this
+    causes by the end of the chain are, to first order,
 
-        D = ∫₀^T (T − t) a(t) dt,
+        D = ∫₀^T (T − t) a(t) dt,      Θ = ∫₀^T (T − t) α(t) dt,
 
-    evaluated at ``samples`` midpoints per segment.  Drag is left out (it makes D an
-    upper bound of the real drift); the refinement absorbs what remains.
+    evaluated at ``samples`` midpoints per segment.  Drag is left out (it makes them
+    upper bounds of the real drift); the refinement absorbs what remains.  The rotation
+    counts as much as the displacement it is weighed against in the verdict
+    (:data:`geoauv.analysis.inputs.ATTITUDE_LEVER`: 0.1 m per 2°): a light vehicle with
+    no restoring yaw moment turns far on a small unattainable yaw moment (a BlueROV2
+    Heavy without T1 and T2: 0.05 N·m over 30 s turned it 154°).
     """
 
     params: ModelParameters
@@ -404,8 +414,8 @@ class DriftModel:
 
         Returns
         -------
-        (…, 3) ndarray
-            D, m.
+        (…, 6) ndarray
+            D (m) and Θ (rad).
         """
         x = np.asarray(xis, dtype=float)
         lead, k = x.shape[:-2], x.shape[-2]
@@ -420,11 +430,31 @@ class DriftModel:
         total = dur.sum(axis=-1)
         rots = path_samples(start, x, frac)[0].reshape(lead + (k, m, 3, 3))
         out = -restoring_wrench(self.params, rots) @ self.projector.T
-        acc_body = -(out @ np.asarray(self.params.metric_inv, dtype=float).T)[..., :3]
-        acc = np.einsum("...ij,...j->...i", rots, acc_body)  # earth frame
+        body = -(out @ np.asarray(self.params.metric_inv, dtype=float).T)
+        acc = np.concatenate([np.einsum("...ij,...j->...i", rots, body[..., :3]),
+                              np.einsum("...ij,...j->...i", rots, body[..., 3:])],
+                             axis=-1)                # earth frame, linear then angular
         t = t_start[..., :, None] + u[None, :] * dur[..., :, None]
         weight = (total[..., None, None] - t) * (dur[..., :, None] / m)
         return np.einsum("...km,...kmi->...i", weight, acc)
+
+    def weighted(self, start: tuple[Array, Array], xis: Any) -> Array:
+        """The drift as one length: D and ``ATTITUDE_LEVER`` · Θ.
+
+        Parameters
+        ----------
+        start : tuple of arrays
+            (R, b) start pose.
+        xis : (…, k, 6) array
+            The chains' displacement twists.
+
+        Returns
+        -------
+        (…, 6) ndarray
+            m.
+        """
+        d = self.displacement(start, xis)
+        return np.concatenate([d[..., :3], ATTITUDE_LEVER * d[..., 3:]], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -852,7 +882,7 @@ def refine_min_norm(families: Sequence[Parametrised], start: tuple[Array, Array]
         """f at each row of qs (V, n)."""
         if drift is None:
             return 0.5 * np.sum(qs * qs, axis=-1)
-        d = drift.displacement(start, np.array([twists(q) for q in qs]))
+        d = drift.weighted(start, np.array([twists(q) for q in qs]))
         return np.sum(d * d, axis=-1) + 1e-3 * np.sum(qs * qs, axis=-1)
 
     def gradient(q: Array) -> Array:
@@ -1040,6 +1070,30 @@ class PlanResult(Feasibility):
     cut_by_time: bool = False
 
 
+def end_map_rank(chain: Chain, start: tuple[Array, Array], goal: tuple[Array, Array]
+                 ) -> int:
+    """The rank of ∂(end pose)/∂p of a chain at its coefficients: in how many directions
+    its end can be moved by re-solving it (6: any nearby target).
+
+    Parameters
+    ----------
+    chain : Chain
+        The chain.
+    start, goal : tuple of arrays
+        (R, b) poses (the goal only sets where the residual is measured).
+
+    Returns
+    -------
+    int
+        0 … 6.
+    """
+    if not chain.families:
+        return 0
+    _, jac = residual_and_jacobian(list(chain.families), chain.p, goal, start)
+    sv = np.linalg.svd(jac[:6], compute_uv=False)
+    return int(np.sum(sv > 1e-6 * max(1e-300, float(sv[0]))))
+
+
 def repeatable_family(family: Parametrised) -> bool:
     """Whether two consecutive segments of one family can do what one cannot: true for the
     drag-aware free family and for families whose span does not commute (two rotations in
@@ -1118,6 +1172,9 @@ def search_chains(
     if free is not None:
         families = [free, *families[: max(0, options.max_families - 1)]]
     repeat = [repeatable_family(f) for f in families]
+    # coefficients a family really frees: its own less the condition residuals it carries
+    free_dims = [f.dim - (0 if f.condition is None else f.condition.annihilator_t.shape[0])
+                 for f in families]
     delta = log_error(start[0], start[1], goal[0], goal[1])  # log(g0⁻¹ g_f)
     # seeds: a family's coefficients are drawn at the size of what it must do — its
     # rotational part about half a radian (well inside the stability limit), its
@@ -1178,6 +1235,8 @@ def search_chains(
         for seq in itertools.product(range(len(families)), repeat=length):
             if any(a == b and not repeat[a] for a, b in zip(seq[:-1], seq[1:], strict=False)):
                 continue
+            if options.full_rank and sum(free_dims[i] for i in seq) < 6:
+                continue                  # too few free coefficients to move the end in 6 ways
             members = frozenset(seq)
             if members not in closure_ok:
                 closure_ok[members] = span_contains(subset_closure(members), delta, tol=1e-7)
@@ -1216,7 +1275,8 @@ def search_chains(
                     return (all(np.linalg.norm(x) < 1e-12 or decoupling.is_decoupling(
                         x / np.linalg.norm(x), tol=1e-7) for x in ch.twists())
                         and all(np.linalg.norm(x[3:]) <= max_turn for x in ch.twists())
-                        and (limits is None or limits.accepts(start, ch.twists())))
+                        and (limits is None or limits.accepts(start, ch.twists()))
+                        and (not options.full_rank or end_map_rank(ch, start, goal) == 6))
 
                 chain = Chain(tuple(fams), p)
                 if not acceptable(chain):

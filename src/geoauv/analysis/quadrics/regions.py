@@ -52,7 +52,7 @@ __all__ = ["CAUSES", "SignRegion", "has_interior", "sign_region"]
 
 #: why a piece has no point in its sign region, in a few words
 CAUSES = {
-    "no-signs": "no twist of its subspace has the pattern's strict signs",
+    "no-signs": "no twist of the inputs has those strict signs",
     "definite": "the quadric is definite on the sign region",
     "boundary": "the quadric vanishes on the sign region's boundary only",
     "not-found": "no point found by the numerical search (varieties; not a proof)",
@@ -350,9 +350,14 @@ class SignRegion:
         -------
         ndarray (d,)
             The point z.
+
+        Raises
+        ------
+        InfeasibleError
+            For an empty piece (it has no point to draw).
         """
         if self.empty:
-            raise ValueError(f"the piece is empty: {self.reason}")
+            raise InfeasibleError(f"the piece is empty: {self.reason}")
         if self.kind == "linear":
             return _unit(self._chord_point(rng))
         if self.kind == "variety":
