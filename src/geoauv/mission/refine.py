@@ -182,23 +182,22 @@ def _trust_step(jac: Array, residual: Array, radius: float) -> Array:
 
 def max_flights(mission: Mission, candidates: int = 3) -> int:
     """The most flights :func:`refine_plan` makes (a bound by work, known before it
-    starts): at most ``refine.max_iterations + 1`` per chain refined (the Jacobian probes
-    included), and at most ``candidates`` of the plan's chains, :data:`DIVES` dived ones
-    and each of the first flown faster.
+    starts): every chain it refines draws on one budget of :data:`FLIGHT_BUDGET` ×
+    ``refine.max_iterations`` flights.
 
     Parameters
     ----------
     mission : Mission
         The loaded mission.
     candidates : int
-        As for :func:`refine_plan`.
+        As for :func:`refine_plan` (the budget does not depend on it).
 
     Returns
     -------
     int
         The bound.
     """
-    return (mission.refine.max_iterations + 1) * (2 * candidates + DIVES)
+    return FLIGHT_BUDGET * mission.refine.max_iterations
 
 
 def refine_plan(mission: Mission, plan: Plan, *,
