@@ -275,6 +275,24 @@ class DecouplingResult:
         """
         return all(x <= tol for x in self.residual(twist).values())
 
+    def families(self) -> list[tuple[str, int, int]]:
+        """The components grouped by name: with drag outside the inputs one family (e.g.
+        "quadric cone of dimension 3 in {X1, …, X6}") comes in one piece per sign
+        pattern of the drag-relevant speeds.
+
+        Returns
+        -------
+        list of tuple
+            (name, dimension, number of pieces), in the order the names first appear.
+        """
+        out: dict[str, list[int]] = {}
+        for c in self.components:
+            if c.name in out:
+                out[c.name][1] += 1
+            else:
+                out[c.name] = [c.dimension, 1]
+        return [(name, dim, n) for name, (dim, n) in out.items()]
+
     def spans(self) -> list[Array]:
         """Spans of the components (for Proposition 4.1).
 

@@ -110,7 +110,17 @@ def command(args: argparse.Namespace) -> int:
     print(f"  decoupling vector fields ({mode}), V = sum v_i X_i:")
     if not result.components:
         print("    none")
+    pieces = {name: n for name, _, n in result.families()}
+    shown: set[str] = set()
     for c in result.components:
+        if pieces[c.name] > 1:
+            # one family in one piece per sign pattern of the drag-relevant speeds: the
+            # pieces' equations differ only in the drag signs (--json lists every one)
+            if c.name not in shown:
+                shown.add(c.name)
+                print(f"    - {c.name}: {pieces[c.name]} one-sided pieces, one per sign "
+                      "pattern (--json lists them)")
+            continue
         print(f"    - {c.name}: dimension {c.dimension}")
         for e in c.equations:
             print(f"        {e}")
