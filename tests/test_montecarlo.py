@@ -259,6 +259,27 @@ def test_cli_json_on_stdout_progress_on_stderr(tmp_path, capsys):
     assert "closed_loop" in doc
 
 
+def test_report_and_text_show_no_round_off(tmp_path, capsys):
+    """A pure heave under added-mass errors keeps the attitude exactly level: its
+    attitude errors are round-off (~1e-15°). The page, its histogram and the CLI text say
+    0 and "no spread", never a number below the display resolution (issue 21)."""
+    from display_scan import below_resolution, page_text
+
+    from geoauv.cli.montecarlo import command as cmd_montecarlo
+
+    out = tmp_path / "mc"
+    args = _ns(out=str(out), tolerance=10.0, json=False, feedback=True,
+               perturb=["added_mass=normal(0,0.1)"])
+    assert cmd_montecarlo(args) == 0
+    text = capsys.readouterr().out
+    assert "attitude error mean 0°" in text
+    page = (out / "report.html").read_text()
+    bad = below_resolution(text) + below_resolution(page_text(page))
+    assert not bad, bad
+    stats = json.loads((out / "montecarlo.json").read_text())
+    assert stats["attitude_error"]["max"] < 1e-9        # round-off, kept as it is in the file
+
+
 def test_cli_parser_and_bad_input():
     from geoauv.cli import build_parser
 

@@ -95,7 +95,8 @@ class OutputError(InputError):
 
 # ---------------------------------------------------------------------------- JSON
 def finite_json(x: Any, *, strict: bool = False) -> Any:
-    """JSON-ready copy: numpy scalars and arrays converted, non-finite floats as None.
+    """JSON-ready copy: numpy scalars and arrays converted, non-finite floats as None,
+    −0.0 as 0.0 (every other number at full precision).
 
     Parameters
     ----------
@@ -123,7 +124,7 @@ def finite_json(x: Any, *, strict: bool = False) -> Any:
         return int(x)
     if isinstance(x, float | np.floating):
         v = float(x)
-        return v if math.isfinite(v) else None
+        return v + 0.0 if math.isfinite(v) else None      # + 0.0: −0.0 is written 0.0
     if strict and not (x is None or isinstance(x, str)):
         raise TypeError(f"cannot write {type(x).__name__} as JSON")
     return x

@@ -33,6 +33,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from .._display import DIRECTION_RESOLUTION, direction, fmt
 from .._optional import require
 from ..errors import InputError
 from ..geometry.arithmetic import exact_matrix, exact_representable
@@ -880,9 +881,10 @@ def _readable(cone: ConeComponent, sub_f: Array, sub_exact: Any) -> tuple[list[s
             fq = minv.T @ f @ minv
             fq = fq / np.abs(fq).max()
             eqs.append(_quadratic_text(fq, [TWIST_NAMES[i] for i in q]) + " = 0")
+    # each direction scaled to its largest component 1, round-off components shown as 0
+    dirs = [direction(tw[:, k] / np.abs(tw[:, k]).max()) for k in range(tw.shape[1])]
     params = "V = " + " + ".join(
-        f"{chr(97 + k)}·({', '.join(f'{x:.4g}' for x in tw[:, k] / np.abs(tw[:, k]).max())})"
-        for k in range(tw.shape[1]))
+        f"{chr(97 + k)}·({', '.join(fmt(x) for x in d)})" for k, d in enumerate(dirs))
     if cone.forms:
         params += " with the quadratic equation(s) above"
     return eqs, params
@@ -936,8 +938,8 @@ def _primitive(expr: Any) -> Any:
 
 def _linear_text(row: Array) -> str:
     terms = []
-    for i, c in enumerate(row):
-        if abs(c) > 1e-10:
+    for i, c in enumerate(direction(row)):     # round-off coefficients are no terms
+        if c:
             terms.append(f"{c:+.6g}*{TWIST_NAMES[i]}")
     text = " ".join(terms).lstrip("+")
     return text.replace("1*", "") if text.startswith("1*") else text
@@ -946,10 +948,11 @@ def _linear_text(row: Array) -> str:
 def _quadratic_text(f: Array, names: list[str]) -> str:
     terms = []
     d = f.shape[0]
+    top = max(1e-300, float(np.max(np.abs(f)))) if f.size else 1.0
     for i in range(d):
         for j in range(i, d):
             c = f[i, i] if i == j else 2 * f[i, j]
-            if abs(c) > 1e-9:
+            if abs(c) > DIRECTION_RESOLUTION * top:   # round-off is no term
                 mon = f"{names[i]}^2" if i == j else f"{names[i]}*{names[j]}"
                 terms.append(f"{c:+.6g}*{mon}")
     return " ".join(terms).lstrip("+") or "0"

@@ -29,10 +29,10 @@ from ..io import (
 )
 
 __all__ = ["EXAMPLES", "EXIT_BAD_INPUT", "EXIT_INFEASIBLE", "EXIT_INTERNAL", "EXIT_NOT_OK",
-           "EXIT_OK", "Parser", "add_input_flags", "add_output_dir_flags", "check_input_flags",
-           "floats", "input_set_from", "integer", "ints", "joined_negative_values", "note",
-           "number", "output_dir", "print_json", "progress_printer", "share_printer",
-           "thruster_names", "wrap", "yes"]
+           "EXIT_OK", "Parser", "add_figures_flag", "add_input_flags", "add_output_dir_flags",
+           "add_verbosity_flags", "check_input_flags", "floats", "input_set_from", "integer",
+           "ints", "joined_negative_values", "note", "number", "output_dir", "print_json",
+           "progress_printer", "share_printer", "thruster_names", "wrap", "yes"]
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: a run or study that is not ok exits like an infeasible plan
@@ -153,7 +153,8 @@ def ints(text: str, field: str) -> list[int]:
 
 
 def number(x: Any, unit: str = "", digits: int = 4) -> str:
-    """A number for people: round-off (below 1e-9 of the unit) printed as 0.
+    """A number for people, by the one display rule (:func:`geoauv._display.fmt`):
+    round-off below the resolution of ``unit`` prints as 0.
 
     Parameters
     ----------
@@ -168,13 +169,11 @@ def number(x: Any, unit: str = "", digits: int = 4) -> str:
     """
     import numpy as np
 
-    from ..report.html import fmt
+    from .._display import fmt
 
     if isinstance(x, list | tuple | np.ndarray):
-        return fmt([0.0 if abs(float(v)) < 1e-9 else float(v) for v in np.ravel(x)], unit or None,
-                   digits)
-    v = float(x)
-    return fmt(0.0 if abs(v) < 1e-9 else v, unit or None, digits)
+        return fmt([float(v) for v in np.ravel(x)], unit or None, digits)
+    return fmt(float(x), unit or None, digits)
 
 
 def yes(flag: Any) -> str:
@@ -220,24 +219,50 @@ def print_json(data: Any) -> None:
     sys.stdout.write(json.dumps(finite_json(data), indent=2, allow_nan=False) + "\n")
 
 
-def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
-    """The progress callback of a long command: one ``geoauv: …`` line per stage on
-    stderr (never stdout, so ``--json`` output stays parseable).
+def add_verbosity_flags(parser: argparse.ArgumentParser, *, default: Any) -> None:
+    """Add ``-v/--verbose`` (counted) and ``-q/--quiet`` to ``parser``.
 
     Parameters
     ----------
-    args : the parsed arguments (``quiet`` silences progress).
+    parser : the top-level parser (``default=0``) or a command's (``default=
+        argparse.SUPPRESS``, so that ``geoauv -q run …`` and ``geoauv run -q …`` both
+        work and a flag given before the command is not reset by the command's parser).
+    default : the default of both flags.
+    """
+    parser.add_argument("-v", "--verbose", action="count", default=default,
+                        help="more output: the time spent (wall and CPU) on each progress "
+                             "line and Python warnings; -vv also tracebacks of internal "
+                             "errors")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        default=False if default == 0 else default,
+                        help="only errors and results (no progress lines)")
+
+
+def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
+    """The progress callback of a long command: one ``geoauv: …`` line per stage on
+    stderr (never stdout, so ``--json`` output stays parseable); with ``-v`` each line
+    starts with the wall and CPU time since the command started.
+
+    Parameters
+    ----------
+    args : the parsed arguments (``quiet`` silences progress, ``verbose`` adds times).
 
     Returns
     -------
     callable or None
         None with ``--quiet``.
     """
+    import time
+
     if getattr(args, "quiet", False):
         return None
+    verbose = int(getattr(args, "verbose", 0) or 0)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
 
     def say(text: str) -> None:
-        sys.stderr.write(f"geoauv: {text}\n")
+        stamp = (f"[{time.perf_counter() - wall0:7.1f} s, CPU {time.process_time() - cpu0:7.1f} s] "
+                 if verbose else "")
+        sys.stderr.write(f"geoauv: {stamp}{text}\n")
         sys.stderr.flush()
 
     return say
@@ -352,6 +377,19 @@ def add_output_dir_flags(parser: argparse.ArgumentParser, help: str, *,
                         help="write into an existing DIR even if geoauv did not write it, "
                              "replacing its files that have the names of new results (its "
                              "other files are kept)")
+
+
+def add_figures_flag(parser: argparse.ArgumentParser) -> None:
+    """Add ``--figures none|essential|all`` (which PNG figures a report draws) to ``parser``.
+
+    Parameters
+    ----------
+    parser : the parser of ``run`` or ``demo``.
+    """
+    parser.add_argument("--figures", choices=["none", "essential", "all"], default="all",
+                        help="PNG figures of each report: all (default: pose, wrench, "
+                             "thrusters, 3D path, thruster layout), essential (pose, "
+                             "thrusters, layout; drawing is much of a report's cost) or none")
 
 
 @contextmanager

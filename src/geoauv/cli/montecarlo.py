@@ -27,6 +27,7 @@ from .common import (
     add_output_dir_flags,
     integer,
     note,
+    number,
     output_dir,
     print_json,
     wrap,
@@ -62,11 +63,11 @@ _DESCRIPTION = (
 _EPILOG = (
     "Examples:\n"
     "  geoauv montecarlo examples/missions/odin-heave.toml --samples 1000 \\\n"
-    "      --perturb added_mass=normal(0,0.1) --perturb current=normal(0,0.05)\n"
+    "      --perturb 'added_mass=normal(0,0.1)' --perturb 'current=normal(0,0.05)'\n"
     "  geoauv montecarlo examples/missions/odin-pitch-heave.toml --samples 10000 \\\n"
-    "      --perturb thruster_gain=normal(0,0.05) --workers 4 --out mc --json\n"
+    "      --perturb 'thruster_gain=normal(0,0.05)' --workers 4 --out mc --json\n"
     "  geoauv montecarlo mission.toml --samples 500 --feedback --perturb "
-    "current=normal(0,0.05)\n"
+    "'current=normal(0,0.05)'\n"
     "  geoauv montecarlo mission.toml --scheduler tcp://10.0.0.5:8786 --samples 100000")
 
 
@@ -98,7 +99,8 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--seed", metavar="S", type=_seed, default=None,
                    help="random seed >= 0 (default montecarlo.seed, else 0)")
     p.add_argument("--perturb", metavar="NAME=DIST", action="append", default=[],
-                   help="a perturbation, e.g. added_mass=normal(0,0.1); repeatable; "
+                   help="a perturbation, e.g. 'added_mass=normal(0,0.1)' (quoted: the "
+                        "shell reads parentheses); repeatable; "
                         "overrides the mission's entry of the same name")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS",
@@ -128,20 +130,22 @@ def _text(doc: dict[str, Any]) -> list[str]:
         pe, ae = st["position_error"], st["attitude_error"]
 
         def fmt(d: dict[str, Any], unit: str) -> str:
-            return ", ".join(f"{k} {d[k]:.3g}" for k in ("mean", "p50", "p95", "p99", "max")
-                             if d[k] is not None) + f" {unit}"
+            return ", ".join(f"{k} {number(d[k], unit, 3)}"
+                             for k in ("mean", "p50", "p95", "p99", "max") if d[k] is not None)
 
         sens = st["sensitivity"]
         top = sens["most_influential"]
         rho = sens["rho"].get(top) if top else None
         return [f"  {name}: position error {fmt(pe, 'm')}",
-                f"  {'':{len(name)}}  attitude error {fmt(ae, 'deg')}",
-                f"  {'':{len(name)}}  P(saturation) {st['probability_of_saturation']:.3g}; "
+                f"  {'':{len(name)}}  attitude error {fmt(ae, '°')}",
+                f"  {'':{len(name)}}  P(saturation) "
+                f"{number(st['probability_of_saturation'], '', 3)}; "
                 f"diverged {st['diverged']}; most influential: "
                 + (f"{top} (rho {rho:+.2f})" if top else "none")]
 
     lines = [f"{doc['mission']}: {doc['samples']} samples, seed {doc['seed']}, "
-             f"dt {doc['dt']:g} s, {doc['executed']}, {doc['wall_time']:.3g} s"]
+             f"dt {number(doc['dt'], 's')}, {doc['executed']}, "
+             f"{number(doc['wall_time'], 's', 3)}"]
     lines += block("open loop", doc)
     if doc.get("feedback") and isinstance(doc.get("closed_loop"), dict):
         lines += block("feedback", doc["closed_loop"])
@@ -168,8 +172,9 @@ def judge_study(doc: dict[str, Any], tolerance: float) -> dict[str, Any]:
     p95 = judged["position_error"]["p95"]
     problems: list[str] = []
     if p95 is None or not p95 <= tolerance:
-        problems.append(f"p95 final position error {p95:.3g} m exceeds the tolerance "
-                        f"{tolerance:g} m" if p95 is not None else "no finite position error")
+        problems.append(f"p95 final position error {number(p95, 'm', 3)} exceeds the "
+                        f"tolerance {number(tolerance, 'm')}" if p95 is not None
+                        else "no finite position error")
     if judged["diverged"]:
         problems.append(f"{judged['diverged']} sample(s) diverged")
     return {"tolerance": tolerance, "judged": "feedback" if doc["feedback"] else "open loop",
@@ -248,6 +253,11 @@ def command(args: argparse.Namespace) -> int:
         check_workers(args.workers, "--workers")
     if args.scheduler is not None:
         check_scheduler(args.scheduler, "--scheduler")
+    if args.scheduler is not None or args.workers is not None:
+        from .._optional import require
+
+        # before any work: a missing extra is said at once, not after the planning
+        require("distributed", "--workers / --scheduler (Monte-Carlo on Dask)", "dask")
     samples = getattr(args, "samples", None)
     size = study_bytes(samples if samples is not None else 1000)
     with (output_dir(out, args, expected=STUDY_FILES, size=size) if out is not None

@@ -161,33 +161,37 @@ def command(args: argparse.Namespace) -> int:
 
 
 def _print_text(result: Any, flown: Any, data: dict[str, Any], potential: str) -> None:
+    from .._display import direction, significant
     from ..report.html import displacement_text
     from ..vehicle.model import WRENCH_UNITS
 
     print(f"{result.vehicle.name}, inputs {result.inputs.label}: "
           + ("feasible" if result.feasible else f"NOT feasible: {result.reason}"))
     for k, seg in enumerate(result.segments):
-        f = ", ".join(number(x) for x in seg.field)
+        f = ", ".join(number(x) for x in direction(seg.field))
         print(f"  {k + 1}. t = {seg.start_time:7.2f} s  {seg.component}: field ({f}), "
               f"{displacement_text(seg.field, seg.displacement)} in "
               f"{number(seg.duration, 's', 3)} ({seg.scaling.kind})")
     if not result.feasible:
         return
-    print(f"  total time {number(result.total_time, 's')}, final pose error "
-          f"{number(result.final_pose_error, '', 3)} (SE(3) log norm, m and rad)")
+    end = result.end_errors
+    print(f"  total time {number(result.total_time, 's')}; the chain ends "
+          f"{number(end[0], 'm', 3)} and {number(end[1], '°', 3)} from the goal "
+          "(kinematic model)")
     for note in result.notes:
         print(f"  note: {note}")
     if flown is not None:
         print(f"  flown (simulated, allocated, discretised): ends "
-              f"{flown.final_position_error:.3g} m and "
-              f"{flown.final_attitude_error_deg:.3g}° from the goal")
+              f"{number(flown.final_position_error, 'm', 3)} and "
+              f"{number(flown.final_attitude_error_deg, '°', 3)} from the goal")
     for k, fs in enumerate(data.get("few_switch", [])):
         print(f"  few-switch {k + 1}: {fs['switchings']} switchings, "
               f"{number(fs['duration'], 's')} vs time-optimal {number(fs['t_optimal'], 's')} "
-              f"(gap {100 * fs['gap_to_optimal']:.1f} %), final error "
+              f"(gap {number(100 * fs['gap_to_optimal'], '%', 3)}), final error "
               f"{number(fs['final_position_error'], 'm', 2)}, {fs['status']}")
     un = data.get("unattainable", {})
-    if un.get("max_norm", 0.0) > 1e-9:
-        peaks = ", ".join(f"{k} {number(v, WRENCH_UNITS.get(k, ''), 3)}"
-                          for k, v in un["peak_per_axis"].items() if v > 1e-9)
+    kept = significant({k: (v, WRENCH_UNITS.get(k, ""))
+                        for k, v in (un.get("peak_per_axis") or {}).items()})
+    peaks = ", ".join(f"{k} {number(v, WRENCH_UNITS.get(k, ''), 3)}" for k, v in kept.items())
+    if peaks:
         print(f"  wrench outside the inputs, peak (potential '{potential}'): {peaks}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -76,10 +77,12 @@ def add_parser(sub: Any) -> None:
                    help="initial pose x,y,z,roll,pitch,yaw (m, degrees); default level at "
                         "the origin (e.g. 0,0,0,0,10,0 starts pitched 10 degrees: ODIN's "
                         "righting moment then makes it oscillate)")
-    p.add_argument("--twist", default="0,0,0,0,0,0", help="initial body twist (m/s, rad/s)")
+    p.add_argument("--twist", default="0,0,0,0,0,0",
+                   help="initial body twist nu1,nu2,nu3 (m/s), Omega1,Omega2,Omega3 (deg/s); "
+                        "default at rest")
     p.add_argument("--method", default="rkmk4",
                    help="rkmk4 (fixed step, default) or a solve_ivp method: "
-                        + ", ".join(INTEGRATORS[1:]))
+                        + ", ".join(INTEGRATORS[1:]) + " (any letter case)")
     p.add_argument("--dt", type=float, default=0.01,
                    help=f"integration step, s (at most {MAX_STEPS:,} steps)")
     p.add_argument("--record-dt", type=float, default=0.1,
@@ -156,7 +159,7 @@ def command(args: argparse.Namespace) -> int:
         The exit code: 0 when the simulation succeeded, 1 when it diverged or failed.
     """
     # the arguments and files first: a mistake is answered before the heavy imports
-    check_method(args.method, "--method")
+    args.method = check_method(args.method, "--method")      # rk45 is RK45
     _check_simulation_size(args)
     if args.out is not None:
         suffix = Path(args.out).suffix.lower()
@@ -216,11 +219,14 @@ def command(args: argparse.Namespace) -> int:
     announce(progress_printer(args), what, seconds)
     progress = (share_printer(args, f"simulating {vehicle.name}", args.duration)
                 if seconds > ANNOUNCE_AFTER else None)
-    result = simulate(vehicle, args.duration, control, initial_pose=pose, initial_twist=twist,
+    # Ω is typed in deg/s (as it is printed); the model's twist is in rad/s
+    twist_si = [*twist[:3], *(math.radians(w) for w in twist[3:])]
+    result = simulate(vehicle, args.duration, control, initial_pose=pose,
+                      initial_twist=twist_si,
                       method=args.method, dt=args.dt, record_dt=args.record_dt,
                       progress=progress)
     summary = {"vehicle": vehicle.name, "start_pose": start,
-               **result.summary()}
+               **result.summary(), **_surface(result)}
     if args.out is not None:
         _write_trajectory(Path(args.out), result, summary)
         record_output_file(args.out, "simulate")
@@ -244,7 +250,30 @@ def command(args: argparse.Namespace) -> int:
               f"{n(np.degrees(summary['max_angular_speed']), 'deg/s')}")
         if args.out is not None:
             print(f"trajectory written to {args.out}")
+    if summary["surfaced"]:
+        sys.stderr.write(f"geoauv: warning: {summary['surface_warning']}\n")
     return EXIT_OK if result.success else EXIT_INFEASIBLE
+
+
+def _surface(result: Any) -> dict[str, Any]:
+    """Whether the run breaks the surface, by the rule of ``geoauv run`` (the origin more
+    than :data:`~geoauv.mission.flight.SURFACE_ALLOWANCE` above NED z = 0): ``min_depth``
+    (m, the smallest z), ``min_depth_time`` (s), ``surfaced`` and, when it does, the
+    ``surface_warning`` printed on stderr."""
+    import numpy as np
+
+    from ..mission.flight import SURFACE_ALLOWANCE
+
+    z = np.asarray(result.positions, dtype=float)[:, 2]
+    k = int(np.argmin(z))
+    out: dict[str, Any] = {"min_depth": float(z[k]), "min_depth_time": float(result.t[k]),
+                           "surfaced": bool(z[k] < -SURFACE_ALLOWANCE)}
+    if out["surfaced"]:
+        out["surface_warning"] = (
+            f"the vehicle breaks the surface: its origin rises {number(-z[k], 'm', 3)} above "
+            f"it (z = {number(z[k], 'm', 3)} at t = {number(result.t[k], 's', 3)}); the model "
+            "assumes it stays submerged, so the motion after that is not physical")
+    return out
 
 
 def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
@@ -255,8 +284,19 @@ def _write_trajectory(path: Path, result: Any, summary: dict[str, Any]) -> None:
     header, rows = trajectory_table(result)
     if path.suffix.lower() == ".json":
         write_text(path, json.dumps(finite_json({"summary": summary, "columns": header,
+                                                 "units": _column_units(header),
                                                  "rows": rows}), allow_nan=False))
     elif path.suffix.lower() == ".csv":
         write_csv(path, header, rows)
     else:
         raise InputError(f"--out: expected a .csv or .json file name, found {path.name}")
+
+
+def _column_units(header: list[str]) -> dict[str, str]:
+    """The unit of each trajectory column (:data:`~geoauv.simulation.export.TRAJECTORY_COLUMNS`)."""
+    units = {"t": "s", "x": "m", "y": "m", "z": "m", "roll_deg": "deg", "pitch_deg": "deg",
+             "yaw_deg": "deg", "qw": "1", "qx": "1", "qy": "1", "qz": "1", "nu1": "m/s",
+             "nu2": "m/s", "nu3": "m/s", "omega1_deg_s": "deg/s", "omega2_deg_s": "deg/s",
+             "omega3_deg_s": "deg/s", "f1": "N", "f2": "N", "f3": "N", "m1": "N·m",
+             "m2": "N·m", "m3": "N·m"}
+    return {c: units.get(c, "N" if c.startswith("thrust") else "") for c in header}

@@ -5,6 +5,7 @@ show.  Schema: docs/mission-format.md.  Every table becomes a typed, frozen obje
 
 from __future__ import annotations
 
+import math
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -36,8 +37,8 @@ _MISSION = ("name", "description", "vehicle")
 _INPUTS = ("axes", "thrusters", "failed")
 _POSE = ("position", "euler_deg", "quaternion")
 _SEGMENT = ("field", "displacement", "displacement_deg", "duration", "scaling", "name")
-_PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_segments", "time_budget",
-            "max_segment_rotation_deg",
+_PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_angular_speed_deg_s",
+            "max_segments", "time_budget", "max_segment_rotation_deg",
             "time_limit", "max_chains", "max_iterations", "n_seeds", "n_solutions", "rank_by",
             "seed", "switches", "fit_to_limits", "stability_ratio", "min_depth")
 _TOLERANCE = ("position", "attitude_deg", "allow_surface")
@@ -306,6 +307,14 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     if goal is None and not segments:
         _fail(where, "goal", "a [goal] table or [[segments]]", "neither")
     pl = dict(_keys(where, data.get("planner", {}), _PLANNER, "planner"))
+    if "max_angular_speed_deg_s" in pl:
+        # degrees per second for people; max_angular_speed (rad/s) is kept for old files
+        if "max_angular_speed" in pl:
+            _fail(where, "planner.max_angular_speed_deg_s",
+                  "either it or planner.max_angular_speed (rad/s), not both", "both")
+        deg = _positive(where, pl.pop("max_angular_speed_deg_s"),
+                        "planner.max_angular_speed_deg_s")
+        pl["max_angular_speed"] = math.radians(deg)
     switches = None
     if pl.get("scaling") == "few-switch":
         # time-optimal motions, each also flown as a piecewise-constant thrust schedule

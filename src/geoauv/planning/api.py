@@ -63,7 +63,8 @@ class Plan(Feasibility):
     start, goal : (R, b) poses.  goal_values : the goal as given (x, y, z, roll, pitch,
     yaw in m and degrees).  trajectory : the chain (None when infeasible).
     alternatives : other chains found, best first.  total_time : s.
-    final_pose_error : ‖log(goal⁻¹ · reached)‖ in the planner's model.
+    final_pose_error : ‖log(goal⁻¹ · reached)‖ in the planner's model (m and rad in one
+        number: for people, :attr:`end_errors` gives the two parts in m and degrees).
     decoupling : the decoupling analysis used; controllability : its verdicts.
     search : statistics of the search (PlanResult) or None for explicit segments.
     chain : the best chain in parametrised form (re-solvable from a warm start; for
@@ -98,6 +99,16 @@ class Plan(Feasibility):
     def segments(self) -> tuple[Segment, ...]:
         """The segments of the best chain (empty when infeasible)."""
         return self.trajectory.segments if self.trajectory is not None else ()
+
+    @property
+    def end_errors(self) -> tuple[float, float] | None:
+        """Where the chain ends against the goal in the planner's model: the position
+        error (m) and the attitude error (degrees, the rotation angle), each in its own
+        unit (``final_pose_error`` mixes them); None without a chain."""
+        if self.trajectory is None:
+            return None
+        goal, end = Pose(*self.goal), Pose(*self.trajectory.end_pose())
+        return goal.position_error(end), goal.attitude_error_deg(end)
 
     def controls(self, *, sample_dt: float = 0.05, potential: str = "full",
                  drag: str = "mean", on_unattainable: str = "report",
@@ -150,7 +161,9 @@ class Plan(Feasibility):
         -------
         dict
             status, feasible (alias of ``status == "success"``), vehicle, inputs, start,
-            goal, segments, total_time, final_pose_error, alternatives, controllability, and
+            goal, segments, total_time, final_pose_error (the SE(3) log norm, m and rad)
+            with its parts final_position_error (m) and final_attitude_error_deg,
+            alternatives, controllability, and
             when present reason, notes, search, assessment, controls and unattainable.
         """
         out: dict[str, Any] = {
@@ -163,6 +176,9 @@ class Plan(Feasibility):
             "segments": [s.to_json() for s in self.segments],
             "total_time": float(self.total_time),
             "final_pose_error": float(self.final_pose_error),
+            "final_position_error": None if self.end_errors is None else self.end_errors[0],
+            "final_attitude_error_deg": None if self.end_errors is None
+            else self.end_errors[1],
             "alternatives": [{"total_time": float(a.duration),
                               "segments": [s.to_json() for s in a.segments]}
                              for a in self.alternatives],

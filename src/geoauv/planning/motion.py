@@ -134,11 +134,18 @@ class Segment:
         Returns
         -------
         dict
-            field, displacement, duration, start_time, scaling (its kind), component.
+            field, displacement (the parameter s along the field: m for a unit
+            translation, rad for a unit rotation), translation_m and rotation_deg (what
+            the motion does, in m and degrees), duration (s), start_time (s), scaling
+            (its kind), component.
         """
+        f = np.asarray(self.field, dtype=float)
+        s = float(self.displacement)
         return {
             "field": [float(x) for x in self.field],
-            "displacement": float(self.displacement),
+            "displacement": s,
+            "translation_m": float(np.linalg.norm(f[:3])) * abs(s),
+            "rotation_deg": float(np.degrees(np.linalg.norm(f[3:6]) * abs(s))),
             "duration": float(self.duration),
             "start_time": float(self.start_time),
             "scaling": self.scaling.kind,

@@ -10,7 +10,8 @@ data as JSON in ``<script type="application/json" id="geoauv-data">``.
 The page carries a Content-Security-Policy that forbids every network load, so a
 report that looks right in a browser is guaranteed not to depend on the network.
 
-All text is escaped with :func:`html.escape`; numbers go through :func:`fmt`.
+All text is escaped with :func:`html.escape`; numbers go through :func:`fmt` (the display
+rule of :mod:`geoauv._display`: round-off below a unit's resolution reads 0).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from urllib.parse import quote, urlsplit
 import numpy as np
 from numpy.typing import NDArray
 
+from .._display import fmt, shown
 from ..errors import InputError, InternalError
 from ..geometry.pose import Pose
 from ..io import finite_json, write_text
@@ -128,10 +130,12 @@ class Verdict:
 
 @dataclass(frozen=True)
 class Notes:
-    """A numbered list of footnotes (e.g. one per distinct source of the parameters)."""
+    """A list of footnotes (e.g. one per distinct source of the parameters), numbered
+    unless ``numbered`` is False (items that carry their own label, "S1: …")."""
 
     items: Sequence[str]
     caption: str | None = None
+    numbered: bool = True
 
 
 @dataclass(frozen=True)
@@ -168,84 +172,20 @@ Block = Paragraph | KeyValue | Table | Preformatted | Image | Viewer | Verdict |
 
 @dataclass
 class Section:
-    """A titled part of the report. A plain ``str`` in ``blocks`` is a paragraph."""
+    """A titled part of the report. A plain ``str`` in ``blocks`` is a paragraph.
+
+    ``collapsed`` renders it closed (``<details>``: the title and the one-line
+    ``summary`` show, a click opens the blocks) — for reference material such as the
+    vehicle's parameters, which would otherwise push the results off the first screens.
+    """
 
     title: str
     blocks: list[Any] = field(default_factory=list)
+    collapsed: bool = False
+    summary: str | None = None
 
 
 # ---------------------------------------------------------------------------- numbers
-def _trim(s: str) -> str:
-    if "." in s:
-        s = s.rstrip("0").rstrip(".")
-    return "0" if s in ("-0", "") else s
-
-
-#: |x| below this prints as 0: floating-point round-off, not a value
-NOISE = 1e-12
-
-
-def fmt(x: Any, unit: str | None = None, digits: int = 4) -> str:
-    """Format a value for display (plain text, not escaped).
-
-    Floats keep ``digits`` significant digits but never lose integer digits
-    (``123456.7 → "123457"``), drop trailing zeros (``2.50 → "2.5"``) and switch to
-    scientific notation outside 1e-3 ≤ |x| < 1e7 (``1.234e-05``). Integers are
-    printed exactly; ``None`` is "—", NaN "NaN", infinities "∞"/"−∞", booleans
-    "yes"/"no". Round-off (|x| < :data:`NOISE`) prints as "0". Sequences and arrays are
-    formatted element-wise in brackets.
-
-    Parameters
-    ----------
-    x : a number, bool, None, or a sequence / array of them.
-    unit : appended after a space (directly after "°"); None for none.
-    digits : significant digits of floats.
-
-    Returns
-    -------
-    str
-        The text.
-    """
-    s = _fmt_value(x, digits)
-    if unit and s != "—":
-        s = f"{s}{unit}" if unit in ("°", "′", "″") else f"{s} {unit}"
-    return s
-
-
-def _fmt_value(x: Any, digits: int) -> str:
-    digits = max(1, int(digits))
-    if x is None:
-        return "—"
-    if isinstance(x, (bool, np.bool_)):
-        return "yes" if x else "no"
-    if isinstance(x, (int, np.integer)):
-        return str(int(x))
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        if math.isnan(v):
-            return "NaN"
-        if math.isinf(v):
-            return "∞" if v > 0 else "−∞"
-        if abs(v) < NOISE:
-            return "0"
-        a = abs(v)
-        if 1e-3 <= a < 1e7:
-            decimals = max(0, digits - 1 - math.floor(math.log10(a)))
-            s = _trim(f"{v:.{decimals}f}")
-            if s != "0":
-                return s
-        mant, _, exp = f"{v:.{digits - 1}e}".partition("e")
-        return f"{_trim(mant)}e{exp}"
-    if isinstance(x, complex):
-        return f"{_fmt_value(x.real, digits)}{'+' if x.imag >= 0 else '−'}" \
-               f"{_fmt_value(abs(x.imag), digits)}j"
-    if isinstance(x, np.ndarray):
-        return _fmt_value(x.tolist(), digits) if x.ndim else _fmt_value(x.item(), digits)
-    if isinstance(x, (list, tuple)):
-        return "[" + ", ".join(_fmt_value(v, digits) for v in x) + "]"
-    return str(x)
-
-
 def displacement_text(field: Any, displacement: float) -> str:
     """A motion exp(s ξ) for people: "2.2 m" for a translation, "30°" for a rotation,
     "1 m and 30°" for a screw.
@@ -262,12 +202,12 @@ def displacement_text(field: Any, displacement: float) -> str:
     """
     f = np.asarray(field, dtype=float).ravel()
     s = float(displacement)
-    lin = float(np.linalg.norm(f[:3])) * s
-    ang = math.degrees(float(np.linalg.norm(f[3:6])) * s)
+    lin = shown(float(np.linalg.norm(f[:3])) * s, "m")
+    ang = shown(math.degrees(float(np.linalg.norm(f[3:6])) * s), "°")
     parts = []
-    if abs(lin) > NOISE or abs(ang) <= NOISE:
+    if lin or not ang:
         parts.append(fmt(lin, "m"))
-    if abs(ang) > NOISE:
+    if ang:
         parts.append(fmt(ang, "°"))
     return " and ".join(parts)
 
@@ -457,10 +397,11 @@ body { margin: 0; font: 15px/1.5 system-ui, -apple-system, "Segoe UI", Roboto, s
 main { max-width: 1120px; margin: 0 auto; padding: 1.5rem 1.25rem 4rem; }
 header h1 { font-size: 1.7rem; margin: 0 0 .25rem; }
 header p { margin: 0; color: var(--muted); }
-nav.toc { margin: 1rem 0 1.5rem; padding: .5rem .9rem; background: var(--soft);
+nav.toc { margin: .6rem 0 .8rem; padding: .35rem .8rem; background: var(--soft);
   border-radius: 6px; }
-nav.toc ol { margin: .2rem 0; padding-left: 1.4rem; columns: 2; }
-section { margin-top: 2rem; }
+nav.toc ol { margin: .1rem 0; padding: 0; list-style: none; display: flex; flex-wrap: wrap;
+  gap: .15rem 1.1rem; font-size: .9rem; }
+section { margin-top: 1.4rem; }
 h2 { font-size: 1.25rem; border-bottom: 1px solid var(--line); padding-bottom: .2rem; }
 a { color: var(--accent); }
 table { border-collapse: collapse; margin: .6rem 0 1rem; font-size: .92rem; }
@@ -501,6 +442,12 @@ td.mark.none { background: var(--soft); color: var(--muted); }
 td.mark a { color: inherit; text-decoration: none; display: block; }
 .status.ok::before { content: "\\2714  "; color: #1a9850; }
 .status.fail::before { content: "\\2718  "; color: #b00020; }
+details > summary { cursor: pointer; list-style: revert; }
+details > summary h2 { display: inline; border: none; }
+details[open] > summary { margin-bottom: .6rem; border-bottom: 1px solid var(--line); }
+ul.notes { font-size: .8rem; color: var(--muted); padding-left: 1.2rem; }
+p.lead { margin: .35rem 0; }
+.facts { color: var(--muted); font-size: .9rem; }
 @media print { .geoauv-controls, nav.toc { display: none; } }
 """
 
@@ -545,7 +492,8 @@ def _block(b: Any, viewer_html: str) -> str:
     if isinstance(b, Notes):
         cap = f"<p class=\"geoauv-hint\">{_e(b.caption)}</p>" if b.caption else ""
         lis = "".join(f"<li>{_e(t)}</li>" for t in b.items)
-        return f'{cap}<ol class="notes">{lis}</ol>'
+        tag = "ol" if b.numbered else "ul"
+        return f'{cap}<{tag} class="notes">{lis}</{tag}>'
     if isinstance(b, KeyValue):
         items = b.rows.items() if isinstance(b.rows, Mapping) else b.rows
         rows = []
@@ -579,6 +527,15 @@ def _block(b: Any, viewer_html: str) -> str:
     raise TypeError(f"unknown report block {type(b).__name__}")
 
 
+def _section(sid: str, s: Section, viewer_html: str) -> str:
+    blocks = "\n".join(_block(b, viewer_html) for b in s.blocks)
+    if not s.collapsed:
+        return f'<section id="{sid}">\n<h2>{_e(s.title)}</h2>\n{blocks}\n</section>'
+    summary = f' <span class="geoauv-hint">{_e(s.summary)}</span>' if s.summary else ""
+    return (f'<section id="{sid}">\n<details><summary><h2>{_e(s.title)}</h2>{summary}'
+            f"</summary>\n{blocks}\n</details>\n</section>")
+
+
 def _page(title: str, body: str, *, head_extra: str = "") -> str:
     return (
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
@@ -592,7 +549,7 @@ def _page(title: str, body: str, *, head_extra: str = "") -> str:
 
 
 def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | None, *,
-                  title: str, subtitle: str | None = None) -> str:
+                  title: str, subtitle: str | None = None, lead: Sequence[Any] = ()) -> str:
     """The whole report page as one self-contained HTML string.
 
     The view goes where a :class:`Viewer` block is, or into a final section
@@ -605,6 +562,8 @@ def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | 
         or None for a report without the 3D view.
     title : the page title.
     subtitle : an optional line under the title.
+    lead : blocks shown under the title, before the contents (the first screen: a
+        verdict, what the page is about).
 
     Returns
     -------
@@ -628,15 +587,16 @@ def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | 
     for i, s in enumerate(sections, 1):
         sid = f"s{i}"
         ids.append(sid)
-        blocks = "\n".join(_block(b, viewer_html) for b in s.blocks)
-        parts.append(f'<section id="{sid}">\n<h2>{_e(s.title)}</h2>\n{blocks}\n</section>')
+        parts.append(_section(sid, s, viewer_html))
     toc = ""
     if len(sections) > 1:
         items = "".join(f'<li><a href="#{sid}">{_e(s.title)}</a></li>'
                         for sid, s in zip(ids, sections, strict=True))
         toc = f'<nav class="toc" aria-label="contents"><ol>{items}</ol></nav>'
     sub = f"<p>{_e(subtitle)}</p>" if subtitle else ""
-    body = f"<header><h1>{_e(title)}</h1>{sub}</header>\n{toc}\n" + "\n".join(parts)
+    first = "\n".join(_block(b, viewer_html) for b in lead)
+    body = (f"<header><h1>{_e(title)}</h1>{sub}</header>\n{first}\n{toc}\n"
+            + "\n".join(parts))
     if viewer_data is not None:
         body += ('\n<script type="application/json" id="geoauv-data">'
                  f"{embed_json(viewer_data)}</script>\n<script>\n{viewer_script()}\n</script>")
@@ -651,7 +611,7 @@ def _relative_href(href: str) -> str:
 
 
 def render_index(entries: Sequence[Mapping[str, Any]], *, title: str,
-                 subtitle: str | None = None) -> str:
+                 subtitle: str | None = None, lead: Sequence[Any] = ()) -> str:
     """A page linking to several reports with a one-line status each.
 
     Parameters
@@ -661,6 +621,8 @@ def render_index(entries: Sequence[Mapping[str, Any]], *, title: str,
         (``True``/``False`` marks the status with a tick or a cross) and ``description``.
     title : the page title.
     subtitle : an optional line under the title.
+    lead : blocks shown between the title and the list (totals, date, version, the
+        command line), any of the report blocks but :class:`Viewer`.
 
     Returns
     -------
@@ -678,7 +640,8 @@ def render_index(entries: Sequence[Mapping[str, Any]], *, title: str,
         desc = f"<div>{_e(entry['description'])}</div>" if entry.get("description") else ""
         items.append(f'<li><a href="{_e(href)}"><strong>{_e(name)}</strong></a>{desc}{line}</li>')
     sub = f"<p>{_e(subtitle)}</p>" if subtitle else ""
-    body = (f"<header><h1>{_e(title)}</h1>{sub}</header>\n"
+    first = "\n".join(_block(b, "") for b in lead)
+    body = (f"<header><h1>{_e(title)}</h1>{sub}</header>\n{first}\n"
             f'<ul class="index">{"".join(items)}</ul>')
     return _page(title, body)
 

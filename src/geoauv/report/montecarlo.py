@@ -35,19 +35,18 @@ def study_page(result: Any, doc: dict[str, Any]) -> str:
         The HTML page.
     """
     from .figures import montecarlo_figure, plain_text
-    from .html import Image, KeyValue, Section, Table, render_report
+    from .html import Image, KeyValue, Section, Table, fmt, render_report
 
     def row(label: str, stats: dict[str, Any], key: str, unit: str) -> list[str]:
         s = stats[key]
         return [label, key.replace("_", " ")] + [
-            "—" if s.get(q) is None else f"{s[q]:.4g} {unit}"
-            for q in ("mean", "p50", "p95", "p99", "max")]
+            fmt(s.get(q), unit) for q in ("mean", "p50", "p95", "p99", "max")]
 
     rows = [row("open loop", doc, "position_error", "m"),
-            row("open loop", doc, "attitude_error", "deg")]
+            row("open loop", doc, "attitude_error", "°")]
     if doc.get("feedback") and doc.get("closed_loop"):
         rows += [row("feedback", doc["closed_loop"], "position_error", "m"),
-                 row("feedback", doc["closed_loop"], "attitude_error", "deg")]
+                 row("feedback", doc["closed_loop"], "attitude_error", "°")]
     sens = doc.get("sensitivity", {})
     with plain_text():
         png = montecarlo_figure(result.table, doc, feedback=bool(doc.get("feedback")))
@@ -55,10 +54,10 @@ def study_page(result: Any, doc: dict[str, Any]) -> str:
         Section("Study", [KeyValue([
             ("mission", doc["mission"]), ("vehicle", doc["vehicle"]),
             ("samples", str(doc["samples"])), ("seed", str(doc["seed"])),
-            ("integrator", f"{doc['integrator']}, dt {doc['dt']} s"),
+            ("integrator", f"{doc['integrator']}, dt {fmt(doc['dt'], 's')}"),
             ("executed", str(doc["executed"])),
             ("verdict", "ok" if doc.get("ok") else "; ".join(doc.get("problems", []))),
-            ("probability of saturation", f"{doc['probability_of_saturation']:.3g}"),
+            ("probability of saturation", fmt(doc["probability_of_saturation"], None, 3)),
         ]), KeyValue([(k, str(v)) for k, v in doc.get("perturbations", {}).items()],
                      caption="perturbations")]),
         Section("Final errors", [Table(["run", "error", "mean", "p50", "p95", "p99", "max"],

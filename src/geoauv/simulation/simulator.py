@@ -110,7 +110,9 @@ class SimulationResult:
         -------
         dict
             status, ok, message, method, duration (s), samples, final_position (m),
-            final_euler_deg, final_twist, max_speed (m/s), max_angular_speed (rad/s).
+            final_euler_deg, final_twist (m/s, rad/s), final_angular_velocity_deg_s,
+            max_speed (m/s), max_angular_speed (rad/s), max_angular_speed_deg_s, and
+            ``units``: the unit of each number.
         """
         e = self.euler_deg[-1]
         return {
@@ -125,6 +127,13 @@ class SimulationResult:
             "final_twist": [float(x) for x in self.twists[-1]],
             "max_speed": float(np.max(np.linalg.norm(self.twists[:, :3], axis=1))),
             "max_angular_speed": float(np.max(np.linalg.norm(self.twists[:, 3:], axis=1))),
+            "final_angular_velocity_deg_s": [float(x) for x in np.degrees(self.twists[-1, 3:])],
+            "max_angular_speed_deg_s": float(np.degrees(
+                np.max(np.linalg.norm(self.twists[:, 3:], axis=1)))),
+            "units": {"duration": "s", "final_position": "m", "final_euler_deg": "deg",
+                      "final_twist": "m/s ×3, rad/s ×3",
+                      "final_angular_velocity_deg_s": "deg/s", "max_speed": "m/s",
+                      "max_angular_speed": "rad/s", "max_angular_speed_deg_s": "deg/s"},
         }
 
 

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._display import resolution
 from .._optional import require
 from .._validate import check_scheduler, check_workers
 from .._work import BATCH_STEPS_PER_SECOND, announce
@@ -317,9 +318,10 @@ def _sensitivity(table: dict[str, Array], draw_columns: Sequence[str], target: s
             "most_influential": top}
 
 
-#: Below these spreads (m, degrees) the errors of a study have no spread: they differ by
-#: round-off only, and their histogram is one bin saying so.
-SPREAD_RESOLUTION = {"position_error": 1e-9, "attitude_error": 1e-6}
+#: Below these spreads (m, degrees; the display resolution of :mod:`geoauv._display`) the
+#: errors of a study have no spread: they differ by round-off only, and their histogram
+#: is one bin saying so.
+SPREAD_RESOLUTION = {"position_error": resolution("m"), "attitude_error": resolution("°")}
 
 
 def _histogram(x: Array, resolution: float) -> dict[str, Any]:
