@@ -10,7 +10,7 @@ from .errors import MissingDependencyError
 __all__ = ["require"]
 
 
-def require(package: str, feature: str, extra: str) -> Any:
+def require(package: str, feature: str, extra: str | None) -> Any:
     """Import an optional dependency.
 
     Parameters
@@ -19,8 +19,9 @@ def require(package: str, feature: str, extra: str) -> Any:
         The module to import.
     feature : str
         What needs it, for the message.
-    extra : str
-        The pip extra that installs it.
+    extra : str or None
+        The pip extra that installs it (``pyproject.toml``'s optional dependencies),
+        None for a core dependency.
 
     Returns
     -------

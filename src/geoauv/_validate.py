@@ -251,8 +251,8 @@ def _numpy_number(value: Any, *, integer: bool = False) -> bool:
 
 def check_method(value: Any, field: str = "method",
                  error: type[InputError] = InputError) -> str:
-    """An integrator name from :data:`INTEGRATORS` (checked when it is read, not when the
-    simulation starts).
+    """An integrator name from :data:`INTEGRATORS`, in any letter case (``rk45`` is
+    ``RK45``), checked when it is read, not when the simulation starts.
 
     Parameters
     ----------
@@ -266,12 +266,15 @@ def check_method(value: Any, field: str = "method",
     Returns
     -------
     str
-        The name.
+        The name as :data:`INTEGRATORS` spells it.
     """
-    if not isinstance(value, str) or value not in INTEGRATORS:
-        fail(field, f"one of {', '.join(INTEGRATORS)}{did_you_mean(value, INTEGRATORS)}", value,
-             error)
-    return str(value)
+    names = {m.lower(): m for m in INTEGRATORS}
+    if not isinstance(value, str) or value.strip().lower() not in names:
+        hint = did_you_mean(value.strip().lower(), names) if isinstance(value, str) else ""
+        for low, name in names.items():           # the hint as INTEGRATORS spells it
+            hint = hint.replace(f"'{low}'", f"'{name}'")
+        fail(field, f"one of {', '.join(INTEGRATORS)} (any letter case){hint}", value, error)
+    return names[value.strip().lower()]
 
 
 def numbers_from_text(text: str, n: int | None, field: str, *,

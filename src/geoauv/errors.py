@@ -81,10 +81,10 @@ class InternalError(GeoauvError, RuntimeError):
 class MissingDependencyError(GeoauvError, ImportError):
     """An optional dependency needed for this feature is not installed."""
 
-    def __init__(self, package: str, feature: str, extra: str) -> None:
-        super().__init__(
-            f"{feature} needs the optional package '{package}': "
-            f"install it with pip install 'geoauv[{extra}]'"
-        )
+    def __init__(self, package: str, feature: str, extra: str | None) -> None:
+        how = (f"pip install 'geoauv[{extra}]'" if extra else
+               f"pip install {package.split('.')[0]} (a dependency of geoauv itself: the "
+               "install is incomplete)")
+        super().__init__(f"{feature} needs the package '{package}': install it with {how}")
         self.package = package
         self.extra = extra

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import signal
 import sys
 import warnings
@@ -14,7 +15,14 @@ from .._console import EXIT_INTERRUPTED, MESSAGE, SafeText, end, exit_now, is_ea
 from .._version import __version__
 from ..errors import GeoauvError, InfeasibleError, MissingDependencyError
 from . import analyze, atlas, connection, demo, montecarlo, plan, run, show, simulate, vehicles
-from .common import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_INTERNAL, EXIT_OK, Parser
+from .common import (
+    EXIT_BAD_INPUT,
+    EXIT_INFEASIBLE,
+    EXIT_INTERNAL,
+    EXIT_OK,
+    Parser,
+    add_verbosity_flags,
+)
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
@@ -45,12 +53,12 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"geoauv {__version__}")
-    parser.add_argument("-v", "--verbose", action="count", default=0,
-                        help="more output (-vv shows tracebacks of internal errors)")
-    parser.add_argument("-q", "--quiet", action="store_true", help="only errors and results")
+    add_verbosity_flags(parser, default=0)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     for module in COMMANDS:
         module.add_parser(sub)
+    for command_parser in sub.choices.values():   # `geoauv run -q` as `geoauv -q run`
+        add_verbosity_flags(command_parser, default=argparse.SUPPRESS)
     return parser
 
 
@@ -103,7 +111,9 @@ def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     verbose = 0
     try:
-        args = parser.parse_args(argv)
+        words = list(sys.argv[1:] if argv is None else argv)
+        args = parser.parse_args(words)
+        args.command_line = shlex.join(["geoauv", *words])   # as typed, for the pages
         verbose = args.verbose
         if verbose >= 1:            # restored when main's warning context ends
             warnings.simplefilter("default")

@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._optional import require
+
 __all__ = [
     "SNAP_DENOMINATOR",
     "SNAP_ROOTS",
@@ -251,6 +253,11 @@ def choose_exact(exact: bool | str | None, *data: Any) -> bool:
     -------
     bool
         True for exact (sympy) arithmetic, False for floating point.
+
+    Raises
+    ------
+    MissingDependencyError
+        ``exact=True`` without sympy installed (``pip install 'geoauv[exact]'``).
     """
     if exact is None:
         return any_exact(*data)
@@ -258,6 +265,9 @@ def choose_exact(exact: bool | str | None, *data: Any) -> bool:
         if any_exact(*data):
             return True
         return exact_representable(*data)
+    if exact:
+        # asked for exact arithmetic: without sympy that is a missing extra, said so
+        require("sympy", "exact arithmetic (exact=True, --exact yes)", "exact")
     return bool(exact)
 
 
