@@ -34,6 +34,7 @@ BENCHMARKS = {
     "missions": ("bench_missions.py", {"n_goals": 20}, {"n_goals": 4}),
     "atlas": ("bench_atlas.py", {}, {"quick": True}),
     "bad_arguments": ("bench_bad_arguments.py", {"rounds": 5}, {"rounds": 1}),
+    "figures": ("bench_figures.py", {"rounds": 2}, {"quick": True}),
 }
 
 
@@ -82,6 +83,10 @@ AIMS = [
      "atlas.vehicles[*].dask_identical_to_local", ">=", 1.0),
     ("issue 21: a bad argument answered in under 0.3 CPU-s (the slowest of 10 invocations, "
      "median of its rounds)", "bad_arguments.max_cpu_s", "<", 0.3),
+    ("issue 20: figures under 15 % of the warm demo (`--figures all`, share of CPU)",
+     "figures.all.share", "<", 0.15),
+    ("issue 20: figures under 15 % of the warm demo (`--figures essential`, share of CPU)",
+     "figures.essential.share", "<", 0.15),
 ]
 
 

@@ -19,6 +19,7 @@ from geoauv.cli.run import text_summary  # noqa: E402
 from geoauv.report import demo, figures  # noqa: E402
 from geoauv.report.html import displacement_text, fmt, named_thrusters  # noqa: E402
 from geoauv.report.run import run_mission  # noqa: E402
+from geoauv.report.vehicle import cited_works, short_provenance  # noqa: E402
 from geoauv.vehicle import load_vehicle  # noqa: E402
 from geoauv.vehicle.describe import vehicle_hull  # noqa: E402
 
@@ -130,7 +131,7 @@ def test_final_pose_is_beside_the_goal(pitch_heave):
         s["final_position_error"], rel=1e-9)
     assert s["tolerance"]["position"] == 0.1
     html = (out / "report.html").read_text()
-    assert "Final pose beside the goal" in html and "final (simulated)" in html
+    assert "Final pose beside the start and the goal" in html and "final (simulated)" in html
 
 
 def test_infeasible_report_gives_its_reason_once(tmp_path):
@@ -166,9 +167,9 @@ def test_still_axes_get_a_minimum_span(monkeypatch):
     assert hi - lo == pytest.approx(figures.MIN_SPAN_POSITION) and lo < 0 < hi
     lo, hi = by_label["z down (m)"].get_ylim()
     assert hi - lo == pytest.approx(0.01) and lo < 1.5 < hi
-    lo, hi = by_label["φ roll (deg)"].get_ylim()
+    lo, hi = by_label["φ roll (°)"].get_ylim()
     assert hi - lo == pytest.approx(figures.MIN_SPAN_ANGLE)
-    yaw = by_label["ψ yaw (deg)"].lines[1].get_ydata()
+    yaw = by_label["ψ yaw (°)"].lines[1].get_ydata()
     assert np.max(np.abs(np.diff(yaw))) < 10 and yaw[-1] == pytest.approx(400.0)
     # the motion boundaries on every panel
     for ax in axes:
@@ -194,10 +195,11 @@ def test_thruster_figure_marks_failed_and_idle_and_shows_use_of_limit(monkeypatc
                             t_end=6.0)
     fig = grabbed[0]
     use = fig.axes[0]
-    texts = [x.get_text() for x in use.get_legend().get_texts()]
-    assert "HP (peak 50 %)" in texts and "HS (peak 75 %)" in texts
+    texts = [x.get_text() for x in fig.legends[0].get_texts()]
+    assert "HP (peak 10 N, 50 %)" in texts and "HS (peak 15 N, 75 %)" in texts
     assert "VF failed" in texts and any(x.startswith("idle (0 N): VA") for x in texts)
-    assert len(fig.axes) == 3                   # use of limit + HP + HS (no idle/failed)
+    assert len(fig.axes) == 2                   # use of limit, thrust (N): all thrusters
+    assert len([ln for ln in fig.axes[1].lines if ln.get_linestyle() == "-"]) == 2
     hp = use.lines[0]
     assert hp.get_xdata()[-1] == 6.0 and hp.get_ydata()[-1] == pytest.approx(50.0)
 
@@ -233,7 +235,7 @@ def test_path3d_has_goal_and_sea_surface(monkeypatch):
     p = np.column_stack([np.linspace(0, 1, 20), np.zeros(20), np.linspace(1.5, 3, 20)])
     figures.path3d_figure(p, p, goal=[1.0, 0.0, 3.0])
     ax = grabbed[0].axes[0]
-    labels = [x.get_text() for x in ax.get_legend().get_texts()]
+    labels = [x.get_text() for x in grabbed[0].legends[0].get_texts()]
     assert "goal" in labels
     assert any("sea surface" in x.get_text() for x in ax.texts)
     z0, z1 = ax.get_zlim()
@@ -273,9 +275,11 @@ def test_vehicle_section_is_one_table_with_footnoted_sources(pitch_heave):
     _, out, _ = pitch_heave
     html = (out / "report.html").read_text()
     v = load_vehicle("odin")
+    works = cited_works(v.provenance)
     notes = re.findall(r"<li>(.*?)</li>", html.split('<ol class="notes">')[1].split("</ol>")[0])
-    assert len(notes) == len(set(notes)) == len(set(p.text() for p in v.provenance.values()))
-    pos_text = v.provenance["thrusters.T1.position"].text()
+    assert len(notes) == len(set(notes)) == len(
+        {short_provenance(p, works) for p in v.provenance.values()})
+    pos_text = short_provenance(v.provenance["thrusters.T1.position"], works)
     import html as h
     visible = re.sub(r'title="[^"]*"', "", html)
     assert visible.count(h.escape(pos_text, quote=True)) == 1     # once, not once a thruster

@@ -25,7 +25,7 @@ from geoauv.simulation import simulate, thruster_input  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 POSE_HEADER = ["t", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg", "qw", "qx", "qy", "qz",
-               "nu1", "nu2", "nu3", "omega1", "omega2", "omega3"]
+               "nu1", "nu2", "nu3", "omega1_deg_s", "omega2_deg_s", "omega3_deg_s"]
 SUMMARY_KEYS = ("mission", "vehicle", "feasible", "reason", "segments", "total_time",
                 "final_position_error", "final_attitude_error", "max_tracking_deviation",
                 "saturations", "unattainable", "thrust_squared_integral",

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from display_scan import below_resolution, page_text
 from geoauv.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,6 +30,9 @@ FIGURE_MISSION = "odin-pitch-heave"
 FIGURES = ("pose.png", "wrench.png", "thrusters.png", "path3d.png", "layout.png")
 #: longer outputs are cut to this many lines in the tutorial (the rest is counted)
 MAX_LINES = 40
+
+#: where the module's demo run wrote its folder (set by the ``results`` fixture)
+DEMO: dict[str, Path] = {}
 
 BLOCK = re.compile(r"```sh\n(.*?)```\n(?:\n```text\n.*?```\n)?", re.S)
 
@@ -74,6 +78,7 @@ def results(tmp_path_factory):
     """{command: (exit code, stdout)} for every tutorial command, run in order; then the
     tutorial and its figures regenerated from them."""
     tmp = tmp_path_factory.mktemp("tutorial")
+    DEMO["dir"] = tmp / "demo"
     done: dict[str, tuple[int, str]] = {}
     for command in COMMANDS:
         done[command] = _run(command, tmp)
@@ -135,3 +140,15 @@ def test_readme_library_example_runs():
     text = (ROOT / "README.md").read_text()
     code = re.search(r"## Library\n\n```python\n(.*?)```", text, re.S).group(1)
     exec(compile(code, "README.md", "exec"), {})
+
+
+def test_no_round_off_shown(results):
+    """No number below its display resolution (geoauv._display) in the tutorial's CLI
+    output or on any page of its demo run (issue 21)."""
+    bad = [f"{c}: {b}" for c, (_, out) in results.items() for b in below_resolution(out)]
+    pages = sorted(DEMO["dir"].rglob("*.html"))
+    assert len(pages) >= 8
+    for page in pages:
+        text = page_text(page.read_text(encoding="utf-8"))
+        bad += [f"{page.parent.name}/{page.name}: {b}" for b in below_resolution(text)]
+    assert not bad, "\n".join(bad[:20])

@@ -14,6 +14,7 @@ from .common import (
     EXAMPLES,
     EXIT_NOT_OK,
     EXIT_OK,
+    add_figures_flag,
     add_output_dir_flags,
     output_dir,
     print_json,
@@ -46,6 +47,7 @@ def add_parser(sub: Any) -> None:
     add_output_dir_flags(p, "output folder: new, or one geoauv wrote (default: geoauv-demo)",
                          default="geoauv-demo")
     p.add_argument("--json", action="store_true", help="print the summaries as JSON on stdout")
+    add_figures_flag(p)
     p.set_defaults(func=command)
 
 
@@ -70,7 +72,9 @@ def command(args: argparse.Namespace) -> int:
                     size=MISSION_BYTES * len(missions)):
         from ..report.demo import run_demo
 
-        result = run_demo(out, progress=progress_printer(args))
+        result = run_demo(out, progress=progress_printer(args),
+                          command_line=getattr(args, "command_line", None),
+                          figures=getattr(args, "figures", "all"))
     if getattr(args, "json", False):
         print_json(result)
     else:

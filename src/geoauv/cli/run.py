@@ -19,6 +19,7 @@ from .common import (
     EXAMPLES,
     EXIT_NOT_OK,
     EXIT_OK,
+    add_figures_flag,
     add_output_dir_flags,
     output_dir,
     print_json,
@@ -57,6 +58,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("mission", metavar="MISSION", help="mission TOML file")
     add_output_dir_flags(p, "output folder: new, or one geoauv wrote", required=True)
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_figures_flag(p)
     p.add_argument("--check-browser", action="store_true",
                    help="load report.html in headless Chromium and check the 3D view")
     p.add_argument("--feedback", action="store_true",
@@ -124,7 +126,8 @@ def command(args: argparse.Namespace) -> int:
         from ..report.run import run_mission
 
         summary = run_mission(args.mission, args.out, progress=say,
-                              feedback=bool(getattr(args, "feedback", False)))
+                              feedback=bool(getattr(args, "feedback", False)),
+                              figures=getattr(args, "figures", "all"))
     code = EXIT_OK if summary["ok"] else EXIT_NOT_OK
     out: dict[str, Any] = dict(summary)
     out["out_dir"] = str(args.out)

@@ -10,7 +10,9 @@ at the end, like a single run.
 
 from __future__ import annotations
 
+import datetime
 import os
+import shlex
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -44,9 +46,26 @@ def _status(summary: dict[str, Any]) -> str:
     return head + " — open loop: " + ", ".join(parts)
 
 
+def _index_lead(summaries: Sequence[dict[str, Any]], command_line: str) -> list[Any]:
+    """The index's first lines: the totals, then when, by which version and command."""
+    from .._version import __version__
+    from .html import KeyValue, Verdict
+
+    n, ok = len(summaries), sum(bool(s["ok"]) for s in summaries)
+    fb = [s["feedback"] for s in summaries if s.get("feedback")]
+    total = f"{ok}/{n} ok" + ("" if ok == n else f": {n - ok} NOT OK (their reports say why)")
+    if fb:
+        total += f"; with feedback {sum(bool(f['ok']) for f in fb)}/{len(fb)} ok"
+    when = datetime.datetime.now().astimezone().isoformat(sep=" ", timespec="seconds")
+    return [Verdict(total, ok=ok == n),
+            KeyValue([("written", when), ("geoauv version", __version__),
+                      ("command", command_line)])]
+
+
 def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
              missions: Sequence[str | os.PathLike[str]] | None = None,
-             progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+             progress: Callable[[str], None] | None = None,
+             command_line: str | None = None, figures: str = "all") -> dict[str, Any]:
     """Run the example missions (or ``missions``) into ``out_dir`` with an index page.
 
     Parameters
@@ -54,6 +73,9 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
     out_dir : the output folder (new, or one geoauv wrote; :mod:`geoauv.io`).
     missions : mission files to run instead of :func:`example_missions`.
     progress : optional callable receiving one short line per stage.
+    command_line : the command that ran the demo, shown on the index page (default
+        ``geoauv demo --out OUT_DIR``).
+    figures : the PNG figures of each report (:data:`geoauv.report.run.FIGURE_SETS`).
 
     Returns
     -------
@@ -73,7 +95,8 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
             if progress is not None:
                 progress(f"[{k}/{len(paths)}] {path.stem}")
             # open loop (the verdict) and with tracking feedback, side by side
-            summary = run_mission(path, tmp / path.stem, progress=progress, feedback=True)
+            summary = run_mission(path, tmp / path.stem, progress=progress, feedback=True,
+                                  figures=figures)
             summary["folder"] = path.stem
             summaries.append(summary)
         entries = [{"href": f"{s['folder']}/report.html", "title": s["mission"],
@@ -82,7 +105,9 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
         write_html(tmp / "index.html", render_index(
             entries, title="geoauv demo",
             subtitle="Example missions: plan, thrust allocation and simulation of the full "
-                     "model"))
+                     "model", lead=_index_lead(summaries, command_line or
+                                               shlex.join(["geoauv", "demo", "--out",
+                                                           str(out)]))))
         return summaries
 
     summaries = build_then_replace(out, build, command="demo", expected=demo_files(paths),

@@ -1,19 +1,24 @@
 """PNG figures of a mission run (matplotlib, Agg canvas; the only module importing it).
 
-Every function draws on a fresh :class:`matplotlib.figure.Figure` attached to an Agg
-canvas (no pyplot, no global state) and returns the PNG file as bytes, ready for
-:class:`geoauv.report.html.Image`.  Units follow docs/conventions.md: N and N·m for
+Every function draws on a :class:`matplotlib.figure.Figure` attached to an Agg canvas
+(no pyplot, no global state of matplotlib's) and returns the PNG file as bytes, ready
+for :class:`geoauv.report.html.Image`.  Units follow docs/conventions.md: N and N·m for
 wrenches, m and degrees for poses, N for thrust; the earth frame is NED (z down), so
 the 3D plot has its z axis inverted.
 
-The layouts are fixed (``subplots_adjust`` with margins chosen per figure), not
-matplotlib's constrained layout, which cost seconds per multi-panel figure.  Conventions
-shared by the time plots:
+Drawing is most of what a report costs, and most of a figure's drawing is building axes
+and their ticks, so the time plots keep their figure: the first call builds the axes,
+labels and tick objects, later calls of the same kind remove what the previous call drew
+and draw the new data on the same axes (:func:`_reused`).  The layouts are fixed
+(``subplots_adjust`` with margins chosen per figure), not matplotlib's constrained
+layout, which cost seconds per multi-panel figure; axes show few ticks (four to six).
+Conventions shared by the time plots:
 
 - planned and simulated (or requested and produced) are drawn on the same axes;
 - the boundaries between the plan's motions are dotted vertical lines, numbered on top;
 - an axis whose quantity does not move is given a fixed minimum span (1 cm, 0.1°,
-  0.01 N), so floating-point noise is drawn as the flat line it is;
+  0.01 N), so floating-point noise is drawn as the flat line it is, and values below
+  the display resolution (:mod:`geoauv._display`) are drawn as 0;
 - angles are unwrapped (no jumps at ±180°).
 """
 
@@ -43,12 +48,12 @@ MIN_SPAN_FORCE = 0.01
 
 _WRENCH_LABELS = ("σ1 surge force (N)", "σ2 sway force (N)", "σ3 heave force (N)",
                   "σ4 roll moment (N·m)", "σ5 pitch moment (N·m)", "σ6 yaw moment (N·m)")
-_POSE_LABELS = ("x north (m)", "y east (m)", "z down (m)", "φ roll (deg)", "θ pitch (deg)",
-                "ψ yaw (deg)")
+_POSE_LABELS = ("x north (m)", "y east (m)", "z down (m)", "φ roll (°)", "θ pitch (°)",
+                "ψ yaw (°)")
 _PLAN_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.4}
 _SIM_STYLE = {"color": "tab:orange", "linestyle": "-", "linewidth": 1.2}
 _SEG_STYLE = {"color": "0.45", "linestyle": ":", "linewidth": 0.9, "zorder": 0}
-_MAX_POINTS = 1500       # lines are thinned to about this many points (PNG size, speed)
+_MAX_POINTS = 800        # lines are thinned to about this many points (a panel is ~450 px)
 
 
 @contextmanager
@@ -70,13 +75,65 @@ def plain_text() -> Iterator[None]:
 
 
 def _figure(width: float, height: float) -> Any:
-    require("matplotlib", "report figures", "report")
+    require("matplotlib", "report figures", None)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(width, height), dpi=100)
     FigureCanvasAgg(fig)
     return fig
+
+
+#: figures kept for reuse, by kind (see :func:`_reused`)
+_POOL: dict[Any, tuple[Any, list[tuple[Any, set[int]]], set[int], set[int]]] = {}
+
+
+def _reused(key: Any, build: Any) -> Any:
+    """The figure of kind ``key``: built by ``build()`` on first use, afterwards the same
+    figure with everything the previous call drew on it removed (its axes, labels and
+    tick objects stay, which is most of a figure's cost) and autoscaling back on."""
+    entry = _POOL.get(key)
+    if entry is None:
+        fig = build()
+        base = [(ax, {id(a) for a in ax.get_children()}) for ax in fig.axes]
+        _POOL[key] = (fig, base, {id(t) for t in fig.texts}, {id(g) for g in fig.legends})
+        return fig
+    fig, base, texts, legends = entry
+    for ax, kept in base:
+        for artist in ax.get_children():
+            if id(artist) not in kept and not getattr(artist, "_geoauv_keep", False):
+                artist.remove()
+        ax.relim()
+        ax.set_autoscale_on(True)
+    for t in [t for t in fig.texts if id(t) not in texts]:
+        t.remove()
+    for g in [g for g in fig.legends if id(g) not in legends
+              and not getattr(g, "_geoauv_keep", False)]:
+        g.remove()
+    return fig
+
+
+def _legend(fig: Any, handles: dict[str, Any], **kw: Any) -> None:
+    """One figure legend of ``handles`` (label → artist); a reused figure keeps the
+    legend of its previous call when the labels are the same (a legend is costly to lay
+    out, and it draws its own copies of the handles)."""
+    labels = tuple(handles)
+    old = getattr(fig, "_geoauv_legend", None)
+    if old is not None and old[0] == labels:
+        return
+    if old is not None:
+        old[1].remove()
+    leg = fig.legend(list(handles.values()), list(labels), **kw)
+    leg._geoauv_keep = True
+    fig._geoauv_legend = (labels, leg)
+
+
+def _few_ticks(ax: Any, x: int = 6, y: int = 4) -> None:
+    """At most about ``x`` / ``y`` major ticks on the axes (fewer tick objects to draw)."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=x))
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=y))
 
 
 def _png(fig: Any) -> bytes:
@@ -91,6 +148,13 @@ def _png(fig: Any) -> bytes:
     buf = io.BytesIO()
     pal.save(buf, format="PNG", compress_level=6)
     return buf.getvalue()
+
+
+def _shown(a: Array, unit: str) -> Array:
+    """``a`` as plotted: values below the display resolution of ``unit`` are 0."""
+    from .._display import shown
+
+    return np.asarray(shown(a, unit), dtype=float)
 
 
 def _rows(values: Any, width: int | None, name: str) -> Array:
@@ -132,7 +196,6 @@ def _fix_span(ax: Any, values: Sequence[Any], min_span: float) -> None:
     vals = np.concatenate([np.ravel(np.asarray(v, dtype=float)) for v in values]) \
         if values else np.zeros(0)
     vals = vals[np.isfinite(vals)]
-    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     if not vals.size:
         return
     lo, hi = float(vals.min()), float(vals.max())
@@ -164,23 +227,36 @@ def _style(ax: Any) -> None:
     ax.tick_params(labelsize=8)
 
 
-def _six_panels() -> tuple[Any, Any]:
+def _six_panels(kind: str, labels: Sequence[str]) -> tuple[Any, Any]:
     """A 10 × 7 in figure with a 3 × 2 grid of axes sharing t (x, y, z | φ, θ, ψ or
-    σ1..σ3 | σ4..σ6 down the columns)."""
-    fig = _figure(10.0, 7.0)
-    fig.subplots_adjust(left=0.085, right=0.985, top=0.87, bottom=0.075, hspace=0.22,
-                        wspace=0.24)
-    return fig, fig.subplots(3, 2, sharex=True)
+    σ1..σ3 | σ4..σ6 down the columns), reused per ``kind``."""
+    def build() -> Any:
+        fig = _figure(10.0, 7.0)
+        fig.subplots_adjust(left=0.085, right=0.985, top=0.87, bottom=0.075, hspace=0.22,
+                            wspace=0.24)
+        axes = fig.subplots(3, 2, sharex=True)
+        for i, ax in enumerate(axes.T.ravel()):
+            ax.set_ylabel(labels[i], fontsize=8)
+            # fixed label places: matplotlib would measure every sibling's tick labels
+            ax.yaxis.set_label_coords(-0.12, 0.5)
+            ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+            _few_ticks(ax)
+            _style(ax)
+        for ax in axes[-1]:
+            ax.set_xlabel("t (s)", fontsize=8)
+            ax.xaxis.set_label_coords(0.5, -0.15)
+        return fig
+
+    fig = _reused(("six", kind), build)
+    return fig, np.array(fig.axes).reshape(3, 2)
 
 
 def _finish_six_panels(fig: Any, axes: Any, handles: dict[str, Any],
                        segments: Sequence[float] | None, title: str) -> bytes:
-    """Motion boundaries, t labels on the bottom row, one legend and the title; the PNG."""
+    """Motion boundaries, one legend and the title; the PNG."""
     _segments(axes.ravel(), segments, axes[0])
-    for ax in axes[-1]:
-        ax.set_xlabel("t (s)", fontsize=8)
-    fig.legend(list(handles.values()), list(handles), loc="upper center", ncol=3, fontsize=8,
-               bbox_to_anchor=(0.5, 0.955), frameon=False)
+    _legend(fig, handles, loc="upper center", ncol=3, fontsize=8,
+            bbox_to_anchor=(0.5, 0.955), frameon=False)
     fig.suptitle(title, fontsize=11, y=0.995)
     return _png(fig)
 
@@ -208,12 +284,12 @@ def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None
         The PNG.
     """
     tt = np.asarray(t, dtype=float)
-    wp = _rows(planned_wrench, 6, "planned_wrench")
-    un = None if unattainable is None else _rows(unattainable, 6, "unattainable")
-    fig, axes = _six_panels()
+    wp = _shown(_rows(planned_wrench, 6, "planned_wrench"), "N")
+    un = None if unattainable is None else _shown(_rows(unattainable, 6, "unattainable"), "N")
+    fig, axes = _six_panels("wrench", _WRENCH_LABELS)
     wa = ta = None
     if applied_wrench is not None:
-        wa = _rows(applied_wrench, 6, "applied_wrench")
+        wa = _shown(_rows(applied_wrench, 6, "applied_wrench"), "N")
         ta = tt if t_applied is None else np.asarray(t_applied, dtype=float)
     tp, wpp, *rest = _thin(tt, wp, *([] if un is None else [un]))
     unp = rest[0] if rest else None
@@ -231,8 +307,6 @@ def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None
                 tp, unp[:, i], color="tab:red", linestyle=":", linewidth=1.3)
             vals.append(unp[:, i])
         _fix_span(ax, vals, MIN_SPAN_FORCE)
-        ax.set_ylabel(_WRENCH_LABELS[i], fontsize=8)
-        _style(ax)
     return _finish_six_panels(
         fig, axes, handles, segments,
         title or "Control wrench (body frame); dotted lines: motion boundaries")
@@ -266,9 +340,11 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
     sp = _rows(sim_pose6, 6, "sim_pose6").copy()
     pp[:, 3:] = unwrap_degrees(pp[:, 3:])
     sp[:, 3:] = unwrap_degrees(sp[:, 3:])
+    for a in (pp, sp):
+        a[:, :3], a[:, 3:] = _shown(a[:, :3], "m"), _shown(a[:, 3:], "°")
     tp, pp = _thin(tp, pp)
     ts, sp = _thin(ts, sp)
-    fig, axes = _six_panels()
+    fig, axes = _six_panels("pose", _POSE_LABELS)
     t_end = float(max(tp[-1] if tp.size else 0.0, ts[-1] if ts.size else 0.0))
     handles: dict[str, Any] = {}
     for i in range(6):
@@ -284,8 +360,6 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
                                          markersize=10, linestyle="none", zorder=5)
             vals.append(np.array([g]))
         _fix_span(ax, vals, MIN_SPAN_POSITION if i < 3 else MIN_SPAN_ANGLE)
-        ax.set_ylabel(_POSE_LABELS[i], fontsize=8)
-        _style(ax)
     return _finish_six_panels(
         fig, axes, handles, segments,
         title or "Pose (NED, ZYX Euler angles); dotted lines: motion boundaries")
@@ -304,10 +378,12 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
                     command_ranges: Sequence[tuple[float, float] | None] | None = None,
                     failed: Sequence[int] = (), segments: Sequence[float] | None = None,
                     t_end: float | None = None, title: str | None = None) -> bytes:
-    """Thruster use against time: each thruster's share of its limit, then the thrust
-    (N, steps) of every thruster that works and is used, with its limits (dashed red).
+    """Thruster use against time, every thruster on the same axes: its thrust as a share
+    of its limit (top), its thrust (N) with the limits (dashed red), and its command
+    (bottom, when given).
 
-    Thrusters with zero thrust throughout are listed as idle, not drawn.
+    Thrusters with zero thrust throughout are listed as idle, not drawn; failed ones are
+    listed (crossed) in the legend.
 
     Parameters
     ----------
@@ -317,12 +393,11 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
     limits : (min (n,), max (n,)) N; infinite bounds are not drawn.
     names : n thruster names.
     commands : optional (n_t, n) commands (V or normalised, NaN for a thruster without a
-        map) on a second axis.
+        map), drawn on a third axes.
     command_unit : the unit of ``commands``.
-    command_ranges : per thruster, the command range drawn at the ends of the thrust
-        limits (so that they line up), or None.
-    failed : 0-based indices of failed thrusters, listed (crossed) in the legend and not
-        drawn.
+    command_ranges : per thruster, the command range (dashed red on the command axes),
+        or None.
+    failed : 0-based indices of failed thrusters.
     segments : the motion boundary times (s), dotted lines.
     t_end : s, the end of the last step.
     title : the figure title (default a description).
@@ -351,31 +426,59 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
         tt = np.append(tt, t_end)
         u = np.vstack([u, u[-1]])
         cmd = None if cmd is None else np.vstack([cmd, cmd[-1]])
+    u = _shown(u, "N")
     bad = {int(k) for k in failed}
-    idle = [k for k in range(n) if k not in bad and not np.any(np.abs(u[:, k]) > 1e-12)]
+    idle = [k for k in range(n) if k not in bad and not np.any(u[:, k] != 0.0)]
     active = [k for k in range(n) if k not in bad and k not in idle]
-    cols = 2 if len(active) > 1 else 1
-    rows = int(np.ceil(len(active) / cols))
-    height = 2.6 + 1.75 * rows
-    fig = _figure(10.0, height)
-    top_in = 0.62 + 0.17 * int(np.ceil((len(active) + len(bad) + bool(idle)) / 4))
-    use_h = 1.7                       # inches of the use-of-limit panel
-    grid = fig.add_gridspec(1 + rows, cols, height_ratios=[use_h] + [1.45] * rows,
-                            left=0.08, right=0.92, top=1 - top_in / height,
-                            bottom=0.45 / height, hspace=0.55, wspace=0.32)
-    ax_use = fig.add_subplot(grid[0, :])
+    has_cmd = cmd is not None and any(np.any(np.isfinite(cmd[:, k])) for k in active)
+    unit = command_unit or "command"
+
+    def build() -> Any:
+        fig = _figure(10.0, 6.4 if has_cmd else 4.8)
+        fig.subplots_adjust(left=0.08, right=0.985, top=0.83 if has_cmd else 0.78,
+                            bottom=0.08 if has_cmd else 0.1, hspace=0.12)
+        axes = fig.subplots(3 if has_cmd else 2, 1, sharex=True,
+                            gridspec_kw={"height_ratios": [1.0, 1.2, 1.0][:3 if has_cmd
+                                                                           else 2]})
+        for ax in axes:
+            _style(ax)
+            _few_ticks(ax, x=8, y=5)
+        axes[0].set_ylabel("use of limit (%)", fontsize=8)
+        axes[0].set_yticks([-100, -50, 0, 50, 100])
+        axes[1].set_ylabel("thrust (N)", fontsize=8)
+        axes[-1].set_xlabel("t (s)", fontsize=8)
+        return fig
+
+    fig = _reused(("thrusters", has_cmd), build)
+    axes = fig.axes
+    ax_use, ax_n = axes[0], axes[1]
     use = _signed_use(u, lo, hi)
     colours = [f"C{k % 10}" for k in range(n)]
     handles, labels = [], []
     for k in active:
+        (h,) = ax_n.plot(tt, u[:, k], drawstyle="steps-post", color=colours[k], linewidth=1.1)
+        peak_n = float(np.max(np.abs(u[:, k])))
+        text = f"{names[k]} (peak {_num(peak_n, 3)} N"
         if np.any(np.isfinite(use[:, k])):
-            (h,) = ax_use.plot(tt, use[:, k], drawstyle="steps-post", color=colours[k],
-                               linewidth=1.1)
-            peak = float(np.nanmax(np.abs(use[:, k])))
-            handles.append(h)
-            labels.append(f"{names[k]} (peak {peak:.0f} %)")
+            ax_use.plot(tt, use[:, k], drawstyle="steps-post", color=colours[k], linewidth=1.1)
+            text += f", {float(np.nanmax(np.abs(use[:, k]))):.0f} %"
+        handles.append(h)
+        labels.append(text + ")")
+        if has_cmd and cmd is not None and np.any(np.isfinite(cmd[:, k])):
+            axes[2].plot(tt, cmd[:, k], drawstyle="steps-post", color=colours[k],
+                         linewidth=1.0)
     for bound in (-100.0, 100.0):
         ax_use.axhline(bound, color="tab:red", linestyle="--", linewidth=0.9)
+    shown_limits = sorted({float(x) for k in active for x in (lo[k], hi[k]) if np.isfinite(x)})
+    for bound in shown_limits:
+        ax_n.axhline(bound, color="tab:red", linestyle="--", linewidth=0.8)
+    if has_cmd and command_ranges is not None:
+        ranges = {float(b) for k in active for b in (command_ranges[k] or ())}
+        for bound in sorted(ranges):
+            axes[2].axhline(bound, color="tab:red", linestyle="--", linewidth=0.8)
+    if has_cmd:
+        axes[2].set_ylabel(f"command ({unit})", fontsize=8)
+    ax_use.set_ylim(-115.0, 115.0)
     for k in sorted(bad):
         (h,) = ax_use.plot([], [], marker="x", color="tab:red", linestyle="none",
                            markersize=7)
@@ -385,52 +488,21 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
         (h,) = ax_use.plot([], [], linestyle="none")
         handles.append(h)
         labels.append("idle (0 N): " + ", ".join(names[k] for k in idle))
-    ax_use.set_ylim(-115.0, 115.0)
-    ax_use.set_yticks([-100, -50, 0, 50, 100])
-    ax_use.set_ylabel("use of limit (%)", fontsize=8)
-    _style(ax_use)
-    ax_use.legend(handles, labels, fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0),
-                  ncol=min(4, max(1, len(labels))), frameon=False, handlelength=1.2,
-                  columnspacing=1.2)
-    panels = []
-    for j, k in enumerate(active):
-        ax = fig.add_subplot(grid[1 + j // cols, j % cols], sharex=ax_use)
-        panels.append(ax)
-        ax.plot(tt, u[:, k], drawstyle="steps-post", color=colours[k], linewidth=1.2)
-        for bound in (lo[k], hi[k]):
-            if np.isfinite(bound):
-                ax.axhline(bound, color="tab:red", linestyle="--", linewidth=0.9)
-        if np.isfinite(lo[k]) and np.isfinite(hi[k]) and hi[k] > lo[k]:
-            pad = 0.06 * (hi[k] - lo[k])
-            ax.set_ylim(min(lo[k], np.nanmin(u[:, k])) - pad,
-                        max(hi[k], np.nanmax(u[:, k])) + pad)
-        ax.set_title(f"{k + 1}: {names[k]}", fontsize=9, pad=3)
-        ax.set_ylabel("thrust (N)", fontsize=8)
-        _style(ax)
-        if cmd is not None and np.any(np.isfinite(cmd[:, k])):
-            ax2 = ax.twinx()
-            ax2.plot(tt, cmd[:, k], drawstyle="steps-post", color="tab:gray",
-                     linewidth=0.8, alpha=0.7)
-            ax2.set_ylabel(command_unit or "command", fontsize=8, color="tab:gray")
-            ax2.tick_params(labelsize=7, colors="tab:gray")
-            rng = None if command_ranges is None else command_ranges[k]
-            if rng is not None and rng[1] > rng[0]:
-                y0, y1 = ax.get_ylim()
-                # the same affine map as limits → command range
-                if np.isfinite(lo[k]) and np.isfinite(hi[k]) and hi[k] > lo[k]:
-                    a = (rng[1] - rng[0]) / (hi[k] - lo[k])
-                    ax2.set_ylim(rng[0] + a * (y0 - lo[k]), rng[0] + a * (y1 - lo[k]))
-    _segments([ax_use, *panels], segments, [ax_use])
-    for ax in panels[max(0, len(panels) - cols):]:
-        ax.set_xlabel("t (s)", fontsize=8)
-    if not panels:
-        ax_use.set_xlabel("t (s)", fontsize=8)
-    for ax in panels[:max(0, len(panels) - cols)]:
-        ax.tick_params(labelbottom=False)
-    fig.suptitle(title or "Thrusters. Top: thrust as a share of its limit (±100 % = at the "
-                 f"limit). Below: thrust (N), command ({command_unit or 'command'}, grey)",
-                 fontsize=10, y=1 - 0.08 / height)
+    fig.legend(handles, labels, fontsize=7, loc="upper center",
+               bbox_to_anchor=(0.5, 0.955 if has_cmd else 0.94),
+               ncol=min(4, max(1, len(labels))), frameon=False, handlelength=1.2,
+               columnspacing=1.2)
+    _segments(axes, segments, [ax_use])
+    fig.suptitle(title or "Thrusters: thrust as a share of its limit (±100 % = at the limit), "
+                 "thrust (N)" + (f" and command ({unit})" if has_cmd else ""),
+                 fontsize=10, y=0.995)
     return _png(fig)
+
+
+def _num(x: float, digits: int) -> str:
+    from .._display import fmt
+
+    return fmt(x, None, digits)
 
 
 def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None,
@@ -458,10 +530,20 @@ def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None
     bytes
         The PNG.
     """
-    pp = _rows(plan_positions, 3, "plan_positions")
-    sp = _rows(sim_positions, 3, "sim_positions")
-    fig = _figure(8.0, 7.0)
-    ax = fig.add_axes((0.02, 0.02, 0.96, 0.9), projection="3d")
+    pp = _shown(_rows(plan_positions, 3, "plan_positions"), "m")
+    sp = _shown(_rows(sim_positions, 3, "sim_positions"), "m")
+
+    def build() -> Any:
+        fig = _figure(8.0, 7.0)
+        ax = fig.add_axes((0.02, 0.0, 0.96, 0.88), projection="3d")
+        ax.set_xlabel("x north (m)", fontsize=8)
+        ax.set_ylabel("y east (m)", fontsize=8)
+        ax.set_zlabel("z down (m)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        return fig
+
+    fig = _reused("path3d", build)
+    ax = fig.axes[0]
     ip = np.arange(pp.shape[0])
     _, pth = _thin(ip.astype(float), pp)
     _, sth = _thin(np.arange(sp.shape[0], dtype=float), sp)
@@ -507,13 +589,11 @@ def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None
     ax.set_ylim(centre[1] - half, centre[1] + half)
     z_top = min(z_lo, centre[2] - half)
     ax.set_zlim(z_top + 2 * half, z_top)               # z down: deeper is lower
-    ax.set_xlabel("x north (m)", fontsize=8)
-    ax.set_ylabel("y east (m)", fontsize=8)
-    ax.set_zlabel("z down (m)", fontsize=8)
-    ax.tick_params(labelsize=7)
-    ax.legend(fontsize=8, loc="upper left")
+    # the legend above the axes box, where it covers no axis, tick or title
+    fig.legend(*ax.get_legend_handles_labels(), loc="upper center", ncol=4, fontsize=8,
+               bbox_to_anchor=(0.5, 0.945), frameon=False)
     fig.suptitle(title or "Path (NED, z down); body axes x red, y green, z blue", fontsize=10,
-                 y=0.97)
+                 y=0.985)
     return _png(fig)
 
 
@@ -522,12 +602,15 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
                            = None, title: str | None = None) -> bytes:
     """Where the thrusters are and where they push, seen from above and from the side.
 
+    Thrusters that coincide in a view (closer than 4 % of its width) share one label,
+    a name per line; labels never overlap each other (each is moved up until it is clear).
+
     Parameters
     ----------
     positions : (n, 3) m, body frame (x forward, y starboard, z down).
     directions : (n, 3) unit vectors, body frame.
     names : n names.
-    failed : 0-based indices, crossed out in red.
+    failed : 0-based indices, crossed out in red (and marked ✗ in their label).
     hull : ``("sphere", (radius,))`` or ``("box", (length, width, height))`` in m, the
         outline drawn around the body origin.
     title : the figure title (default a description).
@@ -537,6 +620,51 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
     bytes
         The PNG.
     """
+    return _png(_layout_figure(positions, directions, names, failed=failed, hull=hull,
+                               title=title))
+
+
+def _clusters(points: Array, tol: float) -> list[list[int]]:
+    """Indices of ``points`` (k, 2) grouped greedily: a point within ``tol`` of a group's
+    first point joins it."""
+    groups: list[list[int]] = []
+    for k in range(points.shape[0]):
+        for g in groups:
+            if float(np.max(np.abs(points[g[0]] - points[k]))) <= tol:
+                g.append(k)
+                break
+        else:
+            groups.append([k])
+    return groups
+
+
+def _declutter(fig: Any, texts: Sequence[Any], *, max_rounds: int = 40) -> None:
+    """Move texts up (in screen space) until no two overlap: each text, in order, is
+    raised above every earlier one it overlaps."""
+    if not texts:
+        return
+    renderer = fig.canvas.get_renderer()
+    boxes: list[Any] = []
+    for t in texts:
+        for _ in range(max_rounds):
+            bb = t.get_window_extent(renderer).expanded(1.0, 1.05)
+            hit = next((b for b in boxes if bb.overlaps(b)), None)
+            if hit is None:
+                break
+            x, y = t.get_position()
+            ax = t.axes
+            # shift by the overlap in pixels, converted to data units of this axis
+            inv = ax.transData.inverted()
+            _, y0 = inv.transform((0.0, 0.0))
+            _, y1 = inv.transform((0.0, hit.y1 - bb.y0 + 1.0))
+            t.set_position((x, y + (y1 - y0)))
+        boxes.append(t.get_window_extent(renderer))
+
+
+def _layout_figure(positions: Any, directions: Any, names: Sequence[str], *,
+                   failed: Sequence[int] = (), hull: tuple[str, Sequence[float]] | None = None,
+                   title: str | None = None) -> Any:
+    """:func:`thruster_layout_figure`'s figure (for tests of its layout)."""
     from matplotlib.patches import Circle, Rectangle
 
     p = _rows(positions, 3, "positions")
@@ -554,10 +682,17 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
         extent = max(extent, 0.5 * float(max(hull[1])) if hull[0] == "box" else float(hull[1][0]))
     extent = max(extent, 0.05)
     arrow = 0.3 * extent
+    lim = 1.35 * extent
     # top view: forward (x) up, starboard (y) right; side view: forward right, down (z) down
     views = ((ax_top, 1, 0, "y starboard (m)", "x forward (m)", "from above"),
              (ax_side, 0, 2, "x forward (m)", "z down (m)", "from starboard"))
+    texts = []
     for ax, a, b, xl, yl, name in views:
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        if b == 2:
+            ax.invert_yaxis()                   # z down
         if hull is not None:
             kind, dims = hull
             if kind == "sphere":
@@ -567,7 +702,6 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
                 w, h = float(dims[a]), float(dims[b])
                 ax.add_patch(Rectangle((-w / 2, -h / 2), w, h, color="0.9", ec="0.5", lw=1.0))
         ax.plot([0], [0], marker="+", color="0.3", markersize=8)
-        labels: dict[tuple[float, float], list[str]] = {}
         for k in range(n):
             x, y = p[k, a], p[k, b]
             colour = "0.6" if k in bad else f"C{k % 10}"
@@ -579,24 +713,39 @@ def thruster_layout_figure(positions: Any, directions: Any, names: Sequence[str]
             # a thruster pushing along the line of sight is a dot: ring it
             if abs(d[k, a]) < 1e-9 and abs(d[k, b]) < 1e-9:
                 ax.plot([x], [y], marker="o", mfc="none", color=colour, markersize=10)
-            key = (round(float(x), 3), round(float(y), 3))
-            labels.setdefault(key, []).append(names[k] + (" (failed)" if k in bad else ""))
-        for (x, y), group in labels.items():
-            ax.text(x, y, " " + ", ".join(group), fontsize=7, ha="left", va="bottom",
-                    color="tab:red" if any("failed" in g for g in group) else "0.15")
-        lim = 1.35 * extent
-        ax.set_xlim(-lim, lim)
-        ax.set_ylim(-lim, lim)
-        ax.set_aspect("equal")
-        if b == 2:
-            ax.invert_yaxis()                   # z down
+        pts = np.column_stack([p[:, a], p[:, b]]) if n else np.zeros((0, 2))
+        for group in _clusters(pts, 0.04 * 2 * lim):
+            x, y = (float(c) for c in pts[group].mean(axis=0))
+            label = "\n".join(names[k] + (" ✗" if k in bad else "") for k in group)
+            right = x >= -0.02 * lim
+            texts.append(ax.annotate(
+                label, (x, y), xytext=(6 if right else -6, 4), textcoords="offset points",
+                fontsize=7, ha="left" if right else "right", va="bottom", linespacing=1.1,
+                color="tab:red" if all(k in bad for k in group) else "0.15"))
         ax.set_xlabel(xl, fontsize=8)
         ax.set_ylabel(yl, fontsize=8)
         ax.set_title(name, fontsize=9)
         _style(ax)
     fig.suptitle(title or "Thruster layout: arrows show the direction of positive thrust "
                  "(circle: vertical), body frame", fontsize=10)
-    return _png(fig)
+    if bad:
+        fig.text(0.5, 0.015, "✗ failed (crossed out in red)", ha="center", fontsize=8,
+                 color="tab:red")
+    _declutter(fig, texts)
+    return fig
+
+
+def _draw_unit(column: str) -> str:
+    """The unit of a Monte-Carlo draw column ("current_x" → "m/s", "added_mass" →
+    "relative, 0.1 = +10 %")."""
+    from ..study.perturbations import PARAMETERS
+
+    base = max((k for k in PARAMETERS if column == k or column.startswith(k + "_")),
+               key=len, default=None)
+    if base is None:
+        return ""
+    unit = PARAMETERS[base][1]
+    return "relative, 0.1 = +10 %" if unit == "relative" else "°" if unit == "deg" else unit
 
 
 def montecarlo_figure(table: Any, statistics: dict[str, Any], *,
@@ -604,6 +753,10 @@ def montecarlo_figure(table: Any, statistics: dict[str, Any], *,
     """Histograms of the final position and attitude errors (open loop, and feed-forward +
     feedback when present) and a scatter of the position error against the parameter
     that drives it most (Spearman rank correlation).
+
+    Errors follow the display rule (:mod:`geoauv._display`): a set of samples that spans
+    less than the resolution (1e-9 m, 1e-6°) is drawn as no spread and says so, instead
+    of an axis at the round-off.
 
     Parameters
     ----------
@@ -616,43 +769,64 @@ def montecarlo_figure(table: Any, statistics: dict[str, Any], *,
     bytes
         The PNG.
     """
-    fig = _figure(11.0, 3.6)
-    fig.subplots_adjust(left=0.06, right=0.99, top=0.9, bottom=0.16, wspace=0.28)
+    return _png(_montecarlo_fig(table, statistics, feedback=feedback))
+
+
+def _montecarlo_fig(table: Any, statistics: dict[str, Any], *, feedback: bool = False) -> Any:
+    """:func:`montecarlo_figure`'s figure (for tests of its layout)."""
+    from .._display import fmt, no_spread, shown
+
+    fig = _figure(11.0, 3.8)
+    fig.subplots_adjust(left=0.06, right=0.985, top=0.86, bottom=0.17, wspace=0.3)
     axes = fig.subplots(1, 3)
-    for ax, key, unit in ((axes[0], "position_error", "m"), (axes[1], "attitude_error", "deg")):
-        x = np.asarray(table[key], dtype=float)
-        x = x[np.isfinite(x)]
-        label = "open loop"
-        bins: Any
-        if x.size and np.ptp(x) <= 1e-9 * max(1e-12, float(np.max(np.abs(x)))):
-            # no spread (every sample the same error): one bin, and say so
-            half = max(1e-12, 1e-3 * float(np.max(np.abs(x))))
-            bins = np.array([x.min() - half, x.max() + half])
-            label = f"open loop (no spread: {x.size} at {x[0]:.4g} {unit})"
-        else:
-            bins = np.histogram_bin_edges(x, bins=30) if x.size else 10
-        ax.hist(x, bins=bins, color="tab:orange", alpha=0.7, label=label)
+    for ax, key, unit, what in ((axes[0], "position_error", "m", "position"),
+                                (axes[1], "attitude_error", "°", "attitude")):
+        series = [("open loop", "tab:orange", 0.7, np.asarray(table[key], dtype=float))]
         fb = f"feedback_{key}"
         if feedback and fb in table:
-            y = np.asarray(table[fb], dtype=float)
-            ax.hist(y[np.isfinite(y)], bins=bins, color="tab:blue", alpha=0.6,
-                    label="feed-forward + feedback")
-        p95 = statistics.get(key, {}).get("p95")
-        if p95 is not None:
-            ax.axvline(p95, color="tab:red", linestyle=":", label=f"p95 {p95:.3g} {unit}")
-        ax.set_xlabel(f"final {key.replace('_', ' ')} ({unit})")
-        ax.set_ylabel("samples")
-        ax.legend(fontsize=7)
+            series.append(("feed-forward + feedback", "tab:blue", 0.6,
+                           np.asarray(table[fb], dtype=float)))
+        shown_series = [(lab, col, alpha, shown(x[np.isfinite(x)], unit))
+                        for lab, col, alpha, x in series]
+        spread = np.concatenate([x for *_, x in shown_series])
+        flat = [f"{lab}: " + str(no_spread(x, unit)).replace(" (", "\n(")
+                for lab, _, _, x in shown_series if x.size and no_spread(x, unit)]
+        if spread.size and no_spread(spread, unit):
+            # nothing to draw but round-off: say so, no axis at 1e-15
+            ax.text(0.5, 0.5, "\n\n".join(flat), ha="center", va="center", fontsize=8,
+                    transform=ax.transAxes)
+            ax.set_xticks([])
+            ax.set_yticks([])
+        else:
+            bins = np.histogram_bin_edges(spread, bins=30) if spread.size else 10
+            for lab, col, alpha, x in shown_series:
+                ax.hist(x, bins=bins, color=col, alpha=alpha, label=lab)
+            p95 = statistics.get(key, {}).get("p95")
+            if p95 is not None:
+                ax.axvline(float(shown(p95, unit)), color="tab:red", linestyle=":",
+                           label=f"p95 {fmt(p95, unit, 3)}")
+            ax.set_ylabel("samples", fontsize=8)
+            ax.legend(fontsize=7)
+            if flat:
+                ax.text(0.02, 0.98, "\n".join(flat), ha="left", va="top", fontsize=7,
+                        transform=ax.transAxes)
+        ax.set_xlabel(f"final {what} error ({unit})", fontsize=8)
+        ax.set_title(f"final {what} error", fontsize=9)
+        ax.tick_params(labelsize=7)
     top = statistics.get("sensitivity", {}).get("most_influential")
     ax = axes[2]
     if top is not None and top in table:
         rho = statistics["sensitivity"]["rho"][top]
-        ax.scatter(np.asarray(table[top], float), np.asarray(table["position_error"], float),
+        unit = _draw_unit(top)
+        ax.scatter(np.asarray(table[top], float),
+                   shown(np.asarray(table["position_error"], float), "m"),
                    s=6, alpha=0.5, color="tab:orange")
-        ax.set_xlabel(f"{top} (drawn perturbation)")
-        ax.set_ylabel("final position error (m)")
-        ax.set_title(f"most influential: {top} (Spearman ρ = {rho:+.2f})", fontsize=9)
+        ax.set_xlabel(f"{top} ({unit})" if unit else top, fontsize=8)
+        ax.set_ylabel("final position error (m)", fontsize=8)
+        ax.set_title(f"most influential: {top}\n(Spearman ρ = {rho:+.2f} with the position "
+                     "error)", fontsize=9)
+        ax.tick_params(labelsize=7)
     else:
         ax.text(0.5, 0.5, "no perturbation drawn", ha="center", va="center")
         ax.set_axis_off()
-    return _png(fig)
+    return fig

@@ -24,6 +24,7 @@ Conventions: docs/conventions.md (NED, body twists/wrenches, ZYX Euler for displ
 
 from __future__ import annotations
 
+import datetime
 import functools
 import json
 import math
@@ -56,10 +57,10 @@ from ..io import (
 )
 from ..mission import Flight, MissionRun, MissionSchedule, execute, load_mission
 from ..simulation.export import TRAJECTORY_COLUMNS
-from ..vehicle.model import WRENCH_UNITS
 from .contents import RUN_BYTES, RUN_FILES
 
-__all__ = ["POSITION_TOLERANCE", "RUN_BYTES", "RUN_FILES", "run_mission", "summarise",
+__all__ = ["FIGURE_SETS", "POSITION_TOLERANCE", "RUN_BYTES", "RUN_FILES", "run_mission",
+           "summarise",
            "write_run_files"]
 
 Array = NDArray[np.float64]
@@ -68,11 +69,20 @@ Progress = Callable[[str], None] | None
 #: m: the default tolerance of the final position (a mission's [tolerance] may set its own).
 POSITION_TOLERANCE = 0.1
 
+#: The figures written by ``figures="all"`` (the default), ``"essential"`` (the pose, the
+#: thrusters and the thruster layout: the 3D view of the page shows the path, the verdict
+#: names the wrench the inputs cannot give) and ``"none"``; a run writes the PNGs of its
+#: set among :data:`RUN_FILES`.
+FIGURE_SETS: dict[str, tuple[str, ...]] = {
+    "all": ("pose.png", "wrench.png", "thrusters.png", "path3d.png", "layout.png"),
+    "essential": ("pose.png", "thrusters.png", "layout.png"),
+    "none": (),
+}
 
 #: the columns of planned.csv / simulated.csv: the pose and twist columns of the one
 #: trajectory table format (:data:`geoauv.simulation.export.TRAJECTORY_COLUMNS`, which
 #: ``geoauv simulate --out`` writes, adds the wrench and thrusts)
-POSE_COLUMNS = tuple(TRAJECTORY_COLUMNS[:TRAJECTORY_COLUMNS.index("omega3") + 1])
+POSE_COLUMNS = tuple(TRAJECTORY_COLUMNS[:TRAJECTORY_COLUMNS.index("omega3_deg_s") + 1])
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -90,7 +100,8 @@ def _pose6(positions: Array, rotations: Array) -> Array:
 
 # ---------------------------------------------------------------------------- the run
 def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
-                progress: Progress = None, feedback: bool = False) -> dict[str, Any]:
+                progress: Progress = None, feedback: bool = False,
+                figures: str = "all") -> dict[str, Any]:
     """Run one mission through the pipeline (:func:`geoauv.mission.execute`) and write
     its folder of results; returns the summary dict.
 
@@ -104,6 +115,8 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         (:mod:`geoauv.mission.tracking`) and report it beside the open loop under
         ``summary["feedback"]`` (``ok`` stays the open-loop verdict; the files show the
         open-loop run).
+    figures : which PNG figures to draw (:data:`FIGURE_SETS`): "all", "essential" or
+        "none" (drawing is much of a run's cost).
 
     Returns
     -------
@@ -116,7 +129,9 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         ``final_attitude_error`` (degrees), ``tolerance``, ``refinement``,
         ``max_tracking_deviation`` (m), ``min_depth`` (m), ``saturations``,
         ``unattainable``, ``thrust_squared_integral`` (∫u² dt, N²·s; formerly ``energy``),
-        ``energy_wh`` (Wh, with a power model), ``planner_final_pose_error``,
+        ``energy_wh`` (Wh, with a power model), ``planner_final_pose_error`` (the chain's
+        SE(3) log norm, m and rad) with ``planner_final_position_error`` (m) and
+        ``planner_final_attitude_error_deg``,
         ``files`` …
 
     Raises
@@ -124,6 +139,8 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     MissionError / InputError
         for a malformed mission (nothing is written).
     """
+    if figures not in FIGURE_SETS:
+        raise InputError(f"figures: expected one of {', '.join(FIGURE_SETS)}, found {figures!r}")
     started = time.perf_counter()
     path = Path(mission_path)
     _say(progress, f"loading mission {path}")
@@ -142,7 +159,7 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
 
     def build(tmp: Path) -> dict[str, Any]:
         _say(progress, "writing results")
-        return _write_outputs(tmp, run, summary, progress, started, failures)
+        return _write_outputs(tmp, run, summary, progress, started, failures, figures)
 
     summary = build_then_replace(out_dir, build, command="run", expected=RUN_FILES,
                                  size=RUN_BYTES)
@@ -272,6 +289,10 @@ def summarise(run: MissionRun) -> dict[str, Any]:
             "final_attitude_error_deg": mission.expect.final_attitude_error_deg,
             "note": mission.expect.note},
         "planner_final_pose_error": float(plan.final_pose_error),
+        "planner_final_position_error": None if plan.end_errors is None
+        else plan.end_errors[0],
+        "planner_final_attitude_error_deg": None if plan.end_errors is None
+        else plan.end_errors[1],
         "kinematic_chain": {"segments": [s.to_json() for s in run.kinematic.segments],
                             "total_time": float(run.kinematic.total_time)},
         "refinement": None if run.refinement is None else run.refinement.to_json(),
@@ -363,18 +384,6 @@ CSV_MAX_ROWS = 400
 #: at most this many samples per trajectory in the report's 3D view
 VIEWER_MAX_SAMPLES = 600
 
-_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
-#: below this a printed number is round-off and shown as 0 (m, deg, N)
-_NOISE = 1e-9
-
-
-def _clean(x: float | None, noise: float = _NOISE) -> float | None:
-    """``x`` with round-off (|x| < noise) replaced by 0."""
-    if x is None:
-        return None
-    return 0.0 if abs(float(x)) < noise else float(x)
-
-
 def _csv_rows(n: int, keep: Any = ()) -> NDArray[np.intp]:
     """Indices of the rows written to a pose CSV of ``n`` samples (see CSV_MAX_ROWS)."""
     step = max(1, int(math.ceil(n / CSV_MAX_ROWS)))
@@ -386,12 +395,14 @@ def _csv_rows(n: int, keep: Any = ()) -> NDArray[np.intp]:
 
 def _write_pose_csv(path: Path, t: Array, positions: Array, rotations: Array,
                     twists: Array, rows: Any = None) -> None:
-    """The pose CSV (:data:`POSE_COLUMNS`): 10 significant digits, rows ``rows`` only."""
+    """The pose CSV (:data:`POSE_COLUMNS`; angular velocity in deg/s): 10 significant
+    digits, rows ``rows`` only."""
     idx = np.arange(t.size) if rows is None else np.asarray(rows, dtype=int)
     euler = np.degrees(euler_from_rotation(rotations[idx]))
     quat = quaternion_from_rotation(rotations[idx])
-    write_csv(path, POSE_COLUMNS,
-              np.column_stack([t[idx], positions[idx], euler, quat, twists[idx]]))
+    tw = np.array(twists[idx], dtype=float)
+    tw[:, 3:] = np.degrees(tw[:, 3:])
+    write_csv(path, POSE_COLUMNS, np.column_stack([t[idx], positions[idx], euler, quat, tw]))
 
 
 def _round_doc(x: Any, digits: int = 10) -> Any:
@@ -440,10 +451,11 @@ def write_run_files(folder: str | os.PathLike[str], run: MissionRun, *,
 
 def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
                    progress: Progress, started: float,
-                   failures: list[dict[str, str]]) -> dict[str, Any]:
+                   failures: list[dict[str, str]], figures: str = "all") -> dict[str, Any]:
     """Every file of the run; a stage that fails is recorded in ``failures`` (and the
     verdict) and the others are still written: summary.json always is."""
     from ..actuation import write_command_csv, write_command_json
+    from .mission_page import mission_page, viewer_for
 
     images: dict[str, bytes] = {}
     files = ["summary.json", "report.html"]
@@ -479,8 +491,9 @@ def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
                             ("the thruster commands", thrusters),
                             ("the allocation table", allocation)):
             _guarded(stage, step, failures)
-        _say(progress, "figures")
-        images = _figures(run, flight, sched, commands, failures)
+        if FIGURE_SETS[figures]:
+            _say(progress, f"figures ({figures})")
+        images = _figures(run, flight, sched, commands, failures, figures)
         for name, png in images.items():
             write_bytes(tmp / name, png)
         files = [f for f in RUN_FILES if f in ("summary.json", "report.html")
@@ -491,7 +504,11 @@ def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
     text = None
     if run is not None:
         try:
-            text = _report_html(run, summary, images)
+            vdata = (viewer_for(run, flight, sched, VIEWER_MAX_SAMPLES)
+                     if flight is not None and sched is not None else None)
+            written = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
+            text = mission_page(run, summary, images, viewer=vdata,
+                                failed=_failed(run.mission), written=written)
         except Exception as exc:  # noqa: BLE001 - the report fails late: keep the rest
             failures.append(_failure("the report page", exc))
             _incomplete(summary, failures)
@@ -574,10 +591,11 @@ def _segment_bounds(plan: Any) -> list[float]:
 
 
 def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
-             schedule: CommandSchedule | None, failures: list[dict[str, str]]
-             ) -> dict[str, bytes]:
-    """The run's figures; one that fails is recorded in ``failures`` and left out.  Names
-    are drawn as plain text (a ``$`` in a thruster's name is no formula)."""
+             schedule: CommandSchedule | None, failures: list[dict[str, str]],
+             which: str = "all") -> dict[str, bytes]:
+    """The run's figures of :data:`FIGURE_SETS` ``[which]``; one that fails is recorded in
+    ``failures`` and left out.  Names are drawn as plain text (a ``$`` in a thruster's
+    name is no formula)."""
     from ..vehicle.describe import vehicle_hull
     from . import figures
 
@@ -633,7 +651,7 @@ def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
         return step
 
     with figures.plain_text():
-        for name in ("wrench.png", "pose.png", "thrusters.png", "path3d.png", "layout.png"):
+        for name in FIGURE_SETS[which]:
             if name in draw:
                 _guarded(f"the figure {name}", drawn(name), failures)
     return images
@@ -650,353 +668,3 @@ def _layout_png(name: str, positions: tuple[tuple[float, ...], ...],
     return figures.thruster_layout_figure(
         positions, directions, names, failed=failed, hull=hull,
         title=f"{name}: thruster layout (arrows: positive thrust; circle: vertical)")
-
-
-def _vehicle_blocks(mission: Any, images: dict[str, bytes]) -> list[Any]:
-    """One compact table of values with units, the thruster table, the layout figure and
-    one footnote per distinct source (hover a source number for its text)."""
-    from ..vehicle import vehicle_to_json
-    from ..vehicle.describe import vehicle_hull
-    from ..vehicle.model import AXIS_NAMES
-    from .html import Cell, Image, KeyValue, Notes, Table, fmt
-
-    v = mission.vehicle
-    vj = vehicle_to_json(v)
-    prov: dict[str, str] = dict(vj.get("provenance", {}))
-    notes: list[str] = []
-    used: set[str] = set()
-
-    def src(*paths: str) -> Cell:
-        keys = [k for k in sorted(prov) if any(k == p or k.startswith(p + ".") for p in paths)]
-        used.update(keys)
-        nums = []
-        for k in keys:
-            text = prov[k]
-            if text not in notes:
-                notes.append(text)
-            n = notes.index(text) + 1
-            if n not in nums:
-                nums.append(n)
-        est = any("ESTIMATED" in prov[k] or "estimated" in prov[k].lower()[:40] for k in keys)
-        label = (", ".join(f"[{n}]" for n in nums) or "—") + (" est." if est else "")
-        return Cell(label, title=" | ".join(dict.fromkeys(prov[k] for k in keys)) or None)
-
-    net = v.weight - v.buoyancy
-    rows: list[list[Any]] = [
-        ["density ρ", v.density, "kg/m³", src("environment.density")],
-        ["gravity g", v.gravity, "m/s²", src("environment.gravity")],
-        ["mass m", v.mass, "kg", src("rigid_body.mass")],
-        ["weight W", v.weight, "N", src("rigid_body.weight")],
-        ["buoyancy B", v.buoyancy, "N", src("rigid_body.buoyancy")],
-        ["W − B", net, "N " + ("(rises)" if net < 0 else "(sinks)" if net > 0 else "(neutral)"),
-         Cell("derived")],
-        ["displaced volume V", v.displaced_volume, "m³", src("rigid_body.displaced_volume")],
-        ["centre of gravity r_G", np.asarray(v.cg), "m", src("rigid_body.cg")],
-        ["centre of buoyancy r_B", np.asarray(v.cb), "m", src("rigid_body.cb")],
-        ["inertia J (diagonal)", np.diag(v.inertia), "kg·m²", src("rigid_body.inertia")],
-        ["added mass (diagonal)", np.diag(v.added_mass), "kg ×3, kg·m² ×3", src("added_mass")],
-        ["linear damping (diagonal)", np.diag(v.linear_damping), "N·s/m ×3, N·m·s ×3",
-         src("damping.linear")],
-        ["quadratic damping at 0 speed", np.asarray(v.quadratic_damping.at_zero_speed()),
-         "kg/m ×3, kg·m² ×3", src("damping.quadratic")],
-    ]
-    qd = v.quadratic_damping
-    for axis, (speed, coef) in sorted(qd.tables.items()):
-        name = AXIS_NAMES[axis]
-        rot = axis >= 3
-        rows.append([f"{name} drag table: D at speeds {fmt(list(speed))} "
-                     + ("rad/s" if rot else "m/s"), np.asarray(coef), "kg·m²" if rot else "kg/m",
-                     src(f"damping.quadratic_table.{name}")])
-    kind, dims = vehicle_hull(v)
-    failed = set(_failed(mission))
-    th_rows = []
-    for k, th in enumerate(v.thrusters):
-        cm = th.command_map
-        th_rows.append([k + 1, th.name, "failed" if k in failed else "working",
-                        np.asarray(th.position), np.asarray(th.direction),
-                        f"{th.min_thrust:g} … {th.max_thrust:g}",
-                        "—" if cm is None else
-                        f"{cm.kind}, {cm.command_range[0]:g} … {cm.command_range[1]:g} {cm.unit}",
-                        src(f"thrusters.{th.name}")])
-    rest = sorted(set(prov) - used)
-    if rest:
-        rows.append(["other entries: " + ", ".join(rest), "", "", src(*rest)])
-    hull_text = (f"sphere of radius {dims[0]:.3g} m (the displaced volume)" if kind == "sphere"
-                 else "box " + " × ".join(f"{d:.3g}" for d in dims)
-                 + " m (uniform box with the vehicle's mass and inertia)")
-    blocks: list[Any] = [
-        KeyValue([("name", v.name), ("description", vj.get("description") or "—"),
-                  ("file", vj.get("source_file") or "built-in preset"),
-                  ("drawn as", hull_text)]),
-        Table(["parameter", "value", "unit", "source"], rows,
-              caption="Parameters (SI, body frame NED; hover a source for its text)"),
-        Table(["#", "name", "status", "position (m)", "direction", "thrust range (N)",
-               "command map", "source"], th_rows, caption="Thrusters"),
-    ]
-    if "layout.png" in images:
-        blocks.append(Image(images["layout.png"], alt="thruster layout",
-                            caption="Thruster positions and directions seen from above and "
-                                    "from starboard; failed thrusters crossed out in red."))
-    if notes:
-        blocks.append(Notes(notes, caption="Sources (est. marks estimated values)"))
-    return blocks
-
-
-def _displacement(field: Any, disp: float) -> str:
-    from .html import displacement_text
-
-    return displacement_text(field, disp)
-
-
-def _report_html(run: MissionRun, s: dict[str, Any], images: dict[str, bytes]) -> str:
-    from .html import (
-        Image,
-        KeyValue,
-        Paragraph,
-        Section,
-        Table,
-        Verdict,
-        Viewer,
-        named_thrusters,
-        render_report,
-        viewer_data,
-    )
-
-    mission, plan = run.mission, run.plan
-    v = mission.vehicle
-    verdict = s["verdict"]
-    tol = s.get("tolerance") or {}
-    pos_tol = tol.get("position", POSITION_TOLERANCE)
-    sections: list[Section] = []
-    head = (("OK: " if verdict["ok"] else "NOT OK: ")
-            + (verdict.get("cause") or "; ".join(s["problems"])) + ".")
-    outcome: list[Any] = [Verdict(head, ok=bool(verdict["ok"]))]
-    others = [c.get("text") for c in verdict.get("causes", [])[1:] if c.get("text")
-              and c.get("text") not in head]
-    if others:
-        outcome.append(Paragraph("Also: " + "; ".join(others) + "."))
-    fp, goal, err = s.get("final_pose"), s.get("goal"), s.get("final_error_per_axis") or {}
-    if fp and goal:
-        units = ("m", "m", "m", "°", "°", "°")
-        att_tol = tol.get("attitude_deg")
-        outcome.append(Table(
-            ["axis", "goal", "final (simulated)", "error", "tolerance"],
-            [[a, _with_unit(goal[i], units[i]), _with_unit(fp[i], units[i]),
-              _with_unit(err.get(a), units[i]),
-              _with_unit(pos_tol if i < 3 else att_tol, "m (distance)" if i < 3 else "°")
-              if (i == 0 or (i == 3 and att_tol is not None)) else ""]
-             for i, a in enumerate(_AXES)],
-            caption="Final pose beside the goal (NED; ZYX Euler angles)"))
-    sim_s = s.get("simulation") or {}
-    tsi = s.get("thrust_squared_integral") or {}
-    kv: list[Any] = [
-        ("feasible", s["feasible"]),
-        ("planned duration", s["total_time"], "s"),
-        ("simulated duration", sim_s.get("duration"), "s"),
-        ("final position error |simulated − goal|", _clean(s["final_position_error"]), "m"),
-        ("final attitude error (rotation angle)", _clean(s["final_attitude_error"]), "°"),
-        ("max tracking deviation |planned − simulated|"
-         + (" (the refined chain is aimed off the goal by the drift it absorbs)"
-            if s.get("refinement") else ""), _clean(s["max_tracking_deviation"]), "m"),
-        ("kinematic chain's end vs goal (SE(3) log norm, m and rad)"
-         + (": the drift the refinement absorbs" if s.get("refinement") else ""),
-         _clean(s["planner_final_pose_error"])),
-        ("allocation status", s["allocation_status"]),
-        ("saturation intervals", len(s["saturations"])),
-        ("thrust² integral ∫u² dt (all thrusters)", tsi.get("total"), "N²·s"),
-    ]
-    if s.get("energy_wh"):
-        kv.append(("electrical energy (power model)", s["energy_wh"]["total"], "Wh"))
-    if sim_s:
-        kv.append(("simulation", f"{sim_s['status']}: {sim_s['message']}"))
-    outcome.append(KeyValue(kv, caption="Outcome"))
-    fb = s.get("feedback")
-    if fb:
-        ol, cl = fb["open_loop"], fb["closed_loop"]
-        outcome.append(Table(
-            ["", "final position error", "final attitude error", "max tracking deviation",
-             "verdict"],
-            [["open loop (the verdict)", _with_unit(ol["final_position_error"], "m"),
-              _with_unit(ol["final_attitude_error"], "°"),
-              _with_unit(ol["max_tracking_deviation"], "m"),
-              "OK" if s["ok"] else "NOT OK"],
-             [f"feedback ({fb['controller']}" + (f", {fb['bandwidth']:g} rad/s)"
-                                                  if fb["bandwidth"] is not None else ")"),
-              _with_unit(cl["final_position_error"], "m"),
-              _with_unit(cl["final_attitude_error"], "°"),
-              _with_unit(cl["max_tracking_deviation"], "m"),
-              "OK" if fb["ok"] else "NOT OK"]],
-            caption="Open loop and feedback side by side (the same refined plan and schedule)"))
-    sections.append(Section("Outcome", outcome))
-
-    start = s["start"]
-    sections.append(Section("Mission", [KeyValue([
-        ("name", mission.name),
-        ("description", mission.description or "—"),
-        ("file", s.get("mission_file", mission.path)),
-        ("vehicle", v.name),
-        ("inputs", mission.inputs.label),
-        ("start position", start[:3], "m"),
-        ("start attitude (roll, pitch, yaw)", start[3:], "°"),
-        ("goal position", goal[:3] if goal else None, "m"),
-        ("goal attitude (roll, pitch, yaw)", goal[3:] if goal else None, "°"),
-        ("mode", "explicit segments" if mission.segments else "automatic planner"),
-        ("potential compensation", mission.controls.potential),
-        ("drag", mission.controls.drag),
-        ("control sample step", mission.controls.sample_dt, "s"),
-        ("integrator", f"{mission.simulation.method}, dt {mission.simulation.dt:g} s"),
-        ("extra simulated time", s["extra_time"], "s"),
-    ])]))
-
-    sections.append(Section("Vehicle", _vehicle_blocks(mission, images)))
-
-    cj: dict[str, Any] = plan.controllability.to_json()
-    dj = plan.decoupling.to_json()
-    th_names = [th.name for th in v.thrusters]
-
-    def named(val: Any) -> Any:
-        if isinstance(val, list):
-            return ", ".join(named(x) for x in val) or "none"
-        if isinstance(val, dict) and "name" in val and "degree" in val:
-            return (f"{named(val['name'])} (degree {val['degree']}, "
-                    + ("neutralised)" if val.get("neutralised") else "NOT neutralised)"))
-        if isinstance(val, dict):
-            return ", ".join(f"{k} {named(x)}" for k, x in val.items())
-        return named_thrusters(val, th_names) if isinstance(val, str) else val
-
-    def bad_products(val: list[dict[str, Any]]) -> str:
-        # the ones that decide the verdict by name; the neutralised ones counted by degree
-        if not val:
-            return "none"
-        worst = [named(b) for b in val if not b.get("neutralised")]
-        fine: dict[int, int] = {}
-        for b in val:
-            if b.get("neutralised"):
-                fine[int(b["degree"])] = fine.get(int(b["degree"]), 0) + 1
-        parts = ([f"{len(worst)} NOT neutralised: " + ", ".join(worst)] if worst else [])
-        parts += [f"{n} of degree {d} neutralised" for d, n in sorted(fine.items())]
-        return "; ".join(parts)
-
-    sections.append(Section("Controllability", [KeyValue(
-        [(k.replace("_", " "), bad_products(val) if k == "bad_products" else named(val))
-         for k, val in cj.items()])]))
-    comps = [[c["name"], c["kind"], c["dimension"], "; ".join(c["equations"]),
-              c["parametrization"]] for c in dj["components"]]
-    dec_blocks: list[Any] = [KeyValue([
-        ("inputs", dj["inputs"]), ("rank of the input span", dj["rank"]),
-        ("exact arithmetic", dj["exact"]),
-        ("every field decoupling", dj["every_field_decoupling"]),
-        ("drag-relevant axes", ", ".join(dj["drag_relevant_axes"]) or "none")])]
-    dec_blocks.append(Table(["component", "kind", "dimension", "equations", "fields"], comps,
-                            caption="Decoupling vector fields") if comps
-                      else Paragraph("No decoupling vector fields."))
-    dec_blocks += [Paragraph(n) for n in dj.get("notes", [])]
-    sections.append(Section("Decoupling vector fields", dec_blocks))
-
-    seg_rows = [[k + 1, sj.get("component") or "", sj["field"],
-                 _displacement(sj["field"], sj["displacement"]),
-                 _with_unit(sj["start_time"], "s"), _with_unit(sj["duration"], "s"), sj["scaling"]]
-                for k, sj in enumerate(s["segments"])]
-    sections.append(Section("Plan", [
-        Table(["#", "name", "field (body twist)", "motion", "start", "duration", "scaling"],
-              seg_rows, caption="Kinematic motions (numbered as on the figures)")
-        if seg_rows else Paragraph("No segments" + ("." if not s["feasible"] else
-                                                    ": " + (plan.reason or "no plan"))),
-    ]))
-
-    flight, sched = run.flight, run.schedule
-    if flight is not None and sched is not None:
-        un = s["unattainable"] or {}
-        peaks = un.get("peak_per_axis") or {}
-        wunits = WRENCH_UNITS
-        act: list[Any] = [KeyValue([
-            ("allocation status", s["allocation_status"]),
-            ("max wrench residual", _clean(s.get("allocation_max_residual")), "N or N·m"),
-            ("wrench the inputs cannot give, peak norm", _clean(un.get("max_norm")),
-             "N or N·m"),
-            ("… peak per axis", ", ".join(
-                f"{k} {_clean(val):.3g} {wunits.get(k, '')}" for k, val in peaks.items()
-                if val is not None) or "—"),
-            ("schedule", f"{s['schedule']['steps']} steps, {s['schedule']['mode']}"
-                         + ("" if s["schedule"]["step"] is None else
-                            f", {s['schedule']['step']:g} s each")),
-        ])]
-        if s["saturations"]:
-            act.append(Table(["thruster", "side", "start (s)", "end (s)", "requested (N)",
-                              "limit (N)", "excess (N)"],
-                             [[f"{x['number']}: {x['name']}", x["side"], x["start"], x["end"],
-                               x["requested"], x["limit"], x["excess"]]
-                              for x in s["saturations"]], caption="Saturations"))
-        else:
-            act.append(Paragraph("No thruster saturates."))
-        per = tsi.get("per_thruster") or {}
-        wh = (s.get("energy_wh") or {}).get("per_thruster") or {}
-        act.append(Table(["thruster", "∫u² dt (N²·s)"] + (["energy (Wh)"] if wh else []),
-                         [[k, val] + ([wh.get(k)] if wh else []) for k, val in per.items()],
-                         caption="Thrust-squared integral per thruster"))
-        sections.append(Section("Actuation", act))
-        captions = {
-            "wrench.png": "Control wrench σ1..σ6: planned (blue), produced by the thrusters "
-                          "(orange steps) and the part the inputs cannot give (dotted red); "
-                          "dotted grey lines separate the numbered motions.",
-            "pose.png": "Pose: planned (dashed) and simulated (solid) on the same axes, goal "
-                        "as a green star; still axes span at least 1 cm or 0.1°.",
-            "thrusters.png": "Each thruster's thrust as a share of its limit (top), then the "
-                             "thrust of every working, used thruster with its limits (dashed "
-                             "red) and its command (grey).",
-            "path3d.png": "Path in the NED frame (z down) with the simulated body axes, the "
-                          "goal and the sea surface.",
-        }
-        sections.append(Section("Figures", [Image(images[name], alt=name,
-                                                  caption=captions.get(name))
-                                            for name in captions if name in images]))
-        sim, planned = flight.simulation, flight.planned
-        from ..vehicle.describe import vehicle_hull
-
-        kind, dims = vehicle_hull(v)
-        vdata = viewer_data(planned=(planned.t, planned.positions, planned.rotations),
-                            simulated=sim, start=Pose(*plan.start), goal=Pose(*plan.goal),
-                            vehicle_name=v.name,
-                            vehicle_size=(2 * dims[0],) * 3 if kind == "sphere" else dims,
-                            max_samples=VIEWER_MAX_SAMPLES)
-        vdata["vehicle"]["shape"] = kind
-        vdata["thrust"] = _viewer_thrust(v, sched.t, flight.produced, vdata)
-        sections.append(Section("Motion in 3D", [Viewer(
-            "Planned (dashed blue) and simulated (solid orange) motion in the NED frame, "
-            "z down; the vehicle at its real size, thrust arrows scaled to the commands; "
-            "drag to rotate, wheel to zoom.")]))
-    else:
-        vdata = None
-    sections.append(Section("Files", [Paragraph(
-        "Written next to this report: " + ", ".join(s["files"]) + ".")]))
-    return render_report(sections, vdata, title=f"Mission {mission.name}",
-                         subtitle=f"{v.name}, {mission.inputs.label} — "
-                                  + ("OK" if verdict["ok"] else "NOT OK"))
-
-
-def _with_unit(x: Any, unit: str) -> str:
-    """A table cell with its unit (round-off shown as 0)."""
-    from .html import fmt
-
-    if x is None or x == "":
-        return "—"
-    if isinstance(x, list | tuple):
-        return fmt([_clean(float(v)) for v in x], unit)
-    return fmt(_clean(float(x)), unit)
-
-
-def _viewer_thrust(v: Any, tg: Array, produced: Array, vdata: dict[str, Any]
-                   ) -> dict[str, Any]:
-    """Thrusters for the 3D view: body positions and directions, the limit, and the thrust
-    (N, the produced forces held as steps at the schedule times ``tg``) at the viewer's
-    times."""
-    times = np.asarray(vdata.get("t", []), dtype=float)
-    idx = np.clip(np.searchsorted(tg, times, side="right") - 1, 0, tg.size - 1)
-    forces = np.round(produced[idx], 3) if times.size else np.zeros((0, v.n_thrusters))
-    lo, hi = v.thrust_limits
-    scale = float(np.max(np.abs(np.concatenate([lo[np.isfinite(lo)], hi[np.isfinite(hi)]]))
-                         )) if np.any(np.isfinite(lo)) or np.any(np.isfinite(hi)) else 1.0
-    return {"names": [th.name for th in v.thrusters],
-            "positions": [[round(float(x), 5) for x in th.position] for th in v.thrusters],
-            "directions": [[round(float(x), 5) for x in th.direction] for th in v.thrusters],
-            "limit": scale, "t": times, "forces": forces}
