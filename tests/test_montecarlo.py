@@ -264,7 +264,6 @@ def test_report_and_text_show_no_round_off(tmp_path, capsys):
     attitude errors are round-off (~1e-15°). The page, its histogram and the CLI text say
     0 and "no spread", never a number below the display resolution (issue 21)."""
     from display_scan import below_resolution, page_text
-
     from geoauv.cli.montecarlo import command as cmd_montecarlo
 
     out = tmp_path / "mc"
