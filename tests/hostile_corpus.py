@@ -99,7 +99,7 @@ def mission_files() -> dict[str, bytes]:
         "extra-time-negative": "[simulation]\nextra_time = -1.0\n",
         "extra-time-nan": "[simulation]\nextra_time = nan\n",
         "method-bogus": '[simulation]\nmethod = "bogus"\n',
-        "method-lowercase": '[simulation]\nmethod = "rk45"\n',
+        "method-near-miss": '[simulation]\nmethod = "rk46"\n',    # rk45 is RK45 (any case)
         "dt-zero": "[simulation]\ndt = 0.0\n",
         "dt-tiny": "[simulation]\ndt = 1e-9\n",
         "sample-dt-tiny": "[controls]\nsample_dt = 1e-9\n",

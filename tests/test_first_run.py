@@ -119,6 +119,12 @@ def test_method_in_any_letter_case(capsys):
     assert code == 0 and "method RK45" in out
     code, _, err = cli(["simulate", "odin", "--method", "rk46"], capsys)
     assert code == 2 and "did you mean 'RK45'" in err
+    from geoauv.mission import mission_from_dict
+
+    m = mission_from_dict({"mission": {"name": "m", "vehicle": "odin"},
+                           "goal": {"position": [0, 0, 1]},
+                           "simulation": {"method": "rk45"}}, where="m")
+    assert m.simulation.method == "RK45"
 
 
 def test_an_empty_folder_is_a_fine_output(tmp_path):

@@ -222,7 +222,14 @@ def test_every_demo_page_renders_and_is_not_blank(fast_demo, tmp_path):
         assert shot.ink > 0.02, (page, shot.ink)          # text, tables and figures drawn
         (tmp_path / f"{page.parent.name}.png").write_bytes(shot.png)
         if page.name == "report.html":
-            assert 3000 < shot.height < 11000, (page, shot.height)
+            # issue 21: pages of 9.8-10.7k px, figures on the 7th screen; now the verdict
+            # and the pose table are on the first screen (900 px), the figures start on
+            # the first or second, and the reference sections are folded
+            assert 3000 < shot.height < 8000, (page, shot.height)
+            lay = shot.layout
+            assert lay["verdict"][1] < 300 and lay["pose_table"][1] < 900, (page, lay)
+            assert lay["first_figure"][0] < 1200, (page, lay)
+            assert lay["details"] >= 3 and lay["open_details"] == 0, (page, lay)
     # a blank page really does measure as blank
     blank = write_html(tmp_path / "blank.html", render_report([], None, title=""))
     (shot,) = screenshot_pages([blank])
@@ -237,3 +244,32 @@ def test_every_demo_folder_stays_under_1_5_mb(fast_demo):
         folder = out / s["folder"]
         total = sum(p.stat().st_size for p in folder.iterdir())
         assert total < 1_500_000, (s["folder"], total)
+
+
+def test_index_opens_with_totals_date_version_and_command(fast_demo):
+    from pathlib import Path
+
+    from geoauv._version import __version__
+
+    page = (Path(fast_demo["out_dir"]) / "index.html").read_text()
+    n = len(fast_demo["missions"])
+    ok = sum(bool(s["ok"]) for s in fast_demo["missions"])
+    head = page.split('<ul class="index">')[0]
+    assert f"{ok}/{n} ok" in head and __version__ in head
+    assert re.search(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d", head)
+    assert "geoauv demo --out " in head
+
+
+def test_each_source_is_cited_once(fast_demo):
+    """The BlueROV2 report cites von Benzon et al. once (it was in nearly every one of 28
+    footnotes, the DOI 75 times): the notes refer to it as S1."""
+    import html as h
+    from pathlib import Path
+
+    page = (Path(fast_demo["out_dir"]) / "bluerov2-return-home" / "report.html").read_text()
+    visible = h.unescape(re.sub(r'title="[^"]*"', "", page))
+    assert visible.count("doi:10.3390/jmse10121898") == 1
+    assert visible.count("S1: von Benzon et al. 2022") == 1
+    vehicle = visible.split("<h2>Vehicle</h2>")[1]
+    assert "<details>" in page.split("<h2>Vehicle</h2>")[0][-40:]
+    assert "S1, Table A1" in vehicle

@@ -12,6 +12,7 @@ trajectory (what ``geoauv plan --scaling few-switch`` reports and what a mission
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -302,7 +303,7 @@ def few_switch(
     gap = duration / t_star - 1.0
     msg = (f"{k + 1} arcs, {changes} switchings, T = {duration:.6g} s "
            f"({100 * gap:+.2f} % of the optimum); final error {pos_err:.3g} m, "
-           f"{att_err:.3g} deg, {speed:.3g} m/s, {ang:.3g} rad/s")
+           f"{att_err:.3g}°, {speed:.3g} m/s, {math.degrees(ang):.3g}°/s")
     if not ok:
         msg += (" — constant thrusts cannot follow this path exactly (potential forces "
                 "that vary along s, or Coriolis terms): the final errors are real")

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._display import fmt
 from .._validate import as_array, numbers_from_text
 from ..actuation.min_effort import min_effort_scaling
 from ..actuation.path_dynamics import KinematicPath
@@ -528,7 +529,9 @@ def plan_segments(
     err = float(np.linalg.norm(target.log_error(end)))
     goal_values = _given_values(goal, target) if goal is not None else end.to_values()
     feasible = err < 1e-6 or goal is None
-    reason = "" if feasible else f"the segments end {err:.3g} (SE(3) log norm) from the goal"
+    reason = "" if feasible else (
+        f"the segments end {fmt(target.position_error(end), 'm', 3)} and "
+        f"{fmt(target.attitude_error_deg(end), '°', 3)} from the goal")
     assessment = assess_path(vehicle, traj, inputs) if segs else None
     return Plan(feasible, reason, vehicle, inputs, start_pose, goal_pose, goal_values, traj,
                 (), traj.duration, err, dec, ctrl, None, (), segments_chain(traj) if segs

@@ -276,7 +276,10 @@ def _close(driver: Any, profile: str | Path) -> None:
 class PageShot:
     """A whole page as Chromium draws it: ``png`` (full height), ``height`` (CSS px),
     ``ink`` (share of pixels not in the page's most common colour, see
-    :func:`image_ink`), ``console_errors`` and ``message`` (empty when all went well)."""
+    :func:`image_ink`), ``console_errors``, ``message`` (empty when all went well) and
+    ``layout``: where the first screen's parts are, in CSS px from the top of the page
+    (``verdict``, ``pose_table`` and ``first_figure`` as [top, bottom] or None) and
+    ``open_details`` / ``details``, how many folded sections are open / there are."""
 
     path: str
     png: bytes | None
@@ -284,6 +287,20 @@ class PageShot:
     ink: float
     console_errors: list[str]
     message: str = ""
+    layout: dict[str, Any] = field(default_factory=dict)
+
+
+#: where the parts of the first screen are (see :class:`PageShot`)
+_LAYOUT_JS = """
+const box = e => { if (!e) return null; const r = e.getBoundingClientRect();
+  return [r.top + window.scrollY, r.bottom + window.scrollY]; };
+const pose = [...document.querySelectorAll('table')].find(
+  t => t.caption && t.caption.textContent.startsWith('Final pose'));
+const details = [...document.querySelectorAll('details')];
+return {verdict: box(document.querySelector('p.verdict')), pose_table: box(pose),
+        first_figure: box(document.querySelector('figure img')),
+        details: details.length, open_details: details.filter(d => d.open).length};
+"""
 
 
 def image_ink(png: bytes) -> float:
@@ -375,7 +392,9 @@ def screenshot_pages(paths: list[str | os.PathLike[str]], timeout: float = 30, *
                 png = base64.b64decode(shot["data"])
                 errors = [str(e.get("message")) for e in driver.get_log("browser")
                           if e.get("level") == "SEVERE"]
-                shots.append(PageShot(str(page), png, height, image_ink(png), errors, message))
+                layout = driver.execute_script(_LAYOUT_JS) or {}
+                shots.append(PageShot(str(page), png, height, image_ink(png), errors, message,
+                                      dict(layout)))
             except Exception as err:  # noqa: BLE001 - report, never raise
                 shots.append(PageShot(str(page), None, 0, 0.0, [], f"{type(err).__name__}: {err}"))
     except Exception as err:  # noqa: BLE001

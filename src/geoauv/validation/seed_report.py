@@ -27,6 +27,7 @@ docs/seed-comparison.md.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -195,8 +196,9 @@ class IndependentCheck:
                 f"(|w| = {np.linalg.norm(self.wrench):.6g}, relative "
                 f"{self.relative_out_of_span:.3g}); |(GV)_out| = "
                 f"{np.linalg.norm(self.momentum_out_of_span):.3g}; simulated final error "
-                f"{self.position_error:.3g} m, {self.rotation_error:.3g} rad (max along the "
-                f"run {self.max_position_error:.3g} m, {self.max_rotation_error:.3g} rad)")
+                f"{self.position_error:.3g} m, {math.degrees(self.rotation_error):.3g}° (max "
+                f"along the run {self.max_position_error:.3g} m, "
+                f"{math.degrees(self.max_rotation_error):.3g}°)")
 
 
 # ---------------------------------------------------------------------------------------
