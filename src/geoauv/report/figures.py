@@ -67,7 +67,7 @@ def plain_text() -> Iterator[None]:
     None
         Inside the block, text is not parsed as mathtext.
     """
-    require("matplotlib", "report figures", "report")
+    require("matplotlib", "report figures", None)
     import matplotlib
 
     with matplotlib.rc_context({"text.parse_math": False}):
