@@ -35,6 +35,7 @@ BENCHMARKS = {
     "atlas": ("bench_atlas.py", {}, {"quick": True}),
     "bad_arguments": ("bench_bad_arguments.py", {"rounds": 5}, {"rounds": 1}),
     "figures": ("bench_figures.py", {"rounds": 2}, {"quick": True}),
+    "certify": ("bench_certify.py", {}, {"quick": True}),
 }
 
 
@@ -87,6 +88,9 @@ AIMS = [
      "figures.all.share", "<", 0.15),
     ("issue 20: figures under 15 % of the warm demo (`--figures essential`, share of CPU)",
      "figures.essential.share", "<", 0.15),
+    ("issue 24: --certify certifies every case (ODIN coordinate sets, own metric and origin "
+     "at the CB; BlueROV2 rational layout, rank < 6 failures): uncertified cases",
+     "certify.not_certified_total", "<", 0.5),
 ]
 
 

@@ -24,6 +24,7 @@ the computation in :mod:`geoauv.validation.seed_report`.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 from collections.abc import Sequence
@@ -78,6 +79,7 @@ class DecouplingComponent:
     _cone: ConeComponent | None = field(default=None, repr=False, compare=False)
     _to_twist: Array | None = field(default=None, repr=False, compare=False)
     _regions: tuple[SignRegion, ...] = field(default=(), repr=False, compare=False)
+    _to_twist_exact: Any = field(default=None, repr=False, compare=False)
 
     @property
     def cone(self) -> ConeComponent:
@@ -211,6 +213,9 @@ class DecouplingResult:
     tolerance : the numeric tolerance used for rank and zero decisions.
     drag_relevant : twist axes (0-based) whose drag is outside the input span; empty
         for the seed's coordinate inputs (Theorem 5.3).
+    certificate : with ``certify=True``, the exact certificate that the components are
+        sound and complete (:class:`geoauv.analysis.certify.Certificate`; its
+        ``status`` is "certified" or "not certified"); else None.
     """
 
     inputs: InputSet
@@ -222,6 +227,14 @@ class DecouplingResult:
     tolerance: float
     drag_relevant: tuple[int, ...]
     notes: tuple[str, ...] = ()
+    certificate: Any = None
+    _exact_data: Any = field(default=None, repr=False, compare=False)
+
+    @property
+    def exact_data(self) -> dict[str, Any] | None:
+        """The exact (sympy) data of an exact classification: "metric", "drag",
+        "linear damping" and "input wrench directions" (column-scaled), else None."""
+        return self._exact_data  # type: ignore[no-any-return]
 
     @property
     def every_field_decoupling(self) -> bool:
@@ -316,10 +329,11 @@ class DecouplingResult:
         -------
         dict
             ``inputs``, ``rank``, ``exact``, ``tolerance``, ``every_field_decoupling``,
-            ``drag_relevant_axes``, ``components`` and ``notes``.
+            ``drag_relevant_axes``, ``components``, ``notes`` and, when certified,
+            ``certificate`` (:meth:`geoauv.analysis.certify.Certificate.to_json`).
         """
         rng = np.random.default_rng(0)
-        return {
+        out = {
             "inputs": self.inputs.label,
             "rank": self.inputs.rank,
             "exact": self.exact,
@@ -329,6 +343,9 @@ class DecouplingResult:
             "components": [c.to_json(rng, n_samples) for c in self.components],
             "notes": list(self.notes),
         }
+        if self.certificate is not None:
+            out["certificate"] = self.certificate.to_json()
+        return out
 
 
 # ---------------------------------------------------------------------------
@@ -446,6 +463,7 @@ class _ExactSetup:
 
     def __init__(self, kinds: str = "decimal") -> None:
         self.kinds = kinds
+        self.data: dict[str, Any] | None = None
 
     def matrix(self, values: Array, name: str = "data",
                labels: Sequence[str] | None = None) -> Any:
@@ -529,6 +547,7 @@ def decoupling_fields(
     linear_damping: Any = None,
     exact: bool | str = "auto",
     tol: float = 1e-9,
+    certify: bool = False,
 ) -> DecouplingResult:
     """The complete set of decoupling vector fields of an input set.
 
@@ -550,11 +569,29 @@ def decoupling_fields(
         installed, every number is, or is the rounding of, a short decimal and the
         exact structure is the numeric one, as in the presets' coordinate cases).
     tol : numeric tolerance (relative) for rank and zero decisions.
+    certify : also certify the answer exactly (:func:`geoauv.analysis.certify.certify`,
+        needs sympy): the classification then runs in exact arithmetic ("auto" is
+        read as True: InputError when the data are not exact) and
+        ``result.certificate`` says whether the components are sound and complete.
 
     Returns
     -------
     DecouplingResult
+
+    Raises
+    ------
+    InputError
+        Malformed data; exact arithmetic (``exact=True`` or ``certify``) on data that are
+        not exact.
+    MissingDependencyError
+        ``exact=True`` or ``certify`` without sympy (the ``exact`` extra).
     """
+    if certify:
+        require("sympy", "the certificate of a decoupling analysis (certify)", "exact")
+        if exact is False:
+            raise InputError("certify: expected exact arithmetic (exact True or 'auto'), "
+                             "found exact=False")
+        exact = True
     if isinstance(vehicle, Vehicle):
         metric = np.array(vehicle.metric, dtype=float)
         d_q = (np.array(vehicle.quadratic_damping.at_zero_speed(), dtype=float)
@@ -586,7 +623,8 @@ def decoupling_fields(
                  else [f"T{k + 1}" for k in range(max(iset.thrusters) + 1)])
         labels = [f"the wrench of {names[k]}" for k in iset.thrusters]
     algebra = _choose_setup(exact, {"metric": metric, "drag": d_q, "linear damping": d_l,
-                                    "input wrench directions": directions}, labels, tol)
+                                    "input wrench directions": directions}, labels, tol,
+                            "certify" if certify else "exact")
     use_exact = algebra.exact
     notes: list[str] = []
     comps, relevant, empty = _classify(algebra, metric, d_q, d_l, directions, tol)
@@ -600,19 +638,26 @@ def decoupling_fields(
                       + ", ".join(AXIS_NAMES[k] for k in relevant)
                       + ": components carry sign restrictions (a field may be decoupling "
                         "while its reverse is not)")
-    return DecouplingResult(iset, metric, d_q, d_l, tuple(comps), use_exact, tol,
-                            tuple(relevant), tuple(notes))
+    result = DecouplingResult(iset, metric, d_q, d_l, tuple(comps), use_exact, tol,
+                              tuple(relevant), tuple(notes),
+                              _exact_data=getattr(algebra, "data", None))
+    if certify:
+        from .certify import certify as make_certificate
+
+        result = dataclasses.replace(result, certificate=make_certificate(result))
+    return result
 
 
 def _choose_setup(exact: bool | str, data: dict[str, Array], labels: list[str] | None,
-                  tol: float) -> _SetupAlgebra:
+                  tol: float, purpose: str = "exact") -> _SetupAlgebra:
     """The arithmetic of the setup: exact only on exact data.
 
     "auto" is exact when sympy is installed, every number is (the rounding of) a short
     decimal and the exact structure is the numeric one; True reads the floats as the
     simple numbers they are the rounding of (:func:`exact_matrix`) and refuses
     (InputError) data that are not, or whose exact structure differs from the numeric
-    one (:func:`_structure_mismatch`); False is floating point.
+    one (:func:`_structure_mismatch`); False is floating point.  ``purpose`` names
+    the request in the error ("exact" or "certify").
     """
     numeric = _NumericSetup(tol)
     if isinstance(exact, str) and exact == "auto":
@@ -627,20 +672,23 @@ def _choose_setup(exact: bool | str, data: dict[str, Array], labels: list[str] |
     else:
         raise InputError(f"exact: expected True, False or 'auto', found {exact!r}")
     la = _ExactSetup("algebraic" if forced else "decimal")
+    advice = ("exact arithmetic on the decimals would solve a different problem (use "
+              "floating point)" if purpose == "exact" else
+              "the certificate needs exact data (e.g. a layout of short decimals)")
     try:
         exact_data = {name: la.matrix(values, name,
                                       labels if name == "input wrench directions" else None)
                       for name, values in data.items()}
-    except InputError:
+    except InputError as exc:
         if forced:
-            raise
+            raise InputError(f"{purpose}: {exc}; {advice}") from None
         return numeric
     problem = _structure_mismatch(la, exact_data, numeric, data)
     if problem is None:
+        la.data = exact_data
         return la
     if forced:
-        raise InputError(f"exact: {problem}; exact arithmetic would solve a different "
-                         "problem (use floating point)")
+        raise InputError(f"{purpose}: {problem}; {advice}")
     return numeric
 
 
@@ -823,7 +871,8 @@ def _component(cone: ConeComponent, sub_f: Array, sub_exact: Any,
         kind=cone.kind, dimension=cone.dimension, name=name, span=span,
         equations=tuple(eqs), parametrization=param,
         signs=None if patterns is None else tuple(patterns), _cone=cone, _to_twist=sub_f,
-        _regions=regions)
+        _regions=regions,
+        _to_twist_exact=sub_exact)
 
 
 def _support(tw: Array) -> list[int]:

@@ -6,8 +6,10 @@ import argparse
 from typing import Any
 
 from .._files import check_vehicle_argument
+from ..errors import InputError
 from .common import (
     EXAMPLES,
+    EXIT_NOT_OK,
     EXIT_OK,
     add_input_flags,
     check_input_flags,
@@ -36,12 +38,17 @@ def add_parser(sub: Any) -> None:
                     "complete set of decoupling vector fields of an input set.",
         epilog="Examples:\n  geoauv analyze odin --axes 3,4,5\n"
                "  geoauv analyze bluerov2-heavy --failed 1,2 --json\n"
-               "  geoauv analyze odin --axes 3,4,5 --check 0,0,1,0,0,0",
+               "  geoauv analyze odin --axes 3,4,5 --check 0,0,1,0,0,0\n"
+               "  geoauv analyze odin --axes 1,2,4,5 --certify",
         formatter_class=EXAMPLES)
     p.add_argument("vehicle", help="preset name or vehicle TOML file")
     add_input_flags(p)
     p.add_argument("--exact", choices=["yes", "no"], help="force exact or numeric arithmetic")
     p.add_argument("--check", help="is this twist v1,...,v6 decoupling? prints the residual")
+    p.add_argument("--certify", action="store_true",
+                   help="certify exactly (sympy, the 'exact' extra) that the listed "
+                        "decoupling fields are sound and complete; needs exact data; "
+                        "exits 1 when the certificate fails")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=command)
 
@@ -56,9 +63,11 @@ def command(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit code (0).
+        The exit code: 0, or 1 when ``--certify`` could not certify the answer.
     """
     check_input_flags(args)                     # before the heavy imports
+    if args.certify and args.exact == "no":
+        raise InputError("--certify: expected exact arithmetic, found --exact no")
     if args.check is not None:
         floats(args.check, 6, "--check")
     check_vehicle_argument(args.vehicle)
@@ -71,7 +80,7 @@ def command(args: argparse.Namespace) -> int:
     vehicle = load_vehicle(args.vehicle)
     inputs = input_set_from(vehicle, args)
     exact: bool | str = "auto" if args.exact is None else args.exact == "yes"
-    result = decoupling_fields(vehicle, inputs, exact=exact)
+    result = decoupling_fields(vehicle, inputs, exact=exact, certify=args.certify)
     report = controllability(vehicle.metric, inputs, result.spans())
     out: dict[str, Any] = {"vehicle": vehicle.name, "controllability": report.to_json(),
                            "decoupling": result.to_json()}
@@ -80,9 +89,12 @@ def command(args: argparse.Namespace) -> int:
         res = result.residual(twist)
         out["check"] = {"twist": list(twist), "decoupling": result.is_decoupling(twist),
                         "residual": res}
+    code = EXIT_OK
+    if result.certificate is not None and not result.certificate.certified:
+        code = EXIT_NOT_OK
     if args.json:
         print_json(out)
-        return EXIT_OK
+        return code
     print(f"{vehicle.name}, inputs {inputs.label} (rank {inputs.rank}; "
           f"missing wrench directions: {inputs.missing_axes_text()})")
     if inputs.thrusters is not None:
@@ -128,9 +140,11 @@ def command(args: argparse.Namespace) -> int:
             print(f"        one-sided: {c.one_sided}; allowed sign patterns {list(c.signs)}")
     for note in result.notes:
         print(f"  note: {note}")
+    if result.certificate is not None:
+        print(f"  certificate: {result.certificate.summary()}")
     if args.check is not None:
         chk = out["check"]
         print(f"  check {args.check}: {'decoupling' if chk['decoupling'] else 'NOT decoupling'}"
               " (residuals, N or N·m per unit field: "
               + ", ".join(f"{k} {number(v, '', 3)}" for k, v in chk["residual"].items()) + ")")
-    return EXIT_OK
+    return code

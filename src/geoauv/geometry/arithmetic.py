@@ -206,8 +206,7 @@ def exact_matrix(values: ArrayLike, name: str, kinds: str = "algebraic",
                                  + ", ".join(f"sqrt {r}" for r in SNAP_ROOTS)}[kinds]
             raise InputError(
                 f"{name}: expected exact data ({what}, to {SNAP_TOLERANCE:.1e} relative), "
-                f"found {float(x)!r} at {where}; exact arithmetic on its decimal would solve "
-                "a different problem (use floating point)")
+                f"found {float(x)!r} at {where}")
         out.append(v)
     return sympy.Matrix(a.shape[0], a.shape[1], out)
 

@@ -42,19 +42,20 @@ Poly = Any
 Ring = Any
 
 
-def make_ring(n: int, domain: Any, order: str = "grevlex", prefix: str = "y") -> Ring:
+def make_ring(n: int | Sequence[str], domain: Any, order: str = "grevlex",
+              prefix: str = "y") -> Ring:
     """A polynomial ring in n variables.
 
     Parameters
     ----------
-    n : int
-        Number of variables (≥ 1).
+    n : int or sequence of str
+        Number of variables (≥ 1), or their names.
     domain : sympy domain
         QQ or a real number field.
     order : str
         "grevlex" or "lex".
     prefix : str
-        Variable names are prefix0, prefix1, …
+        Variable names are prefix0, prefix1, … (when ``n`` is a number).
 
     Returns
     -------
@@ -63,8 +64,8 @@ def make_ring(n: int, domain: Any, order: str = "grevlex", prefix: str = "y") ->
     from sympy.polys.orderings import grevlex, lex
     from sympy.polys.rings import ring
 
-    names = ",".join(f"{prefix}{i}" for i in range(n))
-    return ring(names, domain, {"grevlex": grevlex, "lex": lex}[order])[0]
+    names = [f"{prefix}{i}" for i in range(n)] if isinstance(n, int) else list(n)
+    return ring(",".join(names), domain, {"grevlex": grevlex, "lex": lex}[order])[0]
 
 
 def quadric_poly(r: Ring, form: Any) -> Poly:
