@@ -7,9 +7,9 @@ polyhedral cone C = {x : rows · x > 0} of the piece's coordinates.  A quadric c
 convex, so a segment between points of opposite sign crosses q = 0 inside C).
 
 :func:`quadric_meets_cone` decides it numerically and deterministically (no rejection
-sampling of the quadric: points of C itself, positive combinations of its extreme rays
-and its lineality space, seeded); :func:`sign_on_cone` proves the opposite exactly (a
-form of one sign on C), for the certificate (:mod:`geoauv.analysis.certify`).
+sampling of the quadric: seeded points of C itself, the lineality space of C handled in
+closed form); :func:`sign_on_cone` proves the opposite exactly (a form of one sign on
+C), for the certificate (:mod:`geoauv.analysis.certify`).
 """
 
 from __future__ import annotations
@@ -28,12 +28,22 @@ from .quadrics._exact_algebra import (
     transposed,
 )
 
-__all__ = ["cone_samples", "float_zero", "quadric_meets_cone", "sign_on_cone"]
+__all__ = ["cone_samples", "quadric_meets_cone", "sign_on_cone"]
 
 
 def quadric_meets_cone(form: Any, rows: Any) -> list[float] | None:
     """A point of the open cone {rows · x > 0} on the quadric xᵀ F x = 0, or None when
-    no sign change of the form was seen on the cone.
+    none was found.
+
+    C = C_W ⊕ U, U the lineality space {rows · x = 0} and C_W the pointed part.  Along
+    U the form is exact to reason about: if F is indefinite on U, or has a direction k
+    of U with kᵀ F k = 0 = (F k)_U but F k ≠ 0 on C_W, the form takes every value on
+    every coset w + U and meets C; otherwise (definite on U, up to directions that do
+    not couple) its extreme value over w + U is the Schur complement S(w), and the
+    quadric meets C iff S changes sign against F's sign on U at a point of C_W.  Points
+    of C_W are seeded positive combinations of its extreme rays (no rejection sampling
+    of the quadric).  The returned point is a bisection between two points of C with
+    opposite signs of the form (the segment stays in the convex cone).
 
     Parameters
     ----------
@@ -45,14 +55,73 @@ def quadric_meets_cone(form: Any, rows: Any) -> list[float] | None:
     Returns
     -------
     list of float or None
-        A point of the cone where the form vanishes (found by bisection between two
-        points of opposite sign, so it is in the cone), or None.
+        A point of the cone where the form vanishes, or None.
     """
     q = np.asarray(form, dtype=float)
+    q = (q + q.T) / 2
     a = np.asarray(rows, dtype=float)
-    if _float_sign_change(q, a) is None:
+    pair = _opposite_points(q, a)
+    if pair is None:
         return None
-    return float_zero(q, a)
+    return _bisect(q, *pair)
+
+
+def _opposite_points(q: Any, a: Any) -> tuple[Any, Any] | None:
+    """Two points of the open cone {a x > 0} where the form has opposite signs."""
+    from scipy.linalg import null_space as float_null
+
+    scale = max(1e-300, float(np.abs(q).max()))
+    tol = 1e-9 * scale
+    samples = cone_samples(a)
+    if not samples:
+        return None
+    lin = float_null(a) if a.shape[0] else np.eye(q.shape[0])
+    if lin.size == 0:
+        pos = next((x for x in samples if x @ q @ x > tol * (x @ x)), None)
+        neg = next((x for x in samples if x @ q @ x < -tol * (x @ x)), None)
+        return None if pos is None or neg is None else (neg, pos)
+    quu = lin.T @ q @ lin
+    w_eig, v_eig = np.linalg.eigh((quu + quu.T) / 2)
+    big = 1e6 * (1.0 + max(float(abs(x @ q @ x)) for x in samples))
+    x0 = samples[0]
+    if w_eig[0] < -tol and w_eig[-1] > tol:  # indefinite along U
+        return (x0 + np.sqrt(big / -w_eig[0]) * (lin @ v_eig[:, 0]),
+                x0 + np.sqrt(big / w_eig[-1]) * (lin @ v_eig[:, -1]))
+    flat = [lin @ v_eig[:, i] for i in range(len(w_eig)) if abs(w_eig[i]) <= tol]
+    for k in flat:  # the form is linear along k: every value on the line, if it slopes
+        for x in samples:
+            slope = float(x @ q @ k)
+            if abs(slope) > tol * float(np.linalg.norm(x)):
+                step = (abs(float(x @ q @ x)) + 1.0) / abs(slope) * 4.0
+                return x - step * np.sign(slope) * k, x + step * np.sign(slope) * k
+    # definite along U (up to flat directions that do not couple): the extreme value
+    # over x + U is the Schur complement S(x), reached at x + U u*
+    keep = [i for i in range(len(w_eig)) if abs(w_eig[i]) > tol]
+    sign = 1.0 if w_eig[keep[0]] > 0 else -1.0
+    basis = lin @ v_eig[:, keep]
+    inv = np.diag(1.0 / w_eig[keep])
+    for x in samples:
+        u = -inv @ (basis.T @ q @ x)
+        y = x + basis @ u
+        if sign * float(y @ q @ y) < -tol * float(y @ y):
+            far = y + np.sqrt(big / abs(w_eig[keep[0]])) * basis[:, 0]
+            return (y, far) if sign > 0 else (far, y)
+    return None
+
+
+def _bisect(q: Any, neg: Any, pos: Any) -> list[float]:
+    """A zero of the form on the segment from a negative to a positive point."""
+    lo, hi = np.asarray(neg, dtype=float), np.asarray(pos, dtype=float)
+    if float(lo @ q @ lo) > 0:
+        lo, hi = hi, lo
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        if float(mid @ q @ mid) < 0:
+            lo = mid
+        else:
+            hi = mid
+    x = (lo + hi) / 2
+    return [float(v) for v in x / np.linalg.norm(x)]
 
 
 def sign_on_cone(dom: Any, form: list[list[Any]], rows: list[list[Any]],
@@ -89,8 +158,9 @@ def sign_on_cone(dom: Any, form: list[list[Any]], rows: list[list[Any]],
     n = len(form)
     q = np.array([[exact.element_float(dom, x) for x in row] for row in form])
     a = np.array([[exact.element_float(dom, x) for x in row] for row in rows])
-    if _float_sign_change(q, a) is not None:
-        return "meets", float_zero(q, a)
+    pair = _opposite_points((q + q.T) / 2, a)
+    if pair is not None:
+        return "meets", _bisect((q + q.T) / 2, *pair)
     lineality = null_space(dom, rows, n)
     candidates = []
     if lineality is None:
@@ -192,26 +262,25 @@ def _copositive_pieces(dom: Any, form: list[list[Any]], rows: list[list[Any]],
 
 
 def cone_samples(a: Any, count: int = 600) -> list[Any]:
-    """Deterministic sample points of the open cone {a x > 0}.
+    """Deterministic sample points of the open cone {a x > 0}, in the orthogonal
+    complement of its lineality space {a x = 0}.
 
     Parameters
     ----------
     a : ndarray (k, n)
         The strict inequalities.
     count : int
-        Number of candidate points (seeded random positive combinations of the extreme
-        rays of the cone's pointed part, plus points of its lineality space).
+        Number of candidate points: seeded random positive combinations of the extreme
+        rays of the cone's pointed part.
 
     Returns
     -------
     list of ndarray (n,)
         The candidates that are in the open cone.
     """
-    from scipy.linalg import null_space as float_null
     from scipy.linalg import orth
 
     n = a.shape[1]
-    lin = float_null(a) if a.shape[0] else np.eye(n)
     w = orth(a.T) if a.shape[0] else np.zeros((n, 0))
     aw = a @ w
     k = w.shape[1]
@@ -236,56 +305,6 @@ def cone_samples(a: Any, count: int = 600) -> list[Any]:
         lam = rng.exponential(size=len(r)) ** (1 + j % 3)
         x = w @ (lam @ r)
         x = x / max(1e-300, float(np.linalg.norm(x)))
-        if lin.size:
-            x = x + lin @ ((0.1, 1.0, 10.0)[j % 3] * rng.standard_normal(lin.shape[1]))
         if np.all(a @ x > 0):
             out.append(x)
     return out
-
-
-def _float_sign_change(q: Any, a: Any) -> str | None:
-    """'meets' when the form takes both signs at sampled points of {a x > 0}."""
-    vals = [float(x @ q @ x) / float(x @ x) for x in cone_samples(a)]
-    big = max((abs(v) for v in vals), default=0.0)
-    if vals and min(vals) < -1e-9 * big and max(vals) > 1e-9 * big:
-        return "meets"
-    return None
-
-
-def float_zero(q: Any, a: Any) -> list[float]:
-    """A point of the open cone {a x > 0} where a form that takes both signs there
-    vanishes.
-
-    Parameters
-    ----------
-    q : ndarray (n, n)
-        The form.
-    a : ndarray (k, n)
-        The cone's strict inequalities.
-
-    Returns
-    -------
-    list of float
-        The point (bisection between two sample points of opposite sign: the segment
-        stays in the convex cone).
-    """
-    pos = neg = None
-    for x in cone_samples(a):
-        v = float(x @ q @ x)
-        if v > 0 and pos is None:
-            pos = x
-        elif v < 0 and neg is None:
-            neg = x
-        if pos is not None and neg is not None:
-            break
-    assert pos is not None and neg is not None
-    lo, hi = neg, pos
-    for _ in range(200):
-        mid = (lo + hi) / 2
-        if float(mid @ q @ mid) < 0:
-            lo = mid
-        else:
-            hi = mid
-    return [float(x) for x in (lo + hi) / 2]
-
-

@@ -129,6 +129,8 @@ class CaseComparison:
     note : remarks (Theorem 5.2's differing version and how it fares, consistency).
     theorem_agrees : the same verdict for ``claimed.theorem_families`` (None if absent).
     seconds : time of the exact classification; exact : whether it was exact.
+    certificate : the status of its exact certificate ("certified" or "not certified",
+        :mod:`geoauv.analysis.certify`), None when not certified on request.
     """
 
     inputs: tuple[int, ...]
@@ -143,6 +145,7 @@ class CaseComparison:
     theorem_missing: list[MissedComponent] = field(default_factory=list)
     seconds: float = 0.0
     exact: bool = False
+    certificate: str | None = None
 
 
 @dataclass(frozen=True)
@@ -301,6 +304,7 @@ def compare_with_seed(
     n_samples: int = 200,
     claims: Mapping[tuple[int, ...], SeedClaim] | None = None,
     input_sets: Sequence[tuple[int, ...]] | None = None,
+    certify: bool = False,
 ) -> list[CaseComparison]:
     """Compare the computed decoupling fields with the seed's claims for every input set.
 
@@ -311,6 +315,8 @@ def compare_with_seed(
     n_samples : random points per claimed family and per computed component.
     claims : the claims to test (default :func:`claims_for_metric`).
     input_sets : the sets to compare (default all 63).
+    certify : also certify each classification exactly (needs sympy); its time is not
+        in ``seconds``.
 
     Returns
     -------
@@ -325,6 +331,11 @@ def compare_with_seed(
         t0 = time.perf_counter()
         result = decoupling_fields(g, s, drag=np.zeros(6))
         seconds = time.perf_counter() - t0
+        status = None
+        if certify:
+            from ..analysis.certify import certify as make_certificate
+
+            status = make_certificate(result).status
         samples = [[c.sample(rng) for _ in range(n_samples)] for c in result.components]
         notes = []
         bad = sum(not result.is_decoupling(v) for pts in samples for v in pts)
@@ -349,7 +360,7 @@ def compare_with_seed(
             agrees=not too_much and not missing, seed_too_much=too_much,
             seed_missing=missing, note="; ".join(notes), theorem_agrees=th_agrees,
             theorem_too_much=th_much, theorem_missing=th_miss, seconds=seconds,
-            exact=result.exact))
+            exact=result.exact, certificate=status))
     return out
 
 
@@ -666,11 +677,18 @@ def render_markdown(
         n_dis = sum(not c.agrees for c in comps)
         n_th = sum(c.theorem_agrees is False for c in comps)
         n_second = sum(c.theorem_agrees is not None for c in comps)
+        certified = [c for c in comps if c.certificate == "certified"]
+        cert_text = ""
+        if any(c.certificate is not None for c in comps):
+            missing = [_set(c.inputs) for c in comps if c.certificate != "certified"]
+            cert_text = (f" Certified sound and complete: {len(certified)} of {len(comps)}"
+                         + (f" (not certified: {', '.join(missing)})" if missing else "")
+                         + ".")
         lines.append(f"- **{label}**: {_md_metric(g)}. {len(comps)} classifications "
                      f"({'all exact' if exact else 'not all exact'}) in {total:.2f} s "
                      f"(slowest {_set(slowest.inputs)}: {slowest.seconds:.3f} s); "
                      f"{n_dis} case(s) disagree with the seed's main claim; the second "
-                     f"version recorded in {n_second} case(s) fails in {n_th}.")
+                     f"version recorded in {n_second} case(s) fails in {n_th}.{cert_text}")
     lines += ["", "## Kinetically unique metrics (Theorem 5.2, Appendix C)", "",
               "Seed claim: Appendix C's per-case conclusion (union of coordinate subspaces, "
               "by support; 'every field' = the whole input distribution).  Thm 5.2 column: "
@@ -732,7 +750,11 @@ Theorem 5.3 says coordinate drag changes nothing).  A case *agrees* when (a) {n}
 random points of every claimed coordinate subspace pass the direct check
 `DecouplingResult.is_decoupling` and (b) {n} random points of every computed component
 lie in the union of the claimed subspaces.  Timings are wall-clock times of the exact
-(sympy) classifications alone, after a warm-up call.  The disagreements are explained, and
+(sympy) classifications alone, after a warm-up call.  Each computed answer is also
+certified exactly (`geoauv.analysis.certify`, as `geoauv analyze … --certify`): every
+listed field is decoupling and every decoupling field is listed, proved with Gröbner
+bases over the rationals; the *computed* columns below are certified answers unless a
+metric's line says otherwise.  The disagreements are explained, and
 confirmed with the dynamics model and the simulator, in docs/thesis-errata.md.
 
 Choice of the kinetically unique metrics.  For the four-input sets with two principal
@@ -774,9 +796,15 @@ def main(argv: Sequence[str] | None = None, default_output: str | Path | None = 
     rng = np.random.default_rng(args.seed)
     decoupling_fields(np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), [1])  # warm-up (imports)
     metrics: list[tuple[str, Any]] = [(label, np.diag(d)) for label, d in REPORT_METRICS]
-    unique = [compare_with_seed(g, rng=rng, n_samples=args.samples) for _, g in metrics]
+    try:
+        import sympy  # noqa: F401
+        certify = True
+    except ImportError:  # pragma: no cover - the report is written with the exact extra
+        certify = False
+    unique = [compare_with_seed(g, rng=rng, n_samples=args.samples, certify=certify)
+              for _, g in metrics]
     odin_g = np.asarray(load_vehicle("odin").metric, dtype=float)
-    odin = compare_with_seed(odin_g, rng=rng, n_samples=args.samples)
+    odin = compare_with_seed(odin_g, rng=rng, n_samples=args.samples, certify=certify)
     metrics.append(("ODIN preset", odin_g))
     text = render_markdown(unique, odin, metrics, intro=_INTRO.format(n=args.samples))
     write_text(args.output, text)
