@@ -187,3 +187,15 @@ def test_sign_on_cone_proves_a_sign_or_finds_a_zero():
     assert kind == "meets"
     x = np.array(point)
     assert x[0] > 0 and x[1] > 0 and abs(x[0] * x[1] - x[2] ** 2) < 1e-12 * (x @ x)
+
+
+def test_a_quadric_met_only_far_along_the_orthants_lineality_space():
+    """x0² + x1² + 2e-3 x1 x2 on {x0 > 0, x1 > 0} (x2 free): positive near x2 = 0, but
+    linear along x2 with a nonzero slope, so it vanishes at x2 ≈ -1000 (x0² + x1²)/x1."""
+    from geoauv.analysis._orthants import quadric_meets_cone
+
+    form = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1e-3], [0.0, 1e-3, 0.0]])
+    rows = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    x = np.array(quadric_meets_cone(form, rows))
+    assert np.all(rows @ x > 0) and abs(x @ form @ x) <= 1e-12
+    assert quadric_meets_cone(np.diag([1.0, 1.0, 1.0]), rows) is None
