@@ -449,6 +449,11 @@ class _NumericSetup:
         return np.asarray(a, dtype=float)
 
 
+def _field_dm(a: Any) -> Any:
+    """A sympy Matrix as a DomainMatrix over the field of its entries (QQ or QQ<α>)."""
+    return a.to_DM(extension=True).to_field()
+
+
 class _ExactSetup:
     """Exact linear algebra (sympy) for the setup of the equations.
 
@@ -481,8 +486,11 @@ class _ExactSetup:
     def span_and_annihilator(self, directions: Any) -> tuple[Any, Any]:
         import sympy
 
-        cols = directions.columnspace()
-        span = sympy.Matrix.hstack(*cols) if cols else sympy.zeros(6, 0)
+        if directions.shape[1] == 0 or directions.is_zero_matrix:
+            return sympy.zeros(6, 0), sympy.eye(6)
+        dm = _field_dm(directions)
+        _, piv = dm.rref()
+        span = dm.extract(list(range(dm.shape[0])), list(piv)).to_Matrix()
         return span, self.null(directions.T)
 
     def echelon(self, t: Any) -> tuple[Any, list[int]]:
@@ -492,12 +500,13 @@ class _ExactSetup:
             return t, []
         _, _, piv = qr(self.to_float(t).T, pivoting=True)
         p = sorted(int(i) for i in piv[: t.shape[1]])
-        square = t[p, :]
+        dm = _field_dm(t)
+        cols = list(range(t.shape[1]))
+        square = dm.extract(p, cols)
         if square.rank() < t.shape[1]:  # float pivots failed on an exact tie: in order
-            rref, p = t.T.rref()
-            p = list(p)
-            square = t[p, :]
-        return t * square.inv(), p
+            p = list(dm.transpose().rref()[1])
+            square = dm.extract(p, cols)
+        return (dm * square.inv()).to_Matrix(), p
 
     def null(self, c: Any) -> Any:
         """Null-space basis N with N[free, :] = I, the pivot columns chosen by size."""
@@ -507,17 +516,18 @@ class _ExactSetup:
         n = c.shape[1]
         if c.shape[0] == 0 or c.is_zero_matrix:
             return sympy.eye(n)
-        rows = c.T.columnspace()
-        r_mat = sympy.Matrix.hstack(*rows).T  # independent rows of c
-        r = r_mat.rows
+        reduced, piv = _field_dm(c).rref()
+        r = len(piv)
         if r == n:
             return sympy.zeros(n, 0)
-        _, _, piv = qr(self.to_float(r_mat), pivoting=True)
-        pivots = sorted(int(i) for i in piv[:r])
-        if r_mat[:, pivots].rank() < r:
-            pivots = list(r_mat.rref()[1])
+        rows = reduced.extract(list(range(r)), list(range(n)))  # independent rows of c
+        _, _, order = qr(np.array(rows.to_Matrix().tolist(), dtype=float), pivoting=True)
+        pivots = sorted(int(i) for i in order[:r])
+        if rows.extract(list(range(r)), pivots).rank() < r:
+            pivots = list(piv)
         free = [j for j in range(n) if j not in pivots]
-        solved = -r_mat[:, pivots].inv() * r_mat[:, free]
+        solved = (-rows.extract(list(range(r)), pivots).inv()
+                  * rows.extract(list(range(r)), free)).to_Matrix()
         out = sympy.zeros(n, len(free))
         for k, j in enumerate(free):
             out[j, k] = 1
@@ -566,8 +576,8 @@ def decoupling_fields(
         the input directions, the fields kept by linear damping) differs from the
         numeric one: exact arithmetic would solve a different problem), False
         (floating point with tolerance ``tol``) or "auto" (exact when sympy is
-        installed, every number is, or is the rounding of, a short decimal and the
-        exact structure is the numeric one, as in the presets' coordinate cases).
+        installed and every number is, or is the rounding of, a short decimal, as in
+        the presets' coordinate cases).
     tol : numeric tolerance (relative) for rank and zero decisions.
     certify : also certify the answer exactly (:func:`geoauv.analysis.certify.certify`,
         needs sympy): the classification then runs in exact arithmetic ("auto" is
@@ -652,8 +662,8 @@ def _choose_setup(exact: bool | str, data: dict[str, Array], labels: list[str] |
                   tol: float, purpose: str = "exact") -> _SetupAlgebra:
     """The arithmetic of the setup: exact only on exact data.
 
-    "auto" is exact when sympy is installed, every number is (the rounding of) a short
-    decimal and the exact structure is the numeric one; True reads the floats as the
+    "auto" is exact when sympy is installed and every number is (the rounding of) a
+    short decimal (then the decimals are the data); True reads the floats as the
     simple numbers they are the rounding of (:func:`exact_matrix`) and refuses
     (InputError) data that are not, or whose exact structure differs from the numeric
     one (:func:`_structure_mismatch`); False is floating point.  ``purpose`` names
@@ -683,13 +693,13 @@ def _choose_setup(exact: bool | str, data: dict[str, Array], labels: list[str] |
         if forced:
             raise InputError(f"{purpose}: {exc}; {advice}") from None
         return numeric
-    problem = _structure_mismatch(la, exact_data, numeric, data)
-    if problem is None:
-        la.data = exact_data
-        return la
-    if forced:
+    # short decimals are the data themselves: their exact structure is the truth; a
+    # forced reading of other floats must reproduce the numeric decisions
+    problem = _structure_mismatch(la, exact_data, numeric, data) if forced else None
+    if problem is not None:
         raise InputError(f"{purpose}: {problem}; {advice}")
-    return numeric
+    la.data = exact_data
+    return la
 
 
 def _structure_mismatch(la: _ExactSetup, exact_data: dict[str, Any], numeric: _NumericSetup,
