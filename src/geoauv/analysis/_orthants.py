@@ -31,7 +31,8 @@ from .quadrics._exact_algebra import (
 __all__ = ["cone_samples", "quadric_meets_cone", "sign_on_cone"]
 
 
-def quadric_meets_cone(form: Any, rows: Any) -> list[float] | None:
+def quadric_meets_cone(form: Any, rows: Any, seed: int = 5, scale: float | None = None
+                       ) -> list[float] | None:
     """A point of the open cone {rows · x > 0} on the quadric xᵀ F x = 0, or None when
     none was found.
 
@@ -51,6 +52,13 @@ def quadric_meets_cone(form: Any, rows: Any) -> list[float] | None:
         The symmetric form F.
     rows : array_like (k, n)
         The cone's strict inequalities.
+    seed : int
+        Seed of the points of the cone (another seed, another zero).
+    scale : float, optional
+        Size of the coordinates the rows come from (default: the largest row): a row
+        of norm ≤ 1e-10 × scale is a coordinate that vanishes on the piece, and a point
+        must keep every row ≥ 1e-9 × its norm away from 0 (numerical signs, as
+        :func:`~geoauv.analysis.decoupling` decides them).
 
     Returns
     -------
@@ -60,19 +68,24 @@ def quadric_meets_cone(form: Any, rows: Any) -> list[float] | None:
     q = np.asarray(form, dtype=float)
     q = (q + q.T) / 2
     a = np.asarray(rows, dtype=float)
-    pair = _opposite_points(q, a)
+    if a.size:
+        norms = np.linalg.norm(a, axis=1)
+        if float(norms.min()) <= 1e-10 * (float(norms.max()) if scale is None else scale):
+            return None  # a coordinate that must be nonzero vanishes on the piece
+        a = a / norms[:, None]
+    pair = _opposite_points(q, a, seed)
     if pair is None:
         return None
     return _bisect(q, *pair)
 
 
-def _opposite_points(q: Any, a: Any) -> tuple[Any, Any] | None:
+def _opposite_points(q: Any, a: Any, seed: int = 5) -> tuple[Any, Any] | None:
     """Two points of the open cone {a x > 0} where the form has opposite signs."""
     from scipy.linalg import null_space as float_null
 
     scale = max(1e-300, float(np.abs(q).max()))
     tol = 1e-9 * scale
-    samples = cone_samples(a)
+    samples = cone_samples(a, seed=seed)
     if not samples:
         return None
     lin = float_null(a) if a.shape[0] else np.eye(q.shape[0])
@@ -261,7 +274,7 @@ def _copositive_pieces(dom: Any, form: list[list[Any]], rows: list[list[Any]],
     return done
 
 
-def cone_samples(a: Any, count: int = 600) -> list[Any]:
+def cone_samples(a: Any, count: int = 600, seed: int = 5) -> list[Any]:
     """Deterministic sample points of the open cone {a x > 0}, in the orthogonal
     complement of its lineality space {a x = 0}.
 
@@ -272,6 +285,8 @@ def cone_samples(a: Any, count: int = 600) -> list[Any]:
     count : int
         Number of candidate points: seeded random positive combinations of the extreme
         rays of the cone's pointed part.
+    seed : int
+        Their seed.
 
     Returns
     -------
@@ -299,12 +314,12 @@ def cone_samples(a: Any, count: int = 600) -> list[Any]:
     if not rays:
         return []
     r = np.array(rays)
-    rng = np.random.default_rng(5)
+    rng = np.random.default_rng(seed)
     out = []
     for j in range(count):
         lam = rng.exponential(size=len(r)) ** (1 + j % 3)
         x = w @ (lam @ r)
         x = x / max(1e-300, float(np.linalg.norm(x)))
-        if np.all(a @ x > 0):
+        if np.all(a @ x > 1e-9 * np.linalg.norm(a, axis=1)):
             out.append(x)
     return out
