@@ -467,31 +467,47 @@ class _Certifier:
                 self.reasons.append(f"the orbit of components {label}: its description "
                                     "does not re-derive from its ideal")
                 continue
-            lines = self._orbit_lines(orbit, c._to_twist_exact)
+            lines, exact_lines = self._orbit_lines(orbit, c._to_twist_exact)
             listed = [self.listed[i].span[:, 0] for i in members]
-            matched = [any(abs(float(np.dot(a, b))) > 1 - 1e-9 for b in lines) for a in listed]
-            if not all(matched) or len(members) > n_real:
+            hit = [[k for k, b in enumerate(lines) if abs(float(np.dot(a, b))) > 1 - 1e-9]
+                   for a in listed]
+            if any(len(h) != 1 for h in hit) or len({h[0] for h in hit}) < len(hit):
                 self.reasons.append(f"the orbit of components {label}: a listed line is not "
                                     "one of its real lines")
-            elif len(members) < n_real:
-                self.gaps.append(f"the orbit of components {label} lists {len(members)} of "
-                                 f"its {n_real} real lines")
+                continue
+            # an unlisted real line must lack the signs of every pattern the orbit claims
+            patterns: list[dict[int, int]] = []
+            for i in members:
+                signs = self.listed[i].signs
+                patterns += [{}] if signs is None else list(signs)
+            used = {h[0] for h in hit}
+            for k, v in enumerate(exact_lines):
+                if k in used:
+                    continue
+                if any(_line_has_signs(v, pattern) for pattern in patterns):
+                    self.gaps.append(f"the orbit of components {label} lists "
+                                     f"{len(members)} of its {n_real} real lines; line "
+                                     f"V = {_vector_text(lines[k])} has the signs of a listed "
+                                     "pattern")
+                    break
 
-    def _orbit_lines(self, orbit: Any, sub: Any) -> list[Any]:
-        """The orbit's real lines as unit twists, from its stored description."""
+    def _orbit_lines(self, orbit: Any, sub: Any) -> tuple[list[Any], list[Any]]:
+        """The orbit's real lines from its stored description: unit twists (floats) and
+        exact twists (algebraic numbers of the eliminant's real roots)."""
         sp = self.sympy
         t = sp.Symbol("t")
         p_poly = sp.Poly(list(reversed(orbit.eliminant)), t, domain=sp.QQ)
         m_inv = sp.Matrix(orbit.coordinates).inv()
-        out = []
+        floats, exact = [], []
         for k in range(len(p_poly.intervals())):
-            alpha = sp.CRootOf(p_poly, k).evalf(40)
+            alpha = sp.CRootOf(p_poly, k)
             z = [sp.Integer(1)] + [sum((c * alpha**j for j, c in enumerate(gk)), sp.Integer(0))
                                    for gk in orbit.parametrisation] + [alpha]
-            v = np.array([float(sp.N(e, 30)) for e in sub * orbit.basis_exact * m_inv
-                          * sp.Matrix(z)], dtype=float)
-            out.append(v / np.linalg.norm(v))
-        return out
+            v = sub * orbit.basis_exact * m_inv * sp.Matrix(z)
+            f = np.array([float(sp.N(e, 30)) for e in v], dtype=float)
+            floats.append(f / np.linalg.norm(f))
+            exact.append(v)
+        return floats, exact
 
     def _pattern(self, signs: dict[int, int]) -> PatternCertificate:
         dom = self.dom
@@ -949,6 +965,18 @@ def _upoly(coeffs: Sequence[Any], dom: Any) -> str:
 def _ring_of(pc: _PatternComponent, r: Any, basis: list[list[Any]]) -> Any:
     """The ring of a component's quadrics (the pattern's variables)."""
     return pc.quadrics[0].ring
+
+
+def _line_has_signs(v: Any, pattern: dict[int, int]) -> bool:
+    """Whether the line through v (exact twist) meets the pattern's open orthant (a
+    pattern's zero coordinates must vanish, its other ones have its signs or all the
+    opposite ones)."""
+    signs = {j: _algebraic_sign(v[j]) for j in pattern}
+    if any(signs[j] != 0 for j, s in pattern.items() if s == 0):
+        return False
+    strict = [(j, s) for j, s in pattern.items() if s != 0]
+    return (all(signs[j] == s for j, s in strict)
+            or all(signs[j] == -s for j, s in strict))
 
 
 def _algebraic_sign(value: Any) -> int:
