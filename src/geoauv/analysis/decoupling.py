@@ -18,8 +18,12 @@ orthant of the twist's signs s, the quadratic Σ_j n_kj D_j s_j v_j².  The comp
 real solution set is computed by :func:`geoauv.analysis.quadrics.real_cone_components`
 (exact with sympy when the data are exact decimals, numeric otherwise) and returned
 as a union of components: linear subspaces, quadric cones and, rarely, intersections
-of quadrics.  Nothing here transcribes Theorem 5.2; the theorem is compared against
-the computation in :mod:`geoauv.validation.seed_report`.
+of quadrics.  With drag, a piece counts for a sign pattern where the drag-relevant
+coordinates have its signs (decided by construction:
+:func:`geoauv.analysis.quadrics.regions.sign_region`).  An exact classification can be
+certified sound and complete (``certify=True``, :mod:`geoauv.analysis.certify`).
+Nothing here transcribes Theorem 5.2; the theorem is compared against the computation
+in :mod:`geoauv.validation.seed_report`.
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ from numpy.typing import NDArray
 
 from .._display import DIRECTION_RESOLUTION, direction, fmt
 from .._optional import require
-from ..errors import InputError
+from ..errors import InputError, NumericalError
 from ..geometry.arithmetic import exact_matrix, exact_representable
 from ..geometry.connection import steady_motion_wrench
 from ..vehicle.model import AXIS_NAMES, Vehicle
@@ -637,7 +641,11 @@ def decoupling_fields(
                             "certify" if certify else "exact")
     use_exact = algebra.exact
     notes: list[str] = []
-    comps, relevant, empty = _classify(algebra, metric, d_q, d_l, directions, tol)
+    try:
+        comps, relevant, empty = _classify(algebra, metric, d_q, d_l, directions, tol)
+    except OverflowError as exc:  # sympy's number theory on huge exact numbers
+        raise NumericalError(f"exact arithmetic overflowed ({exc}); use floating point "
+                             "(exact=False, --exact no)") from None
     if empty:
         notes.append(f"of the 3^{len(relevant)} sign patterns of the drag-relevant speeds, "
                      f"{sum(empty.values())} (or pieces of them) hold no decoupling field "

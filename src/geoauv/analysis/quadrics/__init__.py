@@ -91,7 +91,8 @@ whose real roots are isolated exactly), each a ``"linear"`` component carrying t
 description (:attr:`ConeComponent.orbit`), so that exact and numeric mode name the same
 lines.
 Exact mode never uses complex pencil members, so a split that needs them is left to
-the Gröbner step.
+the Gröbner step.  These heuristic decisions are why an exact answer can be certified
+afterwards by an independent exact route (:mod:`geoauv.analysis.certify`).
 """
 
 from __future__ import annotations
