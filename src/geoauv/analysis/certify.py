@@ -295,7 +295,11 @@ def certify(result: Any, components: Sequence[Any] | None = None) -> Certificate
         raise InputError("result: expected an exact classification (exact=True), found a "
                          "numeric one: its components have no exact ideals to certify")
     comps = list(result.components if components is None else components)
-    return _Certifier(result, comps).run()
+    try:
+        return _Certifier(result, comps).run()
+    except OverflowError as exc:  # sympy's number theory on huge numbers
+        return Certificate("not certified", False, False,
+                           (f"exact arithmetic overflowed ({exc})",), (), "unknown")
 
 
 # -----------------------------------------------------------------------------------
