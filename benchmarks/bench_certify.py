@@ -9,7 +9,7 @@ issue names.
   bluerov2-heavy-rational.toml, made by scripts/rational_layout.py: positions rounded to
   the millimetre, directions as integer vectors): every set of 1–4 failed thrusters whose
   remaining wrenches have rank < 6, with the vehicle's drag and linear damping (per drag
-  sign pattern).
+  sign pattern), and in an ideal fluid (its metric alone).
 
 Per case, in one process: the exact classification (the baseline, measured just before)
 and then its certificate, both in CPU time; the ratio certificate / classification is
@@ -72,10 +72,11 @@ def cases(quick: bool = False) -> list[tuple[str, str, object, object]]:
     failures = failure_sets(rov)
     if quick:
         failures = [f for f in failures if len(f) == 2][:4]
-    for f in failures:
-        cols = [j for j in range(rov.n_thrusters) if j + 1 not in f]
-        out.append(("bluerov2-rational", "failed {" + ",".join(f"T{k}" for k in f) + "}",
-                    rov, rov.thruster_matrix[:, cols]))
+    for group, model in (("bluerov2-rational", rov), ("bluerov2-rational-ideal", rov.metric)):
+        for f in failures:
+            cols = [j for j in range(rov.n_thrusters) if j + 1 not in f]
+            out.append((group, "failed {" + ",".join(f"T{k}" for k in f) + "}",
+                        model, rov.thruster_matrix[:, cols]))
     return out
 
 
@@ -98,7 +99,7 @@ def run(quick: bool = False) -> dict:
               f"certificate {t2 - t1:7.2f} s  ({len(cert.patterns)} patterns)",
               file=sys.stderr, flush=True)
     out: dict = {"quick": quick}
-    for group in ("odin", "odin-cb", "bluerov2-rational"):
+    for group in ("odin", "odin-cb", "bluerov2-rational", "bluerov2-rational-ideal"):
         mine = [r for r in rows if r["group"] == group]
         if not mine:
             continue
