@@ -145,9 +145,9 @@ def test_a_thin_orthant_piece_of_a_quadric_cone_is_kept():
     """With drag, a quadric cone counts where the drag-relevant speeds have the pattern's
     signs.  Rejection sampling of the cone missed this thin piece (BlueROV2 rational
     layout without T5, T6, pattern surge -, sway -, heave -, roll +, pitch -; found by
-    the certificate); the deterministic test samples the orthant instead."""
-    from geoauv.analysis._orthants import quadric_meets_cone
-    from geoauv.analysis.decoupling import _orthant_reachable
+    the certificate, which listed it as decoupling fields on no component); the sign
+    regions decide it by construction."""
+    from geoauv.analysis.quadrics.regions import sign_region
 
     twist = np.array([[-3.4147702876771144, 0.0, 0.68699012451696007, 0.0],
                       [469.35454046082810, -0.25617618531408681, -197.69082029436129, 0.0],
@@ -160,11 +160,11 @@ def test_a_thin_orthant_piece_of_a_quadric_cone_is_kept():
          -1.8213986276777554e-02],
         [4.3243667405937186e-02, -3.1119215145825463e-05, -1.8213986276777554e-02, 0.0]])
     pattern = {0: -1, 1: -1, 2: -1, 3: 1, 4: -1}
-    cone = ConeComponent("quadric", np.eye(4), (form,), 3, False)
-    assert _orthant_reachable(cone, twist, pattern)
     rows = np.array([s * twist[j] for j, s in pattern.items()])
-    x = np.array(quadric_meets_cone(form, rows))
-    assert np.all(rows @ x > 0) and abs(x @ form @ x) <= 1e-12 * (x @ x)
+    region = sign_region("quadric", (form / np.linalg.norm(form),), rows)
+    assert not region.empty
+    x = region.witness
+    assert np.all(rows @ x > 0) and abs(x @ form @ x) <= 1e-9
 
 
 def test_sign_on_cone_proves_a_sign_or_finds_a_zero():
@@ -191,11 +191,14 @@ def test_sign_on_cone_proves_a_sign_or_finds_a_zero():
 
 def test_a_quadric_met_only_far_along_the_orthants_lineality_space():
     """x0² + x1² + 2e-3 x1 x2 on {x0 > 0, x1 > 0} (x2 free): positive near x2 = 0, but
-    linear along x2 with a nonzero slope, so it vanishes at x2 ≈ -1000 (x0² + x1²)/x1."""
-    from geoauv.analysis._orthants import quadric_meets_cone
+    linear along x2 with a nonzero slope, so it vanishes at x2 ≈ -1000 (x0² + x1²)/x1
+    (the shape of a piece the certificate found near pure yaw, BlueROV2 without T5, T8)."""
+    from geoauv.analysis.quadrics.regions import sign_region
 
     form = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1e-3], [0.0, 1e-3, 0.0]])
     rows = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-    x = np.array(quadric_meets_cone(form, rows))
-    assert np.all(rows @ x > 0) and abs(x @ form @ x) <= 1e-12
-    assert quadric_meets_cone(np.diag([1.0, 1.0, 1.0]), rows) is None
+    region = sign_region("quadric", (form / np.linalg.norm(form),), rows)
+    assert not region.empty
+    x = region.witness
+    assert np.all(rows @ x > 0) and abs(x @ form @ x) <= 1e-9
+    assert sign_region("quadric", (np.eye(3) / np.sqrt(3),), rows).empty

@@ -1,15 +1,11 @@
-"""Quadratic forms on the open orthant of a drag sign pattern (a polyhedral cone).
+"""The exact sign of a quadratic form on the open orthant of a drag sign pattern.
 
 With drag outside the input span, a piece of the decoupling set counts for a sign
 pattern s only where the drag-relevant twist coordinates have those signs: on an open
-polyhedral cone C = {x : rows · x > 0} of the piece's coordinates.  A quadric cone
-{q = 0} meets C exactly when q takes both signs on C or vanishes inside it (C is
-convex, so a segment between points of opposite sign crosses q = 0 inside C).
-
-:func:`quadric_meets_cone` decides it numerically and deterministically (no rejection
-sampling of the quadric: seeded points of C itself, the lineality space of C handled in
-closed form); :func:`sign_on_cone` proves the opposite exactly (a form of one sign on
-C), for the certificate (:mod:`geoauv.analysis.certify`).
+polyhedral cone C = {x : rows · x > 0}.  The classification decides numerically
+whether a quadric cone meets C (:func:`geoauv.analysis.quadrics.regions.sign_region`);
+the certificate (:mod:`geoauv.analysis.certify`) proves the opposite exactly when it can:
+:func:`sign_on_cone` shows that a form of the residual ideal has one sign on C.
 """
 
 from __future__ import annotations
@@ -28,113 +24,7 @@ from .quadrics._exact_algebra import (
     transposed,
 )
 
-__all__ = ["cone_samples", "quadric_meets_cone", "sign_on_cone"]
-
-
-def quadric_meets_cone(form: Any, rows: Any, seed: int = 5, scale: float | None = None
-                       ) -> list[float] | None:
-    """A point of the open cone {rows · x > 0} on the quadric xᵀ F x = 0, or None when
-    none was found.
-
-    C = C_W ⊕ U, U the lineality space {rows · x = 0} and C_W the pointed part.  Along
-    U the form is exact to reason about: if F is indefinite on U, or has a direction k
-    of U with kᵀ F k = 0 = (F k)_U but F k ≠ 0 on C_W, the form takes every value on
-    every coset w + U and meets C; otherwise (definite on U, up to directions that do
-    not couple) its extreme value over w + U is the Schur complement S(w), and the
-    quadric meets C iff S changes sign against F's sign on U at a point of C_W.  Points
-    of C_W are seeded positive combinations of its extreme rays (no rejection sampling
-    of the quadric).  The returned point is a bisection between two points of C with
-    opposite signs of the form (the segment stays in the convex cone).
-
-    Parameters
-    ----------
-    form : array_like (n, n)
-        The symmetric form F.
-    rows : array_like (k, n)
-        The cone's strict inequalities.
-    seed : int
-        Seed of the points of the cone (another seed, another zero).
-    scale : float, optional
-        Size of the coordinates the rows come from (default: the largest row): a row
-        of norm ≤ 1e-10 × scale is a coordinate that vanishes on the piece, and a point
-        must keep every row ≥ 1e-9 × its norm away from 0 (numerical signs, as
-        :func:`~geoauv.analysis.decoupling` decides them).
-
-    Returns
-    -------
-    list of float or None
-        A point of the cone where the form vanishes, or None.
-    """
-    q = np.asarray(form, dtype=float)
-    q = (q + q.T) / 2
-    a = np.asarray(rows, dtype=float)
-    if a.size:
-        norms = np.linalg.norm(a, axis=1)
-        if float(norms.min()) <= 1e-10 * (float(norms.max()) if scale is None else scale):
-            return None  # a coordinate that must be nonzero vanishes on the piece
-        a = a / norms[:, None]
-    pair = _opposite_points(q, a, seed)
-    if pair is None:
-        return None
-    return _bisect(q, *pair)
-
-
-def _opposite_points(q: Any, a: Any, seed: int = 5) -> tuple[Any, Any] | None:
-    """Two points of the open cone {a x > 0} where the form has opposite signs."""
-    from scipy.linalg import null_space as float_null
-
-    scale = max(1e-300, float(np.abs(q).max()))
-    tol = 1e-9 * scale
-    samples = cone_samples(a, seed=seed)
-    if not samples:
-        return None
-    lin = float_null(a) if a.shape[0] else np.eye(q.shape[0])
-    if lin.size == 0:
-        pos = next((x for x in samples if x @ q @ x > tol * (x @ x)), None)
-        neg = next((x for x in samples if x @ q @ x < -tol * (x @ x)), None)
-        return None if pos is None or neg is None else (neg, pos)
-    quu = lin.T @ q @ lin
-    w_eig, v_eig = np.linalg.eigh((quu + quu.T) / 2)
-    big = 1e6 * (1.0 + max(float(abs(x @ q @ x)) for x in samples))
-    x0 = samples[0]
-    if w_eig[0] < -tol and w_eig[-1] > tol:  # indefinite along U
-        return (x0 + np.sqrt(big / -w_eig[0]) * (lin @ v_eig[:, 0]),
-                x0 + np.sqrt(big / w_eig[-1]) * (lin @ v_eig[:, -1]))
-    flat = [lin @ v_eig[:, i] for i in range(len(w_eig)) if abs(w_eig[i]) <= tol]
-    for k in flat:  # the form is linear along k: every value on the line, if it slopes
-        for x in samples:
-            slope = float(x @ q @ k)
-            if abs(slope) > tol * float(np.linalg.norm(x)):
-                step = (abs(float(x @ q @ x)) + 1.0) / abs(slope) * 4.0
-                return x - step * np.sign(slope) * k, x + step * np.sign(slope) * k
-    # definite along U (up to flat directions that do not couple): the extreme value
-    # over x + U is the Schur complement S(x), reached at x + U u*
-    keep = [i for i in range(len(w_eig)) if abs(w_eig[i]) > tol]
-    sign = 1.0 if w_eig[keep[0]] > 0 else -1.0
-    basis = lin @ v_eig[:, keep]
-    inv = np.diag(1.0 / w_eig[keep])
-    for x in samples:
-        u = -inv @ (basis.T @ q @ x)
-        y = x + basis @ u
-        if sign * float(y @ q @ y) < -tol * float(y @ y):
-            far = y + np.sqrt(big / abs(w_eig[keep[0]])) * basis[:, 0]
-            return (y, far) if sign > 0 else (far, y)
-    return None
-
-
-def _bisect(q: Any, neg: Any, pos: Any) -> list[float]:
-    """A zero of the form on the segment from a negative to a positive point."""
-    lo, hi = np.asarray(neg, dtype=float), np.asarray(pos, dtype=float)
-    if float(lo @ q @ lo) > 0:
-        lo, hi = hi, lo
-    for _ in range(200):
-        mid = (lo + hi) / 2
-        if float(mid @ q @ mid) < 0:
-            lo = mid
-        else:
-            hi = mid
-    x = (lo + hi) / 2
-    return [float(v) for v in x / np.linalg.norm(x)]
+__all__ = ["sign_on_cone"]
 
 
 def sign_on_cone(dom: Any, form: list[list[Any]], rows: list[list[Any]],
@@ -165,15 +55,19 @@ def sign_on_cone(dom: Any, form: list[list[Any]], rows: list[list[Any]],
     -------
     tuple (str, object)
         ("positive", pieces) or ("negative", pieces) when proven exactly (pieces: the
-        rays of every piece, as strings); ("meets", x) when the form takes both signs
-        on C (x a float point of C where it vanishes); ("unknown", None).
+        rays of every piece, as strings); ("meets", x) when the form vanishes at a
+        point x of C (floats, found by
+        :func:`~geoauv.analysis.quadrics.regions.sign_region`); ("unknown", None).
     """
+    from .quadrics.regions import sign_region
+
     n = len(form)
     q = np.array([[exact.element_float(dom, x) for x in row] for row in form])
+    q = (q + q.T) / 2
     a = np.array([[exact.element_float(dom, x) for x in row] for row in rows])
-    pair = _opposite_points((q + q.T) / 2, a)
-    if pair is not None:
-        return "meets", _bisect((q + q.T) / 2, *pair)
+    region = sign_region("quadric", (q / max(1e-300, float(np.linalg.norm(q))),), a)
+    if not region.empty and region.witness is not None:
+        return "meets", [float(x) for x in region.witness]
     lineality = null_space(dom, rows, n)
     candidates = []
     if lineality is None:
@@ -272,54 +166,3 @@ def _copositive_pieces(dom: Any, form: list[list[Any]], rows: list[list[Any]],
         queue.append(piece + [h])
         queue.append(piece + [[-x for x in h]])
     return done
-
-
-def cone_samples(a: Any, count: int = 600, seed: int = 5) -> list[Any]:
-    """Deterministic sample points of the open cone {a x > 0}, in the orthogonal
-    complement of its lineality space {a x = 0}.
-
-    Parameters
-    ----------
-    a : ndarray (k, n)
-        The strict inequalities.
-    count : int
-        Number of candidate points: seeded random positive combinations of the extreme
-        rays of the cone's pointed part.
-    seed : int
-        Their seed.
-
-    Returns
-    -------
-    list of ndarray (n,)
-        The candidates that are in the open cone.
-    """
-    from scipy.linalg import orth
-
-    n = a.shape[1]
-    w = orth(a.T) if a.shape[0] else np.zeros((n, 0))
-    aw = a @ w
-    k = w.shape[1]
-    rays = []
-    if k == 1:
-        rays = [np.ones(1)] if np.all(aw[:, 0] >= 0) else [-np.ones(1)] if np.all(
-            aw[:, 0] <= 0) else []
-    for subset in itertools.combinations(range(a.shape[0]), max(k - 1, 0)) if k > 1 else []:
-        _, sv, vt = np.linalg.svd(aw[list(subset)])
-        if sv.size < k - 1 or sv[-1] < 1e-12 * max(1.0, sv[0]):
-            continue
-        x = vt[-1]
-        for sg in (1.0, -1.0):
-            if np.all(aw @ (sg * x) >= -1e-12 * np.abs(aw).max()):
-                rays.append(sg * x)
-    if not rays:
-        return []
-    r = np.array(rays)
-    rng = np.random.default_rng(seed)
-    out = []
-    for j in range(count):
-        lam = rng.exponential(size=len(r)) ** (1 + j % 3)
-        x = w @ (lam @ r)
-        x = x / max(1e-300, float(np.linalg.norm(x)))
-        if np.all(a @ x > 1e-9 * np.linalg.norm(a, axis=1)):
-            out.append(x)
-    return out
