@@ -231,6 +231,17 @@ def test_a_run_that_raises_is_recorded(monkeypatch):
     assert res.cases[0].controllable is True and not res.complete
 
 
+def test_dask_starts_the_tasks_in_the_order_given():
+    distributed = pytest.importorskip("distributed")
+    done = []
+    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        out = run_tasks(operator.add, 100, list(range(8)), order=[7, 6, 5, 4, 3, 2, 1, 0],
+                        scheduler=cluster.scheduler_address,
+                        on_result=lambda i, v: done.append(i))
+    assert out == [100 + k for k in range(8)] and done == [7, 6, 5, 4, 3, 2, 1, 0]
+
+
 @pytest.mark.slow
 def test_atlas_on_a_dask_cluster_is_the_local_atlas():
     distributed = pytest.importorskip("distributed")

@@ -326,8 +326,10 @@ def _on_dask(func: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any],
         env = _environment()
         remote = client.scatter(shared, broadcast=True)
         tag = uuid.uuid4().hex[:12]
+        # the scheduler starts the tasks by priority (higher first), not by submission
         futures = [client.submit(_call, env, func, remote, items[i], key=f"{key}-{i}-{tag}",
-                                 pure=False) for i in sequence]
+                                 pure=False, priority=len(sequence) - rank)
+                   for rank, i in enumerate(sequence)]
         index = {f.key: i for f, i in zip(futures, sequence, strict=True)}
         for fut in distributed.as_completed(futures):
             i = index[fut.key]
