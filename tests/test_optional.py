@@ -38,6 +38,8 @@ def run_without(hidden: str, *args: str) -> subprocess.CompletedProcess[str]:
     ("sympy", ["connection", "symbolic"], "exact"),
     ("distributed,dask", ["montecarlo", str(MISSION), "--samples", "10", "--workers", "2"],
      "dask"),
+    ("casadi", ["plan", "--vehicle", "odin", "--axes", "3,4,5", "--goal", "0,0,1,0,0,0",
+                "--polish", "time"], "optimal"),
 ])
 def test_missing_extra_names_it(hidden, args, extra):
     proc = run_without(hidden, *args)

@@ -62,6 +62,9 @@ def add_parser(sub: Any) -> None:
                         "search is bounded by work, so the same input gives the same plan)")
     p.add_argument("--max-segments", type=int, default=8, help="longest chain searched")
     p.add_argument("--json", action="store_true", help="print JSON")
+    from .run import add_direct_flags
+
+    add_direct_flags(p)
     p.set_defaults(func=command)
 
 
@@ -77,11 +80,15 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code: 0 feasible, 1 infeasible.
     """
+    from .run import direct_flags
+
     # the arguments and files first: a mistake is answered before the heavy imports
     if args.sample_dt is not None and not (math.isfinite(args.sample_dt)
                                            and args.sample_dt > 0):
         raise InputError(f"--sample-dt: expected a positive finite number (s), "
                          f"found {args.sample_dt:g}")
+    polish, fallback = direct_flags(args)
+    mission = None
     if args.mission:
         if args.vehicle or args.goal:
             raise InputError("plan: give a MISSION file or --vehicle/--goal flags, not both")
@@ -100,9 +107,18 @@ def command(args: argparse.Namespace) -> int:
     from ..vehicle import load_vehicle
 
     flown = None
+    opt = None
     if args.mission:
         mission = load_mission(args.mission)
+    elif polish not in (None, "off") or fallback:
+        # the direct method polishes a refined, flown plan: the flags become a mission
+        mission = _flags_mission(args)
+    if mission is not None:
         say = progress_printer(args)
+        if polish is not None or fallback is not None:
+            from ..mission.polish import with_direct_options
+
+            mission = with_direct_options(mission, polish, fallback)
         result = kinematic_plan(mission)
         if result.feasible and result.segments:
             prepare_flights(mission, result, say)   # too large: refused before any flight
@@ -115,6 +131,13 @@ def command(args: argparse.Namespace) -> int:
             from ..mission import fly
 
             flown = fly(mission, result, progress=say)
+        if mission.polish != "off" or mission.fallback:
+            from ..mission.polish import optimise
+            from ..mission.verdict import judge, judge_infeasible
+
+            verdict = (judge(mission, result, flown) if flown is not None else
+                       judge_infeasible(result.reason or "no trajectory"))
+            opt = optimise(mission, result, flown, verdict)
         potential, drag = mission.controls.potential, mission.controls.drag
         if args.sample_dt is None:
             args.sample_dt = mission.controls.sample_dt
@@ -139,6 +162,8 @@ def command(args: argparse.Namespace) -> int:
                          f"{samples:.3g} samples (about {size_text(samples * 8 * 64)}); "
                          "raise --sample-dt")
     data = result.to_json(sample_dt=args.sample_dt, potential=potential, drag=drag)
+    if opt is not None:
+        data["optimisation"] = opt.to_json()
     if flown is not None:
         data["flown"] = {"final_pose": flown.final_pose,
                          "final_position_error": flown.final_position_error,
@@ -157,7 +182,36 @@ def command(args: argparse.Namespace) -> int:
         print_json(data)
     else:
         _print_text(result, flown, data, potential)
+    if opt is not None:
+        if not args.json:
+            print(f"  direct optimisation: {opt.method} plan ({opt.sentence})")
+            for note in opt.notes:
+                print(f"    {note}")
+        return EXIT_OK if result.feasible or opt.method == "direct" else EXIT_INFEASIBLE
     return EXIT_OK if result.feasible else EXIT_INFEASIBLE
+
+
+def _flags_mission(args: argparse.Namespace) -> Any:
+    """A planner mission from the flags (``--vehicle``, inputs, ``--start``, ``--goal``,
+    ``--scaling``, ``--max-segments``, ``--time-limit``) with the mission defaults."""
+    from ..geometry.pose import Pose
+    from ..mission.spec import Mission
+    from ..planning import PlanOptions
+    from ..vehicle import load_vehicle
+
+    if not args.vehicle or not args.goal:
+        raise InputError("plan: expected a MISSION file, or --vehicle and --goal")
+    vehicle = load_vehicle(args.vehicle)
+    inputs = input_set_from(vehicle, args)
+    start = floats(args.start, 6, "--start", bounded=True)
+    goal = floats(args.goal, 6, "--goal", bounded=True)
+    scaling = "time-optimal" if args.scaling == "few-switch" else args.scaling
+    options = PlanOptions(scaling=scaling, time_limit=args.time_limit,
+                          max_segments=args.max_segments)
+    return Mission(f"{vehicle.name} to {args.goal}", "", vehicle, inputs,
+                   Pose.from_values(start, "--start").pair,
+                   Pose.from_values(goal, "--goal").pair, list(goal), (), options,
+                   switches=args.switches if args.scaling == "few-switch" else None)
 
 
 def _print_text(result: Any, flown: Any, data: dict[str, Any], potential: str) -> None:

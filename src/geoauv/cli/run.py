@@ -27,7 +27,7 @@ from .common import (
     wrap,
 )
 
-__all__ = ["add_parser", "command", "text_summary"]
+__all__ = ["add_direct_flags", "add_parser", "command", "direct_flags", "text_summary"]
 
 
 def add_parser(sub: Any) -> None:
@@ -65,7 +65,54 @@ def add_parser(sub: Any) -> None:
                    help="also simulate with feedback around the plan (finite-horizon LQR "
                         "on the working inputs); summary.json reports both errors under "
                         "'feedback'")
+    add_direct_flags(p)
     p.set_defaults(func=command)
+
+
+def add_direct_flags(p: Any) -> None:
+    """Add ``--polish`` and ``--fallback`` (the direct method, ``geoauv[optimal]``).
+
+    Parameters
+    ----------
+    p : a command's parser.
+    """
+    p.add_argument("--polish", choices=["time", "effort", "off"], default=None,
+                   help="polish the refined geometric plan by direct optimisation (CasADi + "
+                        "IPOPT, pip install 'geoauv[optimal]'): minimum motion time, or "
+                        "minimum thrust² integral at the geometric time; kept only if it "
+                        "flies to the goal (default: the mission's [planner] polish)")
+    p.add_argument("--fallback", action=argparse.BooleanOptionalAction, default=None,
+                   help="when no geometric chain arrives, try the direct method from the "
+                        "SE(3) geodesic (default: the mission's [planner] fallback, on "
+                        "whenever the polish is)")
+
+
+def direct_flags(args: argparse.Namespace) -> tuple[str | None, bool | None]:
+    """``--polish`` and ``--fallback`` as given, after checking that the extra they need
+    is installed (before any work).
+
+    Parameters
+    ----------
+    args : the parsed arguments.
+
+    Returns
+    -------
+    tuple
+        (polish or None, fallback or None).
+
+    Raises
+    ------
+    MissingDependencyError
+        CasADi is not installed (the CLI prints one line and exits 2).
+    """
+    polish = getattr(args, "polish", None)
+    fallback = getattr(args, "fallback", None)
+    if (polish not in (None, "off")) or fallback:
+        from .._optional import require
+
+        require("casadi", "--polish" if polish not in (None, "off") else "--fallback",
+                "optimal")
+    return polish, fallback
 
 
 def text_summary(s: dict[str, Any]) -> list[str]:
@@ -98,6 +145,9 @@ def text_summary(s: dict[str, Any]) -> list[str]:
         lines.append(f"  thrust² integral {fmt(tsi.get('total'), 'N²·s')}"
                      + (f", energy {fmt(wh, 'Wh')}" if wh is not None else "")
                      + f"; {len(s['saturations'])} saturation interval(s)")
+    opt = s.get("optimisation")
+    if opt:
+        lines.append(f"  plan: {opt['method']} ({opt['sentence']})")
     fb = s.get("feedback")
     if fb:
         lines.append(f"  with feedback: final error {fmt(fb['final_position_error'], 'm', 3)}, "
@@ -122,12 +172,14 @@ def command(args: argparse.Namespace) -> int:
 
     say = progress_printer(args)
     check_mission_argument(args.mission)            # before the heavy imports
+    polish, fallback = direct_flags(args)
     with output_dir(args.out, args, expected=RUN_FILES, size=RUN_BYTES):   # before any work
         from ..report.run import run_mission
 
         summary = run_mission(args.mission, args.out, progress=say,
                               feedback=bool(getattr(args, "feedback", False)),
-                              figures=getattr(args, "figures", "all"))
+                              figures=getattr(args, "figures", "all"),
+                              polish=polish, fallback=fallback)
     code = EXIT_OK if summary["ok"] else EXIT_NOT_OK
     out: dict[str, Any] = dict(summary)
     out["out_dir"] = str(args.out)

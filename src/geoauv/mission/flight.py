@@ -165,7 +165,8 @@ def check_flight(mission: Mission, duration: float, dt: float | None = None) -> 
 
 def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
                  dt: float | None = None, controller: Any = None,
-                 progress: Callable[[str], None] | None = None) -> Flight:
+                 progress: Callable[[str], None] | None = None,
+                 planned: Callable[[Array], PlannedMotion] | None = None) -> Flight:
     """Simulate ``schedule`` (or, with a tracking ``controller``, the controller around it)
     on the full model from the plan's start; see the module doc.
 
@@ -184,6 +185,10 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
     progress : Callable, optional
         Called with a line each tenth of a flight estimated to take more than a few
         seconds.
+    planned : Callable, optional
+        The planned motion at the simulation's times (default the plan's,
+        :func:`~geoauv.mission.schedule.planned_motion`; a schedule of the direct method
+        gives its own, :mod:`geoauv.mission.polish`).
 
     Returns
     -------
@@ -204,12 +209,12 @@ def fly_schedule(mission: Mission, plan: Plan, schedule: MissionSchedule, *,
         control = feedback_input(controller, v.thruster_matrix)
     sim = simulate(v, schedule.duration, control, initial_pose=plan.start, dt=step,
                    method=mission.simulation.method, progress=shares)
-    planned = planned_motion(plan, sim.t)
-    dev = np.linalg.norm(planned.positions - sim.positions, axis=1)
+    planned_at = planned_motion(plan, sim.t) if planned is None else planned(sim.t)
+    dev = np.linalg.norm(planned_at.positions - sim.positions, axis=1)
     goal, reached = Pose(*plan.goal), Pose(sim.rotations[-1], sim.positions[-1])
     lo, hi = v.thrust_limits
     k_min = int(np.argmin(sim.positions[:, 2]))
-    return Flight(schedule, sim, planned, np.clip(schedule.forces, lo, hi),
+    return Flight(schedule, sim, planned_at, np.clip(schedule.forces, lo, hi),
                   goal.position_error(reached), goal.attitude_error_deg(reached),
                   goal.axis_errors(reached), reached.to_values(), float(sim.positions[k_min, 2]),
                   float(sim.t[k_min]),

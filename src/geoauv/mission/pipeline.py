@@ -11,11 +11,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from .._work import announce, duration_text
 from ..errors import InfeasibleError
 from ..planning.api import Plan, plan, plan_segments
 from .attribution import attribute_miss
 from .flight import Flight, check_flight, fly_schedule
+from .polish import Optimisation, method_verdict, optimise, require_optimal
 from .refine import RefineReport, max_flights, refine_plan
 from .schedule import MissionSchedule, mission_schedule
 from .spec import Mission
@@ -74,6 +77,10 @@ class MissionRun:
     open-loop flight (None when infeasible).  verdict : ok and its causes (``status``
     and ``ok`` of the run are the verdict's).
     feedback : the flight with the tracking controller (None unless asked).
+    optimisation : what the polish and the direct-method fallback did
+    (:mod:`geoauv.mission.polish`; None when the mission asks for neither).  When it
+    kept a direct-method plan, ``schedule``, ``flight`` and ``verdict`` are that plan's
+    (``plan`` stays the geometric chain it started from) and ``method`` says so.
     """
 
     mission: Mission
@@ -85,6 +92,19 @@ class MissionRun:
     verdict: Verdict
     feedback: Flight | None = None
     feedback_verdict: Verdict | None = None
+    optimisation: Optimisation | None = None
+
+    @property
+    def method(self) -> str:
+        """Which method produced the flown plan: "geometric", "polished" or "direct"."""
+        return "geometric" if self.optimisation is None else self.optimisation.method
+
+    @property
+    def motion_time(self) -> float:
+        """s, the flown plan's motion time (the geometric plan's, or the kept direct
+        plan's)."""
+        kept = None if self.optimisation is None else self.optimisation.kept
+        return float(self.plan.total_time) if kept is None else kept.duration
 
     @property
     def status(self) -> str:
@@ -175,33 +195,58 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     MissionRun
         Everything the run computed; ``status`` and ``ok`` are its verdict's.
     """
+    optimal = mission.polish != "off" or mission.fallback
+    if optimal:        # before any work: a missing extra is bad input, not a late failure
+        require_optimal("[planner] polish" if mission.polish != "off"
+                        else "[planner] fallback")
     _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
     kin = kinematic_plan(mission)
-    if not kin.feasible or kin.trajectory is None or not kin.segments:
-        return MissionRun(mission, kin, kin, None, None, None,
-                          judge_infeasible(kin.reason or "no trajectory"))
     refinement = None
     flown = kin
-    prepare_flights(mission, kin, progress)        # too large: refused before any flight
-    try:
-        if mission.refine.enabled and kin.chain is not None:
-            _say(progress, "refining the chain against the flown execution")
-            flown, _, refinement = refine_plan(mission, kin, progress=progress)
-        _say(progress, f"controls (potential {mission.controls.potential}, drag "
-                       f"{mission.controls.drag})")
-        schedule = mission_schedule(mission, flown, progress=progress)
-    except InfeasibleError as exc:
-        return MissionRun(mission, kin, flown, refinement, None, None,
-                          judge_infeasible(str(exc)))
-    _say(progress, f"simulating {schedule.duration:g} s (dt {mission.simulation.dt:g} s, "
-                   f"{mission.simulation.method})")
-    flight = fly_schedule(mission, flown, schedule, progress=progress)
-    _say(progress, f"simulation {flight.simulation.status}: {flight.simulation.message}")
-    verdict = judge(mission, flown, flight)
-    if not verdict.ok and flight.simulation.status == "success" and mission.expect is None:
-        _say(progress, "measuring what did most to the miss (a flight per candidate cause)")
-        verdict = rank_causes(verdict, attribute_miss(mission, flown, flight),
-                              step=schedule.step)
+    schedule: MissionSchedule | None = None
+    flight: Flight | None = None
+    if not kin.feasible or kin.trajectory is None or not kin.segments:
+        verdict = judge_infeasible(kin.reason or "no trajectory")
+    else:
+        prepare_flights(mission, kin, progress)    # too large: refused before any flight
+        try:
+            if mission.refine.enabled and kin.chain is not None:
+                _say(progress, "refining the chain against the flown execution")
+                flown, _, refinement = refine_plan(mission, kin, progress=progress)
+            _say(progress, f"controls (potential {mission.controls.potential}, drag "
+                           f"{mission.controls.drag})")
+            schedule = mission_schedule(mission, flown, progress=progress)
+        except InfeasibleError as exc:
+            verdict = judge_infeasible(str(exc))
+        else:
+            _say(progress, f"simulating {schedule.duration:g} s (dt "
+                           f"{mission.simulation.dt:g} s, {mission.simulation.method})")
+            flight = fly_schedule(mission, flown, schedule, progress=progress)
+            _say(progress, f"simulation {flight.simulation.status}: "
+                           f"{flight.simulation.message}")
+            verdict = judge(mission, flown, flight)
+            if (not verdict.ok and flight.simulation.status == "success"
+                    and mission.expect is None):
+                _say(progress, "measuring what did most to the miss (a flight per "
+                               "candidate cause)")
+                verdict = rank_causes(verdict, attribute_miss(mission, flown, flight),
+                                      step=schedule.step)
+    opt = None
+    if optimal:
+        _say(progress, "direct optimisation (CasADi + IPOPT): "
+                       + (f"polish ({mission.polish})" if mission.polish != "off" else "")
+                       + (", " if mission.polish != "off" and mission.fallback else "")
+                       + ("fallback if no geometric chain arrives" if mission.fallback
+                          else ""))
+        opt = optimise(mission, flown, flight, verdict)
+        _say(progress, f"direct optimisation: {opt.method} plan flown ({opt.sentence})")
+        kept = opt.kept
+        if kept is not None:
+            schedule, flight = kept.schedule, kept.flight
+        verdict = method_verdict(opt, verdict)
+    if schedule is None or flight is None:
+        return MissionRun(mission, kin, flown, refinement, None, None, verdict,
+                          optimisation=opt)
     fb = fb_verdict = None
     if feedback:
         _say(progress, "simulating with feedback (" + (
@@ -211,19 +256,26 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
         # a refined plan's nominal flight (its kinematic chain ends off the goal by the
         # drift it absorbs), else the plan itself; an adaptive integrator samples the
         # plan on demand
+        # (a direct-method plan: its nominal flight too, tabulated every half step for
+        # an adaptive integrator)
+        direct = opt is not None and opt.kept is not None
+        dt = mission.simulation.dt
         if mission.simulation.method == "rkmk4":
-            _, stages = integrator_times(schedule.duration, mission.simulation.dt,
-                                         schedule.t[1:])
-            reference = (flown_reference(mission, flown, schedule, mission.simulation.dt,
-                                         stages)
-                         if refinement is not None else tabulated_reference(flown, stages))
+            _, stages = integrator_times(schedule.duration, dt, schedule.t[1:])
+            reference = (flown_reference(mission, flown, schedule, dt, stages)
+                         if refinement is not None or direct
+                         else tabulated_reference(flown, stages))
+        elif direct:
+            reference = flown_reference(mission, flown, schedule, dt,
+                                        np.arange(0.0, schedule.duration + dt, 0.5 * dt))
         else:
             reference = plan_reference(flown)
         ctl = TrackingController.for_mission(mission, schedule, reference, bandwidth,
                                              law=feedback_law)
         fb = fly_schedule(mission, flown, schedule, controller=ctl, progress=progress)
         # against the tolerance even for a seed reproduction: feedback is geoauv's own
-        fb_verdict = judge(mission, flown, fb, reproduction=False)
+        fb_verdict = judge(mission, flown if opt is None or opt.kept is None else None, fb,
+                           reproduction=False)
     return MissionRun(mission, kin, flown, refinement, schedule, flight, verdict, fb,
-                      fb_verdict)
+                      fb_verdict, opt)
 

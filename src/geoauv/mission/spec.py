@@ -27,7 +27,7 @@ from ..vehicle import load_vehicle
 from ..vehicle.model import Vehicle
 
 __all__ = ["Mission", "ControlOptions", "SimulationOptions", "ActuationOptions", "Tolerance",
-           "Expectation", "RefineOptions", "load_mission", "mission_from_dict"]
+           "Expectation", "RefineOptions", "POLISH_MODES", "load_mission", "mission_from_dict"]
 
 Array = NDArray[np.float64]
 
@@ -40,7 +40,8 @@ _SEGMENT = ("field", "displacement", "displacement_deg", "duration", "scaling", 
 _PLANNER = ("scaling", "max_speed", "max_angular_speed", "max_angular_speed_deg_s",
             "max_segments", "time_budget", "max_segment_rotation_deg",
             "time_limit", "max_chains", "max_iterations", "n_seeds", "n_solutions", "rank_by",
-            "seed", "switches", "fit_to_limits", "stability_ratio", "min_depth")
+            "seed", "switches", "fit_to_limits", "stability_ratio", "min_depth", "polish",
+            "fallback")
 _TOLERANCE = ("position", "attitude_deg", "allow_surface")
 _EXPECT = ("final_position_error", "final_attitude_error_deg", "note")
 _REFINE = ("enabled", "max_iterations", "position", "attitude_deg")
@@ -126,7 +127,9 @@ class RefineOptions:
 class Mission:
     """A parsed mission.  Poses are (R (3, 3), b (3,)); ``goal`` may be None when explicit
     segments define the motion.  Every option table is a typed object; ``raw`` keeps the
-    parsed TOML (for the ``[montecarlo]`` table, read by :mod:`geoauv.study`)."""
+    parsed TOML (for the ``[montecarlo]`` table, read by :mod:`geoauv.study`).
+    ``polish`` ("off", "time", "effort") and ``fallback`` are ``[planner]``'s direct-method
+    options (:mod:`geoauv.mission.polish`; fallback defaults to on when polish is)."""
 
     name: str
     description: str
@@ -146,6 +149,13 @@ class Mission:
     tolerance: Tolerance = field(default_factory=Tolerance)
     expect: Expectation | None = None
     refine: RefineOptions = field(default_factory=RefineOptions)
+    polish: str = "off"
+    fallback: bool = False
+
+
+#: ``[planner] polish``: "off", "time" (minimum motion time) or "effort" (minimum ∫u² at
+#: the geometric plan's time), :mod:`geoauv.mission.polish`
+POLISH_MODES = ("off", "time", "effort")
 
 
 def _fail(where: str, field_: str, expected: str, found: Any) -> None:
@@ -334,8 +344,17 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
                             "tolerance.allow_surface"))
     if tolerance.allow_surface and "min_depth" not in pl:
         pl["min_depth"] = None
+    polish = pl.get("polish", "off")
+    if polish not in POLISH_MODES:
+        _fail(where, "planner.polish", "'time', 'effort' or 'off'", repr(polish))
+    fallback = _flag(where, pl.get("fallback", polish != "off"), "planner.fallback")
+    if (polish != "off" or fallback) and (segments or goal is None):
+        key = "planner.polish" if polish != "off" else "planner.fallback"
+        _fail(where, key, "a planner mission ([goal], no [[segments]])",
+              "explicit segments" if segments else "no goal")
     try:
-        options = PlanOptions(**{k: v for k, v in pl.items() if k != "switches"})
+        options = PlanOptions(**{k: v for k, v in pl.items()
+                                 if k not in ("switches", "polish", "fallback")})
     except (TypeError, ValueError) as exc:
         raise MissionError(f"{where}: planner: {exc}") from None
     ct = dict(_keys(where, data.get("controls", {}), _CONTROLS, "controls"))
@@ -429,7 +448,7 @@ def mission_from_dict(data: dict[str, Any], *, where: str = "mission",
     return Mission(name, str(m.get("description", "")), vehicle, inputs, start, goal,
                    goal_values, tuple(segments), options, controls, simulation, actuation,
                    raw=data, path=where, switches=switches, tolerance=tolerance,
-                   expect=expect, refine=refine)
+                   expect=expect, refine=refine, polish=str(polish), fallback=fallback)
 
 
 def _vehicle(where: str, vref: Any, base_dir: Path | None) -> Vehicle:

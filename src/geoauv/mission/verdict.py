@@ -117,14 +117,14 @@ class Verdict:
                 "attribution": [s.to_json() for s in self.shares]}
 
 
-def _explanations(plan: Plan, flight: Flight | None, assessment: PathAssessment | None
-                  ) -> list[Cause]:
+def _explanations(mission: Mission, goal: Any, flight: Flight | None,
+                  assessment: PathAssessment | None) -> list[Cause]:
     out: list[Cause] = []
     # a goal attitude whose gravity/buoyancy moment lies outside the inputs cannot be
     # held at rest: the vehicle must leave it once the plan ends
-    params = parameters_of(plan.vehicle)
-    hold = -restoring_wrench(params, np.asarray(plan.goal[0], dtype=float))
-    off = hold @ plan.inputs.unattainable_projector(params.metric).T
+    params = parameters_of(mission.vehicle)
+    hold = -restoring_wrench(params, np.asarray(goal[0], dtype=float))
+    off = hold @ mission.inputs.unattainable_projector(params.metric).T
     if float(np.abs(off).max()) > 1e-3:
         k = int(np.argmax(np.abs(off)))
         unit = _UNIT[AXIS_NAMES[k]]
@@ -230,7 +230,7 @@ def judge_infeasible(reason: str) -> Verdict:
     return Verdict(False, (cause,), cause.text)
 
 
-def judge(mission: Mission, plan: Plan, flight: Flight, *, reproduction: bool = True
+def judge(mission: Mission, plan: Plan | None, flight: Flight, *, reproduction: bool = True
           ) -> Verdict:
     """The verdict of a flown plan (module doc).
 
@@ -238,8 +238,10 @@ def judge(mission: Mission, plan: Plan, flight: Flight, *, reproduction: bool = 
     ----------
     mission : Mission
         The loaded mission.
-    plan : Plan
-        The plan.
+    plan : Plan or None
+        The plan; None for a schedule that no kinematic chain produced (the direct
+        method, :mod:`geoauv.mission.polish`): then there is no chain to be infeasible
+        or to assess, and the goal is the mission's.
     flight : Flight
         Its flight.
     reproduction : bool
@@ -255,7 +257,7 @@ def judge(mission: Mission, plan: Plan, flight: Flight, *, reproduction: bool = 
     tol = mission.tolerance
     broken: list[Cause] = []
     sim = flight.simulation
-    if not plan.feasible:
+    if plan is not None and not plan.feasible:
         broken.append(Cause("infeasible", f"infeasible: {plan.reason}"))
     if sim.status != "success":
         broken.append(Cause("simulation", f"simulation {sim.status}: {sim.message}",
@@ -297,10 +299,12 @@ def judge(mission: Mission, plan: Plan, flight: Flight, *, reproduction: bool = 
             f"at {flight.min_depth_time:.1f} s",
             {"min_depth": flight.min_depth, "time": flight.min_depth_time,
              "allowance": SURFACE_ALLOWANCE}))
-    assessment = plan.assessment
-    if assessment is None and plan.trajectory is not None and plan.segments:
+    assessment = None if plan is None else plan.assessment
+    if (plan is not None and assessment is None and plan.trajectory is not None
+            and plan.segments):
         assessment = assess_path(mission.vehicle, plan.trajectory, mission.inputs)
-    why = _explanations(plan, flight, assessment)
+    why = _explanations(mission, mission.goal if plan is None else plan.goal, flight,
+                        assessment)
     ok = not broken
     if ok:
         if expect is not None:

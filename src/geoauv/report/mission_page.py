@@ -122,6 +122,9 @@ def _outcome(s: dict[str, Any]) -> list[Any]:
     refined = bool(s.get("refinement"))
     kv: list[Any] = [
         ("feasible", s["feasible"]),
+        *([("plan produced by", {"polished": "the polish of the geometric chain",
+                                 "direct": "the direct method from the SE(3) geodesic"}
+            [s["method"]])] if s.get("method", "geometric") != "geometric" else []),
         ("planned duration", _q(s["total_time"], "s")),
         ("simulated duration", _q(sim_s.get("duration"), "s")),
         ("final position error |simulated − goal|", _q(s["final_position_error"], "m")),
@@ -160,6 +163,50 @@ def _outcome(s: dict[str, Any]) -> list[Any]:
               _q(cl["max_tracking_deviation"], "m"), "OK" if fb["ok"] else "NOT OK"]],
             caption="Open loop and feedback side by side (the same refined plan and schedule)"))
     return out
+
+
+def _optimisation(opt: dict[str, Any]) -> Section:
+    """"Direct optimisation": which method produced the flown plan, every candidate beside
+    the geometric plan (each flown on geoauv's simulator, with IPOPT's status), and how
+    far the flown plan is from the geometric motion."""
+    label = {"geometric": "the geometric chain",
+             "polished": "the polished plan (from the geometric plan's flight)",
+             "direct": "the direct method from the SE(3) geodesic"}[opt["method"]]
+    blocks: list[Any] = [Paragraph(f"Flown: {label} ({opt['sentence']}).")]
+    rows = []
+    geo = opt.get("geometric")
+    if geo:
+        rows.append(["geometric (refined chain)", _q(geo["duration"], "s"),
+                     _q(geo["effort"], "N²·s"), "yes" if geo["arrives"] else "no", "—", "—"])
+    for key in ("polished", "direct", "fallback"):
+        c = opt.get(key)
+        if not c:
+            continue
+        solver = c["solver"]
+        goal = "minimum time" if solver["options"]["objective"] == "time" else "minimum ∫u²"
+        rows.append([f"{key} (from {solver['guess']}, {goal})"
+                     + (", flown" if opt.get("kept") == key else ""),
+                     _q(c["duration"], "s"), _q(c["effort"], "N²·s"),
+                     ("yes" if c["arrives"] else "no") + ": ends "
+                     f"{_q(c['final_position_error'], 'm')}, "
+                     f"{_q(c['final_attitude_error_deg'], '°')}",
+                     solver["return_status"], solver["iterations"]])
+    blocks.append(Table(["plan", "motion time", "∫u² dt", "arrives (flown)", "IPOPT status",
+                         "iterations"], rows,
+                        caption="The geometric plan and the direct method side by side, "
+                                "each flown on geoauv's simulator"))
+    moved = opt.get("moved")
+    if moved:
+        blocks.append(KeyValue([
+            ("largest position change (same fraction of the motion)",
+             _q(moved["max_position"], "m")),
+            ("RMS position change", _q(moved["rms_position"], "m")),
+            ("largest attitude change", _q(moved["max_attitude_deg"], "°")),
+            ("motion time change", _q(moved["duration"], "s")),
+            ("∫u² change", _q(moved.get("effort"), "N²·s"))],
+            caption="How far the flown plan is from the geometric motion"))
+    blocks += [Paragraph(n[0].upper() + n[1:] + ".") for n in opt.get("notes", [])]
+    return Section("Direct optimisation", blocks)
 
 
 def _analysis(plan: Any, th_names: list[str], s: dict[str, Any]) -> list[Section]:
@@ -289,14 +336,23 @@ def mission_page(run: Any, s: dict[str, Any], images: dict[str, bytes], *,
     if figs:
         sections.append(Section("Figures", figs))
     sections.append(Section("Outcome", _outcome(s)))
+    if s.get("optimisation"):
+        sections.append(_optimisation(s["optimisation"]))
 
     seg_rows = [[k + 1, sj.get("component") or "", fmt(direction(sj["field"])),
                  displacement_text(sj["field"], sj["displacement"]),
                  _q(sj["start_time"], "s"), _q(sj["duration"], "s"), sj["scaling"]]
                 for k, sj in enumerate(s["segments"])]
+    method = s.get("method", "geometric")
+    chain_caption = ("Kinematic motions (numbered as on the figures)" if method == "geometric"
+                     else "Kinematic motions of the geometric chain the polish started from "
+                     "(the flown plan is the polished one: see Direct optimisation)"
+                     if method == "polished" else
+                     "Kinematic motions of the geometric chain (the flown plan is the "
+                     "direct method's from the SE(3) geodesic: see Direct optimisation)")
     sections.append(Section("Plan", [
         Table(["#", "name", "field (body twist)", "motion", "start", "duration", "scaling"],
-              seg_rows, caption="Kinematic motions (numbered as on the figures)")
+              seg_rows, caption=chain_caption)
         if seg_rows else Paragraph("No segments" + ("." if not s["feasible"] else
                                                     ": " + (plan.reason or "no plan"))),
     ]))

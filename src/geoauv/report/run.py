@@ -43,7 +43,7 @@ from ..actuation import (
     command_schedule,
     thrust_squared_integral,
 )
-from ..errors import InputError
+from ..errors import InputError, MissingDependencyError
 from ..geometry.pose import Pose
 from ..geometry.rotations import euler_from_rotation, quaternion_from_rotation
 from ..io import (
@@ -101,7 +101,8 @@ def _pose6(positions: Array, rotations: Array) -> Array:
 # ---------------------------------------------------------------------------- the run
 def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
                 progress: Progress = None, feedback: bool = False,
-                figures: str = "all") -> dict[str, Any]:
+                figures: str = "all", polish: str | None = None,
+                fallback: bool | None = None) -> dict[str, Any]:
     """Run one mission through the pipeline (:func:`geoauv.mission.execute`) and write
     its folder of results; returns the summary dict.
 
@@ -117,6 +118,8 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         open-loop run).
     figures : which PNG figures to draw (:data:`FIGURE_SETS`): "all", "essential" or
         "none" (drawing is much of a run's cost).
+    polish, fallback : override the mission's ``[planner] polish`` and ``fallback``
+        (:func:`geoauv.mission.polish.with_direct_options`; None keeps the mission's).
 
     Returns
     -------
@@ -132,7 +135,9 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         ``energy_wh`` (Wh, with a power model), ``planner_final_pose_error`` (the chain's
         SE(3) log norm, m and rad) with ``planner_final_position_error`` (m) and
         ``planner_final_attitude_error_deg``,
-        ``files`` …
+        ``method`` (which method produced the flown plan: "geometric", "polished" or
+        "direct") and ``optimisation`` (what the polish and the fallback did, both
+        methods side by side; :mod:`geoauv.mission.polish`), ``files`` …
 
     Raises
     ------
@@ -145,11 +150,15 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
     path = Path(mission_path)
     _say(progress, f"loading mission {path}")
     mission = load_mission(path)
+    if polish is not None or fallback is not None:
+        from ..mission.polish import with_direct_options
+
+        mission = with_direct_options(mission, polish, fallback)
     failures: list[dict[str, str]] = []
     run: MissionRun | None
     try:
         run = execute(mission, feedback=feedback, progress=progress)
-    except (InputError, MemoryError):
+    except (InputError, MissingDependencyError, MemoryError):
         raise                                   # bad input (exit 2): nothing to keep
     except Exception as exc:  # noqa: BLE001 - a late failure: keep what is known
         run = None
@@ -211,7 +220,7 @@ def _mission_summary(mission: Any, run: MissionRun | None) -> dict[str, Any]:
         try:
             out["verdict"] = run.verdict.to_json()
             out["ok"] = bool(run.verdict.ok)
-            out["feasible"] = bool(run.plan.feasible and run.schedule is not None)
+            out["feasible"] = run.schedule is not None
         except Exception:  # noqa: BLE001 - the summary of a summary: keep the minimum
             pass
     return out
@@ -271,14 +280,16 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         "description": mission.description,
         "vehicle": mission.vehicle.name,
         "inputs": mission.inputs.label,
-        "feasible": bool(plan.feasible and run.schedule is not None),
+        "feasible": run.schedule is not None,
         "reason": plan.reason if plan.feasible or not plan.reason else plan.reason,
         "ok": run.verdict.ok,
         "verdict": run.verdict.to_json(),
         "problems": [c.text for c in run.verdict.causes
                      if c.kind not in ("unattainable", "unstable", "unholdable")],
         "segments": [s.to_json() for s in plan.segments],
-        "total_time": float(plan.total_time),
+        "total_time": run.motion_time,
+        "method": run.method,
+        "optimisation": None if run.optimisation is None else run.optimisation.to_json(),
         "extra_time": float(sim_opts.extra_time),
         "start": Pose(*plan.start).to_values(),
         "goal": [float(x) for x in plan.goal_values],
@@ -308,7 +319,7 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         "controls": {"potential": ct.potential, "drag": ct.drag,
                      "on_unattainable": ct.on_unattainable, "sample_dt": ct.sample_dt},
     }
-    if not plan.feasible or run.schedule is None:
+    if run.schedule is None:
         summary["feasible"] = False
         summary["reason"] = run.verdict.causes[0].text.removeprefix("infeasible: ")
     flight, sched = run.flight, run.schedule
@@ -612,7 +623,8 @@ def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
         t_app, w_app = np.append(t_app, duration), np.vstack([w_app, w_app[-1]])
     units = {u for u in schedule.units if u} if schedule is not None else set()
     every = max(1, sim.t.size // 12)
-    bounds = _segment_bounds(plan)
+    # a direct-method plan is not made of the chain's motions
+    bounds = _segment_bounds(plan) if run.method == "geometric" else []
     failed = _failed(mission)
     goal = [float(x) for x in plan.goal_values]
     hull = vehicle_hull(v)
