@@ -91,6 +91,10 @@ AIMS = [
     ("issue 24: --certify certifies every case (ODIN coordinate sets, own metric and origin "
      "at the CB; BlueROV2 rational layout, rank < 6 failures): uncertified cases",
      "certify.not_certified_total", "<", 0.5),
+    ("issue 22: goals reached by polish+fallback minus max(geoauv, direct), smallest over "
+     "the four groups (≥ 0)", "direct.aims.reached_margin_min", ">=", 0.0),
+    ("issue 22: polished motion time over the direct method's where both arrive, largest "
+     "(≤ 1.05)", "direct.aims.time_ratio_polished_over_direct_max", "<", 1.0500001),
 ]
 
 

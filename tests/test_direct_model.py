@@ -1,16 +1,13 @@
-"""The CasADi model of benchmarks/bench_direct.py is geoauv's one model.
+"""The direct method's CasADi model (geoauv.planning.direct) is geoauv's one model.
 
-The direct trajectory optimisation needs symbolic expressions, so it rebuilds the
+The direct trajectory optimisation (benchmarks/bench_direct.py and the polish of
+geoauv.mission.polish share it) needs symbolic expressions, so it rebuilds the
 equations of motion from geoauv's parameter arrays; this pins them to
 geoauv.dynamics.body_acceleration (and the kinematics to ḃ = R ν, Ṙ = R Ω̂) at random
-states and controls, so that the benchmark cannot drift from the model it compares.
+states and controls, so that neither can drift from the model it compares.
 """
 
 from __future__ import annotations
-
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,28 +16,18 @@ casadi = pytest.importorskip("casadi")
 
 from geoauv import load_vehicle  # noqa: E402
 from geoauv.dynamics import body_acceleration  # noqa: E402
+from geoauv.errors import InputError  # noqa: E402
 from geoauv.geometry.rotations import rotation_from_quaternion  # noqa: E402
 from geoauv.geometry.so3 import hat3  # noqa: E402
-
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_direct.py"
-
-
-@pytest.fixture(scope="module")
-def bench():
-    spec = importlib.util.spec_from_file_location("bench_direct", BENCH)
-    assert spec and spec.loader
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # its dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
+from geoauv.planning import direct  # noqa: E402
 
 
 @pytest.mark.parametrize(("name", "working"), [
     ("odin", [4, 5, 6, 7]), ("odin", list(range(8))),
     ("bluerov2-heavy", list(range(8))), ("bluerov2-heavy", [0, 1, 3, 4, 6, 7])])
-def test_casadi_rhs_is_geoauv_dynamics(bench, name, working):
+def test_casadi_rhs_is_geoauv_dynamics(name, working):
     vehicle = load_vehicle(name)
-    f = bench.casadi_model(vehicle, working)
+    f = direct.casadi_model(vehicle, working)
     lo, hi = vehicle.thrust_limits
     rng = np.random.default_rng(7)
     for _ in range(25):
@@ -65,11 +52,11 @@ def test_casadi_rhs_is_geoauv_dynamics(bench, name, working):
     # the rotation of the (unnormalised) quaternion is geoauv's
     q = np.array([0.9, -0.2, 0.3, 0.1])
     r_ca = np.asarray(casadi.Function("r", [s := casadi.SX.sym("q", 4)],
-                                      [bench.quat_rotation(s)])(2.0 * q), dtype=float)
+                                      [direct.quat_rotation(s)])(2.0 * q), dtype=float)
     np.testing.assert_allclose(r_ca, rotation_from_quaternion(q), atol=1e-12)
 
 
-def test_casadi_model_rejects_what_it_does_not_model(bench):
+def test_casadi_model_rejects_what_it_does_not_model():
     from dataclasses import replace
 
     from geoauv.dynamics.parameters import ModelParameters
@@ -77,8 +64,18 @@ def test_casadi_model_rejects_what_it_does_not_model(bench):
     vehicle = load_vehicle("odin")
     p = ModelParameters.from_vehicle(vehicle)
     tabled = replace(p, drag_tables={2: (np.array([0.0, 1.0]), np.array([100.0, 120.0]))})
-    with pytest.raises(ValueError, match="constant"):
-        bench.casadi_model(tabled, [4, 5, 6, 7])
-    with pytest.raises(ValueError, match="current"):
-        bench.casadi_model(ModelParameters.from_vehicle(vehicle, current=[0.2, 0, 0]),
-                           [4, 5, 6, 7])
+    with pytest.raises(InputError, match="constant"):
+        direct.casadi_model(tabled, [4, 5, 6, 7])
+    with pytest.raises(InputError, match="current"):
+        direct.casadi_model(ModelParameters.from_vehicle(vehicle, current=[0.2, 0, 0]),
+                            [4, 5, 6, 7])
+
+
+def test_benchmark_uses_the_package_model():
+    """benchmarks/bench_direct.py has no model of its own: it imports this one."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "benchmarks" / "bench_direct.py"
+            ).read_text(encoding="utf-8")
+    assert "from geoauv.planning.direct import" in text
+    assert "def casadi_model" not in text and "ca.Opti(" not in text
