@@ -307,9 +307,10 @@ def _group(c: Case, draw: str) -> str:
     return ("ODIN {3,4,5}" if c.vehicle == "odin" else "BlueROV2 failures") + f", {draw}"
 
 
-def run(n_goals: int = 20, quick: bool = False, verbose: bool = False) -> dict[str, Any]:
+def run(n_goals: int = 20, quick: bool = False, verbose: bool = True) -> dict[str, Any]:
     """The three methods on both draws; per group a summary, per goal the rows, and the
-    aims of issue 22."""
+    aims of issue 22 (``verbose``: a line per goal and method on stderr, the run takes
+    hours)."""
     n = 2 if quick else int(n_goals)
     todo = [(draw, c) for draw, seed in SEEDS.items() for c in cases(n, n, seed)]
     groups: dict[str, dict[str, list[Outcome]]] = {}
