@@ -2,7 +2,8 @@
 fallback when no chain arrives, and the optional extra they need.
 
 The optimisation tests use short BlueROV2 Heavy motions (IPOPT converges in tens of
-iterations there), so the file stays within seconds of CPU.
+iterations there); the two tests that solve still take ~35 CPU-s together and are
+marked slow.
 """
 
 from __future__ import annotations
@@ -143,6 +144,7 @@ def rov(tmp_path_factory):
     return mission, plan, flight, judge(mission, plan, flight)
 
 
+@pytest.mark.slow   # ~25 CPU-s: three optimisations, two IPOPT solves each
 def test_polish_is_kept_only_when_it_arrives(rov, monkeypatch):
     from geoauv.mission import polish as polish_mod
 
@@ -196,6 +198,7 @@ def test_polish_is_kept_only_when_it_arrives(rov, monkeypatch):
     assert run_verdict.ok and "geometric plan" in run_verdict.summary
 
 
+@pytest.mark.slow   # ~10 CPU-s
 def test_fallback_when_no_chain_arrives(rov, monkeypatch):
     from geoauv.mission import execute
     from geoauv.mission import polish as polish_mod

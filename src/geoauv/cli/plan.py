@@ -103,8 +103,7 @@ def command(args: argparse.Namespace) -> int:
 
     from ..geometry.pose import Pose
     from ..mission import kinematic_plan, load_mission, prepare_flights, refine_plan
-    from ..planning import PlanOptions, plan
-    from ..vehicle import load_vehicle
+    from ..planning import plan
 
     flown = None
     opt = None
@@ -144,13 +143,7 @@ def command(args: argparse.Namespace) -> int:
         if mission.switches is not None:
             args.scaling, args.switches = "few-switch", mission.switches
     else:
-        vehicle = load_vehicle(args.vehicle)
-        inputs = input_set_from(vehicle, args)
-        start = floats(args.start, 6, "--start", bounded=True)
-        goal = floats(args.goal, 6, "--goal", bounded=True)
-        scaling = "time-optimal" if args.scaling == "few-switch" else args.scaling
-        options = PlanOptions(scaling=scaling, time_limit=args.time_limit,
-                              max_segments=args.max_segments)
+        vehicle, inputs, start, goal, options = _flags_problem(args)
         result = plan(vehicle, start, goal, inputs, options=options)
         potential, drag = args.potential, "mean"
     if args.sample_dt is None:
@@ -191,11 +184,10 @@ def command(args: argparse.Namespace) -> int:
     return EXIT_OK if result.feasible else EXIT_INFEASIBLE
 
 
-def _flags_mission(args: argparse.Namespace) -> Any:
-    """A planner mission from the flags (``--vehicle``, inputs, ``--start``, ``--goal``,
-    ``--scaling``, ``--max-segments``, ``--time-limit``) with the mission defaults."""
-    from ..geometry.pose import Pose
-    from ..mission.spec import Mission
+def _flags_problem(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any]:
+    """The planning problem of the flags (``--vehicle``, inputs, ``--start``, ``--goal``,
+    ``--scaling``, ``--max-segments``, ``--time-limit``): vehicle, inputs, start, goal
+    and planner options."""
     from ..planning import PlanOptions
     from ..vehicle import load_vehicle
 
@@ -208,6 +200,16 @@ def _flags_mission(args: argparse.Namespace) -> Any:
     scaling = "time-optimal" if args.scaling == "few-switch" else args.scaling
     options = PlanOptions(scaling=scaling, time_limit=args.time_limit,
                           max_segments=args.max_segments)
+    return vehicle, inputs, start, goal, options
+
+
+def _flags_mission(args: argparse.Namespace) -> Any:
+    """A planner mission from the flags (:func:`_flags_problem`) with the mission
+    defaults."""
+    from ..geometry.pose import Pose
+    from ..mission.spec import Mission
+
+    vehicle, inputs, start, goal, options = _flags_problem(args)
     return Mission(f"{vehicle.name} to {args.goal}", "", vehicle, inputs,
                    Pose.from_values(start, "--start").pair,
                    Pose.from_values(goal, "--goal").pair, list(goal), (), options,
