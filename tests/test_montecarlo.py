@@ -199,7 +199,9 @@ def test_feedback_controller_in_simulate_matches_zero_error(heave):
     with_fb = ControlInput(ctl.wrench, ctl.breakpoints, feedback=fb)
     a = simulate(v, 2.0, ctl, initial_pose=plan.start, dt=DT)
     b = simulate(v, 2.0, with_fb, initial_pose=plan.start, dt=DT)
-    assert np.array_equal(a.positions, b.positions) and calls[0] == (3,)
+    # the schedule's wrench B·u is formed in the compiled loop (its ThrusterLaw) for a,
+    # by numpy between the stages for b: the same to rounding
+    assert np.allclose(a.positions, b.positions, rtol=0, atol=1e-15) and calls[0] == (3,)
     p = ModelParameters.from_vehicle(v).batched(3)
     c = simulate_batch(p, 2.0, with_fb, initial_pose=plan.start, dt=DT, record="final")
     assert calls[-1] == (3, 3)
@@ -368,3 +370,87 @@ def test_lqr_gains_lie_in_the_input_span_and_follow_the_grid(heave):
         np.testing.assert_allclose(np.einsum("ij,kjl->kil", proj, k), k, atol=1e-9)
     # the final pose error is weighed hardest: the position gain grows toward the end
     assert np.abs(kp[-1]).max() > np.abs(kp[0]).max()
+
+
+@pytest.mark.parametrize("law", ["lqr", "pd"])
+def test_compiled_tracking_law_equals_its_python_feedback(heave, law):
+    """The tracking controller flown by the compiled stepping loop (its ThrusterLaw)
+    equals the same controller called from Python between the stages, one vehicle and a
+    batch with perturbed thrusters (gains and deadbands)."""
+    from dataclasses import replace
+
+    from geoauv.mission.tracking import (
+        TrackingController,
+        feedback_input,
+        integrator_times,
+        tabulated_reference,
+    )
+    from geoauv.simulation.inputs import ThrusterLaw
+
+    m, plan, s = heave
+    v = m.vehicle
+    _, stages = integrator_times(s.duration, DT, s.t[1:])
+    ref = tabulated_reference(plan, stages)
+    ctl = TrackingController.for_mission(m, s, ref, 2.0, law=law, dt=DT)
+    compiled = feedback_input(ctl, v.thruster_matrix)
+    assert isinstance(compiled.law, ThrusterLaw)
+    from geoauv.geometry.rotations import rotation_from_euler
+
+    start = (plan.start[0] @ rotation_from_euler(0.05, -0.03, 0.02),
+             plan.start[1] + [0.05, -0.02, 0.1])    # off the reference: the law works
+    a = simulate(v, s.duration, compiled, initial_pose=start, dt=DT)
+    b = simulate(v, s.duration, replace(compiled, law=None), initial_pose=start, dt=DT)
+    # to round-off (measured 4e-16 m, 3e-14 N over a 2.4 m flight)
+    assert np.abs(a.positions - b.positions).max() < 1e-12
+    assert np.abs(a.rotations - b.rotations).max() < 1e-12
+    assert np.abs(a.wrenches - b.wrenches).max() < 1e-10
+    # a batch through perturbed thrusters: gain, deadband per member
+    rng = np.random.default_rng(2)
+    n = 4
+    gain = 1 + 0.05 * rng.normal(size=(n, v.n_thrusters))
+    dead = rng.uniform(0, 0.5, size=(n, v.n_thrusters))
+    lo, hi = v.thrust_limits
+
+    def fb(t, r, b_, x):
+        f = gain * ctl.command(t, r, b_, x)
+        f = np.where(np.abs(f) < dead, 0.0, f)
+        return np.clip(f, lo, hi) @ v.thruster_matrix.T
+
+    p = ModelParameters.from_vehicle(v).batched(n)
+    zero = np.zeros((n, 6))
+    py = ControlInput(lambda t: zero, s.t[1:].copy(), feedback=fb)
+    cl = replace(py, law=ctl.thruster_law(v.thruster_matrix, gain=gain, deadband=dead))
+    c = simulate_batch(p, s.duration, cl, initial_pose=start, dt=DT, record="final")
+    d = simulate_batch(p, s.duration, py, initial_pose=start, dt=DT, record="final")
+    assert np.abs(c.positions - d.positions).max() < 1e-12
+    assert np.abs(c.twists - d.twists).max() < 1e-12
+    assert c.saturated is not None and d.saturated is None
+    # the feedback acts (without it the members end 0.1-0.2 m elsewhere): an ignored or
+    # mis-signed law in the loop cannot pass the comparison above
+    off = replace(cl, law=replace(cl.law, allocation=None))
+    e = simulate_batch(p, s.duration, off, initial_pose=start, dt=DT, record="final")
+    assert np.abs(e.positions - c.positions).max() > 0.05
+
+
+def test_step_each_is_one_step_of_the_simulator():
+    """step_each: every state its own step of the grid and its own held wrench, in one
+    compiled call, equals simulate() over that one step."""
+    from geoauv import load_vehicle
+    from geoauv.geometry.se3 import exp
+    from geoauv.simulation.simulator import step_each
+
+    v = load_vehicle("bluerov2-heavy")
+    rng = np.random.default_rng(4)
+    grid = np.concatenate([[0.0], np.cumsum(rng.uniform(0.005, 0.05, size=9))])
+    steps = rng.integers(0, 9, size=7)
+    rot, pos = exp(rng.normal(scale=0.5, size=(7, 6)))
+    xi = rng.normal(scale=0.3, size=(7, 6))
+    w = rng.normal(scale=20, size=(7, 6))
+    r1, b1, x1, ok = step_each(ModelParameters.from_vehicle(v), grid, steps, rot, pos, xi, w)
+    assert ok.all()
+    for i, k in enumerate(steps):
+        h = grid[k + 1] - grid[k]
+        sim = simulate(v, h, w[i], initial_pose=(rot[i], pos[i]), initial_twist=xi[i], dt=h,
+                       t0=grid[k])
+        np.testing.assert_allclose(b1[i], sim.positions[-1], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(x1[i], sim.twists[-1], rtol=0, atol=1e-13)

@@ -1,32 +1,149 @@
-"""The Numba decorator used by the compiled model, with an on-disk cache when possible.
+"""The Numba decorator of the compiled core, its on-disk cache and the notice of a compile.
 
-``cache=True`` stores the machine code beside the source (``__pycache__``) or, when
-that folder is not writable (a system-wide install), in the user's cache folder; with
-``NUMBA_CACHE_DIR`` set, there.  If no location is writable at all, Numba refuses to
-decorate a caching function; we then compile without a cache (paid again in every
-process) rather than fail at import.
+**Cache.**  Every compiled function is cached on disk (``cache=True``) in one folder per
+version of the compiled sources: ``$NUMBA_CACHE_DIR/geoauv-<stamp>`` when that variable
+is set, else ``$XDG_CACHE_HOME/geoauv`` (default ``~/.cache/geoauv``) ``/numba-<stamp>``.
+The stamp is a hash of the source files the kernels are compiled from
+(:data:`KERNEL_SOURCES`), so
+
+* the cache is shared by every checkout, worktree and virtual environment holding the
+  same sources (an installed copy and an editable one alike), and survives a reinstall;
+* editing any of those files invalidates every kernel (Numba's own stamp covers only the
+  file of each function, so a kernel calling a changed function of another file would
+  otherwise keep the old machine code).
+
+Numba's index also keys each entry by its own version, the Python version and the CPU.
+When that folder is not writable, Numba's usual locations apply (``__pycache__`` beside
+the source, then its user cache); if none is writable the function is compiled without a
+cache (paid again in every process) rather than failing at import.
+
+**What is compiled.**  Nothing at import: a function is compiled at its first call, for
+the types of that call, so ``--help`` or a bad argument compiles nothing and a command
+compiles only what it runs.  The kernels are written so that each is compiled for one
+type signature (contiguous, writable arrays; no literal constants as arguments).
+
+**Notice.**  :func:`announce_compiling` tells a user, before the work starts, that the
+kernels a command needs are not cached yet and about how long compiling them takes, then
+one line per kernel compiled (the first run after installing or upgrading).
+
+**Threads.**  The one parallel kernel (:func:`geoauv.dynamics.compiled.fly_block`) runs on
+Numba's threading layer (OpenMP where available: it is thread-safe, so Dask's threaded
+workers may launch kernels at the same time, which ``workqueue`` aborts on) with the
+wait policy ``OMP_WAIT_POLICY=PASSIVE`` unless the user set one: its threads sleep
+between parallel regions instead of spinning (libgomp's default keeps them spinning for
+a while after every region, CPU time of a whole core spent while the serial code between
+the regions runs; docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
-import functools
+import hashlib
+import os
+import sys
+import time
 import types
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import Any
 
-import numba
+# before Numba loads its OpenMP threading layer (GNU libgomp reads it once, at load)
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-__all__ = ["jit", "prange", "serial_and_parallel", "batch_kernel", "PARALLEL_FROM"]
+import numba  # noqa: E402
+from numba.core import caching, event  # noqa: E402
 
-#: Batches at least this large use the parallel kernels; below, starting Numba's thread
-#: pool costs more than it saves.
-PARALLEL_FROM = 512
+__all__ = ["jit", "prange", "inline_copy", "announce_compiling", "cache_folder",
+           "KERNEL_SOURCES", "KERNELS"]
 
 prange = numba.prange
 
+#: The package's source files the compiled kernels are built from (relative to the
+#: package): functions, constants, and the decorator itself.
+KERNEL_SOURCES = ("_jit.py", "dynamics/compiled.py", "dynamics/stability.py",
+                  "geometry/kernels.py", "geometry/so3.py", "planning/compiled.py")
 
-def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
-    """``numba.njit(cache=True)`` (``parallel`` for the batch kernels), IEEE arithmetic (no
+_PACKAGE = Path(__file__).resolve().parent
+
+#: qualified name → (dispatcher, group, seconds): the kernels a command may call from
+#: Python, the group of commands that use them and about how long they take to compile
+#: with what they call (CPU s, measured on the 2-core development machine,
+#: docs/benchmarks.md).
+KERNELS: dict[str, tuple[Any, str, float]] = {}
+
+
+def _stamp() -> str:
+    digest = hashlib.sha256()
+    for rel in KERNEL_SOURCES:
+        path = _PACKAGE / rel
+        digest.update(rel.encode())
+        try:
+            digest.update(path.read_bytes())
+        except OSError:
+            digest.update(b"missing")
+    return digest.hexdigest()[:16]
+
+
+_STAMP = _stamp()
+
+
+def cache_folder() -> Path:
+    """The folder of this version's compiled kernels (see the module doc).
+
+    Returns
+    -------
+    Path
+        The folder (it may not exist yet).
+    """
+    base = os.environ.get("NUMBA_CACHE_DIR")
+    if base:
+        return Path(base) / f"geoauv-{_STAMP}"
+    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(xdg) / "geoauv" / f"numba-{_STAMP}"
+
+
+class _SharedLocator(caching._CacheLocator):
+    """Numba cache locator of the package's kernels: :func:`cache_folder`, one sub-folder
+    per source file, the stamp of all :data:`KERNEL_SOURCES` as the source stamp."""
+
+    def __init__(self, py_func: Any, py_file: str) -> None:
+        self._lineno = py_func.__code__.co_firstlineno
+        rel = Path(py_file).resolve().relative_to(_PACKAGE)
+        self._cache_path = str(cache_folder() / rel.with_suffix("").as_posix().replace(
+            "/", "."))
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    def get_source_stamp(self) -> str:
+        return _STAMP
+
+    def get_disambiguator(self) -> str:
+        return str(self._lineno)
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> _SharedLocator | None:
+        try:
+            Path(py_file).resolve().relative_to(_PACKAGE)
+        except (ValueError, OSError):
+            return None                      # not geoauv's: Numba's own locators
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None                      # not writable: Numba's own locators
+        return self
+
+
+try:
+    if _SharedLocator not in caching.CacheImpl._locator_classes:
+        caching.CacheImpl._locator_classes.insert(0, _SharedLocator)
+except AttributeError:  # pragma: no cover - another Numba: its own locations apply
+    pass
+
+
+def jit(parallel: bool = False, inline: bool = False, nrt: bool = True, *,
+        group: str | None = None, seconds: float = 0.0) -> Callable[[Callable[..., Any]], Any]:
+    """``numba.njit(cache=True)`` (``parallel`` for the batch kernel), IEEE arithmetic (no
     fastmath: results must equal the reference to rounding).
 
     Parameters
@@ -34,9 +151,18 @@ def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[...,
     parallel : bool
         Compile with ``parallel=True`` (``prange`` loops run on threads).
     inline : bool
-        Inline into compiled callers at Numba's IR level: a call between compiled
-        functions otherwise passes every array with reference counting, which cost more
-        than the arithmetic of the building blocks here.
+        Inline into compiled callers at Numba's IR level (the callee is compiled again
+        in every caller: only for small helpers).
+    nrt : bool
+        False for a function that allocates nothing: compiled without Numba's reference
+        counting, so that a call from another compiled function passes its arrays
+        without the atomic increments and decrements that otherwise cost more than the
+        arithmetic of the building blocks here.
+    group : str, optional
+        A kernel that commands call from Python: its group ("flight", "planner",
+        "model", "adaptive") for :func:`announce_compiling`.
+    seconds : float
+        About how long it takes to compile with what it calls (CPU s).
 
     Returns
     -------
@@ -46,63 +172,111 @@ def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[...,
     options: dict[str, Any] = {"parallel": parallel, "error_model": "numpy"}
     if inline:
         options["inline"] = "always"
+    if not nrt:
+        options["_nrt"] = False
 
     def wrap(fn: Callable[..., Any]) -> Any:
         try:
-            return numba.njit(cache=True, **options)(fn)
+            out = numba.njit(cache=True, **options)(fn)
         except RuntimeError:  # no writable cache location
-            return numba.njit(cache=False, **options)(fn)
+            out = numba.njit(cache=False, **options)(fn)
+        if group is not None:
+            KERNELS[f"{fn.__module__}.{fn.__qualname__}"] = (out, group, float(seconds))
+        return out
 
     return wrap
 
 
-def serial_and_parallel(fn: Callable[..., Any]) -> tuple[Any, Any]:
-    """Two compiled versions of a loop written with ``prange``: serial (for one vehicle or a
-    small batch) and parallel.
+def inline_copy(fn: Any) -> Any:
+    """A second compiled version of ``fn`` that inlines into its compiled callers (the
+    same source, so nothing is written twice): for a hot loop that calls a function which
+    other callers call as a function of its own.
 
     Parameters
     ----------
-    fn : Callable
-        The loop, as Python source.
+    fn : Callable or Numba dispatcher
+        The function (its Python source is used).
 
     Returns
     -------
-    tuple
-        (serial, parallel) compiled functions; the serial copy gets its own name so that
-        the two are cached apart.
+    Numba dispatcher
+        ``jit(inline=True)`` of a copy named ``<name>_inline``.
     """
-    serial = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
-                                fn.__defaults__, fn.__closure__)
-    serial.__qualname__ = fn.__qualname__ + "_serial"
-    serial.__doc__ = fn.__doc__
-    return jit()(serial), jit(parallel=True)(fn)
+    py = getattr(fn, "py_func", fn)
+    copy = types.FunctionType(py.__code__, py.__globals__, py.__name__ + "_inline",
+                              py.__defaults__, py.__closure__)
+    copy.__qualname__ = py.__qualname__ + "_inline"
+    copy.__doc__ = py.__doc__
+    return jit(inline=True)(copy)
 
 
-def batch_kernel(batch_arg: int) -> Callable[[Callable[..., Any]], Callable[..., None]]:
-    """Decorator for a loop over a batch written with ``prange``: compile it serial and
-    parallel (:func:`serial_and_parallel`) and return a function that runs the parallel
-    copy when the batch is large.
+def _cached(dispatcher: Any) -> bool:
+    """Whether the dispatcher has machine code in this process or in its on-disk cache."""
+    if dispatcher.overloads:
+        return True
+    try:
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:  # noqa: BLE001 - no cache, or another Numba: assume a compile
+        return False
+
+
+class _Notice(event.Listener):
+    """Writes one line when a geoauv kernel has been compiled (not loaded from the
+    cache), with the time since the notice."""
+
+    def __init__(self, say: Callable[[str], None]) -> None:
+        self.say = say
+        self.depth = 0
+        self.started = time.perf_counter()
+
+    def on_start(self, ev: Any) -> None:
+        self.depth += 1
+
+    def on_end(self, ev: Any) -> None:
+        self.depth -= 1
+        disp = (ev.data or {}).get("dispatcher")
+        fn = getattr(disp, "py_func", None)
+        name = f"{getattr(fn, '__module__', '')}.{getattr(fn, '__qualname__', '')}"
+        if self.depth == 0 and name in KERNELS:
+            self.say(f"compiled {name.removeprefix('geoauv.')} "
+                     f"({time.perf_counter() - self.started:.0f} s)")
+
+
+_ANNOUNCED: list[_Notice] = []
+
+
+def announce_compiling(groups: Iterable[str], say: Callable[[str], None] | None) -> float:
+    """Tell the user (``say``) that the kernels of ``groups`` are compiled now, when some
+    are not cached: one line before the work, "compiling the simulation core once (about
+    N s; later runs skip this)", then one line per kernel compiled (once per process).
 
     Parameters
     ----------
-    batch_arg : int
-        Position of the argument whose leading axis is the batch; at least
-        :data:`PARALLEL_FROM` members run in parallel.
+    groups : iterable of str
+        The kernel groups the command uses ("flight", "planner", "model", "adaptive").
+    say : Callable or None
+        Writes one line of progress (None: nothing is said).
 
     Returns
     -------
-    Callable
-        The decorator; the decorated function takes the loop's arguments and returns
-        None (the loops write their results into output arrays).
+    float
+        The estimated compile time of what is not cached (CPU s; 0 when all is).
     """
-    def wrap(fn: Callable[..., Any]) -> Callable[..., None]:
-        serial, parallel = serial_and_parallel(fn)
+    import importlib
 
-        @functools.wraps(fn)
-        def run(*args: Any) -> None:
-            n = args[batch_arg].shape[0]
-            (parallel if n >= PARALLEL_FROM else serial)(*args)
-
-        return run
-
-    return wrap
+    for module in ("dynamics.compiled", "dynamics.stability", "geometry.kernels",
+                   "planning.compiled"):
+        importlib.import_module(f"geoauv.{module}")
+    wanted = set(groups)
+    todo = [sec for disp, group, sec in KERNELS.values()
+            if group in wanted and not _cached(disp)]
+    total = float(sum(todo))
+    if not todo or say is None or _ANNOUNCED:
+        return total                   # all cached, nobody to tell, or already told
+    notice = _Notice(say)
+    event.register("numba:compile", notice)
+    _ANNOUNCED.append(notice)
+    say(f"compiling the simulation core once (about {max(5, 5 * round(total / 5)):.0f} s; "
+        f"later runs skip this)")
+    sys.stderr.flush()
+    return total

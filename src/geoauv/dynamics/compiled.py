@@ -26,7 +26,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._jit import batch_kernel, jit, prange
+from .._jit import inline_copy, jit, prange
+from ..geometry.kernels import log_se3
 from ..geometry.so3 import _LIM_A, _LIM_B, _LIM_C, _SER_A, _SER_B, _SER_C
 
 Array = NDArray[np.float64]
@@ -141,7 +142,8 @@ def flat(a: Array, shape: tuple[int, ...], tail: tuple[int, ...]) -> Array:
     (n, *tail) ndarray of float64
         n = prod(shape).
     """
-    return np.ascontiguousarray(np.broadcast_to(a, shape + tail), dtype=np.float64).reshape(
+    # writable (a read-only view would be another type, compiled again)
+    return np.require(np.broadcast_to(a, shape + tail), np.float64, ["C", "W"]).reshape(
         (-1,) + tail)
 
 
@@ -162,7 +164,7 @@ def members(params: Any, shape: tuple[int, ...]) -> NDArray[np.int64]:
     """
     nrows = int(np.prod(params.batch_shape, dtype=int)) if params.batch_shape else 1
     idx = np.arange(nrows, dtype=np.int64).reshape(params.batch_shape)
-    return np.ascontiguousarray(np.broadcast_to(idx, shape)).reshape(-1)
+    return np.require(np.broadcast_to(idx, shape), np.int64, ["C", "W"]).reshape(-1)
 
 
 @jit(inline=True)
@@ -234,9 +236,9 @@ def _coad(n0: float, n1: float, n2: float, w0: float, w1: float, w2: float, m0: 
             (m0 * n1 - m1 * n0) + (m3 * w1 - m4 * w0))
 
 
-@jit()
+@jit(nrt=False)
 def rhs_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array,
-             xi: Array, dc: Array, use_dc: bool, out: Array) -> None:  # pragma: no cover
+             xi: Array, dc: Array, out: Array) -> None:  # pragma: no cover
     """All body-frame terms of G ξ̇ except the control wrench, into ``out``.
 
     Parameters
@@ -253,10 +255,8 @@ def rhs_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array
         Body → earth rotation.
     xi : (6,) array
         Body twist.
-    dc : (6,) array
-        Quadratic drag coefficients used instead of the tables when ``use_dc``.
-    use_dc : bool
-        Whether ``dc`` applies.
+    dc : (6,) or (0,) array
+        Quadratic drag coefficients used instead of the tables, or empty for the tables.
     out : (6,) array
         Written: ad_ξᵀ M_RB ξ + ad_ξrᵀ M_A ξ_r − M_A (Ω × ν_c, 0) − D(ξ_r) + w_rest(R).
     """
@@ -289,7 +289,7 @@ def rhs_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array
         a0, a1, a2, a3, a4, a5 = _mv6(p, G_, nu0, nu1, nu2, om0, om1, om2)
         k0, k1, k2, k3, k4, k5 = _coad(nu0, nu1, nu2, om0, om1, om2, a0, a1, a2, a3, a4, a5)
     # damping − (D_L ξr + D_Q(ξr)) (seed Eq. 2.76); D_i from the speed tables at |ξr_i|
-    _damping_into(p, tx, ty, tn, r0, r1, r2, om0, om1, om2, dc, use_dc, out)
+    _damping_into(p, tx, ty, tn, r0, r1, r2, om0, om1, om2, dc, dc.shape[0] == 6, out)
     # gravity and buoyancy −g(η) (seed Eqs. 2.34–2.35)
     f0, f1, f2, m0, m1, m2 = _restoring(p, flags, rot)
     out[0] = (k0 - out[0]) + f0
@@ -385,7 +385,7 @@ def _solve_into(p: Array, wrench: Array, out: Array) -> None:  # pragma: no cove
     out[0], out[1], out[2], out[3], out[4], out[5] = a0, a1, a2, a3, a4, a5
 
 
-@jit()
+@jit(nrt=False)
 def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array,
                xi: Array, wrench: Array, dc: Array, out: Array) -> None:  # pragma: no cover
     """Body acceleration ξ̇ = G⁻¹ (rhs + w) into ``out``.
@@ -411,11 +411,11 @@ def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Arr
     out : (6,) array
         Written: ξ̇.
     """
-    rhs_into(p, tx, ty, tn, flags, rot, xi, dc, False, out)
+    rhs_into(p, tx, ty, tn, flags, rot, xi, dc[:0], out)
     _solve_into(p, wrench, out)
 
 
-@batch_kernel(batch_arg=7)
+@jit(group="model", seconds=10)
 def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                rot: Array, xi: Array, wrench: Array, dc: Array, use_dc: bool,
                out: Array) -> None:  # pragma: no cover - compiled
@@ -446,15 +446,15 @@ def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags:
     out : (n, 6) array
         Written: ξ̇.
     """
-    for k in prange(xi.shape[0]):
+    for k in range(xi.shape[0]):
         p = rows[pidx[k]]
         o = out[k]
-        rhs_into(p, tx, ty, tn, flags, rot[k], xi[k], dc[k], use_dc, o)
+        rhs_into(p, tx, ty, tn, flags, rot[k], xi[k], dc[k] if use_dc else dc[k, :0], o)
         _solve_into(p, wrench[k], o)
 
 
 
-@batch_kernel(batch_arg=7)
+@jit(group="model", seconds=3)
 def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                  rot: Array, xi: Array, acc: Array, dc: Array, use_dc: bool,
                  out: Array) -> None:  # pragma: no cover - compiled
@@ -485,10 +485,10 @@ def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flag
     out : (n, 6) array
         Written: the control wrenches.
     """
-    for k in prange(xi.shape[0]):
+    for k in range(xi.shape[0]):
         tmp = np.empty(6)
-        rhs_into(rows[pidx[k]], tx, ty, tn, flags, rot[k], xi[k], dc[k],
-                 use_dc, tmp)
+        rhs_into(rows[pidx[k]], tx, ty, tn, flags, rot[k], xi[k],
+                 dc[k] if use_dc else dc[k, :0], tmp)
         p = rows[pidx[k]]
         for i in range(6):
             s = 0.0
@@ -498,7 +498,7 @@ def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flag
 
 
 
-@batch_kernel(batch_arg=3)
+@jit(group="model", seconds=2)
 def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
                    out: Array) -> None:  # pragma: no cover - compiled
     """Gravity and buoyancy wrench (seed Eqs. 2.34–2.35) for n rotations.
@@ -516,14 +516,14 @@ def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
     out : (n, 6) array
         Written: the restoring wrenches.
     """
-    for k in prange(rot.shape[0]):
+    for k in range(rot.shape[0]):
         f0, f1, f2, m0, m1, m2 = _restoring(rows[pidx[k]], flags, rot[k])
         out[k, 0], out[k, 1], out[k, 2] = f0, f1, f2
         out[k, 3], out[k, 4], out[k, 5] = m0, m1, m2
 
 
 
-@batch_kernel(batch_arg=5)
+@jit(group="model", seconds=2)
 def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel: Array,
                  dc: Array, use_dc: bool, out: Array) -> None:  # pragma: no cover
     """D_L ξr + D_Q(ξr) for n relative twists.
@@ -547,14 +547,14 @@ def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel:
     out : (n, 6) array
         Written: the dissipative wrenches.
     """
-    for k in prange(rel.shape[0]):
+    for k in range(rel.shape[0]):
         r = rel[k]
         _damping_into(rows[pidx[k]], tx, ty, tn, r[0], r[1], r[2], r[3], r[4], r[5], dc[k],
                       use_dc, out[k])
 
 
 
-@batch_kernel(batch_arg=5)
+@jit(group="model", seconds=1)
 def drag_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: Array,
               out: Array) -> None:  # pragma: no cover - compiled
     """Quadratic drag coefficients at per-axis speeds.
@@ -574,7 +574,7 @@ def drag_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: 
     out : (n, 6) array
         Written: the coefficients (:func:`drag_coefficient`).
     """
-    for k in prange(speed.shape[0]):
+    for k in range(speed.shape[0]):
         for i in range(6):
             out[k, i] = drag_coefficient(rows[pidx[k]], tx, ty, tn, i, speed[k, i])
 
@@ -590,11 +590,17 @@ _SA = np.array(_SER_A)
 _SB = np.array(_SER_B)
 _SC = np.array(_SER_C)
 
+#: the model inlined into the stage kernel
+_rhs_inline = inline_copy(rhs_into)
+
 #: divergence codes
 OK, NONFINITE, TOO_FAST = 0, 1, 2
 
+#: the SE(3) log of the feedback law, inlined into the stepping loop
+_log_se3 = inline_copy(log_se3)
 
-@jit()
+
+@jit(inline=True)
 def _horner(t: float, c: Array) -> float:  # pragma: no cover - compiled
     out = c[c.shape[0] - 1]
     for k in range(c.shape[0] - 2, -1, -1):
@@ -602,27 +608,42 @@ def _horner(t: float, c: Array) -> float:  # pragma: no cover - compiled
     return out  # type: ignore[no-any-return]
 
 
-@jit()
+@jit(inline=True)
+def _horner6(t: float, c: Array) -> float:  # pragma: no cover - compiled
+    """The first six terms of the series c: enough below θ² = _SHORT (the next term is
+    below 1e-16 of the first)."""
+    return c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))))
+
+
+#: θ² below which six terms of each series are exact to rounding (θ < 0.1 rad: an RKMK4
+#: step; the dropped terms are below θ¹²/13! < 2e-22)
+_SHORT = 0.01
+
+
+@jit(inline=True)
 def _coeffs(theta: float) -> tuple[float, float, float]:  # pragma: no cover - compiled
     """sin θ/θ, (1 − cos θ)/θ², (θ − sin θ)/θ³ as in geoauv.geometry.so3 (series below
-    the same limits)."""
+    the same limits; six terms of them for the small angles of a step)."""
+    t = theta * theta
+    if t < _SHORT:
+        return _horner6(t, _SA), _horner6(t, _SB), _horner6(t, _SC)
     if theta < _LIM_A:
-        a = _horner(theta * theta, _SA)
+        a = _horner(t, _SA)
     else:
         a = np.sin(theta) / theta
     if theta < _LIM_B:
-        b = _horner(theta * theta, _SB)
+        b = _horner(t, _SB)
     else:
         h = np.sin(0.5 * theta) / theta
         b = 2.0 * h * h
     if theta < _LIM_C:
-        c = _horner(theta * theta, _SC)
+        c = _horner(t, _SC)
     else:
         c = (theta - np.sin(theta)) / theta**3
     return a, b, c
 
 
-@jit()
+@jit(inline=True)
 def advance(rot: Array, pos: Array, th: Array, rot_out: Array,
             pos_out: Array) -> None:  # pragma: no cover - compiled
     """g · exp(θ) for g = (R, b): R exp_so3(Ω_θ), b + R J_l(Ω_θ) ν_θ (seed §2.2).
@@ -667,7 +688,7 @@ def advance(rot: Array, pos: Array, th: Array, rot_out: Array,
         pos_out[i] = pos[i] + (r0 * d0 + r1 * d1 + r2 * d2)
 
 
-@jit()
+@jit(inline=True)
 def _bracket(x0: float, x1: float, x2: float, x3: float, x4: float, x5: float, y0: float,
              y1: float, y2: float, y3: float, y4: float, y5: float
              ) -> tuple[float, float, float, float, float, float]:  # pragma: no cover
@@ -680,7 +701,7 @@ def _bracket(x0: float, x1: float, x2: float, x3: float, x4: float, x5: float, y
             x3 * y4 - x4 * y3)
 
 
-@jit()
+@jit(inline=True)
 def stage_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
                 th: Array, rs: Array, bs: Array, xs: Array) -> None:  # pragma: no cover
     """State (rs, bs, xs) and Lie-algebra offset th of RKMK4 stage s (0..3).
@@ -718,7 +739,7 @@ def stage_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array, 
     advance(rot, pos, th, rs, bs)
 
 
-@jit()
+@jit(inline=True)
 def stage_slope(s: int, th: Array, xs: Array, acc: Array, kt: Array, kx: Array,
                 tmp: Array) -> None:  # pragma: no cover - compiled
     """k_s^ξ = acc and k_s^θ = ξ_s + ½[θ, ξ_s] + 1/12 [θ, [θ, ξ_s]] (dexp⁻¹ to the order
@@ -757,7 +778,7 @@ def stage_slope(s: int, th: Array, xs: Array, acc: Array, kt: Array, kx: Array,
     kt[s, 5] = xs[5] + 0.5 * b5 + c5 / 12.0
 
 
-@jit()
+@jit(inline=True)
 def finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array, th: Array,
            rot_out: Array, pos_out: Array, xi_out: Array) -> int:  # pragma: no cover
     """The step's new state: g · exp(h/6 Σ b_s k_s^θ), ξ + h/6 Σ b_s k_s^ξ (b = 1, 2, 2, 1).
@@ -788,7 +809,7 @@ def finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array, th
     return OK
 
 
-@jit()
+@jit(inline=True)
 def check(rot: Array, pos: Array, xi: Array, max_speed: float) -> int:  # pragma: no cover
     """Whether a state may be kept.
 
@@ -805,6 +826,17 @@ def check(rot: Array, pos: Array, xi: Array, max_speed: float) -> int:  # pragma
         :data:`OK` (0) if finite with every |ξ_i| ≤ max_speed, else :data:`NONFINITE` (1)
         or :data:`TOO_FAST` (2).
     """
+    # the common case at the cost of one test: a sum of finite numbers within the bound
+    # is finite (a NaN or inf anywhere makes it NaN or inf); else the full check below
+    total = 0.0
+    big = 0.0
+    for i in range(3):
+        total += pos[i] + (rot[i, 0] + rot[i, 1] + rot[i, 2])
+    for i in range(6):
+        total += xi[i]
+        big = max(big, abs(xi[i]))
+    if big <= max_speed and abs(total) < np.inf:
+        return OK
     for i in range(3):
         if not np.isfinite(pos[i]):
             return NONFINITE
@@ -836,99 +868,243 @@ def stage_scratch() -> tuple[Array, Array, Array, Array, Array, Array,
             np.empty(6), np.empty(12))
 
 
-@batch_kernel(batch_arg=8)
-def run_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
-              rot: Array,
-              pos: Array, xi: Array, code: Array, bad_step: Array, grid: Array, s0: int,
-              wrench: Array, widx: Array, max_speed: float, rec_slot: Array, out_r: Array,
-              out_b: Array, out_x: Array) -> None:  # pragma: no cover - compiled
-    """Advance N vehicles over the steps s0 … s0 + S − 1 of ``grid`` (in place).
+#: options of :func:`fly_block` (bits)
+DIRECT, LAW, DEVIATION = 1, 2, 4
 
-    A diverged vehicle stays frozen at its last good state.
+
+@jit(nrt=False)
+def _thrust_wrench(q: int, u: Array, bmat: Array, lo: Array, hi: Array, gain: Array,
+                   dead: Array, wb: Array) -> bool:  # pragma: no cover - compiled
+    """The wrench of a thruster command ``u`` (n,) (u_ff plus feedback) into ``wb`` (6,):
+    u clipped to the limits, the thrusters (gain and deadband row q) give
+    f = clip(deadband(gain · u)) and w = B f (``u`` is left holding f).  Returns whether
+    gain · u asks a thruster beyond a limit."""
+    n = u.shape[0]
+    beyond = False
+    for j in range(n):
+        x = min(max(u[j], lo[j]), hi[j])
+        f = gain[q, j] * x
+        if f > hi[j] + 1e-9 or f < lo[j] - 1e-9:
+            beyond = True
+        if abs(f) < dead[q, j]:
+            f = 0.0
+        u[j] = min(max(f, lo[j]), hi[j])
+    for i in range(6):
+        acc = 0.0
+        for j in range(n):
+            acc += bmat[i, j] * u[j]
+        wb[i] = acc
+    return beyond
+
+
+@jit(nrt=False)
+def _feedback(rs: Array, bs: Array, xs: Array, j: int, k: int, ref_r: Array, ref_b: Array,
+              ref_x: Array, kp: Array, kd: Array, alloc: Array, e: Array, dr: Array,
+              db: Array, u: Array) -> None:  # pragma: no cover - compiled
+    """u += A (−K_p e − K_d (ξ − ξ_ref)), e = log(g_ref⁻¹ g), with reference row j and
+    gains k (:class:`geoauv.mission.tracking.TrackingController`; e, dr, db scratch)."""
+    for a in range(3):
+        acc = 0.0
+        for c in range(3):
+            acc += ref_r[j, c, a] * (bs[c] - ref_b[j, c])
+            t = 0.0
+            for q in range(3):
+                t += ref_r[j, q, a] * rs[q, c]
+            dr[a, c] = t
+        db[a] = acc
+    _log_se3(dr, db, e)
+    for a in range(6):
+        acc = 0.0
+        for c in range(6):
+            acc -= kp[k, a, c] * e[c]
+        for c in range(6):
+            acc -= kd[k, a, c] * (xs[c] - ref_x[j, c])
+        for m in range(u.shape[0]):
+            u[m] += alloc[m, a] * acc
+
+
+@jit(nrt=False)
+def _step(h: float, p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Array,
+          pos: Array, xi: Array, w6: Array, w33: Array, w3: Array, forces: Array, f0: int,
+          f1: int, f2: int, fm: int, options: int, bmat: Array, lo: Array, hi: Array,
+          gain: Array, dead: Array, q: int, ref_r: Array, ref_b: Array, ref_x: Array,
+          j0: int, j1: int, j2: int, kp: Array, kd: Array, k0: int, k1: int, k2: int,
+          alloc: Array, u: Array, max_speed: float) -> int:  # pragma: no cover - compiled
+    """One RKMK4 step of one vehicle (in place), its control wrench evaluated at every
+    stage as :func:`fly_block` describes (stage rows f, reference rows j and gain rows k
+    of the step's start, middle and end).  Returns :func:`check`'s code, plus 256 when a
+    command asked a thruster beyond a limit.  w6 (15, 6), w33 (3, 3, 3), w3 (3, 3), u (n,)
+    are scratch."""
+    kt = w6[0:4]
+    kx = w6[4:8]
+    th = w6[8]
+    xs = w6[9]
+    acc = w6[10]
+    wb = w6[11]
+    e = w6[12]
+    x_new = w6[13]
+    tmp = w6[14]
+    rs = w33[0]
+    dr = w33[1]
+    r_new = w33[2]
+    bs = w3[0]
+    db = w3[1]
+    b_new = w3[2]
+    direct = (options & DIRECT) != 0
+    law = (options & LAW) != 0
+    beyond = False
+    stage_state(0, h, rot, pos, xi, kt, kx, th, rs, bs, xs)
+    for st in range(4):
+        fr, jr, kr = (f0, j0, k0) if st == 0 else ((f1, j1, k1) if st < 3 else (f2, j2, k2))
+        if direct:
+            for i in range(6):
+                wb[i] = forces[fr, fm, i]
+        else:
+            for i in range(u.shape[0]):
+                u[i] = forces[fr, fm, i]
+            if law:
+                _feedback(rs, bs, xs, jr, kr, ref_r, ref_b, ref_x, kp, kd, alloc, e, dr, db,
+                          u)
+            if _thrust_wrench(q, u, bmat, lo, hi, gain, dead, wb):
+                beyond = True
+        _rhs_inline(p, tx, ty, tn, flags, rs, xs, tmp[:0], acc)
+        _solve_into(p, wb, acc)
+        stage_slope(st, th, xs, acc, kt, kx, tmp)
+        if st < 3:
+            stage_state(st + 1, h, rot, pos, xi, kt, kx, th, rs, bs, xs)
+    finish(h, rot, pos, xi, kt, kx, th, r_new, b_new, x_new)
+    ok = check(r_new, b_new, x_new, max_speed)
+    if ok == OK:
+        for i in range(3):
+            pos[i] = b_new[i]
+            for c in range(3):
+                rot[i, c] = r_new[i, c]
+        for i in range(6):
+            xi[i] = x_new[i]
+    return ok + (256 if beyond else 0)
+
+
+@jit(parallel=True, group="flight", seconds=30)
+def fly_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
+              rot: Array, pos: Array, xi: Array, code: Array, bad_step: Array,
+              grid: Array, s0: int, goff: Array, nsteps: int,
+              forces: Array, frow: Array, fmem: Array, bmat: Array, lo: Array, hi: Array,
+              gain: Array, dead: Array, gmem: Array,
+              ref_r: Array, ref_b: Array, ref_x: Array, refi: Array, kp: Array, kd: Array,
+              kidx: Array, alloc: Array, options: int, max_speed: float, rec_slot: Array,
+              out_r: Array, out_b: Array, out_x: Array, dev: Array,
+              sat: Array) -> None:  # pragma: no cover - compiled
+    """Advance N vehicles (in place, in parallel) through ``nsteps`` RKMK4 steps: the one
+    stepping loop of every fixed-step flight, open loop or with state feedback.
+
+    Vehicle v takes the steps g = goff[v] + s0 + s (s < nsteps) of ``grid``.  Stage st of
+    block step s reads row frow[s, c] (c = 0, 1, 2 for the step's start, middle and end)
+    of ``forces`` in column fmem[v], and its control wrench is (bits of ``options``):
+
+    * DIRECT: that row (6,), a wrench given in advance;
+    * otherwise the thrusters' wrench (:func:`_thrust_wrench`) for u = that row (the
+      feed-forward command, n,) plus, with LAW, A (−K_p e − K_d (ξ − ξ_ref))
+      (e = log(g_ref⁻¹ g); reference row refi[g, c], gains kidx[g, c]); ``sat[v]`` is set
+      when gain · u asks a thruster beyond a limit.
+
+    With DEVIATION, ``dev[v]`` is raised to |b − b_ref| at every step's start (refi[g, 0]).
+    A diverged vehicle stays frozen at its last good state (``code``, ``bad_step``).
+    After step s the state is recorded into slot rec_slot[s] unless it is −1.
 
     Parameters
     ----------
-    rows : (M, ROW) array
-        Packed models (:func:`pack_rows`).
-    pidx : (n,) int array
-        The row of each state.
-    tx, ty : (6, L) arrays
-        Speeds and values of the per-axis drag tables.
-    tn : (6,) int array
-        Length of each table.
-    flags : (2,) int array
-        (has_current, has_cg).
+    rows, pidx, tx, ty, tn, flags : arrays
+        The packed models (:func:`pack_rows`) and each vehicle's row.
     rot, pos, xi : arrays
-        The state (N, 3, 3), (N, 3), (N, 6); advanced in place.
-    code : (N,) int array
-        0 while alive, else why the vehicle diverged (:func:`check`); updated.
-    bad_step : (N,) int array
-        Global step at which each vehicle diverged; updated.
-    grid : (steps + 1,) array
+        The states (N, 3, 3), (N, 3), (N, 6); advanced in place.
+    code, bad_step : (N,) int arrays
+        0 while alive, else why (:func:`check`); the global step it happened.
+    grid : array
         Step times, s.
     s0 : int
         The block's first step.
-    wrench : (S, 3, M, 6) array
-        The control at each step's start, middle and end (left limit).
-    widx : (N,) int array
-        The column of ``wrench`` of each vehicle.
+    goff : (N,) int array
+        Per-vehicle offset of its steps (0 for a common grid).
+    nsteps : int
+        Steps in this block.
+    forces, frow, fmem : arrays
+        (R, M, n or 6) rows, (nsteps, 3) the row of each stage, (N,) each vehicle's column.
+    bmat, lo, hi : arrays
+        Thruster matrix (6, n) and limits (n,).
+    gain, dead, gmem : arrays
+        (Q, n) thruster gains and deadbands, (N,) each vehicle's row.
+    ref_r, ref_b, ref_x, refi : arrays
+        The reference table (m, 3, 3), (m, 3), (m, 6); its row at each global step's
+        start, middle and end (steps, 3).
+    kp, kd, kidx : arrays
+        Gains (K, 6, 6) and the gain at each global step's start, middle, end (steps, 3).
+    alloc : (n, 6) array
+        The allocation A Π_W of the feedback wrench.
+    options : int
+        DIRECT | LAW | DEVIATION.
     max_speed : float
         Divergence bound of :func:`check`.
-    rec_slot : (S,) int array
-        After step s the state is written to record rec_slot[s] unless it is −1.
-    out_r, out_b, out_x : arrays
-        Records (N, n, 3, 3), (N, n, 3), (N, n, 6).
+    rec_slot, out_r, out_b, out_x : arrays
+        (nsteps,) record slots and the records (N, n_rec, …).
+    dev, sat : (N,) arrays
+        Outputs, see above.
     """
     n = xi.shape[0]
-    nsteps = wrench.shape[0]
+    track = (options & DEVIATION) != 0
+    nu = forces.shape[2]
+    empty = refi.shape[0] == 0
     for v in prange(n):
         p = rows[pidx[v]]
-        wv = widx[v]
-        kt, kx, th, rs, bs, xs, tmp = stage_scratch()
-        acc = np.empty(6)
-        wb = np.empty(6)
-        r_new = np.empty((3, 3))
-        b_new = np.empty(3)
-        x_new = np.empty(6)
+        w6 = np.empty((15, 6))
+        w33 = np.empty((3, 3, 3))
+        w3 = np.empty((3, 3))
+        u = np.empty(nu)
         r_v = rot[v]
         b_v = pos[v]
         x_v = xi[v]
+        fm = fmem[v]
+        gq = gmem[v]
+        beyond = False
+        worst = dev[v]
         for s in range(nsteps):
             if code[v] == OK:
-                g = s0 + s
+                g = goff[v] + s0 + s
                 h = grid[g + 1] - grid[g]
-                for st in range(4):
-                    stage_state(st, h, r_v, b_v, x_v, kt, kx, th, rs, bs, xs)
-                    w_idx = 0 if st == 0 else (1 if st < 3 else 2)
-                    for i in range(6):
-                        wb[i] = wrench[s, w_idx, wv, i]
-                    accel_into(p, tx, ty, tn, flags, rs, xs, wb, tmp, acc)
-                    stage_slope(st, th, xs, acc, kt, kx, tmp)
-                finish(h, r_v, b_v, x_v, kt, kx, th, r_new, b_new, x_new)
-                c = check(r_new, b_new, x_new, max_speed)
-                if c != OK:
-                    code[v] = c
-                    bad_step[v] = g
+                if empty:
+                    j0 = j1 = j2 = k0 = k1 = k2 = 0
                 else:
-                    for i in range(3):
-                        b_v[i] = b_new[i]
-                        for j in range(3):
-                            r_v[i, j] = r_new[i, j]
-                    for i in range(6):
-                        x_v[i] = x_new[i]
+                    j0, j1, j2 = refi[g, 0], refi[g, 1], refi[g, 2]
+                    k0, k1, k2 = kidx[g, 0], kidx[g, 1], kidx[g, 2]
+                if track:
+                    d0 = b_v[0] - ref_b[j0, 0]
+                    d1 = b_v[1] - ref_b[j0, 1]
+                    d2 = b_v[2] - ref_b[j0, 2]
+                    worst = max(worst, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
+                ok = _step(h, p, tx, ty, tn, flags, r_v, b_v, x_v, w6, w33, w3, forces,
+                           frow[s, 0], frow[s, 1], frow[s, 2], fm, options, bmat, lo, hi,
+                           gain, dead, gq, ref_r, ref_b, ref_x, j0, j1, j2, kp, kd, k0, k1,
+                           k2, alloc, u, max_speed)
+                if ok >= 256:
+                    beyond = True
+                    ok -= 256
+                if ok != OK:
+                    code[v] = ok
+                    bad_step[v] = g
             k = rec_slot[s]
             if k >= 0:
                 for i in range(3):
                     out_b[v, k, i] = b_v[i]
-                    for j in range(3):
-                        out_r[v, k, i, j] = r_v[i, j]
+                    for c in range(3):
+                        out_r[v, k, i, c] = r_v[i, c]
                 for i in range(6):
                     out_x[v, k, i] = x_v[i]
-
+        dev[v] = worst
+        if beyond:
+            sat[v] = True
 
 
 # ------------------------------------------------- stage-wise batch (state feedback)
-@batch_kernel(batch_arg=4)
+@jit()
 def stages_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
                  kx: Array, th: Array, rs: Array, bs: Array,
                  xs: Array) -> None:  # pragma: no cover - compiled
@@ -949,12 +1125,12 @@ def stages_state(s: int, h: float, rot: Array, pos: Array, xi: Array, kt: Array,
     rs, bs, xs : arrays
         Written: the stage states.
     """
-    for v in prange(xi.shape[0]):
+    for v in range(xi.shape[0]):
         stage_state(s, h, rot[v], pos[v], xi[v], kt[v], kx[v], th[v], rs[v], bs[v], xs[v])
 
 
 
-@batch_kernel(batch_arg=9)
+@jit()
 def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array,
                  flags: Array,
                  th: Array, rs: Array, xs: Array, wrench: Array, kt: Array,
@@ -984,7 +1160,7 @@ def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Arr
     kt, kx : (N, 4, 6) arrays
         Written: row s.
     """
-    for v in prange(xs.shape[0]):
+    for v in range(xs.shape[0]):
         tmp = np.empty(12)
         acc = np.empty(6)
         accel_into(rows[pidx[v]], tx, ty, tn, flags, rs[v], xs[v], wrench[v], tmp, acc)
@@ -992,7 +1168,7 @@ def stages_slope(s: int, rows: Array, pidx: Array, tx: Array, ty: Array, tn: Arr
 
 
 
-@batch_kernel(batch_arg=3)
+@jit()
 def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Array,
                   th: Array, code: Array, bad_step: Array, step: int,
                   max_speed: float) -> None:  # pragma: no cover - compiled
@@ -1009,13 +1185,13 @@ def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Ar
     th : (N, 6) array
         Scratch.
     code, bad_step : (N,) int arrays
-        As in :func:`run_block`; updated.
+        As in :func:`fly_block`; updated.
     step : int
         The global step.
     max_speed : float
         Divergence bound of :func:`check`.
     """
-    for v in prange(xi.shape[0]):
+    for v in range(xi.shape[0]):
         if code[v] != OK:
             continue
         r_new = np.empty((3, 3))
@@ -1034,7 +1210,7 @@ def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Ar
 
 
 # ----------------------------------------------------------------- adaptive (solve_ivp)
-@jit()
+@jit(group="adaptive", seconds=1)
 def quat_rotation(y: Array, rot: Array) -> None:  # pragma: no cover - compiled
     """R(q) of the state y = (b, q, ξ), q normalised first (as rotation_from_quaternion).
 
@@ -1058,7 +1234,7 @@ def quat_rotation(y: Array, rot: Array) -> None:  # pragma: no cover - compiled
     rot[2, 2] = 1.0 - 2.0 * (x * x + yy * yy)
 
 
-@jit()
+@jit(group="adaptive", seconds=12)
 def quat_rhs(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, y: Array,
              wrench: Array, out: Array) -> bool:  # pragma: no cover - compiled
     """ẏ for y = (b (3), q (4), ξ (6)): ḃ = R(q) ν, q̇ = ½ q ⊗ (0, Ω), ξ̇ = the model.

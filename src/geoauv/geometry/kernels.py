@@ -104,9 +104,9 @@ def _hat(w: Array, out: Array) -> None:  # pragma: no cover - compiled
 
 
 @jit(inline=True)
-def _jac(w: Array, c1: float, c2: float, out: Array) -> None:  # pragma: no cover
-    """I + c1 ŵ + c2 ŵ² (ŵ² = w wᵀ − |w|² I)."""
-    x, y, z = w[0], w[1], w[2]
+def _jac3(x: float, y: float, z: float, c1: float, c2: float,
+          out: Array) -> None:  # pragma: no cover - compiled
+    """I + c1 ŵ + c2 ŵ² (ŵ² = w wᵀ − |w|² I) for w = (x, y, z)."""
     sq = x * x + y * y + z * z
     out[0, 0] = 1.0 + c2 * (x * x - sq)
     out[1, 1] = 1.0 + c2 * (y * y - sq)
@@ -119,7 +119,43 @@ def _jac(w: Array, c1: float, c2: float, out: Array) -> None:  # pragma: no cove
     out[2, 1] = c2 * y * z + c1 * x
 
 
-@jit()
+@jit(nrt=False)
+def _mm3(a: Array, b: Array, out: Array) -> None:  # pragma: no cover - compiled
+    """out = a b (3 × 3; out distinct from a and b)."""
+    for i in range(3):
+        a0, a1, a2 = a[i, 0], a[i, 1], a[i, 2]
+        for j in range(3):
+            out[i, j] = a0 * b[0, j] + a1 * b[1, j] + a2 * b[2, j]
+
+
+@jit(nrt=False)
+def _mtm3(a: Array, b: Array, out: Array) -> None:  # pragma: no cover - compiled
+    """out = aᵀ b (3 × 3; out distinct from a and b)."""
+    for i in range(3):
+        a0, a1, a2 = a[0, i], a[1, i], a[2, i]
+        for j in range(3):
+            out[i, j] = a0 * b[0, j] + a1 * b[1, j] + a2 * b[2, j]
+
+
+@jit(inline=True)
+def _mv3(a: Array, x0: float, x1: float, x2: float, out: Array) -> None:  # pragma: no cover
+    """out = a x (3 × 3 times 3)."""
+    for i in range(3):
+        out[i] = a[i, 0] * x0 + a[i, 1] * x1 + a[i, 2] * x2
+
+
+@jit(nrt=False)
+def _mm6(a: Array, b: Array, out: Array) -> None:  # pragma: no cover - compiled
+    """out = a b (6 × 6; out distinct from a and b)."""
+    for i in range(6):
+        for j in range(6):
+            acc = a[i, 0] * b[0, j]
+            for q in range(1, 6):
+                acc += a[i, q] * b[q, j]
+            out[i, j] = acc
+
+
+@jit(group="planner", seconds=1)
 def exp_se3(xi: Array, rot: Array, pos: Array) -> None:  # pragma: no cover - compiled
     """exp(ξ) → (rot, pos) in place (compiled :func:`geoauv.geometry.se3.exp`).
 
@@ -132,23 +168,23 @@ def exp_se3(xi: Array, rot: Array, pos: Array) -> None:  # pragma: no cover - co
     pos : ndarray (3,)
         Output position (m).
     """
-    om = xi[3:]
-    th = np.sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
-    _jac(om, _ca(th), _cb(th), rot)
+    o0, o1, o2 = xi[3], xi[4], xi[5]
+    th = np.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
+    _jac3(o0, o1, o2, _ca(th), _cb(th), rot)
     c1, c2 = _cb(th), _cc(th)
-    nu = xi[:3]
-    on0 = om[1] * nu[2] - om[2] * nu[1]
-    on1 = om[2] * nu[0] - om[0] * nu[2]
-    on2 = om[0] * nu[1] - om[1] * nu[0]
-    oo0 = om[1] * on2 - om[2] * on1
-    oo1 = om[2] * on0 - om[0] * on2
-    oo2 = om[0] * on1 - om[1] * on0
-    pos[0] = nu[0] + c1 * on0 + c2 * oo0
-    pos[1] = nu[1] + c1 * on1 + c2 * oo1
-    pos[2] = nu[2] + c1 * on2 + c2 * oo2
+    n0, n1, n2 = xi[0], xi[1], xi[2]
+    on0 = o1 * n2 - o2 * n1
+    on1 = o2 * n0 - o0 * n2
+    on2 = o0 * n1 - o1 * n0
+    oo0 = o1 * on2 - o2 * on1
+    oo1 = o2 * on0 - o0 * on2
+    oo2 = o0 * on1 - o1 * on0
+    pos[0] = n0 + c1 * on0 + c2 * oo0
+    pos[1] = n1 + c1 * on1 + c2 * oo1
+    pos[2] = n2 + c1 * on2 + c2 * oo2
 
 
-@jit()
+@jit(nrt=False, group="flight", seconds=1.5)
 def log_se3(rot: Array, pos: Array, out: Array) -> None:  # pragma: no cover - compiled
     """log(rot, pos) → out in place (compiled :func:`geoauv.geometry.se3.log`,
     principal branch, |Ω| ≤ π).
@@ -183,14 +219,14 @@ def log_se3(rot: Array, pos: Array, out: Array) -> None:  # pragma: no cover - c
             if rot[j, j] - c > best:
                 best = rot[j, j] - c
                 k = j
-        n = np.empty(3)
-        for i in range(3):
-            n[i] = 0.5 * (rot[i, k] + rot[k, i]) - (c if i == k else 0.0)
-        nn = np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+        n0 = 0.5 * (rot[0, k] + rot[k, 0]) - (c if k == 0 else 0.0)
+        n1 = 0.5 * (rot[1, k] + rot[k, 1]) - (c if k == 1 else 0.0)
+        n2 = 0.5 * (rot[2, k] + rot[k, 2]) - (c if k == 2 else 0.0)
+        nn = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
         if nn > 0.0:
-            n /= nn
-        sign = -1.0 if n[0] * v0 + n[1] * v1 + n[2] * v2 < 0.0 else 1.0
-        w0, w1, w2 = sign * th * n[0], sign * th * n[1], sign * th * n[2]
+            n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
+        sign = -1.0 if n0 * v0 + n1 * v1 + n2 * v2 < 0.0 else 1.0
+        w0, w1, w2 = sign * th * n0, sign * th * n1, sign * th * n2
     g = _cg(np.sqrt(w0 * w0 + w1 * w1 + w2 * w2))
     b0, b1, b2 = pos[0], pos[1], pos[2]
     ob0 = w1 * b2 - w2 * b1
@@ -202,21 +238,54 @@ def log_se3(rot: Array, pos: Array, out: Array) -> None:  # pragma: no cover - c
     out[3], out[4], out[5] = w0, w1, w2
 
 
-@jit(inline=True)
-def _q_block(nu: Array, om: Array, out: Array) -> None:  # pragma: no cover - compiled
-    """Upper-right block Q(ν, Ω) of the SE(3) left Jacobian (se3._q_block)."""
-    th = np.sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
+@jit()
+def _q_block(n0: float, n1: float, n2: float, o0: float, o1: float, o2: float,
+             out: Array) -> None:  # pragma: no cover - compiled
+    """Upper-right block Q(ν, Ω) of the SE(3) left Jacobian (se3._q_block), the same
+    products and sums in the same order."""
+    th = np.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
     c, d, e = _cc(th), _cd(th), _ce(th)
-    v = np.empty((3, 3))
-    w = np.empty((3, 3))
-    _hat(nu, v)
-    _hat(om, w)
-    wv = w @ v
-    vw = v @ w
-    wvw = wv @ w
-    q = 0.5 * v + c * (wv + vw + wvw) + d * (w @ wv + vw @ w - 3.0 * wvw) \
-        + e * (wvw @ w + w @ wvw)
-    out[:, :] = q
+    s = np.empty((9, 3, 3))
+    v, w, wv, vw, wvw, a, b, f, g = s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8]
+    _hat(np.array((n0, n1, n2)), v)
+    _hat(np.array((o0, o1, o2)), w)
+    _mm3(w, v, wv)
+    _mm3(v, w, vw)
+    _mm3(wv, w, wvw)
+    _mm3(w, wv, a)
+    _mm3(vw, w, b)
+    _mm3(wvw, w, f)
+    _mm3(w, wvw, g)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = (0.5 * v[i, j] + c * ((wv[i, j] + vw[i, j]) + wvw[i, j])
+                         + d * ((a[i, j] + b[i, j]) - 3.0 * wvw[i, j])
+                         + e * (f[i, j] + g[i, j]))
+
+
+@jit()
+def _jr_blocks(xi: Array, inverse: bool, out: Array) -> None:  # pragma: no cover
+    """J_r(ξ) or, with ``inverse``, J_r(ξ)⁻¹ into out (6, 6)."""
+    o0, o1, o2 = xi[3], xi[4], xi[5]
+    th = np.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
+    s = np.empty((4, 3, 3))
+    j, q, t, u = s[0], s[1], s[2], s[3]
+    if inverse:
+        _jac3(o0, o1, o2, 0.5, _cg(th), j)
+    else:
+        _jac3(o0, o1, o2, -_cb(th), _cc(th), j)
+    _q_block(-xi[0], -xi[1], -xi[2], -o0, -o1, -o2, q)
+    if inverse:
+        _mm3(j, q, t)
+        _mm3(t, j, u)
+    for a in range(6):
+        for b in range(6):
+            out[a, b] = 0.0
+    for a in range(3):
+        for b in range(3):
+            out[a, b] = j[a, b]
+            out[a + 3, b + 3] = j[a, b]
+            out[a, b + 3] = -u[a, b] if inverse else q[a, b]
 
 
 @jit()
@@ -231,16 +300,7 @@ def jr_se3(xi: Array, out: Array) -> None:  # pragma: no cover - compiled
     out : ndarray (6, 6)
         Output J_r(ξ).
     """
-    om = xi[3:]
-    th = np.sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
-    j = np.empty((3, 3))
-    _jac(om, -_cb(th), _cc(th), j)
-    q = np.empty((3, 3))
-    _q_block(-xi[:3], -om, q)
-    out[:, :] = 0.0
-    out[:3, :3] = j
-    out[3:, 3:] = j
-    out[:3, 3:] = q
+    _jr_blocks(xi, xi.shape[0] < 0, out)
 
 
 @jit()
@@ -254,16 +314,7 @@ def jr_inv_se3(xi: Array, out: Array) -> None:  # pragma: no cover - compiled
     out : ndarray (6, 6)
         Output J_r(ξ)⁻¹.
     """
-    om = xi[3:]
-    th = np.sqrt(om[0] * om[0] + om[1] * om[1] + om[2] * om[2])
-    ji = np.empty((3, 3))
-    _jac(om, 0.5, _cg(th), ji)
-    q = np.empty((3, 3))
-    _q_block(-xi[:3], -om, q)
-    out[:, :] = 0.0
-    out[:3, :3] = ji
-    out[3:, 3:] = ji
-    out[:3, 3:] = -(ji @ q @ ji)
+    _jr_blocks(xi, xi.shape[0] > 0, out)
 
 
 @jit()
@@ -298,15 +349,26 @@ def chain_residual(xis: Array, r0: Array, b0: Array, rg: Array, bg: Array, want:
     sb = np.empty((k, 3))
     acc_r = np.eye(3)
     acc_b = np.zeros(3)
+    new_r = np.empty((3, 3))
+    new_b = np.empty(3)
     for i in range(k - 1, -1, -1):
         sr[i] = acc_r
         sb[i] = acc_b
-        acc_b = er[i] @ acc_b + eb[i]
-        acc_r = er[i] @ acc_r
-    tr = r0 @ acc_r
-    tb = r0 @ acc_b + b0
-    gr = rg.T @ tr
-    gb = rg.T @ (tb - bg)
+        _mv3(er[i], acc_b[0], acc_b[1], acc_b[2], new_b)
+        for a in range(3):
+            acc_b[a] = new_b[a] + eb[i, a]
+        _mm3(er[i], acc_r, new_r)
+        acc_r[:, :] = new_r
+    tr = np.empty((3, 3))
+    tb = np.empty(3)
+    _mm3(r0, acc_r, tr)
+    _mv3(r0, acc_b[0], acc_b[1], acc_b[2], tb)
+    gr = np.empty((3, 3))
+    gb = np.empty(3)
+    _mtm3(rg, tr, gr)
+    d0, d1, d2 = (tb[0] + b0[0]) - bg[0], (tb[1] + b0[1]) - bg[1], (tb[2] + b0[2]) - bg[2]
+    for a in range(3):
+        gb[a] = rg[0, a] * d0 + rg[1, a] * d1 + rg[2, a] * d2
     log_se3(gr, gb, res)
     if not want:
         return
@@ -314,21 +376,32 @@ def chain_residual(xis: Array, r0: Array, b0: Array, rg: Array, bg: Array, want:
     jr_inv_se3(res, jri)
     jr = np.empty((6, 6))
     ad = np.empty((6, 6))
+    tmp = np.empty((6, 6))
     bh = np.empty((3, 3))
+    ri = np.empty((3, 3))
+    bri = np.empty((3, 3))
     for i in range(k):
         # S⁻¹ = (Sᵀ_r, −Sᵀ_r S_b); Ad = [[R, b̂ R], [0, R]]
-        ri = sr[i].T
-        bi = -(ri @ sb[i])
-        _hat(bi, bh)
-        ad[:, :] = 0.0
-        ad[:3, :3] = ri
-        ad[3:, 3:] = ri
-        ad[:3, 3:] = bh @ ri
+        for a in range(3):
+            for c in range(3):
+                ri[a, c] = sr[i, c, a]
+        s0, s1, s2 = sb[i, 0], sb[i, 1], sb[i, 2]
+        _hat(np.array((-(ri[0, 0] * s0 + ri[0, 1] * s1 + ri[0, 2] * s2),
+                       -(ri[1, 0] * s0 + ri[1, 1] * s1 + ri[1, 2] * s2),
+                       -(ri[2, 0] * s0 + ri[2, 1] * s1 + ri[2, 2] * s2))), bh)
+        _mm3(bh, ri, bri)
+        for a in range(3):
+            for c in range(3):
+                ad[a, c] = ri[a, c]
+                ad[a + 3, c + 3] = ri[a, c]
+                ad[a, c + 3] = bri[a, c]
+                ad[a + 3, c] = 0.0
         jr_se3(xis[i], jr)
-        blocks[i] = jri @ (ad @ jr)
+        _mm6(ad, jr, tmp)
+        _mm6(jri, tmp, blocks[i])
 
 
-@jit()
+@jit(group="planner", seconds=2)
 def chain_samples(r0: Array, b0: Array, xis: Array, fractions: Array, rots: Array,
                   poss: Array) -> None:  # pragma: no cover - compiled
     """Poses g0 Π_{j<i} exp(ξ_j) · exp(f ξ_i) for every chain v in ``xis`` (V, k, 6),
@@ -353,16 +426,25 @@ def chain_samples(r0: Array, b0: Array, xis: Array, fractions: Array, rots: Arra
     dr = np.empty((3, 3))
     db = np.empty(3)
     x = np.empty(6)
+    cr = np.empty((3, 3))
+    cb = np.empty(3)
+    nr = np.empty((3, 3))
+    nb = np.empty(3)
     for v in range(nv):
-        cr = r0.copy()
-        cb = b0.copy()
+        cr[:, :] = r0
+        cb[:] = b0
         for i in range(k):
             for j in range(m):
                 for a in range(6):
                     x[a] = xis[v, i, a] * fractions[j]
                 exp_se3(x, dr, db)
-                rots[v, i * m + j] = cr @ dr
-                poss[v, i * m + j] = cr @ db + cb
+                _mm3(cr, dr, rots[v, i * m + j])
+                _mv3(cr, db[0], db[1], db[2], nb)
+                for a in range(3):
+                    poss[v, i * m + j, a] = nb[a] + cb[a]
             exp_se3(xis[v, i], dr, db)
-            cb = cr @ db + cb
-            cr = cr @ dr
+            _mv3(cr, db[0], db[1], db[2], nb)
+            for a in range(3):
+                cb[a] = nb[a] + cb[a]
+            _mm3(cr, dr, nr)
+            cr[:, :] = nr

@@ -11,7 +11,8 @@ The error state is x = (e, ν): e = log(g_ref⁻¹ g) (body, m and rad) and ν =
 (m/s, rad/s), along the nominal flight of the schedule (the reference the controller
 tracks).  On the integrator's grid t_k the one-step map x_k ↦ x_{k+1} of the full model
 (the same fixed-step RKMK4 the flights use, feed-forward held) is linearised by finite
-differences, batched over every step and direction:
+differences, every step and every direction in one call of the compiled stepping loop
+(:func:`geoauv.simulation.simulator.step_each`):
 
     x_{k+1} ≈ Φ_k x_k + Γ_k δu_k,   δw = Q δu   (Q an orthonormal basis of the span W),
 
@@ -42,7 +43,8 @@ from numpy.typing import NDArray
 from ..dynamics.parameters import ModelParameters
 from ..geometry.se3 import compose, log_error
 from ..geometry.se3 import exp as se3_exp
-from ..simulation import simulate_batch, thruster_input
+from ..simulation import thruster_input
+from ..simulation.simulator import step_each
 
 __all__ = ["LqrWeights", "lqr_gains", "schedule_gains"]
 
@@ -64,14 +66,15 @@ class LqrWeights:
     effort: float = 2.0
 
 
-def _flows(params: ModelParameters, rot: Array, pos: Array, twist: Array, wrench: Array,
-           h: float) -> tuple[Array, Array, Array]:
-    """One fixed step h of the full model from each state with its wrench held."""
-    n = rot.shape[0]
-    control = thruster_input(np.eye(6), wrench)
-    sim = simulate_batch(params.batched(n), h, control, initial_pose=(rot, pos),
-                         initial_twist=twist, dt=h, record="final")
-    return sim.rotations[:, -1], sim.positions[:, -1], sim.twists[:, -1]
+def _table(reference: Any, t: Array) -> tuple[Array, Array, Array]:
+    """The reference at the grid times: read from its table at once when it has one
+    (:class:`geoauv.mission.tracking.Reference`), else one ``at`` per time."""
+    if hasattr(reference, "index"):
+        i = reference.index(t)
+        return reference.rotations[i], reference.positions[i], reference.twists[i]
+    refs = [reference.at(float(x)) for x in t]
+    return (np.stack([r[0] for r in refs]), np.stack([r[1] for r in refs]),
+            np.stack([r[2] for r in refs]))
 
 
 def lqr_gains(params: ModelParameters, reference: Any, grid: Array, wrench_ff: Array,
@@ -106,37 +109,30 @@ def lqr_gains(params: ModelParameters, reference: Any, grid: Array, wrench_ff: A
     k_n = t.size - 1
     basis = np.asarray(span_basis, dtype=float)
     m = basis.shape[1]
-    refs = [reference.at(float(x)) for x in t]
-    r_ref = np.stack([r[0] for r in refs])
-    b_ref = np.stack([r[1] for r in refs])
-    x_ref = np.stack([r[2] for r in refs])
+    r_ref, b_ref, x_ref = _table(reference, t)
     h = np.diff(t)
-    # every step k, perturbed along each state direction (12) and each input (m), and
-    # unperturbed (1), in one batch per distinct step length
+    # every step k, unperturbed (1) and perturbed along each state direction (12) and
+    # each input (m), one RKMK4 step each: (K · n_dir) states in one batch
     n_dir = 1 + 12 + m
     d_state = np.zeros((n_dir, 12))
     d_state[1:13] = eps_state * np.eye(12)
     d_input = np.zeros((n_dir, m))
     d_input[13:] = eps_input * np.eye(m)
-    phi = np.empty((k_n, 12, 12))
-    gam = np.empty((k_n, 12, m))
-    for step in np.unique(np.round(h, 12)):
-        ks = np.flatnonzero(np.abs(h - step) <= 1e-12)
-        rr = np.repeat(r_ref[ks], n_dir, axis=0)
-        bb = np.repeat(b_ref[ks], n_dir, axis=0)
-        de = np.tile(d_state[:, :6], (ks.size, 1))
-        dr, db = se3_exp(de)
-        r0, b0 = compose(rr, bb, dr, db)
-        xi0 = np.repeat(x_ref[ks], n_dir, axis=0) + np.tile(d_state[:, 6:], (ks.size, 1))
-        w0 = np.repeat(wrench_ff[ks], n_dir, axis=0) + np.tile(d_input @ basis.T,
-                                                               (ks.size, 1))
-        r1, b1, xi1 = _flows(params, r0, b0, xi0, w0, float(step))
-        ks1 = np.repeat(ks + 1, n_dir)
-        e1 = log_error(r_ref[ks1], b_ref[ks1], r1, b1)
-        x1 = np.concatenate([e1, xi1 - x_ref[ks1]], axis=1).reshape(ks.size, n_dir, 12)
-        base = x1[:, :1, :]
-        phi[ks] = np.swapaxes((x1[:, 1:13, :] - base) / eps_state, 1, 2)
-        gam[ks] = np.swapaxes((x1[:, 13:, :] - base) / eps_input, 1, 2)
+    ks = np.arange(k_n)
+    rr = np.repeat(r_ref[:-1], n_dir, axis=0)
+    bb = np.repeat(b_ref[:-1], n_dir, axis=0)
+    dr, db = se3_exp(np.tile(d_state[:, :6], (k_n, 1)))
+    r0, b0 = compose(rr, bb, dr, db)
+    xi0 = np.repeat(x_ref[:-1], n_dir, axis=0) + np.tile(d_state[:, 6:], (k_n, 1))
+    w0 = (np.repeat(np.asarray(wrench_ff, dtype=float), n_dir, axis=0)
+          + np.tile(d_input @ basis.T, (k_n, 1)))
+    r1, b1, xi1, _ = step_each(params, t, np.repeat(ks, n_dir), r0, b0, xi0, w0)
+    ks1 = np.repeat(ks + 1, n_dir)
+    e1 = log_error(r_ref[ks1], b_ref[ks1], r1, b1)
+    x1 = np.concatenate([e1, xi1 - x_ref[ks1]], axis=1).reshape(k_n, n_dir, 12)
+    base = x1[:, :1, :]
+    phi = np.swapaxes((x1[:, 1:13, :] - base) / eps_state, 1, 2)
+    gam = np.swapaxes((x1[:, 13:, :] - base) / eps_input, 1, 2)
     att = np.radians
     wf = weights
     qf = np.diag(np.concatenate([np.full(3, wf.final_position ** -2.0),

@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .._jit import announce_compiling
 from .._work import announce, duration_text
 from ..errors import InfeasibleError
 from ..planning.api import Plan, plan, plan_segments
@@ -199,6 +200,8 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     if optimal:        # before any work: a missing extra is bad input, not a late failure
         require_optimal("[planner] polish" if mission.polish != "off"
                         else "[planner] fallback")
+    announce_compiling(("planner", "flight", "model") if mission.simulation.method == "rkmk4"
+                       else ("planner", "flight", "model", "adaptive"), progress)
     _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
     kin = kinematic_plan(mission)
     refinement = None

@@ -42,7 +42,7 @@ from ..actuation.allocation import allocation_matrix
 from ..errors import InputError
 from ..geometry import kernels
 from ..geometry.se3 import log_error
-from ..simulation.inputs import ControlInput
+from ..simulation.inputs import ControlInput, ThrusterLaw
 from ..simulation.simulator import time_grid
 from .schedule import planned_motion
 
@@ -125,12 +125,27 @@ class Reference:
         tuple
             (R (3, 3), b (3,), ξ (6,)).
         """
-        i = int(np.searchsorted(self.times, t))
-        if i >= self.times.size:
-            i = self.times.size - 1
-        elif i > 0 and abs(self.times[i - 1] - t) <= abs(self.times[i] - t):
-            i -= 1
+        i = int(self.index(np.array([float(t)]))[0])
         return self.rotations[i], self.positions[i], self.twists[i]
+
+    def index(self, times: Array) -> NDArray[np.intp]:
+        """The row :meth:`at` reads for each time (the nearest, the earlier on a tie).
+
+        Parameters
+        ----------
+        times : (k,) array
+            Times, s.
+
+        Returns
+        -------
+        (k,) int ndarray
+            Rows of the table.
+        """
+        t = np.asarray(times, dtype=float)
+        i = np.minimum(np.searchsorted(self.times, t), self.times.size - 1)
+        back = (i > 0) & (np.abs(self.times[np.maximum(i - 1, 0)] - t)
+                          <= np.abs(self.times[i] - t))
+        return np.where(back, i - 1, i)
 
 
 class _PlanReference:
@@ -385,6 +400,35 @@ class TrackingController:
         """"lqr" when the gains vary in time (:mod:`geoauv.mission.lqr`), else "pd"."""
         return "lqr" if self.gain_times is not None else "pd"
 
+    def thruster_law(self, thruster_matrix: Array, *, gain: Array | None = None,
+                     deadband: Array | None = None, track_deviation: bool = False
+                     ) -> ThrusterLaw | None:
+        """This controller as a :class:`~geoauv.simulation.inputs.ThrusterLaw`, which the
+        fixed-step simulators evaluate inside their compiled loop, or None when the
+        reference is not tabulated (:func:`plan_reference`).
+
+        Parameters
+        ----------
+        thruster_matrix : (6, n) array
+            B.
+        gain, deadband : (n,) or (N, n) arrays, optional
+            The thrusters' gains and deadbands (default 1 and 0; Monte-Carlo studies).
+        track_deviation : bool
+            Also report the largest |b − b_ref| at the step starts.
+
+        Returns
+        -------
+        ThrusterLaw or None
+            The law.
+        """
+        if not isinstance(self.reference, Reference):
+            return None
+        return ThrusterLaw(self.times, self.forces, np.asarray(thruster_matrix, dtype=float),
+                           self.lower, self.upper, gain=gain, deadband=deadband,
+                           allocation=self.allocation, reference=self.reference,
+                           kp=self.kp, kd=self.kd, gain_times=self.gain_times,
+                           track_deviation=track_deviation)
+
     def feedback_wrench(self, t: float, rotation: Array, position: Array, twist: Array
                         ) -> Array:
         """w_fb = − K_p e − K_d (ξ − ξ_ref).
@@ -471,4 +515,4 @@ def feedback_input(controller: TrackingController, thruster_matrix: Array,
     nothing: Callable[[float], Array] = lambda t: zero  # noqa: E731
     return ControlInput(nothing, controller.times[1:].copy(),
                         description=f"feed-forward + SE(3) {controller.law.upper()} feedback",
-                        feedback=fb)
+                        feedback=fb, law=controller.thruster_law(b))

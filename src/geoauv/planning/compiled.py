@@ -26,14 +26,14 @@ from numpy.typing import NDArray
 
 from .._jit import jit
 from ..dynamics.stability import _margins
-from ..geometry.kernels import chain_residual, chain_samples, exp_se3
+from ..geometry.kernels import _mm3, _mv3, chain_residual, chain_samples, exp_se3
 
 __all__ = ["evaluate_chain", "motion_samples", "segment_twist", "solve_chain_compiled"]
 
 Array = NDArray[np.float64]
 
 
-@jit()
+@jit(group="planner", seconds=1)
 def segment_twist(m: Array, npos: int, nneg: int, p: Array, out: Array
                   ) -> None:  # pragma: no cover - compiled
     """ξ(p) = M_a a + (‖a‖/‖b‖) M_b b + M_z z into ``out`` (6,) (module doc).
@@ -79,7 +79,12 @@ def _twists(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64],
 def _condition(v: Array, nt: Array, g: Array, drag: Array, scale: float, out: Array
                ) -> None:  # pragma: no cover - compiled
     """Nᵀ(−ad_vᵀ G v + D∘v∘|v|)/scale into ``out`` (nc,)."""
-    mu = g @ v
+    mu = np.empty(6)
+    for a in range(6):
+        acc = g[a, 0] * v[0]
+        for q in range(1, 6):
+            acc += g[a, q] * v[q]
+        mu[a] = acc
     nu0, nu1, nu2 = v[0], v[1], v[2]
     om0, om1, om2 = v[3], v[4], v[5]
     p0, p1, p2 = mu[0], mu[1], mu[2]
@@ -142,22 +147,37 @@ def _perturbed_samples(rots: Array, poss: Array, pre_r: Array, pre_b: Array, i: 
     dr = np.empty((3, 3))
     db = np.empty(3)
     x = np.empty(6)
+    t3 = np.empty(3)
     for j in range(m):
         for a in range(6):
             x[a] = xi[a] * fractions[j]
         exp_se3(x, dr, db)
-        out_r[i * m + j] = pre_r[i] @ dr
-        out_b[i * m + j] = pre_r[i] @ db + pre_b[i]
+        _mm3(pre_r[i], dr, out_r[i * m + j])
+        _mv3(pre_r[i], db[0], db[1], db[2], t3)
+        for a in range(3):
+            out_b[i * m + j, a] = t3[a] + pre_b[i, a]
     if (i + 1) * m >= ns:
         return
     exp_se3(xi, dr, db)
-    end_r = pre_r[i] @ dr                       # the new C_{i+1}
-    end_b = pre_r[i] @ db + pre_b[i]
-    tr = end_r @ pre_r[i + 1].T                 # T = C'_{i+1} C_{i+1}⁻¹
-    tb = end_b - tr @ pre_b[i + 1]
+    end_r = np.empty((3, 3))                    # the new C_{i+1}
+    _mm3(pre_r[i], dr, end_r)
+    _mv3(pre_r[i], db[0], db[1], db[2], t3)
+    e0, e1, e2 = t3[0] + pre_b[i, 0], t3[1] + pre_b[i, 1], t3[2] + pre_b[i, 2]
+    tr = np.empty((3, 3))                       # T = C'_{i+1} C_{i+1}⁻¹
+    prt = np.empty((3, 3))
+    for a in range(3):
+        for c in range(3):
+            prt[a, c] = pre_r[i + 1, c, a]
+    _mm3(end_r, prt, tr)
+    nb = pre_b[i + 1]
+    _mv3(tr, nb[0], nb[1], nb[2], t3)
+    tb0, tb1, tb2 = e0 - t3[0], e1 - t3[1], e2 - t3[2]
     for q in range((i + 1) * m, ns):
-        out_r[q] = tr @ rots[q]
-        out_b[q] = tr @ poss[q] + tb
+        _mm3(tr, rots[q], out_r[q])
+        _mv3(tr, poss[q, 0], poss[q, 1], poss[q, 2], t3)
+        out_b[q, 0] = t3[0] + tb0
+        out_b[q, 1] = t3[1] + tb1
+        out_b[q, 2] = t3[2] + tb2
 
 
 @jit()
@@ -280,10 +300,13 @@ def evaluate_chain(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64]
     pre_b[0] = b0
     dr = np.empty((3, 3))
     db = np.empty(3)
+    t3 = np.empty(3)
     for i in range(k):
         exp_se3(xis[i], dr, db)
-        pre_b[i + 1] = pre_r[i] @ db + pre_b[i]
-        pre_r[i + 1] = pre_r[i] @ dr
+        _mv3(pre_r[i], db[0], db[1], db[2], t3)
+        for a in range(3):
+            pre_b[i + 1, a] = t3[a] + pre_b[i, a]
+        _mm3(pre_r[i], dr, pre_r[i + 1])
     out_r = np.empty((k * m, 3, 3))
     out_b = np.empty((k * m, 3))
     hinge = np.empty(nh)
@@ -302,7 +325,7 @@ def evaluate_chain(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64]
                 jac[row + s, a0 + j] = (hinge[s] - res[row + s]) / h
 
 
-@jit()
+@jit(group="planner", seconds=100)
 def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64],
                          nneg: NDArray[np.int64], con: NDArray[np.bool_], nt: Array,
                          g: Array, drag: Array, scale: float, lower: Array, p0: Array,
@@ -336,6 +359,10 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
     """
     n = p0.size
     nr = n_res
+    # with and without the Jacobian, as values known only at run time: a literal True
+    # or False would compile evaluate_chain once for each
+    with_jac = nr >= 0
+    without = nr < 0
     p = np.empty(n)
     for j in range(n):
         p[j] = max(p0[j], lower[j])
@@ -343,7 +370,7 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
     jac = np.empty((nr, n))
     evaluate_chain(mats, dims, npos, nneg, con, nt, g, drag, scale, p, r0, b0, rg, bg,
                    fractions, margin_on, min_margin, ref_margin, c, net, ginv, depth_on,
-                   min_depth, True, r, jac)
+                   min_depth, with_jac, r, jac)
     cost = 0.0
     for s in range(nr):
         cost += r[s] * r[s]
@@ -385,7 +412,7 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
                 trial[j] = max(p[j] + step[j], lower[j])
             evaluate_chain(mats, dims, npos, nneg, con, nt, g, drag, scale, trial, r0, b0,
                            rg, bg, fractions, margin_on, min_margin, ref_margin, c, net,
-                           ginv, depth_on, min_depth, False, r_t, dummy)
+                           ginv, depth_on, min_depth, without, r_t, dummy)
             c_t = 0.0
             for s in range(nr):
                 c_t += r_t[s] * r_t[s]
@@ -394,7 +421,7 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
                 cost = c_t
                 evaluate_chain(mats, dims, npos, nneg, con, nt, g, drag, scale, p, r0, b0,
                                rg, bg, fractions, margin_on, min_margin, ref_margin, c,
-                               net, ginv, depth_on, min_depth, True, r, jac)
+                               net, ginv, depth_on, min_depth, with_jac, r, jac)
                 mu = max(mu / 5.0, 1e-15)
                 improved = True
                 break
@@ -409,7 +436,7 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
     return np.sqrt(cost)
 
 
-@jit()
+@jit(group="planner", seconds=2)
 def motion_samples(r0: Array, b0: Array, field: Array, s: Array, out_r: Array,
                    out_b: Array) -> None:  # pragma: no cover - compiled
     """g0 · exp(s_j V): the kinematic motion of a field V (planning.motion.motion_pose).
@@ -428,5 +455,7 @@ def motion_samples(r0: Array, b0: Array, field: Array, s: Array, out_r: Array,
         for a in range(6):
             x[a] = field[a] * s[j]
         exp_se3(x, dr, db)
-        out_r[j] = r0 @ dr
-        out_b[j] = r0 @ db + b0
+        _mm3(r0, dr, out_r[j])
+        _mv3(r0, db[0], db[1], db[2], out_b[j])
+        for a in range(3):
+            out_b[j, a] += b0[a]

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._jit import announce_compiling
 from ..actuation import (
     CommandSchedule,
     actuation_energy,
@@ -148,6 +149,7 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         raise InputError(f"figures: expected one of {', '.join(FIGURE_SETS)}, found {figures!r}")
     started = time.perf_counter()
     path = Path(mission_path)
+    announce_compiling(("planner", "flight", "model"), progress)
     _say(progress, f"loading mission {path}")
     mission = load_mission(path)
     if polish is not None or fallback is not None:

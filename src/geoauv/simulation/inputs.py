@@ -18,10 +18,49 @@ from numpy.typing import NDArray
 from .._validate import as_array
 from ..errors import ScheduleError
 
-__all__ = ["ControlInput", "constant_wrench", "wrench_function", "piecewise_constant",
-           "thruster_input", "as_control_input"]
+__all__ = ["ControlInput", "ThrusterLaw", "constant_wrench", "wrench_function",
+           "piecewise_constant", "thruster_input", "as_control_input"]
 
 Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ThrusterLaw:
+    """Thruster commands that the compiled stepping loop evaluates itself (no Python
+    between the steps): the fixed-step simulators use it instead of the callables of the
+    :class:`ControlInput` that carries it, which stay its reference (they give the
+    recorded wrenches and drive the adaptive integrators).
+
+    At a stage at time t in state (R, b, ξ) the thrusters are commanded
+
+        u = clip(u_ff(t) + A (−K_p(t) e − K_d(t) (ξ − ξ_ref(t))), lower, upper),
+        e = log(g_ref(t)⁻¹ g)            (the feedback term only with ``allocation``)
+
+    and give f = clip(deadband(gain · u), lower, upper) (|x| < deadband → 0), so the body
+    wrench is B f.  u_ff holds ``forces[k]`` on [times[k], times[k+1]).
+
+    times : (k,) s.  forces : (k, n), or (k, N, n) per member.  thruster_matrix : B (6, n).
+    lower, upper : (n,) N.  gain, deadband : (n,) or (N, n), default 1 and 0.
+    allocation : (n, 6) A Π_W, or None for no feedback.  reference : a table with
+    ``times`` (m,), ``rotations``, ``positions``, ``twists`` read at the nearest time
+    (as :meth:`geoauv.mission.tracking.Reference.at`).  kp, kd : (6, 6), or (K, 6, 6) held
+    on [gain_times[j], gain_times[j+1]).  track_deviation : also report the largest
+    |b − b_ref| at the step starts (``BatchSimulationResult.max_tracking_deviation``).
+    """
+
+    times: Array
+    forces: Array
+    thruster_matrix: Array
+    lower: Array
+    upper: Array
+    gain: Array | None = None
+    deadband: Array | None = None
+    allocation: Array | None = None
+    reference: Any = None
+    kp: Array | None = None
+    kd: Array | None = None
+    gain_times: Array | None = None
+    track_deviation: bool = False
 
 
 @dataclass(frozen=True)
@@ -40,6 +79,8 @@ class ControlInput:
     wrench_at_times : optional vectorised ``wrench``: times (k,) → (k, …, 6), equal to
         stacking ``wrench(t)``; the simulators use it to fill a block of steps at once.
     thrust_at_times : optional vectorised ``thrust``, times (k,) → (k, …, n).
+    law : optional :class:`ThrusterLaw` equal to ``wrench`` (+ ``feedback``), which the
+        fixed-step simulators evaluate in their compiled loop.
     """
 
     wrench: Callable[[float], Array]
@@ -49,6 +90,7 @@ class ControlInput:
     feedback: Callable[[float, Array, Array, Array], Array] | None = None
     wrench_at_times: Callable[[Array], Array] | None = None
     thrust_at_times: Callable[[Array], Array] | None = None
+    law: ThrusterLaw | None = None
 
     def thrusts(self, times: Array) -> Array | None:
         """``thrust`` at many times, (k, …, n), or None for an input without thrusters.
@@ -260,8 +302,16 @@ def thruster_input(
         def wrench_many(ts: Array) -> Array:
             return forces(ts) @ bt
 
+    law = None
+    if not callable(thrust) and b.ndim == 2:
+        lo_, hi_ = ((np.full(n, -np.inf), np.full(n, np.inf)) if limits is None
+                    else (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in limits))
+        if times is not None:
+            law = ThrusterLaw(tt, vv, b, np.array(lo_), np.array(hi_))
+        else:
+            law = ThrusterLaw(np.zeros(1), u[None], b, np.array(lo_), np.array(hi_))
     return ControlInput(wrench, breaks, thrust=fn, description=f"{n} thrusters",
-                        wrench_at_times=wrench_many, thrust_at_times=many)
+                        wrench_at_times=wrench_many, thrust_at_times=many, law=law)
 
 
 def as_control_input(value: Any) -> ControlInput:

@@ -8,11 +8,13 @@ once, as four stages of one vehicle:
 * :func:`stage_slope` — k_s^ξ = ξ̇(g_s, ξ_s), k_s^θ = dexp⁻¹_{−θ_s}(ξ_s);
 * :func:`finish` — g · exp(h/6 Σ b_s k_s^θ), ξ + h/6 Σ b_s k_s^ξ (b = 1, 2, 2, 1).
 
-:func:`run_block` strings them together for N vehicles over many steps (parallel over
-vehicles, the wrench of every stage given in advance), which is what an open-loop run
-is.  A run with state feedback (a Python callable between stages) calls the same
-stage functions through the batch wrappers :func:`stages_state`, :func:`stages_slope`
-and :func:`stages_finish`.  The dynamics are :func:`geoauv.dynamics.compiled.accel_into`.
+:func:`fly_block` strings them together for N vehicles over many steps (parallel over
+vehicles), the control of every stage given in advance (an open-loop wrench) or
+evaluated inside the loop (thrusters with an optional tracking law: the schedule, the
+feedback, the thrusters' gains, deadbands and limits).  A run whose state feedback is
+only a Python callable calls the same stage functions through the batch wrappers
+:func:`stages_state`, :func:`stages_slope` and :func:`stages_finish`.  The dynamics are
+:func:`geoauv.dynamics.compiled.rhs_into`.
 
 The functions are defined in :mod:`geoauv.dynamics.compiled`, beside the model: Numba
 invalidates its on-disk cache per source file, so a kernel cached in this file would
@@ -20,15 +22,18 @@ keep running an outdated model after an edit of that one.
 """
 
 from ..dynamics.compiled import (
+    DEVIATION,
+    DIRECT,
+    LAW,
     NONFINITE,
     OK,
     TOO_FAST,
     advance,
     check,
     finish,
+    fly_block,
     quat_rhs,
     quat_rotation,
-    run_block,
     stage_scratch,
     stage_slope,
     stage_state,
@@ -47,7 +52,10 @@ __all__ = [
     "stage_slope",
     "finish",
     "check",
-    "run_block",
+    "DIRECT",
+    "LAW",
+    "DEVIATION",
+    "fly_block",
     "stages_state",
     "stages_slope",
     "stages_finish",

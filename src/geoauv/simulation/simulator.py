@@ -28,10 +28,10 @@ from ..geometry.rotations import (
 )
 from ..vehicle.model import Vehicle
 from . import kernels
-from .inputs import ControlInput, as_control_input
+from .inputs import ControlInput, ThrusterLaw, as_control_input
 
 __all__ = ["SimulationResult", "BatchSimulationResult", "simulate", "simulate_batch",
-           "time_grid"]
+           "step_each", "time_grid"]
 
 Array = NDArray[np.float64]
 
@@ -151,6 +151,8 @@ class BatchSimulationResult:
     status: NDArray[np.str_]
     message: str
     method: str
+    max_tracking_deviation: Array | None = None
+    saturated: NDArray[np.bool_] | None = None
 
     @property
     def ok(self) -> NDArray[np.bool_]:
@@ -438,6 +440,8 @@ class _Run:
     twists: Array
     code: NDArray[np.int64]
     bad_step: NDArray[np.int64]
+    deviation: Array | None = None
+    saturated: NDArray[np.bool_] | None = None
 
 
 def _stage_times(grid: Array) -> Array:
@@ -459,36 +463,148 @@ def _wrench_rows(w: Array, nb: int, where: str) -> Array:
     return w.reshape(-1, 6)
 
 
+def _c(a: Any, dtype: Any = np.float64) -> Any:
+    """A C-contiguous, writable array (one type per argument of the compiled kernel)."""
+    return np.require(a, dtype, ["C", "W"])
+
+
+def _members(m: int, nb: int, what: str) -> NDArray[np.int64]:
+    """Each of nb vehicles' column of a table with m columns (1: shared)."""
+    if m == 1:
+        return np.zeros(nb, dtype=np.int64)
+    if m != nb:
+        raise InputError(f"control: expected {what} for 1 or {nb} vehicles, found {m}")
+    return np.arange(nb, dtype=np.int64)
+
+
+def _hold_rows(times: Array, t: Array) -> NDArray[np.int64]:
+    """Index of the sample-and-hold row active at each t (row k on [t_k, t_{k+1}))."""
+    k = np.searchsorted(times, t, side="right") - 1
+    return _c(np.clip(k, 0, len(times) - 1), np.int64)
+
+
+def _nearest_rows(times: Array, t: Array) -> NDArray[np.int64]:
+    """Index of the tabulated time nearest to each t, the earlier one on a tie (as
+    ``geoauv.mission.tracking.Reference.at``)."""
+    i = np.searchsorted(times, t)
+    i = np.minimum(i, times.size - 1)
+    back = (i > 0) & (np.abs(times[np.maximum(i - 1, 0)] - t) <= np.abs(times[i] - t))
+    return _c(np.where(back, i - 1, i), np.int64)
+
+
+class _Kernel:
+    """The arguments of :func:`kernels.fly_block` for one run, unused ones as empty
+    arrays of their fixed types (so that the kernel is compiled once)."""
+
+    def __init__(self, params: ModelParameters, nb: int, grid: Array, max_speed: float,
+                 rec_index: NDArray[Any]) -> None:
+        rows, tx, ty, tn, flags = pack(params)
+        self.model = (rows, _members(rows.shape[0], nb, "parameters"), tx, ty, tn, flags)
+        self.grid = grid
+        self.goff = np.zeros(nb, dtype=np.int64)
+        self.max_speed = float(max_speed)
+        n_rec = rec_index.size
+        self.out = (np.empty((nb, n_rec, 3, 3)), np.empty((nb, n_rec, 3)),
+                    np.empty((nb, n_rec, 6)))
+        steps = grid.size - 1
+        self.rec_slot = np.full(steps, -1, dtype=np.int64)
+        self.rec_slot[rec_index[1:] - 1] = np.arange(1, n_rec)
+        self.code = np.zeros(nb, dtype=np.int64)
+        self.bad_step = np.full(nb, -1, dtype=np.int64)
+        self.dev = np.zeros(nb)
+        self.sat = np.zeros(nb, dtype=np.bool_)
+        e1, e2, e3 = np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0, 0))
+        ei = np.zeros((0, 3), dtype=np.int64)
+        # thrusters: B, limits, gain, deadband, each vehicle's row of them
+        self.thrusters = (e2, e1, e1, e2, e2, np.zeros(nb, dtype=np.int64))
+        # feedback: reference table and rows, gains and rows, allocation
+        self.feedback = (e3, e2, e2, ei, e3, e3, ei, e2)
+
+    def run(self, rot: Array, pos: Array, xi: Array, s0: int, nsteps: int, forces: Array,
+            frow: NDArray[np.int64], fmem: NDArray[np.int64], options: int) -> None:
+        out_r, out_b, out_x = self.out
+        kernels.fly_block(*self.model, rot, pos, xi, self.code, self.bad_step, self.grid,
+                          int(s0), self.goff, int(nsteps), _c(forces), frow, fmem,
+                          *self.thrusters, *self.feedback, int(options), self.max_speed,
+                          self.rec_slot[s0:s0 + nsteps], out_r, out_b, out_x, self.dev,
+                          self.sat)
+
+    def use_law(self, law: ThrusterLaw, nb: int, stage_t: Array) -> tuple[Array, Any, int]:
+        """Set the thruster and feedback arguments of ``law``; returns the forces table
+        (k, M, n), each vehicle's column and the options."""
+        b = _c(law.thruster_matrix)
+        n = b.shape[1]
+        forces = np.asarray(law.forces, dtype=float)
+        if forces.ndim == 2:
+            forces = forces[:, None, :]
+        fmem = _members(forces.shape[1], nb, "thruster forces")
+
+        gain = (np.ones((1, n)) if law.gain is None
+                else np.asarray(law.gain, dtype=float).reshape(-1, n))
+        dead = (np.zeros((1, n)) if law.deadband is None
+                else np.asarray(law.deadband, dtype=float).reshape(-1, n))
+        q = max(gain.shape[0], dead.shape[0])
+        gain, dead = _c(np.broadcast_to(gain, (q, n))), _c(np.broadcast_to(dead, (q, n)))
+        gmem = _members(q, nb, "thruster gains and deadbands")
+        self.thrusters = (b, _c(np.broadcast_to(law.lower, (n,))),
+                          _c(np.broadcast_to(law.upper, (n,))), gain, dead, gmem)
+        options = 0
+        ref = law.reference
+        if ref is not None and (law.allocation is not None or law.track_deviation):
+            refi = _nearest_rows(np.asarray(ref.times, dtype=float), stage_t)
+            kp = np.zeros((1, 6, 6)) if law.kp is None else np.asarray(law.kp, dtype=float)
+            kd = np.zeros((1, 6, 6)) if law.kd is None else np.asarray(law.kd, dtype=float)
+            kp, kd = kp.reshape(-1, 6, 6), kd.reshape(-1, 6, 6)
+            kidx = (np.zeros(stage_t.shape, dtype=np.int64) if law.gain_times is None
+                    else _hold_rows(np.asarray(law.gain_times, dtype=float), stage_t))
+            alloc = (np.zeros((n, 6)) if law.allocation is None
+                     else np.asarray(law.allocation, dtype=float))
+            self.feedback = (_c(ref.rotations), _c(ref.positions), _c(ref.twists), refi,
+                             _c(kp), _c(kd), kidx, _c(alloc))
+            options |= (kernels.LAW if law.allocation is not None else 0) | (
+                kernels.DEVIATION if law.track_deviation else 0)
+        return forces, fmem, options
+
+
 def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None, grid: Array,
            rec_index: NDArray[Any], rot: Array, pos: Array, xi: Array, max_speed: float,
            progress: Callable[[float], None] | None = None) -> _Run:
     """Fixed-step RKMK4 of N vehicles (rot (N, 3, 3), pos (N, 3), xi (N, 6), modified in
     place) over ``grid``, recording at grid indices ``rec_index``.
 
-    Open loop: the compiled :func:`kernels.run_block` over blocks of steps, the inputs of
-    a block evaluated first.  With state feedback: the same compiled stages, one step at
-    a time, the feedback (t, R (N, 3, 3), b (N, 3), ξ (N, 6)) → (N, 6) called between
-    them, until every vehicle has diverged (the later records keep the frozen states).
+    The compiled :func:`kernels.fly_block` over blocks of steps: with a
+    :class:`ThrusterLaw` (``ctl.law``) it evaluates the thrusters (and the feedback) itself;
+    otherwise, open loop, the wrench of every stage of a block is evaluated first.  A
+    feedback given only as a Python callable (t, R (N, 3, 3), b (N, 3), ξ (N, 6)) → (N, 6)
+    is called between the same compiled stages, one step at a time, until every vehicle
+    has diverged (the later records keep the frozen states).
     """
-    rows, tx, ty, tn, flags = pack(params)
     nb = rot.shape[0]
-    pidx = (np.zeros(nb, dtype=np.int64) if rows.shape[0] == 1
-            else np.arange(nb, dtype=np.int64))
-    n_rec = rec_index.size
-    out_r = np.empty((nb, n_rec, 3, 3))
-    out_b = np.empty((nb, n_rec, 3))
-    out_x = np.empty((nb, n_rec, 6))
-    out_r[:, 0], out_b[:, 0], out_x[:, 0] = rot, pos, xi
     steps = grid.size - 1
-    rec_slot = np.full(steps, -1, dtype=np.int64)
-    rec_slot[rec_index[1:] - 1] = np.arange(1, n_rec)
-    code = np.zeros(nb, dtype=np.int64)
-    bad_step = np.full(nb, -1, dtype=np.int64)
     stage_t = _stage_times(grid)
+    run = _Kernel(params, nb, grid, max_speed, rec_index)
+    out_r, out_b, out_x = run.out
+    out_r[:, 0], out_b[:, 0], out_x[:, 0] = rot, pos, xi
+    law = ctl.law
+    if law is not None:
+        forces, fmem, options = run.use_law(law, nb, stage_t)
+        times = np.asarray(law.times, dtype=float)
+        block = max(1, min(steps, _BLOCK_FLOATS // 3))
+        if progress is not None:
+            block = max(1, min(block, -(-steps // 100)))  # progress a hundred times at most
+        for s0 in range(0, steps, block):
+            ts = stage_t[s0:s0 + block]
+            run.run(rot, pos, xi, s0, ts.shape[0], forces, _hold_rows(times, ts), fmem,
+                    options)
+            if progress is not None:
+                progress(float(grid[min(s0 + block, steps)] - grid[0]))
+        return _Run(out_r, out_b, out_x, run.code, run.bad_step,
+                    run.dev if options & kernels.DEVIATION else None,
+                    run.sat if options & kernels.LAW else None)
     if feedback is None:
         first = _wrench_rows(ctl.wrench(float(stage_t[0, 0])), nb, "at the start")
         m = first.shape[0]
-        widx = np.zeros(nb, dtype=np.int64) if m == 1 else np.arange(nb, dtype=np.int64)
+        fmem = _members(m, nb, "wrenches")
         block = max(1, min(steps, _BLOCK_FLOATS // (18 * m)))
         for s0 in range(0, steps, block):
             ts = stage_t[s0:s0 + block]
@@ -496,14 +612,14 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
             if w.shape[1:] not in ((6,), (m, 6)):
                 raise InputError(f"control: expected wrenches of shape (6,) or ({m}, 6), "
                                  f"found {w.shape[1:]}")
-            w = np.ascontiguousarray(np.broadcast_to(
-                w.reshape(ts.shape + (-1, 6)), ts.shape + (m, 6)))
-            kernels.run_block(rows, pidx, tx, ty, tn, flags, rot, pos, xi, code, bad_step,
-                              grid, s0, w, widx, max_speed, rec_slot[s0:s0 + block], out_r,
-                              out_b, out_x)
+            w = np.broadcast_to(w.reshape((ts.size, -1, 6)), (ts.size, m, 6))
+            frow = np.arange(ts.size, dtype=np.int64).reshape(ts.shape)
+            run.run(rot, pos, xi, s0, ts.shape[0], w, frow, fmem, kernels.DIRECT)
             if progress is not None:
                 progress(float(grid[min(s0 + block, steps)] - grid[0]))
-        return _Run(out_r, out_b, out_x, code, bad_step)
+        return _Run(out_r, out_b, out_x, run.code, run.bad_step)
+    rows, pidx, tx, ty, tn, flags = run.model
+    rec_slot, code, bad_step = run.rec_slot, run.code, run.bad_step
     kt = np.empty((nb, 4, 6))
     kx = np.empty((nb, 4, 6))
     th = np.empty((nb, 6))
@@ -517,7 +633,7 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
             kernels.stages_state(st, h, rot, pos, xi, kt, kx, th, rs, bs, xs)
             tc = float(stage_t[i, 0 if st == 0 else (1 if st < 3 else 2)])
             w = np.asarray(ctl.wrench(tc), dtype=float) + feedback(tc, rs, bs, xs)
-            w = np.ascontiguousarray(np.broadcast_to(w, (nb, 6)), dtype=np.float64)
+            w = _c(np.broadcast_to(w, (nb, 6)))
             kernels.stages_slope(st, rows, pidx, tx, ty, tn, flags, th, rs, xs, w, kt, kx)
         kernels.stages_finish(h, rot, pos, xi, kt, kx, th, code, bad_step, i, max_speed)
         if progress is not None and (i + 1) % every == 0:
@@ -698,4 +814,49 @@ def simulate_batch(
     wrenches = _recorded_wrenches(ctl, feedback, records, run.rotations, run.positions,
                                   run.twists)
     return BatchSimulationResult(records, run.positions, run.rotations, run.twists, wrenches,
-                                 status, message, "rkmk4")
+                                 status, message, "rkmk4", run.deviation, run.saturated)
+
+
+def step_each(params: ModelParameters, grid: Array, steps: Any, rotations: Array,
+              positions: Array, twists: Array, wrenches: Array
+              ) -> tuple[Array, Array, Array, NDArray[np.bool_]]:
+    """One fixed RKMK4 step for each of many states, each with its own step of ``grid``
+    and its own wrench held over it, in one call of the compiled loop (what a
+    linearisation along a trajectory needs: every step, every perturbed direction).
+
+    Parameters
+    ----------
+    params : ModelParameters
+        One model (unbatched), shared by all states.
+    grid : (K + 1,) array
+        Step times, s.
+    steps : (N,) int array
+        State i takes the step grid[steps[i]] → grid[steps[i] + 1].
+    rotations, positions, twists : arrays
+        The states (N, 3, 3), (N, 3), (N, 6) at the start of their steps.
+    wrenches : (N, 6) array
+        Each state's wrench, held over its step.
+
+    Returns
+    -------
+    tuple
+        (R (N, 3, 3), b (N, 3), ξ (N, 6)) at the end of each step and ok (N,) (False:
+        the step diverged, the state is the start's).
+    """
+    if params.batch_shape:
+        raise InputError("params: expected one model, found a batch")
+    g = _c(np.asarray(grid, dtype=float))
+    k = _c(np.asarray(steps), np.int64).reshape(-1)
+    nb = k.size
+    if nb and (k.min() < 0 or k.max() > g.size - 2):
+        raise InputError(f"steps: expected indices 0 … {g.size - 2}, found {k.min()} … "
+                         f"{k.max()}")
+    rot = _c(np.array(rotations, dtype=float).reshape(nb, 3, 3))
+    pos = _c(np.array(positions, dtype=float).reshape(nb, 3))
+    xi = _c(np.array(twists, dtype=float).reshape(nb, 6))
+    forces = _c(np.asarray(wrenches, dtype=float).reshape(1, nb, 6))
+    run = _Kernel(params, nb, g, DEFAULT_MAX_SPEED, np.zeros(1, dtype=np.int64))
+    run.goff = k
+    run.run(rot, pos, xi, 0, 1, forces, np.zeros((1, 3), dtype=np.int64),
+            np.arange(nb, dtype=np.int64), kernels.DIRECT)
+    return rot, pos, xi, run.code == kernels.OK

@@ -142,59 +142,28 @@ def _produced(u: Array, gain: Array, deadband: Array, lo: Array, hi: Array) -> A
 
 def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
     from ..simulation import simulate_batch
-    from ..simulation.inputs import ControlInput
+    from ..simulation.inputs import ControlInput, ThrusterLaw
 
-    n = batch.gain.shape[0]
-    b_mat = job.thruster_matrix
     lo, hi = job.lower, job.upper
     ref = job.reference
-    grid = job.grid
-    dev = np.zeros(n)
-    sat = np.zeros(n, dtype=bool)
-    cache: dict[int, Array] = {}
-
-    def open_wrench(t: float) -> Array:
-        k = hold_index(job.times, t)
-        w = cache.get(k)
-        if w is None:
-            cache.clear()
-            w = _produced(job.forces[k], batch.gain, batch.deadband, lo, hi) @ b_mat.T
-            cache[k] = w
-        return w
-
-    table: list[Array] = []
-
-    def open_wrenches(ts: Array) -> Array:
-        # every schedule row's perturbed wrench (K, n, 6), computed once, then gathered
-        if not table:
-            f = _produced(job.forces[:, None, :], batch.gain, batch.deadband, lo, hi)
-            table.append(np.einsum("knj,ij->kni", f, b_mat))
-        k = np.clip(np.searchsorted(job.times, ts, side="right") - 1, 0, len(job.times) - 1)
-        return table[0][k]
-
-    def observe(t: float, pos: Array) -> None:
-        # the first RKMK4 stage of a step sees the true state at a grid time
-        i = int(np.searchsorted(grid, t))
-        if i < grid.size and grid[i] == t:
-            np.maximum(dev, np.linalg.norm(pos - ref.at(t)[1], axis=-1), out=dev)
-
     if closed:
-        ctl = job.controller
-
-        def fb(t: float, rot: Array, pos: Array, xi: Array) -> Array:
-            observe(t, pos)
-            u = ctl.command(t, rot, pos, xi)
-            f = batch.gain * u
-            sat[:] |= ((f > hi + 1e-9) | (f < lo - 1e-9)).any(axis=-1)
-            f = np.where(np.abs(f) < batch.deadband, 0.0, f)
-            return np.clip(f, lo, hi) @ b_mat.T
-
-        zero = np.zeros((n, 6))
-        control = ControlInput(lambda t: zero, job.times[1:].copy(), feedback=fb,
-                               description="feedback")
+        # the controller's law in the compiled loop, through the perturbed thrusters
+        law = job.controller.thruster_law(job.thruster_matrix, gain=batch.gain,
+                                          deadband=batch.deadband, track_deviation=True)
     else:
-        control = ControlInput(open_wrench, job.times[1:].copy(),
-                               description="perturbed thrusters", wrench_at_times=open_wrenches)
+        law = ThrusterLaw(job.times, job.forces, job.thruster_matrix, lo, hi,
+                          gain=batch.gain, deadband=batch.deadband, reference=ref,
+                          track_deviation=True)
+    wrench = _Wrench(job, batch)
+    control = ControlInput(wrench.zero if closed else wrench, job.times[1:].copy(),
+                           description="perturbed thrusters", law=law,
+                           feedback=wrench.feedback if closed else None)
+    res = simulate_batch(batch.params, job.duration, control,
+                         initial_pose=(batch.initial_rotation, batch.initial_position),
+                         dt=job.dt, record="final")
+    if closed:
+        sat = np.asarray(res.saturated, dtype=bool)
+    else:
         # saturation: gain · u beyond a limit at some step (gain may be negative)
         umax, umin = job.forces.max(axis=0), job.forces.min(axis=0)
         fmax = np.maximum(batch.gain * umax, batch.gain * umin)
@@ -202,22 +171,11 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
         keep_hi = np.abs(fmax) >= batch.deadband
         keep_lo = np.abs(fmin) >= batch.deadband
         sat = (((fmax > hi + 1e-9) & keep_hi) | ((fmin < lo - 1e-9) & keep_lo)).any(axis=1)
-    if closed:
-        res = simulate_batch(batch.params, job.duration, control,
-                             initial_pose=(batch.initial_rotation, batch.initial_position),
-                             dt=job.dt, record="final")
-    else:
-        # open loop: no Python between the steps (the compiled kernel runs the whole
-        # chunk); the tracking deviation is read from the positions recorded at the grid
-        res = simulate_batch(batch.params, job.duration, control,
-                             initial_pose=(batch.initial_rotation, batch.initial_position),
-                             dt=job.dt, record="all", record_dt=job.dt)
-        ref_b = np.array([ref.at(float(t))[1] for t in res.t])
-        np.maximum(dev, np.linalg.norm(res.positions - ref_b, axis=-1).max(axis=1), out=dev)
     pos = res.positions[:, -1]
     rot = res.rotations[:, -1]
-    r_end, b_end, _ = ref.at(job.duration)
-    np.maximum(dev, np.linalg.norm(pos - b_end, axis=-1), out=dev)
+    _, b_end, _ = ref.at(job.duration)
+    dev = np.maximum(np.asarray(res.max_tracking_deviation),
+                     np.linalg.norm(pos - b_end, axis=-1))
     goal_r, goal_b = job.goal
     return {
         "position_error": np.linalg.norm(pos - goal_b, axis=-1),
@@ -226,6 +184,29 @@ def _sim_chunk(job: _Job, batch: Any, closed: bool) -> dict[str, Array]:
         "saturated": sat.copy(),
         "status": np.asarray(res.status).astype(str),
     }
+
+
+class _Wrench:
+    """The wrench of a chunk's perturbed thrusters (N, 6), open loop at time t or with
+    the controller's feedback: the Python reference of the compiled law (it gives the
+    wrenches recorded with the two recorded states)."""
+
+    def __init__(self, job: _Job, batch: Any) -> None:
+        self.job, self.batch = job, batch
+        self.zeros = np.zeros((batch.gain.shape[0], 6))
+
+    def _through(self, u: Array) -> Array:
+        j, b = self.job, self.batch
+        return _produced(u, b.gain, b.deadband, j.lower, j.upper) @ j.thruster_matrix.T
+
+    def __call__(self, t: float) -> Array:
+        return self._through(self.job.forces[hold_index(self.job.times, t)])
+
+    def zero(self, t: float) -> Array:
+        return self.zeros
+
+    def feedback(self, t: float, rot: Array, pos: Array, xi: Array) -> Array:
+        return self._through(self.job.controller.command(t, rot, pos, xi))
 
 
 def _run_chunk(job: _Job, draws: Draws, feedback: bool) -> dict[str, Array]:

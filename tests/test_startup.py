@@ -1,0 +1,138 @@
+"""The first run: the user is told the compiled core is being compiled, within a second;
+nothing is compiled for --help or bad input (issues 20 and 21)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from geoauv import _jit
+
+
+def _env(cache: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env["NUMBA_CACHE_DIR"] = str(cache)
+    return env
+
+
+def test_first_demo_says_it_compiles_within_a_second(tmp_path):
+    """With an empty NUMBA_CACHE_DIR the demo's first lines name the one-time compile
+    (and its estimated length) within 1 s of the first mission's line."""
+    cache = tmp_path / "numba"
+    cache.mkdir()
+    proc = subprocess.Popen([sys.executable, "-m", "geoauv", "demo", "--out",
+                             str(tmp_path / "demo")], env=_env(cache), text=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    seen: list[tuple[float, str]] = []
+    try:
+        assert proc.stderr is not None
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            line = proc.stderr.readline()
+            if not line:
+                break
+            seen.append((time.monotonic(), line.strip()))
+            if "compiling the simulation core once" in line:
+                break
+    finally:
+        proc.kill()
+        proc.wait()
+    first = next(t for t, text in seen if text.startswith("geoauv: [1/"))
+    notice = [(t, text) for t, text in seen if "compiling the simulation core once" in text]
+    assert notice, seen
+    t, text = notice[0]
+    assert t - first <= 1.0
+    assert "later runs skip this" in text and " s;" in text
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["simulate", "odin", "--duration", "-5"],
+                                  ["run", "no-such-mission.toml", "--out", "x"]])
+def test_help_and_bad_input_compile_nothing(tmp_path, argv):
+    cache = tmp_path / "numba"
+    cache.mkdir()
+    r = subprocess.run([sys.executable, "-m", "geoauv", *argv], env=_env(cache),
+                       capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode in (0, 2)
+    written = [p for p in cache.rglob("*") if p.is_file()]
+    assert written == []
+
+
+def test_cache_is_shared_by_sources_not_by_path(tmp_path, monkeypatch):
+    """The cache folder depends on the kernels' sources (their stamp), not on where the
+    package is installed; NUMBA_CACHE_DIR moves it."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert _jit.cache_folder() == tmp_path / f"geoauv-{_jit._STAMP}"
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert _jit.cache_folder() == tmp_path / "xdg" / "geoauv" / f"numba-{_jit._STAMP}"
+    assert len(_jit._STAMP) == 16 and _jit._STAMP == _jit._stamp()
+
+
+def test_every_kernel_compiles_for_one_signature():
+    """After a flight, a plan, an LQR and a Monte-Carlo chunk, no kernel of the package
+    holds more than one compiled signature (each compile is paid once)."""
+    from numba.core.registry import CPUDispatcher
+
+    import geoauv
+    from geoauv.study.montecarlo import run_montecarlo
+
+    root = Path(__file__).resolve().parents[1]
+    run_montecarlo(root / "examples" / "missions" / "odin-heave.toml", 8, dt=0.05,
+                   feedback=True)
+    odin = geoauv.load_vehicle("odin")
+    geoauv.plan(odin, [0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 10, 0], axes=[3, 4, 5])
+    geoauv.body_acceleration(odin, [[1, 0, 0], [0, 1, 0], [0, 0, 1]], [0] * 6, [0] * 6)
+    many = {}
+    for module in ("dynamics.compiled", "geometry.kernels", "planning.compiled",
+                   "dynamics.stability"):
+        mod = sys.modules[f"geoauv.{module}"]
+        for name, obj in vars(mod).items():
+            if isinstance(obj, CPUDispatcher) and len(obj.signatures) > 1:
+                many[f"{module}.{name}"] = [str(s) for s in obj.signatures]
+    # segment_twist is also called by the planner's Python on a family's matrix (C) and
+    # by the compiled solver on a slice of the packed matrices (A): two layouts
+    many.pop("planning.compiled.segment_twist", None)
+    assert many == {}
+
+
+def test_notice_only_when_a_kernel_is_not_cached(monkeypatch):
+    """The notice names the estimate of what is not compiled yet, once per process, and
+    says nothing when every kernel of the command is cached."""
+    class Fake:
+        def __init__(self, compiled):
+            self.overloads = {"sig": object()} if compiled else {}
+
+    said: list[str] = []
+    monkeypatch.setattr(_jit, "_ANNOUNCED", [])
+    monkeypatch.setattr(_jit.event, "register", lambda *a: None)
+    monkeypatch.setattr(_jit, "KERNELS", {"a.warm": (Fake(True), "flight", 30.0)})
+    assert _jit.announce_compiling(["flight"], said.append) == 0.0 and said == []
+    monkeypatch.setattr(_jit, "KERNELS", {"a.warm": (Fake(True), "flight", 30.0),
+                                          "a.cold": (Fake(False), "flight", 42.0),
+                                          "a.other": (Fake(False), "planner", 100.0)})
+    assert _jit.announce_compiling(["flight"], said.append) == 42.0
+    assert said == ["compiling the simulation core once (about 40 s; later runs skip this)"]
+    assert _jit.announce_compiling(["flight", "planner"], said.append) == 142.0
+    assert len(said) == 1                                 # once per process
+
+
+def test_cached_reads_the_on_disk_index(tmp_path):
+    """A kernel compiled by one process counts as cached in the next (Numba's index in the
+    shared folder); one never compiled does not."""
+    env = _env(tmp_path)
+    compile_one = ("import numpy as np; from geoauv.geometry import kernels; "
+                   "kernels.exp_se3(np.zeros(6), np.empty((3, 3)), np.empty(3))")
+    subprocess.run([sys.executable, "-c", compile_one], env=env, check=True, timeout=300)
+    check = ("from geoauv import _jit; from geoauv.geometry import kernels; "
+             "from geoauv.dynamics import compiled; "
+             "print(_jit._cached(kernels.exp_se3), _jit._cached(compiled.fly_block))")
+    r = subprocess.run([sys.executable, "-c", check], env=env, capture_output=True,
+                       text=True, check=True, timeout=300)
+    assert r.stdout.split() == ["True", "False"]
+    index = list((tmp_path / f"geoauv-{_jit._STAMP}" / "geometry.kernels").glob("*.nbi"))
+    assert [p.name.split("-")[0] for p in index] == ["kernels.exp_se3"]
