@@ -63,3 +63,19 @@ def test_scanner_finds_round_off():
     assert below_resolution("V = a·(1, 2.503e-16, -1.427e-20)")
     assert not below_resolution("T3 saturates 1e-06° tol 1e-09 at 0.5 s, x 3.665 m, v1 = 0")
     assert page_text('<p title="S1, 1e-12 N">a</p><script>1e-30</script>').count("1e-12") == 1
+
+
+def test_json_rows_and_arrays_at_once_keep_the_rules():
+    """finite_json converts a row of floats and a numeric array in one pass: the same
+    rules as value by value (non-finite → None, −0.0 → 0.0, ints and bools kept)."""
+    nan, inf = float("nan"), float("inf")
+    row = [-0.0, nan, inf, -inf, 2.5, 1e-300]
+    arr = np.array([[-0.0, nan], [inf, 3.0]])
+    doc = finite_json({"row": row, "arr": arr, "ints": np.arange(3), "ok": np.array([True]),
+                       "f32": np.array([-0.0, 0.5], dtype=np.float32)})
+    assert doc["row"] == [0.0, None, None, None, 2.5, 1e-300]
+    assert doc["arr"] == [[0.0, None], [None, 3.0]]
+    assert doc["ints"] == [0, 1, 2] and doc["ok"] == [True] and doc["f32"] == [0.0, 0.5]
+    assert "-0.0" not in json.dumps(doc)
+    slow = finite_json({"row": [np.float64(v) for v in row]})
+    assert slow["row"] == doc["row"]

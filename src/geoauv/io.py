@@ -115,8 +115,21 @@ def finite_json(x: Any, *, strict: bool = False) -> Any:
     if isinstance(x, Mapping):
         return {str(k): finite_json(v, strict=strict) for k, v in x.items()}
     if isinstance(x, list | tuple):
+        if x and all(type(v) is float for v in x):        # a row of plain floats at once
+            return [v + 0.0 if v - v == 0.0 else None for v in x]  # inf − inf, NaN: not 0
         return [finite_json(v, strict=strict) for v in x]
     if isinstance(x, np.ndarray):
+        # numbers converted by numpy as a whole, not one call per value
+        if x.dtype.kind in "biu":
+            return x.tolist()
+        if x.dtype.kind == "f":
+            x = x + 0.0                                 # −0.0 is written 0.0
+            finite = np.isfinite(x)
+            if finite.all():
+                return x.tolist()
+            out = x.astype(object)
+            out[~finite] = None
+            return out.tolist()
         return finite_json(x.tolist(), strict=strict)
     if isinstance(x, bool | np.bool_):
         return bool(x)
