@@ -43,7 +43,7 @@ from ..errors import InputError
 from ..geometry import kernels
 from ..geometry.se3 import log_error
 from ..simulation.inputs import ControlInput, ThrusterLaw
-from ..simulation.simulator import time_grid
+from ..simulation.simulator import nearest_rows, time_grid
 from .schedule import planned_motion
 
 __all__ = ["DEFAULT_BANDWIDTH", "FEEDBACK_LAWS", "Reference", "TrackingController",
@@ -128,7 +128,7 @@ class Reference:
         i = int(self.index(np.array([float(t)]))[0])
         return self.rotations[i], self.positions[i], self.twists[i]
 
-    def index(self, times: Array) -> NDArray[np.intp]:
+    def index(self, times: Array) -> NDArray[np.int64]:
         """The row :meth:`at` reads for each time (the nearest, the earlier on a tie).
 
         Parameters
@@ -141,11 +141,7 @@ class Reference:
         (k,) int ndarray
             Rows of the table.
         """
-        t = np.asarray(times, dtype=float)
-        i = np.minimum(np.searchsorted(self.times, t), self.times.size - 1)
-        back = (i > 0) & (np.abs(self.times[np.maximum(i - 1, 0)] - t)
-                          <= np.abs(self.times[i] - t))
-        return np.where(back, i - 1, i)
+        return nearest_rows(self.times, times)
 
 
 class _PlanReference:

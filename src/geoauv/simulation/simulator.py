@@ -483,9 +483,24 @@ def _hold_rows(times: Array, t: Array) -> NDArray[np.int64]:
     return _c(np.clip(k, 0, len(times) - 1), np.int64)
 
 
-def _nearest_rows(times: Array, t: Array) -> NDArray[np.int64]:
-    """Index of the tabulated time nearest to each t, the earlier one on a tie (as
-    ``geoauv.mission.tracking.Reference.at``)."""
+def nearest_rows(times: Array, t: Array) -> NDArray[np.int64]:
+    """Index of the tabulated time nearest to each t, the earlier one on a tie (the row a
+    tabulated reference, ``geoauv.mission.tracking.Reference.at``, reads).
+
+    Parameters
+    ----------
+    times : (m,) array
+        The table's times, increasing, s.
+    t : array
+        Times, s.
+
+    Returns
+    -------
+    int64 ndarray
+        Rows of the table, the shape of ``t``.
+    """
+    times = np.asarray(times, dtype=float)
+    t = np.asarray(t, dtype=float)
     i = np.searchsorted(times, t)
     i = np.minimum(i, times.size - 1)
     back = (i > 0) & (np.abs(times[np.maximum(i - 1, 0)] - t) <= np.abs(times[i] - t))
@@ -551,7 +566,7 @@ class _Kernel:
         options = 0
         ref = law.reference
         if ref is not None and (law.allocation is not None or law.track_deviation):
-            refi = _nearest_rows(np.asarray(ref.times, dtype=float), stage_t)
+            refi = nearest_rows(ref.times, stage_t)
             kp = np.zeros((1, 6, 6)) if law.kp is None else np.asarray(law.kp, dtype=float)
             kd = np.zeros((1, 6, 6)) if law.kd is None else np.asarray(law.kd, dtype=float)
             kp, kd = kp.reshape(-1, 6, 6), kd.reshape(-1, 6, 6)
