@@ -225,7 +225,7 @@ def _write_doc(meta: dict, results: dict) -> None:
                  "body_acceleration_us": "`body_acceleration`, one call (not a step)",
                  "rkmk4_step_single_us": "`simulate()`, one vehicle, per RKMK4 step"}
         for k, v in figs.items():
-            label = names.get(k, k.replace("kernel_", "plain compiled kernel `run_block`, N = ")
+            label = names.get(k, k.replace("kernel_", "plain compiled kernel `fly_block`, N = ")
                               .replace("rkmk4_batch_", "`simulate_batch`, N = ")
                               .replace("_us_per_vehicle_step", ", per vehicle-step"))
             lines.append(f"| {label} | {v:.3f} | {base / v:.1f} |")
