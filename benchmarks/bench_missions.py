@@ -5,14 +5,16 @@
   ±60°, any yaw;
 * 20 random goals for the BlueROV2 Heavy with random single and double thruster
   failures (same goal box);
+* 30 fresh random goals for the BlueROV2 Heavy with random double failures (same goal
+  box, a generator seed no other benchmark or test uses; issue 20's refinement bound);
 
 each planned, refined against its flown execution and flown open loop on the full
 model (the allocated, discretised thruster schedule ``geoauv run`` flies) through
 :func:`geoauv.mission.execute`.  Reported: how many were planned, how many runs are ok
 (final position ≤ 0.1 m, attitude ≤ 2°, no saturation, below the surface), how many
-surfaced, the worst flown errors, and the planning time including refinement (median
-and max; the baseline measured in the same run is the best of three warm kinematic plans of
-the seed's pitch–heave mission).
+surfaced, the worst flown errors, and the planning time including refinement (median,
+p90 and max, wall and CPU; the baseline measured in the same run is the best of three
+warm kinematic plans of the seed's pitch–heave mission).
 
 Determinism: one mission is planned twice, the second time while two busy processes
 load both cores; the plan JSON must be identical byte for byte.
@@ -61,13 +63,13 @@ def mission_dict(vehicle: str, inputs: dict[str, Any], goal: list[float]) -> dic
 
 def _one(vehicle: str, inputs: dict[str, Any], goal: list[float]) -> dict[str, Any]:
     m = mission_from_dict(mission_dict(vehicle, inputs, goal), where="random")
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     run = execute(m)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     f = run.flight
     return {
         "goal": goal, "inputs": inputs, "planned": bool(run.kinematic.feasible),
-        "ok": bool(run.verdict.ok), "cause": run.verdict.cause, "wall_s": wall,
+        "ok": bool(run.verdict.ok), "cause": run.verdict.cause, "wall_s": wall, "cpu_s": cpu,
         "position_error": None if f is None else f.final_position_error,
         "attitude_error_deg": None if f is None else f.final_attitude_error_deg,
         "surfaced": bool(f is not None and f.surfaced()),
@@ -114,7 +116,7 @@ def _baseline() -> float:
     return best
 
 
-def run(n_goals: int = 20) -> dict[str, Any]:
+def run(n_goals: int = 20, n_fresh: int = 30) -> dict[str, Any]:
     rng = np.random.default_rng(2026)
     odin_goals = random_goals(rng, n_goals)
     rov_goals = random_goals(rng, n_goals)
@@ -123,21 +125,32 @@ def run(n_goals: int = 20) -> dict[str, Any]:
         k = int(rng.integers(1, 3))
         failures.append(sorted(int(x) for x in rng.choice(np.arange(1, 9), size=k,
                                                            replace=False)))
+    fresh = np.random.default_rng(73019)
+    fresh_goals = random_goals(fresh, n_fresh)
+    fresh_failures = [sorted(int(x) for x in fresh.choice(np.arange(1, 9), size=2,
+                                                          replace=False))
+                      for _ in range(n_fresh)]
     base = _baseline()
-    cases: dict[str, list[dict[str, Any]]] = {"odin_345": [], "rov_failures": []}
+    cases: dict[str, list[dict[str, Any]]] = {"odin_345": [], "rov_failures": [],
+                                              "rov_doubles_fresh": []}
     for g in odin_goals:
         cases["odin_345"].append(_one("odin", {"axes": [3, 4, 5]}, g))
     for g, fail in zip(rov_goals, failures, strict=True):
         cases["rov_failures"].append(_one("bluerov2-heavy", {"failed": fail}, g))
+    for g, fail in zip(fresh_goals, fresh_failures, strict=True):
+        cases["rov_doubles_fresh"].append(_one("bluerov2-heavy", {"failed": fail}, g))
     out: dict[str, Any] = {"baseline_chain_solve_s": base}
     for name, rows in cases.items():
         wall = np.array([r["wall_s"] for r in rows])
+        cpu = np.array([r["cpu_s"] for r in rows])
         pos = [r["position_error"] for r in rows if r["position_error"] is not None]
         att = [r["attitude_error_deg"] for r in rows if r["attitude_error_deg"] is not None]
         out[name] = {
             "goals": len(rows), "planned": sum(r["planned"] for r in rows),
             "ok": sum(r["ok"] for r in rows), "surfaced": sum(r["surfaced"] for r in rows),
             "median_s": float(np.median(wall)), "max_s": float(wall.max()),
+            "median_cpu_s": float(np.median(cpu)), "p90_cpu_s": float(np.percentile(cpu, 90)),
+            "max_cpu_s": float(cpu.max()),
             "median_vs_baseline": float(np.median(wall) / base),
             "max_position_error": float(max(pos)) if pos else None,
             "max_attitude_error_deg": float(max(att)) if att else None,
@@ -150,16 +163,17 @@ def run(n_goals: int = 20) -> dict[str, Any]:
 
 if __name__ == "__main__":
     n = int(sys.argv[sys.argv.index("--goals") + 1]) if "--goals" in sys.argv else 20
-    res = run(n)
+    res = run(n, n_fresh=30 if n >= 20 else n)
     if "--json" in sys.argv:
         print(json.dumps(res, indent=2))
     else:
         print(f"baseline (one chain solve) {res['baseline_chain_solve_s']:.3f} s")
-        for name in ("odin_345", "rov_failures"):
+        for name in ("odin_345", "rov_failures", "rov_doubles_fresh"):
             r = res[name]
             print(f"{name}: {r['planned']}/{r['goals']} planned, {r['ok']} ok, "
-                  f"{r['surfaced']} surfaced; median {r['median_s']:.2f} s, max "
-                  f"{r['max_s']:.2f} s; worst {r['max_position_error']} m, "
+                  f"{r['surfaced']} surfaced; CPU median {r['median_cpu_s']:.2f} s, p90 "
+                  f"{r['p90_cpu_s']:.2f} s, max {r['max_cpu_s']:.2f} s; worst "
+                  f"{r['max_position_error']} m, "
                   f"{r['max_attitude_error_deg']}°")
             for bad in r["not_ok"]:
                 print(f"   NOT OK {bad['inputs']} {np.round(bad['goal'], 2).tolist()}: "
@@ -181,17 +195,23 @@ def markdown(result: dict[str, Any]) -> list[str]:
         "is the best of three warm kinematic plans of the seed's pitch–heave mission in "
         f"the same run ({result['baseline_chain_solve_s']:.3f} s).",
         "",
-        "| case | planned | ok | surfaced | median s | max s | worst flown error m / ° |",
-        "|---|---|---|---|---|---|---|",
+        "| case | planned | ok | surfaced | median s | max s | CPU median / p90 / max s "
+        "| worst flown error m / ° |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for name, label in (("odin_345", "ODIN {3,4,5}"),
-                        ("rov_failures", "BlueROV2 Heavy, random single/double failures")):
+    labels = (("odin_345", "ODIN {3,4,5}"),
+              ("rov_failures", "BlueROV2 Heavy, random single/double failures"),
+              ("rov_doubles_fresh", "BlueROV2 Heavy, fresh draw, random double failures"))
+    for name, label in labels:
+        if name not in result:
+            continue
         r = result[name]
         worst = (f"{r['max_position_error']:.3g} / {r['max_attitude_error_deg']:.3g}"
                  if r["max_position_error"] is not None else "–")
         lines.append(f"| {label} | {r['planned']}/{r['goals']} | {r['ok']} | {r['surfaced']} "
-                     f"| {r['median_s']:.2f} | {r['max_s']:.2f} | {worst} |")
-    bads = [bad for name in ("odin_345", "rov_failures") for bad in result[name]["not_ok"]]
+                     f"| {r['median_s']:.2f} | {r['max_s']:.2f} | {r['median_cpu_s']:.2f} / "
+                     f"{r['p90_cpu_s']:.2f} / {r['max_cpu_s']:.2f} | {worst} |")
+    bads = [bad for name, _ in labels if name in result for bad in result[name]["not_ok"]]
     if bads:
         lines += ["", "Not ok, with the verdict's cause:", ""]
     else:

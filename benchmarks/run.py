@@ -77,6 +77,12 @@ AIMS = [
      "missions.rov_failures.max_s", "<", 10.0),
     ("issue 10: the same mission planned twice, once under load: identical JSON",
      "missions.determinism.identical", ">=", 1.0),
+    ("issue 20: BlueROV2 double failures (fresh draw of 30), plan + refinement p90 < 5 "
+     "CPU-s", "missions.rov_doubles_fresh.p90_cpu_s", "<", 5.0),
+    ("issue 20: … and max < 20 CPU-s", "missions.rov_doubles_fresh.max_cpu_s", "<", 20.0),
+    ("issue 20: BlueROV2 single/double failures, plan + refinement p90 < 5 CPU-s",
+     "missions.rov_failures.p90_cpu_s", "<", 5.0),
+    ("issue 20: … and max < 20 CPU-s", "missions.rov_failures.max_cpu_s", "<", 20.0),
     ("issue 19: atlas goals reached in the kinematically controllable cases, share "
      "(the lower of BlueROV2 Heavy and ODIN, aim 95 %)",
      "atlas.vehicles[*].controllable_reached_share", ">=", 0.95),
