@@ -49,10 +49,25 @@ class DurationFit:
         return any(a > b * (1 + 1e-9) for a, b in zip(self.after, self.before, strict=True))
 
 
+#: s: the attainability check samples a segment at least this finely (half the default
+#: control step: a flown schedule allocates every 0.05 s and must not find a peak the
+#: check stepped over)
+SAMPLE_STEP = 0.025
+#: the fine pass samples a segment at most this many times (a segment longer than
+#: 100 s is sampled more coarsely than SAMPLE_STEP; memory and time stay bounded)
+MAX_SAMPLES = 4001
+#: the check keeps every thrust within this share of its limit, a margin for what a
+#: smooth wrench may do between its samples
+LIMIT_SHARE = 0.98
+
+
 def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, Array],
                        inputs: InputSet, *, potential: str = "in-span", drag: str = "mean",
                        samples: int = 41) -> bool:
-    """Whether the segment's in-span wrench is within the working thrusters' limits.
+    """Whether the segment's in-span wrench is within the working thrusters' limits, at
+    each thrust within :data:`LIMIT_SHARE` of its limit: first at ``samples`` points (a
+    cheap refusal), then, if those pass, every :data:`SAMPLE_STEP` s (at most
+    :data:`MAX_SAMPLES` points).
 
     Parameters
     ----------
@@ -62,7 +77,7 @@ def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, A
     inputs : the input set (its working thrusters are allocated).
     potential, drag : how the controls treat potential forces and drag
         (:func:`geoauv.planning.controls.dynamic_controls`).
-    samples : number of wrench samples along the segment.
+    samples : number of wrench samples of the first, coarse pass.
 
     Returns
     -------
@@ -70,12 +85,18 @@ def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, A
         No sample saturates a thruster and every sample is attainable.
     """
     traj = Trajectory(start[0], start[1], (replace(segment, start_time=0.0),))
-    t = np.linspace(0.0, segment.duration, samples)
-    c = dynamic_controls(vehicle, traj, inputs, t=t, potential=potential, drag=drag)
-    wrench = c.wrench - c.unattainable
-    alloc = allocate(vehicle, wrench, working=inputs.working_thrusters(vehicle.thruster_matrix),
-                     times=t)
-    return not alloc.saturations and alloc.status != "unattainable"
+    lo, hi = vehicle.thrust_limits
+    limits = (LIMIT_SHARE * np.asarray(lo, dtype=float), LIMIT_SHARE * np.asarray(hi, dtype=float))
+    working = inputs.working_thrusters(vehicle.thruster_matrix)
+    fine = min(MAX_SAMPLES, int(np.ceil(segment.duration / SAMPLE_STEP)) + 1)
+    for n in (int(samples), fine) if fine > samples else (int(samples),):
+        t = np.linspace(0.0, segment.duration, n)
+        c = dynamic_controls(vehicle, traj, inputs, t=t, potential=potential, drag=drag)
+        alloc = allocate(vehicle, c.wrench - c.unattainable, working=working, times=t,
+                         limits=limits)
+        if alloc.saturations or alloc.status == "unattainable":
+            return False
+    return True
 
 
 def fit_durations(vehicle: Vehicle, trajectory: Trajectory, inputs: InputSet, *,
