@@ -36,6 +36,7 @@ BENCHMARKS = {
     "bad_arguments": ("bench_bad_arguments.py", {"rounds": 5}, {"rounds": 1}),
     "figures": ("bench_figures.py", {"rounds": 2}, {"quick": True}),
     "certify": ("bench_certify.py", {}, {"quick": True}),
+    "feedback": ("bench_feedback.py", {}, {"samples": (200,), "rounds": 1}),
 }
 
 
@@ -94,6 +95,9 @@ AIMS = [
      "figures.all.share", "<", 0.15),
     ("issue 20: figures under 15 % of the warm demo (`--figures essential`, share of CPU)",
      "figures.essential.share", "<", 0.15),
+    ("issue 20: `montecarlo --feedback` ÷ the open-loop study, 10⁴ samples (CPU), < 2 "
+     "(a study with feedback flies every sample twice)",
+     "feedback.rows[N = 10000].ratio", "<", 2.0),
     ("issue 24: --certify certifies every case (ODIN coordinate sets, own metric and origin "
      "at the CB; BlueROV2 rational layout, rank < 6 failures): uncertified cases",
      "certify.not_certified_total", "<", 0.5),
