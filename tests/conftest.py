@@ -54,3 +54,15 @@ def make_thruster(name, position, direction, lo=-10.0, hi=10.0) -> Thruster:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _compile_notice_already_told():
+    """In-process commands never print the one-time "compiling the simulation core once"
+    line: whether the cache is cold when a test runs depends on the tests before it (a
+    clean checkout compiles during the first ones). tests/test_startup.py checks the
+    notice in fresh processes with an empty cache."""
+    from geoauv import _jit
+
+    _jit._ANNOUNCED.append(None)  # type: ignore[arg-type]
+    yield

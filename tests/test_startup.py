@@ -4,6 +4,7 @@ nothing is compiled for --help or bad input (issues 20 and 21)."""
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import time
@@ -12,6 +13,8 @@ from pathlib import Path
 import pytest
 
 from geoauv import _jit
+
+MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
 
 
 def _env(cache: Path) -> dict[str, str]:
@@ -48,6 +51,39 @@ def test_first_demo_says_it_compiles_within_a_second(tmp_path):
     t, text = notice[0]
     assert t - first <= 1.0
     assert "later runs skip this" in text and " s;" in text
+
+
+def _until_notice(argv: list[str], tmp_path: Path) -> list[str]:
+    """The stderr lines of ``geoauv ARGV`` with an empty cache, up to the notice (then the
+    process is killed: nothing is compiled in full)."""
+    cache = tmp_path / "numba"
+    cache.mkdir()
+    proc = subprocess.Popen([sys.executable, "-m", "geoauv", *argv], env=_env(cache),
+                            text=True, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    seen: list[str] = []
+    try:
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            seen.append(line.strip())
+            if "compiling the simulation core once" in line or len(seen) > 20:
+                break
+    finally:
+        proc.kill()
+        proc.wait()
+    return seen
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", str(MISSIONS / "odin-heave.toml"), "--out", "run"],
+    ["simulate", "odin", "--duration", "1"],
+    ["montecarlo", str(MISSIONS / "odin-heave.toml"), "--samples", "10"]])
+def test_run_simulate_and_montecarlo_say_they_compile_before_the_work(tmp_path, argv):
+    seen = _until_notice(argv, tmp_path)
+    assert seen and "compiling the simulation core once" in seen[-1], seen
+    assert re.fullmatch(r"geoauv: compiling the simulation core once \(about \d+ s; later "
+                        r"runs skip this\)", seen[-1]), seen[-1]
+    assert not any(w in line for line in seen[:-1] for w in ("planning", "simulating")), seen
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["simulate", "odin", "--duration", "-5"],

@@ -216,7 +216,11 @@ def command(args: argparse.Namespace) -> int:
         seconds = records / ADAPTIVE_RECORDS_PER_SECOND
         what = (f"simulating {args.duration:g} s with {args.method} ({records:.3g} recorded "
                 "samples; its steps are chosen as it goes)")
-    announce(progress_printer(args), what, seconds)
+    from .._jit import announce_compiling
+
+    say = progress_printer(args)
+    announce_compiling(("flight",) if args.method == "rkmk4" else ("adaptive",), say)
+    announce(say, what, seconds)
     progress = (share_printer(args, f"simulating {vehicle.name}", args.duration)
                 if seconds > ANNOUNCE_AFTER else None)
     # Ω is typed in deg/s (as it is printed); the model's twist is in rad/s
