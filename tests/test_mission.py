@@ -251,6 +251,29 @@ def test_saturation_is_a_cause():
     sat = [c for c in run.verdict.causes if c.kind == "saturation"]
     assert sat and "saturates" in sat[0].text and "N" in sat[0].text
     assert not run.verdict.ok
+    # ranked by what it did to the flight: the saturation leads the headline, measured by
+    # a flight without it (issue 21: it was buried behind the uncompensated potential)
+    head, potential = run.verdict.headline, run.verdict.headline.find("potential")
+    assert "saturates" in head and (potential < 0 or head.index("saturates") < potential)
+    assert run.verdict.shares[0].kind == "saturation" and run.verdict.shares[0].share > 0
+
+
+def test_a_refinement_that_stopped_short_is_a_cause():
+    from dataclasses import replace
+
+    from geoauv.mission.refine import RefineReport
+    from geoauv.mission.verdict import Cause, Verdict, note_refinement
+
+    miss = Verdict(False, (Cause("position", "final position 0.2 m from the goal"),),
+                   "final position 0.2 m from the goal")
+    stopped = RefineReport(40, False, ((0.3, 1.0), (0.2, 1.0)), [0.0] * 6, [0.0] * 6,
+                           "stopped after 39 refinement flights")
+    v = note_refinement(miss, stopped)
+    assert v.causes[-1].kind == "refinement" and v.causes[-1].values["flights"] == 40
+    assert v.summary.endswith("the refinement stopped short of the goal: stopped after 39 "
+                              "refinement flights")
+    assert note_refinement(miss, replace(stopped, converged=True)) is miss
+    assert note_refinement(miss, None) is miss
 
 
 def test_every_shipped_mission_loads_its_new_tables():

@@ -31,7 +31,7 @@ from .tracking import (
     plan_reference,
     tabulated_reference,
 )
-from .verdict import Verdict, judge, judge_infeasible, rank_causes
+from .verdict import Verdict, judge, judge_infeasible, note_refinement, rank_causes
 
 __all__ = ["MissionRun", "execute", "kinematic_plan", "plan_mission", "prepare_flights"]
 
@@ -234,6 +234,7 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
                                "candidate cause)")
                 verdict = rank_causes(verdict, attribute_miss(mission, flown, flight),
                                       step=schedule.step)
+            verdict = note_refinement(verdict, refinement)
     opt = None
     if optimal:
         _say(progress, "direct optimisation (CasADi + IPOPT): "

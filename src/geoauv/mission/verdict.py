@@ -34,7 +34,7 @@ from ..vehicle.model import AXIS_NAMES, WRENCH_UNITS
 from .flight import SURFACE_ALLOWANCE, Flight
 from .spec import Mission
 
-__all__ = ["Cause", "Verdict", "judge", "judge_infeasible", "rank_causes"]
+__all__ = ["Cause", "Verdict", "judge", "judge_infeasible", "note_refinement", "rank_causes"]
 
 _UNIT = WRENCH_UNITS
 _IMPULSE_UNIT = {"N": "N·s", "N·m": "N·m·s"}
@@ -45,8 +45,8 @@ class Cause:
     """One reason a run is not ok (or, kind "explanation", why it missed).
 
     kind : "infeasible", "simulation", "position", "attitude", "saturation",
-    "surfacing", "expectation" (rules), "unholdable", "unattainable" or "unstable"
-    (explanations).  text : one sentence with
+    "surfacing", "expectation" (rules), "unholdable", "unattainable", "unstable" or
+    "refinement" (explanations).  text : one sentence with
     its numbers and units.  values : the numbers, for JSON.
     """
 
@@ -401,6 +401,35 @@ def rank_causes(verdict: Verdict, shares: Any, mission: Mission | None = None,
             summary += ("; no single cause removed brings it closer ("
                         + ", ".join(s.kind for s in ranked) + " tried)")
     return Verdict(False, causes, summary, verdict.reproduction, tuple(ranked))
+
+
+def note_refinement(verdict: Verdict, refinement: Any) -> Verdict:
+    """The verdict of a miss with why the refinement stopped short of the goal.
+
+    A refined plan that misses has had its drift corrected as far as the refinement got:
+    the cause says why it stopped (its flights and budget), and the one-line summary ends
+    with it.
+
+    Parameters
+    ----------
+    verdict : Verdict
+        The verdict of the run.
+    refinement : RefineReport or None
+        What the refinement did (:class:`geoauv.mission.refine.RefineReport`).
+
+    Returns
+    -------
+    Verdict
+        The same verdict when it is ok, the refinement converged or there was none;
+        else with a "refinement" cause after the others.
+    """
+    if verdict.ok or refinement is None or refinement.converged:
+        return verdict
+    text = f"the refinement stopped short of the goal: {refinement.reason}"
+    cause = Cause("refinement", text, {"flights": refinement.iterations,
+                                       "reason": refinement.reason})
+    return Verdict(False, (*verdict.causes, cause), f"{verdict.summary}; {text}",
+                   verdict.reproduction, verdict.shares)
 
 
 _RULES = ("infeasible", "simulation", "position", "attitude", "saturation", "surfacing",

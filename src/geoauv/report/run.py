@@ -287,7 +287,8 @@ def summarise(run: MissionRun) -> dict[str, Any]:
         "ok": run.verdict.ok,
         "verdict": run.verdict.to_json(),
         "problems": [c.text for c in run.verdict.causes
-                     if c.kind not in ("unattainable", "unstable", "unholdable")],
+                     if c.kind not in ("unattainable", "unstable", "unholdable",
+                                       "refinement")],
         "segments": [s.to_json() for s in plan.segments],
         "total_time": run.motion_time,
         "method": run.method,
