@@ -39,7 +39,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -191,6 +191,11 @@ def _is_number(v: Any) -> bool:
 
 def _is_int(v: Any) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
+
+
+#: poses per segment of the second solve of a chain the acceptance check refused
+#: between the search's samples (PathLimits.samples)
+RESOLVE_SAMPLES = 12
 
 
 @dataclass(frozen=True)
@@ -1279,6 +1284,16 @@ def search_chains(
                         and (not options.full_rank or end_map_rank(ch, start, goal) == 6))
 
                 chain = Chain(tuple(fams), p)
+                if not acceptable(chain) and limits is not None and limits.active:
+                    # solved at the search's few samples per segment but refused between
+                    # them: solved once more from there with the path held at
+                    # RESOLVE_SAMPLES poses per segment
+                    dense = replace(limits, samples=max(limits.samples, RESOLVE_SAMPLES))
+                    p, err = solve_chain(fams, start, goal, p, tol=options.tol,
+                                         max_iter=options.max_iterations, limits=dense)
+                    chain = Chain(tuple(fams), p)
+                    if not err < options.tol:
+                        continue
                 if not acceptable(chain):
                     continue
                 if n_par > 1:
