@@ -22,8 +22,8 @@ PACKAGE = ROOT / "src" / "geoauv"
 
 #: bottom → top; each entry: the layer's name and the top-level modules/packages in it
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("base", ("errors", "_validate", "_display", "_jit", "_optional", "_version", "_console",
-              "_files", "_work", "io")),
+    ("base", ("errors", "_validate", "_display", "_jit", "_compile_cost", "_optional",
+              "_version", "_console", "_files", "_work", "io")),
     ("geometry", ("geometry",)),
     ("vehicle", ("vehicle",)),
     ("dynamics", ("dynamics",)),

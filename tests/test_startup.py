@@ -137,8 +137,11 @@ def test_every_kernel_compiles_for_one_signature():
 
 
 def test_notice_only_when_a_kernel_is_not_cached(monkeypatch):
-    """The notice names the estimate of what is not compiled yet, once per process, and
-    says nothing when every kernel of the command is cached."""
+    """The notice names the estimate of what is not compiled yet (the measured table of
+    geoauv._compile_cost), once per process; nothing when every kernel of the command is
+    cached or what is left compiles in a few seconds."""
+    from geoauv import _compile_cost
+
     class Fake:
         def __init__(self, compiled):
             self.overloads = {"sig": object()} if compiled else {}
@@ -146,15 +149,30 @@ def test_notice_only_when_a_kernel_is_not_cached(monkeypatch):
     said: list[str] = []
     monkeypatch.setattr(_jit, "_ANNOUNCED", [])
     monkeypatch.setattr(_jit.event, "register", lambda *a: None)
-    monkeypatch.setattr(_jit, "KERNELS", {"a.warm": (Fake(True), "flight", 30.0)})
-    assert _jit.announce_compiling(["flight"], said.append) == 0.0 and said == []
-    monkeypatch.setattr(_jit, "KERNELS", {"a.warm": (Fake(True), "flight", 30.0),
-                                          "a.cold": (Fake(False), "flight", 42.0),
-                                          "a.other": (Fake(False), "planner", 100.0)})
+    monkeypatch.setattr(_compile_cost, "COMPILE_CPU_S",
+                        {"a.warm": 30.0, "a.cold": 42.0, "a.small": 2.0, "a.other": 100.0})
+    monkeypatch.setattr(_jit, "KERNELS", {"a.warm": (Fake(True), "flight"),
+                                          "a.small": (Fake(False), "flight")})
+    assert _jit.announce_compiling(["flight"], said.append) == 2.0 and said == []
+    monkeypatch.setattr(_jit, "KERNELS", {"a.warm": (Fake(True), "flight"),
+                                          "a.cold": (Fake(False), "flight"),
+                                          "a.other": (Fake(False), "planner")})
     assert _jit.announce_compiling(["flight"], said.append) == 42.0
     assert said == ["compiling the simulation core once (about 40 s; later runs skip this)"]
     assert _jit.announce_compiling(["flight", "planner"], said.append) == 142.0
     assert len(said) == 1                                 # once per process
+
+
+def test_every_announced_kernel_has_a_measured_compile_time():
+    """Each kernel of the groups the commands announce has its compile time in the table
+    (a new kernel without one would be estimated at a default)."""
+    from geoauv import _compile_cost
+
+    _jit.announce_compiling([], None)                     # imports every kernel module
+    announced = {name for name, (_, group) in _jit.KERNELS.items()
+                 if group in ("planner", "flight")}
+    assert announced and announced <= set(_compile_cost.COMPILE_CPU_S), (
+        announced - set(_compile_cost.COMPILE_CPU_S))
 
 
 def test_cached_reads_the_on_disk_index(tmp_path):

@@ -64,11 +64,12 @@ KERNEL_SOURCES = ("_jit.py", "dynamics/compiled.py", "dynamics/stability.py",
 
 _PACKAGE = Path(__file__).resolve().parent
 
-#: qualified name → (dispatcher, group, seconds): the kernels a command may call from
-#: Python, the group of commands that use them and about how long they take to compile
-#: with what they call (CPU s, measured on the 2-core development machine,
-#: docs/benchmarks.md).
-KERNELS: dict[str, tuple[Any, str, float]] = {}
+#: qualified name → (dispatcher, group): the kernels a command may call from Python and
+#: the group of commands that use them ("planner": planning a mission and its controls;
+#: "flight": the fixed-step simulator; "adaptive": the adaptive integrators; "model":
+#: the model's batch functions of the public API).  How long each takes to compile is
+#: in :mod:`geoauv._compile_cost`.
+KERNELS: dict[str, tuple[Any, str]] = {}
 
 
 def _stamp() -> str:
@@ -142,7 +143,7 @@ except AttributeError:  # pragma: no cover - another Numba: its own locations ap
 
 
 def jit(parallel: bool = False, inline: bool = False, nrt: bool = True, *,
-        group: str | None = None, seconds: float = 0.0) -> Callable[[Callable[..., Any]], Any]:
+        group: str | None = None) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True)`` (``parallel`` for the batch kernel), IEEE arithmetic (no
     fastmath: results must equal the reference to rounding).
 
@@ -159,10 +160,8 @@ def jit(parallel: bool = False, inline: bool = False, nrt: bool = True, *,
         without the atomic increments and decrements that otherwise cost more than the
         arithmetic of the building blocks here.
     group : str, optional
-        A kernel that commands call from Python: its group ("flight", "planner",
-        "model", "adaptive") for :func:`announce_compiling`.
-    seconds : float
-        About how long it takes to compile with what it calls (CPU s).
+        A kernel that commands call from Python: its group (:data:`KERNELS`) for
+        :func:`announce_compiling`.
 
     Returns
     -------
@@ -181,7 +180,7 @@ def jit(parallel: bool = False, inline: bool = False, nrt: bool = True, *,
         except RuntimeError:  # no writable cache location
             out = numba.njit(cache=False, **options)(fn)
         if group is not None:
-            KERNELS[f"{fn.__module__}.{fn.__qualname__}"] = (out, group, float(seconds))
+            KERNELS[f"{fn.__module__}.{fn.__qualname__}"] = (out, group)
         return out
 
     return wrap
@@ -246,14 +245,15 @@ _ANNOUNCED: list[_Notice] = []
 
 
 def announce_compiling(groups: Iterable[str], say: Callable[[str], None] | None) -> float:
-    """Tell the user (``say``) that the kernels of ``groups`` are compiled now, when some
-    are not cached: one line before the work, "compiling the simulation core once (about
+    """Tell the user (``say``) that the kernels of ``groups`` are compiled now, when those
+    not cached take long enough to compile to matter (:data:`geoauv._compile_cost.
+    MIN_NOTICE_S`): one line before the work, "compiling the simulation core once (about
     N s; later runs skip this)", then one line per kernel compiled (once per process).
 
     Parameters
     ----------
     groups : iterable of str
-        The kernel groups the command uses ("flight", "planner", "model", "adaptive").
+        The kernel groups the command uses (:data:`KERNELS`).
     say : Callable or None
         Writes one line of progress (None: nothing is said).
 
@@ -264,15 +264,17 @@ def announce_compiling(groups: Iterable[str], say: Callable[[str], None] | None)
     """
     import importlib
 
+    from ._compile_cost import COMPILE_CPU_S, DEFAULT_CPU_S, MIN_NOTICE_S
+
     for module in ("dynamics.compiled", "dynamics.stability", "geometry.kernels",
                    "planning.compiled"):
         importlib.import_module(f"geoauv.{module}")
     wanted = set(groups)
-    todo = [sec for disp, group, sec in KERNELS.values()
-            if group in wanted and not _cached(disp)]
-    total = float(sum(todo))
-    if not todo or say is None or _ANNOUNCED:
-        return total                   # all cached, nobody to tell, or already told
+    total = float(sum(COMPILE_CPU_S.get(name, DEFAULT_CPU_S)
+                      for name, (disp, group) in KERNELS.items()
+                      if group in wanted and not _cached(disp)))
+    if total < MIN_NOTICE_S or say is None or _ANNOUNCED:
+        return total                   # (nearly) all cached, nobody to tell, or told
     notice = _Notice(say)
     event.register("numba:compile", notice)
     _ANNOUNCED.append(notice)

@@ -212,7 +212,7 @@ def _study(args: argparse.Namespace, quiet: bool, out: str | None) -> dict[str, 
     from .._jit import announce_compiling
     from .common import progress_printer
 
-    announce_compiling(("planner", "flight", "model"), None if quiet else progress_printer(args))
+    announce_compiling(("planner", "flight"), None if quiet else progress_printer(args))
     result = run_montecarlo(
         mission, getattr(args, "samples", None), seed=getattr(args, "seed", None),
         perturbations=list(getattr(args, "perturb", None) or []),

@@ -415,7 +415,7 @@ def accel_into(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot: Arr
     _solve_into(p, wrench, out)
 
 
-@jit(group="model", seconds=10)
+@jit(group="model")
 def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                rot: Array, xi: Array, wrench: Array, dc: Array, use_dc: bool,
                out: Array) -> None:  # pragma: no cover - compiled
@@ -454,7 +454,7 @@ def accel_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags:
 
 
 
-@jit(group="model", seconds=3)
+@jit(group="planner")
 def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
                  rot: Array, xi: Array, acc: Array, dc: Array, use_dc: bool,
                  out: Array) -> None:  # pragma: no cover - compiled
@@ -498,7 +498,7 @@ def inverse_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flag
 
 
 
-@jit(group="model", seconds=2)
+@jit(group="planner")
 def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
                    out: Array) -> None:  # pragma: no cover - compiled
     """Gravity and buoyancy wrench (seed Eqs. 2.34–2.35) for n rotations.
@@ -523,7 +523,7 @@ def restoring_many(rows: Array, pidx: Array, flags: Array, rot: Array,
 
 
 
-@jit(group="model", seconds=2)
+@jit(group="model")
 def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel: Array,
                  dc: Array, use_dc: bool, out: Array) -> None:  # pragma: no cover
     """D_L ξr + D_Q(ξr) for n relative twists.
@@ -554,7 +554,7 @@ def damping_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, rel:
 
 
 
-@jit(group="model", seconds=1)
+@jit(group="planner")
 def drag_many(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, speed: Array,
               out: Array) -> None:  # pragma: no cover - compiled
     """Quadratic drag coefficients at per-axis speeds.
@@ -984,7 +984,7 @@ def _step(h: float, p: Array, tx: Array, ty: Array, tn: Array, flags: Array, rot
     return ok + (256 if beyond else 0)
 
 
-@jit(parallel=True, group="flight", seconds=30)
+@jit(parallel=True, group="flight")
 def fly_block(rows: Array, pidx: Array, tx: Array, ty: Array, tn: Array, flags: Array,
               rot: Array, pos: Array, xi: Array, code: Array, bad_step: Array,
               grid: Array, s0: int, goff: Array, nsteps: int,
@@ -1210,7 +1210,7 @@ def stages_finish(h: float, rot: Array, pos: Array, xi: Array, kt: Array, kx: Ar
 
 
 # ----------------------------------------------------------------- adaptive (solve_ivp)
-@jit(group="adaptive", seconds=1)
+@jit(group="adaptive")
 def quat_rotation(y: Array, rot: Array) -> None:  # pragma: no cover - compiled
     """R(q) of the state y = (b, q, ξ), q normalised first (as rotation_from_quaternion).
 
@@ -1234,7 +1234,7 @@ def quat_rotation(y: Array, rot: Array) -> None:  # pragma: no cover - compiled
     rot[2, 2] = 1.0 - 2.0 * (x * x + yy * yy)
 
 
-@jit(group="adaptive", seconds=12)
+@jit(group="adaptive")
 def quat_rhs(p: Array, tx: Array, ty: Array, tn: Array, flags: Array, y: Array,
              wrench: Array, out: Array) -> bool:  # pragma: no cover - compiled
     """ẏ for y = (b (3), q (4), ξ (6)): ḃ = R(q) ν, q̇ = ½ q ⊗ (0, Ω), ξ̇ = the model.

@@ -76,7 +76,7 @@ def attitude_margin(params: ModelParameters, rotation: Array) -> Array:
     return out.reshape(rot.shape[:-2])
 
 
-@jit(group="model", seconds=1.5)
+@jit(group="planner")
 def _margins(down: Array, c: Array, net: float, ginv: Array, out: Array) -> None:
     """μ for each row a of ``down``: M = G⁻¹₂₁ (−(W − B) â) + G⁻¹₂₂ (a cᵀ − (a·c) I).
 

@@ -155,7 +155,7 @@ def _mm6(a: Array, b: Array, out: Array) -> None:  # pragma: no cover - compiled
             out[i, j] = acc
 
 
-@jit(group="planner", seconds=1)
+@jit(group="planner")
 def exp_se3(xi: Array, rot: Array, pos: Array) -> None:  # pragma: no cover - compiled
     """exp(ξ) → (rot, pos) in place (compiled :func:`geoauv.geometry.se3.exp`).
 
@@ -184,7 +184,7 @@ def exp_se3(xi: Array, rot: Array, pos: Array) -> None:  # pragma: no cover - co
     pos[2] = n2 + c1 * on2 + c2 * oo2
 
 
-@jit(nrt=False, group="flight", seconds=1.5)
+@jit(nrt=False, group="flight")
 def log_se3(rot: Array, pos: Array, out: Array) -> None:  # pragma: no cover - compiled
     """log(rot, pos) → out in place (compiled :func:`geoauv.geometry.se3.log`,
     principal branch, |Ω| ≤ π).
@@ -401,7 +401,7 @@ def chain_residual(xis: Array, r0: Array, b0: Array, rg: Array, bg: Array, want:
         _mm6(jri, tmp, blocks[i])
 
 
-@jit(group="planner", seconds=2)
+@jit(group="planner")
 def chain_samples(r0: Array, b0: Array, xis: Array, fractions: Array, rots: Array,
                   poss: Array) -> None:  # pragma: no cover - compiled
     """Poses g0 Π_{j<i} exp(ξ_j) · exp(f ξ_i) for every chain v in ``xis`` (V, k, 6),

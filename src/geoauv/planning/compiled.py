@@ -33,7 +33,7 @@ __all__ = ["evaluate_chain", "motion_samples", "segment_twist", "solve_chain_com
 Array = NDArray[np.float64]
 
 
-@jit(group="planner", seconds=1)
+@jit(group="planner")
 def segment_twist(m: Array, npos: int, nneg: int, p: Array, out: Array
                   ) -> None:  # pragma: no cover - compiled
     """ξ(p) = M_a a + (‖a‖/‖b‖) M_b b + M_z z into ``out`` (6,) (module doc).
@@ -325,7 +325,7 @@ def evaluate_chain(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64]
                 jac[row + s, a0 + j] = (hinge[s] - res[row + s]) / h
 
 
-@jit(group="planner", seconds=100)
+@jit(group="planner")
 def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.int64],
                          nneg: NDArray[np.int64], con: NDArray[np.bool_], nt: Array,
                          g: Array, drag: Array, scale: float, lower: Array, p0: Array,
@@ -436,7 +436,7 @@ def solve_chain_compiled(mats: Array, dims: NDArray[np.int64], npos: NDArray[np.
     return np.sqrt(cost)
 
 
-@jit(group="planner", seconds=2)
+@jit(group="planner")
 def motion_samples(r0: Array, b0: Array, field: Array, s: Array, out_r: Array,
                    out_b: Array) -> None:  # pragma: no cover - compiled
     """g0 · exp(s_j V): the kinematic motion of a field V (planning.motion.motion_pose).
