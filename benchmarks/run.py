@@ -37,6 +37,8 @@ BENCHMARKS = {
     "figures": ("bench_figures.py", {"rounds": 2}, {"quick": True}),
     "certify": ("bench_certify.py", {}, {"quick": True}),
     "feedback": ("bench_feedback.py", {}, {"samples": (200,), "rounds": 1}),
+    "startup": ("bench_startup.py", {"rounds": 2}, {"rounds": 1}),
+    "threads": ("bench_threads.py", {}, {"rounds": 1, "repeat": 1}),
 }
 
 
@@ -98,6 +100,8 @@ AIMS = [
     ("issue 20: `montecarlo --feedback` ÷ the open-loop study, 10⁴ samples (CPU), < 2 "
      "(a study with feedback flies every sample twice)",
      "feedback.rows[N = 10000].ratio", "<", 2.0),
+    ("issue 20: cold ÷ warm `geoauv demo` (CPU; empty NUMBA_CACHE_DIR), < 2",
+     "startup.cold_over_warm", "<", 2.0),
     ("issue 24: --certify certifies every case (ODIN coordinate sets, own metric and origin "
      "at the CB; BlueROV2 rational layout, rank < 6 failures): uncertified cases",
      "certify.not_certified_total", "<", 0.5),
