@@ -40,7 +40,12 @@ Goals: issue 10's random goals (start at rest 2 m deep; goal within ±4 m horizo
 Heavy with random single (first half) and double failures; the benchmark's draw (seed
 10) and a fresh draw (seed 22), 20 of each vehicle each.
 
-Run: python benchmarks/bench_direct.py [--quick] [--goals N] [--json]
+Run: python benchmarks/bench_direct.py [--quick] [--goals N] [--draw NAME] [--json]
+
+``--goals N`` takes the first N goals of each vehicle in each draw (the full benchmark is
+N = 20, several CPU-hours); ``--draw benchmark`` or ``--draw fresh`` runs one draw, so the
+two can run as two processes, and ``--combine a.json b.json`` joins their ``--json``
+outputs into one result (the summary and aims recomputed over all goals).
 """
 
 from __future__ import annotations
@@ -307,13 +312,17 @@ def _group(c: Case, draw: str) -> str:
     return ("ODIN {3,4,5}" if c.vehicle == "odin" else "BlueROV2 failures") + f", {draw}"
 
 
-def run(n_goals: int = 20, quick: bool = False, verbose: bool = True) -> dict[str, Any]:
-    """The three methods on both draws; per group a summary, per goal the rows, and the
-    aims of issue 22 (``verbose``: a line per goal and method on stderr, the run takes
-    hours)."""
+def run(n_goals: int = 20, quick: bool = False, verbose: bool = True,
+        draws: tuple[str, ...] = tuple(SEEDS), rows: str | None = None) -> dict[str, Any]:
+    """The three methods on the first ``n_goals`` goals of each vehicle in each of
+    ``draws``; per group a summary, per goal the rows, and the aims of issue 22
+    (``verbose``: a line per goal and method on stderr, the run takes hours; ``rows``: a
+    file each goal's row is appended to as one JSON line when it is done)."""
     n = 2 if quick else int(n_goals)
-    todo = [(draw, c) for draw, seed in SEEDS.items() for c in cases(n, n, seed)]
-    groups: dict[str, dict[str, list[Outcome]]] = {}
+    unknown = [d for d in draws if d not in SEEDS]
+    if unknown:
+        raise ValueError(f"draws: expected some of {sorted(SEEDS)}, found {unknown}")
+    todo = [(draw, c) for draw in draws for c in cases(n, n, SEEDS[draw])]
     per_goal = []
     for draw, c in todo:
         group = _group(c, draw)
@@ -330,7 +339,6 @@ def run(n_goals: int = 20, quick: bool = False, verbose: bool = True) -> dict[st
         row: dict[str, Any] = {"case": f"{c.label} -> {np.round(c.goal, 2).tolist()}",
                                "group": group, "warm": warm}
         for name, out in outs.items():
-            groups.setdefault(group, {}).setdefault(name, []).append(out)
             row[name] = asdict(out)
             if verbose:
                 print(f"{name:15s} {row['case']}: reached={out.reached} T={out.motion_time:.3g} "
@@ -345,11 +353,47 @@ def run(n_goals: int = 20, quick: bool = False, verbose: bool = True) -> dict[st
         if warm is not None and warm["reached"] and d["reached"]:
             row["time_ratio_warm_over_direct"] = warm["motion_time"] / d["motion_time"]
         per_goal.append(row)
+        if rows is not None:
+            with open(rows, "a", encoding="utf-8") as fh:
+                fh.write(json.dumps(row, default=float) + "\n")
+    return _result(per_goal, {**DirectOptions().to_json(), "quick": quick,
+                              "goals_per_vehicle_and_draw": n,
+                              "seeds": {d: SEEDS[d] for d in draws}})
+
+
+def _result(per_goal: list[dict[str, Any]], settings: dict[str, Any]) -> dict[str, Any]:
+    """Summary per group and the aims, computed from the per-goal rows."""
+    groups: dict[str, dict[str, list[Outcome]]] = {}
+    for row in per_goal:
+        for name in METHODS:
+            groups.setdefault(row["group"], {}).setdefault(name, []).append(
+                Outcome(**row[name]))
     summary = {grp: {name: _summary(rows) for name, rows in by.items()}
                for grp, by in groups.items()}
-    return {"summary": summary, "aims": _aims(summary, per_goal),
-            "settings": {**DirectOptions().to_json(), "seeds": SEEDS, "quick": quick},
-            "goals": per_goal}
+    out = {"summary": summary, "aims": _aims(summary, per_goal), "settings": settings,
+           "goals": per_goal}
+    n = int(settings.get("goals_per_vehicle_and_draw", 20))
+    if n < 20:  # benchmarks/run.py puts this beside the aims measured on this sample
+        out["reduced"] = (f"reduced run: the first {n} goals per vehicle and draw, "
+                          f"{len(per_goal)} in all")
+    return out
+
+
+def combine(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """One result from several :func:`run` results with the same settings and disjoint
+    draws (e.g. the two draws run as two processes)."""
+    base = {k: v for k, v in results[0]["settings"].items() if k != "seeds"}
+    seeds: dict[str, int] = {}
+    for res in results:
+        other = {k: v for k, v in res["settings"].items() if k != "seeds"}
+        if other != base:
+            raise ValueError(f"settings differ: {base} and {other}")
+        if set(seeds) & set(res["settings"]["seeds"]):
+            raise ValueError(f"a draw twice: {sorted(seeds)} and "
+                             f"{sorted(res['settings']['seeds'])}")
+        seeds.update(res["settings"]["seeds"])
+    return _result([row for res in results for row in res["goals"]],
+                   {**base, "seeds": seeds})
 
 
 def _aims(summary: dict[str, Any], per_goal: list[dict[str, Any]]) -> dict[str, Any]:
@@ -426,14 +470,32 @@ def _wins(result: dict[str, Any]) -> list[str]:
     return out
 
 
-def _statuses(result: dict[str, Any]) -> list[str]:
-    """How often each IPOPT return status came back for the direct method, per group."""
+def _methods(result: dict[str, Any]) -> list[str]:
+    """Per group, how often polish+fallback flew the geometric, the polished (warm start)
+    and the direct (geodesic start) plan."""
     out = []
     for grp in result["summary"]:
         count: dict[str, int] = {}
         for row in result["goals"]:
             if row["group"] == grp:
-                status = row["direct"]["note"].split(",")[0] or "no answer"
+                method = row["polish+fallback"]["method"] or "none"
+                count[method] = count.get(method, 0) + 1
+        out.append(f"- {grp}: " + ", ".join(f"{k} {v}" for k, v in sorted(count.items())))
+    return out
+
+
+def _statuses(result: dict[str, Any], warm: bool = False) -> list[str]:
+    """How often each IPOPT return status came back for the direct method (``warm``:
+    for the polish's warm start from the geometric plan), per group."""
+    out = []
+    for grp in result["summary"]:
+        count: dict[str, int] = {}
+        for row in result["goals"]:
+            if row["group"] == grp:
+                if warm:
+                    status = row["warm"]["status"] if row["warm"] else "no geometric plan"
+                else:
+                    status = row["direct"]["note"].split(",")[0] or "no answer"
                 count[status] = count.get(status, 0) + 1
         out.append(f"- {grp}: " + ", ".join(f"{k} {v}" for k, v in sorted(count.items())))
     return out
@@ -442,14 +504,20 @@ def _statuses(result: dict[str, Any]) -> list[str]:
 def markdown(result: dict[str, Any]) -> list[str]:
     """The docs/benchmarks.md section of a :func:`run` result."""
     st, aims = result["settings"], result["aims"]
+    n = int(st.get("goals_per_vehicle_and_draw", 20))
+    draws = ", ".join(f"{d} (seed {seed})" for d, seed in st["seeds"].items())
+    scope = (f"**A reduced run**: the first {n} goals of each vehicle in each draw — "
+             f"{len(result['goals'])} goals in all ({draws}), not the benchmark's 20 per "
+             "vehicle and draw (those take several CPU-hours); the figures below are "
+             f"for these {len(result['goals'])} goals only."
+             if n < 20 else f"{len(result['goals'])} goals ({draws}).")
     lines = [
         "## direct: geoauv, a direct trajectory optimisation (CasADi + IPOPT), and the "
         "polish (issue 22)",
         "",
         "Written by `benchmarks/bench_direct.py` (its docstring has the full problems). "
         "Issue 10's random goals (start at rest 2 m deep; goal within ±4 m horizontally, "
-        "0.5–6 m deep, roll and pitch within ±60°, any yaw), the benchmark's draw (seed "
-        f"{st['seeds']['benchmark']}) and a fresh one (seed {st['seeds']['fresh']}). "
+        f"0.5–6 m deep, roll and pitch within ±60°, any yaw); draws: {draws}. "
         "*geoauv*: the planner with time-optimal scalings, refined against its flight. "
         "*direct*: multiple shooting on the same model (`geoauv.planning.direct`: "
         f"{st['intervals']} intervals × {st['substeps']} RK4 steps, piecewise-constant "
@@ -468,23 +536,33 @@ def markdown(result: dict[str, Any]) -> list[str]:
         "time is CPU time over all goals (polish: the optimisation after the geometric "
         "plan, its flights included). The machine was shared with other jobs.",
         "",
+        scope,
+        "",
         *table(result),
         "",
         "Issue 22's aims, measured:",
         "",
         "- reached by polish+fallback minus max(geoauv, direct), per group: "
         + ", ".join(f"{grp} {m:+d}" for grp, m in aims["reached_margin"].items())
-        + f" (smallest {aims['reached_margin_min']:+.0f}; aim ≥ 0).",
+        + f" (smallest {aims['reached_margin_min']:+.0f}; aim ≥ 0: "
+        + ("holds" if aims["reached_margin_min"] >= 0 else "does not hold")
+        + f"{' on this sample' if n < 20 else ''}).",
         f"- goals where polish+fallback and direct both arrive: {aims['both_reached']}; "
         "there the polished motion time is at most "
-        f"{aims['time_ratio_polished_over_direct_max']:.3g}× the direct method's (median "
-        f"{aims['time_ratio_polished_over_direct_median']:.3g}×; "
-        f"{aims['time_ratio_over_aim']} above the aim of {TIME_RATIO_AIM:g}×).",
+        f"{aims['time_ratio_polished_over_direct_max']:.4g}× the direct method's (median "
+        f"{aims['time_ratio_polished_over_direct_median']:.4g}×; "
+        f"{aims['time_ratio_over_aim']} above the aim of {TIME_RATIO_AIM:g}×: "
+        + ("not measurable, no such goal" if not aims["both_reached"] else
+           "holds" if aims["time_ratio_over_aim"] == 0 else "does not hold")
+        + f"{' on this sample' if n < 20 else ''}).",
+        "  Both aims are partly by construction: the polish's candidates include the "
+        "direct method's own solve from the geodesic, and the shortest that arrives is "
+        "kept; what the geometric warm start achieves by itself is the next line.",
         f"- the warm start alone (the geometric plan's flight, without the geodesic "
         f"start): arrives on {aims['warm_reached']} goals; where it and direct both arrive "
         f"({aims['warm_both_reached']}) its motion time is median "
-        f"{aims['time_ratio_warm_over_direct_median']:.3g}×, at most "
-        f"{aims['time_ratio_warm_over_direct_max']:.3g}× the direct method's "
+        f"{aims['time_ratio_warm_over_direct_median']:.4g}×, at most "
+        f"{aims['time_ratio_warm_over_direct_max']:.4g}× the direct method's "
         f"({aims['warm_over_aim']} above {TIME_RATIO_AIM:g}×).",
         f"- compute, CPU s: geometric plan median {aims['geometric_compute_median_s']:.3g}, "
         f"max {aims['geometric_compute_max_s']:.3g}; polish (and fallback) on top of it "
@@ -495,9 +573,19 @@ def markdown(result: dict[str, Any]) -> list[str]:
         "",
         *_wins(result),
         "",
+        "Which method's plan polish+fallback flies, per group:",
+        "",
+        *_methods(result),
+        "",
         "IPOPT's return statuses of the direct method (from the geodesic guess):",
         "",
         *_statuses(result),
+        "",
+        "IPOPT's return statuses of the polish's warm start (from the geometric plan's "
+        "flight, at most 500 iterations; whatever the status, its answer is flown and "
+        "kept only if it arrives):",
+        "",
+        *_statuses(result, warm=True),
         "",
         "| goal | geoauv: reached, T s, flown error m / °, CPU s | direct: reached, T s, "
         "flown error m / °, CPU s, IPOPT | polish+fallback: plan flown, reached, T s, "
@@ -515,17 +603,26 @@ def markdown(result: dict[str, Any]) -> list[str]:
 
     for row in result["goals"]:
         p = row["polish+fallback"]
-        lines.append(f"| {row['group'].split(',')[1].strip()}: {row['case']} "
+        lines.append(f"| {row['group'].rsplit(',', 1)[1].strip()}: {row['case']} "
                      f"| {cell(row['geoauv'], not row['geoauv']['solved'])} "
                      f"| {cell(row['direct'], True)} | {p['method'] or '—'}: "
                      f"{cell(p, True)} |")
     return lines
 
 
+def _arg(name: str) -> str | None:
+    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else None
+
+
 if __name__ == "__main__":
-    quick = "--quick" in sys.argv
-    goals = int(sys.argv[sys.argv.index("--goals") + 1]) if "--goals" in sys.argv else 20
-    res = run(goals, quick=quick, verbose=True)
+    if "--combine" in sys.argv:
+        files = sys.argv[sys.argv.index("--combine") + 1:]
+        res = combine([json.loads(open(f, encoding="utf-8").read()) for f in files])
+        print(json.dumps(res, indent=1, default=float))
+        sys.exit(0)
+    draw = _arg("--draw")
+    res = run(int(_arg("--goals") or 20), quick="--quick" in sys.argv, verbose=True,
+              draws=(draw,) if draw else tuple(SEEDS), rows=_arg("--rows"))
     if "--json" in sys.argv:
         print(json.dumps(res, indent=1, default=float))
     else:

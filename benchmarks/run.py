@@ -219,6 +219,10 @@ def _write_doc(meta: dict, results: dict) -> None:
             continue
         v = max(vals) if op == "<" else min(vals)
         ok = v < target if op == "<" else v >= target
+        # a benchmark run on a reduced sample says so beside its aims
+        reduced = results.get(key.split(".")[0], {}).get("figures", {}).get("reduced")
+        if isinstance(reduced, str):
+            label = f"{label} — {reduced}"
         lines.append(f"| {label} | {v:.4g} | {'yes' if ok else 'no'} |")
     lines.append("")
     if "dynamics" in results:
