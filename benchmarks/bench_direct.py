@@ -358,7 +358,20 @@ def run(n_goals: int = 20, quick: bool = False, verbose: bool = True,
                 fh.write(json.dumps(row, default=float) + "\n")
     return _result(per_goal, {**DirectOptions().to_json(), "quick": quick,
                               "goals_per_vehicle_and_draw": n,
-                              "seeds": {d: SEEDS[d] for d in draws}})
+                              "seeds": {d: SEEDS[d] for d in draws}, "commit": _commit()})
+
+
+def _commit() -> str | None:
+    """The checkout's commit (the figures belong to that code), None outside git."""
+    import subprocess
+    from pathlib import Path
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, cwd=Path(__file__).parent, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return out.stdout.strip() or None
 
 
 def _result(per_goal: list[dict[str, Any]], settings: dict[str, Any]) -> dict[str, Any]:
@@ -511,6 +524,8 @@ def markdown(result: dict[str, Any]) -> list[str]:
              "vehicle and draw (those take several CPU-hours); the figures below are "
              f"for these {len(result['goals'])} goals only."
              if n < 20 else f"{len(result['goals'])} goals ({draws}).")
+    if st.get("commit"):
+        scope += f" Measured at commit {st['commit']}."
     lines = [
         "## direct: geoauv, a direct trajectory optimisation (CasADi + IPOPT), and the "
         "polish (issue 22)",
