@@ -10,7 +10,20 @@ two passes, scaling, checks), its duration T, and its accuracy against
 * ``brute_force_time_optimal`` (dynamic programming on an (s, ṡ²) lattice), with
   that reference's own wall time.
 
-Run: python benchmarks/bench_timeopt.py [--json] [--repeat N]
+Peer (issue 20): toppra (``pip install toppra``; skipped when not installed) on the same
+paths, set up as a careful toppra user would: the path q(s) = s (one degree of freedom),
+``SecondOrderConstraint`` with geoauv's exact path dynamics as its inverse dynamics and
+the working thrusters' zonotope Z (its facets in wrench space, ``Zonotope.halfspaces``)
+as F w ≤ g, the same number of grid points, the ``seidel`` solver.  toppra assumes the
+form a s̈ + b ṡ² + c (it reads b at ṡ = 1), so a linear-damping term ∝ ṡ is lumped into
+b; its duration is reported beside geoauv's.  CPU time (process_time) of one complete
+solve, best of the repeats, interleaved.
+
+Wait policy: ``--threads`` runs the geoauv-vs-toppra comparison in fresh processes with
+the environment as it is (geoauv's default), with ``OMP_WAIT_POLICY=PASSIVE`` and with
+``OMP_WAIT_POLICY=ACTIVE`` (threads that spin), and prints the ratio in each.
+
+Run: python benchmarks/bench_timeopt.py [--json] [--repeat N] [--threads]
 """
 
 from __future__ import annotations
@@ -21,6 +34,8 @@ import math
 import statistics
 import time
 from typing import Any
+
+import numpy as np
 
 from geoauv import load_vehicle
 from geoauv.actuation.path_dynamics import KinematicPath
@@ -47,6 +62,91 @@ def _times(fn: Any, repeat: int) -> tuple[float, float, Any]:
         result = fn()
         out.append(time.perf_counter() - t0)
     return min(out), statistics.median(out), result
+
+
+def toppra_available() -> bool:
+    """Whether toppra can be imported."""
+    try:
+        import toppra  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def toppra_time_optimal(path: KinematicPath, zon: Zonotope, n_grid: int = DEFAULT_GRID):
+    """toppra's time-optimal parametrisation of the same path (module doc); its duration."""
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    ta.setup_logging("WARNING")
+    length = float(path.length)
+    geo = ta.SplineInterpolator([0.0, length], [[0.0], [length]])
+    normals, offsets = zon.halfspaces()
+
+    def inv_dyn(q, qd, qdd):
+        return path.wrench(float(q[0]), float(qd[0]), float(qdd[0]))
+
+    cnst = constraint.SecondOrderConstraint(
+        inv_dyn, lambda q: normals, lambda q: offsets, dof=1,
+        discretization_scheme=constraint.DiscretizationType.Interpolation)
+    inst = algo.TOPPRA([cnst], geo, gridpoints=np.linspace(0.0, length, n_grid + 1),
+                       solver_wrapper="seidel")
+    traj = inst.compute_trajectory(0.0, 0.0)
+    return None if traj is None else float(traj.duration)
+
+
+def _cases():
+    odin = load_vehicle("odin")
+    blue = load_vehicle("bluerov2-heavy")
+    z_odin = Zonotope.from_vehicle(odin)
+    z_blue = Zonotope.from_vehicle(blue)
+    return [
+        ("ODIN heave 2.5 m", KinematicPath(odin, [0, 0, 1, 0, 0, 0], 2.5,
+                                           drag_coefficients=[115.0] * 6), z_odin),
+        ("ODIN pitch 30 deg", KinematicPath(odin, [0, 0, 0, 0, 1, 0], math.pi / 6), z_odin),
+        ("BlueROV2 surge 2 m", KinematicPath(blue, [1, 0, 0, 0, 0, 0], 2.0), z_blue),
+    ], odin
+
+
+def versus_toppra(repeat: int = 9) -> dict[str, Any]:
+    """CPU ms of geoauv's time_optimal and of toppra per case, interleaved; best of the
+    repeats, and the ratio geoauv ÷ toppra."""
+    cases, _ = _cases()
+    out: dict[str, Any] = {}
+    for name, path, zon in cases:
+        time_optimal(path, zon)
+        d_top = toppra_time_optimal(path, zon)
+        geo, top = [], []
+        for _ in range(repeat):
+            t0 = time.process_time()
+            res = time_optimal(path, zon)
+            geo.append(time.process_time() - t0)
+            t0 = time.process_time()
+            toppra_time_optimal(path, zon)
+            top.append(time.process_time() - t0)
+        out[name] = {"geoauv_cpu_ms": 1e3 * min(geo), "toppra_cpu_ms": 1e3 * min(top),
+                     "ratio": min(geo) / min(top), "geoauv_duration_s": res.duration,
+                     "toppra_duration_s": d_top}
+    return out
+
+
+def wait_policies(repeat: int = 9) -> dict[str, Any]:
+    """:func:`versus_toppra` in fresh processes under three thread settings (module doc)."""
+    import os
+    import subprocess
+    import sys
+
+    out: dict[str, Any] = {}
+    for label, extra in (("default", {}), ("passive", {"OMP_WAIT_POLICY": "PASSIVE"}),
+                         ("active", {"OMP_WAIT_POLICY": "ACTIVE"})):
+        env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+        env.update(extra)
+        r = subprocess.run([sys.executable, __file__, "--toppra-json", "--repeat",
+                            str(repeat)], env=env, capture_output=True, text=True,
+                           check=True)
+        out[label] = json.loads(r.stdout)
+    return out
 
 
 def run(repeat: int = 15) -> list[dict[str, Any]]:
@@ -94,7 +194,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print JSON")
     parser.add_argument("--repeat", type=int, default=15)
+    parser.add_argument("--threads", action="store_true",
+                        help="the toppra comparison under three thread wait policies")
+    parser.add_argument("--toppra-json", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.toppra_json:
+        print(json.dumps(versus_toppra(args.repeat)))
+        return
+    if args.threads:
+        doc = wait_policies(args.repeat)
+        for label, cases in doc.items():
+            print(label + ": " + ", ".join(f"{k} {v['ratio']:.2f}" for k, v in cases.items()))
+        return
     rows = run(args.repeat)
     if args.json:
         print(json.dumps({"n_grid": DEFAULT_GRID, "cases": rows}, indent=2))
