@@ -427,7 +427,7 @@ def test_compiled_tracking_law_equals_its_python_feedback(heave, law):
     assert c.saturated is not None and d.saturated is None
     # the feedback acts (without it the members end 0.1-0.2 m elsewhere): an ignored or
     # mis-signed law in the loop cannot pass the comparison above
-    off = replace(cl, law=replace(cl.law, allocation=None))
+    off = replace(cl, feedback=None, law=replace(cl.law, allocation=None))
     e = simulate_batch(p, s.duration, off, initial_pose=start, dt=DT, record="final")
     assert np.abs(e.positions - c.positions).max() > 0.05
 
@@ -454,3 +454,25 @@ def test_step_each_is_one_step_of_the_simulator():
                        t0=grid[k])
         np.testing.assert_allclose(b1[i], sim.positions[-1], rtol=0, atol=1e-14)
         np.testing.assert_allclose(x1[i], sim.twists[-1], rtol=0, atol=1e-13)
+
+
+def test_a_feedback_added_to_a_thruster_input_is_not_dropped(heave):
+    """thruster_input carries the law of its open-loop thrusters; a Python feedback put
+    beside it later (dataclasses.replace) is still flown, as with no law at all."""
+    from dataclasses import replace
+
+    from geoauv.simulation import thruster_input
+
+    m, plan, s = heave
+    v = m.vehicle
+    ctl = thruster_input(v.thruster_matrix, s.forces, times=s.t)
+    assert ctl.law is not None
+
+    def fb(t, r, b, x):
+        return -20.0 * np.concatenate([b - plan.start[1], np.zeros(3)])
+
+    a = simulate(v, 2.0, replace(ctl, feedback=fb), initial_pose=plan.start, dt=DT)
+    b = simulate(v, 2.0, replace(ctl, feedback=fb, law=None), initial_pose=plan.start, dt=DT)
+    c = simulate(v, 2.0, ctl, initial_pose=plan.start, dt=DT)
+    assert np.abs(a.positions - b.positions).max() < 1e-12
+    assert np.abs(a.positions - c.positions).max() > 1e-3     # the feedback acts

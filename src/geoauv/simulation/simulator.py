@@ -601,6 +601,11 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
     out_r, out_b, out_x = run.out
     out_r[:, 0], out_b[:, 0], out_x[:, 0] = rot, pos, xi
     law = ctl.law
+    if law is not None and feedback is not None and law.allocation is None:
+        # a law of the open-loop thrusters only (thruster_input's) beside a Python
+        # feedback added later (e.g. dataclasses.replace): the law is not the whole
+        # control, so the stages call the feedback from Python
+        law = None
     if law is not None:
         forces, fmem, options = run.use_law(law, nb, stage_t)
         times = np.asarray(law.times, dtype=float)
