@@ -100,6 +100,11 @@ AIMS = [
     ("issue 20: `montecarlo --feedback` ÷ the open-loop study, 10⁴ samples (CPU), < 2 "
      "(a study with feedback flies every sample twice)",
      "feedback.rows[N = 10000].ratio", "<", 2.0),
+    ("issue 20: simulate_batch ÷ the hand-written Numba kernel of the same scheme, CPU per "
+     "vehicle-step (the worst of N = 10³, 10⁴, 10⁵), aim 1.3",
+     "dynamics.peers.sizes.*.ratios.simulate_batch_vs_hand", "<", 1.3),
+    ("issue 20: simulate_batch ÷ JAX jit + vmap on the CPU (the worst N), < 1",
+     "dynamics.peers.sizes.*.ratios.simulate_batch_vs_jax", "<", 1.0),
     ("issue 20: cold ÷ warm `geoauv demo` (CPU; empty NUMBA_CACHE_DIR), < 2",
      "startup.cold_over_warm", "<", 2.0),
     ("issue 24: --certify certifies every case (ODIN coordinate sets, own metric and origin "
