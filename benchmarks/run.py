@@ -52,9 +52,14 @@ AIMS = [
      "the baseline", "dynamics.speedup_vs_baseline.kernel_10000", ">=", 100.0),
     ("exact classification of all 63 coordinate input sets < 5 s",
      "analysis.exact_63_unique_s", "<", 5.0),
-    ("issue 19: geoauv analyze on all 74 preset cases (intact, single, double failures), "
-     "median CPU per process < 1 s", "analysis.analyze_74.cli_median_cpu_s", "<", 1.0),
-    ("issue 19: … and no case over 5 s", "analysis.analyze_74.cli_max_cpu_s", "<", 5.0),
+    ("issue 19: the analysis of each of the 74 preset cases (intact, single, double "
+     "failures), warm, in-process: median CPU < 1 s", "analysis.analyze_74.inprocess_median_cpu_s",
+     "<", 1.0),
+    ("issue 19: … and no case over 5 s (in-process)", "analysis.analyze_74.inprocess_max_cpu_s",
+     "<", 5.0),
+    ("issue 19: geoauv analyze as a process (Python, numpy, scipy and geoauv imported, the "
+     "answer printed), median CPU < 1 s", "analysis.analyze_74.cli_median_cpu_s", "<", 1.0),
+    ("issue 19: … and no process over 5 s", "analysis.analyze_74.cli_max_cpu_s", "<", 5.0),
     ("planner median latency, ODIN {3,4,5}, random goals < 0.5 s",
      "planner.odin_345_median_s", "<", 0.5),
     ("planner latency, no goal over 5 s (ODIN {3,4,5})", "planner.odin_345_max_s", "<", 5.0),

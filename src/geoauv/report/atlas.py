@@ -104,7 +104,10 @@ def _families_text(case: AtlasCase) -> str:
         return "none"
     dims: list[Any] = (list(case.family_dimensions) if case.family_dimensions is not None
                        else ["?"] * len(case.families))
-    return "; ".join(f"{n} (dimension {d})" for n, d in zip(case.families, dims, strict=True))
+    pieces = case.family_pieces or [1] * len(case.families)
+    return "; ".join(f"{n} (dimension {d}" + (f", {k} pieces: one per drag sign pattern)"
+                                             if k > 1 else ")")
+                     for n, d, k in zip(case.families, dims, pieces, strict=False))
 
 
 def _controllable_text(case: AtlasCase) -> str:
@@ -256,8 +259,9 @@ def case_page(result: AtlasResult, case: AtlasCase) -> str:
              Link("report", _local(g.report, case) or "") if g.report else
              (g.attach_error or "—")]
             for g in case.goals]
-    fam_rows = [[name, dim] for name, dim in zip(case.families or [],
-                                                 case.family_dimensions or [], strict=False)]
+    fam_rows = [[name, dim, k] for name, dim, k in zip(
+        case.families or [], case.family_dimensions or [],
+        case.family_pieces or [1] * len(case.families or []), strict=False)]
     analysis: list[Any] = [KeyValue([
         ("inputs", case.inputs),
         ("failed thrusters", _case_label(case)),
@@ -284,7 +288,8 @@ def case_page(result: AtlasResult, case: AtlasCase) -> str:
             Link("← the atlas", "../../index.html")]),
         Section("Analysis", analysis),
         Section("Decoupling families", [
-            Table(["family (as geoauv analyze names it)", "dimension"], fam_rows)
+            Table(["family (as geoauv analyze names it)", "dimension",
+                   "pieces (one per drag sign pattern)"], fam_rows)
             if fam_rows else Paragraph(_families_text(case))]),
     ]
     return render_report(sections, None, title=f"{result.vehicle}: {_case_label(case)}"

@@ -461,8 +461,10 @@ class AtlasCase:
     set's label.  controllable : kinematically controllable (Proposition 4.1), None when
     the analysis raised.  accessible, stlcc : configuration accessibility and the STLCC
     verdict (text), None when they could not be computed.  families : the names of the
-    decoupling families (as ``geoauv analyze`` prints them), family_dimensions : their
-    dimensions; None when the analysis raised.  analysis_error : the analysis's error
+    decoupling families (as ``geoauv analyze`` prints them: a family that comes in one
+    piece per drag sign pattern is named once), family_dimensions : their dimensions,
+    family_pieces : how many pieces each has; None when the analysis raised.
+    analysis_error : the analysis's error
     ("Type: text"), else None: either the decoupling analysis raised (then controllable
     and families are None and the goals are not flown) or a component's parametrisation,
     as ``geoauv analyze`` prints it, raised (then they are known and the goals are flown
@@ -484,6 +486,7 @@ class AtlasCase:
     wall_time: float = 0.0
     cpu_time: float = 0.0
     error: str | None = None
+    family_pieces: list[int] | None = None
 
     @property
     def name(self) -> str:
@@ -513,6 +516,7 @@ class AtlasCase:
                 "controllable": self.controllable, "accessible": self.accessible,
                 "stlcc": self.stlcc, "families": self.families,
                 "family_dimensions": self.family_dimensions,
+                "family_pieces": self.family_pieces,
                 "analysis_error": self.analysis_error, "error": self.error,
                 "reached": self.reached, "goals": [g.to_json() for g in self.goals],
                 "analysis_time": self.analysis_time, "wall_time": self.wall_time,
@@ -663,8 +667,10 @@ def _run_case(job: _Job, failed: tuple[int, ...]) -> AtlasCase:
     else:
         case.controllable = bool(ctrl.kinematically_controllable)
         case.accessible, case.stlcc = bool(ctrl.accessible), ctrl.stlcc_verdict
-        case.families = [c.name for c in dec.components]
-        case.family_dimensions = [int(c.dimension) for c in dec.components]
+        grouped = dec.families()
+        case.families = [name for name, _, _ in grouped]
+        case.family_dimensions = [int(dim) for _, dim, _ in grouped]
+        case.family_pieces = [int(n) for _, _, n in grouped]
         try:
             # every component's parametrisation, as `geoauv analyze` (and a run report)
             # prints it: a component that cannot be parametrised is an analysis that
