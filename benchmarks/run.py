@@ -269,7 +269,14 @@ def _write_doc(meta: dict, results: dict) -> None:
         # a module with its own Markdown (e.g. a side-by-side table) writes its section
         mod = _load(HERE / BENCHMARKS[name][0])
         if hasattr(mod, "markdown"):
-            lines += [*mod.markdown(res["figures"]), ""]
+            try:
+                lines += [*mod.markdown(res["figures"]), ""]
+            except (KeyError, TypeError, IndexError) as exc:
+                # figures stored by an older version of the benchmark: say so, keep going
+                lines += [f"## {name}", "", f"The stored figures of `{BENCHMARKS[name][0]}` "
+                          f"({res.get('date', 'undated')}) predate its current table "
+                          f"({type(exc).__name__}: {exc}); re-run "
+                          f"`python benchmarks/run.py --only {name}`.", ""]
             continue
         flat: dict[str, float] = {}
         _flatten("", res["figures"], flat)
