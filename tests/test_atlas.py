@@ -333,6 +333,36 @@ def test_cli_atlas_bad_input_exits_2_with_one_line(tmp_path, capsys, args, text)
     assert not out.exists()
 
 
+def test_cli_atlas_fallback_without_the_extra_exits_2_with_one_line(tmp_path, capsys,
+                                                                   monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "casadi", None)     # import casadi raises ImportError
+    out = tmp_path / "a"
+    code = main(["atlas", "odin", "--out", str(out), "--case", "none", "--fallback"])
+    _, err = capsys.readouterr()
+    assert code == 2 and err.count("\n") == 1 and "geoauv[optimal]" in err
+    assert "Traceback" not in err and not out.exists()
+
+
+def test_fallback_flies_every_goal_with_the_direct_method_as_fallback(monkeypatch):
+    pytest.importorskip("casadi")
+    import geoauv.mission.pipeline as pipeline
+
+    seen = []
+
+    def execute(mission, **kw):
+        seen.append(mission.fallback)
+        raise ValueError("stop here")
+
+    monkeypatch.setattr(pipeline, "execute", execute)
+    res = run_atlas(ODIN, goals=_goals(), cases=["none"], workers=1,
+                    fallback=True)
+    assert seen == [True, True] and res.info["fallback"] is True
+    res = run_atlas(ODIN, goals=_goals(["heave-1m"]), cases=["none"], workers=1)
+    assert seen[-1] is False and res.info["fallback"] is False
+
+
 def test_cli_atlas_refuses_a_folder_it_did_not_write(tmp_path, capsys):
     mine = tmp_path / "mine"
     mine.mkdir()

@@ -55,6 +55,7 @@ _EPILOG = (
     "  geoauv atlas odin --out atlas-odin --workers 2 --reports all\n"
     "  geoauv atlas bluerov2-heavy --out a --case none --case 5,6 --case 7,8\n"
     "  geoauv atlas my-rov.toml --out a --goals my-goals.toml --max-failed 3\n"
+    "  geoauv atlas bluerov2-heavy --out a --fallback     (needs geoauv[optimal])\n"
     "  geoauv atlas odin --out a --scheduler tcp://10.0.0.5:8786 --json")
 
 
@@ -87,6 +88,10 @@ def add_parser(sub: Any) -> None:
                        help="local worker processes (default one per core; 1 runs here)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="run the cases on this dask.distributed scheduler")
+    p.add_argument("--fallback", action="store_true",
+                   help="when no geometric chain arrives, fly the direct method (CasADi + "
+                        "IPOPT from the SE(3) geodesic; extra geoauv[optimal]) before a goal "
+                        "counts as not reached (docs/planning.md)")
     p.add_argument("--json", action="store_true", help="print atlas.json on stdout")
     p.set_defaults(func=command)
 
@@ -150,6 +155,11 @@ def command(args: argparse.Namespace) -> int:
     from ..report.atlas import ATLAS_FILE, INDEX_FILE, write_atlas
 
     quiet = bool(getattr(args, "quiet", False))
+    fallback = bool(getattr(args, "fallback", False))
+    if fallback:                                           # a missing extra: before any work
+        from .._optional import require
+
+        require("casadi", "--fallback", "optimal")
     cases = getattr(args, "case", None)
     max_failed = getattr(args, "max_failed", None)
     with output_dir(args.out, args):                       # checked before any work
@@ -158,7 +168,7 @@ def command(args: argparse.Namespace) -> int:
                              cases=cases, workers=getattr(args, "workers", None),
                              scheduler=getattr(args, "scheduler", None),
                              reports=getattr(args, "reports", "failed"),
-                             progress=None if quiet else True)
+                             progress=None if quiet else True, fallback=fallback)
     doc = result.to_json()
     if getattr(args, "json", False):
         print_json(doc)

@@ -332,13 +332,14 @@ def write_atlas(
     scheduler: Any = None,
     reports: str = "failed",
     progress: Any = None,
+    fallback: bool = False,
 ) -> AtlasResult:
     """Run the atlas (:func:`geoauv.study.atlas.run_atlas`) into the folder ``out_dir``.
 
     Parameters
     ----------
     out_dir : the output folder (new, or one geoauv wrote; :mod:`geoauv.io`).
-    vehicle, goals, max_failed, cases, workers, scheduler, progress : as for
+    vehicle, goals, max_failed, cases, workers, scheduler, progress, fallback : as for
         :func:`~geoauv.study.atlas.run_atlas`.
     reports : "failed" (default: a run report for every goal not reached), "all" or
         "none".
@@ -363,6 +364,10 @@ def write_atlas(
     v = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
     goals = goal_set(v, goals)
     choose_cases(v, max_failed=max_failed, cases=cases, n_goals=len(goals))
+    if fallback:
+        from .._optional import require
+
+        require("casadi", "fallback", "optimal")
 
     def build(tmp: Path) -> AtlasResult:
         page_errors: list[str] = []
@@ -380,7 +385,7 @@ def write_atlas(
         result = run_atlas(v, goals=goals, max_failed=max_failed, cases=cases,
                            workers=workers, scheduler=scheduler, progress=progress,
                            attach=functools.partial(_report_files, reports),
-                           on_case=write_case)
+                           on_case=write_case, fallback=fallback)
         for case in result.cases:
             write_html(tmp / CASES_DIR / case.slug / INDEX_FILE, _safe_page(
                 functools.partial(case_page, result, case), f"case {case.name}", page_errors))

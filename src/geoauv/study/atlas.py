@@ -711,6 +711,7 @@ def run_atlas(
     progress: Any = None,
     attach: Callable[[Any, GoalOutcome], Any] | None = None,
     on_case: Callable[[AtlasCase], None] | None = None,
+    fallback: bool = False,
 ) -> AtlasResult:
     """Analyse, plan and fly a goal set for every thruster failure of a vehicle.
 
@@ -736,6 +737,9 @@ def run_atlas(
         picklable (a module-level function or a ``functools.partial`` of one).
     on_case : called in this process with each :class:`AtlasCase` as it finishes
         (cases finish in any order).
+    fallback : every goal's mission with ``[planner] fallback`` on: when no geometric
+        chain arrives, the direct method (CasADi + IPOPT, extra ``geoauv[optimal]``)
+        is flown before the goal counts as not reached (:mod:`geoauv.mission.polish`).
 
     Returns
     -------
@@ -749,7 +753,8 @@ def run_atlas(
         Bad vehicle, goals, cases or counts (the message names the field), or more than
         :data:`MAX_RUNS` runs.
     MissingDependencyError
-        A scheduler is given but dask.distributed is not installed.
+        A scheduler is given but dask.distributed is not installed, or ``fallback``
+        without CasADi.
     """
     if scheduler is not None and workers is not None:
         raise InputError("scheduler and workers: give one or the other, not both")
@@ -758,6 +763,11 @@ def run_atlas(
         raise InputError(f"workers: expected a positive integer, found {workers!r}")
     v = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
     goals_ = goal_set(v, goals)
+    if fallback:
+        from .._optional import require
+
+        require("casadi", "fallback", "optimal")
+        goals_ = [replace(g, mission=replace(g.mission, fallback=True)) for g in goals_]
     chosen = choose_cases(v, max_failed=max_failed, cases=cases, n_goals=len(goals_))
     if scheduler is None:
         processes = min(workers or os.cpu_count() or 1, len(chosen))
@@ -795,6 +805,7 @@ def run_atlas(
         "cpu_time": sum(c.cpu_time for c in out),
         "cpu_time_this_process": time.process_time() - cpu0,
         "controllable_means": "kinematically controllable (Proposition 4.1)",
+        "fallback": bool(fallback or any(g.mission.fallback for g in goals_)),
         "geoauv_version": __version__,
     }
     return AtlasResult(v.name, list(goals_), out, info)
