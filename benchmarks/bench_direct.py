@@ -387,7 +387,7 @@ def _result(per_goal: list[dict[str, Any]], settings: dict[str, Any]) -> dict[st
            "goals": per_goal}
     n = int(settings.get("goals_per_vehicle_and_draw", 20))
     if n < 20:  # benchmarks/run.py puts this beside the aims measured on this sample
-        out["reduced"] = (f"reduced run: the first {n} goals per vehicle and draw, "
+        out["reduced"] = (f"reduced run: {n} goals per vehicle and draw, "
                           f"{len(per_goal)} in all")
     return out
 
@@ -519,10 +519,14 @@ def markdown(result: dict[str, Any]) -> list[str]:
     st, aims = result["settings"], result["aims"]
     n = int(st.get("goals_per_vehicle_and_draw", 20))
     draws = ", ".join(f"{d} (seed {seed})" for d, seed in st["seeds"].items())
-    scope = (f"**A reduced run**: the first {n} goals of each vehicle in each draw — "
+    scope = (f"**A reduced run**: {n} goals of each vehicle in each draw — "
              f"{len(result['goals'])} goals in all ({draws}), not the benchmark's 20 per "
              "vehicle and draw (those take several CPU-hours); the figures below are "
-             f"for these {len(result['goals'])} goals only."
+             f"for these {len(result['goals'])} goals only. The ODIN goals are the first "
+             f"{n} of the 20-goal run's; the BlueROV2 goals are not a subset of its "
+             f"BlueROV2 goals (:func:`cases` draws them after the {n} ODIN goals from the "
+             f"same stream, {(n + 1) // 2} single and {n // 2} double failures), but a "
+             "draw of the same distribution."
              if n < 20 else f"{len(result['goals'])} goals ({draws}).")
     if st.get("commit"):
         scope += f" Measured at commit {st['commit']}."
