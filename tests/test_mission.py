@@ -258,6 +258,26 @@ def test_saturation_is_a_cause():
     assert run.verdict.shares[0].kind == "saturation" and run.verdict.shares[0].share > 0
 
 
+def test_a_planned_chain_too_long_to_fly_is_a_verdict_not_bad_input(monkeypatch):
+    """The planner's chain beyond the memory bound: NOT OK (infeasible, with the size),
+    so that the run writes its summary and a fallback may still be tried; the user's own
+    segments beyond it stay bad input."""
+    import geoauv.mission.pipeline as pipeline
+    from geoauv.errors import MissionError
+
+    def refuse(mission, duration, dt=None):
+        raise MissionError(f"simulation.dt: a flight of {duration:g} s needs 3 GiB of memory")
+
+    monkeypatch.setattr(pipeline, "check_flight", refuse)
+    d = {"mission": {"name": "long", "vehicle": "odin"}, "inputs": {"axes": [3, 4, 5]},
+         "start": {"position": [0, 0, 2]}, "goal": {"position": [0, 0, 2.5]}}
+    run = execute(mission_from_dict(d, where="t"))
+    assert not run.ok and run.verdict.status == "infeasible" and run.flight is None
+    assert "the planned chain cannot be flown: simulation.dt: a flight of" in run.verdict.cause
+    with pytest.raises(MissionError, match="3 GiB"):
+        execute(mission("odin-heave", expect=None))
+
+
 def test_a_refinement_that_stopped_short_is_a_cause():
     from dataclasses import replace
 

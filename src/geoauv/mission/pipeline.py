@@ -15,7 +15,7 @@ import numpy as np
 
 from .._jit import announce_compiling
 from .._work import announce, duration_text
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, MissionError
 from ..planning.api import Plan, plan, plan_segments
 from .attribution import attribute_miss
 from .flight import Flight, check_flight, fly_schedule
@@ -208,10 +208,22 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     flown = kin
     schedule: MissionSchedule | None = None
     flight: Flight | None = None
+    verdict: Verdict | None
     if not kin.feasible or kin.trajectory is None or not kin.segments:
         verdict = judge_infeasible(kin.reason or "no trajectory")
     else:
-        prepare_flights(mission, kin, progress)    # too large: refused before any flight
+        try:
+            prepare_flights(mission, kin, progress)   # too large: refused before any flight
+        except MissionError as exc:
+            if mission.segments:
+                raise                     # the user's own segments: bad input (exit 2)
+            # the planner's chain: a plan too long to fly is an outcome, not bad input
+            # (and the direct method may still be tried)
+            verdict = judge_infeasible(f"the planned chain cannot be flown: {exc}")
+        else:
+            verdict = None
+    if verdict is None:
+        assert kin.trajectory is not None
         try:
             if mission.refine.enabled and kin.chain is not None:
                 _say(progress, "refining the chain against the flown execution")
@@ -235,6 +247,7 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
                 verdict = rank_causes(verdict, attribute_miss(mission, flown, flight),
                                       step=schedule.step)
             verdict = note_refinement(verdict, refinement)
+    assert verdict is not None
     opt = None
     if optimal:
         _say(progress, "direct optimisation (CasADi + IPOPT): "
