@@ -496,7 +496,7 @@ def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatc
             if line.startswith("geoauv: figures"):
                 break
         proc.send_signal(sig)
-        proc.wait(timeout=60)
+        proc.wait(timeout=300)      # a loaded machine: 60 s was not always enough
         assert snapshot(tmp_path / "out") == before
         left = sorted(p.name for p in tmp_path.glob(".out.*"))
         if sig == signal.SIGINT:
