@@ -173,6 +173,8 @@ def test_atlas_json_schema(small_atlas):
         assert isinstance(g["final_position_error"], float)
         assert isinstance(g["final_attitude_error"], float)
         assert (g["cause"] is None) == g["reached"]
+        assert g["method"] == "geometric"              # no direct method without fallback
+    assert case["family_pieces"] == [1] * len(case["families"])
     assert heave["goal"] == "heave-1m" and heave["reached"]
     assert heave["final_position_error"] <= 0.1 and heave["final_attitude_error"] <= 2.0
     # judged to 1e-6°: flown, within the refinement's 0.5°, but not within its tolerance

@@ -90,6 +90,8 @@ def _hover(g: GoalOutcome, goal: AtlasGoal | None) -> str:
     if g.final_position_error is not None:
         parts.append(f"final error {_num(g.final_position_error, 'm')}, "
                      f"{_num(g.final_attitude_error, '°')}")
+    if g.method not in (None, "geometric"):
+        parts.append(f"plan by the {g.method} method")
     if g.cause:
         parts.append(g.cause)
     if g.attach_error:
@@ -255,7 +257,7 @@ def case_page(result: AtlasResult, case: AtlasCase) -> str:
                   href=_local(g.report, case)),
              g.goal, goals[g.goal].description if g.goal in goals else "", g.status,
              _num(g.final_position_error, "m"), _num(g.final_attitude_error, "°"),
-             g.refine_flights, _num(g.plan_duration, "s"), g.cause or "",
+             g.refine_flights, _num(g.plan_duration, "s"), g.method or "—", g.cause or "",
              Link("report", _local(g.report, case) or "") if g.report else
              (g.attach_error or "—")]
             for g in case.goals]
@@ -283,8 +285,8 @@ def case_page(result: AtlasResult, case: AtlasCase) -> str:
         Section("Goals", [
             Verdict(f"{case.reached} of {n} goals reached", ok=case.reached == n),
             Table(["", "goal", "what it asks", "status", "final position error",
-                   "final attitude error", "refinement flights", "plan duration", "cause",
-                   "run report"], rows),
+                   "final attitude error", "refinement flights", "plan duration",
+                   "plan by", "cause", "run report"], rows),
             Link("← the atlas", "../../index.html")]),
         Section("Analysis", analysis),
         Section("Decoupling families", [

@@ -415,7 +415,10 @@ class GoalOutcome:
     cause_kinds : the kinds of the verdict's causes.  refine_flights : flights the
     refinement used.  plan_duration : the flown plan's duration (s).  wall_time,
     cpu_time : s, of the run.  report : the run report's path in the atlas folder (set
-    by the writer, :mod:`geoauv.report.atlas`).  attached : what the ``attach`` hook of
+    by the writer, :mod:`geoauv.report.atlas`).  method : which method produced the flown
+    plan ("geometric", "polished" or "direct": the latter two only with the direct
+    method on, e.g. ``fallback``; None when the run raised).  attached : what the
+    ``attach`` hook of
     :func:`run_atlas` returned for the run (not written to JSON); attach_error : the
     hook's error.
     """
@@ -435,6 +438,7 @@ class GoalOutcome:
     report: str | None = None
     attached: Any = field(default=None, repr=False)
     attach_error: str | None = None
+    method: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The outcome as JSON-ready values (everything but ``attached``).
@@ -448,7 +452,8 @@ class GoalOutcome:
                 "status": self.status, "final_position_error": self.final_position_error,
                 "final_attitude_error": self.final_attitude_error, "cause": self.cause,
                 "cause_kinds": list(self.cause_kinds), "refine_flights": self.refine_flights,
-                "plan_duration": self.plan_duration, "wall_time": self.wall_time,
+                "plan_duration": self.plan_duration, "method": self.method,
+                "wall_time": self.wall_time,
                 "cpu_time": self.cpu_time, "report": self.report,
                 "report_error": self.attach_error}
 
@@ -628,8 +633,10 @@ def _fly(job: _Job, goal: AtlasGoal, inputs: Any, label: str) -> GoalOutcome:
         None if flight is None else float(flight.final_attitude_error_deg),
         None if verdict.ok else verdict.cause, [c.kind for c in verdict.causes],
         None if run.refinement is None else int(run.refinement.iterations),
+        float(run.motion_time) if run.method != "geometric" else
         float(run.plan.total_time) if run.plan.feasible else None,
-        wall_time=time.perf_counter() - t0, cpu_time=time.process_time() - c0)
+        wall_time=time.perf_counter() - t0, cpu_time=time.process_time() - c0,
+        method=run.method)
     if job.attach is not None:
         try:
             out.attached = job.attach(run, out)
