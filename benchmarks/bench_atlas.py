@@ -2,12 +2,14 @@
 
 For each vehicle (BlueROV2 Heavy, ODIN), ``geoauv atlas VEHICLE --out DIR --json`` is run
 as a user runs it (a child process, the standard goal set, every single and double
-failure: 37 cases × 5 goals, run reports for the goals not reached), twice:
+failure: 37 cases × 5 goals, run reports for the goals not reached), three times:
 
   local — 2 local worker processes (``--workers 2``, the default on this 2-core machine)
   dask  — ``--scheduler ADDRESS`` of a ``LocalCluster`` of 2 worker processes (one thread
           each) that the benchmark starts beforehand (its start-up is not timed; each
           worker loads the compiled core at its first case, as the local workers do)
+  fallback — local again with ``--fallback`` (the direct method where no geometric chain
+          arrives; skipped without CasADi), with how many plans each method produced
 
 Reported per vehicle: cases, runs, goals reached (of all cases, and of the kinematically
 controllable ones), analyses and runs that raised, the wall time of each atlas, and the
@@ -17,7 +19,7 @@ overhead cost), and whether the two atlases agree (the same JSON but for times a
 they ran).  Per case: controllable, families, goals reached and the causes of the misses.
 
 Run: python benchmarks/bench_atlas.py [--quick] [--vehicles bluerov2-heavy odin]
-     [--no-dask] [--json]
+     [--no-dask] [--no-fallback] [--json]
 (``--quick``: three cases per vehicle.)  The atlases take a while: tens of minutes each on
 a loaded 2-core machine.
 """
@@ -69,9 +71,16 @@ def _cases(doc: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def run(vehicles: tuple[str, ...] = VEHICLES, quick: bool = False, no_dask: bool = False,
-        keep: str | None = None) -> dict[str, Any]:
+        keep: str | None = None, no_fallback: bool = False) -> dict[str, Any]:
     """The atlas rows of every vehicle (see the module doc)."""
     cases = QUICK_CASES if quick else None
+    fallback = not no_fallback
+    if fallback:
+        try:
+            import casadi  # noqa: F401
+        except ImportError:
+            sys.stderr.write("CasADi not installed: skipping the --fallback atlases\n")
+            fallback = False
     root = Path(keep) if keep else Path(tempfile.mkdtemp(prefix="geoauv-bench-atlas-"))
     root.mkdir(parents=True, exist_ok=True)
     cluster, cluster_start = None, 0.0
@@ -107,6 +116,21 @@ def run(vehicles: tuple[str, ...] = VEHICLES, quick: bool = False, no_dask: bool
                 "local_efficiency": local["atlas"]["cpu_time"] / (WORKERS * wall_local),
                 "per_case": _cases(local), "out": str(root / f"{v}-local"),
             }
+            if fallback:
+                fb, wall_fb, _ = _atlas(v, root / f"{v}-fallback",
+                                        ["--workers", str(WORKERS), "--fallback"], cases,
+                                        root / f"{v}-fallback.log")
+                fs = fb["summary"]
+                methods: dict[str, int] = {}
+                for c in fb["cases"]:
+                    for g in c["goals"]:
+                        methods[str(g.get("method"))] = methods.get(str(g.get("method")), 0) + 1
+                row.update({"fallback_reached": fs["reached"],
+                            "fallback_controllable_reached_share": (
+                                fs["controllable_reached"] / fs["controllable_runs"]
+                                if fs["controllable_runs"] else None),
+                            "fallback_wall_s": wall_fb, "fallback_cpu_s": fb["atlas"]["cpu_time"],
+                            "fallback_methods": methods})
             if cluster is not None:
                 remote, wall_dask, _ = _atlas(v, root / f"{v}-dask",
                                               ["--scheduler", cluster.scheduler_address],
@@ -143,8 +167,9 @@ def markdown(res: dict[str, Any]) -> list[str]:
                                   if res["quick"] else ""),
         "",
         "| vehicle | cases | goals reached | of controllable cases | analyses that raised "
-        "| wall, local | wall, Dask | Dask / local | CPU of the cases | same atlas |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| wall, local | wall, Dask | Dask / local | CPU of the cases | same atlas "
+        "| reached with `--fallback` | `--fallback` wall / CPU | plans by method |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in res["vehicles"]:
         share = r["controllable_reached_share"]
@@ -157,7 +182,11 @@ def markdown(res: dict[str, Any]) -> list[str]:
             + (f"{r['dask_wall_s']:.0f} s | {r['dask_vs_local_wall']:.2f} | "
                if "dask_wall_s" in r else "— | — | ")
             + f"{r['local_cpu_s']:.0f} s | "
-            + ({True: "yes", False: "no"}.get(r.get("dask_identical_to_local"), "—")) + " |")
+            + ({True: "yes", False: "no"}.get(r.get("dask_identical_to_local"), "—")) + " | "
+            + (f"{r['fallback_reached']}/{r['runs']} | {r['fallback_wall_s']:.0f} s / "
+               f"{r['fallback_cpu_s']:.0f} s | " + ", ".join(
+                   f"{k} {n}" for k, n in sorted(r["fallback_methods"].items())) + " |"
+               if "fallback_reached" in r else "— | — | — |"))
     for r in res["vehicles"]:
         lines += ["", f"### {r['name']}: the cases", "",
                   "| case | controllable | families | reached | not reached: cause |",
@@ -185,11 +214,14 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--no-fallback", action="store_true",
+                    help="skip the --fallback atlases (they need geoauv[optimal])")
     ap.add_argument("--vehicles", nargs="+", default=list(VEHICLES))
     ap.add_argument("--keep", metavar="DIR", help="write the atlases into DIR")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    res = run(tuple(args.vehicles), quick=args.quick, no_dask=args.no_dask, keep=args.keep)
+    res = run(tuple(args.vehicles), quick=args.quick, no_dask=args.no_dask, keep=args.keep,
+              no_fallback=args.no_fallback)
     if args.json:
         print(json.dumps(res, indent=1))
     else:

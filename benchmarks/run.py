@@ -94,6 +94,9 @@ AIMS = [
     ("issue 19: atlas goals reached in the kinematically controllable cases, share "
      "(the lower of BlueROV2 Heavy and ODIN, aim 95 %)",
      "atlas.vehicles[*].controllable_reached_share", ">=", 0.95),
+    ("issue 19: … the same with `geoauv atlas --fallback` (the direct method where no "
+     "geometric chain arrives)", "atlas.vehicles[*].fallback_controllable_reached_share",
+     ">=", 0.95),
     ("issue 19: the atlas on a 2-worker Dask cluster is the local atlas (1 = yes)",
      "atlas.vehicles[*].dask_identical_to_local", ">=", 1.0),
     ("issue 21: a bad argument answered in under 0.3 CPU-s (the slowest of 10 invocations, "
