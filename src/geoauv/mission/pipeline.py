@@ -208,23 +208,18 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     flown = kin
     schedule: MissionSchedule | None = None
     flight: Flight | None = None
-    verdict: Verdict | None
     if not kin.feasible or kin.trajectory is None or not kin.segments:
         verdict = judge_infeasible(kin.reason or "no trajectory")
     else:
         try:
-            prepare_flights(mission, kin, progress)   # too large: refused before any flight
-        except MissionError as exc:
-            if mission.segments:
-                raise                     # the user's own segments: bad input (exit 2)
-            # the planner's chain: a plan too long to fly is an outcome, not bad input
-            # (and the direct method may still be tried)
-            verdict = judge_infeasible(f"the planned chain cannot be flown: {exc}")
-        else:
-            verdict = None
-    if verdict is None:
-        assert kin.trajectory is not None
-        try:
+            try:
+                prepare_flights(mission, kin, progress)  # too large: refused before a flight
+            except MissionError as exc:
+                if mission.segments:
+                    raise                 # the user's own segments: bad input (exit 2)
+                # the planner's chain: a plan too long to fly is an outcome, not bad input
+                # (and the direct method may still be tried)
+                raise InfeasibleError(f"the planned chain cannot be flown: {exc}") from exc
             if mission.refine.enabled and kin.chain is not None:
                 _say(progress, "refining the chain against the flown execution")
                 flown, _, refinement = refine_plan(mission, kin, progress=progress)
@@ -247,7 +242,6 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
                 verdict = rank_causes(verdict, attribute_miss(mission, flown, flight),
                                       step=schedule.step)
             verdict = note_refinement(verdict, refinement)
-    assert verdict is not None
     opt = None
     if optimal:
         _say(progress, "direct optimisation (CasADi + IPOPT): "
