@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -121,16 +122,14 @@ def run(vehicles: tuple[str, ...] = VEHICLES, quick: bool = False, no_dask: bool
                                         ["--workers", str(WORKERS), "--fallback"], cases,
                                         root / f"{v}-fallback.log")
                 fs = fb["summary"]
-                methods: dict[str, int] = {}
-                for c in fb["cases"]:
-                    for g in c["goals"]:
-                        methods[str(g.get("method"))] = methods.get(str(g.get("method")), 0) + 1
+                methods = Counter(str(g.get("method")) for c in fb["cases"]
+                                  for g in c["goals"])
                 row.update({"fallback_reached": fs["reached"],
                             "fallback_controllable_reached_share": (
                                 fs["controllable_reached"] / fs["controllable_runs"]
                                 if fs["controllable_runs"] else None),
                             "fallback_wall_s": wall_fb, "fallback_cpu_s": fb["atlas"]["cpu_time"],
-                            "fallback_methods": methods})
+                            "fallback_methods": dict(methods)})
             if cluster is not None:
                 remote, wall_dask, _ = _atlas(v, root / f"{v}-dask",
                                               ["--scheduler", cluster.scheduler_address],

@@ -155,11 +155,9 @@ def command(args: argparse.Namespace) -> int:
     from ..report.atlas import ATLAS_FILE, INDEX_FILE, write_atlas
 
     quiet = bool(getattr(args, "quiet", False))
-    fallback = bool(getattr(args, "fallback", False))
-    if fallback:                                           # a missing extra: before any work
-        from .._optional import require
+    from .run import direct_flags
 
-        require("casadi", "--fallback", "optimal")
+    fallback = bool(direct_flags(args)[1])                 # a missing extra: before any work
     cases = getattr(args, "case", None)
     max_failed = getattr(args, "max_failed", None)
     with output_dir(args.out, args):                       # checked before any work

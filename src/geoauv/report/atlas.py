@@ -367,9 +367,9 @@ def write_atlas(
     goals = goal_set(v, goals)
     choose_cases(v, max_failed=max_failed, cases=cases, n_goals=len(goals))
     if fallback:
-        from .._optional import require
+        from ..mission.polish import require_optimal
 
-        require("casadi", "fallback", "optimal")
+        require_optimal("fallback")
 
     def build(tmp: Path) -> AtlasResult:
         page_errors: list[str] = []

@@ -771,9 +771,9 @@ def run_atlas(
     v = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
     goals_ = goal_set(v, goals)
     if fallback:
-        from .._optional import require
+        from ..mission.polish import require_optimal
 
-        require("casadi", "fallback", "optimal")
+        require_optimal("fallback")
         goals_ = [replace(g, mission=replace(g.mission, fallback=True)) for g in goals_]
     chosen = choose_cases(v, max_failed=max_failed, cases=cases, n_goals=len(goals_))
     if scheduler is None:
