@@ -216,8 +216,12 @@ def geoauv_solve(case: Case) -> Geometric:
         plan = plan_mission(mission)
         sched = mission_schedule(mission, plan) if plan.feasible else None
     except Exception as exc:  # the benchmark records failures, it does not stop
-        return Geometric(mission, None, None, judge_infeasible(str(exc)),
-                         _failed(time.process_time() - t0, f"{type(exc).__name__}: {exc}"))
+        failed = _failed(time.process_time() - t0, f"{type(exc).__name__}: {exc}")
+        # as the pipeline does (execute): a chain refused late (e.g. too long to fly)
+        # leaves the kinematic plan on record, so the direct method and the fallback
+        # are still tried on the goal
+        return Geometric(mission, _kinematic(mission), None, judge_infeasible(str(exc)),
+                         failed)
     compute = time.process_time() - t0
     if sched is None:
         return Geometric(mission, plan, None, judge_infeasible(plan.reason),
@@ -227,6 +231,17 @@ def geoauv_solve(case: Case) -> Geometric:
     out = _outcome(mission.vehicle, case, True, sched.t, sched.forces,
                    float(plan.total_time), compute, method="geometric")
     return Geometric(mission, plan, flight, verdict, out)
+
+
+def _kinematic(mission: Any) -> Any:
+    """The unrefined kinematic plan (what ``execute`` keeps when a later stage refuses
+    the chain), or None when planning itself raised."""
+    from geoauv.mission.pipeline import kinematic_plan
+
+    try:
+        return kinematic_plan(mission)
+    except Exception:  # the benchmark records failures, it does not stop
+        return None
 
 
 def direct_solve(case: Case, geo: Geometric) -> tuple[Outcome, Any]:
