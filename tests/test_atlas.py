@@ -139,6 +139,26 @@ def test_run_tasks_here_and_on_processes_agree_and_capture_errors():
         run_tasks(operator.add, 1, [1], processes=2, scheduler="tcp://x:1")
 
 
+def _threads(_shared, _item):
+    import numba
+
+    return numba.get_num_threads()
+
+
+def test_worker_processes_share_the_cores_out():
+    """K local workers each run their compiled kernels on cores // K threads (at least
+    one), not a thread per core each; this process keeps its own."""
+    import numba
+
+    from geoauv.study.parallel import _cores
+
+    before = numba.get_num_threads()
+    got = run_tasks(_threads, None, [0, 1], processes=2)
+    want = min(max(1, _cores() // 2), numba.config.NUMBA_NUM_THREADS)
+    assert got == [want, want]
+    assert numba.get_num_threads() == before
+
+
 def test_progress_line_has_an_estimate_of_the_time_left(capsys):
     bar = Progress("lines", 4, "atlas x", unit="case")          # the lines tqdm replaces
     bar.started -= 30.0                                           # 30 s in

@@ -128,15 +128,26 @@ class TaskFailure:
         return f"TaskFailure({self.kind}: {self.text})"
 
 
-Environment = tuple[int, list[Any], dict[str, Any]]
+Environment = tuple[int, list[Any], dict[str, Any], int | None]
 
 
-def _environment() -> Environment:
-    """The caller's process id, warning filters and numpy error state, for the workers."""
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _environment(workers: int | None = None) -> Environment:
+    """The caller's process id, warning filters and numpy error state, for the workers;
+    with ``workers`` (local worker processes on this machine), the compiled kernels'
+    threads each worker may use: this machine's cores shared out, so that K workers
+    whose batch kernels each start a thread per core do not run K threads per core."""
     import numpy as np
 
     errstate: dict[str, Any] = {k: v for k, v in np.geterr().items()}
-    return os.getpid(), list(warnings.filters), errstate
+    threads = None if workers is None else max(1, _cores() // max(1, int(workers)))
+    return os.getpid(), list(warnings.filters), errstate, threads
 
 
 def _pattern(regex: Any) -> str:
@@ -145,13 +156,19 @@ def _pattern(regex: Any) -> str:
 
 def _call(env: Environment, func: Callable[[Any, Any], Any], shared: Any, item: Any) -> Any:
     """Run one task; in another process, under the caller's warning filters and numpy
-    error state (a module-level function, so that it can be shipped to a worker; a
-    worker thread of the caller's own process shares its state already)."""
+    error state, with its share of the cores (a module-level function, so that it can be
+    shipped to a worker; a worker thread of the caller's own process shares its state
+    already).  The thread count changes no result: a batch kernel's vehicles are
+    independent."""
     import numpy as np
 
-    pid, filters, errstate = env
+    pid, filters, errstate, threads = env
     if pid == os.getpid():
         return func(shared, item)
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     with warnings.catch_warnings(), np.errstate(**errstate):
         warnings.resetwarnings()
         for action, message, category, module, lineno in reversed(filters):
@@ -270,7 +287,7 @@ def _on_processes(func: Callable[[Any, Any], Any], shared: Any, items: Sequence[
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    env = _environment()
+    env = _environment(workers)
     pool = ProcessPoolExecutor(max_workers=workers,
                                mp_context=multiprocessing.get_context("spawn"))
     try:
@@ -323,7 +340,9 @@ def _on_dask(func: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any],
             shutil.rmtree(scratch, ignore_errors=True)
             raise
     try:
-        env = _environment()
+        # a cluster started here shares this machine's cores; a scheduler's workers keep
+        # their own setting
+        env = _environment(cluster_workers)
         remote = client.scatter(shared, broadcast=True)
         tag = uuid.uuid4().hex[:12]
         # the scheduler starts the tasks by priority (higher first), not by submission
