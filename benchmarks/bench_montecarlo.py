@@ -12,6 +12,10 @@ Rows:
   workers=K — ``run_montecarlo(workers=K)``: a LocalCluster of K processes started for the
               call (the start-up is included in the time)
 
+Dask scaling (issue 20): the same study at 10³, 10⁴ and 5·10⁴ samples in-process and
+on a 2-worker LocalCluster started and warmed beforehand (the cores shared out between
+the workers' kernels), wall time; the cluster's fixed cost per study.
+
 Feedback (issue 10): the same mission, 500 samples, each sample also flown with
 feed-forward + feedback, once with the default finite-horizon LQR and once with the
 constant PD gains of the mission's bandwidth; the p95 final position errors.
@@ -115,6 +119,7 @@ def run(samples: int = 10_000, workers: int = 2, baseline_samples: int = 20,
             rows.append({"name": f"workers={args.workers} (LocalCluster)", "samples_run": n,
                          "wall_time": wall, "extrapolated": False,
                          "throughput": n * duration / wall, "identical_to_local": same})
+    scaling = None if args.no_dask else dask_scaling(mission, quick=quick)
     base_tp = rows[0]["throughput"]
     for r in rows:
         r["speedup_vs_baseline"] = r["throughput"] / base_tp
@@ -137,8 +142,75 @@ def run(samples: int = 10_000, workers: int = 2, baseline_samples: int = 20,
            "integrator": "rkmk4 fixed step", "record": "final", "perturbations": PERTURB,
            "baseline_vs_batch_max_abs_difference_m": agree,
            "p95_position_error": local.statistics["position_error"]["p95"], "rows": rows,
-           "robustness_feedback": feedback}
+           "robustness_feedback": feedback, "dask_scaling": scaling}
     return doc
+
+
+def dask_scaling(mission, sizes=(1_000, 10_000, 50_000), workers: int = 2,
+                 rounds: int = 2, quick: bool = False) -> dict | None:
+    """Issue 20's Dask question, as a careful user of Dask would set it up: a
+    LocalCluster of ``workers`` processes started (and warmed by one small study)
+    beforehand, one thread per worker and the compiled kernels' threads shared out
+    (``NUMBA_NUM_THREADS`` = cores // workers), against the in-process study (whose
+    batch kernel runs a thread per core); wall time, interleaved rounds, best of each.
+    Also the cluster's fixed cost per study (a 100-sample study on it, less the same
+    in-process), from which the sample count where a cluster of more machines would win
+    is estimated (module doc of run.py's montecarlo section)."""
+    try:
+        import distributed
+    except ImportError:
+        sys.stderr.write("dask.distributed not installed: skipping the Dask scaling\n")
+        return None
+    import os
+
+    from geoauv.study.parallel import _cores
+
+    if quick:
+        sizes, rounds = (1_000,), 1
+    cores = _cores()
+    per = max(1, cores // workers)
+    cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                       dashboard_address=None,
+                                       env={"NUMBA_NUM_THREADS": str(per)})
+    client = distributed.Client(cluster)
+    out: dict = {"workers": workers, "cores": cores, "numba_threads_per_worker": per,
+                 "local_numba_threads": int(os.environ.get("NUMBA_NUM_THREADS", cores)),
+                 "sizes": {}}
+    try:
+        t0 = time.perf_counter()
+        run_montecarlo(mission, 2_000, seed=1, perturbations=PERTURB, dt=DT,
+                       scheduler=client)
+        out["warm_up_wall_s"] = time.perf_counter() - t0
+
+        def timed(n: int, **where) -> tuple[float, object]:
+            t = time.perf_counter()
+            r = run_montecarlo(mission, n, seed=0, perturbations=PERTURB, dt=DT, **where)
+            return time.perf_counter() - t, r
+
+        fixed = {"local": [], "dask": []}
+        for _ in range(rounds):
+            fixed["local"].append(timed(100)[0])
+            fixed["dask"].append(timed(100, scheduler=client)[0])
+        out["fixed_cost_s"] = min(fixed["dask"]) - min(fixed["local"])
+        for n in sizes:
+            walls = {"local": [], "dask": []}
+            same = True
+            for _ in range(rounds):
+                w_l, r_l = timed(n)
+                w_d, r_d = timed(n, scheduler=client)
+                walls["local"].append(w_l)
+                walls["dask"].append(w_d)
+                same = same and all(np.array_equal(r_l.table[k], r_d.table[k])
+                                    for k in r_l.table)
+            best = {k: min(v) for k, v in walls.items()}
+            out["sizes"][str(n)] = {"local_wall_s": best["local"],
+                                    "dask_wall_s": best["dask"],
+                                    "dask_over_local": best["dask"] / best["local"],
+                                    "identical": same}
+    finally:
+        client.close()
+        cluster.close()
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:

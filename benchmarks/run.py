@@ -108,6 +108,9 @@ AIMS = [
     ("issue 20: `montecarlo --feedback` ÷ the open-loop study, 10⁴ samples (CPU), < 2 "
      "(a study with feedback flies every sample twice)",
      "feedback.rows[N = 10000].ratio", "<", 2.0),
+    ("issue 20: Monte-Carlo, 10⁴ samples, on a 2-worker Dask cluster started beforehand ÷ "
+     "in-process (wall), < 1", "montecarlo.dask_scaling.sizes.10000.dask_over_local", "<",
+     1.0),
     ("issue 20: simulate_batch ÷ the hand-written Numba kernel of the same scheme, CPU per "
      "vehicle-step (the worst of N = 10³, 10⁴, 10⁵), aim 1.3",
      "dynamics.peers.sizes.*.ratios.simulate_batch_vs_hand", "<", 1.3),
@@ -123,6 +126,36 @@ AIMS = [
     ("issue 22: polished motion time over the direct method's where both arrive, largest "
      "(≤ 1.05)", "direct.aims.time_ratio_polished_over_direct_max", "<", 1.0500001),
 ]
+
+
+def _dask_scaling(sc: dict) -> list[str]:
+    """The Dask scaling of bench_montecarlo (issue 20): the table and what it implies."""
+    lines = ["## Monte-Carlo on Dask against one process (issue 20)", "",
+             f"The robustness example (dt 0.05 s) in this process (its batch kernel on "
+             f"{sc['local_numba_threads']} threads, one per core) and on a LocalCluster of "
+             f"{sc['workers']} worker processes started and warmed beforehand (one thread "
+             f"each, {sc['numba_threads_per_worker']} kernel thread(s) each: the "
+             f"{sc['cores']} cores shared out); wall time, best of interleaved rounds "
+             "(benchmarks/bench_montecarlo.py).", "",
+             "| samples | in-process (s) | Dask (s) | Dask ÷ in-process | same table |",
+             "|---|---|---|---|---|"]
+    for n, r in sc["sizes"].items():
+        lines.append(f"| {int(n):,} | {r['local_wall_s']:.2f} | {r['dask_wall_s']:.2f} | "
+                     f"{r['dask_over_local']:.2f} | {'yes' if r['identical'] else 'no'} |")
+    big = max(sc["sizes"], key=int)
+    per = sc["sizes"][big]["local_wall_s"] / int(big)
+    fixed = max(sc["fixed_cost_s"], 0.0)
+    lines += ["", f"The cluster's fixed cost per study (a 100-sample study on it less the same "
+              f"in this process): {fixed:.2f} s; one process here simulates a sample in "
+              f"{1e3 * per:.3f} ms of wall time with every core. On one machine the cluster "
+              "computes on the same cores as the in-process kernel, so it cannot win by "
+              "more than what the in-process run leaves idle; with M such machines it would "
+              f"take about {fixed:.2f} s + N × {1e3 * per:.3f} ms / M, ahead of one process "
+              "from N > fixed cost ÷ (per-sample time × (1 − 1/M)): "
+              + ", ".join(f"M = {m}: N > {fixed / (per * (1 - 1 / m)):,.0f}"
+                          for m in (2, 4, 8))
+              + " (an estimate from these two measurements, not a measured cluster).", ""]
+    return lines
 
 
 def _load(path: Path):
@@ -268,6 +301,9 @@ def _write_doc(meta: dict, results: dict) -> None:
             "(`--scheduler`). See docs/simulation.md.",
             "",
         ]
+    scaling = results.get("montecarlo", {}).get("figures", {}).get("dask_scaling")
+    if scaling:
+        lines += _dask_scaling(scaling)
     for name, res in results.items():
         # a module with its own Markdown (e.g. a side-by-side table) writes its section
         mod = _load(HERE / BENCHMARKS[name][0])
@@ -282,7 +318,8 @@ def _write_doc(meta: dict, results: dict) -> None:
                           f"`python benchmarks/run.py --only {name}`.", ""]
             continue
         flat: dict[str, float] = {}
-        _flatten("", res["figures"], flat)
+        _flatten("", {k: v for k, v in res["figures"].items()
+                      if k != "dask_scaling"}, flat)     # its own section (_dask_scaling)
         lines += [f"## {name}", "", "| figure | value |", "|---|---|"]
         lines += [f"| {k} | {v:.6g} |" for k, v in flat.items()]
         lines.append("")
