@@ -404,6 +404,15 @@ def test_compiled_tracking_law_equals_its_python_feedback(heave, law):
     assert np.abs(a.positions - b.positions).max() < 1e-12
     assert np.abs(a.rotations - b.rotations).max() < 1e-12
     assert np.abs(a.wrenches - b.wrenches).max() < 1e-10
+    # the recorded wrenches, taken at all record times at once (the feedback's
+    # ``at_times``), equal the feedback called once per record time
+    fb = compiled.feedback
+    assert fb is not None and getattr(fb, "at_times", None) is not None
+    one_by_one = replace(compiled, feedback=lambda t, r, b_, x: fb(t, r, b_, x))
+    c1 = simulate(v, s.duration, one_by_one, initial_pose=start, dt=DT)
+    assert np.array_equal(c1.positions, a.positions)
+    assert np.abs(c1.wrenches - a.wrenches).max() < 1e-10
+    assert np.abs(a.wrenches).max() > 1.0
     # a batch through perturbed thrusters: gain, deadband per member
     rng = np.random.default_rng(2)
     n = 4

@@ -102,6 +102,12 @@ def hold_index(times: Array, t: float) -> int:
     return min(max(k, 0), len(times) - 1)
 
 
+def _hold_indices(times: Array, t: Array) -> NDArray[np.int64]:
+    """:func:`hold_index` of every time in ``t`` at once."""
+    k = np.searchsorted(times, t, side="right") - 1
+    return np.clip(k, 0, len(times) - 1)
+
+
 @dataclass(frozen=True)
 class Reference:
     """Tabulated reference: times (m,), rotations (m, 3, 3), positions (m, 3), twists
@@ -459,6 +465,44 @@ class TrackingController:
             kp, kd = kp[j], kd[j]
         return -(e @ kp.T) - ((twist - x_ref) @ kd.T)
 
+    def commands_at(self, t: Array, rotation: Array, position: Array, twist: Array
+                    ) -> Array:
+        """:meth:`command` of one vehicle at many times at once (what a flight records).
+
+        Parameters
+        ----------
+        t : (k,) array
+            Times, s.
+        rotation, position, twist : (k, 3, 3), (k, 3), (k, 6) arrays
+            The vehicle's state at those times.
+
+        Returns
+        -------
+        (k, n) ndarray
+            Forces within the limits, N (equal to :meth:`command` at each time, to
+            rounding: the SE(3) log is taken in one vectorised call).
+        """
+        tt = np.asarray(t, dtype=float)
+        if hasattr(self.reference, "index"):
+            i = self.reference.index(tt)
+            r_ref, b_ref = self.reference.rotations[i], self.reference.positions[i]
+            x_ref = self.reference.twists[i]
+        else:
+            refs = [self.reference.at(float(x)) for x in tt]
+            r_ref = np.stack([r[0] for r in refs])
+            b_ref = np.stack([r[1] for r in refs])
+            x_ref = np.stack([r[2] for r in refs])
+        e = log_error(r_ref, b_ref, rotation, position)
+        dx = np.asarray(twist, dtype=float) - x_ref
+        if self.gain_times is None:
+            w = -(e @ self.kp.T) - (dx @ self.kd.T)
+        else:
+            j = _hold_indices(self.gain_times, tt)
+            w = -np.einsum("kij,kj->ki", self.kp[j], e) - np.einsum("kij,kj->ki",
+                                                                     self.kd[j], dx)
+        u_ff = self.forces[_hold_indices(self.times, tt)]
+        return np.clip(u_ff + w @ self.allocation.T, self.lower, self.upper)
+
     def command(self, t: float, rotation: Array, position: Array, twist: Array) -> Array:
         """Commanded thruster forces: feed-forward plus the allocated feedback wrench.
 
@@ -507,6 +551,12 @@ def feedback_input(controller: TrackingController, thruster_matrix: Array,
 
     def fb(t: float, rotation: Array, position: Array, twist: Array) -> Array:
         return controller.command(t, rotation, position, twist) @ b.T
+
+    def many(t: Array, rotation: Array, position: Array, twist: Array) -> Array:
+        return controller.commands_at(t, rotation, position, twist) @ b.T
+
+    if not shape:      # one vehicle: its recorded wrenches at all record times at once
+        fb.at_times = many  # type: ignore[attr-defined]
 
     nothing: Callable[[float], Array] = lambda t: zero  # noqa: E731
     return ControlInput(nothing, controller.times[1:].copy(),

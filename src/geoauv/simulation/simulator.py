@@ -378,8 +378,17 @@ def simulate(
             status, message = "diverged", bad
     keep = slice(0, last + 1)
     t = records[keep]
-    wrenches = _recorded_wrenches(ctl, feedback, t, out_r[None, keep], out_b[None, keep],
-                                  out_x[None, keep])[0]
+    at_times = getattr(ctl.feedback, "at_times", None)
+    if at_times is not None:
+        # a feedback that evaluates many times at once (one vehicle's tracking law): the
+        # recorded wrenches in one call instead of one Python call per record time
+        wrenches = (_recorded_wrenches(ctl, None, t, out_r[None, keep], out_b[None, keep],
+                                       out_x[None, keep])[0]
+                    + np.asarray(at_times(t, out_r[keep], out_b[keep], out_x[keep]),
+                                 dtype=float))
+    else:
+        wrenches = _recorded_wrenches(ctl, feedback, t, out_r[None, keep],
+                                      out_b[None, keep], out_x[None, keep])[0]
     thrusts = ctl.thrusts(t)
     return SimulationResult(t, out_b[keep], out_r[keep], out_x[keep], wrenches, thrusts,
                             status, message, method)
