@@ -317,6 +317,15 @@ def test_dask_cluster_gives_identical_results():
         remote = run_montecarlo(HEAVE, 64, seed=4, perturbations=pert, dt=DT,
                                 chunk_size=16, feedback=True,
                                 scheduler=cluster.scheduler_address)
+        # a running client's cluster: about 4 tasks per worker thread (2 here), so that
+        # no worker waits on the last chunk of another
+        with distributed.Client(cluster) as client:
+            cut = run_montecarlo(HEAVE, 64, seed=4, perturbations=pert, dt=DT,
+                                 scheduler=client)
+    assert cut.info["chunks"] == 8 and cut.info["chunk_size"] == 8
+    assert np.array_equal(cut.table["position_error"],
+                          run_montecarlo(HEAVE, 64, seed=4, perturbations=pert,
+                                         dt=DT).table["position_error"])
     assert remote.info["executed"].startswith("dask")
     assert remote.statistics == local.statistics
     for k in local.table:

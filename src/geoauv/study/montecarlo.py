@@ -42,7 +42,7 @@ from ..errors import InputError
 from ..geometry.so3 import rotation_angle
 from ..io import write_atomically
 from ..mission.tracking import DEFAULT_BANDWIDTH, FEEDBACK_LAWS, Reference, hold_index
-from .parallel import Progress, executed_text, run_tasks
+from .parallel import Progress, executed_text, run_tasks, scheduler_slots
 from .perturbations import Draws, Perturbation, apply, draw, perturbations_from
 
 __all__ = ["MonteCarloResult", "run_montecarlo", "montecarlo_options", "STATISTICS"]
@@ -129,8 +129,8 @@ class _Job:
     controller: Any = None            # TrackingController or None
 
 
-#: With ``workers`` and no explicit chunk size, chunks are cut so that every worker
-#: gets about this many tasks.
+#: With ``workers`` (or a running ``distributed.Client`` as the scheduler) and no explicit
+#: chunk size, chunks are cut so that every worker gets about this many tasks.
 TASKS_PER_WORKER = 4
 
 
@@ -515,7 +515,8 @@ def run_montecarlo(
         overriding by name) the mission's ``[montecarlo.perturb]`` table.  No
         perturbation at all simulates the nominal vehicle N times.
     chunk_size : samples per vectorised batch (default ``montecarlo.chunk_size``, else
-        2000, or with ``workers`` about 4 tasks per worker); it never changes the results.
+        2000, or with ``workers`` or a ``distributed.Client`` about 4 tasks per worker);
+        it never changes the results.
     scheduler : the address of a running dask.distributed scheduler (or a
         ``distributed.Client``); each chunk becomes one task.
     workers : start a ``LocalCluster(n_workers=workers, threads_per_worker=1)`` for the
@@ -572,10 +573,12 @@ def run_montecarlo(
     v = mission.vehicle
     nt = job.thruster_matrix.shape[1]
     draws = draw(perts, n, nt, seed)
-    if workers is not None and chunk_size is None and "chunk_size" not in opts:
-        # several tasks per worker, so that Dask can balance them (the table does not
-        # depend on the chunking)
-        size = max(1, min(size, -(-n // (TASKS_PER_WORKER * int(workers)))))
+    slots = workers if workers is not None else scheduler_slots(scheduler)
+    if slots is not None and chunk_size is None and "chunk_size" not in opts:
+        # several tasks per worker (of a cluster started here, or of a running client's
+        # cluster), so that Dask can balance them (the table does not depend on the
+        # chunking)
+        size = max(1, min(size, -(-n // (TASKS_PER_WORKER * int(slots)))))
     chunks = _chunks(n, size)
     if progress is True:
         # the work, known before it starts: samples x steps (twice with feedback)

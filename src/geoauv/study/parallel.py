@@ -40,7 +40,7 @@ from .._optional import require
 from .._validate import check_scheduler, check_workers
 from ..errors import InputError
 
-__all__ = ["Progress", "TaskFailure", "executed_text", "run_tasks"]
+__all__ = ["Progress", "TaskFailure", "executed_text", "run_tasks", "scheduler_slots"]
 
 
 # ---------------------------------------------------------------------------- progress
@@ -175,6 +175,30 @@ def _call(env: Environment, func: Callable[[Any, Any], Any], shared: Any, item: 
             warnings.filterwarnings(action, _pattern(message), category, _pattern(module),
                                     lineno)
         return func(shared, item)
+
+
+def scheduler_slots(scheduler: Any) -> int | None:
+    """How many tasks a running Dask client's cluster runs at once (its workers'
+    threads), to cut a study into enough tasks; None for anything else (an address is
+    connected to only when the study runs).
+
+    Parameters
+    ----------
+    scheduler : a ``distributed.Client``, an address, or None.
+
+    Returns
+    -------
+    int or None
+        The threads of the client's workers (at least 1), or None.
+    """
+    nthreads = getattr(scheduler, "nthreads", None)
+    if scheduler is None or isinstance(scheduler, str) or not callable(nthreads):
+        return None
+    try:
+        total = sum(int(v) for v in dict(nthreads()).values())
+    except Exception:  # a client that cannot answer: the default chunk size stands
+        return None
+    return max(1, total)
 
 
 def executed_text(*, scheduler: Any = None, cluster_workers: int | None = None,
