@@ -10,6 +10,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -492,12 +493,20 @@ def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatc
                                  "--out", "out"], cwd=tmp_path, env=env,
                                 stderr=subprocess.PIPE, text=True)
         assert proc.stderr is not None
+        said = []
         for line in proc.stderr:
+            said.append(line)
             if line.startswith("geoauv: figures"):
                 break
+        sent = time.monotonic()
         proc.send_signal(sig)
-        proc.wait(timeout=300)      # a loaded machine: 60 s was not always enough
-        assert snapshot(tmp_path / "out") == before
+        # a loaded machine: 60 s was not always enough
+        rest = proc.communicate(timeout=300)[1]
+        waited = time.monotonic() - sent
+        # what the child said and how long it took to end, should it have finished its
+        # run instead of stopping (seen once with both cores loaded)
+        why = (sig, proc.returncode, f"{waited:.1f} s", "".join(said)[-600:], rest[-600:])
+        assert snapshot(tmp_path / "out") == before, why
         left = sorted(p.name for p in tmp_path.glob(".out.*"))
         if sig == signal.SIGINT:
             assert proc.returncode == 130 and left == [], (proc.returncode, left)
