@@ -109,6 +109,29 @@ def test_cache_is_shared_by_sources_not_by_path(tmp_path, monkeypatch):
     assert len(_jit._STAMP) == 16 and _jit._STAMP == _jit._stamp()
 
 
+def test_a_new_version_prunes_the_oldest_cache_folders_only(tmp_path):
+    """Old versions beyond KEEP_VERSIONS go, the least recently used first; nothing else
+    in the folder is touched (another prefix, another name, a file)."""
+    import os
+
+    from geoauv import _jit
+
+    names = [f"numba-{i:016x}" for i in range(5)]
+    for age, name in enumerate(names):             # numba-...0 the most recently used
+        (tmp_path / name / "x").mkdir(parents=True)
+        os.utime(tmp_path / name, (1e9 - age, 1e9 - age))
+    for other in ("geoauv-0123456789abcdef", "numba-notaversion", "mine"):
+        (tmp_path / other).mkdir()
+    (tmp_path / "numba-fedcba9876543210.txt").write_text("a file")
+    new = tmp_path / "numba-ffffffffffffffff"
+    gone = _jit.prune_versions(new)
+    assert sorted(p.name for p in gone) == names[_jit.KEEP_VERSIONS - 1:]
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert left == sorted([*names[:_jit.KEEP_VERSIONS - 1], "geoauv-0123456789abcdef",
+                           "numba-notaversion", "mine", "numba-fedcba9876543210.txt"])
+    assert _jit.prune_versions(new) == []
+
+
 def test_every_kernel_compiles_for_one_signature():
     """After a flight, a plan, an LQR and a Monte-Carlo chunk, no kernel of the package
     holds more than one compiled signature (each compile is paid once)."""

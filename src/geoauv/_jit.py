@@ -12,6 +12,11 @@ The stamp is a hash of the source files the kernels are compiled from
   file of each function, so a kernel calling a changed function of another file would
   otherwise keep the old machine code).
 
+A new version's first compile removes the oldest folders of other versions beside it
+(those named like this one's, last used longest ago), keeping the :data:`KEEP_VERSIONS`
+most recently used, so that upgrades do not pile up ~5 MB each; each process marks its
+version's folder as used when it first locates a kernel there.
+
 Numba's index also keys each entry by its own version, the Python version and the CPU.
 When that folder is not writable, Numba's usual locations apply (``__pycache__`` beside
 the source, then its user cache); if none is writable the function is compiled without a
@@ -39,6 +44,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import sys
 import time
 import types
@@ -53,7 +59,7 @@ import numba  # noqa: E402
 from numba.core import caching, event  # noqa: E402
 
 __all__ = ["jit", "prange", "inline_copy", "announce_compiling", "cache_folder",
-           "KERNEL_SOURCES", "KERNELS"]
+           "KERNEL_SOURCES", "KERNELS", "KEEP_VERSIONS", "prune_versions"]
 
 prange = numba.prange
 
@@ -102,6 +108,61 @@ def cache_folder() -> Path:
     return Path(xdg) / "geoauv" / f"numba-{_STAMP}"
 
 
+#: Versions of the compiled kernels kept in the cache (this one included).
+KEEP_VERSIONS = 3
+
+_VERSION_NAME = re.compile(r"(numba|geoauv)-[0-9a-f]{16}")
+_located: set[str] = set()
+
+
+def _mark_used(folder: Path) -> None:
+    """Once per process: prune the old versions when ``folder`` (this version's) is new,
+    and stamp it as used now."""
+    key = str(folder)
+    if key in _located:
+        return
+    _located.add(key)
+    if not folder.exists():
+        prune_versions(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        os.utime(folder)
+    except OSError:
+        pass
+
+
+def prune_versions(folder: Path, keep: int = KEEP_VERSIONS) -> list[Path]:
+    """Remove the cache folders of other kernel versions beside ``folder`` beyond the
+    ``keep`` − 1 most recently used (only folders named as geoauv names them).
+
+    Parameters
+    ----------
+    folder : Path
+        This version's folder (:func:`cache_folder`); it is never removed.
+    keep : int
+        Versions kept, this one included.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
+    import shutil
+
+    parent = folder.parent
+    try:
+        others = [p for p in parent.iterdir() if p.name != folder.name and p.is_dir()
+                  and not p.is_symlink() and _VERSION_NAME.fullmatch(p.name)
+                  and p.name.split("-")[0] == folder.name.split("-")[0]]
+        others.sort(key=lambda p: p.stat().st_mtime, reverse=True)
+    except OSError:
+        return []
+    gone = others[max(0, keep - 1):]
+    for p in gone:
+        shutil.rmtree(p, ignore_errors=True)
+    return gone
+
+
 class _SharedLocator(caching._CacheLocator):
     """Numba cache locator of the package's kernels: :func:`cache_folder`, one sub-folder
     per source file, the stamp of all :data:`KERNEL_SOURCES` as the source stamp."""
@@ -128,6 +189,7 @@ class _SharedLocator(caching._CacheLocator):
         except (ValueError, OSError):
             return None                      # not geoauv's: Numba's own locators
         self = cls(py_func, py_file)
+        _mark_used(cache_folder())
         try:
             self.ensure_cache_path()
         except OSError:
