@@ -318,8 +318,10 @@ def _write_doc(meta: dict, results: dict) -> None:
                           f"`python benchmarks/run.py --only {name}`.", ""]
             continue
         flat: dict[str, float] = {}
-        _flatten("", {k: v for k, v in res["figures"].items()
-                      if k != "dask_scaling"}, flat)     # its own section (_dask_scaling)
+        figs = res["figures"]
+        if isinstance(figs, dict):                       # its own section (_dask_scaling)
+            figs = {k: v for k, v in figs.items() if k != "dask_scaling"}
+        _flatten("", figs, flat)
         lines += [f"## {name}", "", "| figure | value |", "|---|---|"]
         lines += [f"| {k} | {v:.6g} |" for k, v in flat.items()]
         lines.append("")
