@@ -450,6 +450,33 @@ def test_compiled_tracking_law_equals_its_python_feedback(heave, law):
     assert np.abs(e.positions - c.positions).max() > 0.05
 
 
+def test_compiled_riccati_recursion_equals_the_numpy_one():
+    """The compiled backward recursion (geoauv.mission.riccati) against the textbook
+    numpy loop, on random stable-ish steps with m = 2 and m = 6 inputs."""
+    from geoauv.mission.riccati import riccati_gains
+
+    rng = np.random.default_rng(11)
+    for m in (2, 6):
+        k_n, n = 40, 12
+        phi = np.eye(n) + 0.05 * rng.normal(size=(k_n, n, n))
+        gam = 0.1 * rng.normal(size=(k_n, n, m))
+        h = rng.uniform(0.005, 0.02, size=k_n)
+        qf = np.diag(rng.uniform(1, 100, size=n))
+        q_rate = np.diag(rng.uniform(0.1, 10, size=n))
+        r_rate = np.diag(rng.uniform(0.1, 1, size=m))
+        got = np.empty((k_n, m, n))
+        riccati_gains(phi, gam, h, qf, q_rate, r_rate, got)
+        s = qf
+        want = np.empty_like(got)
+        for k in range(k_n - 1, -1, -1):
+            a, b = phi[k], gam[k]
+            bs = b.T @ s
+            want[k] = np.linalg.solve(r_rate * h[k] + bs @ b, bs @ a)
+            s = q_rate * h[k] + a.T @ s @ (a - b @ want[k])
+            s = 0.5 * (s + s.T)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+
+
 def test_step_each_is_one_step_of_the_simulator():
     """step_each: every state its own step of the grid and its own held wrench, in one
     compiled call, equals simulate() over that one step."""

@@ -148,7 +148,7 @@ def test_every_kernel_compiles_for_one_signature():
     geoauv.body_acceleration(odin, [[1, 0, 0], [0, 1, 0], [0, 0, 1]], [0] * 6, [0] * 6)
     many = {}
     for module in ("dynamics.compiled", "geometry.kernels", "planning.compiled",
-                   "dynamics.stability"):
+                   "dynamics.stability", "mission.riccati"):
         mod = sys.modules[f"geoauv.{module}"]
         for name, obj in vars(mod).items():
             if isinstance(obj, CPUDispatcher) and len(obj.signatures) > 1:

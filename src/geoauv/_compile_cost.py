@@ -34,6 +34,8 @@ COMPILE_CPU_S: dict[str, float] = {
     "geoauv.dynamics.compiled.accel_many": 5.5,
     "geoauv.dynamics.compiled.damping_many": 1.5,
     "geoauv.dynamics.compiled.quat_rhs": 2.2,
+    # a cold call on its own (2026-12-20, the loaded development machine)
+    "geoauv.mission.riccati.riccati_gains": 2.8,
 }
 
 #: A kernel without a measurement (CPU s).

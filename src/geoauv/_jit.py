@@ -66,15 +66,16 @@ prange = numba.prange
 #: The package's source files the compiled kernels are built from (relative to the
 #: package): functions, constants, and the decorator itself.
 KERNEL_SOURCES = ("_jit.py", "dynamics/compiled.py", "dynamics/stability.py",
-                  "geometry/kernels.py", "geometry/so3.py", "planning/compiled.py")
+                  "geometry/kernels.py", "geometry/so3.py", "mission/riccati.py",
+                  "planning/compiled.py")
 
 _PACKAGE = Path(__file__).resolve().parent
 
 #: qualified name → (dispatcher, group): the kernels a command may call from Python and
 #: the group of commands that use them ("planner": planning a mission and its controls;
-#: "flight": the fixed-step simulator; "adaptive": the adaptive integrators; "model":
-#: the model's batch functions of the public API).  How long each takes to compile is
-#: in :mod:`geoauv._compile_cost`.
+#: "flight": the fixed-step simulator; "feedback": the tracking LQR's gains; "adaptive":
+#: the adaptive integrators; "model": the model's batch functions of the public API).
+#: How long each takes to compile is in :mod:`geoauv._compile_cost`.
 KERNELS: dict[str, tuple[Any, str]] = {}
 
 

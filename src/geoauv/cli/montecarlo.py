@@ -212,7 +212,9 @@ def _study(args: argparse.Namespace, quiet: bool, out: str | None) -> dict[str, 
     from .._jit import announce_compiling
     from .common import progress_printer
 
-    announce_compiling(("planner", "flight"), None if quiet else progress_printer(args))
+    feedback_groups = ("feedback",) if getattr(args, "feedback", None) else ()
+    announce_compiling(("planner", "flight") + feedback_groups,
+                       None if quiet else progress_printer(args))
     result = run_montecarlo(
         mission, getattr(args, "samples", None), seed=getattr(args, "seed", None),
         perturbations=list(getattr(args, "perturb", None) or []),

@@ -16,7 +16,8 @@ differences, every step and every direction in one call of the compiled stepping
 
     x_{k+1} ≈ Φ_k x_k + Γ_k δu_k,   δw = Q δu   (Q an orthonormal basis of the span W),
 
-and the discrete Riccati recursion, from the terminal weight S_N = Q_f,
+and the discrete Riccati recursion (:mod:`geoauv.mission.riccati`, compiled), from the
+terminal weight S_N = Q_f,
 
     K_k = (R_k + Γ_kᵀ S_{k+1} Γ_k)⁻¹ Γ_kᵀ S_{k+1} Φ_k,
     S_k = Q_k + Φ_kᵀ S_{k+1} (Φ_k − Γ_k K_k),
@@ -45,6 +46,7 @@ from ..geometry.se3 import compose, log_error
 from ..geometry.se3 import exp as se3_exp
 from ..simulation import thruster_input
 from ..simulation.simulator import step_each
+from .riccati import riccati_gains
 
 __all__ = ["LqrWeights", "lqr_gains", "schedule_gains"]
 
@@ -142,15 +144,10 @@ def lqr_gains(params: ModelParameters, reference: Any, grid: Array, wrench_ff: A
                                      np.full(3, att(wf.path_attitude_deg) ** -2.0),
                                      np.full(6, wf.path_speed ** -2.0)]))
     r_rate = np.eye(m) * wf.effort ** -2.0
-    s_next = qf
     gains = np.empty((k_n, m, 12))
-    for k in range(k_n - 1, -1, -1):
-        a, b = phi[k], gam[k]
-        bs = b.T @ s_next
-        gain = np.linalg.solve(r_rate * h[k] + bs @ b, bs @ a)
-        s_next = q_rate * h[k] + a.T @ s_next @ (a - b @ gain)
-        s_next = 0.5 * (s_next + s_next.T)
-        gains[k] = gain
+    # the backward recursion (module doc), one compiled loop
+    riccati_gains(np.ascontiguousarray(phi), np.ascontiguousarray(gam),
+                  np.ascontiguousarray(h), qf, q_rate, r_rate, gains)
     kp = np.einsum("ij,kjl->kil", basis, gains[:, :, :6])
     kd = np.einsum("ij,kjl->kil", basis, gains[:, :, 6:])
     return t[:-1].copy(), kp, kd

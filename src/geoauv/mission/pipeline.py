@@ -200,8 +200,10 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     if optimal:        # before any work: a missing extra is bad input, not a late failure
         require_optimal("[planner] polish" if mission.polish != "off"
                         else "[planner] fallback")
-    announce_compiling(("planner", "flight") if mission.simulation.method == "rkmk4"
-                       else ("planner", "flight", "adaptive"), progress)
+    announce_compiling(("planner", "flight")
+                       + (("feedback",) if feedback else ())
+                       + (() if mission.simulation.method == "rkmk4" else ("adaptive",)),
+                       progress)
     _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
     kin = kinematic_plan(mission)
     refinement = None

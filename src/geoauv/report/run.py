@@ -149,7 +149,8 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         raise InputError(f"figures: expected one of {', '.join(FIGURE_SETS)}, found {figures!r}")
     started = time.perf_counter()
     path = Path(mission_path)
-    announce_compiling(("planner", "flight"), progress)
+    announce_compiling(("planner", "flight") + (("feedback",) if feedback else ()),
+                       progress)
     _say(progress, f"loading mission {path}")
     mission = load_mission(path)
     if polish is not None or fallback is not None:
