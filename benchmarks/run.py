@@ -101,6 +101,9 @@ AIMS = [
      "atlas.vehicles[*].dask_identical_to_local", ">=", 1.0),
     ("issue 21: a bad argument answered in under 0.3 CPU-s (the slowest of 10 invocations, "
      "median of its rounds)", "bad_arguments.max_cpu_s", "<", 0.3),
+    ("issue 20: the warm demo under 10 CPU-s (its 7 missions, open loop and with "
+     "feedback, reports with `--figures all`, in one process)", "figures.all.demo_cpu_s",
+     "<", 10.0),
     ("issue 20: figures under 15 % of the warm demo (`--figures all`, share of CPU)",
      "figures.all.share", "<", 0.15),
     ("issue 20: figures under 15 % of the warm demo (`--figures essential`, share of CPU)",
