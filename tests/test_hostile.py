@@ -467,6 +467,8 @@ import sys, time
 import geoauv.report.figures as figures
 original = figures.pose_figure
 def slow(*args, **kwargs):
+    sys.stderr.write("test: drawing the pose figure\\n")
+    sys.stderr.flush()
     time.sleep(60)
     return original(*args, **kwargs)
 figures.pose_figure = slow
@@ -494,10 +496,14 @@ def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatc
                                 stderr=subprocess.PIPE, text=True)
         assert proc.stderr is not None
         said = []
+        # once the figures are being drawn (the pose figure sleeps): a signal sent on
+        # the "figures" line itself could arrive while matplotlib is being imported,
+        # and was once not acted on (the child finished its run and exited 0)
         for line in proc.stderr:
             said.append(line)
-            if line.startswith("geoauv: figures"):
+            if line.startswith("test: drawing the pose figure"):
                 break
+        assert any(x.startswith("geoauv: figures") for x in said), said
         sent = time.monotonic()
         proc.send_signal(sig)
         # a loaded machine: 60 s was not always enough
