@@ -463,10 +463,24 @@ def test_histogram_of_errors_one_ulp_apart():
 
 
 _SLOW_FIGURES = """
-import sys, time
+import os, signal, sys, time
+
+def state(when):
+    # the signal state this process was given, for the record (signal-state.txt)
+    masks = [line.strip() for line in open("/proc/self/status")
+             if line.startswith(("SigBlk", "SigIgn", "SigCgt"))]
+    with open("signal-state.txt", "a") as fh:
+        fh.write(f"{when}: {masks} handler {signal.getsignal(signal.SIGINT)!r}\\n")
+
+state("inherited")
+# a terminal gives a program SIGINT unblocked, with its default handling; a test runner
+# may not (this test was twice not interrupted in full-suite runs, its sleep unbroken)
+signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import geoauv.report.figures as figures
 original = figures.pose_figure
 def slow(*args, **kwargs):
+    state("drawing")
     sys.stderr.write("test: drawing the pose figure\\n")
     sys.stderr.flush()
     time.sleep(60)
