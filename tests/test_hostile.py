@@ -473,8 +473,9 @@ def state(when):
         fh.write(f"{when}: {masks} handler {signal.getsignal(signal.SIGINT)!r}\\n")
 
 state("inherited")
-# a terminal gives a program SIGINT unblocked, with its default handling; a test runner
-# may not (this test was twice not interrupted in full-suite runs, its sleep unbroken)
+# a terminal gives a program SIGINT unblocked, with its default handling; a suite started
+# in the background by a non-interactive shell hands its children SIGINT and SIGQUIT
+# ignored (POSIX), and the child then rightly ignored the test's Ctrl-C (seen twice)
 signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 signal.signal(signal.SIGINT, signal.default_int_handler)
 import geoauv.report.figures as figures
