@@ -47,6 +47,7 @@ from ..geometry.se3 import exp as se3_exp
 from ..simulation import thruster_input
 from ..simulation.simulator import step_each
 from .riccati import riccati_gains
+from .tracking import integrator_times, reference_rows
 
 __all__ = ["LqrWeights", "lqr_gains", "schedule_gains"]
 
@@ -66,17 +67,6 @@ class LqrWeights:
     path_attitude_deg: float = 10.0
     path_speed: float = 0.5
     effort: float = 2.0
-
-
-def _table(reference: Any, t: Array) -> tuple[Array, Array, Array]:
-    """The reference at the grid times: read from its table at once when it has one
-    (:class:`geoauv.mission.tracking.Reference`), else one ``at`` per time."""
-    if hasattr(reference, "index"):
-        i = reference.index(t)
-        return reference.rotations[i], reference.positions[i], reference.twists[i]
-    refs = [reference.at(float(x)) for x in t]
-    return (np.stack([r[0] for r in refs]), np.stack([r[1] for r in refs]),
-            np.stack([r[2] for r in refs]))
 
 
 def lqr_gains(params: ModelParameters, reference: Any, grid: Array, wrench_ff: Array,
@@ -111,7 +101,7 @@ def lqr_gains(params: ModelParameters, reference: Any, grid: Array, wrench_ff: A
     k_n = t.size - 1
     basis = np.asarray(span_basis, dtype=float)
     m = basis.shape[1]
-    r_ref, b_ref, x_ref = _table(reference, t)
+    r_ref, b_ref, x_ref = reference_rows(reference, t)
     h = np.diff(t)
     # every step k, unperturbed (1) and perturbed along each state direction (12) and
     # each input (m), one RKMK4 step each: (K · n_dir) states in one batch
@@ -176,8 +166,6 @@ def schedule_gains(mission: Any, schedule: Any, reference: Any, dt: float,
     tuple of ndarray
         (times (K,), K_p (K, 6, 6), K_d (K, 6, 6)), as :func:`lqr_gains`.
     """
-    from .tracking import integrator_times
-
     v = mission.vehicle
     grid, _ = integrator_times(schedule.duration, dt, schedule.t[1:])
     # the feed-forward wrench exactly as the flights apply it (held, clipped)

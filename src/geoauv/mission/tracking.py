@@ -43,7 +43,7 @@ from ..errors import InputError
 from ..geometry import kernels
 from ..geometry.se3 import log_error
 from ..simulation.inputs import ControlInput, ThrusterLaw
-from ..simulation.simulator import nearest_rows, time_grid
+from ..simulation.simulator import hold_rows, nearest_rows, time_grid
 from .schedule import planned_motion
 
 __all__ = ["DEFAULT_BANDWIDTH", "FEEDBACK_LAWS", "Reference", "TrackingController",
@@ -102,10 +102,28 @@ def hold_index(times: Array, t: float) -> int:
     return min(max(k, 0), len(times) - 1)
 
 
-def _hold_indices(times: Array, t: Array) -> NDArray[np.int64]:
-    """:func:`hold_index` of every time in ``t`` at once."""
-    k = np.searchsorted(times, t, side="right") - 1
-    return np.clip(k, 0, len(times) - 1)
+def reference_rows(reference: Any, t: Array) -> tuple[Array, Array, Array]:
+    """A reference at many times: read from its table at once when it has one
+    (:class:`Reference`), else one ``at`` per time.
+
+    Parameters
+    ----------
+    reference : object
+        Has ``at(t)`` → (R (3, 3), b (3,), ξ (6,)), and ``index`` when tabulated.
+    t : (k,) array
+        Times, s.
+
+    Returns
+    -------
+    tuple of ndarray
+        (R (k, 3, 3), b (k, 3), ξ (k, 6)).
+    """
+    if hasattr(reference, "index"):
+        i = reference.index(t)
+        return reference.rotations[i], reference.positions[i], reference.twists[i]
+    refs = [reference.at(float(x)) for x in t]
+    return (np.stack([r[0] for r in refs]), np.stack([r[1] for r in refs]),
+            np.stack([r[2] for r in refs]))
 
 
 @dataclass(frozen=True)
@@ -483,24 +501,16 @@ class TrackingController:
             rounding: the SE(3) log is taken in one vectorised call).
         """
         tt = np.asarray(t, dtype=float)
-        if hasattr(self.reference, "index"):
-            i = self.reference.index(tt)
-            r_ref, b_ref = self.reference.rotations[i], self.reference.positions[i]
-            x_ref = self.reference.twists[i]
-        else:
-            refs = [self.reference.at(float(x)) for x in tt]
-            r_ref = np.stack([r[0] for r in refs])
-            b_ref = np.stack([r[1] for r in refs])
-            x_ref = np.stack([r[2] for r in refs])
+        r_ref, b_ref, x_ref = reference_rows(self.reference, tt)
         e = log_error(r_ref, b_ref, rotation, position)
         dx = np.asarray(twist, dtype=float) - x_ref
         if self.gain_times is None:
             w = -(e @ self.kp.T) - (dx @ self.kd.T)
         else:
-            j = _hold_indices(self.gain_times, tt)
+            j = hold_rows(self.gain_times, tt)
             w = -np.einsum("kij,kj->ki", self.kp[j], e) - np.einsum("kij,kj->ki",
                                                                      self.kd[j], dx)
-        u_ff = self.forces[_hold_indices(self.times, tt)]
+        u_ff = self.forces[hold_rows(self.times, tt)]
         return np.clip(u_ff + w @ self.allocation.T, self.lower, self.upper)
 
     def command(self, t: float, rotation: Array, position: Array, twist: Array) -> Array:

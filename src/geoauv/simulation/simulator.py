@@ -486,8 +486,21 @@ def _members(m: int, nb: int, what: str) -> NDArray[np.int64]:
     return np.arange(nb, dtype=np.int64)
 
 
-def _hold_rows(times: Array, t: Array) -> NDArray[np.int64]:
-    """Index of the sample-and-hold row active at each t (row k on [t_k, t_{k+1}))."""
+def hold_rows(times: Array, t: Array) -> NDArray[np.int64]:
+    """Index of the sample-and-hold row active at each t (row k on [t_k, t_{k+1})).
+
+    Parameters
+    ----------
+    times : (m,) array
+        The rows' start times, s, increasing.
+    t : (k,) array
+        Times, s.
+
+    Returns
+    -------
+    (k,) ndarray of int64
+        The rows, clamped to 0 … m − 1.
+    """
     k = np.searchsorted(times, t, side="right") - 1
     return _c(np.clip(k, 0, len(times) - 1), np.int64)
 
@@ -580,7 +593,7 @@ class _Kernel:
             kd = np.zeros((1, 6, 6)) if law.kd is None else np.asarray(law.kd, dtype=float)
             kp, kd = kp.reshape(-1, 6, 6), kd.reshape(-1, 6, 6)
             kidx = (np.zeros(stage_t.shape, dtype=np.int64) if law.gain_times is None
-                    else _hold_rows(np.asarray(law.gain_times, dtype=float), stage_t))
+                    else hold_rows(np.asarray(law.gain_times, dtype=float), stage_t))
             alloc = (np.zeros((n, 6)) if law.allocation is None
                      else np.asarray(law.allocation, dtype=float))
             self.feedback = (_c(ref.rotations), _c(ref.positions), _c(ref.twists), refi,
@@ -623,7 +636,7 @@ def _rkmk4(params: ModelParameters, ctl: ControlInput, feedback: Feedback | None
             block = max(1, min(block, -(-steps // 100)))  # progress a hundred times at most
         for s0 in range(0, steps, block):
             ts = stage_t[s0:s0 + block]
-            run.run(rot, pos, xi, s0, ts.shape[0], forces, _hold_rows(times, ts), fmem,
+            run.run(rot, pos, xi, s0, ts.shape[0], forces, hold_rows(times, ts), fmem,
                     options)
             if progress is not None:
                 progress(float(grid[min(s0 + block, steps)] - grid[0]))
