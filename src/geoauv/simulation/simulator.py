@@ -378,17 +378,8 @@ def simulate(
             status, message = "diverged", bad
     keep = slice(0, last + 1)
     t = records[keep]
-    at_times = getattr(ctl.feedback, "at_times", None)
-    if at_times is not None:
-        # a feedback that evaluates many times at once (one vehicle's tracking law): the
-        # recorded wrenches in one call instead of one Python call per record time
-        wrenches = (_recorded_wrenches(ctl, None, t, out_r[None, keep], out_b[None, keep],
-                                       out_x[None, keep])[0]
-                    + np.asarray(at_times(t, out_r[keep], out_b[keep], out_x[keep]),
-                                 dtype=float))
-    else:
-        wrenches = _recorded_wrenches(ctl, feedback, t, out_r[None, keep],
-                                      out_b[None, keep], out_x[None, keep])[0]
+    wrenches = _recorded_wrenches(ctl, feedback, t, out_r[None, keep], out_b[None, keep],
+                                  out_x[None, keep])[0]
     thrusts = ctl.thrusts(t)
     return SimulationResult(t, out_b[keep], out_r[keep], out_x[keep], wrenches, thrusts,
                             status, message, method)
@@ -435,7 +426,13 @@ def _recorded_wrenches(ctl: ControlInput, feedback: Feedback | None, t: Array, r
     if w_rec.shape[1] != nb:
         w_rec = np.broadcast_to(w_rec, (t.size, nb, 6)).copy()
     wrenches = np.swapaxes(w_rec, 0, 1)
-    if feedback is not None:
+    at_times = getattr(ctl.feedback, "at_times", None)
+    if feedback is not None and at_times is not None and nb == 1:
+        # a feedback that evaluates many times at once (one vehicle's tracking law): all
+        # record times in one call instead of one Python call per record time
+        wrenches = wrenches + np.asarray(at_times(t, rot[0], pos[0], xi[0]),
+                                         dtype=float)[None]
+    elif feedback is not None:
         fb = np.array([feedback(ti, rot[:, j], pos[:, j], xi[:, j]) for j, ti in enumerate(t)],
                       dtype=float).reshape(t.size, -1, 6)
         wrenches = wrenches + np.swapaxes(np.broadcast_to(fb, (t.size, nb, 6)), 0, 1)
