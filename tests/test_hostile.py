@@ -463,25 +463,17 @@ def test_histogram_of_errors_one_ulp_apart():
 
 
 _SLOW_FIGURES = """
-import os, signal, sys, time
+import signal, sys, time
 
-def state(when):
-    # the signal state this process was given, for the record (signal-state.txt)
-    masks = [line.strip() for line in open("/proc/self/status")
-             if line.startswith(("SigBlk", "SigIgn", "SigCgt"))]
-    with open("signal-state.txt", "a") as fh:
-        fh.write(f"{when}: {masks} handler {signal.getsignal(signal.SIGINT)!r}\\n")
-
-state("inherited")
 # a terminal gives a program SIGINT unblocked, with its default handling; a suite started
 # in the background by a non-interactive shell hands its children SIGINT and SIGQUIT
-# ignored (POSIX), and the child then rightly ignored the test's Ctrl-C (seen twice)
+# ignored (POSIX; measured from /proc/self/status), and the child then rightly ignored
+# the test's Ctrl-C, slept its 60 s and finished its run
 signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 signal.signal(signal.SIGINT, signal.default_int_handler)
 import geoauv.report.figures as figures
 original = figures.pose_figure
 def slow(*args, **kwargs):
-    state("drawing")
     sys.stderr.write("test: drawing the pose figure\\n")
     sys.stderr.flush()
     time.sleep(60)
@@ -511,9 +503,7 @@ def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatc
                                 stderr=subprocess.PIPE, text=True)
         assert proc.stderr is not None
         said = []
-        # once the figures are being drawn (the pose figure sleeps): a signal sent on
-        # the "figures" line itself could arrive while matplotlib is being imported,
-        # and was once not acted on (the child finished its run and exited 0)
+        # once the figures are being drawn (the pose figure sleeps)
         for line in proc.stderr:
             said.append(line)
             if line.startswith("test: drawing the pose figure"):
@@ -521,11 +511,10 @@ def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatc
         assert any(x.startswith("geoauv: figures") for x in said), said
         sent = time.monotonic()
         proc.send_signal(sig)
-        # a loaded machine: 60 s was not always enough
         rest = proc.communicate(timeout=300)[1]
         waited = time.monotonic() - sent
         # what the child said and how long it took to end, should it have finished its
-        # run instead of stopping (seen once with both cores loaded)
+        # run instead of stopping
         why = (sig, proc.returncode, f"{waited:.1f} s", "".join(said)[-600:], rest[-600:])
         assert snapshot(tmp_path / "out") == before, why
         left = sorted(p.name for p in tmp_path.glob(".out.*"))
