@@ -132,6 +132,29 @@ def test_a_new_version_prunes_the_oldest_cache_folders_only(tmp_path):
     assert _jit.prune_versions(new) == []
 
 
+def test_an_uncachable_function_is_named_in_a_warning_not_an_error(tmp_path, monkeypatch):
+    """When Numba finds a compiled function it cannot cache (dynamic globals: seen with
+    NUMBA_OPT=0), it warns naming the function's file through the locator; geoauv's
+    locator carries that file (it raised AttributeError in the middle of the compile)."""
+    import warnings
+    from types import SimpleNamespace
+
+    from numba.core import caching
+
+    from geoauv.dynamics import compiled
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    py = compiled.fly_block.py_func
+    impl = caching.CompileResultCacheImpl(py)
+    assert isinstance(impl.locator, _jit._SharedLocator)
+    cres = SimpleNamespace(lifted=(), library=SimpleNamespace(has_dynamic_globals=True),
+                           fndesc=SimpleNamespace(qualname="fly_block"))
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        assert impl.check_cachable(cres) is False
+    assert [w.filename for w in seen] == [compiled.__file__]
+
+
 def test_every_kernel_compiles_for_one_signature():
     """After a flight, a plan, an LQR and a Monte-Carlo chunk, no kernel of the package
     holds more than one compiled signature (each compile is paid once)."""

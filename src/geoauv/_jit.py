@@ -170,6 +170,7 @@ class _SharedLocator(caching._CacheLocator):
 
     def __init__(self, py_func: Any, py_file: str) -> None:
         self._lineno = py_func.__code__.co_firstlineno
+        self._py_file = py_file              # Numba names it in "cannot cache" warnings
         rel = Path(py_file).resolve().relative_to(_PACKAGE)
         self._cache_path = str(cache_folder() / rel.with_suffix("").as_posix().replace(
             "/", "."))
