@@ -1,11 +1,20 @@
 """Benchmark: the first run against a warm one (issue 20: "compile less, once").
 
-``geoauv demo`` is run in fresh processes, alternately cold (an empty ``NUMBA_CACHE_DIR``:
-every kernel compiled) and warm (the same folder again: every kernel loaded), in
-interleaved rounds; the figure is each run's CPU time (user + system of the process, its
-threads included) and the ratio cold ÷ warm of the medians.  The cold runs also record
-every kernel compiled, with its CPU time (Numba's compile events), and the time from the
-first mission's line to the "compiling … once" notice.
+``geoauv demo`` is run in fresh processes, in interleaved rounds of three kinds:
+
+* **installed**: the first run after ``pip install .`` — an empty ``NUMBA_CACHE_DIR``, and
+  the kernels the build compiled (:mod:`geoauv._prebuild`, compiled once at the start of
+  this benchmark, its CPU time recorded as what the install adds) shipped with the
+  package and copied into the cache on first use;
+* **cold**: an empty ``NUMBA_CACHE_DIR`` and no shipped kernels (an editable install, a
+  build with ``GEOAUV_PREBUILD=0``, or a wheel compiled for another CPU or Numba):
+  every kernel compiled;
+* **warm**: the cold run's folder again: every kernel loaded.
+
+The figure is each run's CPU time (user + system of the process, its threads included)
+and the ratios installed ÷ warm and cold ÷ warm of the medians.  The cold runs also
+record every kernel compiled, with its CPU time (Numba's compile events), and the time
+from the first mission's line to the "compiling … once" notice.
 
 Run: python benchmarks/bench_startup.py [--json] [--rounds N] [--command demo|run]
 """
@@ -40,20 +49,41 @@ class L(event.Listener):
         if not stack and f is not None and f.__module__.startswith("geoauv"):
             records.append([f"{f.__module__}.{f.__qualname__}", t])
 event.register("numba:compile", L())
+if sys.argv[2] != "-":                   # the kernels a build shipped (the package's own
+    from pathlib import Path             # folder, as an installed package has it)
+    from geoauv import _jit
+    _jit.SHIPPED = Path(sys.argv[2])
 from geoauv.cli import main
 try:
-    rc = main(sys.argv[2:])
+    rc = main(sys.argv[3:])
 finally:
     json.dump(records, open(sys.argv[1], "w"))
 """
 
 
-def _run(argv: list[str], cache: Path, out: Path) -> dict[str, Any]:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+def _child_cpu(before: Any) -> float:
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _prebuild(out: Path) -> float:
+    """Compile the kernels as ``pip install .`` does; the CPU time of it."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([sys.executable, "-m", "geoauv._prebuild", str(out)], check=True,
+                   stdout=subprocess.DEVNULL, env=dict(os.environ,
+                                                       GEOAUV_SHIPPED_KERNELS="0"))
+    return _child_cpu(before)
+
+
+def _run(argv: list[str], cache: Path, out: Path, shipped: Path | None = None
+         ) -> dict[str, Any]:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache),
+               GEOAUV_SHIPPED_KERNELS="0" if shipped is None else "1")
     log = out.with_suffix(".compiles.json")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-c", _CHILD, str(log), *argv], env=env,
+    proc = subprocess.Popen([sys.executable, "-c", _CHILD, str(log),
+                             "-" if shipped is None else str(shipped), *argv], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     first = notice = None
     assert proc.stderr is not None
@@ -65,8 +95,7 @@ def _run(argv: list[str], cache: Path, out: Path) -> dict[str, Any]:
             notice = now
     rc = proc.wait()
     wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    cpu = _child_cpu(before)
     compiles = json.loads(log.read_text()) if log.exists() else []
     return {"rc": rc, "cpu_s": cpu, "wall_s": wall, "compiles": compiles,
             "compile_cpu_s": sum(t for _, t in compiles),
@@ -75,47 +104,70 @@ def _run(argv: list[str], cache: Path, out: Path) -> dict[str, Any]:
 
 
 def run(rounds: int = 2, command: str = "demo") -> dict[str, Any]:
-    """Interleaved cold and warm runs (module doc)."""
+    """Interleaved installed, cold and warm runs (module doc)."""
     cold: list[dict[str, Any]] = []
     warm: list[dict[str, Any]] = []
+    installed: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp)
+        prebuild_cpu = _prebuild(base / "shipped")
         for r in range(rounds):
             cache = base / f"cache{r}"
             cache.mkdir()
             argv = ([command, "--out", str(base / f"out{r}")] if command == "demo" else
                     ["run", str(ROOT / "examples" / "missions" / "odin-pitch-heave.toml"),
                      "--out", str(base / f"out{r}")])
+            fresh = base / f"installed-cache{r}"
+            fresh.mkdir()
+            installed.append(_run(argv, fresh, base / f"installed{r}", base / "shipped"))
             cold.append(_run(argv, cache, base / f"cold{r}"))
             warm.append(_run(argv, cache, base / f"warm{r}"))
-    med = sorted(x["cpu_s"] for x in cold)[len(cold) // 2]
-    wmed = sorted(x["cpu_s"] for x in warm)[len(warm) // 2]
+
+    def median(runs: list[dict[str, Any]]) -> float:
+        return float(sorted(x["cpu_s"] for x in runs)[len(runs) // 2])
+
+    med, wmed, imed = median(cold), median(warm), median(installed)
     kernels: dict[str, float] = {}
     for name, t in cold[-1]["compiles"]:
         kernels[name] = kernels.get(name, 0.0) + t
     return {"command": command, "rounds": rounds,
             "cold_cpu_s": [x["cpu_s"] for x in cold], "warm_cpu_s": [x["cpu_s"] for x in warm],
             "cold_wall_s": [x["wall_s"] for x in cold], "warm_wall_s": [x["wall_s"] for x in warm],
-            "cold_over_warm": med / wmed, "compile_cpu_s": cold[-1]["compile_cpu_s"],
+            "installed_cpu_s": [x["cpu_s"] for x in installed],
+            "installed_wall_s": [x["wall_s"] for x in installed],
+            "cold_over_warm": med / wmed, "installed_over_warm": imed / wmed,
+            "prebuild_cpu_s": prebuild_cpu, "compile_cpu_s": cold[-1]["compile_cpu_s"],
             "warm_compiles": [len(x["compiles"]) for x in warm],
+            "installed_compiles": [len(x["compiles"]) for x in installed],
             "notice_after_first_mission_s": [x["notice_after_first_mission_s"] for x in cold],
             "kernels_cpu_s": dict(sorted(kernels.items(), key=lambda kv: -kv[1])),
-            "exit_codes": [x["rc"] for x in cold + warm]}
+            "exit_codes": [x["rc"] for x in cold + warm + installed]}
 
 
 def markdown(res: dict[str, Any]) -> list[str]:
     """The docs/benchmarks.md section."""
     notice = [x for x in res["notice_after_first_mission_s"] if x is not None]
     lines = [f"## startup: the first `geoauv {res['command']}` against a warm one (issue 20)", "",
-             f"Fresh processes, alternately cold (an empty `NUMBA_CACHE_DIR`) and warm (the "
-             f"same folder again), {res['rounds']} round(s), CPU time of each process (every "
-             "thread), on the shared 2-core machine (benchmarks/bench_startup.py).", "",
+             "Fresh processes in interleaved rounds: *installed*, the first run after "
+             "`pip install .` (an empty `NUMBA_CACHE_DIR`; the build compiled the kernels "
+             "and the package ships them); *cold*, an empty `NUMBA_CACHE_DIR` and no "
+             "shipped kernels (an editable install, `GEOAUV_PREBUILD=0`, a wheel of another "
+             "CPU or Numba); *warm*, the cold run's folder again. "
+             f"{res['rounds']} round(s), CPU time of each process (every thread), on the "
+             "shared 2-core machine (benchmarks/bench_startup.py).", "",
              "| run | CPU s | wall s |", "|---|---|---|"]
+    for i, (c, w) in enumerate(zip(res["installed_cpu_s"], res["installed_wall_s"],
+                                   strict=True)):
+        lines.append(f"| installed {i + 1} | {c:.1f} | {w:.0f} |")
     for i, (c, w) in enumerate(zip(res["cold_cpu_s"], res["cold_wall_s"], strict=True)):
         lines.append(f"| cold {i + 1} | {c:.1f} | {w:.0f} |")
     for i, (c, w) in enumerate(zip(res["warm_cpu_s"], res["warm_wall_s"], strict=True)):
         lines.append(f"| warm {i + 1} | {c:.1f} | {w:.0f} |")
-    lines += ["", f"Cold ÷ warm (medians, CPU): {res['cold_over_warm']:.2f}. Compiling: "
+    lines += ["", f"Installed ÷ warm (medians, CPU): {res['installed_over_warm']:.2f}; the "
+              f"installed runs compiled {res['installed_compiles']} kernels. What the "
+              f"install adds: compiling the kernels at build, {res['prebuild_cpu_s']:.0f} "
+              "CPU s (`python -m geoauv._prebuild`, which `pip install .` runs).", "",
+              f"Cold ÷ warm (medians, CPU): {res['cold_over_warm']:.2f}. Compiling: "
               f"{res['compile_cpu_s']:.1f} CPU s in the last cold run; warm runs compiled "
               f"{res['warm_compiles']} kernels. The notice came "
               + (", ".join(f"{x:.2f} s" for x in notice) if notice else "never")
@@ -136,7 +188,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
-    print(f"{args.command}: cold {doc['cold_cpu_s']} CPU-s, warm {doc['warm_cpu_s']} CPU-s, "
+    print(f"{args.command}: installed {doc['installed_cpu_s']} CPU-s (the build's compile "
+          f"{doc['prebuild_cpu_s']:.0f} CPU-s), cold {doc['cold_cpu_s']} CPU-s, warm "
+          f"{doc['warm_cpu_s']} CPU-s, installed ÷ warm {doc['installed_over_warm']:.2f}, "
           f"cold ÷ warm {doc['cold_over_warm']:.2f}; compiling {doc['compile_cpu_s']:.1f} "
           f"CPU-s; notice {doc['notice_after_first_mission_s']} s after the first mission")
     for k, t in doc["kernels_cpu_s"].items():

@@ -119,7 +119,11 @@ AIMS = [
      "dynamics.peers.sizes.*.ratios.simulate_batch_vs_hand", "<", 1.3),
     ("issue 20: simulate_batch ÷ JAX jit + vmap on the CPU (the worst N), < 1",
      "dynamics.peers.sizes.*.ratios.simulate_batch_vs_jax", "<", 1.0),
-    ("issue 20: cold ÷ warm `geoauv demo` (CPU; empty NUMBA_CACHE_DIR), < 2",
+    ("issue 20: the first `geoauv demo` after `pip install .` ÷ a warm one (CPU; empty "
+     "NUMBA_CACHE_DIR; the build compiled the kernels, ~2 CPU-min of the install), < 2",
+     "startup.installed_over_warm", "<", 2.0),
+    ("issue 20: cold ÷ warm `geoauv demo` with no kernels compiled at build (editable "
+     "install, GEOAUV_PREBUILD=0, a wheel of another CPU; empty NUMBA_CACHE_DIR), < 2",
      "startup.cold_over_warm", "<", 2.0),
     ("issue 24: --certify certifies every case (ODIN coordinate sets, own metric and origin "
      "at the CB; BlueROV2 rational layout, rank < 6 failures): uncertified cases",

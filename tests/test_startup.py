@@ -18,8 +18,11 @@ MISSIONS = Path(__file__).resolve().parents[1] / "examples" / "missions"
 
 
 def _env(cache: Path) -> dict[str, str]:
+    """A child's environment with ``cache`` as its Numba cache and nothing compiled: not
+    even the kernels an installed package ships (:func:`_jit.seed_from_package`)."""
     env = dict(os.environ)
     env["NUMBA_CACHE_DIR"] = str(cache)
+    env["GEOAUV_SHIPPED_KERNELS"] = "0"
     return env
 
 
@@ -153,6 +156,61 @@ def test_an_uncachable_function_is_named_in_a_warning_not_an_error(tmp_path, mon
         warnings.simplefilter("always")
         assert impl.check_cachable(cres) is False
     assert [w.filename for w in seen] == [compiled.__file__]
+
+
+def test_seed_copies_the_shipped_kernels_of_these_sources_only(tmp_path, monkeypatch):
+    """A new cache folder is filled from the kernels compiled at build when their STAMP is
+    these sources'; not for other sources, not when the user says 0, never over a folder
+    that exists (and no copy is left behind)."""
+    shipped = tmp_path / "shipped"
+    (shipped / "geometry.kernels").mkdir(parents=True)
+    (shipped / "geometry.kernels" / "k.nbi").write_text("index")
+    (shipped / "STAMP").write_text(_jit._STAMP + "\n")
+    monkeypatch.setattr(_jit, "SHIPPED", shipped)
+    monkeypatch.delenv("GEOAUV_SHIPPED_KERNELS", raising=False)
+    new = tmp_path / "cache" / f"geoauv-{_jit._STAMP}"
+    assert _jit.seed_from_package(new)
+    assert (new / "geometry.kernels" / "k.nbi").read_text() == "index"
+    assert not (new / "STAMP").exists()
+    assert not _jit.seed_from_package(new)                # exists: left as it is
+    assert sorted(p.name for p in new.parent.iterdir()) == [new.name]
+    other = tmp_path / "other" / f"geoauv-{_jit._STAMP}"
+    monkeypatch.setenv("GEOAUV_SHIPPED_KERNELS", "0")
+    assert not _jit.seed_from_package(other) and not other.exists()
+    monkeypatch.delenv("GEOAUV_SHIPPED_KERNELS")
+    (shipped / "STAMP").write_text("0123456789abcdef\n")
+    assert not _jit.seed_from_package(other) and not other.exists()
+
+
+def test_shipped_kernels_load_without_a_compile(tmp_path):
+    """Kernels compiled in one cache folder and shipped (as the build does) are loaded by
+    a process with another, empty cache folder: cached before the first call, and the
+    first call compiles nothing."""
+    first = tmp_path / "first"
+    env = _env(first)
+    compile_one = ("import numpy as np; from geoauv.geometry import kernels; "
+                   "kernels.exp_se3(np.zeros(6), np.empty((3, 3)), np.empty(3))")
+    subprocess.run([sys.executable, "-c", compile_one], env=env, check=True, timeout=300)
+    shipped = tmp_path / "shipped"
+    import shutil
+
+    shutil.copytree(first / f"geoauv-{_jit._STAMP}", shipped)
+    (shipped / "STAMP").write_text(_jit._STAMP + "\n")
+    env = _env(tmp_path / "second")
+    env["GEOAUV_SHIPPED_KERNELS"] = "1"
+    check = (f"from pathlib import Path; from geoauv import _jit; "
+             f"_jit.SHIPPED = Path({str(shipped)!r}); "
+             "from numba.core import event; seen = []\n"
+             "class L(event.Listener):\n"
+             "    def on_start(self, ev): seen.append(ev)\n"
+             "    def on_end(self, ev): pass\n"
+             "event.register('numba:compile', L())\n"
+             "import numpy as np; from geoauv.geometry import kernels\n"
+             "print(_jit._cached(kernels.exp_se3))\n"
+             "kernels.exp_se3(np.zeros(6), np.empty((3, 3)), np.empty(3)); print(len(seen))")
+    r = subprocess.run([sys.executable, "-c", check], env=env, capture_output=True,
+                       text=True, check=True, timeout=300)
+    assert r.stdout.split() == ["True", "0"], r.stdout + r.stderr
 
 
 def test_every_kernel_compiles_for_one_signature():

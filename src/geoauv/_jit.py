@@ -59,7 +59,8 @@ import numba  # noqa: E402
 from numba.core import caching, event  # noqa: E402
 
 __all__ = ["jit", "prange", "inline_copy", "announce_compiling", "cache_folder",
-           "KERNEL_SOURCES", "KERNELS", "KEEP_VERSIONS", "prune_versions"]
+           "KERNEL_SOURCES", "KERNELS", "KEEP_VERSIONS", "SHIPPED", "prune_versions",
+           "seed_from_package"]
 
 prange = numba.prange
 
@@ -125,11 +126,56 @@ def _mark_used(folder: Path) -> None:
     _located.add(key)
     if not folder.exists():
         prune_versions(folder)
+        seed_from_package(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         os.utime(folder)
     except OSError:
         pass
+
+
+#: The kernels compiled when the package was built (:mod:`geoauv._prebuild`), if it was.
+SHIPPED = _PACKAGE / "_kernels"
+
+
+def seed_from_package(folder: Path) -> bool:
+    """Fill this version's new cache ``folder`` with the kernels compiled when the package
+    was built (:data:`SHIPPED`), when they are of these sources (their ``STAMP``) and the
+    environment variable ``GEOAUV_SHIPPED_KERNELS`` is not ``0``.
+
+    The copy is made beside ``folder`` and renamed into place, so a process running at
+    the same time sees the folder whole or not at all (when two copy at once, the first
+    rename wins and the other copy is removed).  Numba checks each entry as it loads it
+    (its version, the CPU): an entry compiled for another machine is compiled again.
+
+    Parameters
+    ----------
+    folder : Path
+        This version's folder (:func:`cache_folder`), not existing yet.
+
+    Returns
+    -------
+    bool
+        Whether the folder was filled.
+    """
+    import shutil
+
+    if os.environ.get("GEOAUV_SHIPPED_KERNELS", "1").strip() == "0":
+        return False
+    try:
+        if (SHIPPED / "STAMP").read_text().strip() != _STAMP:
+            return False
+    except OSError:
+        return False
+    tmp = folder.parent / f".{folder.name}.seed-{os.getpid()}"
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copytree(SHIPPED, tmp, ignore=shutil.ignore_patterns("STAMP"))
+        os.rename(tmp, folder)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return False
+    return True
 
 
 def prune_versions(folder: Path, keep: int = KEEP_VERSIONS) -> list[Path]:
@@ -274,11 +320,15 @@ def inline_copy(fn: Any) -> Any:
 
 
 def _cached(dispatcher: Any) -> bool:
-    """Whether the dispatcher has machine code in this process or in its on-disk cache."""
+    """Whether the dispatcher has machine code in this process or in its on-disk cache,
+    compiled for this CPU (Numba's index keys an entry by the signature, the CPU's name
+    and features, and the code; an entry of another machine is compiled again)."""
     if dispatcher.overloads:
         return True
     try:
-        return bool(dispatcher._cache._cache_file._load_index())
+        magic = dispatcher.targetctx.codegen().magic_tuple()
+        index = dispatcher._cache._cache_file._load_index()
+        return any(key[1] == magic for key in index)
     except Exception:  # noqa: BLE001 - no cache, or another Numba: assume a compile
         return False
 
