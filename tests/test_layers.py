@@ -35,7 +35,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("study", ("study",)),
     ("validation", ("validation",)),
     ("report", ("report",)),
-    ("cli", ("cli", "__main__")),
+    ("cli", ("cli", "__main__", "_prebuild")),
 )
 
 FACADE = "geoauv"

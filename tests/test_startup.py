@@ -165,7 +165,7 @@ def test_seed_copies_the_shipped_kernels_of_these_sources_only(tmp_path, monkeyp
     shipped = tmp_path / "shipped"
     (shipped / "geometry.kernels").mkdir(parents=True)
     (shipped / "geometry.kernels" / "k.nbi").write_text("index")
-    (shipped / "STAMP").write_text(_jit._STAMP + "\n")
+    (shipped / "STAMP").write_text(_jit._STAMP + "\nnumba 0.0, python 3.11, a cpu\n")
     monkeypatch.setattr(_jit, "SHIPPED", shipped)
     monkeypatch.delenv("GEOAUV_SHIPPED_KERNELS", raising=False)
     new = tmp_path / "cache" / f"geoauv-{_jit._STAMP}"
@@ -294,3 +294,20 @@ def test_cached_reads_the_on_disk_index(tmp_path):
     assert r.stdout.split() == ["True", "False"]
     index = list((tmp_path / f"geoauv-{_jit._STAMP}" / "geometry.kernels").glob("*.nbi"))
     assert [p.name.split("-")[0] for p in index] == ["kernels.exp_se3"]
+
+
+def test_prebuild_reuses_an_up_to_date_folder(tmp_path, capsys):
+    """A second build of the same tree on the same machine keeps the kernels compiled by
+    the first (their STAMP names the sources, Numba, Python and CPU) instead of compiling
+    for two minutes again; any other STAMP is compiled anew (not run here)."""
+    from geoauv import _prebuild
+
+    out = tmp_path / "_kernels"
+    out.mkdir()
+    (out / "STAMP").write_text(_prebuild._identity())
+    (out / "kept.nbi").write_text("x")
+    assert _prebuild.main([str(out)]) == 0
+    assert "up to date" in capsys.readouterr().out
+    assert (out / "kept.nbi").exists()
+    assert _prebuild._identity().split("\n", 1)[0] == _jit._STAMP
+    assert _prebuild.main([]) == 2

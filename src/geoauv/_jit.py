@@ -17,6 +17,10 @@ A new version's first compile removes the oldest folders of other versions besid
 most recently used, so that upgrades do not pile up ~5 MB each; each process marks its
 version's folder as used when it first locates a kernel there.
 
+A new version's folder is first filled with the kernels compiled when the package was
+built, if it was (:data:`SHIPPED`, written by :mod:`geoauv._prebuild` during ``pip
+install .``; :func:`seed_from_package`), so an installed package's first run loads them.
+
 Numba's index also keys each entry by its own version, the Python version and the CPU.
 When that folder is not writable, Numba's usual locations apply (``__pycache__`` beside
 the source, then its user cache); if none is writable the function is compiled without a
@@ -140,8 +144,8 @@ SHIPPED = _PACKAGE / "_kernels"
 
 def seed_from_package(folder: Path) -> bool:
     """Fill this version's new cache ``folder`` with the kernels compiled when the package
-    was built (:data:`SHIPPED`), when they are of these sources (their ``STAMP``) and the
-    environment variable ``GEOAUV_SHIPPED_KERNELS`` is not ``0``.
+    was built (:data:`SHIPPED`), when they are of these sources (the first line of their
+    ``STAMP`` file) and the environment variable ``GEOAUV_SHIPPED_KERNELS`` is not ``0``.
 
     The copy is made beside ``folder`` and renamed into place, so a process running at
     the same time sees the folder whole or not at all (when two copy at once, the first
@@ -163,7 +167,7 @@ def seed_from_package(folder: Path) -> bool:
     if os.environ.get("GEOAUV_SHIPPED_KERNELS", "1").strip() == "0":
         return False
     try:
-        if (SHIPPED / "STAMP").read_text().strip() != _STAMP:
+        if (SHIPPED / "STAMP").read_text().split("\n", 1)[0].strip() != _STAMP:
             return False
     except OSError:
         return False

@@ -78,6 +78,25 @@ def compile_everything(say: Any = print) -> list[str]:
                   if not disp.signatures)
 
 
+def _identity() -> str:
+    """The ``STAMP`` file's text: the sources' stamp (the line
+    :func:`geoauv._jit.seed_from_package` reads), then what the machine code was compiled
+    with (Numba, Python, the CPU), so that a second build of the same tree on the same
+    machine (``pip install .`` then ``pip install '.[test]'``) reuses it."""
+    import hashlib
+    import platform
+
+    import numba
+    from numba.core.registry import cpu_target
+
+    from ._jit import _STAMP
+
+    cpu = cpu_target.target_context.codegen().magic_tuple()
+    digest = hashlib.sha256(repr(cpu).encode()).hexdigest()[:16]
+    return (f"{_STAMP}\nnumba {numba.__version__}, python {platform.python_version()}, "
+            f"{cpu[0]} {cpu[1]} (features {digest})\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Compile everything into ``OUT_DIR`` (the package's ``_kernels`` folder).
 
@@ -96,6 +115,14 @@ def main(argv: list[str] | None = None) -> int:
         print("usage: python -m geoauv._prebuild OUT_DIR", file=sys.stderr)
         return 2
     out = Path(args[0])
+    stamp = _identity()
+    try:
+        if (out / "STAMP").read_text() == stamp:
+            print(f"geoauv prebuild: {out} is up to date (the same sources, Numba, Python "
+                  "and CPU)")
+            return 0
+    except OSError:
+        pass
     with tempfile.TemporaryDirectory(prefix="geoauv-prebuild-") as tmp:
         os.environ["NUMBA_CACHE_DIR"] = tmp
         os.environ["GEOAUV_SHIPPED_KERNELS"] = "0"   # compile, do not copy an older set
@@ -110,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
         if out.exists():
             shutil.rmtree(out)
         shutil.copytree(folder, out, ignore=shutil.ignore_patterns("*.tmp", "*.lock"))
-        (out / "STAMP").write_text(_jit._STAMP + "\n")
+        (out / "STAMP").write_text(stamp)
     print(f"geoauv prebuild: {sum(1 for _ in out.rglob('*.nbc'))} compiled functions in "
           f"{time.process_time() - t0:.0f} CPU-s"
           + (f"; not compiled here (compiled on first use): {', '.join(missing)}"
