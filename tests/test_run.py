@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 pytest.importorskip("matplotlib")
 
@@ -349,3 +351,21 @@ def test_few_switch_mission_is_flown_as_its_thrust_schedule(tmp_path):
     assert s["schedule"]["mode"] == "few-switch (k = 1)" and s["schedule"]["step"] is None
     assert s["schedule"]["steps"] <= 3  # 2 arcs + the rest row
     assert s["final_position_error"] < 1e-3 and s["ok"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(st.floats(allow_nan=False, allow_infinity=False), st.none(),
+                          st.integers(-5, 5)), max_size=12))
+def test_rounded_rows_equal_the_per_value_rule(row):
+    """The JSON rounding of a row of floats at once (the fast path) writes each value as
+    the per-value rule does: 10 significant digits, |x| < 1e-12 as 0."""
+    from geoauv.report.run import _round_doc
+
+    def one(v):
+        if isinstance(v, float):
+            return 0.0 if abs(v) < 1e-12 else float(f"{v:.10g}")
+        return v
+
+    floats = [float(v) for v in row if v is not None]
+    assert _round_doc({"r": floats}) == {"r": [one(v) for v in floats]}
+    assert _round_doc([row, floats]) == [[one(v) for v in row], [one(v) for v in floats]]

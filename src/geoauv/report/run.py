@@ -426,6 +426,9 @@ def _round_doc(x: Any, digits: int = 10) -> Any:
     if isinstance(x, dict):
         return {k: _round_doc(v, digits) for k, v in x.items()}
     if isinstance(x, list):
+        if x and all(type(v) is float for v in x):       # a row of floats in one pass
+            fmt = f".{digits}g"
+            return [0.0 if abs(v) < 1e-12 else float(format(v, fmt)) for v in x]
         return [_round_doc(v, digits) for v in x]
     if isinstance(x, float):
         return 0.0 if abs(x) < 1e-12 else float(f"{x:.{digits}g}")
