@@ -535,3 +535,28 @@ def test_an_out_of_span_wrench_within_the_bounds_keeps_its_minimum_norm_forces()
         slow = solver.solve(w[i], 1e-9)
         np.testing.assert_allclose(fast.forces[i][working], slow, atol=1e-9)
     assert np.abs(np.asarray(fast.forces)[:, [0, 2]]).max() == 0.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["odin", "bluerov2-heavy"]), st.integers(0, 2**31 - 1),
+       st.floats(0.1, 3.0), st.sampled_from([(), (0,), (1, 4)]))
+def test_minimum_norm_saturates_is_allocates_saturation(name, seed, frac, failed):
+    """The one-product test says a saturation exactly where allocate reports one: the
+    same minimum-norm forces and bound tolerance (the segment check relies on it)."""
+    from geoauv.actuation.allocation import minimum_norm_saturates
+
+    v = load_vehicle(name)
+    working = [k for k in range(v.n_thrusters) if k not in failed]
+    lo, hi = v.thrust_limits
+    rng = np.random.default_rng(seed)
+    w = rng.normal(size=(7, 6)) * frac * float(np.max(hi))
+    limits = (0.98 * np.asarray(lo), 0.98 * np.asarray(hi))
+    for rows in (w, w[:1], w[0]):
+        got = minimum_norm_saturates(v, rows, working=working, limits=limits)
+        want = bool(allocate(v, rows, working=working, limits=limits).saturations)
+        assert got == want
+    edge = allocate(v, w[0], working=working, method="pinv").forces[0]
+    hi_w = np.where(np.isin(np.arange(v.n_thrusters), working), np.abs(edge), 1.0)
+    assert not minimum_norm_saturates(v, w[0], working=working, limits=(-hi_w, hi_w))
+    with pytest.raises(InputError, match="wrench"):
+        minimum_norm_saturates(v, np.zeros(5))

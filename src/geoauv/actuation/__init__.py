@@ -19,6 +19,7 @@ from .allocation import (
     allocation_matrix,
     is_attainable,
     max_wrench_along,
+    minimum_norm_saturates,
 )
 from .command_maps import (
     ARDUSUB_NEUTRAL_US,
@@ -79,6 +80,7 @@ __all__ = [
     "derive_ardusub_mapping",
     "discretise",
     "is_attainable",
+    "minimum_norm_saturates",
     "max_wrench_along",
     "normalised_from_pwm",
     "pwm_from_normalised",

@@ -72,6 +72,7 @@ __all__ = [
     "allocation_matrix",
     "is_attainable",
     "max_wrench_along",
+    "minimum_norm_saturates",
 ]
 
 Array = NDArray[np.float64]
@@ -576,14 +577,11 @@ def allocate(
     b, lo, hi = setup.matrix, setup.lower, setup.upper
     n = b.shape[1]
     idx = np.array(setup.working, dtype=int)
-    solver = _Solver(b[:, idx], lo[idx], hi[idx], wts)
-
-    u0_w = w_all @ solver.pinv.T                           # (n_t, n_w)
+    solver, u0_w, beyond, eps = _minimum_norm(setup, w_all, wts)
     unconstrained = np.zeros((n_t, n))
     unconstrained[:, idx] = u0_w
-    eps = _BOUND_TOL * solver.force_scale
     saturated = np.zeros((n_t, n), dtype=bool)
-    saturated[:, idx] = (u0_w > hi[idx] + eps) | (u0_w < lo[idx] - eps)
+    saturated[:, idx] = beyond
 
     forces = np.zeros((n_t, n))
     forces[:, idx] = ALLOCATION_METHODS[method](solver, w_all, u0_w, tol)
@@ -599,6 +597,48 @@ def allocate(
         saturations=events, working=setup.working, names=setup.names, lower=lo, upper=hi,
         tolerance=tol, method=method,
     )
+
+
+def _minimum_norm(setup: _Setup, w_all: Array, weights: Array | None
+                  ) -> tuple[_Solver, Array, NDArray[np.bool_], float]:
+    """The working thrusters' solver, the minimum-norm forces B_w⁺ w of every sample
+    (n_t, n_w), where they exceed a bound beyond the bound tolerance, and that tolerance
+    (N): what :func:`allocate` reports as saturations."""
+    idx = np.array(setup.working, dtype=int)
+    lo, hi = setup.lower[idx], setup.upper[idx]
+    solver = _Solver(setup.matrix[:, idx], lo, hi, weights)
+    u0_w = w_all @ solver.pinv.T
+    eps = _BOUND_TOL * solver.force_scale
+    return solver, u0_w, (u0_w > hi + eps) | (u0_w < lo - eps), eps
+
+
+def minimum_norm_saturates(
+    vehicle_or_matrix: Vehicle | Any,
+    wrench: Any,
+    *,
+    working: Any = None,
+    limits: tuple[Any, Any] | None = None,
+) -> bool:
+    """Whether the minimum-norm forces B_w⁺ w of any of the wrenches exceed a thrust
+    limit: exactly when :func:`allocate` (any method) reports a saturation, at the cost
+    of one matrix product (none of the bounded solves).
+
+    Parameters
+    ----------
+    vehicle_or_matrix, working, limits : as in :func:`allocate`.
+    wrench : (6,) or (n_t, 6) body wrench(es), N and N·m.
+
+    Returns
+    -------
+    bool
+        ``bool(allocate(vehicle_or_matrix, wrench, working=working, limits=limits)
+        .saturations)``.
+    """
+    setup = _setup(vehicle_or_matrix, working, limits)
+    w_all = np.atleast_2d(as_array(wrench, "wrench"))
+    if w_all.ndim != 2 or w_all.shape[1] != 6:
+        fail("wrench", "an array of shape (6,) or (n_t, 6)", f"shape {w_all.shape}")
+    return bool(_minimum_norm(setup, w_all, None)[2].any())
 
 
 def allocation_matrix(

@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ..actuation.allocation import allocate
+from ..actuation.allocation import allocate, minimum_norm_saturates
 from ..actuation.path_dynamics import KinematicPath
 from ..actuation.timeopt import time_optimal
 from ..actuation.zonotope import Zonotope
@@ -92,8 +92,12 @@ def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, A
     for n in (int(samples), fine) if fine > samples else (int(samples),):
         t = np.linspace(0.0, segment.duration, n)
         c = dynamic_controls(vehicle, traj, inputs, t=t, potential=potential, drag=drag)
-        alloc = allocate(vehicle, c.wrench - c.unattainable, working=working, times=t,
-                         limits=limits)
+        wrench = c.wrench - c.unattainable
+        # a saturation refuses the segment whatever the bounded forces would be: found
+        # by one product, before allocate's bounded solves of every saturated sample
+        if minimum_norm_saturates(vehicle, wrench, working=working, limits=limits):
+            return False
+        alloc = allocate(vehicle, wrench, working=working, times=t, limits=limits)
         if alloc.saturations or alloc.status == "unattainable":
             return False
     return True
