@@ -1276,12 +1276,15 @@ def search_chains(
                 def acceptable(ch: Chain) -> bool:
                     """Every segment decoupling as travelled (sign-restricted pieces: the
                     right orthant) — checked directly, not by construction — and the
-                    path within its limits between the search's samples too."""
-                    return (all(np.linalg.norm(x) < 1e-12 or decoupling.is_decoupling(
-                        x / np.linalg.norm(x), tol=1e-7) for x in ch.twists())
-                        and all(np.linalg.norm(x[3:]) <= max_turn for x in ch.twists())
-                        and (limits is None or limits.accepts(start, ch.twists()))
-                        and (not options.full_rank or end_map_rank(ch, start, goal) == 6))
+                    path within its limits between the search's samples too (the cheap
+                    turn bound first)."""
+                    twists = ch.twists()
+                    return (all(np.linalg.norm(x[3:]) <= max_turn for x in twists)
+                            and all(np.linalg.norm(x) < 1e-12 or decoupling.is_decoupling(
+                                x / np.linalg.norm(x), tol=1e-7) for x in twists)
+                            and (limits is None or limits.accepts(start, twists))
+                            and (not options.full_rank
+                                 or end_map_rank(ch, start, goal) == 6))
 
                 chain = Chain(tuple(fams), p)
                 if not acceptable(chain) and limits is not None and limits.active:
