@@ -225,3 +225,21 @@ def test_the_time_optimal_profile_drops_what_the_controls_drop():
                                w @ inputs.unattainable_projector(_metric(rov)).T, atol=1e-12)
     bare = Zonotope(zon.generators, zon.lo, zon.hi)
     np.testing.assert_allclose(bare.dropped_part(w), bare.out_of_span(w), atol=1e-12)
+
+
+def test_input_set_basis_is_kept_per_value_of_its_directions():
+    """The span's basis and annihilator are computed once per value of the directions:
+    the same arrays as a fresh set's, copies the caller may change, and recomputed when
+    the directions are changed in place."""
+    from geoauv.analysis.inputs import InputSet
+
+    v = load_vehicle("bluerov2-heavy")
+    s = input_set(v, failed=[5, 6])
+    first = s.annihilator
+    first[:] = 0.0                                   # a copy: the set is unchanged
+    fresh = InputSet(s.directions.copy(), s.label, thrusters=s.thrusters)
+    assert np.array_equal(s.annihilator, fresh.annihilator)
+    assert np.array_equal(s.basis, fresh.basis) and s.rank == fresh.rank == 5
+    s.directions[:, :] = np.eye(6)[:, :s.directions.shape[1]]
+    assert s.rank == s.directions.shape[1] and s.annihilator.shape == (6, 0)
+    assert s == InputSet(s.directions, s.label, thrusters=s.thrusters)

@@ -67,9 +67,17 @@ class InputSet:
     thrusters: tuple[int, ...] | None = None
 
     def _split(self) -> tuple[Array, int]:
-        """Left singular vectors of the directions and the rank of W."""
+        """Left singular vectors of the directions and the rank of W: computed once per
+        value of the directions (the planner and the controls ask for the basis and the
+        annihilator thousands of times per mission), kept beside the fields."""
+        key = self.directions.tobytes()
+        kept = self.__dict__.get("_split_kept")
+        if kept is not None and kept[0] == key:
+            return kept[1], kept[2]
         u, s, _ = np.linalg.svd(self.directions, full_matrices=True)
-        return u, int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+        rank = int(np.sum(s > RANK_TOL * max(1.0, s[0])))
+        object.__setattr__(self, "_split_kept", (key, u, rank))   # not a field
+        return u, rank
 
     @property
     def basis(self) -> Array:
@@ -77,7 +85,7 @@ class InputSet:
         if self.directions.shape[1] == 0:
             return np.zeros((6, 0))
         u, rank = self._split()
-        return u[:, :rank]
+        return u[:, :rank].copy()
 
     @property
     def annihilator(self) -> Array:
@@ -85,7 +93,7 @@ class InputSet:
         if self.directions.shape[1] == 0:
             return np.eye(6)
         u, rank = self._split()
-        return u[:, rank:]
+        return u[:, rank:].copy()
 
     @property
     def rank(self) -> int:
