@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _table import flat_section
 
 from geoauv.dynamics import ModelParameters
 from geoauv.mission import load_mission, mission_schedule, plan_mission
@@ -211,6 +212,45 @@ def dask_scaling(mission, sizes=(1_000, 10_000, 50_000), workers: int = 2,
         client.close()
         cluster.close()
     return out
+
+
+def _dask_section(sc: dict) -> list[str]:
+    """The Dask scaling (issue 20): the table and what it implies."""
+    lines = ["## Monte-Carlo on Dask against one process (issue 20)", "",
+             f"The robustness example (dt 0.05 s) in this process (its batch kernel on "
+             f"{sc['local_numba_threads']} threads, one per core) and on a LocalCluster of "
+             f"{sc['workers']} worker processes started and warmed beforehand (one thread "
+             f"each, {sc['numba_threads_per_worker']} kernel thread(s) each: the "
+             f"{sc['cores']} cores shared out); wall time, best of interleaved rounds "
+             "(benchmarks/bench_montecarlo.py).", "",
+             "| samples | in-process (s) | Dask (s) | Dask ÷ in-process | same table |",
+             "|---|---|---|---|---|"]
+    for n, r in sc["sizes"].items():
+        lines.append(f"| {int(n):,} | {r['local_wall_s']:.2f} | {r['dask_wall_s']:.2f} | "
+                     f"{r['dask_over_local']:.2f} | {'yes' if r['identical'] else 'no'} |")
+    big = max(sc["sizes"], key=int)
+    per = sc["sizes"][big]["local_wall_s"] / int(big)
+    fixed = max(sc["fixed_cost_s"], 0.0)
+    lines += ["", f"The cluster's fixed cost per study (a 100-sample study on it less the same "
+              f"in this process): {fixed:.2f} s; one process here simulates a sample in "
+              f"{1e3 * per:.3f} ms of wall time with every core. On one machine the cluster "
+              "computes on the same cores as the in-process kernel, so it cannot win by "
+              "more than what the in-process run leaves idle; with M such machines it would "
+              f"take about {fixed:.2f} s + N × {1e3 * per:.3f} ms / M, ahead of one process "
+              "from N > fixed cost ÷ (per-sample time × (1 − 1/M)): "
+              + ", ".join(f"M = {m}: N > {fixed / (per * (1 - 1 / m)):,.0f}"
+                          for m in (2, 4, 8))
+              + " (an estimate from these two measurements, not a measured cluster).", ""]
+    return lines
+
+
+def markdown(figures: dict) -> list[str]:
+    """The docs/benchmarks.md sections: the figures table, then the Dask scaling."""
+    rest = {k: v for k, v in figures.items() if k != "dask_scaling"}
+    lines = flat_section("montecarlo", rest)
+    if figures.get("dask_scaling"):
+        lines += _dask_section(figures["dask_scaling"])
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:

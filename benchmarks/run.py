@@ -19,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+from _table import flat_section, flatten
+
 HERE = Path(__file__).resolve().parent
 DOC = HERE.parent / "docs" / "benchmarks.md"
 RESULTS = HERE / "results.json"
@@ -135,36 +137,6 @@ AIMS = [
 ]
 
 
-def _dask_scaling(sc: dict) -> list[str]:
-    """The Dask scaling of bench_montecarlo (issue 20): the table and what it implies."""
-    lines = ["## Monte-Carlo on Dask against one process (issue 20)", "",
-             f"The robustness example (dt 0.05 s) in this process (its batch kernel on "
-             f"{sc['local_numba_threads']} threads, one per core) and on a LocalCluster of "
-             f"{sc['workers']} worker processes started and warmed beforehand (one thread "
-             f"each, {sc['numba_threads_per_worker']} kernel thread(s) each: the "
-             f"{sc['cores']} cores shared out); wall time, best of interleaved rounds "
-             "(benchmarks/bench_montecarlo.py).", "",
-             "| samples | in-process (s) | Dask (s) | Dask ÷ in-process | same table |",
-             "|---|---|---|---|---|"]
-    for n, r in sc["sizes"].items():
-        lines.append(f"| {int(n):,} | {r['local_wall_s']:.2f} | {r['dask_wall_s']:.2f} | "
-                     f"{r['dask_over_local']:.2f} | {'yes' if r['identical'] else 'no'} |")
-    big = max(sc["sizes"], key=int)
-    per = sc["sizes"][big]["local_wall_s"] / int(big)
-    fixed = max(sc["fixed_cost_s"], 0.0)
-    lines += ["", f"The cluster's fixed cost per study (a 100-sample study on it less the same "
-              f"in this process): {fixed:.2f} s; one process here simulates a sample in "
-              f"{1e3 * per:.3f} ms of wall time with every core. On one machine the cluster "
-              "computes on the same cores as the in-process kernel, so it cannot win by "
-              "more than what the in-process run leaves idle; with M such machines it would "
-              f"take about {fixed:.2f} s + N × {1e3 * per:.3f} ms / M, ahead of one process "
-              "from N > fixed cost ÷ (per-sample time × (1 − 1/M)): "
-              + ", ".join(f"M = {m}: N > {fixed / (per * (1 - 1 / m)):,.0f}"
-                          for m in (2, 4, 8))
-              + " (an estimate from these two measurements, not a measured cluster).", ""]
-    return lines
-
-
 def _load(path: Path):
     spec = importlib.util.spec_from_file_location(path.stem, path)
     assert spec and spec.loader
@@ -172,20 +144,6 @@ def _load(path: Path):
     sys.modules[path.stem] = mod  # dataclasses of the module look it up
     spec.loader.exec_module(mod)
     return mod
-
-
-def _flatten(prefix: str, value, out: dict) -> None:
-    if isinstance(value, dict):
-        for k, v in value.items():
-            _flatten(f"{prefix}.{k}" if prefix else k, v, out)
-    elif isinstance(value, list | tuple):
-        for i, v in enumerate(value):
-            label = v.get("name", v.get("case", i)) if isinstance(v, dict) else i
-            _flatten(f"{prefix}[{label}]", v, out)
-    elif isinstance(value, bool):
-        out[prefix] = float(value)
-    elif isinstance(value, int | float):
-        out[prefix] = float(value)
 
 
 def main(argv: list[str]) -> int:
@@ -211,7 +169,7 @@ def main(argv: list[str]) -> int:
         results[name] = {"figures": res, "wall_s": time.perf_counter() - t0,
                          "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
         flat: dict[str, float] = {}
-        _flatten("", res, flat)
+        flatten("", res, flat)
         print(f"\n## {name} ({results[name]['wall_s']:.1f} s)")
         for k, v in flat.items():
             print(f"  {k:<52} {v:14.6g}")
@@ -259,7 +217,7 @@ def _write_doc(meta: dict, results: dict) -> None:
     ]
     allflat: dict[str, float] = {}
     for name, res in results.items():
-        _flatten(name, res["figures"], allflat)
+        flatten(name, res["figures"], allflat)
     lines += ["## Aims", "", "| aim (from the issues) | measured | met |", "|---|---|---|"]
     for label, key, op, target in AIMS:
         pre, _, suf = key.partition("*")       # "a[*].b": every a[…].b
@@ -308,9 +266,6 @@ def _write_doc(meta: dict, results: dict) -> None:
             "(`--scheduler`). See docs/simulation.md.",
             "",
         ]
-    scaling = results.get("montecarlo", {}).get("figures", {}).get("dask_scaling")
-    if scaling:
-        lines += _dask_scaling(scaling)
     for name, res in results.items():
         # a module with its own Markdown (e.g. a side-by-side table) writes its section
         mod = _load(HERE / BENCHMARKS[name][0])
@@ -324,14 +279,7 @@ def _write_doc(meta: dict, results: dict) -> None:
                           f"({type(exc).__name__}: {exc}); re-run "
                           f"`python benchmarks/run.py --only {name}`.", ""]
             continue
-        flat: dict[str, float] = {}
-        figs = res["figures"]
-        if isinstance(figs, dict):                       # its own section (_dask_scaling)
-            figs = {k: v for k, v in figs.items() if k != "dask_scaling"}
-        _flatten("", figs, flat)
-        lines += [f"## {name}", "", "| figure | value |", "|---|---|"]
-        lines += [f"| {k} | {v:.6g} |" for k, v in flat.items()]
-        lines.append("")
+        lines += flat_section(name, res["figures"])
     DOC.write_text("\n".join(lines))
 
 
