@@ -558,14 +558,7 @@ def allocate(
     if method not in ALLOCATION_METHODS:
         fail("method", "one of " + ", ".join(repr(m) for m in ALLOCATION_METHODS), method)
     tol = as_float(tol, "tol", minimum=0.0, strict_minimum=True)
-    w_in = as_array(wrench, "wrench")
-    if w_in.ndim == 1 and w_in.shape == (6,):
-        w_all = w_in[None, :]
-    elif w_in.ndim == 2 and w_in.shape[1] == 6:
-        w_all = w_in
-    else:
-        fail("wrench", "an array of shape (6,) or (n_t, 6)", f"shape {w_in.shape}")
-        raise AssertionError  # unreachable
+    w_all = _wrench_rows(wrench)
     n_t = w_all.shape[0]
     t = _times(times, n_t)
     wts = None
@@ -597,6 +590,17 @@ def allocate(
         saturations=events, working=setup.working, names=setup.names, lower=lo, upper=hi,
         tolerance=tol, method=method,
     )
+
+
+def _wrench_rows(wrench: Any) -> Array:
+    """The checked wrench argument of :func:`allocate` as rows (n_t, 6)."""
+    w_in = as_array(wrench, "wrench")
+    if w_in.ndim == 1 and w_in.shape == (6,):
+        return w_in[None, :]
+    if w_in.ndim == 2 and w_in.shape[1] == 6:
+        return w_in
+    fail("wrench", "an array of shape (6,) or (n_t, 6)", f"shape {w_in.shape}")
+    raise AssertionError  # unreachable
 
 
 def _minimum_norm(setup: _Setup, w_all: Array, weights: Array | None
@@ -635,10 +639,7 @@ def minimum_norm_saturates(
         .saturations)``.
     """
     setup = _setup(vehicle_or_matrix, working, limits)
-    w_all = np.atleast_2d(as_array(wrench, "wrench"))
-    if w_all.ndim != 2 or w_all.shape[1] != 6:
-        fail("wrench", "an array of shape (6,) or (n_t, 6)", f"shape {w_all.shape}")
-    return bool(_minimum_norm(setup, w_all, None)[2].any())
+    return bool(_minimum_norm(setup, _wrench_rows(wrench), None)[2].any())
 
 
 def allocation_matrix(
