@@ -311,3 +311,13 @@ def test_prebuild_reuses_an_up_to_date_folder(tmp_path, capsys):
     assert (out / "kept.nbi").exists()
     assert _prebuild._identity().split("\n", 1)[0] == _jit._STAMP
     assert _prebuild.main([]) == 2
+
+
+def test_the_notice_counts_every_group_s_kernels():
+    """announce_compiling imports every kernel module, the feedback group's too, so that
+    a fresh process estimates what a run with feedback compiles."""
+    check = ("from geoauv import _jit; _jit.announce_compiling([], None); "
+             "print(' '.join(sorted({g for _, g in _jit.KERNELS.values()})))")
+    r = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
+                       check=True, timeout=120)
+    assert r.stdout.split() == ["adaptive", "feedback", "flight", "model", "planner"]

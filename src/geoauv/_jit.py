@@ -385,7 +385,7 @@ def announce_compiling(groups: Iterable[str], say: Callable[[str], None] | None)
     from ._compile_cost import COMPILE_CPU_S, DEFAULT_CPU_S, MIN_NOTICE_S
 
     for module in ("dynamics.compiled", "dynamics.stability", "geometry.kernels",
-                   "planning.compiled"):
+                   "mission.riccati", "planning.compiled"):
         importlib.import_module(f"geoauv.{module}")
     wanted = set(groups)
     total = float(sum(COMPILE_CPU_S.get(name, DEFAULT_CPU_S)
