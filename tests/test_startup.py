@@ -321,3 +321,15 @@ def test_the_notice_counts_every_group_s_kernels():
     r = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
                        check=True, timeout=120)
     assert r.stdout.split() == ["adaptive", "feedback", "flight", "model", "planner"]
+
+
+def test_kernel_groups_name_groups_that_exist():
+    """What a mission run announces names real kernel groups, with feedback and the
+    adaptive integrator only when asked for."""
+    from geoauv.mission.pipeline import kernel_groups
+
+    _jit.announce_compiling([], None)                     # imports every kernel module
+    groups = {group for _, group in _jit.KERNELS.values()}
+    assert kernel_groups() == ("planner", "flight")
+    assert set(kernel_groups(feedback=True, method="RK45")) == {
+        "planner", "flight", "feedback", "adaptive"} <= groups

@@ -210,10 +210,10 @@ def _study(args: argparse.Namespace, quiet: bool, out: str | None) -> dict[str, 
              "worker(s)")
         workers = n
     from .._jit import announce_compiling
+    from ..mission.pipeline import kernel_groups
     from .common import progress_printer
 
-    feedback_groups = ("feedback",) if getattr(args, "feedback", None) else ()
-    announce_compiling(("planner", "flight") + feedback_groups,
+    announce_compiling(kernel_groups(feedback=bool(getattr(args, "feedback", None))),
                        None if quiet else progress_printer(args))
     result = run_montecarlo(
         mission, getattr(args, "samples", None), seed=getattr(args, "seed", None),

@@ -33,7 +33,8 @@ from .tracking import (
 )
 from .verdict import Verdict, judge, judge_infeasible, note_refinement, rank_causes
 
-__all__ = ["MissionRun", "execute", "kinematic_plan", "plan_mission", "prepare_flights"]
+__all__ = ["MissionRun", "execute", "kernel_groups", "kinematic_plan", "plan_mission",
+           "prepare_flights"]
 
 Progress = Callable[[str], None] | None
 
@@ -174,6 +175,26 @@ def plan_mission(mission: Mission, *, progress: Progress = None) -> Plan:
     return p
 
 
+def kernel_groups(*, feedback: bool = False, method: str = "rkmk4") -> tuple[str, ...]:
+    """The compiled kernels' groups (:data:`geoauv._jit.KERNELS`) that planning and flying
+    a mission uses: what :func:`geoauv._jit.announce_compiling` is told before the work.
+
+    Parameters
+    ----------
+    feedback : bool
+        The flights also track the plan with feedback (the LQR's gains).
+    method : str
+        The simulation's integrator ("rkmk4", else an adaptive one).
+
+    Returns
+    -------
+    tuple of str
+        The groups.
+    """
+    return (("planner", "flight") + (("feedback",) if feedback else ())
+            + (() if method == "rkmk4" else ("adaptive",)))
+
+
 def execute(mission: Mission, *, feedback: bool = False, progress: Progress = None,
             bandwidth: float = DEFAULT_BANDWIDTH, feedback_law: str = "lqr") -> MissionRun:
     """Run the whole pipeline on a loaded mission (module doc).
@@ -200,9 +221,7 @@ def execute(mission: Mission, *, feedback: bool = False, progress: Progress = No
     if optimal:        # before any work: a missing extra is bad input, not a late failure
         require_optimal("[planner] polish" if mission.polish != "off"
                         else "[planner] fallback")
-    announce_compiling(("planner", "flight")
-                       + (("feedback",) if feedback else ())
-                       + (() if mission.simulation.method == "rkmk4" else ("adaptive",)),
+    announce_compiling(kernel_groups(feedback=feedback, method=mission.simulation.method),
                        progress)
     _say(progress, f"planning {mission.name} ({mission.vehicle.name}, {mission.inputs.label})")
     kin = kinematic_plan(mission)

@@ -57,6 +57,7 @@ from ..io import (
     write_text,
 )
 from ..mission import Flight, MissionRun, MissionSchedule, execute, load_mission
+from ..mission.pipeline import kernel_groups
 from ..simulation.export import TRAJECTORY_COLUMNS
 from .contents import RUN_BYTES, RUN_FILES
 
@@ -149,8 +150,7 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         raise InputError(f"figures: expected one of {', '.join(FIGURE_SETS)}, found {figures!r}")
     started = time.perf_counter()
     path = Path(mission_path)
-    announce_compiling(("planner", "flight") + (("feedback",) if feedback else ()),
-                       progress)
+    announce_compiling(kernel_groups(feedback=feedback), progress)
     _say(progress, f"loading mission {path}")
     mission = load_mission(path)
     if polish is not None or fallback is not None:
