@@ -18,7 +18,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from geoauv.cli import main  # noqa: E402
 from geoauv.io import MANIFEST, is_geoauv_output  # noqa: E402
-from geoauv.report.contents import RUN_FILES  # noqa: E402
+from geoauv.report.contents import RUN_FILES, run_files  # noqa: E402
 from hostile_corpus import GOOD_MISSION, GOOD_VEHICLE, build  # noqa: E402
 
 
@@ -178,7 +178,7 @@ def _leftover(path: Path, files: dict[str, str], state: str = "complete") -> Non
 def test_out_replaces_only_what_geoauv_wrote(tmp_path, capsys, monkeypatch, fast_figures):
     monkeypatch.chdir(tmp_path)
     mission = str(mission_in(tmp_path / "in"))
-    assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
+    assert run_cli(["run", mission, "--out", "out", "--figures", "all"], capsys)[0] == 0
     assert is_geoauv_output(tmp_path / "out")
     doc = json.loads((tmp_path / "out" / MANIFEST).read_text())
     assert doc["command"] == "run" and doc["written_by"] == "geoauv"
@@ -201,6 +201,11 @@ def test_out_replaces_only_what_geoauv_wrote(tmp_path, capsys, monkeypatch, fast
     (tmp_path / "out" / "empty-folder").mkdir()
     assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
     assert not (tmp_path / "out" / "stale.png").exists()
+    # the PNGs of the first run were geoauv's: a run without figures (the default) removes
+    # them with the rest of its old files
+    assert not list((tmp_path / "out").glob("*.png"))
+    assert set(json.loads((tmp_path / "out" / MANIFEST).read_text())["files"]) == set(
+        run_files())
     assert (tmp_path / "out" / "my-notes.txt").read_text() == "mine"
     assert (tmp_path / "out" / "data" / "log.csv").read_text() == "a,b\n"
     assert (tmp_path / "out" / "empty-folder").is_dir()
@@ -246,16 +251,20 @@ def test_a_user_file_with_the_name_of_a_result_is_refused_before_the_work(
         tmp_path, capsys, monkeypatch, fast_figures):
     monkeypatch.chdir(tmp_path)
     mission = str(mission_in(tmp_path / "in"))
-    assert run_cli(["run", mission, "--out", "res"], capsys)[0] == 0
+    figs = ["--figures", "all"]
+    assert run_cli(["run", mission, "--out", "res", *figs], capsys)[0] == 0
     manifest = json.loads((tmp_path / "res" / MANIFEST).read_text())
     manifest["files"].remove("pose.png")              # as if a run had not drawn it
     (tmp_path / "res" / MANIFEST).write_text(json.dumps(manifest))
     (tmp_path / "res" / "pose.png").write_bytes(b"my own figure")
-    code, _, err = run_cli(["run", mission, "--out", "res"], capsys)
+    code, _, err = run_cli(["run", mission, "--out", "res", *figs], capsys)
     assert_refused(code, err, "clash")
     assert "pose.png" in err and "--force" in err
     assert (tmp_path / "res" / "pose.png").read_bytes() == b"my own figure"
-    assert run_cli(["run", mission, "--out", "res", "--force"], capsys)[0] == 0
+    # a run that draws no pose.png (the default) leaves the user's file alone
+    assert run_cli(["run", mission, "--out", "res"], capsys)[0] == 0
+    assert (tmp_path / "res" / "pose.png").read_bytes() == b"my own figure"
+    assert run_cli(["run", mission, "--out", "res", "--force", *figs], capsys)[0] == 0
     assert (tmp_path / "res" / "pose.png").read_bytes().startswith(b"\x89PNG")
 
 
@@ -493,13 +502,13 @@ def test_interrupted_run_keeps_the_previous_results(tmp_path, capsys, monkeypatc
 
     monkeypatch.chdir(tmp_path)
     mission = str(mission_in(tmp_path / "in"))
-    assert run_cli(["run", mission, "--out", "out"], capsys)[0] == 0
+    assert run_cli(["run", mission, "--out", "out", "--figures", "all"], capsys)[0] == 0
     before = snapshot(tmp_path / "out")
     src = str(Path(__file__).parents[1] / "src")
     env = {**os.environ, "PYTHONPATH": src}
     for sig in (signal.SIGINT, signal.SIGTERM):
         proc = subprocess.Popen([sys.executable, "-c", _SLOW_FIGURES, "run", mission,
-                                 "--out", "out"], cwd=tmp_path, env=env,
+                                 "--out", "out", "--figures", "all"], cwd=tmp_path, env=env,
                                 stderr=subprocess.PIPE, text=True)
         assert proc.stderr is not None
         said = []
@@ -619,7 +628,8 @@ def test_two_runs_into_one_folder(tmp_path, capsys, monkeypatch):
     assert f"another geoauv (pid {first.pid}) is writing" in err2, err2
     assert len(err2.splitlines()) == 1
     files = json.loads((tmp_path / "res" / MANIFEST).read_text())["files"]
-    assert set(files) == set(RUN_FILES) and all((tmp_path / "res" / f).is_file() for f in files)
+    assert set(files) == set(run_files()) and all((tmp_path / "res" / f).is_file()
+                                                  for f in files)
     # started at the same instant
     a, b = start(0.0), start(0.0)
     results = [(p.wait(timeout=300), p.communicate()[1]) for p in (a, b)]
@@ -721,7 +731,8 @@ def test_a_run_failing_late_keeps_its_work(tmp_path, capsys, monkeypatch, fast_f
         stage = "planning and flight"
     monkeypatch.chdir(tmp_path)
     mission = str(mission_in(tmp_path / "in"))
-    code, out, err = run_cli(["run", mission, "--out", "res"], capsys)
+    figs = ["--figures", "all"] if failing == "figure" else []
+    code, out, err = run_cli(["run", mission, "--out", "res", *figs], capsys)
     assert code == 1, err
     assert "error" not in err and "Traceback" not in err, err
     s = _summary(tmp_path / "res")
@@ -740,7 +751,7 @@ def test_a_run_failing_late_keeps_its_work(tmp_path, capsys, monkeypatch, fast_f
         assert s["flight_ok"] is True and s["verdict"]["cause"].endswith(
             s["flight_verdict"]["cause"])
         assert s["final_position_error"] is not None
-        kept = set(RUN_FILES) - ({"pose.png"} if failing == "figure" else set())
+        kept = (set(RUN_FILES) - {"pose.png"}) if failing == "figure" else set(run_files())
         assert set(s["files"]) == kept
         assert all((tmp_path / "res" / f).is_file() for f in kept)
 
@@ -753,7 +764,8 @@ def test_dollar_signs_in_names_are_drawn_as_text(tmp_path, capsys, monkeypatch):
     folder.mkdir()
     (folder / "rov.toml").write_text('[vehicle]\nname = "ROV $x^$ \\u001b[31m"\nbase = "odin"\n')
     (folder / "m.toml").write_text(GOOD_MISSION.format(vehicle="rov.toml", extra=""))
-    code, out, err = run_cli(["run", str(folder / "m.toml"), "--out", "res"], capsys)
+    code, out, err = run_cli(["run", str(folder / "m.toml"), "--out", "res", "--figures",
+                              "all"], capsys)
     assert code in (0, 1) and "error" not in err, err
     s = _summary(tmp_path / "res")
     assert "failures" not in s, s.get("failures")

@@ -229,6 +229,7 @@ def test_every_demo_page_renders_and_is_not_blank(fast_demo, tmp_path):
             lay = shot.layout
             assert lay["verdict"][1] < 300 and lay["pose_table"][1] < 900, (page, lay)
             assert lay["first_figure"][0] < 1200, (page, lay)
+            assert lay["charts"] == lay["charts_ready"] == 3, (page, lay)
             assert lay["details"] >= 3 and lay["open_details"] == 0, (page, lay)
     # a blank page really does measure as blank
     blank = write_html(tmp_path / "blank.html", render_report([], None, title=""))

@@ -76,7 +76,7 @@ def pitch_heave(tmp_path_factory):
     path = base / "odin-pitch-heave.toml"
     path.write_text(src + "\n[simulation]\ndt = 0.05\n")
     out = base / "out"
-    return path, out, run_mission(path, out)
+    return path, out, run_mission(path, out, figures="all")
 
 
 # ---------------------------------------------------------------- 1. negative numbers

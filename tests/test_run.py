@@ -62,7 +62,7 @@ def runs(tmp_path_factory):
     for src in missions:
         path = fast_copy(src, base)
         target = base / "out" / src.stem
-        summary = run_mission(path, target)
+        summary = run_mission(path, target, figures="all")
         out[src.stem] = (path, target, summary)
     return out
 
@@ -115,7 +115,8 @@ def test_every_example_writes_every_file(runs):
         assert len(doc["thrusters"]) == len(doc["thrust"][0])
         html = (out / "report.html").read_text()
         for text in (disk["mission"], disk["vehicle"], "Sources", "Controllability",
-                     "Decoupling vector fields", "geoauv-data", "data:image/png;base64"):
+                     "Decoupling vector fields", "geoauv-data", "geoauv-charts",
+                     "data:image/png;base64"):
             assert text in html, (stem, text)
 
 
@@ -198,7 +199,7 @@ def test_failure_while_writing_leaves_the_folder_untouched(tmp_path, monkeypatch
 
     monkeypatch.setattr(report_run, "write_bytes", broken)
     with pytest.raises(OSError, match="No space left"):
-        run_mission(path, out)
+        run_mission(path, out, figures="all")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([path.name, "out"])
     assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "marker.txt"]
 
@@ -213,7 +214,7 @@ def test_a_figure_failing_keeps_the_rest_of_the_run(tmp_path, monkeypatch):
         raise RuntimeError("figure failed")
 
     monkeypatch.setattr(figures, "pose_figure", broken)
-    summary = run_mission(path, out)
+    summary = run_mission(path, out, figures="all")
     assert summary["ok"] is False and summary["verdict"]["status"] == "incomplete"
     assert "the figure pose.png failed (RuntimeError: figure failed)" in \
         summary["verdict"]["cause"]
@@ -311,6 +312,12 @@ def test_report_passes_the_browser_check(runs):
     if not check.available:
         pytest.skip(check.message)
     assert check.ok, check.message
+    # the pose, wrench and thruster charts drawn by the page, the pose's readout under
+    # the pointer naming both lines with their unit
+    assert check.charts == check.charts_ready == 3, check.message
+    assert check.chart_ink > 0.005
+    assert check.chart_readout.startswith("t ") and "planned" in check.chart_readout
+    assert "simulated" in check.chart_readout and " m" in check.chart_readout
 
 
 def test_auto_step_and_energy_in_wh(tmp_path):

@@ -3,7 +3,8 @@ tutorial shows its real output.
 
 Running this module regenerates the tutorial: the ```text block after each ```sh block is
 rewritten with what the commands print now (temporary paths shown as the tutorial's own
-names), and the figures in docs/images/tutorial/ are copied from the demo run.  The files
+names), and the figures in docs/images/tutorial/ are copied from the tutorial's run with
+``--figures all``.  The files
 are written only when they change, so a clean run leaves the checkout untouched; a change
 shows up in `git diff` for review.
 """
@@ -25,7 +26,7 @@ from geoauv.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 TUTORIAL = ROOT / "docs" / "tutorial.md"
 IMAGES = ROOT / "docs" / "images" / "tutorial"
-#: the demo mission whose figures the tutorial shows, and those figures
+#: the run (its --out folder's name) whose PNG figures the tutorial shows, and those figures
 FIGURE_MISSION = "odin-pitch-heave"
 FIGURES = ("pose.png", "wrench.png", "thrusters.png", "path3d.png", "layout.png")
 #: longer outputs are cut to this many lines in the tutorial (the rest is counted)
@@ -98,7 +99,7 @@ def results(tmp_path_factory):
     new = BLOCK.sub(block, text)
     if new != text:
         TUTORIAL.write_text(new)
-    demo = tmp / "demo" / FIGURE_MISSION
+    demo = tmp / FIGURE_MISSION
     if demo.is_dir():
         IMAGES.mkdir(parents=True, exist_ok=True)
         for name in FIGURES:

@@ -386,10 +386,13 @@ def add_figures_flag(parser: argparse.ArgumentParser) -> None:
     ----------
     parser : the parser of ``run`` or ``demo``.
     """
-    parser.add_argument("--figures", choices=["none", "essential", "all"], default="all",
-                        help="PNG figures of each report: all (default: pose, wrench, "
-                             "thrusters, 3D path, thruster layout), essential (pose, "
-                             "thrusters, layout; drawing is much of a report's cost) or none")
+    from ..report.contents import DEFAULT_FIGURES, FIGURE_SETS
+
+    parser.add_argument("--figures", choices=list(FIGURE_SETS), default=DEFAULT_FIGURES,
+                        help="PNG files beside each report (its page draws the pose, "
+                             "wrench and thruster charts itself): none (default), "
+                             "essential (pose, thrusters, layout) or all (also wrench, "
+                             "3D path); a PNG costs about 0.2 CPU-s to draw")
 
 
 @contextmanager

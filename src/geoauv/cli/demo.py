@@ -63,18 +63,19 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code: 0 every mission ok, 1 otherwise.
     """
-    from ..report.contents import MISSION_BYTES, demo_files, example_missions
+    from ..report.contents import DEFAULT_FIGURES, MISSION_BYTES, demo_files, example_missions
 
     out = getattr(args, "out", None)
     out = "geoauv-demo" if out is None else out
     missions = example_missions()
-    with output_dir(out, args, expected=demo_files(missions),      # before any work
+    figures = getattr(args, "figures", DEFAULT_FIGURES)
+    with output_dir(out, args, expected=demo_files(missions, figures),      # before any work
                     size=MISSION_BYTES * len(missions)):
         from ..report.demo import run_demo
 
         result = run_demo(out, progress=progress_printer(args),
                           command_line=getattr(args, "command_line", None),
-                          figures=getattr(args, "figures", "all"))
+                          figures=figures)
     if getattr(args, "json", False):
         print_json(result)
     else:

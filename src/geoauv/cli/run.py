@@ -168,17 +168,19 @@ def command(args: argparse.Namespace) -> int:
     int
         The exit code: 0 ok, 1 not ok (or the browser check failed).
     """
-    from ..report.contents import RUN_BYTES, RUN_FILES
+    from ..report.contents import DEFAULT_FIGURES, RUN_BYTES, run_files
 
     say = progress_printer(args)
     check_mission_argument(args.mission)            # before the heavy imports
     polish, fallback = direct_flags(args)
-    with output_dir(args.out, args, expected=RUN_FILES, size=RUN_BYTES):   # before any work
+    figures = getattr(args, "figures", DEFAULT_FIGURES)
+    with output_dir(args.out, args, expected=run_files(figures),          # before any work
+                    size=RUN_BYTES):
         from ..report.run import run_mission
 
         summary = run_mission(args.mission, args.out, progress=say,
                               feedback=bool(getattr(args, "feedback", False)),
-                              figures=getattr(args, "figures", "all"),
+                              figures=figures,
                               polish=polish, fallback=fallback)
     code = EXIT_OK if summary["ok"] else EXIT_NOT_OK
     out: dict[str, Any] = dict(summary)

@@ -39,7 +39,7 @@ CHROMIUM_FLAGS = (
 
 # Fraction of sampled canvas pixels that differ from the most common colour.
 _CANVAS_JS = """
-const c = document.querySelector('#geoauv-viewer canvas') || document.querySelector('canvas');
+const c = document.querySelector(arguments[0]);
 if (!c || !c.width || !c.height) { return {found: false, fraction: 0, colours: 0}; }
 const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
 const counts = new Map(); let n = 0;
@@ -62,7 +62,9 @@ class BrowserCheck:
     """Outcome of :func:`check_page_in_chromium`.
 
     ``ok`` is true when the viewer reported ready, re-rendered after a mouse drag, drew
-    a non-blank canvas and the console had no SEVERE entries. ``available`` is false
+    a non-blank canvas, every chart of the page (``charts``) was drawn
+    (``charts_ready``), the first one not blank and showing its values under the pointer
+    (``chart_readout``), and the console had no SEVERE entries. ``available`` is false
     when selenium, chromium or chromedriver is missing (``message`` says which): the
     page was not checked, which callers (tests) treat as a skip, not a failure.
     """
@@ -78,6 +80,10 @@ class BrowserCheck:
     canvas_ink: float = 0.0          # fraction of canvas pixels not in the background colour
     time_advanced: bool | None = None
     console: list[str] = field(default_factory=list)
+    charts: int = 0                  # the page's chart places
+    charts_ready: int = 0            # the charts charts.js drew
+    chart_ink: float = 0.0           # of the first chart's canvas
+    chart_readout: str = ""          # the first chart's readout with the pointer on it
 
     @property
     def redrawn_on_drag(self) -> bool:
@@ -192,10 +198,14 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
             return max(0.5, deadline - time.monotonic())
 
         try:
+            # ready, or a loaded page without a viewer (reported below, not waited for)
             WebDriverWait(driver, remaining(), poll_frequency=0.05).until(
                 lambda d: d.execute_script(
-                    "return !!document.body && document.body.dataset.viewerReady === '1'"))
-            result.viewer_ready = True
+                    "return !!document.body && (document.body.dataset.viewerReady === '1' "
+                    "|| (document.readyState === 'complete' && "
+                    "!document.getElementById('geoauv-viewer')))"))
+            result.viewer_ready = bool(driver.execute_script(
+                "return document.body.dataset.viewerReady === '1'"))
         except TimeoutException:
             problems.append("the viewer never reported ready")
 
@@ -218,7 +228,7 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
                 problems.append("the view did not re-render after a mouse drag")
             result.frames = int(driver.execute_script(frames_js) or 0)
 
-            ink = driver.execute_script(_CANVAS_JS)
+            ink = driver.execute_script(_CANVAS_JS, "#geoauv-viewer canvas")
             result.canvas_ink = float(ink.get("fraction", 0.0))
             if not ink.get("found") or result.canvas_ink < 0.005 or ink.get("colours", 0) < 3:
                 problems.append(f"the canvas looks blank (ink {result.canvas_ink:.4f})")
@@ -239,6 +249,8 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
         else:
             problems.append("no viewer canvas on the page")
             result.screenshot_png = driver.get_screenshot_as_png()
+
+        problems += _check_charts(driver, result, remaining)
 
         for entry in driver.get_log("browser"):
             text = f"{entry.get('level')}: {entry.get('message')}"
@@ -261,6 +273,51 @@ def check_page_in_chromium(path: str | os.PathLike[str], timeout: float = 20, *,
     return result
 
 
+def _check_charts(driver: Any, result: BrowserCheck, remaining: Any) -> list[str]:
+    """The page's charts (``charts.js``): all drawn, the first not blank, and its readout
+    showing values when the pointer is on its first panel.  Fills ``result``; the
+    problems found."""
+    from selenium.common.exceptions import TimeoutException
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    boxes = driver.find_elements(By.CSS_SELECTOR, ".geoauv-chart[data-chart]")
+    result.charts = len(boxes)
+    if not boxes:
+        return []
+    problems = []
+    try:
+        WebDriverWait(driver, min(5.0, remaining()), poll_frequency=0.05).until(
+            lambda d: d.execute_script("return document.body.dataset.chartsReady !== undefined"))
+    except TimeoutException:
+        return ["the charts never reported ready"]
+    result.charts_ready = int(driver.execute_script(
+        "return Number(document.body.dataset.chartsReady) || 0"))
+    if result.charts_ready != result.charts:
+        problems.append(f"{result.charts_ready} of {result.charts} charts drawn")
+    canvases = driver.find_elements(By.CSS_SELECTOR, ".geoauv-chart canvas")
+    if not canvases:
+        return [*problems, "no chart canvas on the page"]
+    ink = driver.execute_script(_CANVAS_JS, ".geoauv-chart canvas")
+    result.chart_ink = float(ink.get("fraction", 0.0))
+    if not ink.get("found") or result.chart_ink < 0.005:
+        problems.append(f"the first chart looks blank (ink {result.chart_ink:.4f})")
+    canvas = canvases[0]
+    driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", canvas)
+    width, height = driver.execute_script(
+        "const r = arguments[0].getBoundingClientRect(); return [r.width, r.height];", canvas)
+    # the pointer a third of the way along the first panel (top left of the grid)
+    ActionChains(driver).move_to_element_with_offset(
+        canvas, int(-width / 2 + 62 + width / 8), int(-height / 2 + 60)).perform()
+    readout = driver.find_elements(By.CSS_SELECTOR, ".geoauv-chart-readout")
+    result.chart_readout = readout[0].text if readout else ""
+    if not result.chart_readout.startswith("t "):
+        problems.append("pointing at a chart did not show its values "
+                        f"({result.chart_readout!r})")
+    return problems
+
+
 def _close(driver: Any, profile: str | Path) -> None:
     """Quit ``driver`` (when one was started; a failing quit is ignored) and delete its
     profile folder."""
@@ -278,8 +335,9 @@ class PageShot:
     ``ink`` (share of pixels not in the page's most common colour, see
     :func:`image_ink`), ``console_errors``, ``message`` (empty when all went well) and
     ``layout``: where the first screen's parts are, in CSS px from the top of the page
-    (``verdict``, ``pose_table`` and ``first_figure`` as [top, bottom] or None) and
-    ``open_details`` / ``details``, how many folded sections are open / there are."""
+    (``verdict``, ``pose_table`` and ``first_figure`` as [top, bottom] or None),
+    ``open_details`` / ``details``, how many folded sections are open / there are, and
+    ``charts`` / ``charts_ready``, how many chart places there are / were drawn."""
 
     path: str
     png: bytes | None
@@ -298,7 +356,9 @@ const pose = [...document.querySelectorAll('table')].find(
   t => t.caption && t.caption.textContent.startsWith('Final pose'));
 const details = [...document.querySelectorAll('details')];
 return {verdict: box(document.querySelector('p.verdict')), pose_table: box(pose),
-        first_figure: box(document.querySelector('figure img')),
+        first_figure: box(document.querySelector('figure img, .geoauv-chart canvas')),
+        charts: document.querySelectorAll('.geoauv-chart[data-chart]').length,
+        charts_ready: Number(document.body.dataset.chartsReady || 0),
         details: details.length, open_details: details.filter(d => d.open).length};
 """
 
@@ -378,9 +438,11 @@ def screenshot_pages(paths: list[str | os.PathLike[str]], timeout: float = 30, *
                         lambda d: d.execute_script(
                             "return document.readyState === 'complete' && "
                             "(!document.getElementById('geoauv-viewer') || "
-                            "document.body.dataset.viewerReady === '1')"))
+                            "document.body.dataset.viewerReady === '1') && "
+                            "(!document.getElementById('geoauv-charts') || "
+                            "document.body.dataset.chartsReady !== undefined)"))
                 except TimeoutException:
-                    message = "the page (or its 3D view) never finished loading"
+                    message = "the page (or its 3D view or charts) never finished loading"
                 height = int(driver.execute_script(
                     "return Math.ceil(document.documentElement.scrollHeight)") or 0)
                 shot = driver.execute_cdp_cmd("Page.captureScreenshot", {

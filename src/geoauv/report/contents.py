@@ -8,14 +8,48 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["DEMO_INDEX", "MISSION_BYTES", "RUN_BYTES", "RUN_FILES", "STUDY_FILES",
-           "demo_files", "example_missions", "study_bytes"]
+from ..errors import InputError
 
-#: The files a feasible run writes (an infeasible one without a trajectory writes the
-#: first two only).
+__all__ = ["DEFAULT_FIGURES", "DEMO_INDEX", "FIGURE_SETS", "MISSION_BYTES", "RUN_BYTES",
+           "RUN_FILES", "STUDY_FILES", "demo_files", "example_missions", "run_files",
+           "study_bytes"]
+
+#: The PNG figures written by ``figures="none"`` (the default: the report page draws its
+#: pose, wrench and thruster charts itself, :mod:`geoauv.report.charts`), ``"essential"``
+#: (the pose, the thrusters and the thruster layout: the 3D view of the page shows the
+#: path, the verdict names the wrench the inputs cannot give) and ``"all"``.
+FIGURE_SETS: dict[str, tuple[str, ...]] = {
+    "none": (),
+    "essential": ("pose.png", "thrusters.png", "layout.png"),
+    "all": ("pose.png", "wrench.png", "thrusters.png", "path3d.png", "layout.png"),
+}
+#: the default figure set: the report page's charts need no PNG
+DEFAULT_FIGURES = "none"
+
+#: Every file a feasible run may write, with ``figures="all"`` (an infeasible one
+#: without a trajectory writes the first two only).
 RUN_FILES = ("summary.json", "report.html", "planned.csv", "simulated.csv", "thrusters.csv",
              "thrusters.json", "allocation.json", "wrench.png", "pose.png", "thrusters.png",
              "path3d.png", "layout.png")
+
+
+def run_files(figures: str = DEFAULT_FIGURES) -> tuple[str, ...]:
+    """The files a feasible run writes with the figure set ``figures``.
+
+    Parameters
+    ----------
+    figures : a key of :data:`FIGURE_SETS`.
+
+    Returns
+    -------
+    tuple of str
+        :data:`RUN_FILES` without the PNGs the set leaves out.
+    """
+    if figures not in FIGURE_SETS:
+        raise InputError(f"figures: expected one of {', '.join(FIGURE_SETS)}, "
+                         f"found {figures!r}")
+    drawn = FIGURE_SETS[figures]
+    return tuple(f for f in RUN_FILES if not f.endswith(".png") or f in drawn)
 
 #: bytes: the estimated size of a run's folder (the pose CSVs keep at most about 400
 #: rows; the figures and the self-contained report dominate, about 1.5 MB in all), with a
@@ -47,12 +81,14 @@ def example_missions() -> list[Path]:
         return sorted(Path(path).glob("*.toml"))
 
 
-def demo_files(missions: list[Path] | None = None) -> list[str]:
+def demo_files(missions: list[Path] | None = None,
+               figures: str = DEFAULT_FIGURES) -> list[str]:
     """The files the demo writes: the index and one run folder per mission.
 
     Parameters
     ----------
     missions : the mission files (default :func:`example_missions`).
+    figures : the figure set of the runs (:data:`FIGURE_SETS`).
 
     Returns
     -------
@@ -60,7 +96,7 @@ def demo_files(missions: list[Path] | None = None) -> list[str]:
         Relative paths.
     """
     paths = example_missions() if missions is None else missions
-    return [DEMO_INDEX] + [f"{p.stem}/{name}" for p in paths for name in RUN_FILES]
+    return [DEMO_INDEX] + [f"{p.stem}/{name}" for p in paths for name in run_files(figures)]
 
 
 def study_bytes(samples: int) -> float:

@@ -19,7 +19,7 @@ from typing import Any
 
 from ..io import build_then_replace
 from .contents import MISSION_BYTES, demo_files, example_missions
-from .run import run_mission
+from .run import DEFAULT_FIGURES, run_mission
 
 __all__ = ["example_missions", "run_demo"]
 
@@ -65,7 +65,7 @@ def _index_lead(summaries: Sequence[dict[str, Any]], command_line: str) -> list[
 def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
              missions: Sequence[str | os.PathLike[str]] | None = None,
              progress: Callable[[str], None] | None = None,
-             command_line: str | None = None, figures: str = "all") -> dict[str, Any]:
+             command_line: str | None = None, figures: str = DEFAULT_FIGURES) -> dict[str, Any]:
     """Run the example missions (or ``missions``) into ``out_dir`` with an index page.
 
     Parameters
@@ -110,7 +110,8 @@ def run_demo(out_dir: str | os.PathLike[str] = "geoauv-demo", *,
                                                            str(out)]))))
         return summaries
 
-    summaries = build_then_replace(out, build, command="demo", expected=demo_files(paths),
+    summaries = build_then_replace(out, build, command="demo",
+                                   expected=demo_files(paths, figures),
                                    size=MISSION_BYTES * len(paths))
     return {"out_dir": str(out), "index": str(out / "index.html"),
             "ok": all(s["ok"] for s in summaries), "missions": summaries}

@@ -34,6 +34,17 @@ from numpy.typing import NDArray
 
 from .._optional import require
 from ..errors import InputError
+from .charts import (
+    MIN_SPAN_ANGLE,
+    MIN_SPAN_FORCE,
+    MIN_SPAN_POSITION,
+    POSE_LABELS,
+    WRENCH_LABELS,
+    checked_rows,
+    signed_use,
+    thruster_steps,
+    unwrap_degrees,
+)
 
 __all__ = ["MIN_SPAN_ANGLE", "MIN_SPAN_FORCE", "MIN_SPAN_POSITION", "montecarlo_figure",
            "path3d_figure", "plain_text", "pose_figure", "thruster_figure",
@@ -41,15 +52,6 @@ __all__ = ["MIN_SPAN_ANGLE", "MIN_SPAN_FORCE", "MIN_SPAN_POSITION", "montecarlo_
 
 Array = NDArray[np.float64]
 
-#: smallest y span drawn for a position (m), an angle (deg) and a force or moment (N, N·m)
-MIN_SPAN_POSITION = 0.01
-MIN_SPAN_ANGLE = 0.1
-MIN_SPAN_FORCE = 0.01
-
-_WRENCH_LABELS = ("σ1 surge force (N)", "σ2 sway force (N)", "σ3 heave force (N)",
-                  "σ4 roll moment (N·m)", "σ5 pitch moment (N·m)", "σ6 yaw moment (N·m)")
-_POSE_LABELS = ("x north (m)", "y east (m)", "z down (m)", "φ roll (°)", "θ pitch (°)",
-                "ψ yaw (°)")
 _PLAN_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.4}
 _SIM_STYLE = {"color": "tab:orange", "linestyle": "-", "linewidth": 1.2}
 _SEG_STYLE = {"color": "0.45", "linestyle": ":", "linewidth": 0.9, "zorder": 0}
@@ -157,15 +159,6 @@ def _shown(a: Array, unit: str) -> Array:
     return np.asarray(shown(a, unit), dtype=float)
 
 
-def _rows(values: Any, width: int | None, name: str) -> Array:
-    a = np.asarray(values, dtype=float)
-    if a.ndim == 1 and width is not None and a.shape[0] == width:
-        a = a[None, :]
-    if a.ndim != 2 or (width is not None and a.shape[1] != width):
-        raise InputError(f"{name}: expected an array of shape (n, {width}), found {a.shape}")
-    return a
-
-
 def _thin(t: Array, *arrays: Array) -> tuple[Array, ...]:
     """Every k-th sample (first and last kept) so that a line has ≲ _MAX_POINTS points."""
     n = t.shape[0]
@@ -173,22 +166,6 @@ def _thin(t: Array, *arrays: Array) -> tuple[Array, ...]:
         return (t, *arrays)
     idx = np.unique(np.append(np.arange(0, n, int(np.ceil(n / _MAX_POINTS))), n - 1))
     return (t[idx], *(a[idx] for a in arrays))
-
-
-def unwrap_degrees(angles: Any) -> Array:
-    """Angles (deg) along the first axis without jumps of 360° (e.g. yaw through ±180°).
-
-    Parameters
-    ----------
-    angles : (n,) or (n, k) angles in degrees.
-
-    Returns
-    -------
-    numpy.ndarray
-        The unwrapped angles, same shape.
-    """
-    a = np.asarray(angles, dtype=float)
-    return np.degrees(np.unwrap(np.radians(a), axis=0))
 
 
 def _fix_span(ax: Any, values: Sequence[Any], min_span: float) -> None:
@@ -284,12 +261,13 @@ def wrench_figure(t: Any, planned_wrench: Any, applied_wrench: Any | None = None
         The PNG.
     """
     tt = np.asarray(t, dtype=float)
-    wp = _shown(_rows(planned_wrench, 6, "planned_wrench"), "N")
-    un = None if unattainable is None else _shown(_rows(unattainable, 6, "unattainable"), "N")
-    fig, axes = _six_panels("wrench", _WRENCH_LABELS)
+    wp = _shown(checked_rows(planned_wrench, 6, "planned_wrench"), "N")
+    un = (None if unattainable is None
+          else _shown(checked_rows(unattainable, 6, "unattainable"), "N"))
+    fig, axes = _six_panels("wrench", WRENCH_LABELS)
     wa = ta = None
     if applied_wrench is not None:
-        wa = _shown(_rows(applied_wrench, 6, "applied_wrench"), "N")
+        wa = _shown(checked_rows(applied_wrench, 6, "applied_wrench"), "N")
         ta = tt if t_applied is None else np.asarray(t_applied, dtype=float)
     tp, wpp, *rest = _thin(tt, wp, *([] if un is None else [un]))
     unp = rest[0] if rest else None
@@ -336,15 +314,15 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
     """
     tp = np.asarray(t_plan, dtype=float)
     ts = np.asarray(t_sim, dtype=float)
-    pp = _rows(plan_pose6, 6, "plan_pose6").copy()
-    sp = _rows(sim_pose6, 6, "sim_pose6").copy()
+    pp = checked_rows(plan_pose6, 6, "plan_pose6").copy()
+    sp = checked_rows(sim_pose6, 6, "sim_pose6").copy()
     pp[:, 3:] = unwrap_degrees(pp[:, 3:])
     sp[:, 3:] = unwrap_degrees(sp[:, 3:])
     for a in (pp, sp):
         a[:, :3], a[:, 3:] = _shown(a[:, :3], "m"), _shown(a[:, 3:], "°")
     tp, pp = _thin(tp, pp)
     ts, sp = _thin(ts, sp)
-    fig, axes = _six_panels("pose", _POSE_LABELS)
+    fig, axes = _six_panels("pose", POSE_LABELS)
     t_end = float(max(tp[-1] if tp.size else 0.0, ts[-1] if ts.size else 0.0))
     handles: dict[str, Any] = {}
     for i in range(6):
@@ -363,14 +341,6 @@ def pose_figure(t_plan: Any, plan_pose6: Any, t_sim: Any, sim_pose6: Any, *,
     return _finish_six_panels(
         fig, axes, handles, segments,
         title or "Pose (NED, ZYX Euler angles); dotted lines: motion boundaries")
-
-
-def _signed_use(u: Array, lo: Array, hi: Array) -> Array:
-    """Thrust as a signed percentage of the limit on its side (±100 % = at the limit)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        pos = np.where(np.isfinite(hi) & (hi > 0), 100.0 * u / hi, np.nan)
-        neg = np.where(np.isfinite(lo) & (lo < 0), 100.0 * u / np.abs(lo), np.nan)
-    return np.where(u >= 0, pos, neg)
 
 
 def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
@@ -407,20 +377,8 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
     bytes
         The PNG.
     """
-    tt = np.asarray(t, dtype=float)
-    u = _rows(forces, None, "forces")
+    tt, u, lo, hi, cmd = thruster_steps(t, forces, limits, names, commands, t_end)
     n = u.shape[1]
-    if len(names) != n:
-        raise InputError(f"names: expected {n} names, found {len(names)}")
-    if u.shape[0] != tt.shape[0]:
-        raise InputError(f"forces: expected {tt.shape[0]} rows (one per time), found {u.shape[0]}")
-    lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in limits)
-    cmd = None if commands is None else _rows(commands, n, "commands")
-    if t_end is not None and tt.size > 1 and t_end <= tt[-1]:
-        # the last row holds for no time (it starts at the end): not drawn, so that the
-        # traces do not drop to it at the last instant
-        tt, u = tt[:-1], u[:-1]
-        cmd = None if cmd is None else cmd[:-1]
     if t_end is not None and tt.size and t_end > tt[-1]:
         # hold the last step to the end (steps-post draws a row until the next time)
         tt = np.append(tt, t_end)
@@ -452,7 +410,7 @@ def thruster_figure(t: Any, forces: Any, limits: Any, names: Sequence[str],
     fig = _reused(("thrusters", has_cmd), build)
     axes = fig.axes
     ax_use, ax_n = axes[0], axes[1]
-    use = _signed_use(u, lo, hi)
+    use = signed_use(u, lo, hi)
     colours = [f"C{k % 10}" for k in range(n)]
     handles, labels = [], []
     for k in active:
@@ -530,8 +488,8 @@ def path3d_figure(plan_positions: Any, sim_positions: Any, rotations: Any = None
     bytes
         The PNG.
     """
-    pp = _shown(_rows(plan_positions, 3, "plan_positions"), "m")
-    sp = _shown(_rows(sim_positions, 3, "sim_positions"), "m")
+    pp = _shown(checked_rows(plan_positions, 3, "plan_positions"), "m")
+    sp = _shown(checked_rows(sim_positions, 3, "sim_positions"), "m")
 
     def build() -> Any:
         fig = _figure(8.0, 7.0)
@@ -667,8 +625,8 @@ def _layout_figure(positions: Any, directions: Any, names: Sequence[str], *,
     """:func:`thruster_layout_figure`'s figure (for tests of its layout)."""
     from matplotlib.patches import Circle, Rectangle
 
-    p = _rows(positions, 3, "positions")
-    d = _rows(directions, 3, "directions")
+    p = checked_rows(positions, 3, "positions")
+    d = checked_rows(directions, 3, "directions")
     n = p.shape[0]
     if d.shape[0] != n or len(names) != n:
         raise InputError(f"directions, names: expected {n} of each, found {d.shape[0]} "

@@ -38,6 +38,7 @@ from ..io import finite_json, write_text
 
 __all__ = [
     "Cell",
+    "Chart",
     "Image",
     "KeyValue",
     "Link",
@@ -49,6 +50,7 @@ __all__ = [
     "Table",
     "Verdict",
     "Viewer",
+    "charts_script",
     "displacement_text",
     "named_thrusters",
     "embed_json",
@@ -108,6 +110,17 @@ class Image:
     """A PNG figure: raw PNG bytes, alt text and an optional caption."""
 
     png: bytes
+    alt: str
+    caption: str | None = None
+
+
+@dataclass(frozen=True)
+class Chart:
+    """Where chart ``index`` of the page's charts (:class:`geoauv.report.charts.ChartSet`,
+    passed to :func:`render_report`) is drawn by ``charts.js``, with its alt text and
+    caption."""
+
+    index: int
     alt: str
     caption: str | None = None
 
@@ -266,6 +279,15 @@ def embed_json(data: Any) -> str:
     return text
 
 
+def _package_script(name: str) -> str:
+    """The JavaScript source ``geoauv/report/<name>`` (package data), checked to be safe
+    inline."""
+    text = resources.files("geoauv.report").joinpath(name).read_text(encoding="utf-8")
+    if "</script" in text.lower() or "<!--" in text:
+        raise InternalError(f"{name} must not contain '</script' or '<!--'")
+    return text
+
+
 def viewer_script() -> str:
     """The viewer's JavaScript source (package data ``geoauv/report/viewer.js``).
 
@@ -274,10 +296,18 @@ def viewer_script() -> str:
     str
         The script.
     """
-    text = resources.files("geoauv.report").joinpath("viewer.js").read_text(encoding="utf-8")
-    if "</script" in text.lower() or "<!--" in text:
-        raise InternalError("viewer.js must not contain '</script' or '<!--'")
-    return text
+    return _package_script("viewer.js")
+
+
+def charts_script() -> str:
+    """The charts' JavaScript source (package data ``geoauv/report/charts.js``).
+
+    Returns
+    -------
+    str
+        The script.
+    """
+    return _package_script("charts.js")
 
 
 def _decimate(n: int, max_samples: int | None) -> NDArray[np.intp]:
@@ -448,6 +478,14 @@ details[open] > summary { margin-bottom: .6rem; border-bottom: 1px solid var(--l
 ul.notes { font-size: .8rem; color: var(--muted); padding-left: 1.2rem; }
 p.lead { margin: .35rem 0; }
 .facts { color: var(--muted); font-size: .9rem; }
+.geoauv-chart-box { margin: 1rem 0 1.4rem; }
+.geoauv-chart-legend { display: flex; flex-wrap: wrap; justify-content: center;
+  gap: .2rem 1.1rem; font-size: .85rem; margin-bottom: .2rem; }
+.geoauv-swatch { display: inline-block; width: 24px; margin-right: .35rem;
+  vertical-align: middle; border-top: 2px solid; }
+.geoauv-chart-canvas { display: block; width: 100%; }
+.geoauv-chart-readout { min-height: 1.5em; text-align: left; font-variant-numeric:
+  tabular-nums; }
 @media print { .geoauv-controls, nav.toc { display: none; } }
 """
 
@@ -524,6 +562,12 @@ def _block(b: Any, viewer_html: str) -> str:
     if isinstance(b, Viewer):
         cap = f"<p class=\"geoauv-hint\">{_e(b.caption)}</p>" if b.caption else ""
         return viewer_html + cap
+    if isinstance(b, Chart):
+        cap = f"<figcaption>{_e(b.caption)}</figcaption>" if b.caption else ""
+        return (f'<figure class="geoauv-chart-box"><div class="geoauv-chart" '
+                f'data-chart="{int(b.index)}" role="img" aria-label="{_e(b.alt)}">'
+                '<p class="geoauv-hint">This chart is drawn by JavaScript.</p></div>'
+                f"{cap}</figure>")
     raise TypeError(f"unknown report block {type(b).__name__}")
 
 
@@ -549,7 +593,8 @@ def _page(title: str, body: str, *, head_extra: str = "") -> str:
 
 
 def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | None, *,
-                  title: str, subtitle: str | None = None, lead: Sequence[Any] = ()) -> str:
+                  title: str, subtitle: str | None = None, lead: Sequence[Any] = (),
+                  charts: Mapping[str, Any] | None = None) -> str:
     """The whole report page as one self-contained HTML string.
 
     The view goes where a :class:`Viewer` block is, or into a final section
@@ -564,6 +609,8 @@ def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | 
     subtitle : an optional line under the title.
     lead : blocks shown under the title, before the contents (the first screen: a
         verdict, what the page is about).
+    charts : the data object of the page's :class:`Chart` blocks
+        (:meth:`geoauv.report.charts.ChartSet.to_json`), or None for none.
 
     Returns
     -------
@@ -600,6 +647,9 @@ def render_report(sections: Sequence[Section], viewer_data: Mapping[str, Any] | 
     if viewer_data is not None:
         body += ('\n<script type="application/json" id="geoauv-data">'
                  f"{embed_json(viewer_data)}</script>\n<script>\n{viewer_script()}\n</script>")
+    if charts is not None:
+        body += ('\n<script type="application/json" id="geoauv-charts">'
+                 f"{embed_json(charts)}</script>\n<script>\n{charts_script()}\n</script>")
     return _page(title, body)
 
 

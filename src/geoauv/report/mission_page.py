@@ -20,6 +20,7 @@ from .._version import __version__
 from ..geometry.pose import Pose
 from ..vehicle.model import WRENCH_UNITS
 from .html import (
+    Chart,
     Image,
     KeyValue,
     Notes,
@@ -36,7 +37,7 @@ from .html import (
 )
 from .vehicle import vehicle_blocks, vehicle_summary
 
-__all__ = ["FIGURE_CAPTIONS", "mission_page", "pose_text"]
+__all__ = ["CHART_CAPTIONS", "FIGURE_CAPTIONS", "mission_page", "pose_text"]
 
 _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 _UNITS = ("m", "m", "m", "°", "°", "°")
@@ -55,6 +56,22 @@ FIGURE_CAPTIONS = {
     "path3d.png": "Path in the NED frame (z down) with the simulated body axes, the goal "
                   "and the sea surface.",
 }
+
+#: the page's charts (:func:`geoauv.report.run._charts`, in this order) with their alt
+#: text and captions; each stands for the PNG figure of the same concern
+CHART_CAPTIONS = (
+    ("pose.png", "pose against time",
+     "Pose: planned (dashed blue) and simulated (orange) on the same axes, the goal a green "
+     "star at the end; dotted lines separate the numbered motions; still axes span at "
+     "least 1 cm or 0.1°. Point at a panel to read its values."),
+    ("wrench.png", "control wrench against time",
+     "Control wrench σ1..σ6: planned (blue), produced by the thrusters (orange steps) and "
+     "the part the inputs cannot give (dotted red)."),
+    ("thrusters.png", "thruster use against time",
+     "Every working, used thruster: its thrust as a share of its limit (±100 % is the "
+     "limit), its thrust in N with the limits (dashed red) and its command; failed and "
+     "idle thrusters are named above the chart."),
+)
 
 
 def _q(x: Any, unit: str | None, digits: int = 4) -> str:
@@ -297,7 +314,7 @@ def _actuation(s: dict[str, Any]) -> Section:
 
 def mission_page(run: Any, s: dict[str, Any], images: dict[str, bytes], *,
                  viewer: dict[str, Any] | None, failed: list[int],
-                 written: str | None = None) -> str:
+                 written: str | None = None, charts: dict[str, Any] | None = None) -> str:
     """The report page of a run.
 
     Parameters
@@ -308,6 +325,9 @@ def mission_page(run: Any, s: dict[str, Any], images: dict[str, bytes], *,
     viewer : the 3D view's data (:func:`geoauv.report.html.viewer_data`), None for none.
     failed : 0-based indices of the failed thrusters.
     written : when the page was written (ISO date and time), for its last line.
+    charts : the page's charts (pose, wrench, thrusters, as :data:`CHART_CAPTIONS`),
+        drawn by the browser; the PNG figures of those concerns are then not embedded
+        again (they are files beside the page). None: the PNGs are shown instead.
 
     Returns
     -------
@@ -331,8 +351,14 @@ def mission_page(run: Any, s: dict[str, Any], images: dict[str, bytes], *,
         lead.append(table)
 
     sections: list[Section] = []
-    figs = [Image(images[name], alt=name, caption=FIGURE_CAPTIONS[name])
-            for name in FIGURE_CAPTIONS if name in images]
+    charted = set()
+    figs: list[Any] = []
+    if charts is not None:
+        for k, (name, alt, caption) in enumerate(CHART_CAPTIONS[:len(charts["charts"])]):
+            figs.append(Chart(k, alt, caption))
+            charted.add(name)
+    figs += [Image(images[name], alt=name, caption=FIGURE_CAPTIONS[name])
+             for name in FIGURE_CAPTIONS if name in images and name not in charted]
     if figs:
         sections.append(Section("Figures", figs))
     sections.append(Section("Outcome", _outcome(s)))
@@ -387,7 +413,7 @@ def mission_page(run: Any, s: dict[str, Any], images: dict[str, bytes], *,
         "Written next to this report: " + ", ".join(s["files"]) + "."), Paragraph(
         f"geoauv {__version__}" + (f", {written}" if written else "")
         + (f"; mission file {s['mission_file']}" if s.get("mission_file") else "") + ".")]))
-    return render_report(sections, viewer, title=f"Mission {mission.name}",
+    return render_report(sections, viewer, charts=charts, title=f"Mission {mission.name}",
                          subtitle=f"{v.name}, {mission.inputs.label} — "
                                   + ("OK" if verdict["ok"] else "NOT OK"), lead=lead)
 

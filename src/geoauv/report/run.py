@@ -31,6 +31,7 @@ import math
 import os
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -59,11 +60,10 @@ from ..io import (
 from ..mission import Flight, MissionRun, MissionSchedule, execute, load_mission
 from ..mission.pipeline import kernel_groups
 from ..simulation.export import TRAJECTORY_COLUMNS
-from .contents import RUN_BYTES, RUN_FILES
+from .contents import DEFAULT_FIGURES, FIGURE_SETS, RUN_BYTES, RUN_FILES, run_files
 
-__all__ = ["FIGURE_SETS", "POSITION_TOLERANCE", "RUN_BYTES", "RUN_FILES", "run_mission",
-           "summarise",
-           "write_run_files"]
+__all__ = ["DEFAULT_FIGURES", "FIGURE_SETS", "POSITION_TOLERANCE", "RUN_BYTES", "RUN_FILES",
+           "run_mission", "summarise", "write_run_files"]
 
 Array = NDArray[np.float64]
 Progress = Callable[[str], None] | None
@@ -71,15 +71,6 @@ Progress = Callable[[str], None] | None
 #: m: the default tolerance of the final position (a mission's [tolerance] may set its own).
 POSITION_TOLERANCE = 0.1
 
-#: The figures written by ``figures="all"`` (the default), ``"essential"`` (the pose, the
-#: thrusters and the thruster layout: the 3D view of the page shows the path, the verdict
-#: names the wrench the inputs cannot give) and ``"none"``; a run writes the PNGs of its
-#: set among :data:`RUN_FILES`.
-FIGURE_SETS: dict[str, tuple[str, ...]] = {
-    "all": ("pose.png", "wrench.png", "thrusters.png", "path3d.png", "layout.png"),
-    "essential": ("pose.png", "thrusters.png", "layout.png"),
-    "none": (),
-}
 
 #: the columns of planned.csv / simulated.csv: the pose and twist columns of the one
 #: trajectory table format (:data:`geoauv.simulation.export.TRAJECTORY_COLUMNS`, which
@@ -103,7 +94,7 @@ def _pose6(positions: Array, rotations: Array) -> Array:
 # ---------------------------------------------------------------------------- the run
 def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
                 progress: Progress = None, feedback: bool = False,
-                figures: str = "all", polish: str | None = None,
+                figures: str = DEFAULT_FIGURES, polish: str | None = None,
                 fallback: bool | None = None) -> dict[str, Any]:
     """Run one mission through the pipeline (:func:`geoauv.mission.execute`) and write
     its folder of results; returns the summary dict.
@@ -118,8 +109,9 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         (:mod:`geoauv.mission.tracking`) and report it beside the open loop under
         ``summary["feedback"]`` (``ok`` stays the open-loop verdict; the files show the
         open-loop run).
-    figures : which PNG figures to draw (:data:`FIGURE_SETS`): "all", "essential" or
-        "none" (drawing is much of a run's cost).
+    figures : which PNG files to draw (:data:`FIGURE_SETS`): "none" (default; the page
+        draws its charts itself), "essential" or "all" (drawing a PNG costs about
+        0.2 CPU-s, most of a run's cost).
     polish, fallback : override the mission's ``[planner] polish`` and ``fallback``
         (:func:`geoauv.mission.polish.with_direct_options`; None keeps the mission's).
 
@@ -173,7 +165,7 @@ def run_mission(mission_path: str | os.PathLike[str], out_dir: str | os.PathLike
         _say(progress, "writing results")
         return _write_outputs(tmp, run, summary, progress, started, failures, figures)
 
-    summary = build_then_replace(out_dir, build, command="run", expected=RUN_FILES,
+    summary = build_then_replace(out_dir, build, command="run", expected=run_files(figures),
                                  size=RUN_BYTES)
     _say(progress, f"done: {display_path(out_dir)} ({'ok' if summary['ok'] else 'not ok'})")
     return summary
@@ -469,13 +461,15 @@ def write_run_files(folder: str | os.PathLike[str], run: MissionRun, *,
 
 def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
                    progress: Progress, started: float,
-                   failures: list[dict[str, str]], figures: str = "all") -> dict[str, Any]:
+                   failures: list[dict[str, str]],
+                   figures: str = DEFAULT_FIGURES) -> dict[str, Any]:
     """Every file of the run; a stage that fails is recorded in ``failures`` (and the
     verdict) and the others are still written: summary.json always is."""
     from ..actuation import write_command_csv, write_command_json
     from .mission_page import mission_page, viewer_for
 
     images: dict[str, bytes] = {}
+    chart_data: dict[str, Any] | None = None
     files = ["summary.json", "report.html"]
     flight = None if run is None else run.flight
     sched = None if run is None else run.schedule
@@ -514,6 +508,12 @@ def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
         images = _figures(run, flight, sched, commands, failures, figures)
         for name, png in images.items():
             write_bytes(tmp / name, png)
+
+        def charts() -> None:
+            nonlocal chart_data
+            chart_data = _charts(run, flight, sched, commands)
+
+        _guarded("the report's charts", charts, failures)
         files = [f for f in RUN_FILES if f in ("summary.json", "report.html")
                  or (tmp / f).is_file()]
     summary["files"] = files
@@ -525,7 +525,7 @@ def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
             vdata = (viewer_for(run, flight, sched, VIEWER_MAX_SAMPLES)
                      if flight is not None and sched is not None else None)
             written = datetime.datetime.now().astimezone().isoformat(timespec="seconds")
-            text = mission_page(run, summary, images, viewer=vdata,
+            text = mission_page(run, summary, images, viewer=vdata, charts=chart_data,
                                 failed=_failed(run.mission), written=written)
         except Exception as exc:  # noqa: BLE001 - the report fails late: keep the rest
             failures.append(_failure("the report page", exc))
@@ -608,60 +608,115 @@ def _segment_bounds(plan: Any) -> list[float]:
     return [float(s.start_time) for s in segs] + [float(plan.total_time)]
 
 
-def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
-             schedule: CommandSchedule | None, failures: list[dict[str, str]],
-             which: str = "all") -> dict[str, bytes]:
-    """The run's figures of :data:`FIGURE_SETS` ``[which]``; one that fails is recorded in
-    ``failures`` and left out.  Names are drawn as plain text (a ``$`` in a thruster's
-    name is no formula)."""
-    from ..vehicle.describe import vehicle_hull
-    from . import figures
+@dataclass(frozen=True)
+class _PlotData:
+    """What the time plots of a run show, shared by its PNG figures and its page's charts."""
 
+    t_control: Array            # the control samples (s)
+    planned_wrench: Array       # (n, 6) at t_control
+    unattainable: Array | None  # (n, 6) at t_control, what the inputs cannot give
+    t_applied: Array            # step start times of the produced wrench, held to the end
+    applied_wrench: Array       # (m, 6)
+    t_plan: Array
+    plan_pose6: Array
+    t_sim: Array
+    sim_pose6: Array
+    goal: list[float]
+    bounds: list[float]         # the motion boundaries (s); none for a direct-method plan
+    failed: list[int]
+    duration: float
+
+
+def _plot_data(run: MissionRun, flight: Flight, sched: MissionSchedule) -> _PlotData:
     mission, plan = run.mission, run.plan
     v = mission.vehicle
     sim, planned, controls = flight.simulation, flight.planned, sched.controls
-    tg, produced = sched.t, flight.produced
+    tg = sched.t
     duration = float(sim.t[-1])
-    w_app = produced @ v.thruster_matrix.T
+    w_app = flight.produced @ v.thruster_matrix.T
     t_app = tg
     if tg.size > 1 and tg[-1] >= duration:     # a last step that holds for no time
         t_app, w_app = tg[:-1], w_app[:-1]
     if t_app[-1] < duration:                   # hold the last step to the end
         t_app, w_app = np.append(t_app, duration), np.vstack([w_app, w_app[-1]])
-    units = {u for u in schedule.units if u} if schedule is not None else set()
-    every = max(1, sim.t.size // 12)
-    # a direct-method plan is not made of the chain's motions
-    bounds = _segment_bounds(plan) if run.method == "geometric" else []
-    failed = _failed(mission)
-    goal = [float(x) for x in plan.goal_values]
-    hull = vehicle_hull(v)
-    size = 2 * hull[1][0] if hull[0] == "sphere" else max(hull[1])
     # the wrench the inputs cannot give: what the plan asks outside their span, or under
     # the "in-span" potential policy the compensation left out (as unattainable_summary)
     unatt = (getattr(controls, "dropped", None) if getattr(controls, "potential", "") ==
              "in-span" else getattr(controls, "unattainable", None))
+    return _PlotData(
+        t_control=controls.t, planned_wrench=controls.wrench, unattainable=unatt,
+        t_applied=t_app, applied_wrench=w_app,
+        t_plan=planned.t, plan_pose6=_pose6(planned.positions, planned.rotations),
+        t_sim=sim.t, sim_pose6=_pose6(sim.positions, sim.rotations),
+        goal=[float(x) for x in plan.goal_values],
+        # a direct-method plan is not made of the chain's motions
+        bounds=_segment_bounds(plan) if run.method == "geometric" else [],
+        failed=_failed(mission), duration=duration)
+
+
+def _command_unit(schedule: CommandSchedule) -> str:
+    units = {u for u in schedule.units if u}
+    return units.pop() if len(units) == 1 else "command"
+
+
+def _charts(run: MissionRun, flight: Flight, sched: MissionSchedule,
+            schedule: CommandSchedule | None) -> dict[str, Any]:
+    """The page's charts (pose, wrench, thrusters; :mod:`geoauv.report.charts`)."""
+    from . import charts as ch
+
+    d = _plot_data(run, flight, sched)
+    v = run.mission.vehicle
+    out = ch.ChartSet()
+    ch.pose_chart(out, d.t_plan, d.plan_pose6, d.t_sim, d.sim_pose6, segments=d.bounds,
+                  goal=d.goal)
+    ch.wrench_chart(out, d.t_control, d.planned_wrench, d.applied_wrench,
+                    t_applied=d.t_applied, unattainable=d.unattainable, segments=d.bounds)
+    ch.thruster_chart(
+        out, sched.t, sched.forces, v.thrust_limits, [th.name for th in v.thrusters],
+        commands=None if schedule is None else schedule.command,
+        command_unit="" if schedule is None else _command_unit(schedule),
+        command_ranges=None if schedule is None else schedule.command_ranges,
+        failed=d.failed, segments=d.bounds, t_end=d.duration)
+    return out.to_json()
+
+
+def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
+             schedule: CommandSchedule | None, failures: list[dict[str, str]],
+             which: str = "all") -> dict[str, bytes]:
+    """The run's PNG figures of :data:`FIGURE_SETS` ``[which]``; one that fails is
+    recorded in ``failures`` and left out.  Names are drawn as plain text (a ``$`` in a
+    thruster's name is no formula)."""
+    if not FIGURE_SETS[which]:
+        return {}
+    from ..vehicle.describe import vehicle_hull
+    from . import figures
+
+    v = run.mission.vehicle
+    d = _plot_data(run, flight, sched)
+    sim, planned = flight.simulation, flight.planned
+    every = max(1, sim.t.size // 12)
+    hull = vehicle_hull(v)
+    size = 2 * hull[1][0] if hull[0] == "sphere" else max(hull[1])
     draw: dict[str, Callable[[], bytes]] = {
         "wrench.png": lambda: figures.wrench_figure(
-            controls.t, controls.wrench, w_app, t_applied=t_app, unattainable=unatt,
-            segments=bounds),
+            d.t_control, d.planned_wrench, d.applied_wrench, t_applied=d.t_applied,
+            unattainable=d.unattainable, segments=d.bounds),
         "pose.png": lambda: figures.pose_figure(
-            planned.t, _pose6(planned.positions, planned.rotations), sim.t,
-            _pose6(sim.positions, sim.rotations), segments=bounds, goal=goal),
+            d.t_plan, d.plan_pose6, d.t_sim, d.sim_pose6, segments=d.bounds, goal=d.goal),
         "path3d.png": lambda: figures.path3d_figure(
-            planned.positions, sim.positions, sim.rotations, every, goal=goal[:3],
+            planned.positions, sim.positions, sim.rotations, every, goal=d.goal[:3],
             axis_length=0.6 * size),
         "layout.png": lambda: _layout_png(
             v.name, tuple(tuple(float(x) for x in th.position) for th in v.thrusters),
             tuple(tuple(float(x) for x in th.direction) for th in v.thrusters),
-            tuple(th.name for th in v.thrusters), tuple(failed),
+            tuple(th.name for th in v.thrusters), tuple(d.failed),
             (hull[0], tuple(hull[1]))),
     }
     if schedule is not None:
         draw["thrusters.png"] = lambda: figures.thruster_figure(
-            tg, sched.forces, v.thrust_limits, schedule.names, commands=schedule.command,
-            command_unit=units.pop() if len(units) == 1 else "command",
-            command_ranges=schedule.command_ranges, failed=failed, segments=bounds,
-            t_end=duration)
+            sched.t, sched.forces, v.thrust_limits, schedule.names, commands=schedule.command,
+            command_unit=_command_unit(schedule), command_ranges=schedule.command_ranges,
+            failed=d.failed, segments=d.bounds, t_end=d.duration)
     images: dict[str, bytes] = {}
 
     def drawn(name: str) -> Callable[[], None]:
