@@ -827,14 +827,25 @@ def solve_chain(
     tuple
         (p, ‖r‖) over all residuals.
     """
-    lower = np.concatenate([np.full(f.dim, f.lower) for f in families]) if families \
-        else np.zeros(0)
-    packed = _pack(families, limits)
+    return _solve_packed(_pack(families, limits), _lower(families), _pose_args(start, goal),
+                         p0, tol, max_iter)
+
+
+def _lower(families: Sequence[Parametrised]) -> Array:
+    """The chain's coefficients' lower bounds, in order."""
+    return (np.concatenate([np.full(f.dim, f.lower) for f in families]) if families
+            else np.zeros(0))
+
+
+def _solve_packed(packed: _Packed, lower: Array, poses: tuple[Array, ...], p0: Array,
+                  tol: float, max_iter: int) -> tuple[Array, float]:
+    """:func:`solve_chain` on a chain already packed (the search solves each sequence
+    from several starts; it packs the sequence once)."""
     p = np.empty(lower.size)
-    err = solve_chain_compiled(*packed.families, lower,
-                               np.ascontiguousarray(p0, dtype=float), *_pose_args(start, goal),
-                               *packed.limits, packed.n_res, float(tol), int(max_iter), p,
-                               np.empty(packed.n_res), np.empty((packed.n_res, lower.size)))
+    err = solve_chain_compiled(*packed.families, lower, np.ascontiguousarray(p0, dtype=float),
+                               *poses, *packed.limits, packed.n_res, float(tol),
+                               int(max_iter), p, np.empty(packed.n_res),
+                               np.empty((packed.n_res, lower.size)))
     return p, float(err)
 
 
@@ -1255,20 +1266,24 @@ def search_chains(
         n_seeds = [options.n_seeds if sum(families[i].dim for i in seq)
                    >= subset_closure(frozenset(seq)).shape[1] else 2 for seq in seqs]
         solved: set[int] = set()
+        poses = _pose_args(start, goal)
         for idx, seq in enumerate(seqs):
+            fams = [families[i] for i in seq]
+            n_par = sum(f.dim for f in fams)
+            scales = np.concatenate([np.full(f.dim, family_scale[f.name]) for f in fams])
+            packed, lower = None, None        # packed at the first start (once per sequence)
             for k_seed in range(n_seeds[idx]):
                 if idx in solved:
                     break
                 if out_of_time():
                     cut = True
                     break
-                fams = [families[i] for i in seq]
-                n_par = sum(f.dim for f in fams)
                 spread = (0.3, 0.8, 1.5)[k_seed % 3]
-                p0 = rng.normal(size=n_par) * spread * np.concatenate(
-                    [np.full(f.dim, family_scale[f.name]) for f in fams]) / np.sqrt(length)
-                p, err = solve_chain(fams, start, goal, p0, tol=options.tol,
-                                     max_iter=options.max_iterations, limits=limits)
+                p0 = rng.normal(size=n_par) * spread * scales / np.sqrt(length)
+                if packed is None or lower is None:
+                    packed, lower = _pack(fams, limits), _lower(fams)
+                p, err = _solve_packed(packed, lower, poses, p0, options.tol,
+                                       options.max_iterations)
                 best_err = min(best_err, err)
                 if not err < options.tol:
                     continue
