@@ -104,12 +104,15 @@ AIMS = [
     ("issue 21: a bad argument answered in under 0.3 CPU-s (the slowest of 10 invocations, "
      "median of its rounds)", "bad_arguments.max_cpu_s", "<", 0.3),
     ("issue 20: the warm demo under 10 CPU-s (its 7 missions, open loop and with "
-     "feedback, reports with `--figures all`, in one process)", "figures.all.demo_cpu_s",
+     "feedback, reports as `geoauv demo` writes them: charts drawn by the page, no PNG; "
+     "in one process)", "figures.none.demo_cpu_s", "<", 10.0),
+    ("issue 20: figures under 15 % of the warm demo (the default: the page's charts, "
+     "their data's CPU beyond a demo without any figure)", "figures.none.share", "<", 0.15),
+    ("issue 20: … the same with PNG files, `--figures all`", "figures.all.share", "<", 0.15),
+    ("issue 20: … the same with PNG files, `--figures essential`", "figures.essential.share",
+     "<", 0.15),
+    ("issue 20: … the warm demo with PNG files, `--figures all`", "figures.all.demo_cpu_s",
      "<", 10.0),
-    ("issue 20: figures under 15 % of the warm demo (`--figures all`, share of CPU)",
-     "figures.all.share", "<", 0.15),
-    ("issue 20: figures under 15 % of the warm demo (`--figures essential`, share of CPU)",
-     "figures.essential.share", "<", 0.15),
     ("issue 20: `montecarlo --feedback` ÷ the open-loop study, 10⁴ samples (CPU), < 2 "
      "(a study with feedback flies every sample twice)",
      "feedback.rows[N = 10000].ratio", "<", 2.0),
