@@ -4,9 +4,9 @@ any PNG figures.
 Order, most wanted first: on the first screen the verdict with its cause, what the
 mission is (description, start and goal) and the final pose beside the start and the
 goal with the error per axis; then the figures (the pose, wrench and thruster charts the
-browser draws, :mod:`geoauv.report.charts`, and a 3D-path PNG when one was drawn); then the outcome numbers, the plan, the
-3D view, the actuation, the mission's settings, the analysis of the input set; the
-vehicle's parameters last and collapsed (one click opens them; each source document is
+browser draws, :mod:`geoauv.report.charts`, and a 3D-path PNG when one was drawn); then
+the outcome numbers, the plan, the 3D view, the actuation, the mission's settings, the
+analysis of the input set; the vehicle's parameters last and collapsed (one click opens them; each source document is
 cited once and referred to by number).  Numbers follow the one display rule
 (:mod:`geoauv._display`).
 """
