@@ -6,9 +6,9 @@ mission is (description, start and goal) and the final pose beside the start and
 goal with the error per axis; then the figures (the pose, wrench and thruster charts the
 browser draws, :mod:`geoauv.report.charts`, and a 3D-path PNG when one was drawn); then
 the outcome numbers, the plan, the 3D view, the actuation, the mission's settings, the
-analysis of the input set; the vehicle's parameters last and collapsed (one click opens them; each source document is
-cited once and referred to by number).  Numbers follow the one display rule
-(:mod:`geoauv._display`).
+analysis of the input set; the vehicle's parameters last and collapsed (one click opens
+them; each source document is cited once and referred to by number).  Numbers follow the
+one display rule (:mod:`geoauv._display`).
 """
 
 from __future__ import annotations
