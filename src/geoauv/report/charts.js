@@ -231,13 +231,22 @@
       ctx.strokeStyle = e.colour || COL.text; ctx.lineWidth = e.dash && e.dash.length ? 1.5 : 1.3;
       ctx.setLineDash(e.dash || []);
       ctx.beginPath();
-      var open = false;
+      var open = false, run = 0, lone = [];
       for (k = 0; k < Math.min(ts.length, ys.length); k++) {
-        if (!fin(ys[k])) { open = false; continue; }
+        if (!fin(ys[k])) {
+          if (run === 1) { lone.push(k - 1); }
+          open = false; run = 0; continue;
+        }
         var px = X(ts[k]), py = Y(ys[k]);
+        run++;
         if (!open) { ctx.moveTo(px, py); open = true; continue; }
         if (e.step) { ctx.lineTo(px, Y(ys[k - 1])); }
         ctx.lineTo(px, py);
+      }
+      if (run === 1 && !e.step) { lone.push(Math.min(ts.length, ys.length) - 1); }
+      ctx.fillStyle = e.colour || COL.text;
+      for (k = 0; k < lone.length; k++) {   // a value between gaps: a dot, not nothing
+        ctx.fillRect(X(ts[lone[k]]) - 1.5, Y(ys[lone[k]]) - 1.5, 3, 3);
       }
       if (e.step && open && ts.length) { ctx.lineTo(X(t1), Y(ys[Math.min(ts.length, ys.length) - 1])); }
       ctx.stroke();
