@@ -30,8 +30,8 @@ from .._display import shown
 from ..errors import InputError
 
 __all__ = ["MAX_POINTS", "MIN_SPAN_ANGLE", "MIN_SPAN_FORCE", "MIN_SPAN_POSITION", "POSE_LABELS",
-           "WRENCH_LABELS", "ChartSet", "checked_rows", "pose_chart", "signed_use",
-           "thruster_chart", "thruster_steps", "unwrap_degrees", "wrench_chart"]
+           "WRENCH_LABELS", "ChartSet", "checked_rows", "evenly_spaced", "pose_chart",
+           "signed_use", "thruster_chart", "thruster_steps", "unwrap_degrees", "wrench_chart"]
 
 Array = NDArray[np.float64]
 
@@ -96,9 +96,20 @@ def signed_use(u: Any, lo: Any, hi: Any) -> Array:
     return np.where(u >= 0, pos, neg)
 
 
-def _evenly(n: int, limit: int) -> NDArray[np.intp]:
-    """Indices of at most about ``limit`` evenly spread samples of ``n``, first and last
-    kept."""
+def evenly_spaced(n: int, limit: int) -> NDArray[np.intp]:
+    """Indices of every k-th of ``n`` samples, first and last kept, k the smallest that
+    leaves at most about ``limit`` (all of them when ``n <= limit``).
+
+    Parameters
+    ----------
+    n : the number of samples.
+    limit : about how many to keep.
+
+    Returns
+    -------
+    numpy.ndarray
+        The kept indices, increasing.
+    """
     if n <= limit:
         return np.arange(n)
     return np.unique(np.append(np.arange(0, n, int(np.ceil(n / limit))), n - 1))
@@ -115,7 +126,7 @@ def _steps(t: Array, values: Array, limit: int) -> NDArray[np.intp]:
         change[1:] = np.any(values[1:] != values[:-1], axis=1)
         change[-1] = True
     idx = np.flatnonzero(change)
-    return idx[_evenly(idx.size, limit)]
+    return idx[evenly_spaced(idx.size, limit)]
 
 
 def checked_rows(values: Any, width: int | None, name: str) -> Array:
@@ -261,7 +272,7 @@ def pose_chart(charts: ChartSet, t_plan: Any, plan_pose6: Any, t_sim: Any, sim_p
     for a in (pp, sp):
         a[:, 3:] = unwrap_degrees(a[:, 3:])
         a[:, :3], a[:, 3:] = shown(a[:, :3], "m"), shown(a[:, 3:], "°")
-    ip, is_ = _evenly(tp.size, MAX_POINTS), _evenly(ts.size, MAX_POINTS)
+    ip, is_ = evenly_spaced(tp.size, MAX_POINTS), evenly_spaced(ts.size, MAX_POINTS)
     kp, ks = charts.time(tp[ip]), charts.time(ts[is_])
     t_end = float(max(tp[-1] if tp.size else 0.0, ts[-1] if ts.size else 0.0))
     legend = [_legend("planned", PLANNED, dash=(6, 4)), _legend("simulated", SIMULATED)]
@@ -311,7 +322,7 @@ def wrench_chart(charts: ChartSet, t: Any, planned_wrench: Any, applied_wrench: 
         raise InputError(f"planned_wrench: expected {tt.shape[0]} rows (one per time), "
                          f"found {wp.shape[0]}")
     legend = [_legend("planned", PLANNED)]
-    ip = _evenly(tt.size, MAX_POINTS)
+    ip = evenly_spaced(tt.size, MAX_POINTS)
     kp = charts.time(tt[ip])
     columns: list[list[dict[str, Any]]] = [[{"k": 0, "t": kp, "y": _column(wp[ip, i])}]
                                            for i in range(6)]

@@ -41,6 +41,7 @@ from .charts import (
     POSE_LABELS,
     WRENCH_LABELS,
     checked_rows,
+    evenly_spaced,
     signed_use,
     thruster_steps,
     unwrap_degrees,
@@ -161,10 +162,9 @@ def _shown(a: Array, unit: str) -> Array:
 
 def _thin(t: Array, *arrays: Array) -> tuple[Array, ...]:
     """Every k-th sample (first and last kept) so that a line has ≲ _MAX_POINTS points."""
-    n = t.shape[0]
-    if n <= _MAX_POINTS:
+    if t.shape[0] <= _MAX_POINTS:
         return (t, *arrays)
-    idx = np.unique(np.append(np.arange(0, n, int(np.ceil(n / _MAX_POINTS))), n - 1))
+    idx = evenly_spaced(t.shape[0], _MAX_POINTS)
     return (t[idx], *(a[idx] for a in arrays))
 
 
