@@ -505,13 +505,16 @@ def _write_outputs(tmp: Path, run: MissionRun | None, summary: dict[str, Any],
             _guarded(stage, step, failures)
         if FIGURE_SETS[figures]:
             _say(progress, f"figures ({figures})")
-        images = _figures(run, flight, sched, commands, failures, figures)
+        # what the time plots show, for the PNGs and the charts: computed once, by the
+        # first of them that needs it
+        plot = functools.cache(lambda: _plot_data(run, flight, sched))
+        images = _figures(run, flight, sched, commands, failures, figures, plot)
         for name, png in images.items():
             write_bytes(tmp / name, png)
 
         def charts() -> None:
             nonlocal chart_data
-            chart_data = _charts(run, flight, sched, commands)
+            chart_data = _charts(run, sched, commands, plot)
 
         _guarded("the report's charts", charts, failures)
         files = [f for f in RUN_FILES if f in ("summary.json", "report.html")
@@ -659,12 +662,13 @@ def _command_unit(schedule: CommandSchedule) -> str:
     return units.pop() if len(units) == 1 else "command"
 
 
-def _charts(run: MissionRun, flight: Flight, sched: MissionSchedule,
-            schedule: CommandSchedule | None) -> dict[str, Any]:
-    """The page's charts (pose, wrench, thrusters; :mod:`geoauv.report.charts`)."""
+def _charts(run: MissionRun, sched: MissionSchedule, schedule: CommandSchedule | None,
+            plot: Callable[[], _PlotData]) -> dict[str, Any]:
+    """The page's charts (pose, wrench, thrusters; :mod:`geoauv.report.charts`) of what
+    the time plots show (``plot()``)."""
     from . import charts as ch
 
-    d = _plot_data(run, flight, sched)
+    d = plot()
     v = run.mission.vehicle
     out = ch.ChartSet()
     ch.pose_chart(out, d.t_plan, d.plan_pose6, d.t_sim, d.sim_pose6, segments=d.bounds,
@@ -682,17 +686,17 @@ def _charts(run: MissionRun, flight: Flight, sched: MissionSchedule,
 
 def _figures(run: MissionRun, flight: Flight, sched: MissionSchedule,
              schedule: CommandSchedule | None, failures: list[dict[str, str]],
-             which: str = "all") -> dict[str, bytes]:
-    """The run's PNG figures of :data:`FIGURE_SETS` ``[which]``; one that fails is
-    recorded in ``failures`` and left out.  Names are drawn as plain text (a ``$`` in a
-    thruster's name is no formula)."""
+             which: str, plot: Callable[[], _PlotData]) -> dict[str, bytes]:
+    """The run's PNG figures of :data:`FIGURE_SETS` ``[which]`` (``plot()``: what the
+    time plots show); one that fails is recorded in ``failures`` and left out.  Names
+    are drawn as plain text (a ``$`` in a thruster's name is no formula)."""
     if not FIGURE_SETS[which]:
         return {}
     from ..vehicle.describe import vehicle_hull
     from . import figures
 
     v = run.mission.vehicle
-    d = _plot_data(run, flight, sched)
+    d = plot()
     sim, planned = flight.simulation, flight.planned
     every = max(1, sim.t.size // 12)
     hull = vehicle_hull(v)
