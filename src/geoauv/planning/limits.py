@@ -97,8 +97,9 @@ def segment_attainable(vehicle: Vehicle, segment: Segment, start: tuple[Array, A
         # by one product, before allocate's bounded solves of every saturated sample
         if minimum_norm_saturates(vehicle, wrench, working=working, limits=limits):
             return False
-        alloc = allocate(vehicle, wrench, working=working, times=t, limits=limits)
-        if alloc.saturations or alloc.status == "unattainable":
+        # no saturation now (the same test as allocate's): what is left is attainability
+        if allocate(vehicle, wrench, working=working, times=t,
+                    limits=limits).status == "unattainable":
             return False
     return True
 
