@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from ..io import build_then_replace
-from .contents import MISSION_BYTES, demo_files, example_missions
-from .run import DEFAULT_FIGURES, run_mission
+from .contents import DEFAULT_FIGURES, MISSION_BYTES, demo_files, example_missions
+from .run import run_mission
 
 __all__ = ["example_missions", "run_demo"]
 
