@@ -14,13 +14,13 @@ from __future__ import annotations
 import itertools
 import json
 import os
-import resource
 import statistics
 import subprocess
 import sys
 import time
 
 import numpy as np
+from _cpu import ChildCPU
 
 from geoauv import load_vehicle
 from geoauv.analysis import coordinate_input_sets, decoupling_fields, input_set
@@ -37,11 +37,10 @@ def _time_all(fn, items) -> float:
 
 def _child_cpu(cmd: list[str]) -> float:
     """CPU seconds (user + system) of one child process."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    clock = ChildCPU()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                    env={**os.environ, "PYTHONWARNINGS": "ignore"})
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return clock.seconds()
 
 
 def _cases() -> list[tuple[str, tuple[int, ...]]]:

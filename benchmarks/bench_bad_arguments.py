@@ -11,12 +11,13 @@ stderr.  Run: python benchmarks/bench_bad_arguments.py [--rounds N] [--json]
 from __future__ import annotations
 
 import json
-import resource
 import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from _cpu import ChildCPU
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSION = str(ROOT / "examples" / "missions" / "odin-heave.toml")
@@ -41,12 +42,10 @@ BASELINES = [
 
 
 def _cpu(argv: list[str], cwd: str) -> tuple[float, int, str]:
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    clock = ChildCPU()
     proc = subprocess.run([sys.executable, *argv], cwd=cwd, capture_output=True, text=True,
                           check=False)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return cpu, proc.returncode, proc.stderr
+    return clock.seconds(), proc.returncode, proc.stderr
 
 
 def run(rounds: int = 5) -> dict:

@@ -24,13 +24,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+from _cpu import ChildCPU
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,18 +62,13 @@ finally:
 """
 
 
-def _child_cpu(before: Any) -> float:
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-
-
 def _prebuild(out: Path) -> float:
     """Compile the kernels as ``pip install .`` does; the CPU time of it."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    clock = ChildCPU()
     subprocess.run([sys.executable, "-m", "geoauv._prebuild", str(out)], check=True,
                    stdout=subprocess.DEVNULL, env=dict(os.environ,
                                                        GEOAUV_SHIPPED_KERNELS="0"))
-    return _child_cpu(before)
+    return clock.seconds()
 
 
 def _run(argv: list[str], cache: Path, out: Path, shipped: Path | None = None
@@ -80,7 +76,7 @@ def _run(argv: list[str], cache: Path, out: Path, shipped: Path | None = None
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache),
                GEOAUV_SHIPPED_KERNELS="0" if shipped is None else "1")
     log = out.with_suffix(".compiles.json")
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    clock = ChildCPU()
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-c", _CHILD, str(log),
                              "-" if shipped is None else str(shipped), *argv], env=env,
@@ -95,7 +91,7 @@ def _run(argv: list[str], cache: Path, out: Path, shipped: Path | None = None
             notice = now
     rc = proc.wait()
     wall = time.perf_counter() - t0
-    cpu = _child_cpu(before)
+    cpu = clock.seconds()
     compiles = json.loads(log.read_text()) if log.exists() else []
     return {"rc": rc, "cpu_s": cpu, "wall_s": wall, "compiles": compiles,
             "compile_cpu_s": sum(t for _, t in compiles),
