@@ -25,7 +25,7 @@ MISSION = str(ROOT / "examples" / "missions" / "odin-heave.toml")
 #: (label, arguments): each must exit 2
 CASES = [
     ("simulate --duration -5", ["simulate", "odin", "--duration=-5"]),
-    ("simulate --method rk45", ["simulate", "odin", "--method", "rk45"]),
+    ("simulate --method rk99", ["simulate", "odin", "--method", "rk99"]),
     ("show odn (unknown preset)", ["show", "odn"]),
     ("analyze --axes 3,x", ["analyze", "odin", "--axes", "3,x"]),
     ("plan --goal nan,…", ["plan", "--vehicle", "odin", "--goal", "nan,0,0,0,0,0"]),
